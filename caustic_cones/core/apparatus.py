@@ -1,0 +1,620 @@
+"""The capture apparatus of ``captures/apparatus.toml`` as explicit geometry (bpy-free).
+
+Units: metres, watts, radians. World z is up, the floor is z = 0, every fixture's
+axis is the world z axis and its lowest outer point sits at z = height.
+
+Liquids (the ``[liquid]`` formulas, fixture-local z)::
+
+    inner_depth = rim_z - inner_bottom_z
+    water_z     = inner_bottom_z + fill * (inner_depth - headroom)
+    oil_z       = water_z + oil_layer          # fill 0: the oil lies on the bottom
+    flame_z     = oil_z + flame.center_above_oil
+    holder_z    = oil_z + wick_holder.above_oil
+
+Optical interfaces are surfaces of revolution about the z axis, each one smooth
+piece described by a profile polyline (r_i, z_i) with unit profile normals
+(n_r, n_z) per point. The normal points to the *outside* medium (``ior_outside``);
+the other side is the *inside* medium (``ior_inside``) — the convention of Mitsuba's
+``dielectric`` (``ext_ior`` on the normal's side). Profiles are ordered so that the
+revolved triangle winding agrees with the normal: for a profile step (dr, dz) the
+normal is (dz, -dr)/|.|, i.e. n = t_phi x t_profile.
+
+A flame of total flux Phi on a Lambertian sphere of radius r has radiance
+L = Phi / (4 pi^2 r^2) (Phi = pi L * 4 pi r^2).
+"""
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .errors import InputError
+
+DEFAULT_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                            "captures", "apparatus.toml")
+FIXTURE_NAMES = ("round", "cone", "flat")
+FILL_NAMES = ("none", "medium", "high")
+HEIGHT_NAMES = ("ground", "six_inch", "fifteen_inch")
+MEDIA = ("glass", "water", "oil", "air")
+
+# Number of profile points used to sample a curved (spherical) wall.
+ARC_POINTS = 96
+
+
+class _Reader:
+    """Typed access to nested TOML tables; errors name the dotted key."""
+
+    def __init__(self, data, name):
+        self.data = data
+        self.name = name
+
+    def _get(self, key):
+        node = self.data
+        parts = key.split(".")
+        for i, part in enumerate(parts):
+            if not isinstance(node, dict) or part not in node:
+                raise InputError(f"{self.name}: missing key {'.'.join(parts[:i + 1])}")
+            node = node[part]
+        return node
+
+    def table(self, key):
+        value = self._get(key)
+        if not isinstance(value, dict):
+            raise InputError(f"{self.name}: {key} must be a table")
+        return value
+
+    def number(self, key, *, positive=False, nonnegative=False, low=None, high=None):
+        value = self._get(key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(f"{self.name}: {key} must be a number, got {value!r}")
+        value = float(value)
+        if positive and not value > 0:
+            raise InputError(f"{self.name}: {key} must be > 0, got {value}")
+        if nonnegative and value < 0:
+            raise InputError(f"{self.name}: {key} must be >= 0, got {value}")
+        if low is not None and high is not None and not low <= value <= high:
+            raise InputError(f"{self.name}: {key} must be in [{low}, {high}], got {value}")
+        return value
+
+    def string(self, key):
+        value = self._get(key)
+        if not isinstance(value, str):
+            raise InputError(f"{self.name}: {key} must be a string, got {value!r}")
+        return value
+
+    def numbers(self, key, length=None, positive=False):
+        value = self._get(key)
+        if not isinstance(value, list) or (length is not None and len(value) != length):
+            raise InputError(f"{self.name}: {key} must be a list of {length or 'some'} numbers")
+        out = []
+        for i, item in enumerate(value):
+            if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
+                raise InputError(f"{self.name}: {key}[{i}] must be a number, got {item!r}")
+            if positive and not item > 0:
+                raise InputError(f"{self.name}: {key}[{i}] must be > 0, got {item}")
+            out.append(float(item))
+        return out
+
+
+@dataclass(frozen=True)
+class Materials:
+    glass_ior: float
+    water_ior: float
+    oil_ior: float
+
+    def ior(self, medium):
+        return {"glass": self.glass_ior, "water": self.water_ior, "oil": self.oil_ior, "air": 1.0}[medium]
+
+    def to_dict(self):
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class Flame:
+    radius: float
+    center_above_oil: float
+    radiant_flux_w: float
+
+    @property
+    def radiance(self):
+        """Uniform Lambertian radiance of the sphere, W/(m^2 sr): Phi / (4 pi^2 r^2)."""
+        return self.radiant_flux_w / (4.0 * math.pi ** 2 * self.radius ** 2)
+
+    def to_dict(self):
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class WickHolder:
+    radius: float
+    above_oil: float
+
+    def to_dict(self):
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class Liquid:
+    oil_layer: float
+    headroom: float
+    levels: dict
+
+    def fill(self, level):
+        """A fill level by name (none/medium/high) or number in [0, 1]."""
+        if isinstance(level, str):
+            if level not in self.levels:
+                raise InputError(f"unknown fill level {level!r}; choose from {', '.join(self.levels)}")
+            return self.levels[level]
+        value = float(level)
+        if not 0.0 <= value <= 1.0:
+            raise InputError(f"fill must be in [0, 1], got {value}")
+        return value
+
+    def to_dict(self):
+        return {"oil_layer": self.oil_layer, "headroom": self.headroom, "levels": dict(self.levels)}
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(d["oil_layer"], d["headroom"], dict(d["levels"]))
+
+
+@dataclass(frozen=True)
+class Interface:
+    """One smooth optical surface of revolution (see module docstring for orientation)."""
+    name: str
+    r: np.ndarray          # profile radii, m
+    z: np.ndarray          # profile heights, m (world z once placed by a Configuration)
+    normal_r: np.ndarray   # unit profile normal, radial component
+    normal_z: np.ndarray   # unit profile normal, axial component
+    inside: str            # medium on the side opposite to the normal
+    outside: str           # medium on the normal's side
+    ior_inside: float
+    ior_outside: float
+
+    def shifted(self, dz):
+        return Interface(self.name, self.r, self.z + dz, self.normal_r, self.normal_z,
+                         self.inside, self.outside, self.ior_inside, self.ior_outside)
+
+    def mesh(self, azimuth_segments=256):
+        return revolve(self.r, self.z, self.normal_r, self.normal_z, azimuth_segments)
+
+    def to_dict(self):
+        return {"name": self.name, "r": self.r.tolist(), "z": self.z.tolist(),
+                "normal_r": self.normal_r.tolist(), "normal_z": self.normal_z.tolist(),
+                "inside": self.inside, "outside": self.outside,
+                "ior_inside": self.ior_inside, "ior_outside": self.ior_outside}
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(d["name"], np.asarray(d["r"], float), np.asarray(d["z"], float),
+                   np.asarray(d["normal_r"], float), np.asarray(d["normal_z"], float),
+                   d["inside"], d["outside"], float(d["ior_inside"]), float(d["ior_outside"]))
+
+
+def _segment(r0, z0, r1, z1, points=2):
+    """Straight profile piece from (r0, z0) to (r1, z1) with its constant normal (dz, -dr)."""
+    r = np.linspace(r0, r1, points)
+    z = np.linspace(z0, z1, points)
+    length = math.hypot(r1 - r0, z1 - z0)
+    return r, z, np.full(points, (z1 - z0) / length), np.full(points, -(r1 - r0) / length)
+
+
+def _arc(center_z, radius, z0, z1, points=ARC_POINTS):
+    """Sphere meridian (centre on the axis) from height z0 up to z1, outward normals.
+
+    Going up the meridian (angle from the bottom increasing) the rule n = (dz, -dr)
+    gives the outward radial direction, so the inside is the ball.
+    """
+    a0 = math.acos(np.clip((center_z - z0) / radius, -1, 1))
+    a1 = math.acos(np.clip((center_z - z1) / radius, -1, 1))
+    angle = np.linspace(a0, a1, points)
+    r = radius * np.sin(angle)
+    z = center_z - radius * np.cos(angle)
+    r[np.abs(r) < 1e-12] = 0.0
+    return r, z, np.sin(angle), -np.cos(angle)
+
+
+def _disk(z, radius, up):
+    """Horizontal disk; ``up`` = normal +z (profile goes from the rim to the axis)."""
+    if up:
+        return _segment(radius, z, 0.0, z, points=max(2, 12))
+    return _segment(0.0, z, radius, z, points=max(2, 12))
+
+
+@dataclass(frozen=True)
+class Fixture:
+    """One glass vessel, fixture-local z (0 = lowest outer point)."""
+    name: str
+    description: str
+    params: dict
+
+    @property
+    def rim_z(self):
+        return self.params["rim_z"]
+
+    @property
+    def inner_bottom_z(self):
+        return self.params["inner_bottom_z"]
+
+    @property
+    def inner_depth(self):
+        return self.rim_z - self.inner_bottom_z
+
+    def outer_radius(self, z):
+        p = self.params
+        if self.name == "round":
+            return math.sqrt(max(p["outer_sphere_radius"] ** 2 - (z - p["sphere_center_z"]) ** 2, 0.0))
+        if self.name == "cone":
+            return p["outer_bottom_radius"] + (p["outer_top_radius"] - p["outer_bottom_radius"]) * z / p["rim_z"]
+        return p["outer_radius"]
+
+    def inner_radius(self, z):
+        p = self.params
+        if self.name == "round":
+            return math.sqrt(max(p["inner_sphere_radius"] ** 2 - (z - p["sphere_center_z"]) ** 2, 0.0))
+        if self.name == "cone":
+            return self.outer_radius(z) - p["wall"]
+        return p["inner_radius"]
+
+    @property
+    def max_radius(self):
+        if self.name == "round":
+            p = self.params
+            zc = min(max(p["sphere_center_z"], 0.0), p["rim_z"])
+            return self.outer_radius(zc)
+        return max(self.outer_radius(0.0), self.outer_radius(self.rim_z))
+
+    def outer_pieces(self):
+        """Smooth pieces of the outer glass|air surface, bottom to top."""
+        p = self.params
+        if self.name == "round":
+            return [("outer_sphere", _arc(p["sphere_center_z"], p["outer_sphere_radius"], 0.0, p["rim_z"]))]
+        return [("outer_bottom", _disk(0.0, self.outer_radius(0.0), up=False)),
+                ("outer_wall", _segment(self.outer_radius(0.0), 0.0, self.outer_radius(self.rim_z), self.rim_z))]
+
+    def inner_pieces(self, z_cuts):
+        """Smooth pieces of the inner surface split at the heights ``z_cuts``.
+
+        Returns (name, profile, z_low, z_high) with normals pointing into the glass.
+        """
+        p = self.params
+        z0 = self.inner_bottom_z
+        bounds = [z0] + sorted(z for z in z_cuts if z0 < z < self.rim_z) + [self.rim_z]
+        pieces = []
+        if self.name != "round":
+            # the flat inner bottom is its own piece (a corner separates it from the wall)
+            pieces.append(("inner_bottom", _disk(z0, self.inner_radius(z0), up=False), z0, z0))
+        for lo, hi in zip(bounds[:-1], bounds[1:]):
+            if self.name == "round":
+                profile = _arc(p["sphere_center_z"], p["inner_sphere_radius"], lo, hi,
+                               points=max(4, int(ARC_POINTS * (hi - lo) / self.inner_depth) + 2))
+            else:
+                profile = _segment(self.inner_radius(lo), lo, self.inner_radius(hi), hi)
+            pieces.append(("inner_wall", profile, lo, hi))
+        return pieces
+
+    def to_dict(self):
+        return {"name": self.name, "description": self.description, "params": dict(self.params)}
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(d["name"], d["description"], dict(d["params"]))
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """One capture configuration: fixture, fill, mounting height and floor tilt (world coordinates)."""
+    fixture: Fixture
+    fill: float
+    height: float
+    tilt: float                  # radians, floor rotated about world y
+    water_z: float               # world z of the water surface (== bottom when fill is 0)
+    oil_z: float                 # world z of the oil surface
+    flame_center: tuple
+    flame_radius: float
+    flame_radiance: float
+    flame_flux: float
+    holder_center: tuple
+    holder_radius: float
+    interfaces: list = field(default_factory=list)
+
+    @property
+    def has_water(self):
+        return self.water_z > self.height + self.fixture.inner_bottom_z + 1e-12
+
+    @property
+    def floor_normal(self):
+        return (math.sin(self.tilt), 0.0, math.cos(self.tilt))
+
+    @property
+    def floor_u(self):
+        return (math.cos(self.tilt), 0.0, -math.sin(self.tilt))
+
+    def to_dict(self):
+        return {"fixture": self.fixture.to_dict(), "fill": self.fill, "height": self.height, "tilt": self.tilt,
+                "water_z": self.water_z, "oil_z": self.oil_z, "flame_center": list(self.flame_center),
+                "flame_radius": self.flame_radius, "flame_radiance": self.flame_radiance,
+                "flame_flux": self.flame_flux, "holder_center": list(self.holder_center),
+                "holder_radius": self.holder_radius, "interfaces": [i.to_dict() for i in self.interfaces]}
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(Fixture.from_dict(d["fixture"]), d["fill"], d["height"], d["tilt"], d["water_z"], d["oil_z"],
+                   tuple(d["flame_center"]), d["flame_radius"], d["flame_radiance"], d["flame_flux"],
+                   tuple(d["holder_center"]), d["holder_radius"],
+                   [Interface.from_dict(i) for i in d["interfaces"]])
+
+
+@dataclass(frozen=True)
+class Apparatus:
+    materials: Materials
+    flame: Flame
+    wick_holder: WickHolder
+    liquid: Liquid
+    fixtures: dict
+    heights: dict
+    floor_map: dict
+    photo_rig: dict
+    flame_video: dict
+    source: str = ""
+
+    def fixture(self, name):
+        if name not in self.fixtures:
+            raise InputError(f"unknown fixture {name!r}; choose from {', '.join(self.fixtures)}")
+        return self.fixtures[name]
+
+    def height(self, level):
+        """A mounting height by name (ground/six_inch/fifteen_inch) or number in metres."""
+        if isinstance(level, str):
+            if level not in self.heights:
+                raise InputError(f"unknown height {level!r}; choose from {', '.join(self.heights)}")
+            return self.heights[level]
+        value = float(level)
+        if not 0.0 <= value <= 10.0:
+            raise InputError(f"height must be in [0, 10] m, got {value}")
+        return value
+
+    def configuration(self, fixture, fill, height, tilt=0.0):
+        """Geometry of one configuration; ``tilt`` in radians; fill/height by name or number."""
+        fx = self.fixture(fixture)
+        w = self.liquid.fill(fill)
+        h = self.height(height)
+        water_local = fx.inner_bottom_z + w * (fx.inner_depth - self.liquid.headroom)
+        oil_local = water_local + self.liquid.oil_layer
+        has_water = w > 0 and water_local > fx.inner_bottom_z
+        m = self.materials
+        interfaces = []
+
+        def add(name, profile, inside, outside):
+            r, z, nr, nz = profile
+            interfaces.append(Interface(name, np.asarray(r, float), np.asarray(z, float) + h,
+                                        np.asarray(nr, float), np.asarray(nz, float),
+                                        inside, outside, m.ior(inside), m.ior(outside)))
+
+        for name, profile in fx.outer_pieces():
+            add(name, profile, "glass", "air")
+        cuts = [oil_local] + ([water_local] if has_water else [])
+        for name, profile, lo, hi in fx.inner_pieces(cuts):
+            mid = 0.5 * (lo + hi)
+            medium = "water" if has_water and mid < water_local else ("oil" if mid < oil_local else "air")
+            if name == "inner_bottom":
+                medium = "water" if has_water else "oil"
+            else:
+                name = f"inner_wall_{medium}"
+            add(name, profile, medium, "glass")
+        rim_in, rim_out = fx.inner_radius(fx.rim_z), fx.outer_radius(fx.rim_z)
+        add("rim", _segment(rim_out, fx.rim_z, rim_in, fx.rim_z), "glass", "air")
+        if has_water:
+            add("water_surface", _disk(water_local, fx.inner_radius(water_local), up=True), "water", "oil")
+        add("oil_surface", _disk(oil_local, fx.inner_radius(oil_local), up=True), "oil", "air")
+        flame_z = h + oil_local + self.flame.center_above_oil
+        holder_z = h + oil_local + self.wick_holder.above_oil
+        return Configuration(fx, w, h, float(tilt), h + water_local, h + oil_local, (0.0, 0.0, flame_z),
+                             self.flame.radius, self.flame.radiance, self.flame.radiant_flux_w,
+                             (0.0, 0.0, holder_z), self.wick_holder.radius, interfaces)
+
+    def to_dict(self):
+        return {"materials": self.materials.to_dict(), "flame": self.flame.to_dict(),
+                "wick_holder": self.wick_holder.to_dict(), "liquid": self.liquid.to_dict(),
+                "fixtures": {k: v.to_dict() for k, v in self.fixtures.items()}, "heights": dict(self.heights),
+                "floor_map": dict(self.floor_map), "photo_rig": dict(self.photo_rig),
+                "flame_video": dict(self.flame_video), "source": self.source}
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(Materials.from_dict(d["materials"]), Flame.from_dict(d["flame"]),
+                   WickHolder.from_dict(d["wick_holder"]), Liquid.from_dict(d["liquid"]),
+                   {k: Fixture.from_dict(v) for k, v in d["fixtures"].items()}, dict(d["heights"]),
+                   dict(d["floor_map"]), dict(d["photo_rig"]), dict(d["flame_video"]), d.get("source", ""))
+
+
+_FIXTURE_KEYS = {
+    "round": ("outer_sphere_radius", "inner_sphere_radius", "sphere_center_z", "rim_z", "inner_bottom_z"),
+    "cone": ("outer_bottom_radius", "outer_top_radius", "rim_z", "wall", "inner_bottom_z"),
+    "flat": ("outer_radius", "inner_radius", "rim_z", "inner_bottom_z"),
+}
+
+
+def _parse_fixture(rd, name):
+    key = f"fixtures.{name}"
+    rd.table(key)
+    desc = rd.data["fixtures"][name].get("description", "")
+    if not isinstance(desc, str):
+        raise InputError(f"{rd.name}: {key}.description must be a string")
+    params = {k: rd.number(f"{key}.{k}", positive=True) for k in _FIXTURE_KEYS[name]}
+    p = params
+    if name == "round":
+        if not p["inner_sphere_radius"] < p["outer_sphere_radius"]:
+            raise InputError(f"{rd.name}: {key}.inner_sphere_radius must be < outer_sphere_radius")
+        if abs(p["sphere_center_z"] - p["outer_sphere_radius"]) > 1e-9:
+            raise InputError(f"{rd.name}: {key}.sphere_center_z must equal outer_sphere_radius "
+                             "(the lowest outer point is z = 0)")
+        if abs(p["sphere_center_z"] - p["inner_sphere_radius"] - p["inner_bottom_z"]) > 1e-9:
+            raise InputError(f"{rd.name}: {key}.inner_bottom_z must equal sphere_center_z - inner_sphere_radius")
+        if not p["inner_bottom_z"] < p["rim_z"] < p["sphere_center_z"] + p["inner_sphere_radius"]:
+            raise InputError(f"{rd.name}: {key}.rim_z must cut both spheres above inner_bottom_z")
+    elif name == "cone":
+        if not p["wall"] < p["outer_bottom_radius"]:
+            raise InputError(f"{rd.name}: {key}.wall must be < outer_bottom_radius")
+        if not p["inner_bottom_z"] < p["rim_z"]:
+            raise InputError(f"{rd.name}: {key}.inner_bottom_z must be < rim_z")
+    else:
+        if not p["inner_radius"] < p["outer_radius"]:
+            raise InputError(f"{rd.name}: {key}.inner_radius must be < outer_radius")
+        if not p["inner_bottom_z"] < p["rim_z"]:
+            raise InputError(f"{rd.name}: {key}.inner_bottom_z must be < rim_z")
+    return Fixture(name, desc, params)
+
+
+def parse_apparatus(data, name="apparatus.toml"):
+    """Validate a parsed apparatus TOML dict; raise InputError naming the bad key."""
+    rd = _Reader(data, name)
+    materials = Materials(*(rd.number(f"materials.{k}", positive=True) for k in ("glass_ior", "water_ior", "oil_ior")))
+    for k in ("glass_ior", "water_ior", "oil_ior"):
+        if getattr(materials, k) < 1.0:
+            raise InputError(f"{name}: materials.{k} must be >= 1")
+    flame = Flame(rd.number("flame.radius", positive=True), rd.number("flame.center_above_oil", positive=True),
+                  rd.number("flame.radiant_flux_w", positive=True))
+    if flame.center_above_oil <= flame.radius:
+        raise InputError(f"{name}: flame.center_above_oil must be > flame.radius")
+    holder = WickHolder(rd.number("wick_holder.radius", positive=True),
+                        rd.number("wick_holder.above_oil", nonnegative=True))
+    if holder.above_oil >= flame.center_above_oil - flame.radius:
+        raise InputError(f"{name}: wick_holder.above_oil must be below the flame's lowest point")
+    levels = rd.table("liquid.levels")
+    liquid = Liquid(rd.number("liquid.oil_layer", positive=True), rd.number("liquid.headroom", nonnegative=True),
+                    {k: rd.number(f"liquid.levels.{k}", low=0.0, high=1.0) for k in levels})
+    for level in FILL_NAMES:
+        rd.number(f"liquid.levels.{level}", low=0.0, high=1.0)
+    rd.table("fixtures")
+    fixtures = {n: _parse_fixture(rd, n) for n in FIXTURE_NAMES}
+    for n, fx in fixtures.items():
+        if fx.inner_depth - liquid.headroom - liquid.oil_layer <= 0:
+            raise InputError(f"{name}: liquid.headroom + liquid.oil_layer must be < the inner depth of fixtures.{n}")
+        if fx.inner_radius(fx.inner_bottom_z + liquid.oil_layer) <= holder.radius:
+            raise InputError(f"{name}: wick_holder.radius must fit inside fixtures.{n} at the oil surface")
+    rd.table("heights")
+    heights = {k: rd.number(f"heights.{k}", nonnegative=True) for k in rd.table("heights")}
+    for level in HEIGHT_NAMES:
+        rd.number(f"heights.{level}", nonnegative=True)
+    floor_map = {"extent": rd.number("floor_map.extent", positive=True),
+                 "resolution": int(rd.number("floor_map.resolution", positive=True))}
+    pr = "photo_rig"
+    photo_rig = {
+        "sheet_transmittance": rd.number(f"{pr}.sheet_transmittance", low=0.0, high=1.0),
+        "room_irradiance": rd.number(f"{pr}.room_irradiance", nonnegative=True),
+        "camera_distance": rd.number(f"{pr}.camera_distance", positive=True),
+        "image_size": [int(v) for v in rd.numbers(f"{pr}.image_size", 2, positive=True)],
+        "focal_px": rd.number(f"{pr}.focal_px", positive=True),
+        "yaw_deg": rd.number(f"{pr}.pose_jitter.yaw_deg", nonnegative=True),
+        "tilt_deg": rd.number(f"{pr}.pose_jitter.tilt_deg", nonnegative=True),
+        "exposures_s": rd.numbers(f"{pr}.exposures_s", positive=True),
+        "gain": rd.number(f"{pr}.gain", positive=True),
+        "shot": rd.number(f"{pr}.noise.shot", nonnegative=True),
+        "read": rd.number(f"{pr}.noise.read", nonnegative=True),
+        "marker_dictionary": rd.string(f"{pr}.markers.dictionary"),
+        "marker_side": rd.number(f"{pr}.markers.side", positive=True),
+    }
+    ids = rd._get(f"{pr}.markers.ids")
+    if not isinstance(ids, list) or not all(isinstance(i, int) and not isinstance(i, bool) and i >= 0 for i in ids):
+        raise InputError(f"{name}: {pr}.markers.ids must be a list of non-negative integers")
+    centers = rd._get(f"{pr}.markers.centers")
+    if not isinstance(centers, list) or len(centers) != len(ids):
+        raise InputError(f"{name}: {pr}.markers.centers must list one [x, y] per id")
+    for i, c in enumerate(centers):
+        if (not isinstance(c, list) or len(c) != 2
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in c)):
+            raise InputError(f"{name}: {pr}.markers.centers[{i}] must be [x, y] numbers")
+    photo_rig["marker_ids"] = list(ids)
+    photo_rig["marker_centers"] = [[float(v) for v in c] for c in centers]
+    if photo_rig["marker_dictionary"] not in ("DICT_4X4_50", "DICT_4X4_100", "DICT_4X4_250", "DICT_4X4_1000"):
+        raise InputError(f"{name}: {pr}.markers.dictionary must be a DICT_4X4_* ArUco dictionary")
+    flame_video = {"fps": rd.number("flame_video.fps", positive=True),
+                   "seconds": rd.number("flame_video.seconds", positive=True),
+                   "image_size": [int(v) for v in rd.numbers("flame_video.image_size", 2, positive=True)]}
+    return Apparatus(materials, flame, holder, liquid, fixtures, heights, floor_map, photo_rig, flame_video, name)
+
+
+def load_apparatus(path=None):
+    """Read and validate ``captures/apparatus.toml`` (or ``path``)."""
+    path = DEFAULT_PATH if path is None else os.fspath(path)
+    name = os.path.basename(path)
+    try:
+        with open(path, "rb") as handle:
+            data = tomllib.load(handle)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{name}: not valid TOML ({error})") from None
+    apparatus = parse_apparatus(data, name)
+    return Apparatus(**{**apparatus.__dict__, "source": os.path.abspath(path)})
+
+
+def revolve(r, z, normal_r, normal_z, azimuth_segments=256):
+    """Triangle mesh of a profile revolved about the z axis.
+
+    Returns (vertices (V,3), faces (F,3) int32, normals (V,3)); face winding
+    (counter-clockwise seen from the normal's side) agrees with the vertex normals.
+    Profile points on the axis (r = 0) become a single vertex.
+    """
+    r = np.asarray(r, float)
+    z = np.asarray(z, float)
+    nr = np.asarray(normal_r, float)
+    nz = np.asarray(normal_z, float)
+    n = int(azimuth_segments)
+    if n < 3:
+        raise ValueError("revolve: azimuth_segments must be >= 3")
+    phi = 2 * math.pi * np.arange(n) / n
+    cos, sin = np.cos(phi), np.sin(phi)
+    vertices, normals, ring = [], [], []
+    count = 0
+    for i in range(len(r)):
+        if r[i] == 0.0:
+            vertices.append([[0.0, 0.0, z[i]]])
+            normals.append([[0.0, 0.0, np.sign(nz[i]) if nz[i] != 0 else 1.0]])
+            ring.append(np.full(n, count))
+            count += 1
+        else:
+            vertices.append(np.stack([r[i] * cos, r[i] * sin, np.full(n, z[i])], axis=1))
+            normals.append(np.stack([nr[i] * cos, nr[i] * sin, np.full(n, nz[i])], axis=1))
+            ring.append(count + np.arange(n))
+            count += n
+    faces = []
+    j = np.arange(n)
+    k = (j + 1) % n
+    for i in range(len(r) - 1):
+        a, b = ring[i], ring[i + 1]
+        if r[i] != 0.0:   # triangle (v(i,j), v(i,j+1), v(i+1,j))
+            faces.append(np.stack([a[j], a[k], b[j]], axis=1))
+        if r[i + 1] != 0.0:   # triangle (v(i,j+1), v(i+1,j+1), v(i+1,j))
+            faces.append(np.stack([a[k], b[k], b[j]], axis=1))
+    vertices = np.concatenate(vertices).astype(np.float64)
+    normals = np.concatenate(normals).astype(np.float64)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return vertices, np.concatenate(faces).astype(np.int32), normals
+
+
+def disk_mesh(center, radius, segments=64):
+    """Flat horizontal disk at ``center`` with normal +z: (vertices, faces, normals)."""
+    r = np.array([0.0, radius])
+    z = np.array([center[2], center[2]])
+    # profile from the axis outwards gives normal (dz, -dr) = (0, -1); reverse it for +z
+    v, f, nrm = revolve(r[::-1], z, np.zeros(2), np.ones(2), segments)
+    v[:, 0] += center[0]
+    v[:, 1] += center[1]
+    return v, f, nrm
