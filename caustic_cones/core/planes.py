@@ -1,0 +1,74 @@
+"""Irradiance of a Caustic Cone on planes: level floors, tilted floors, any point.
+
+A profile I(theta) (W/sr per W of flame flux) radiates from its apex A on the
+lamp axis (world z up; theta from straight down). At a point P with unit normal n
+(the face that receives light), with d = |P - A| and w = (P - A)/d:
+
+    cos(theta) = -w . z,     E(P) = power * I(theta) * max(0, -w . n) / d^2     [W/m^2]
+
+On a level floor at depth h below the apex this is the Caustic Cone formula
+E = I(theta) cos^3(theta) / h^2, since cos(incidence) = cos(theta) = h/d.
+
+Floor maps follow APPARATUS.md: a square of side ``extent`` metres centred on the
+axis, ``res`` x ``res`` pixels, row 0 at +v (= +y), column 0 at -u, pixel centres;
+a floor tilted by ``tilt`` radians about world y passes through the origin with
+normal (sin t, 0, cos t), u = (cos t, 0, -sin t), v = (0, 1, 0).
+``supersample`` k averages k x k points per pixel (the map is then a pixel
+average, as a renderer's is, instead of a point sample at the pixel centre).
+"""
+import math
+
+import numpy as np
+
+_MIN_DISTANCE = 1e-12  # metres; a point on the apex itself receives nothing rather than inf
+
+
+def floor_frame(tilt):
+    """(normal, u, v) unit vectors of a floor tilted by ``tilt`` radians about world y."""
+    s, c = math.sin(tilt), math.cos(tilt)
+    return np.array([s, 0.0, c]), np.array([c, 0.0, -s]), np.array([0.0, 1.0, 0.0])
+
+
+def floor_points(extent, res, tilt=0.0, supersample=1):
+    """World points of the floor map's sample positions, shape (res, res, k*k, 3)."""
+    if res < 1 or supersample < 1:
+        raise ValueError(f"floor map: res ({res}) and supersample ({supersample}) must be >= 1")
+    if not (math.isfinite(extent) and extent > 0):
+        raise ValueError(f"floor map: extent {extent} must be a positive number")
+    _, u_axis, v_axis = floor_frame(tilt)
+    pixel = extent / res
+    sub = (np.arange(supersample) + 0.5) / supersample
+    centres = -extent / 2 + (np.arange(res)[:, None] + sub[None, :]) * pixel   # (res, k)
+    u = centres[None, :, None, :]            # column j, sub-sample b
+    v = -centres[:, None, :, None]           # row i from +v down, sub-sample a
+    u, v = np.broadcast_arrays(u, v)         # (res, res, k, k)
+    points = u[..., None] * u_axis + v[..., None] * v_axis
+    return points.reshape(res, res, supersample * supersample, 3)
+
+
+def irradiance_at(profile, apex, points, normal, power=1.0):
+    """E (W/m^2) at ``points`` (..., 3) on faces with unit ``normal`` (3,) from a profile at ``apex``."""
+    to_point = np.asarray(points, dtype=np.float64) - np.asarray(apex, dtype=np.float64)
+    distance = np.linalg.norm(to_point, axis=-1)
+    safe = np.maximum(distance, _MIN_DISTANCE)
+    direction = to_point / safe[..., None]
+    cos_theta = np.clip(-direction[..., 2], -1.0, 1.0)
+    cos_incidence = np.maximum(0.0, -direction @ np.asarray(normal, dtype=np.float64))
+    irradiance = power * profile.evaluate(np.arccos(cos_theta)) * cos_incidence / safe ** 2
+    return np.where(distance > _MIN_DISTANCE, irradiance, 0.0)
+
+
+def floor_map(profile, apex_height, extent=1.2, res=256, tilt=0.0, power=1.0, supersample=1):
+    """Irradiance map (res, res) of a profile whose apex is on the z axis at ``apex_height`` metres."""
+    normal, _, _ = floor_frame(tilt)
+    points = floor_points(extent, res, tilt, supersample)
+    apex = np.array([0.0, 0.0, apex_height])
+    return irradiance_at(profile, apex, points, normal, power).mean(axis=-1)
+
+
+def level_floor_irradiance(profile, radius, depth, power=1.0):
+    """E(r) = power * I(theta) cos^3(theta) / depth^2 on a level floor ``depth`` m below the apex."""
+    if not depth > 0:
+        raise ValueError(f"level floor: depth {depth} must be > 0")
+    theta = np.arctan2(np.asarray(radius, dtype=np.float64), depth)
+    return power * profile.evaluate(theta) * np.cos(theta) ** 3 / depth ** 2

@@ -1,0 +1,191 @@
+"""The Caustic Cone profile: a lamp as a radially symmetric point-like light.
+
+A profile is the radiant intensity I(theta) of the lamp, in W/sr per watt of
+flame flux, as a function of the polar angle theta in radians measured from
+straight down (theta = 0 is the nadir, theta = pi is straight up). It is sampled
+at strictly increasing angles theta_0 = 0 < ... < theta_{n-1} = pi and is
+piecewise linear in theta between samples (``evaluate``).
+
+The light is emitted from an apex on the lamp's axis ``apex_offset`` metres
+below the flame centre, blurred by a source of radius ``source_radius`` metres
+(near-field models use it; the ideal cone ignores it).
+
+Total flux of the profile (W per W of flame flux; <= 1 for a passive lamp):
+
+    Phi = integral over the sphere of I dOmega = 2 pi * integral_0^pi I(theta) sin(theta) dtheta
+
+which for a piecewise-linear I(theta) is integrated exactly, segment by segment
+(``total_flux``). Irradiance on planes is in :mod:`caustic_cones.core.planes`.
+
+Files: ``to_dict``/``from_dict`` and JSON (angles stored in degrees, the file
+format's unit; everything in memory is radians).
+"""
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import InputError
+
+_REQUIRED_KEYS = ("theta_deg", "intensity")
+_ANGLE_TOLERANCE = 1e-9
+
+
+@dataclass
+class CausticConeProfile:
+    theta: np.ndarray
+    intensity: np.ndarray
+    apex_offset: float = 0.0
+    source_radius: float = 0.0
+    fixture: str = ""
+    fill: float | None = None
+    height: float | None = None
+    provenance: dict = field(default_factory=dict)
+    intensity_low: np.ndarray | None = None
+    intensity_high: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.theta = np.array(self.theta, dtype=np.float64).reshape(-1)
+        self.intensity = np.array(self.intensity, dtype=np.float64).reshape(-1)
+        for name in ("intensity_low", "intensity_high"):
+            value = getattr(self, name)
+            if value is not None:
+                setattr(self, name, np.array(value, dtype=np.float64).reshape(-1))
+        self.provenance = dict(self.provenance or {})
+        self.validate()
+
+    def validate(self):
+        """Raise ValueError naming the first thing that is wrong."""
+        theta, intensity = self.theta, self.intensity
+        if theta.size < 2:
+            raise ValueError(f"profile: theta needs at least 2 samples, got {theta.size}")
+        if intensity.size != theta.size:
+            raise ValueError(f"profile: intensity has {intensity.size} samples but theta has {theta.size}")
+        if not np.isfinite(theta).all():
+            raise ValueError("profile: theta contains NaN or infinite values")
+        if not np.isfinite(intensity).all():
+            bad = int(np.flatnonzero(~np.isfinite(intensity))[0])
+            raise ValueError(f"profile: intensity[{bad}] is {intensity[bad]} (must be finite)")
+        if (intensity < 0).any():
+            bad = int(np.flatnonzero(intensity < 0)[0])
+            raise ValueError(f"profile: intensity[{bad}] = {intensity[bad]:g} is negative")
+        if (np.diff(theta) <= 0).any():
+            bad = int(np.flatnonzero(np.diff(theta) <= 0)[0])
+            raise ValueError(f"profile: theta must increase strictly (theta[{bad}] >= theta[{bad + 1}])")
+        if abs(theta[0]) > _ANGLE_TOLERANCE or abs(theta[-1] - math.pi) > _ANGLE_TOLERANCE:
+            raise ValueError(f"profile: theta must span 0 to 180 degrees, got "
+                             f"{math.degrees(theta[0]):g} to {math.degrees(theta[-1]):g}")
+        theta[0], theta[-1] = 0.0, math.pi
+        for name in ("apex_offset", "source_radius"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"profile: {name} must be finite")
+        if self.source_radius < 0:
+            raise ValueError(f"profile: source_radius = {self.source_radius:g} is negative")
+        if self.fill is not None and not 0.0 <= self.fill <= 1.0:
+            raise ValueError(f"profile: fill = {self.fill} is outside [0, 1]")
+        if self.height is not None and not (math.isfinite(self.height) and self.height >= 0):
+            raise ValueError(f"profile: height = {self.height} must be a finite number >= 0")
+        for name in ("intensity_low", "intensity_high"):
+            band = getattr(self, name)
+            if band is not None and (band.shape != intensity.shape or not np.isfinite(band).all()):
+                raise ValueError(f"profile: {name} must be finite with one value per theta sample")
+        if self.intensity_low is not None and self.intensity_high is not None:
+            if (self.intensity_low > self.intensity_high).any():
+                raise ValueError("profile: intensity_low exceeds intensity_high")
+
+    def evaluate(self, theta):
+        """I(theta) in W/sr per W, linear between samples; theta in radians (array or scalar)."""
+        return np.interp(np.asarray(theta, dtype=np.float64), self.theta, self.intensity)
+
+    def total_flux(self):
+        """Phi = 2 pi * integral I(theta) sin(theta) dtheta, exact for the piecewise-linear profile."""
+        t0, t1 = self.theta[:-1], self.theta[1:]
+        i0, i1 = self.intensity[:-1], self.intensity[1:]
+        slope = (i1 - i0) / (t1 - t0)
+        constant_part = i0 * (np.cos(t0) - np.cos(t1))
+        # integral of (theta - t0) sin(theta) over [t0, t1] = -(t1 - t0) cos t1 + sin t1 - sin t0
+        linear_part = slope * (-(t1 - t0) * np.cos(t1) + np.sin(t1) - np.sin(t0))
+        return float(2.0 * math.pi * np.sum(constant_part + linear_part))
+
+    def scaled(self, factor):
+        """The same profile with every intensity (and band) multiplied by ``factor`` >= 0."""
+        if not (math.isfinite(factor) and factor >= 0):
+            raise ValueError(f"profile: scale factor {factor} must be finite and >= 0")
+        data = self.to_dict()
+        for key in ("intensity", "intensity_low", "intensity_high"):
+            if data.get(key) is not None:
+                data[key] = [v * factor for v in data[key]]
+        return CausticConeProfile.from_dict(data)
+
+    @classmethod
+    def from_function(cls, function, samples=721, **fields):
+        """Sample ``function(theta)`` (W/sr per W, theta in radians) at ``samples`` even angles."""
+        theta = np.linspace(0.0, math.pi, samples)
+        return cls(theta=theta, intensity=np.asarray(function(theta), dtype=np.float64), **fields)
+
+    def to_dict(self):
+        return {
+            "theta_deg": [float(v) for v in np.degrees(self.theta)],
+            "intensity": [float(v) for v in self.intensity],
+            "intensity_low": None if self.intensity_low is None else [float(v) for v in self.intensity_low],
+            "intensity_high": None if self.intensity_high is None else [float(v) for v in self.intensity_high],
+            "apex_offset": float(self.apex_offset),
+            "source_radius": float(self.source_radius),
+            "fixture": self.fixture,
+            "fill": self.fill,
+            "height": self.height,
+            "provenance": self.provenance,
+            "units": {"theta_deg": "degrees from straight down", "intensity": "W/sr per W of flame flux",
+                      "apex_offset": "m below the flame centre", "source_radius": "m", "height": "m"},
+        }
+
+    @classmethod
+    def from_dict(cls, data):
+        if not isinstance(data, dict):
+            raise ValueError(f"profile: expected a JSON object, got {type(data).__name__}")
+        missing = [key for key in _REQUIRED_KEYS if key not in data]
+        if missing:
+            raise ValueError(f"profile: missing keys {missing}")
+        try:
+            theta = np.radians(np.array(data["theta_deg"], dtype=np.float64))
+            intensity = np.array(data["intensity"], dtype=np.float64)
+            bands = {key: None if data.get(key) is None else np.array(data[key], dtype=np.float64)
+                     for key in ("intensity_low", "intensity_high")}
+            numbers = {key: float(data.get(key, 0.0)) for key in ("apex_offset", "source_radius")}
+            optional = {key: None if data.get(key) is None else float(data[key]) for key in ("fill", "height")}
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"profile: a value is not a number ({error})") from None
+        return cls(theta=theta, intensity=intensity, fixture=str(data.get("fixture", "")),
+                   provenance=dict(data.get("provenance") or {}), **bands, **numbers, **optional)
+
+    def save_json(self, path):
+        """Write the profile as JSON, atomically (never a half-written file)."""
+        folder = os.path.dirname(os.path.abspath(path))
+        os.makedirs(folder, exist_ok=True)
+        handle, tmp = tempfile.mkstemp(suffix=".json", dir=folder, prefix=".tmp-")
+        try:
+            with os.fdopen(handle, "w", encoding="utf-8") as stream:
+                json.dump(self.to_dict(), stream, indent=1)
+                stream.write("\n")
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+
+    @classmethod
+    def load_json(cls, path):
+        """Read a profile JSON; any problem is an InputError naming the file."""
+        try:
+            with open(path, encoding="utf-8") as stream:
+                data = json.load(stream)
+        except OSError as error:
+            raise InputError(f"{path}: cannot read profile ({error.strerror or error})") from None
+        except json.JSONDecodeError as error:
+            raise InputError(f"{path}: not valid JSON ({error.msg} at line {error.lineno})") from None
+        try:
+            return cls.from_dict(data)
+        except ValueError as error:
+            raise InputError(f"{path}: {error}") from None
