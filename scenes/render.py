@@ -1,0 +1,193 @@
+"""Render a scene's frames headless, for a workstation or a render farm.
+
+Two ways to run it (same arguments):
+
+    blender -b scenes/cordoba.blend -P scenes/render.py -- --engine cycles --samples 64 --frames 1-10 --out renders/
+    python scenes/render.py scenes/cordoba.blend --engine cycles --samples 64 --frames 1-10 --out renders/
+
+(the second with the ``bpy`` module installed, e.g. this project's .venv).
+
+``--frames`` takes a farm chunk: "5", "1-10", "1-10,20,30-32". One progress line per
+frame goes to stdout, ``frame F (i/n) S s -> PATH``, flushed at once so a farm
+manager (Flamenco, Deadline) can follow it. Bad arguments print one line and exit
+with status 2; a frame that fails to render exits with status 1.
+
+The script needs nothing but Blender: the scenes this project saves carry their
+Caustic Cone lights baked into plain Blender data (node trees, spot lights), so the
+add-on need not be installed on the farm.
+"""
+import argparse
+import os
+import re
+import sys
+import time
+
+ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE", "workbench": "BLENDER_WORKBENCH"}
+FORMATS = {"png": "PNG", "exr": "OPEN_EXR", "jpeg": "JPEG"}
+
+
+class ArgumentError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise ArgumentError(message)
+
+
+def parse_frames(text):
+    """'1-3,7' -> [1, 2, 3, 7] (sorted, unique); ArgumentError on anything else."""
+    frames = set()
+    for part in str(text).split(","):
+        match = re.fullmatch(r"\s*(-?\d+)\s*(?:-\s*(-?\d+)\s*)?", part)
+        if match is None:
+            raise ArgumentError(f"--frames: expected N, A-B or a comma list of them, got {text!r}")
+        first = int(match.group(1))
+        last = int(match.group(2)) if match.group(2) is not None else first
+        if last < first:
+            raise ArgumentError(f"--frames: range {part.strip()!r} ends before it starts")
+        frames.update(range(first, last + 1))
+    return sorted(frames)
+
+
+def parse_resolution(text):
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ArgumentError(f"--resolution: expected WxH, got {text!r}") from None
+    if width < 1 or height < 1 or width > 16384 or height > 16384:
+        raise ArgumentError(f"--resolution: {text!r} out of 1..16384")
+    return width, height
+
+
+def build_parser(need_blend):
+    parser = _Parser(prog="render.py", description="Render frames of a .blend headless.")
+    if need_blend:
+        parser.add_argument("blend", help="the .blend file to render")
+    parser.add_argument("--engine", default="cycles", help="cycles | eevee | workbench (default cycles)")
+    parser.add_argument("--samples", type=int, default=None, help="samples per pixel (default: the file's)")
+    parser.add_argument("--frames", default=None, help="frames to render: N, A-B, comma list (default: the current frame)")
+    parser.add_argument("--out", default="renders/", help="output folder (default renders/)")
+    parser.add_argument("--resolution", default=None, help="WxH (default: the file's)")
+    parser.add_argument("--percent", type=int, default=None, help="resolution percentage 1..100")
+    parser.add_argument("--camera", default=None, help="camera object name (default: the scene's)")
+    parser.add_argument("--format", default="png", help="png | exr | jpeg (default png)")
+    parser.add_argument("--threads", type=int, default=0, help="render threads, 0 = all cores")
+    parser.add_argument("--prefix", default=None, help="file name prefix (default: the .blend's name)")
+    return parser
+
+
+def parse(argv, need_blend):
+    args = build_parser(need_blend).parse_args(argv)
+    if args.engine not in ENGINES:
+        raise ArgumentError(f"--engine: expected one of {', '.join(ENGINES)}, got {args.engine!r}")
+    if args.format not in FORMATS:
+        raise ArgumentError(f"--format: expected one of {', '.join(FORMATS)}, got {args.format!r}")
+    if args.samples is not None and not 1 <= args.samples <= 1 << 20:
+        raise ArgumentError(f"--samples: must be >= 1, got {args.samples}")
+    if args.percent is not None and not 1 <= args.percent <= 100:
+        raise ArgumentError(f"--percent: must be in 1..100, got {args.percent}")
+    if args.threads < 0:
+        raise ArgumentError(f"--threads: must be >= 0, got {args.threads}")
+    args.frames = parse_frames(args.frames) if args.frames is not None else None
+    args.resolution = parse_resolution(args.resolution) if args.resolution else None
+    if need_blend and not (args.blend.endswith(".blend") and os.path.isfile(args.blend)):
+        raise ArgumentError(f"blend: no such .blend file {args.blend!r}")
+    return args
+
+
+def configure(scene, args):
+    """Apply the arguments to the scene's render settings; ArgumentError if the scene cannot."""
+    import bpy
+
+    engine = ENGINES[args.engine]
+    engines = {item.identifier for item in bpy.types.RenderSettings.bl_rna.properties["engine"].enum_items}
+    if engine not in engines and engine == "BLENDER_EEVEE" and "BLENDER_EEVEE_NEXT" in engines:
+        engine = "BLENDER_EEVEE_NEXT"       # Blender 4.2-4.4 name of EEVEE
+    scene.render.engine = engine
+    if args.camera is not None:
+        camera = bpy.data.objects.get(args.camera)
+        if camera is None or camera.type != "CAMERA":
+            raise ArgumentError(f"--camera: no camera object named {args.camera!r}")
+        scene.camera = camera
+    if scene.camera is None:
+        raise ArgumentError("the scene has no camera; pass --camera NAME")
+    if args.samples is not None:
+        if engine == "CYCLES":
+            scene.cycles.samples = args.samples
+            scene.cycles.device = "CPU" if scene.cycles.device == "GPU" and not _has_gpu() else scene.cycles.device
+        elif engine.startswith("BLENDER_EEVEE"):
+            scene.eevee.taa_render_samples = args.samples
+    if args.resolution is not None:
+        scene.render.resolution_x, scene.render.resolution_y = args.resolution
+    if args.percent is not None:
+        scene.render.resolution_percentage = args.percent
+    scene.render.threads_mode = "FIXED" if args.threads else "AUTO"
+    if args.threads:
+        scene.render.threads = args.threads
+    scene.render.image_settings.file_format = FORMATS[args.format]
+    if args.format == "exr":
+        scene.render.image_settings.color_depth = "32"
+
+
+def _has_gpu():
+    try:
+        import bpy
+
+        prefs = bpy.context.preferences.addons["cycles"].preferences
+        return prefs.compute_device_type not in ("", "NONE")
+    except (KeyError, AttributeError):
+        return False
+
+
+def render_frames(scene, args, prefix):
+    import bpy
+
+    frames = args.frames if args.frames is not None else [scene.frame_current]
+    os.makedirs(args.out, exist_ok=True)
+    extension = {"png": ".png", "exr": ".exr", "jpeg": ".jpg"}[args.format]
+    for index, frame in enumerate(frames, 1):
+        started = time.perf_counter()
+        scene.frame_set(frame)
+        path = os.path.join(os.path.abspath(args.out), f"{prefix}_{frame:04d}{extension}")
+        scene.render.filepath = path
+        scene.render.use_file_extension = False
+        result = bpy.ops.render.render(write_still=True)
+        if "FINISHED" not in result or not os.path.isfile(path):
+            print(f"error: frame {frame} did not render ({result})", file=sys.stderr, flush=True)
+            return 1
+        print(f"frame {frame} ({index}/{len(frames)}) {time.perf_counter() - started:.2f} s -> {path}", flush=True)
+    return 0
+
+
+def main(argv=None):
+    argv = sys.argv if argv is None else argv
+    inside_blender = "--" in argv
+    if inside_blender:                       # blender -b file.blend -P render.py -- ARGS
+        script_args = argv[argv.index("--") + 1:]
+    else:                                    # python render.py file.blend ARGS
+        script_args = argv[1:]
+    try:
+        args = parse(script_args, need_blend=not inside_blender)
+    except ArgumentError as error:
+        print(f"error: {error}", file=sys.stderr, flush=True)
+        return 2
+    import bpy
+
+    if not inside_blender:
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+    elif not bpy.data.filepath:
+        print("error: no .blend loaded; run blender -b FILE.blend -P render.py -- ...", file=sys.stderr, flush=True)
+        return 2
+    scene = bpy.context.scene
+    try:
+        configure(scene, args)
+    except ArgumentError as error:
+        print(f"error: {error}", file=sys.stderr, flush=True)
+        return 2
+    prefix = args.prefix or os.path.splitext(os.path.basename(bpy.data.filepath))[0]
+    return render_frames(scene, args, prefix)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
