@@ -163,6 +163,24 @@ def flame_series(seed, fps, frames):
     return params, series
 
 
+def _base_row(rows):
+    return int(round(0.82 * rows))
+
+
+def video_series(seed, fps, frames, size):
+    """flame_series scaled to fit a frame of ``size`` = (rows, cols): exactly the series
+    that write_flame_video puts into the video with these arguments."""
+    params, series = flame_series(seed, fps, frames)
+    base_row = _base_row(int(size[0]))
+    if params["height_mean_px"] * 1.6 > base_row:      # a small frame gets a smaller flame
+        factor = base_row / (params["height_mean_px"] * 1.6)
+        for key in ("height_mean_px", "width_mean_px", "lean_sd_px"):
+            params[key] *= factor
+        for key in ("height_px", "width_px", "lean_px"):
+            series[key] = series[key] * factor
+    return params, series
+
+
 def _smoothstep(edge0, edge1, x):
     t = np.clip((x - edge0) / (edge1 - edge0), 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
@@ -236,14 +254,8 @@ def write_flame_video(path, *, fps, seconds, size, seed):
     if fps < 20 or seconds <= 0 or rows < 64 or cols < 64:
         raise InputError(f"flame_video: need fps >= 20, seconds > 0, size >= 64 px (got {fps}, {seconds}, {size})")
     frames = int(round(fps * seconds))
-    params, series = flame_series(seed, fps, frames)
-    base_row = int(round(0.82 * rows))
-    if params["height_mean_px"] * 1.6 > base_row:      # scale the flame to small frames
-        factor = base_row / (params["height_mean_px"] * 1.6)
-        for key in ("height_mean_px", "width_mean_px", "lean_sd_px"):
-            params[key] *= factor
-        for key in ("height_px", "width_px", "lean_px"):
-            series[key] = series[key] * factor
+    params, series = video_series(seed, fps, frames, (rows, cols))
+    base_row = _base_row(rows)
 
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
@@ -263,6 +275,7 @@ def write_flame_video(path, *, fps, seconds, size, seed):
                 writer.write(frame)
                 peak = max(peak, frame_peak)
             writer.release()
+            os.chmod(temporary, 0o644)      # mkstemp makes 0600
             os.replace(temporary, path)
         finally:
             if os.path.exists(temporary):
@@ -274,6 +287,7 @@ def write_flame_video(path, *, fps, seconds, size, seed):
                 if not cv2.imwrite(os.path.join(temporary, f"{i:05d}.png"), frame):
                     raise InputError(f"flame_video: cannot write PNG frames under {folder}")
                 peak = max(peak, frame_peak)
+            os.chmod(temporary, 0o755)      # mkdtemp makes 0700
             if os.path.isdir(path):
                 shutil.rmtree(path)
             os.replace(temporary, path)

@@ -1,0 +1,109 @@
+"""`python -m caustic_cones flicker analyze|synthesize ...`.
+
+analyze VIDEO [--fps F] [--out series.json]
+    Segment the flame in every frame of a video file (MP4/AVI) or frame folder and write
+    the analysis JSON (series, Welch and AR spectra, dominant frequency); one summary
+    JSON line goes to stdout.  Without --out the whole analysis goes to stdout.
+synthesize ANALYSIS.json [--frames N] [--count K] [--seed S] [--fps F] [--out FILE] [--model-out model.json]
+    Fit the generative model to an analysis (or read a model JSON) and synthesize K
+    series of N frames with seeds S, S+1, ..., S+K-1 at F fps (default: the video's).
+    FILE ending in .npz gets numpy arrays (count, frames) per channel, otherwise JSON.
+
+Bad input (unreadable or empty video, no flame, bad JSON) raises InputError: the CLI
+prints one line and exits 2, and nothing is written.
+"""
+import json
+import os
+import sys
+import tempfile
+
+import numpy as np
+
+from ..core.errors import InputError
+
+
+def add_arguments(parser):
+    verbs = parser.add_subparsers(dest="flicker_verb", required=True, metavar="{analyze,synthesize}")
+    analyze = verbs.add_parser("analyze", help="flame video -> time series + spectra (JSON)")
+    analyze.add_argument("video", help="MP4/AVI file or folder of numbered frames")
+    analyze.add_argument("--fps", type=float, help="frame rate (required for a frame folder; overrides the file's)")
+    analyze.add_argument("--out", help="analysis JSON to write (default: print it)")
+    synthesize = verbs.add_parser("synthesize", help="analysis -> seeded synthetic flicker series")
+    synthesize.add_argument("analysis", help="analysis JSON (from `flicker analyze`) or model JSON")
+    synthesize.add_argument("--frames", type=int, default=1000, help="frames per series (default 1000)")
+    synthesize.add_argument("--count", type=int, default=1, help="number of series (default 1)")
+    synthesize.add_argument("--seed", type=int, default=0, help="seed of the first series (default 0)")
+    synthesize.add_argument("--fps", type=float, help="frame rate of the series (default: the video's)")
+    synthesize.add_argument("--out", help=".json or .npz file to write (default: print JSON)")
+    synthesize.add_argument("--model-out", help="also write the fitted model as JSON")
+
+
+def load_model(path):
+    """FlickerModel from an analysis JSON or a model JSON."""
+    from .analyze import FlickerAnalysis, read_json
+    from .model import FlickerModel
+
+    data = read_json(path)
+    kind = data.get("kind") if isinstance(data, dict) else None
+    if kind == "caustic_cones.flicker.model":
+        return FlickerModel.from_dict(data)
+    if kind == "caustic_cones.flicker.analysis":
+        return FlickerModel.from_analysis(FlickerAnalysis.from_dict(data))
+    raise InputError(f"{path}: key 'kind' must be caustic_cones.flicker.analysis or caustic_cones.flicker.model")
+
+
+def _write_npz_atomic(path, arrays):
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=folder)
+    os.close(fd)
+    try:
+        np.savez_compressed(temporary, **arrays)
+        os.chmod(temporary, 0o644)
+        os.replace(temporary, path)
+    finally:
+        if os.path.exists(temporary):
+            os.remove(temporary)
+
+
+def run(args):
+    from .analyze import analyze_video, write_json_atomic
+
+    if args.flicker_verb == "analyze":
+        if args.fps is not None and not args.fps > 0:
+            raise InputError(f"--fps must be > 0 (got {args.fps})")
+        analysis = analyze_video(args.video, fps=args.fps)
+        if args.out:
+            analysis.save_json(args.out)
+            print(json.dumps(analysis.summary()))
+        else:
+            json.dump(analysis.to_dict(), sys.stdout)
+            print()
+        return 0
+
+    if args.count < 1:
+        raise InputError(f"--count must be >= 1 (got {args.count})")
+    if args.frames < 1:
+        raise InputError(f"--frames must be >= 1 (got {args.frames})")
+    model = load_model(args.analysis)
+    seeds = list(range(args.seed, args.seed + args.count))
+    series = model.synthesize(args.frames, seeds, fps=args.fps)
+    fps = model.fps if args.fps is None else float(args.fps)
+    if args.model_out:
+        write_json_atomic(args.model_out, model.to_dict())
+    summary = {"series": args.count, "frames": args.frames, "fps": fps, "seeds": [seeds[0], seeds[-1]],
+               "model_dominant_frequency_hz": model.dominant_peak()[0],
+               "brightness_variance": float(series["brightness"].var(axis=1).mean())}
+    if args.out and args.out.lower().endswith(".npz"):
+        _write_npz_atomic(args.out, dict(series, fps=np.array(fps), seeds=np.array(seeds)))
+        print(json.dumps(summary))
+        return 0
+    document = {"kind": "caustic_cones.flicker.synthesis", "fps": fps, "seeds": seeds,
+                "series": {name: values.tolist() for name, values in series.items()}}
+    if args.out:
+        write_json_atomic(args.out, document)
+        print(json.dumps(summary))
+    else:
+        json.dump(document, sys.stdout)
+        print()
+    return 0
