@@ -1,0 +1,358 @@
+"""Fit a Caustic Cone I(theta) jointly to the floor profiles of several mounting heights.
+
+Models of the floor irradiance at radius r on a level floor (W/m^2 per W):
+
+* ideal cone (the paper): a point apex at the flame centre, height F above the floor,
+
+      E(r) = I(theta) cos^3(theta) / F^2,   theta = atan(r / F);
+
+* near-field cone: the apex sits ``a`` metres below the flame centre (H = F - a;
+  a lens of water focuses the light to a region away from the flame) and the source
+  has a finite size: every ray of the cone is displaced sideways by a random offset
+  of the order of the source radius s, a blur of fixed width on the floor whatever
+  the height (the angular blur is already part of I):
+
+      E(r) = integral K_s(r, r') I(theta') cos^3(theta') / H^2  r' dr',
+      theta' = atan(r' / H),
+      K_s(r, r') = exp(-(r - r')^2 / (2 sigma^2)) i0e(r r' / sigma^2) / sigma^2,  sigma = s / 2
+
+  (the radial form of a 2-D Gaussian of standard deviation sigma; sigma = s/2 gives a
+  uniform disc of radius s the same second moment). At large heights H >> s the
+  blur vanishes and a -> 0 matters less and less: the near-field model tends to the
+  ideal one, and both predict the far field the same way.
+
+For fixed (a, s) the model is linear in the node values I_j of a piecewise-linear
+I(theta) on ``NODE_STEP`` steps, so I is solved by non-negative least squares with a
+second-difference smoothness penalty, and (a, s) by a coarse grid then Nelder-Mead
+on the remaining residual (variable projection). Each height's residual is weighted
+by ring area (2 pi r dr) and divided by that height's norm, so every height counts
+as its relative L2 error.
+
+The fitted nodes cover 0..theta_max (the widest angle any photograph saw).
+Beyond that the profile is extended with the apparatus' geometry
+(:func:`extend_profile`): directions that leave the flame above the liquid pass
+through the glass wall only (I = tau/(4 pi), tau = (1 - R)/(1 + R) the slab
+transmittance at normal incidence), directions through the open top are the bare
+flame (1/(4 pi)); between the last measured angle and the first geometric one,
+I is interpolated linearly.
+"""
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core.errors import InputError
+from ..core.profile import CausticConeProfile
+
+NODE_STEP = math.radians(0.25)
+SMOOTHNESS_LADDER = (1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
+SEARCH_SMOOTHNESS = 1e-2
+DISCREPANCY_RELATIVE = 1.1
+MAX_RELATIVE_RESIDUAL = 0.6
+APEX_RANGE = (-0.10, 0.30)     # metres below the flame centre
+SOURCE_RANGE = (0.0, 0.04)     # metres
+
+
+class ConvergenceError(InputError):
+    """The profile fit found no acceptable solution."""
+
+
+@dataclass
+class Observation:
+    """One height's azimuthal floor profile and the flame's height above that floor."""
+    name: str
+    flame_z: float
+    radius: np.ndarray
+    mean: np.ndarray
+    sem: np.ndarray
+    valid: np.ndarray
+    files: list = field(default_factory=list)
+
+    def to_dict(self):
+        return {"name": self.name, "flame_z": self.flame_z, "radius": self.radius.tolist(),
+                "mean": self.mean.tolist(), "sem": self.sem.tolist(), "valid": self.valid.tolist(),
+                "files": list(self.files)}
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(d["name"], float(d["flame_z"]), np.array(d["radius"]), np.array(d["mean"]),
+                   np.array(d["sem"]), np.array(d["valid"], dtype=bool), list(d.get("files", [])))
+
+
+@dataclass
+class ConeFit:
+    theta: np.ndarray           # node angles, radians (0..theta_max)
+    intensity: np.ndarray       # W/sr per W at the nodes
+    apex_offset: float
+    source_radius: float
+    model: str
+    residuals: dict             # observation name -> relative L2 of its radial profile
+    theta_max: float
+    smoothness: float = 0.0
+    stat_sigma: np.ndarray = None
+
+    def to_dict(self):
+        return {"theta": self.theta.tolist(), "intensity": self.intensity.tolist(),
+                "apex_offset": self.apex_offset, "source_radius": self.source_radius, "model": self.model,
+                "residuals": self.residuals, "theta_max": self.theta_max, "smoothness": self.smoothness,
+                "stat_sigma": None if self.stat_sigma is None else self.stat_sigma.tolist()}
+
+
+def blur_matrix(radius, sigma):
+    """Radial 2-D Gaussian blur (rows normalised) on the bin centres ``radius``."""
+    radius = np.asarray(radius, dtype=np.float64)
+    n = radius.size
+    step = float(radius[1] - radius[0]) if n > 1 else 1.0
+    if sigma < 0.3 * step:
+        return np.eye(n)
+    from scipy.special import i0e
+
+    r, rp = radius[:, None], radius[None, :]
+    kernel = np.exp(-(r - rp) ** 2 / (2 * sigma ** 2)) * i0e(r * rp / sigma ** 2) * rp / sigma ** 2
+    return kernel / kernel.sum(axis=1, keepdims=True)
+
+
+def interpolation_matrix(theta, nodes):
+    """Weights (len(theta), len(nodes)) of piecewise-linear interpolation, constant past the ends."""
+    theta = np.clip(np.asarray(theta, dtype=np.float64), nodes[0], nodes[-1])
+    j = np.clip(np.searchsorted(nodes, theta, side="right") - 1, 0, len(nodes) - 2)
+    t = (theta - nodes[j]) / (nodes[j + 1] - nodes[j])
+    w = np.zeros((theta.size, nodes.size))
+    rows = np.arange(theta.size)
+    w[rows, j] = 1 - t
+    w[rows, j + 1] += t
+    return w
+
+
+def design_matrix(obs, nodes, apex_offset, source_radius):
+    """Model floor profile of ``obs`` = A @ I_nodes, for the near-field cone."""
+    height = obs.flame_z - apex_offset
+    if height <= 1e-3:
+        return None
+    # the blur reaches beyond the last bin: extend the grid by 3 sigma
+    step = float(obs.radius[1] - obs.radius[0])
+    sigma = source_radius / 2
+    extra = int(math.ceil(3 * sigma / step))
+    radius = np.r_[obs.radius, obs.radius[-1] + step * np.arange(1, extra + 1)]
+    theta = np.arctan2(radius, height)
+    point = interpolation_matrix(theta, nodes) * (np.cos(theta) ** 3 / height ** 2)[:, None]
+    blurred = blur_matrix(radius, sigma) @ point
+    return blurred[:obs.radius.size]
+
+
+def _second_difference(n):
+    d = np.zeros((n - 2, n))
+    for i in range(n - 2):
+        d[i, i:i + 3] = (1.0, -2.0, 1.0)
+    return d
+
+
+def _weights(obs):
+    step = float(obs.radius[1] - obs.radius[0])
+    area = np.sqrt(2 * math.pi * obs.radius * step)
+    norm = math.sqrt(float(np.sum((area * np.nan_to_num(obs.mean)) ** 2 * obs.valid))) or 1.0
+    return np.where(obs.valid, area / norm, 0.0)
+
+
+def theta_max_of(observations):
+    return max(math.atan2(float(obs.radius[obs.valid][-1]), obs.flame_z) for obs in observations)
+
+
+def _system(observations, nodes, apex_offset, source_radius):
+    """Stacked weighted design matrix and target, or None if an apex falls below a floor."""
+    blocks, targets = [], []
+    for obs in observations:
+        a = design_matrix(obs, nodes, apex_offset, source_radius)
+        if a is None:
+            return None
+        w = _weights(obs)
+        blocks.append(a * w[:, None])
+        targets.append(np.nan_to_num(obs.mean) * w)
+    return blocks, targets
+
+
+def _penalty(blocks, n):
+    """D^T D of the second difference, scaled to the data's column norms."""
+    column_scale = float(np.sqrt(np.mean(np.vstack(blocks) ** 2)))
+    d = _second_difference(n) * column_scale * math.sqrt(n)
+    return d.T @ d
+
+
+def _nonnegative_solve(ata, atb, max_rounds=30):
+    """min |A I - b|^2 + lam |D I|^2 with I >= 0, by clamping negative nodes and re-solving."""
+    n = atb.size
+    free = np.ones(n, dtype=bool)
+    solution = np.zeros(n)
+    for _ in range(max_rounds):
+        sub = np.linalg.solve(ata[np.ix_(free, free)] + 1e-14 * np.trace(ata) / n * np.eye(free.sum()), atb[free])
+        solution = np.zeros(n)
+        solution[free] = sub
+        negative = solution < 0
+        if not negative.any():
+            break
+        free &= ~negative
+    return np.maximum(solution, 0.0)
+
+
+def solve_intensity(observations, nodes, apex_offset, source_radius, smoothness=None, noise_factor=2.0):
+    """Node intensities I >= 0 for fixed (a, s); returns (I, weighted residual^2, per-obs rel L2, lam).
+
+    The smoothness weight ``lam`` is chosen by the discrepancy principle on the
+    ladder ``SMOOTHNESS_LADDER``: the largest one whose residual^2 stays within
+    ``DISCREPANCY_RELATIVE`` times that of the least smooth solution plus
+    ``noise_factor`` times the noise variance of the data (from the bins'
+    standard errors). A given ``smoothness`` skips the choice.
+    """
+    system = _system(observations, nodes, apex_offset, source_radius)
+    if system is None:
+        return None, math.inf, {}, None
+    blocks, targets = system
+    a = np.vstack(blocks)
+    b = np.concatenate(targets)
+    ata, atb = a.T @ a, a.T @ b
+    dtd = _penalty(blocks, nodes.size)
+    noise = sum(float(np.sum((_weights(obs) * np.nan_to_num(obs.sem)) ** 2)) for obs in observations)
+
+    def attempt(lam):
+        solution = _nonnegative_solve(ata + lam * dtd, atb)
+        return solution, float(np.sum((a @ solution - b) ** 2))
+
+    if smoothness is not None:
+        chosen = smoothness
+        solution, total = attempt(chosen)
+    else:
+        ladder = SMOOTHNESS_LADDER
+        solution, total = attempt(ladder[0])
+        floor = total
+        chosen = ladder[0]
+        for lam in ladder[1:]:
+            candidate, cost = attempt(lam)
+            if cost > DISCREPANCY_RELATIVE * floor + noise_factor * noise:
+                break
+            solution, total, chosen = candidate, cost, lam
+    residuals = {}
+    for obs, block, target in zip(observations, blocks, targets):
+        residuals[obs.name] = math.sqrt(float(np.sum((block @ solution - target) ** 2)))
+    return solution, total, residuals, chosen
+
+
+def fit_cone(observations, model="near_field", apex_range=APEX_RANGE, source_range=SOURCE_RANGE):
+    """Fit I(theta), apex offset and source radius to one fixture/fill's observations."""
+    from scipy.optimize import minimize
+
+    if not observations:
+        raise ConvergenceError("no observations to fit")
+    theta_max = theta_max_of(observations)
+    nodes = np.arange(0.0, theta_max + NODE_STEP, NODE_STEP)
+    if model == "ideal":
+        intensity, total, residuals, lam = solve_intensity(observations, nodes, 0.0, 0.0)
+        best = (0.0, 0.0)
+    elif model == "near_field":
+        lowest = min(obs.flame_z for obs in observations)
+        a_high = min(apex_range[1], lowest - 0.005)
+
+        def cost(params):
+            a, s = params
+            if not (apex_range[0] <= a <= a_high and source_range[0] <= s <= source_range[1]):
+                return math.inf
+            return solve_intensity(observations, nodes, a, s, smoothness=SEARCH_SMOOTHNESS)[1]
+
+        grid = [(a, s) for a in np.linspace(apex_range[0], a_high, 9) for s in (0.0, 0.006, 0.015)]
+        costs = [cost(p) for p in grid]
+        start = np.array(grid[int(np.argmin(costs))])
+        result = minimize(cost, start, method="Nelder-Mead",
+                          options={"xatol": 2e-4, "fatol": 1e-7, "maxiter": 120,
+                                   "initial_simplex": [start, start + [0.02, 0], start + [0, 0.003]]})
+        best = tuple(float(v) for v in (result.x if result.fun <= min(costs) else start))
+        intensity, total, residuals, lam = solve_intensity(observations, nodes, *best)
+    else:
+        raise ValueError(f"unknown cone model {model!r}")
+    if intensity is None or not np.isfinite(total) or not np.isfinite(intensity).all():
+        raise ConvergenceError("the cone fit did not converge (no finite solution)")
+    worst = max(residuals.values())
+    if worst > MAX_RELATIVE_RESIDUAL:
+        name = max(residuals, key=residuals.get)
+        raise ConvergenceError(f"the cone fit did not converge ({name}: relative residual {worst:.2f} "
+                               f"> {MAX_RELATIVE_RESIDUAL})")
+    return ConeFit(nodes, intensity, best[0], best[1], model, residuals, float(theta_max), smoothness=lam)
+
+
+def predict_radial(fit_or_profile, radius, flame_z):
+    """Near-field model floor profile E(r) of a fit (or profile) under a flame at ``flame_z``."""
+    nodes = np.asarray(fit_or_profile.theta)
+    intensity = np.asarray(fit_or_profile.intensity)
+    obs = Observation("predict", flame_z, np.asarray(radius, dtype=np.float64), np.zeros(len(radius)),
+                      np.zeros(len(radius)), np.ones(len(radius), dtype=bool))
+    a = design_matrix(obs, nodes, fit_or_profile.apex_offset, fit_or_profile.source_radius)
+    if a is None:
+        raise InputError(f"the apex lies below the floor (flame at {flame_z:.4f} m, "
+                         f"apex {fit_or_profile.apex_offset:.4f} m below it)")
+    return a @ intensity
+
+
+def sector_uncertainty(fit, sector_observations):
+    """Standard error of the node intensities from refits on azimuthal sectors (fixed a, s).
+
+    ``sector_observations`` is a list (one per sector) of observation lists.
+    """
+    solutions = []
+    for observations in sector_observations:
+        intensity, total, _, _ = solve_intensity(observations, fit.theta, fit.apex_offset, fit.source_radius,
+                                                 smoothness=fit.smoothness)
+        if intensity is not None and np.isfinite(total):
+            solutions.append(intensity)
+    if len(solutions) < 2:
+        return np.zeros_like(fit.intensity)
+    return np.std(solutions, axis=0, ddof=1) / math.sqrt(len(solutions))
+
+
+def slab_transmittance(n):
+    """Unpolarised normal-incidence transmittance of a non-absorbing slab, multiple reflections: (1-R)/(1+R)."""
+    r = ((n - 1) / (n + 1)) ** 2
+    return (1 - r) / (1 + r)
+
+
+def geometric_angles(configuration):
+    """(theta_liquid, theta_open): directions beyond theta_liquid leave above the liquid (glass wall only),
+    beyond theta_open through the open top (nothing), both from the flame centre, radians from down."""
+    fixture = configuration.fixture
+    height = configuration.height
+    flame_z = configuration.flame_center[2] - height
+    oil_z = configuration.oil_z - height
+    below = max(flame_z - oil_z, 1e-6)
+    theta_liquid = math.atan2(fixture.inner_radius(oil_z), below)
+    rim = fixture.rim_z
+    theta_open = math.pi - math.atan2(fixture.inner_radius(rim), max(rim - flame_z, 1e-6))
+    return theta_liquid, theta_open
+
+
+def extend_profile(fit, configuration, glass_ior, *, fixture, fill, height=None, provenance=None,
+                   band=None, samples_beyond=180):
+    """The full 0..pi CausticConeProfile: fitted nodes, then the geometric extension above."""
+    theta_liquid, theta_open = geometric_angles(configuration)
+    tau = slab_transmittance(glass_ior) / (4 * math.pi)
+    bare = 1 / (4 * math.pi)
+    start = float(fit.theta[-1]) + NODE_STEP
+    first_geometric = max(theta_liquid, start + math.radians(2.0))
+    beyond = np.linspace(start, math.pi, samples_beyond)
+
+    def geometric(theta):
+        return np.where(theta >= theta_open, bare, tau)
+
+    last = float(np.mean(fit.intensity[-8:]))
+    blend = np.clip((beyond - start) / max(first_geometric - start, 1e-9), 0.0, 1.0)
+    values = np.where(beyond >= first_geometric, geometric(beyond), (1 - blend) * last + blend * tau)
+    theta = np.r_[fit.theta, beyond]
+    intensity = np.r_[fit.intensity, values]
+    low = high = None
+    if band is not None:
+        low = np.r_[band[0], values]
+        high = np.r_[band[1], values]
+    provenance = dict(provenance or {})
+    provenance.setdefault("extension", {
+        "measured_theta_max_deg": math.degrees(fit.theta_max),
+        "theta_liquid_deg": math.degrees(theta_liquid), "theta_open_deg": math.degrees(theta_open),
+        "rule": "beyond the measured angles: tau/(4 pi) through the glass wall, 1/(4 pi) through the open top"})
+    return CausticConeProfile(theta=theta, intensity=intensity, apex_offset=fit.apex_offset,
+                              source_radius=fit.source_radius, fixture=fixture, fill=fill, height=height,
+                              provenance=provenance, intensity_low=low, intensity_high=high)

@@ -1,0 +1,142 @@
+"""ArUco markers -> homography floor (metres) -> photo (pixels) -> rectified floor grid.
+
+The four markers (ids, centres, side from ``[photo_rig].markers``) are printed on
+the sheet with their outline along world x/y. The camera looks at the sheet from
+below, so it may see them mirrored; detection runs on the photo and, if needed,
+on its left-right mirror (corners mapped back). No pose is assumed: each
+detected corner is matched to the nearest world corner of its marker through a
+first homography from the four marker centres (diagonal intersections, exact
+under perspective), then the homography is re-estimated by least squares on
+all 16 corners (``cv2.findHomography`` with method 0). Its residual in pixels is
+reported.
+
+Floor grid convention (APPARATUS.md): square of side ``extent`` centred on the
+axis, row 0 at +y, column 0 at -x, pixel centres. ``rectify`` samples the photo
+(bilinear) on a grid ``oversample`` times finer and box-averages it down, so the
+result is a pixel average like the ground-truth map.
+"""
+import numpy as np
+
+from ..core.errors import InputError
+
+MAX_CORNER_SNAP = 0.25   # a detected corner must land within side/4 of its world corner
+
+
+def _dictionary(name):
+    import cv2
+
+    return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
+
+
+def detect(gray, dictionary="DICT_4X4_50"):
+    """{id: (4, 2) corner pixels} found in an 8-bit grey image, trying its mirror too."""
+    import cv2
+
+    parameters = cv2.aruco.DetectorParameters()
+    parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    detector = cv2.aruco.ArucoDetector(_dictionary(dictionary), parameters)
+    found = {}
+    width = gray.shape[1]
+    for mirrored in (False, True):
+        image = gray[:, ::-1] if mirrored else gray
+        corners, ids, _ = detector.detectMarkers(np.ascontiguousarray(image))
+        if ids is None:
+            continue
+        for marker_id, quad in zip(ids.ravel(), corners):
+            quad = quad.reshape(4, 2).astype(np.float64)
+            if mirrored:
+                quad[:, 0] = width - 1 - quad[:, 0]
+            found.setdefault(int(marker_id), quad)
+    return found
+
+
+def _diagonal_centre(quad):
+    p0, p1, p2, p3 = quad
+    # intersection of p0-p2 and p1-p3
+    a = np.array([p2 - p0, p1 - p3]).T
+    s = np.linalg.solve(a, p1 - p0)[0]
+    return p0 + s * (p2 - p0)
+
+
+def _apply(h, points):
+    points = np.asarray(points, dtype=np.float64)
+    homogeneous = np.c_[points, np.ones(len(points))] @ h.T
+    return homogeneous[:, :2] / homogeneous[:, 2:3]
+
+
+def homography(detections, ids, centres, side):
+    """Floor->photo homography (3x3) from detected marker corners; (H, rms residual px).
+
+    ``detections`` is a list of {id: quad} (several frames of the same pose are
+    averaged). Raises InputError naming the missing marker ids.
+    """
+    import cv2
+
+    quads = {}
+    for marker_id in ids:
+        seen = [d[marker_id] for d in detections if marker_id in d]
+        if seen:
+            quads[marker_id] = seen
+    missing = [i for i in ids if i not in quads]
+    if missing:
+        raise InputError(f"marker(s) {missing} not found in any photograph")
+    world_centres = np.array([centres[ids.index(i)] for i in ids], dtype=np.float64)
+    image_centres = np.array([np.mean([_diagonal_centre(q) for q in quads[i]], axis=0) for i in ids])
+    coarse, _ = cv2.findHomography(world_centres, image_centres, 0)
+    if coarse is None:
+        raise InputError("markers are degenerate (no homography from their centres)")
+    half = side / 2
+    offsets = np.array([[-half, half], [half, half], [half, -half], [-half, -half]])
+    inverse = np.linalg.inv(coarse)
+    world_points, image_points = [], []
+    for i, centre in zip(ids, world_centres):
+        world_corners = centre + offsets
+        for quad in quads[i]:
+            on_floor = _apply(inverse, quad)
+            for k in range(4):
+                distance = np.linalg.norm(world_corners - on_floor[k], axis=1)
+                nearest = int(np.argmin(distance))
+                if distance[nearest] > MAX_CORNER_SNAP * side:
+                    raise InputError(f"marker {i}: corner {k} does not match the marker's square "
+                                     f"({distance[nearest] * 1000:.1f} mm off)")
+                world_points.append(world_corners[nearest])
+                image_points.append(quad[k])
+    world_points = np.array(world_points)
+    image_points = np.array(image_points)
+    h, _ = cv2.findHomography(world_points, image_points, 0)
+    residual = float(np.sqrt(np.mean(np.sum((_apply(h, world_points) - image_points) ** 2, axis=1))))
+    return h, residual
+
+
+def grid_points(extent, res):
+    """(x, y) floor coordinates (res, res) of the floor-map pixel centres."""
+    centres = -extent / 2 + (np.arange(res) + 0.5) * extent / res
+    x = np.broadcast_to(centres[None, :], (res, res))
+    y = np.broadcast_to(-centres[:, None], (res, res))
+    return x, y
+
+
+def rectify(image, h, extent, res, oversample=4):
+    """Resample a float photo (H, W) onto the floor grid (res, res) through floor->photo ``h``."""
+    import cv2
+
+    fine = res * oversample
+    x, y = grid_points(extent, fine)
+    mapped = _apply(h, np.c_[x.ravel(), y.ravel()])
+    map_x = mapped[:, 0].reshape(fine, fine).astype(np.float32)
+    map_y = mapped[:, 1].reshape(fine, fine).astype(np.float32)
+    sampled = cv2.remap(np.asarray(image, dtype=np.float32), map_x, map_y, cv2.INTER_LINEAR,
+                        borderMode=cv2.BORDER_CONSTANT, borderValue=float("nan"))
+    inside = ((map_x >= 0) & (map_x <= image.shape[1] - 1) & (map_y >= 0) & (map_y <= image.shape[0] - 1))
+    sampled = np.where(inside, sampled, np.nan)
+    return sampled.reshape(res, oversample, res, oversample).mean(axis=(1, 3))
+
+
+def marker_mask(extent, res, centres, side, margin=0.01):
+    """True on floor-grid pixels covered by a marker (plus ``margin`` metres)."""
+    x, y = grid_points(extent, res)
+    mask = np.zeros((res, res), dtype=bool)
+    half = side / 2 + margin + extent / res
+    for cx, cy in centres:
+        mask |= (np.abs(x - cx) <= half) & (np.abs(y - cy) <= half)
+    return mask
