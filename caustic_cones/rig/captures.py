@@ -1,0 +1,364 @@
+"""`python -m caustic_cones rig`: simulate the capture experiment, one folder per configuration.
+
+For each configuration ``<fixture>-<fill>-<height>`` (TOML key names) the folder
+``captures/<id>/`` gets:
+
+- ``floor.exr``  ground-truth floor irradiance E (W/m^2 per W of flame flux, floor-map
+  layout, half float), the mean of two independent light-traced halves A and B
+  rendered at twice the resolution and averaged 2 x 2;
+- ``floor_noise.exr``  per-pixel standard error of that mean, |A - B| / 2;
+- ``photos/lamp_on_<t>s.jpg``, ``photos/lamp_off_<t>s.jpg``  for every bracketed
+  exposure t (see :mod:`caustic_cones.rig.photos` for the camera and sheet model;
+  the photos warp the high-resolution truth through the true camera);
+- ``meta.toml``  what the photographer wrote down; ``truth.toml``  the true pose,
+  seeds, sample counts, render time, noise reached, floor flux and the flame video's
+  truth (``[flame_video]``);
+- ``flame.mp4``  the side-view flame video (:func:`caustic_cones.rig.flame_video.write_flame_video`).
+
+Sampling is progressive: passes of ``PASS_SPP`` samples alternate between halves
+A and B (seeds derived from ``--seed`` and the configuration's index) until the
+relative RMS noise of the mean on pixels >= 5 % of the peak is <= ``--target-noise``
+or the per-configuration time budget is spent. Everything is written into
+``<out>/.tmp-<id>/`` and renamed into place at the end, so an interrupted run
+leaves no partial folder and a finished folder is skipped on the next run.
+"""
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import sys
+import time
+
+import numpy as np
+
+from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES, load_apparatus
+from ..core.errors import InputError
+
+PASS_SPP = 8
+REQUIRED = ("floor.exr", "floor_noise.exr", "meta.toml", "truth.toml", "flame.mp4")
+
+
+def all_config_ids():
+    return [f"{f}-{w}-{h}" for f in FIXTURE_NAMES for w in FILL_NAMES for h in HEIGHT_NAMES]
+
+
+def parse_config_id(config_id):
+    parts = config_id.split("-")
+    if len(parts) != 3 or parts[0] not in FIXTURE_NAMES or parts[1] not in FILL_NAMES or parts[2] not in HEIGHT_NAMES:
+        raise InputError(f"bad --config {config_id!r}: expected <fixture>-<fill>-<height> with fixture in "
+                         f"{'/'.join(FIXTURE_NAMES)}, fill in {'/'.join(FILL_NAMES)}, height in {'/'.join(HEIGHT_NAMES)}")
+    return parts
+
+
+def add_arguments(parser):
+    parser.add_argument("--config", action="append", metavar="ID",
+                        help="configuration id <fixture>-<fill>-<height> (repeatable; default: all 27)")
+    parser.add_argument("--quick", action="store_true",
+                        help="one configuration at low resolution (CI smoke run); writes to a temporary folder "
+                             "unless --out is given")
+    parser.add_argument("--seed", type=int, default=2009, help="base seed (default 2009)")
+    parser.add_argument("--out", default=None, help="output folder (default: captures/ next to apparatus.toml)")
+    parser.add_argument("--apparatus", default=None, help="apparatus TOML (default captures/apparatus.toml)")
+    parser.add_argument("--target-noise", type=float, default=0.02,
+                        help="stop sampling at this relative RMS noise (pixels >= 5%% of peak; default 0.02)")
+    parser.add_argument("--budget", type=float, default=120.0,
+                        help="max light-tracing seconds per configuration (default 120)")
+
+
+# ---------------------------------------------------------------- TOML writing
+def _toml_value(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        if not math.isfinite(value):
+            raise ValueError(f"cannot write non-finite number {value} to TOML")
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} to TOML")
+
+
+def toml_dumps(data, prefix=""):
+    """Minimal TOML writer for nested dicts of numbers, strings, booleans and lists."""
+    lines, tables = [], []
+    for key, value in data.items():
+        if isinstance(value, dict):
+            tables.append((key, value))
+        else:
+            lines.append(f"{key} = {_toml_value(value)}")
+    out = "\n".join(lines) + ("\n" if lines else "")
+    for key, value in tables:
+        name = f"{prefix}.{key}" if prefix else key
+        out += f"\n[{name}]\n" + toml_dumps(value, name)
+    return out
+
+
+def _write_text(path, text):
+    with open(path, "w", encoding="utf-8") as handle:
+        handle.write(text)
+
+
+# ---------------------------------------------------------------- progress
+class Progress:
+    """One-line progress bar on stderr with elapsed time and time left."""
+
+    def __init__(self, total_units):
+        self.total = max(total_units, 1e-9)
+        self.done = 0.0
+        self.start = time.perf_counter()
+
+    def show(self, done, label):
+        self.done = done
+        elapsed = time.perf_counter() - self.start
+        fraction = min(self.done / self.total, 1.0)
+        left = elapsed / fraction - elapsed if fraction > 0 else float("nan")
+        bar = "#" * int(30 * fraction) + "." * (30 - int(30 * fraction))
+        left_text = "?" if not math.isfinite(left) else f"{left / 60:.1f} min"
+        sys.stderr.write(f"\r[{bar}] {100 * fraction:5.1f}% {elapsed / 60:5.1f} min, left {left_text} | {label:<60.60}")
+        sys.stderr.flush()
+
+    def finish(self):
+        sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+# ---------------------------------------------------------------- one configuration
+def _downsample(image, factor):
+    n = image.shape[0] // factor
+    return image.reshape(n, factor, n, factor).mean(axis=(1, 3))
+
+
+def render_truth(configuration, extent, resolution, config_seed, *, target_noise, budget_s, progress=None,
+                 min_pairs=1, pass_spp=PASS_SPP):
+    """Progressive two-halves light tracing at 2x ``resolution``, azimuthally averaged.
+
+    The level-floor apparatus is rotationally symmetric about z (its only asymmetry is
+    the 512-fold tessellation of the meshes), so the expected map is a function of r
+    alone. Each half is averaged over azimuth (one-pixel radial bins of the 2x map,
+    :func:`caustic_cones.rig.tracer.symmetrize`) before the noise is measured; the raw
+    2-D halves are kept for the record (``raw_noise``) and for the symmetry check
+    ``symmetry_chi2`` = mean((raw - sym)^2) / mean(((A_raw - B_raw)/2)^2) on pixels
+    >= 5 % of the peak, which is ~1 when the raw map agrees with its azimuthal mean
+    within its noise.
+
+    Returns dict with mean (resolution^2), noise, hires mean (2x), passes, spp, noise reached, seconds.
+    """
+    from . import tracer
+    start = time.perf_counter()
+    hires = 2 * resolution
+    scene = tracer.build_scene(configuration, extent, hires, pass_spp, config_seed)
+    sums = [np.zeros((hires, hires)), np.zeros((hires, hires))]
+    counts = [0, 0]
+    pass_index = 0
+    while True:
+        half = pass_index % 2
+        sums[half] += tracer.render_irradiance(scene, config_seed * 1000 + pass_index)
+        counts[half] += 1
+        pass_index += 1
+        elapsed = time.perf_counter() - start
+        if half == 1:
+            a = tracer.symmetrize(sums[0] / counts[0], extent, resolution, subsamples=2)
+            b = tracer.symmetrize(sums[1] / counts[1], extent, resolution, subsamples=2)
+            reached = tracer.relative_noise(a, b)
+            if progress is not None:
+                progress(min(1.0, max(elapsed / budget_s, (target_noise / reached) ** 2)),
+                         f"pass {pass_index} noise {100 * reached:.2f}%")
+            if counts[1] >= min_pairs and (reached <= target_noise or elapsed >= budget_s):
+                break
+    a_hi, b_hi = sums[0] / counts[0], sums[1] / counts[1]
+    raw_a, raw_b = _downsample(a_hi, 2), _downsample(b_hi, 2)
+    raw_mean = 0.5 * (raw_a + raw_b)
+    mean = 0.5 * (a + b)
+    mask = mean >= 0.05 * mean.max()
+    chi2 = float(np.mean((raw_mean - mean)[mask] ** 2) / np.mean(((raw_a - raw_b)[mask] / 2) ** 2))
+    hires_mean = tracer.symmetrize(0.5 * (a_hi + b_hi), extent, hires)
+    return {"mean": mean, "noise": 0.5 * np.abs(a - b), "hires": hires_mean,
+            "passes": pass_index, "spp_per_half": counts[0] * pass_spp,
+            "paths_per_half": counts[0] * pass_spp * hires * hires, "noise_reached": reached,
+            "raw_noise": tracer.relative_noise(raw_a, raw_b), "symmetry_chi2": chi2,
+            "raw_flux": float(raw_mean.sum() * (extent / resolution) ** 2),
+            "seconds": time.perf_counter() - start}
+
+
+def _exposure_label(seconds):
+    return f"{seconds:.6f}".rstrip("0").rstrip(".") + "s"
+
+
+def make_photos(folder, hires, extent, rig, rng_pose, rng_noise):
+    """Write lamp_on/lamp_off photos for every exposure; return the true camera (dict)."""
+    from . import photos
+    size = tuple(rig["image_size"])
+    K = photos.intrinsics(rig["focal_px"], size)
+    R, t, centre, jitter = photos.camera_pose(rng_pose, rig["camera_distance"], rig["yaw_deg"], rig["tilt_deg"])
+    patterns = photos.marker_patterns(rig["marker_dictionary"], rig["marker_ids"])
+    common = dict(transmittance=rig["sheet_transmittance"], room_irradiance=rig["room_irradiance"],
+                  marker_centers=rig["marker_centers"], marker_side=rig["marker_side"], patterns=patterns)
+    radiance = {frame: photos.sheet_radiance_view(hires, extent, K, R, t, size, lamp_on=(frame == "lamp_on"), **common)
+                for frame in ("lamp_on", "lamp_off")}
+    os.makedirs(os.path.join(folder, "photos"), exist_ok=True)
+    names = []
+    for exposure in rig["exposures_s"]:
+        for frame in ("lamp_on", "lamp_off"):
+            value = photos.expose(radiance[frame], exposure, rig["gain"], rig["shot"], rig["read"], rng_noise)
+            name = f"photos/{frame}_{_exposure_label(exposure)}.jpg"
+            with open(os.path.join(folder, name), "wb") as handle:
+                handle.write(photos.encode_jpeg(value))
+            names.append(name)
+    H = photos.homography(K, R, t)
+    return {"K": K.tolist(), "R_world_to_camera": R.tolist(), "t_world_to_camera": t.tolist(),
+            "camera_center_world": centre.tolist(), "homography_sheet_to_pixel": (H / H[2, 2]).tolist(),
+            **jitter}, names
+
+
+def meta_dict(app, fixture, fill, height, photo_names):
+    from .photos import marker_corners_world
+    rig = app.photo_rig
+    return {
+        "provenance": "simulated",
+        "fixture": fixture, "fill": fill, "fill_value": app.liquid.fill(fill),
+        "height": height, "height_m": app.height(height),
+        "exposures_s": rig["exposures_s"], "focal_px": rig["focal_px"], "image_size": rig["image_size"],
+        "principal_point_px": [(rig["image_size"][0] - 1) / 2, (rig["image_size"][1] - 1) / 2],
+        "sheet_transmittance": rig["sheet_transmittance"], "gain": rig["gain"],
+        "encoding": "sRGB, 8-bit grey JPEG quality 95, clipped at 1; linear value = gain * radiance * exposure",
+        "photos": photo_names,
+        "markers": {
+            "dictionary": rig["marker_dictionary"], "ids": rig["marker_ids"], "side_m": rig["marker_side"],
+            "centers_m": rig["marker_centers"],
+            "printed": "readable from below (the camera side); mirrored as seen from above",
+            "corners_world_m": {str(i): marker_corners_world(c, rig["marker_side"])
+                                for i, c in zip(rig["marker_ids"], rig["marker_centers"])},
+            "corner_order": "OpenCV aruco order: marker top-left, top-right, bottom-right, bottom-left",
+        },
+    }
+
+
+def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0.02, budget_s=120.0,
+                  progress=None):
+    """Render one configuration into ``out/<config_id>`` atomically; return a summary dict."""
+    from ..core.exr import write_exr
+    from .flame_video import write_flame_video
+    fixture, fill, height = parse_config_id(config_id)
+    index = all_config_ids().index(config_id)
+    config_seed = base_seed * 100 + index
+    configuration = app.configuration(fixture, fill, height)
+    extent = app.floor_map["extent"]
+    resolution = 64 if quick else app.floor_map["resolution"]
+    final = os.path.join(out, config_id)
+    temporary = os.path.join(out, f".tmp-{config_id}")
+    if os.path.isdir(temporary):
+        shutil.rmtree(temporary)
+    os.makedirs(temporary)
+    try:
+        truth = render_truth(configuration, extent, resolution, config_seed, target_noise=target_noise,
+                             budget_s=(3.0 if quick else budget_s), progress=progress,
+                             pass_spp=(2 if quick else PASS_SPP))
+        write_exr(os.path.join(temporary, "floor.exr"), truth["mean"], half=True)
+        write_exr(os.path.join(temporary, "floor_noise.exr"), truth["noise"], half=True)
+        rng_pose = np.random.default_rng([base_seed, index, 1])
+        rng_noise = np.random.default_rng([base_seed, index, 2])
+        camera, photo_names = make_photos(temporary, truth["hires"], extent, app.photo_rig, rng_pose, rng_noise)
+        video = app.flame_video
+        video_seed = config_seed
+        flame_truth = write_flame_video(os.path.join(temporary, "flame.mp4"), fps=video["fps"],
+                                        seconds=(1.0 if quick else video["seconds"]),
+                                        size=video["image_size"], seed=video_seed)
+        pixel_area = (extent / resolution) ** 2
+        mean = truth["mean"]
+        peak = float(mean.max())
+        truth_doc = {
+            "provenance": "simulated",
+            "config": config_id,
+            "apparatus": os.path.basename(app.source or "apparatus.toml"),
+            "quick": bool(quick),
+            "camera": camera,
+            "render": {
+                "engine": "mitsuba 3 scalar_rgb ptracer", "seed_base": base_seed, "config_seed": config_seed,
+                "pass_seeds": f"config_seed * 1000 + pass (even passes half A, odd half B)",
+                "passes": truth["passes"], "spp_per_half": truth["spp_per_half"],
+                "paths_per_half": truth["paths_per_half"], "render_resolution": 2 * resolution,
+                "map_resolution": resolution, "extent_m": extent, "seconds": round(truth["seconds"], 2),
+                "noise_reached": truth["noise_reached"],
+                "noise_definition": "sqrt(mean(((A-B)/2)^2 / mean^2)) over pixels >= 5% of the peak",
+                "azimuthal_average": "each half averaged over azimuth in one-pixel radial bins of the 2x map",
+                "raw_noise": truth["raw_noise"], "symmetry_chi2": truth["symmetry_chi2"],
+                "target_noise": target_noise,
+                "photo_method": "projective warp of the 2x-resolution truth through the true camera, 3x3 sub-samples",
+                "photo_noise_seed": [base_seed, index, 2], "pose_seed": [base_seed, index, 1],
+            },
+            "floor": {
+                "flux_on_map_w": float(mean.sum() * pixel_area), "raw_flux_on_map_w": truth["raw_flux"],
+                "peak_w_m2": peak,
+                "flame_flux_w": configuration.flame_flux,
+                "flame_center_m": list(configuration.flame_center),
+                "water_z_m": configuration.water_z, "oil_z_m": configuration.oil_z,
+            },
+            "flame_video": {"file": "flame.mp4", "seed": video_seed, **flame_truth},
+        }
+        _write_text(os.path.join(temporary, "meta.toml"), toml_dumps(meta_dict(app, fixture, fill, height, photo_names)))
+        _write_text(os.path.join(temporary, "truth.toml"), toml_dumps(truth_doc))
+        if os.path.isdir(final):
+            shutil.rmtree(final)
+        os.rename(temporary, final)
+    except BaseException:
+        shutil.rmtree(temporary, ignore_errors=True)
+        raise
+    return {"config": config_id, "seconds": truth["seconds"], "noise": truth["noise_reached"],
+            "flux": truth_doc["floor"]["flux_on_map_w"], "passes": truth["passes"]}
+
+
+def is_complete(folder):
+    return all(os.path.isfile(os.path.join(folder, name)) for name in REQUIRED) and os.path.isdir(
+        os.path.join(folder, "photos"))
+
+
+def _terminate(signum, frame):
+    # turn SIGTERM into an exception so the temporary folder is removed on the way out
+    raise SystemExit(128 + signum)
+
+
+def run(args):
+    import signal
+    signal.signal(signal.SIGTERM, _terminate)
+    app = load_apparatus(args.apparatus)
+    if not 0 < args.target_noise < 1:
+        raise InputError(f"--target-noise must be in (0, 1), got {args.target_noise}")
+    if args.budget <= 0:
+        raise InputError(f"--budget must be > 0 seconds, got {args.budget}")
+    ids = args.config or all_config_ids()
+    for config_id in ids:
+        parse_config_id(config_id)
+    if args.quick:
+        import tempfile
+        ids = ids[:1] if args.config else ["round-high-fifteen_inch"]
+        out = args.out or tempfile.mkdtemp(prefix="rig-quick-")
+    else:
+        out = args.out or os.path.dirname(app.source)
+    os.makedirs(out, exist_ok=True)
+    todo = [c for c in ids if args.quick or not is_complete(os.path.join(out, c))]
+    skipped = [c for c in ids if c not in todo]
+    if skipped:
+        print(f"skipping {len(skipped)} finished configuration(s)", file=sys.stderr)
+    bar = Progress(len(todo))
+    summaries = []
+    for k, config_id in enumerate(todo):
+        def progress(fraction, label, k=k, config_id=config_id):
+            bar.show(k + 0.9 * fraction, f"{k + 1}/{len(todo)} {config_id} {label}")
+        progress(0.0, "start")
+        summary = render_config(app, config_id, out, args.seed, quick=args.quick, target_noise=args.target_noise,
+                                budget_s=args.budget, progress=progress)
+        summaries.append(summary)
+        bar.show(k + 1, f"{k + 1}/{len(todo)} {config_id} done")
+        sys.stderr.write(f"\n{config_id}: {summary['seconds']:.0f} s, {summary['passes']} passes, "
+                         f"noise {100 * summary['noise']:.2f}%, flux on map {summary['flux']:.4f} W\n")
+    bar.finish()
+    print(f"out = {os.path.abspath(out)}")
+    for s in summaries:
+        print(f"{s['config']}\tseconds={s['seconds']:.1f}\tnoise={s['noise']:.4f}\tflux={s['flux']:.4f}")
+    return 0
