@@ -1,0 +1,34 @@
+"""The Blender adapter: the only package that imports ``bpy``.
+
+``modules`` lists the sub-modules that have ``register()``/``unregister()``, in
+registration order (unregistration runs in reverse). Other parts of the project
+append their module names here.
+"""
+import importlib
+
+modules = [
+    "properties",
+    "operators",
+    "panels",
+]
+
+
+def _loaded():
+    return [importlib.import_module(f"{__name__}.{name}") for name in modules]
+
+
+def register():
+    done = []
+    try:
+        for module in _loaded():
+            module.register()
+            done.append(module)
+    except Exception:
+        for module in reversed(done):
+            module.unregister()
+        raise
+
+
+def unregister():
+    for module in reversed(_loaded()):
+        module.unregister()

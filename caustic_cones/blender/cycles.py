@@ -1,0 +1,107 @@
+"""Cycles representation: a point light whose node tree is IES Texture -> Emission.
+
+Convention (measured, see tests/blender/test_render_correctness.py and the
+issue note; source: Cycles ``util/ies.cpp`` and ``kernel/svm/ies.h``):
+
+* A Blender point or spot light of power P (``normalize`` on, radius 0) has the
+  radiant intensity P / (4 pi) W/sr; on a level floor h below it that is
+  E = P / (4 pi) cos^3(theta) / h^2 exactly.
+* With a node tree, the Emission strength s and the IES Texture factor F(theta)
+  multiply it: I(theta) = P / (4 pi) * s * F(theta).
+* Cycles converts the IES candela to its units with the factor
+  K_ies = 4 pi / 177.83 = 0.0706650768394 (D65 efficacy), so F = K_ies * candela.
+  There is no other normalisation.
+* The IES node's default vector (the light's incoming direction, in light
+  coordinates) gives theta from the light's -Z axis exactly: the lookup angle is
+  acos(-z). It is exact only for radius 0 (``shadow_soft_size = 0``): with a
+  radius the shading normal is a point on the light's sphere, not the direction
+  to the receiver, and the table is smeared over the sphere's visible cap.
+* Cycles interpolates the table with uniform-spacing cubics, so the table is
+  written on a uniform grid (``cycles_step_deg``).
+
+So the light gets P = 4 pi * I_peak, the IES table holds candela =
+683 * I(theta) / I_peak, and the IES node's Strength is power / (683 K_ies)
+(a driver on ``caustic_cone.power``), giving
+I(theta) = power * I_profile(theta). A point light (not a spot) because the
+profile covers theta up to 180 degrees (light sent up to the ceiling).
+
+The light's EEVEE influence factors are 0: EEVEE ignores light node trees, so
+EEVEE renders the spot bundle (:mod:`.eevee`) instead, and Cycles ignores those
+factors.
+"""
+import math
+
+import numpy as np
+
+from ..core.ies import ies_text
+from ..core.profile import CausticConeProfile
+from ..core.units import LUMENS_PER_WATT
+from . import drivers
+
+CYCLES_IES_FACTOR = 0.0706650768394   # Cycles util/ies.cpp: candela -> its units, 4 pi / 177.83
+EMISSION_STRENGTH = 1.0 / (LUMENS_PER_WATT * CYCLES_IES_FACTOR)
+_EEVEE_FACTORS = ("diffuse_factor", "specular_factor", "volume_factor", "transmission_factor")
+
+
+def table(profile, step_deg):
+    """(theta, intensity / peak, peak): the profile on the uniform IES grid."""
+    count = int(round(180.0 / step_deg)) + 1
+    theta = np.linspace(0.0, math.pi, count)
+    intensity = profile.evaluate(theta)
+    peak = float(intensity.max())
+    relative = intensity / peak if peak > 0 else np.zeros_like(intensity)
+    return theta, relative, peak
+
+
+def build(light, profile, step_deg):
+    """Make ``light`` (bpy.types.Light, POINT) reproduce ``profile`` in Cycles; returns the peak W/sr per W."""
+    theta, relative, peak = table(profile, step_deg)
+    normalised = CausticConeProfile(theta=theta, intensity=relative, fixture=profile.fixture,
+                                    provenance={"ies_keywords": [("TEST", "Caustic Cones Cycles table"),
+                                                                 ("MANUFAC", "Caustic Cones")]})
+    import bpy
+    settings = light.caustic_cone
+    text = settings.ies_text
+    if text is None:
+        text = bpy.data.texts.new(f"{light.name}.ies")
+        settings.ies_text = text
+    text.from_string(ies_text(normalised, 1.0))
+
+    light.shadow_soft_size = 0.0
+    light.normalize = True
+    light.exposure = 0.0
+    light.color = (1.0, 1.0, 1.0)
+    for name in _EEVEE_FACTORS:
+        setattr(light, name, 0.0)
+    light.use_nodes = True
+    tree = light.node_tree
+    tree.nodes.clear()
+    ies = tree.nodes.new("ShaderNodeTexIES")
+    ies.name = ies.label = "Caustic Cone IES"
+    ies.mode = "INTERNAL"
+    ies.ies = text
+    ies.location = (-400, 0)
+    emission = tree.nodes.new("ShaderNodeEmission")
+    emission.name = "Caustic Cone Emission"
+    emission.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    emission.inputs["Strength"].default_value = 1.0
+    emission.location = (-150, 0)
+    output = tree.nodes.new("ShaderNodeOutputLight")
+    output.location = (100, 0)
+    tree.links.new(ies.outputs["Fac"], emission.inputs["Strength"])
+    tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
+    # The flame power drives the IES factor's Strength (the node tree is its own ID, so no
+    # dependency cycle); the light's energy is the constant per-watt part.
+    light.energy = 4.0 * math.pi * peak
+    drivers.drive(tree, f'nodes["{ies.name}"].inputs["Strength"].default_value', light, EMISSION_STRENGTH)
+    return peak
+
+
+def remove(light):
+    """Drop the Cycles representation's own datablocks (the IES text)."""
+    import bpy
+    text = light.caustic_cone.ies_text
+    if text is not None:
+        light.caustic_cone.ies_text = None
+        if text.users == 0:
+            bpy.data.texts.remove(text)

@@ -1,0 +1,45 @@
+"""Light energies follow the flame power through drivers (no Python needed to evaluate).
+
+value = power * coefficient (a light's energy, or a node input), with ``power`` the owning Caustic Cone light's
+``caustic_cone.power`` (W of flame flux) and the coefficient in W per W. The
+expression is a Blender "simple expression", so it runs without auto-run
+scripts and during renders; a keyframed (flickering) power animates every light.
+"""
+
+
+def drive_energy(target_light, cone_light, coefficient):
+    """Drive ``target_light.energy`` = ``cone_light.caustic_cone.power`` * ``coefficient``."""
+    return drive(target_light, "energy", cone_light, coefficient)
+
+
+def drive(owner, data_path, cone_light, coefficient):
+    """Drive ``owner.<data_path>`` = ``cone_light.caustic_cone.power`` * ``coefficient``.
+
+    ``owner`` must not be ``cone_light`` itself (a driver reading its own ID's
+    parameters is a dependency cycle); the cone light's own factor sits on its
+    node tree instead.
+    """
+    owner.driver_remove(data_path)
+    fcurve = owner.driver_add(data_path)
+    for modifier in list(fcurve.modifiers):
+        fcurve.modifiers.remove(modifier)
+    driver = fcurve.driver
+    driver.type = "SCRIPTED"
+    variable = driver.variables.new()
+    variable.name = "power"
+    variable.type = "SINGLE_PROP"
+    variable.targets[0].id_type = "LIGHT"
+    variable.targets[0].id = cone_light
+    variable.targets[0].data_path = "caustic_cone.power"
+    driver.expression = f"power * {coefficient!r}" if coefficient >= 0 else f"power * ({coefficient!r})"
+    _set(owner, data_path, cone_light.caustic_cone.power * coefficient)
+    return fcurve
+
+
+def _set(owner, data_path, value):
+    """Write the driven value now too, so it is right before the next depsgraph evaluation."""
+    if "." in data_path:
+        head, _, attribute = data_path.rpartition(".")
+        setattr(owner.path_resolve(head), attribute, value)
+    else:
+        setattr(owner, data_path, value)
