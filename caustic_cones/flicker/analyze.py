@@ -2,8 +2,9 @@
 
 Per frame (8-bit BGR, converted to Rec.601 luma Y = 0.299 R + 0.587 G + 0.114 B):
 
-- background level bg = median(Y), noise sigma = 1.4826 * median|Y - bg| (the flame
-  covers a small part of the frame, so both are the background's);
+- background level bg = median(Y), noise sigma = 1.4826 * median|Y - bg| over every
+  second row and column (the flame covers a small part of the frame, so both are the
+  background's);
 - Y' = Gaussian blur of Y (sigma 1 px) against pixel noise; the flame is the largest
   8-connected component of Y' > bg + max(0.25 (max Y' - bg), 5 sigma): a threshold
   relative to the frame's own peak, so the measured shape does not grow with brightness;
@@ -41,8 +42,9 @@ def measure_frame(image):
     import cv2
 
     gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY).astype(np.float32) if image.ndim == 3 else image.astype(np.float32)
-    background = float(np.median(gray))
-    sigma = 1.4826 * float(np.median(np.abs(gray - background)))
+    sample = gray[::2, ::2]                 # a quarter of the pixels is plenty for two medians
+    background = float(np.median(sample))
+    sigma = 1.4826 * float(np.median(np.abs(sample - background)))
     blurred = cv2.GaussianBlur(gray, (0, 0), 1.0)
     contrast = float(blurred.max()) - background
     if contrast < max(12.0, 10.0 * sigma):
