@@ -23,5 +23,13 @@ $(VENV)/.installed: requirements.txt
 test: venv
 	$(PY) -m pytest -q tests
 
+# The capture rig (Mitsuba light tracing): all 27 configurations into captures/ (finished ones are
+# skipped; about 25 min on 2 cores), or one low-resolution configuration into a temporary folder.
+rig: venv
+	nice -n 10 $(PY) -m caustic_cones rig
+
+rig-quick: venv
+	$(PY) -m caustic_cones rig --quick
+
 clean-venv:
 	rm -rf $(VENV)
