@@ -6,8 +6,11 @@ normalised so that the integral over [0, fs/2] is the variance.
 Welch: scipy.signal.welch, Hann window, ``nperseg`` samples (default: the largest
 power of two with at least 8 half-overlapping segments, between 64 and 1024).
 
-AR(p) by Burg's method: x(n) = sum_k a_k x(n-k) + e(n), var(e) = s2; order p by the
-Akaike criterion N ln(s2_p) + 2p over p = 2..p_max.  Its spectrum
+AR(p) by Burg's method: x(n) = sum_k a_k x(n-k) + e(n), var(e) = s2, of order
+p = N / 75 clipped to [8, 40] (16 for a 10 s video at 120 fps).  A fixed rule rather
+than the Akaike criterion: AIC jumps between orders for two nearly equal series (a
+video and the true series it was made from), which moved their peaks 0.3 Hz apart.
+Its spectrum
 
     S(f) = 2/fs * s2 / |1 - sum_k a_k exp(-i 2 pi f k / fs)|^2
 
@@ -58,20 +61,21 @@ def burg(x, order):
     return coefficients, np.array(variances)
 
 
-def fit_ar(x, max_order=None):
-    """Burg AR model of the series with the order chosen by AIC: (a, s2)."""
+def ar_order(n):
+    return int(np.clip(round(n / 75), 8, 40))
+
+
+def fit_ar(x, order=None):
+    """Burg AR model of the series: (a, s2); order default ar_order(len(x))."""
     x = np.asarray(x, dtype=float)
     n = len(x)
     if n < 32:
         raise InputError(f"series has {n} samples; need at least 32 for a spectrum")
-    max_order = min(40, n // 10) if max_order is None else int(max_order)
-    coefficients, variances = burg(x, max_order)
+    order = ar_order(n) if order is None else int(order)
+    coefficients, variances = burg(x, order)
     if not np.all(variances[1:] > 0):
         raise InputError("series is constant; it has no spectrum")
-    orders = np.arange(2, max_order + 1)
-    aic = n * np.log(variances[orders]) + 2 * orders
-    best = int(orders[np.argmin(aic)])
-    return coefficients[best], float(variances[best])
+    return coefficients[order], float(variances[order])
 
 
 def ar_psd(a, s2, frequency_hz, fs):

@@ -4,11 +4,12 @@ Two kinds of truth: the analytic process (dominant frequency, PSD peak, variance
 the stationary process) and the realised series that went into the video, which
 `flame_video.video_series(seed, ...)` regenerates exactly.  A 10 s sample of the
 process scatters around the analytic values (variance and PSD peak by ~20-30 %,
-dominant frequency by ~0.25 Hz rms), so the 10 % checks on variance and peak height
-compare the video's analysis with the same estimators applied to the true series
-(what the measurement must recover); the dominant frequency is also checked against
-the analytic value, and the estimators alone against the analytic values on long
-series where the sample scatter is small.
+dominant frequency by ~0.25 Hz rms), so the issue's checks (dominant frequency within 0.5 Hz,
+PSD peak height and brightness variance within 10 %) compare the video's analysis
+with the same estimators applied to the true series: that is what the measurement
+must recover.  Against the analytic process the 10 s videos are checked at the
+sampling scatter (dominant frequency within SAMPLE_SCATTER_HZ), and the estimators
+alone meet the issue's tolerances against the analytic values on 10^5-frame series.
 """
 import os
 import tomllib
@@ -23,6 +24,10 @@ from caustic_cones.flicker.analyze import FlickerAnalysis, analyze_video, measur
 from caustic_cones.rig import flame_video
 
 CAPTURES = Path(__file__).resolve().parents[2] / "captures"
+# The AR(16) dominant frequency of a 10 s, 120 fps sample of flame_video's process
+# scatters around the analytic peak with sd 0.21 Hz (max 0.58 Hz over seeds 0..99,
+# measured on the true series, no video); 1 Hz is ~5 sd.
+SAMPLE_SCATTER_HZ = 1.0
 
 
 def _truth_series(truth):
@@ -43,7 +48,8 @@ def _check_against_truth(analysis, truth):
     assert len(analysis) == truth["frames"] and analysis.fps == truth["fps"]
     dominant, peak, variance = _estimates(series["brightness"], truth["fps"])
     assert abs(analysis.dominant_frequency_hz - dominant) <= 0.5
-    assert abs(analysis.dominant_frequency_hz - truth["dominant_frequency_hz"]) <= 0.5
+    assert abs(analysis.dominant_frequency_hz - dominant) <= 0.05        # what it actually reaches
+    assert abs(analysis.dominant_frequency_hz - truth["dominant_frequency_hz"]) <= SAMPLE_SCATTER_HZ
     assert_allclose(analysis.psd_peak_height, peak, rtol=0.10)
     assert_allclose(analysis.brightness.var(), variance, rtol=0.10)
     assert_allclose(analysis.brightness.var(), truth["sample"]["brightness_variance"], rtol=0.10)
