@@ -93,7 +93,7 @@ def read_meta(folder):
 
 
 def _exposure_of(path, frame):
-    match = re.fullmatch(rf"{frame}_([0-9.eE+-]+)\.jpg", os.path.basename(path))
+    match = re.fullmatch(rf"{frame}_([0-9.eE+-]+?)s?\.jpg", os.path.basename(path))
     return float(match.group(1)) if match else None
 
 

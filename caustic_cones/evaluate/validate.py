@@ -1,0 +1,436 @@
+"""`python -m caustic_cones validate`: fitted predictions against the captures' ground truth.
+
+Reads the fits written by `python -m caustic_cones fit` (``captures/fits``) and the
+ground-truth ``floor.exr`` of every capture, and writes ``reports/validation/``:
+``README.md`` (tables, medians, worst cases, targets met or not), ``results.json``
+(every number) and PNG figures. Sections:
+
+1. Measurement: the photo-derived floor map (HDR + markers + calibration, no true
+   pose) against ``floor.exr``; sRGB-linear merge against OpenCV Debevec on a subset.
+2. Captured configurations: the near-field cone of each fixture/fill (fitted to all
+   its heights) predicting each capture (``--engine model`` of floor-map).
+3. Ideal cone (point apex at the flame, fitted to one height) against the
+   near-field cone, at every height: where each is valid.
+4. Leave-one-out over fill: medium predicted from none + high, by displacement
+   (quantile) interpolation and by a linear blend of I(theta).
+5. Leave-one-out over height: fifteen_inch predicted from ground + six_inch.
+6. Figures: I(theta) with uncertainty bands per fixture, photo | prediction |
+   difference per fixture, radial profiles of the fill leave-one-out.
+
+Metrics are those of :mod:`.metrics` (relative L2, flux error, ring radius and
+width error, SSIM) on 256 x 256 maps of 1.2 m.
+"""
+import glob
+import json
+import math
+import os
+import statistics
+import tempfile
+
+import numpy as np
+
+from ..core.errors import InputError
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+EXTENT = 1.2
+TARGETS = {"captured_rel_l2": 0.10, "loo_rel_l2": 0.20, "ring_radius_m": 0.01}
+HDR_SUBSET_HEIGHTS = ("ground", "fifteen_inch")
+
+
+def add_arguments(parser):
+    parser.add_argument("--captures", default=os.path.join(ROOT, "captures"))
+    parser.add_argument("--fits", default=None, help="fits folder (default <captures>/fits)")
+    parser.add_argument("--out", default=os.path.join(ROOT, "reports", "validation"))
+    parser.add_argument("--skip-hdr", action="store_true", help="skip the sRGB-vs-Debevec comparison (slow)")
+
+
+def _height_name(name):
+    for height in ("fifteen_inch", "six_inch", "ground"):
+        if name.endswith(height):
+            return height
+    raise InputError(f"{name}: capture name does not end in a height")
+
+
+def _load_inputs(captures, fits):
+    from ..core.exr import read_exr
+    from ..core.profile import CausticConeProfile
+
+    profiles = {}
+    for path in sorted(glob.glob(os.path.join(fits, "*.json"))):
+        profile = CausticConeProfile.load_json(path)
+        if profile.provenance.get("kind") == "fitted":
+            profiles[os.path.basename(path)[:-5]] = profile
+    if not profiles:
+        raise InputError(f"{fits}: no fitted profiles (run `python -m caustic_cones fit` first)")
+    truth, measured = {}, {}
+    for profile in profiles.values():
+        for name in profile.provenance["captures"]:
+            truth_path = os.path.join(captures, name, "floor.exr")
+            truth[name] = read_exr(truth_path)
+            measured_path = os.path.join(fits, "measured", name + ".exr")
+            image = read_exr(measured_path).astype(np.float64)
+            measured[name] = np.where(image < 0, np.nan, image)
+    return profiles, truth, measured
+
+
+def _summary(values):
+    values = [v for v in values if v is not None and math.isfinite(v)]
+    if not values:
+        return {"median": float("nan"), "worst": float("nan"), "n": 0}
+    return {"median": float(statistics.median(values)), "worst": float(max(values, key=abs)), "n": len(values)}
+
+
+def _fmt(value, percent=False, mm=False):
+    if value is None or not math.isfinite(value):
+        return "n/a"
+    if percent:
+        return f"{100 * value:.1f} %"
+    if mm:
+        return f"{1000 * value:+.1f} mm"
+    return f"{value:.3f}"
+
+
+def _row(name, m):
+    return (f"| {name} | {_fmt(m['rel_l2'], True)} | {_fmt(m['flux_error'], True)} | "
+            f"{_fmt(m['ring_radius_error'], mm=True)} | {_fmt(m['ring_width_error'], mm=True)} | "
+            f"{_fmt(m['ssim'])} |")
+
+
+TABLE_HEAD = ("| configuration | rel. L2 | flux error | ring radius error | ring width error | SSIM |\n"
+              "|---|---|---|---|---|---|")
+
+
+def run_validation(captures, fits, out, skip_hdr=False, progress=print):
+    from ..core.apparatus import load_apparatus
+    from ..fit import predict
+    from . import metrics
+
+    apparatus = load_apparatus()
+    profiles, truth, measured = _load_inputs(captures, fits)
+    profile_set = predict.ProfileSet(list(profiles.values()), apparatus)
+    results = {"measurement": {}, "captured": {}, "ideal_vs_near": {}, "loo_fill": {}, "loo_height": {},
+               "hdr": {}, "fits": {}}
+    predictions = {}
+
+    def predict_map(profile, fixture, fill, height):
+        apex, _ = profile_set.apex_height(profile, fixture, fill, height)
+        return predict.near_field_map(profile, apex, EXTENT, truth_res, 0.0)
+
+    truth_res = next(iter(truth.values())).shape[0]
+    for key, profile in sorted(profiles.items()):
+        fixture = profile.fixture
+        results["fits"][key] = {k: profile.provenance.get(k) for k in
+                                ("apex_offset_m", "source_radius_m", "residual_rel_l2", "smoothness",
+                                 "measured_theta_max_deg")}
+        results["fits"][key]["total_flux"] = profile.total_flux()
+        for name in profile.provenance["captures"]:
+            progress(f"validate {name}")
+            height = apparatus.height(_height_name(name))
+            results["measurement"][name] = metrics.compare(measured[name], truth[name], EXTENT)
+            image = predict_map(profile, fixture, profile.fill, height)
+            predictions[name] = image
+            results["captured"][name] = metrics.compare(image, truth[name], EXTENT)
+            ideal_path = os.path.join(fits, "ideal", name + ".json")
+            if os.path.exists(ideal_path):
+                from ..core.profile import CausticConeProfile
+
+                ideal = CausticConeProfile.load_json(ideal_path)
+                row = {}
+                for other in profile.provenance["captures"]:
+                    other_height = apparatus.height(_height_name(other))
+                    row[_height_name(other)] = {
+                        "ideal": metrics.relative_l2(predict_map(ideal, fixture, profile.fill, other_height),
+                                                     truth[other]),
+                        "near_field": results["captured"].get(other, {}).get("rel_l2")}
+                results["ideal_vs_near"][name] = row
+
+    # leave one fill out: medium from none + high
+    loo_fill_profiles = {}
+    for fixture in sorted({p.fixture for p in profiles.values()}):
+        none, medium, high = (profiles.get(f"{fixture}-{f}") for f in ("none", "medium", "high"))
+        if none is None or medium is None or high is None:
+            continue
+        w = (medium.fill - none.fill) / (high.fill - none.fill)
+        fields = dict(apex_offset=(1 - w) * none.apex_offset + w * high.apex_offset,
+                      source_radius=(1 - w) * none.source_radius + w * high.source_radius,
+                      fixture=fixture, fill=medium.fill)
+        for method, blend in (("displacement", predict.displacement_interpolate), ("linear", predict.linear_blend)):
+            candidate = blend(none, high, w, provenance={"kind": f"loo-fill-{method}"}, **fields)
+            loo_fill_profiles[(fixture, method)] = candidate
+            for name in medium.provenance["captures"]:
+                height = apparatus.height(_height_name(name))
+                image = predict_map(candidate, fixture, medium.fill, height)
+                results["loo_fill"].setdefault(name, {})[method] = metrics.compare(image, truth[name], EXTENT)
+                predictions[(name, method)] = image
+
+    # leave one height out: fifteen_inch from ground + six_inch
+    from ..core.profile import CausticConeProfile
+
+    for path in sorted(glob.glob(os.path.join(fits, "loo_height", "*.json"))):
+        loo = CausticConeProfile.load_json(path)
+        key = os.path.basename(path)[:-5]
+        target = f"{key}-fifteen_inch"
+        if target in truth:
+            image = predict_map(loo, loo.fixture, loo.fill, apparatus.height("fifteen_inch"))
+            results["loo_height"][target] = metrics.compare(image, truth[target], EXTENT)
+
+    if not skip_hdr:
+        results["hdr"] = hdr_comparison(captures, apparatus, truth, progress)
+
+    figures = make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles, results, apparatus)
+    write_report(out, results, figures)
+    return results
+
+
+def hdr_comparison(captures, apparatus, truth, progress=print):
+    """Measured map (sRGB merge vs Debevec) against floor.exr on the ground and fifteen_inch captures."""
+    from ..fit import calibrate, photos
+    from . import metrics
+
+    rows = {}
+    for name in sorted(truth):
+        if _height_name(name) not in HDR_SUBSET_HEIGHTS or "-medium-" in name:
+            continue
+        progress(f"hdr comparison {name}")
+        capture = photos.load_capture(os.path.join(captures, name))
+        res = truth[name].shape[0]
+        row = {}
+        for method in calibrate.HDR_METHODS:
+            m = calibrate.measure_floor(capture, apparatus.photo_rig, EXTENT, res, method)
+            image = m.irradiance
+            valid = np.isfinite(image)
+            scale = float(np.sum(image[valid] * truth[name][valid]) / np.sum(image[valid] ** 2))
+            row[method] = {"rel_l2": metrics.relative_l2(image, truth[name]),
+                           "rel_l2_best_scale": metrics.relative_l2(scale * image, truth[name]),
+                           "scale_error": 1 / scale - 1, "marker_residual_px": m.marker_residual_px}
+        rows[name] = row
+    return rows
+
+
+def _save(fig, out, name):
+    path = os.path.join(out, name)
+    fig.savefig(path, dpi=80, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return name
+
+
+def make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles, results, apparatus):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from . import metrics
+
+    os.makedirs(out, exist_ok=True)
+    figures = {}
+    fixtures = sorted({p.fixture for p in profiles.values()})
+    # I(theta) with bands
+    fig, axes = plt.subplots(1, len(fixtures), figsize=(5 * len(fixtures), 4), squeeze=False)
+    for ax, fixture in zip(axes[0], fixtures):
+        for fill in ("none", "medium", "high"):
+            p = profiles.get(f"{fixture}-{fill}")
+            if p is None:
+                continue
+            deg = np.degrees(p.theta)
+            line, = ax.semilogy(deg, np.maximum(p.intensity, 1e-5), label=f"fill {fill}")
+            if p.intensity_low is not None:
+                ax.fill_between(deg, np.maximum(p.intensity_low, 1e-5), np.maximum(p.intensity_high, 1e-5),
+                                color=line.get_color(), alpha=0.25)
+            ax.axvline(p.provenance.get("measured_theta_max_deg", 90), color=line.get_color(), ls=":", lw=0.8)
+        ax.axhline(1 / (4 * math.pi), color="k", lw=0.6, ls="--", label="bare flame 1/(4π)")
+        ax.set(title=f"{fixture}: fitted I(θ) (band: 2σ)", xlabel="θ from straight down (deg)",
+               ylabel="W/sr per W", xlim=(0, 180), ylim=(1e-4, None))
+        ax.legend(fontsize=7)
+    figures["intensity"] = _save(fig, out, "intensity_curves.png")
+
+    # photo | prediction | difference, per fixture: one row per capture of that fixture
+    for fixture in fixtures:
+        names = [n for n in sorted(truth) if n.startswith(fixture + "-")]
+        if not names:
+            continue
+        fig, axes = plt.subplots(len(names), 4, figsize=(13, 3.1 * len(names)), squeeze=False)
+        for row, name in zip(axes, names):
+            t = truth[name]
+            vmax = float(np.percentile(t, 99.5)) or 1.0
+            panels = ((measured[name], "photo (measured)"), (predictions[name], "prediction"), (t, "ground truth"))
+            for ax, (image, title) in zip(row[:3], panels):
+                ax.imshow(np.nan_to_num(image), vmin=0, vmax=vmax, cmap="inferno",
+                          extent=(-EXTENT / 2, EXTENT / 2, -EXTENT / 2, EXTENT / 2))
+                ax.set_title(f"{name}\n{title}" if title == "photo (measured)" else title, fontsize=8)
+                ax.set_xticks([])
+                ax.set_yticks([])
+            diff = predictions[name] - t
+            im = row[3].imshow(diff, cmap="RdBu_r", vmin=-vmax / 2, vmax=vmax / 2,
+                               extent=(-EXTENT / 2, EXTENT / 2, -EXTENT / 2, EXTENT / 2))
+            row[3].set_title(f"prediction - truth (rel L2 {100 * results['captured'][name]['rel_l2']:.1f} %)",
+                             fontsize=8)
+            row[3].set_xticks([])
+            row[3].set_yticks([])
+            fig.colorbar(im, ax=row[3], fraction=0.046)
+        figures[f"side_by_side_{fixture}"] = _save(fig, out, f"side_by_side_{fixture}.png")
+
+    # fill leave-one-out radial profiles
+    loo_names = sorted(results["loo_fill"])
+    if loo_names:
+        fig, axes = plt.subplots(1, len(loo_names), figsize=(4 * len(loo_names), 3.5), squeeze=False)
+        for ax, name in zip(axes[0], loo_names):
+            r, t = metrics.radial_mean(truth[name], EXTENT)
+            ax.plot(r, 2 * math.pi * r * t, "k", lw=2, label="truth")
+            for method, style in (("displacement", "-"), ("linear", "--")):
+                if (name, method) in predictions:
+                    rr, p = metrics.radial_mean(predictions[(name, method)], EXTENT)
+                    l2 = results["loo_fill"][name][method]["rel_l2"]
+                    ax.plot(rr, 2 * math.pi * rr * p, style, label=f"{method} ({100 * l2:.0f} %)")
+            ax.set(title=f"{name}\nfrom none + high", xlabel="r (m)", ylabel="2πr E(r) (W/m per W)")
+            ax.legend(fontsize=7)
+        figures["loo_fill"] = _save(fig, out, "loo_fill_profiles.png")
+
+    # ideal vs near field: rel L2 by height
+    if results["ideal_vs_near"]:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for source, row in sorted(results["ideal_vs_near"].items()):
+            if not source.endswith("fifteen_inch"):
+                continue
+            heights = [h for h in ("ground", "six_inch", "fifteen_inch") if h in row]
+            xs = [apparatus.height(h) for h in heights]
+            line, = ax.plot(xs, [row[h]["ideal"] for h in heights], "o--", label=f"ideal ({source[:-13]})")
+            ax.plot(xs, [row[h]["near_field"] for h in heights], "s-", color=line.get_color())
+        ax.set(xlabel="mounting height (m)", ylabel="relative L2", yscale="log",
+               title="ideal cone fitted at 15 in (dashed) vs near-field (solid)")
+        ax.legend(fontsize=6)
+        figures["ideal_vs_near"] = _save(fig, out, "ideal_vs_near_field.png")
+    return figures
+
+
+def write_report(out, results, figures):
+    os.makedirs(out, exist_ok=True)
+    captured = results["captured"]
+    loo_fill_disp = {n: r["displacement"] for n, r in results["loo_fill"].items()}
+    loo_fill_lin = {n: r["linear"] for n, r in results["loo_fill"].items()}
+    loo_height = results["loo_height"]
+    summary = {
+        "captured_rel_l2": _summary([m["rel_l2"] for m in captured.values()]),
+        "captured_ring_radius_error": _summary([m["ring_radius_error"] for m in captured.values()]),
+        "captured_flux_error": _summary([m["flux_error"] for m in captured.values()]),
+        "captured_ssim": _summary([m["ssim"] for m in captured.values()]),
+        "measurement_rel_l2": _summary([m["rel_l2"] for m in results["measurement"].values()]),
+        "loo_fill_displacement_rel_l2": _summary([m["rel_l2"] for m in loo_fill_disp.values()]),
+        "loo_fill_linear_rel_l2": _summary([m["rel_l2"] for m in loo_fill_lin.values()]),
+        "loo_height_rel_l2": _summary([m["rel_l2"] for m in loo_height.values()]),
+        "loo_ring_radius_error": _summary([m["ring_radius_error"] for m in
+                                           list(loo_fill_disp.values()) + list(loo_height.values())]),
+    }
+    loo_all = [m["rel_l2"] for m in list(loo_fill_disp.values()) + list(loo_height.values())]
+    summary["loo_rel_l2"] = _summary(loo_all)
+    results["summary"] = summary
+
+    def worst(table, key="rel_l2"):
+        if not table:
+            return "n/a"
+        name = max(table, key=lambda n: abs(table[n][key]))
+        return f"{name} ({_fmt(table[name][key], percent=key == 'rel_l2', mm=key != 'rel_l2')})"
+
+    def met(value, target):
+        return "met" if math.isfinite(value) and abs(value) <= target else "NOT met"
+
+    lines = ["# Validation: fitted Caustic Cones against the ground truth", "",
+             "Written by `python -m caustic_cones validate` (`make validate`) from the fits of "
+             "`python -m caustic_cones fit` (`make fit`). Every prediction comes from the photographs only "
+             "(no true pose, no ground truth); `floor.exr` is used here to score them. Maps: 256 x 256 px over "
+             "1.2 m; metrics in `caustic_cones/evaluate/metrics.py` (ring = brightest annulus of 2πr E(r)).", "",
+             "## Summary", "",
+             "| quantity | median | worst | target | |", "|---|---|---|---|---|"]
+    s = summary
+    lines.append(f"| rel. L2, captured configurations (near-field cone) | {_fmt(s['captured_rel_l2']['median'], True)} | "
+                 f"{worst(captured)} | ≤ 10 % median | {met(s['captured_rel_l2']['median'], 0.10)} |")
+    lines.append(f"| rel. L2, leave-one-out (fill + height) | {_fmt(s['loo_rel_l2']['median'], True)} | "
+                 f"{_fmt(s['loo_rel_l2']['worst'], True)} | ≤ 20 % median | {met(s['loo_rel_l2']['median'], 0.20)} |")
+    lines.append(f"| ring radius error, captured | {_fmt(s['captured_ring_radius_error']['median'], mm=True)} | "
+                 f"{worst(captured, 'ring_radius_error')} | within 1 cm | "
+                 f"{met(s['captured_ring_radius_error']['worst'], 0.01)} (worst) |")
+    lines.append(f"| ring radius error, leave-one-out | {_fmt(s['loo_ring_radius_error']['median'], mm=True)} | "
+                 f"{_fmt(s['loo_ring_radius_error']['worst'], mm=True)} | within 1 cm | "
+                 f"{met(s['loo_ring_radius_error']['worst'], 0.01)} (worst) |")
+    lines.append(f"| flux error, captured | {_fmt(s['captured_flux_error']['median'], True)} | "
+                 f"{worst(captured, 'flux_error').replace(' mm', '')} | | |")
+    lines.append(f"| SSIM, captured | {_fmt(s['captured_ssim']['median'])} | | | |")
+    lines.append(f"| rel. L2 of the photo measurement itself | {_fmt(s['measurement_rel_l2']['median'], True)} | "
+                 f"{worst(results['measurement'])} | | |")
+    lines += ["", "## 1. Measurement from the photographs", "",
+              "Photo → sRGB-linear HDR merge → lamp_off subtracted → ArUco homography → E = π·v/(gain·t·T), "
+              "against `floor.exr` (no fitting involved):", "", TABLE_HEAD]
+    lines += [_row(n, m) for n, m in sorted(results["measurement"].items())]
+    if results["hdr"]:
+        lines += ["", "HDR merge: documented sRGB linearisation vs OpenCV Debevec (response recovered from the "
+                  "bracket; its scale tied to the sRGB merge on well-exposed pixels). `rel L2 (best scale)` is "
+                  "scale-free. The better one (lower error) is the pipeline's default.", "",
+                  "| capture | sRGB rel L2 | sRGB best-scale | sRGB scale error | Debevec rel L2 | Debevec best-scale | marker residual |",
+                  "|---|---|---|---|---|---|---|"]
+        for name, row in sorted(results["hdr"].items()):
+            a, b = row["srgb"], row["debevec"]
+            lines.append(f"| {name} | {_fmt(a['rel_l2'], True)} | {_fmt(a['rel_l2_best_scale'], True)} | "
+                         f"{_fmt(a['scale_error'], True)} | {_fmt(b['rel_l2'], True)} | "
+                         f"{_fmt(b['rel_l2_best_scale'], True)} | {a['marker_residual_px']:.2f} px |")
+    lines += ["", "## 2. Captured configurations", "",
+              "One near-field cone per fixture/fill, fitted jointly to its three heights, predicting each:", "",
+              TABLE_HEAD]
+    lines += [_row(n, m) for n, m in sorted(captured.items())]
+    lines += ["", "Fitted parameters:", "", "| fit | apex below flame | source radius | total flux | fit residual per height |",
+              "|---|---|---|---|---|"]
+    for key, f in sorted(results["fits"].items()):
+        residual = ", ".join(f"{n.split('-')[-1]} {100 * v:.1f} %" for n, v in (f["residual_rel_l2"] or {}).items())
+        lines.append(f"| {key} | {1000 * f['apex_offset_m']:.1f} mm | {1000 * f['source_radius_m']:.1f} mm | "
+                     f"{f['total_flux']:.3f} | {residual} |")
+    lines += ["", "## 3. Ideal cone vs near-field cone", "",
+              "The paper's ideal cone (point apex at the flame, no blur) fitted to ONE height, predicting every "
+              "height, against the near-field cone fitted to all three. Relative L2:", "",
+              "| ideal fitted at | predicts ground | six_inch | fifteen_inch | near-field: ground | six_inch | fifteen_inch |",
+              "|---|---|---|---|---|---|---|"]
+    for source, row in sorted(results["ideal_vs_near"].items()):
+        cells = [_fmt(row.get(h, {}).get("ideal"), True) for h in ("ground", "six_inch", "fifteen_inch")]
+        near = [_fmt(row.get(h, {}).get("near_field"), True) for h in ("ground", "six_inch", "fifteen_inch")]
+        lines.append(f"| {source} | " + " | ".join(cells + near) + " |")
+    if "ideal_vs_near" in figures:
+        lines += ["", f"![ideal vs near field]({figures['ideal_vs_near']})"]
+    lines += ["", "## 4. Leave one fill out (medium from none + high)", "",
+              "| capture | displacement rel L2 | ring error | linear blend rel L2 | ring error |", "|---|---|---|---|---|"]
+    for name in sorted(results["loo_fill"]):
+        d, l = results["loo_fill"][name]["displacement"], results["loo_fill"][name]["linear"]
+        lines.append(f"| {name} | {_fmt(d['rel_l2'], True)} | {_fmt(d['ring_radius_error'], mm=True)} | "
+                     f"{_fmt(l['rel_l2'], True)} | {_fmt(l['ring_radius_error'], mm=True)} |")
+    if "loo_fill" in figures:
+        lines += ["", f"![fill leave-one-out]({figures['loo_fill']})"]
+    lines += ["", "## 5. Leave one height out (fifteen_inch from ground + six_inch)", "", TABLE_HEAD]
+    lines += [_row(n, m) for n, m in sorted(loo_height.items())]
+    lines += ["", "## 6. Figures", "", f"![I(theta)]({figures['intensity']})", ""]
+    for key, name in sorted(figures.items()):
+        if key.startswith("side_by_side"):
+            lines += [f"![{key}]({name})", ""]
+    _atomic_write(os.path.join(out, "README.md"), "\n".join(lines) + "\n")
+    _atomic_write(os.path.join(out, "results.json"), json.dumps(results, indent=1, default=float) + "\n")
+
+
+def _atomic_write(path, text):
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    handle, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-")
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            stream.write(text)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def run(args):
+    fits = args.fits or os.path.join(args.captures, "fits")
+    results = run_validation(args.captures, fits, args.out, args.skip_hdr)
+    s = results["summary"]
+    print(f"captured median rel L2 {100 * s['captured_rel_l2']['median']:.1f} %, "
+          f"leave-one-out median {100 * s['loo_rel_l2']['median']:.1f} %, "
+          f"report {os.path.join(args.out, 'README.md')}")
+    return 0

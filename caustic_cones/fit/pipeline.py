@@ -1,0 +1,214 @@
+"""`python -m caustic_cones fit`: photographs of every capture -> fitted Caustic Cone profiles.
+
+For every capture folder ``captures/<fixture>-<fill>-<height>/``:
+photos -> HDR -> markers -> calibrated floor irradiance (``calibrate``) on a grid of
+``PROFILE_RES`` pixels (the photo's own resolution, 2.3 mm) -> axis and azimuthal
+profile in one-pixel bins, plus the same in ``SECTORS`` azimuthal sectors.
+For every fixture/fill: the near-field cone fitted jointly to its heights
+(``cone.fit_cone``), its uncertainty band (sector refits, 2 standard errors, plus
+the calibration uncertainty ``CALIBRATION_UNCERTAINTY`` in quadrature), extended
+to 0..180 degrees by the apparatus' geometry, saved as JSON + IES.
+Also saved: the leave-one-height-out fit (ground + six_inch only), the ideal cone
+fitted to each height alone, and each capture's measured floor map (EXR, 256 px)
+and radial profile, which ``validate`` reads.
+
+All results are computed before anything is written; every file is written
+atomically. Any bad capture stops the run with one line naming it (exit 2).
+"""
+import glob
+import json
+import math
+import os
+import tempfile
+
+import numpy as np
+
+from ..core.apparatus import load_apparatus
+from ..core.errors import InputError
+from ..core.ies import write_ies
+from . import calibrate, cone, photos, radial
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CAPTURES = os.path.join(ROOT, "captures")
+PROFILE_RES = 512
+MAP_RES = 256
+EXTENT = 1.2
+SECTORS = 8
+CALIBRATION_UNCERTAINTY = 0.02   # relative, 1 sigma: residual scale error measured on the captures (see report)
+HEIGHT_ORDER = ("ground", "six_inch", "fifteen_inch")
+FILL_ORDER = ("none", "medium", "high")
+
+
+def add_arguments(parser):
+    parser.add_argument("--captures", default=CAPTURES, help="folder of capture folders (default captures/)")
+    parser.add_argument("--out", default=None, help="output folder (default <captures>/fits)")
+    parser.add_argument("--config", nargs="*", default=None, help="only these fixture-fill groups, e.g. round-high")
+    parser.add_argument("--hdr", choices=calibrate.HDR_METHODS, default="srgb", help="HDR merge (default srgb)")
+    parser.add_argument("--export-builtins", action="store_true",
+                        help="also copy the fitted profiles into the add-on's built-ins (caustic_cones/profiles)")
+
+
+def capture_folders(captures):
+    folders = []
+    for meta in sorted(glob.glob(os.path.join(captures, "*", "meta.toml"))):
+        folders.append(os.path.dirname(meta))
+    return folders
+
+
+def _downsample(image, factor):
+    res = image.shape[0] // factor
+    with np.errstate(invalid="ignore"):
+        blocks = image[:res * factor, :res * factor].reshape(res, factor, res, factor)
+        valid = np.isfinite(blocks).sum(axis=(1, 3))
+        total = np.nansum(blocks, axis=(1, 3))
+    return np.where(valid == factor * factor, total / np.maximum(valid, 1), np.nan)
+
+
+def measure_capture(folder, apparatus, hdr_method="srgb"):
+    """One capture's measurement: floor maps, axis, radial profiles (whole and per sector)."""
+    capture = photos.load_capture(folder)
+    meta = capture.meta
+    measurement = calibrate.measure_floor(capture, apparatus.photo_rig, EXTENT, PROFILE_RES, hdr_method)
+    image = measurement.irradiance
+    if not np.isfinite(image).any() or np.nanmax(image) <= 0:
+        raise InputError(f"{capture.name}: the lamp adds no light to the sheet (lamp_on equals lamp_off)")
+    centre = radial.find_axis(image, EXTENT)
+    exclude = measurement.saturated
+    profile = radial.radial_profile(image, EXTENT, centre, variance=measurement.variance, exclude=exclude)
+    from . import markers
+
+    x, y = markers.grid_points(EXTENT, PROFILE_RES)
+    azimuth = np.arctan2(y - centre[1], x - centre[0])
+    sector_index = np.floor((azimuth + math.pi) / (2 * math.pi) * SECTORS).astype(int) % SECTORS
+    sectors = [radial.radial_profile(image, EXTENT, centre, variance=measurement.variance,
+                                     exclude=exclude | (sector_index != k)) for k in range(SECTORS)]
+    fill = meta.get("fill_value", meta["fill"])
+    height = meta.get("height_m", meta["height"])
+    configuration = apparatus.configuration(meta["fixture"], fill, height)
+    return {"name": capture.name, "capture": capture, "measurement": measurement, "centre": centre,
+            "profile": profile, "sectors": sectors, "configuration": configuration,
+            "fixture": str(meta["fixture"]), "fill_name": str(meta["fill"]), "height_name": str(meta["height"]),
+            "fill": configuration.fill, "height": configuration.height,
+            "flame_z": configuration.flame_center[2],
+            "map": _downsample(image, PROFILE_RES // MAP_RES),
+            "files": [os.path.join(capture.name, f) for f in capture.files]}
+
+
+def observation(measured, profile=None):
+    p = measured["profile"] if profile is None else profile
+    return cone.Observation(measured["name"], measured["flame_z"], p.radius, p.mean, p.sem, p.valid(), measured["files"])
+
+
+def fit_group(group, apparatus, model="near_field"):
+    """Fitted ConeFit and full profile for one fixture/fill's measured captures."""
+    observations = [observation(m) for m in group]
+    name = f"{group[0]['fixture']}-{group[0]['fill_name']}"
+    try:
+        fit = cone.fit_cone(observations, model)
+    except cone.ConvergenceError as error:
+        raise InputError(f"{name}: {error}") from None
+    sector_sets = [[observation(m, m["sectors"][k]) for m in group] for k in range(SECTORS)]
+    sigma = cone.sector_uncertainty(fit, sector_sets)
+    spread = np.sqrt((2 * sigma) ** 2 + (2 * CALIBRATION_UNCERTAINTY * fit.intensity) ** 2)
+    band = (np.maximum(fit.intensity - spread, 0.0), fit.intensity + spread)
+    first = group[0]
+    provenance = {
+        "kind": "fitted", "label": f"{first['fixture']} lamp, fill {first['fill_name']} (fitted)",
+        "model": model, "captures": [m["name"] for m in group], "photographs": sum((m["files"] for m in group), []),
+        "heights_m": [m["height"] for m in group], "flame_z_m": [m["flame_z"] for m in group],
+        "residual_rel_l2": fit.residuals, "apex_offset_m": fit.apex_offset, "source_radius_m": fit.source_radius,
+        "smoothness": fit.smoothness, "measured_theta_max_deg": math.degrees(fit.theta_max),
+        "hdr": first["measurement"].hdr_method, "calibration": first["measurement"].chain,
+        "marker_residual_px": {m["name"]: m["measurement"].marker_residual_px for m in group},
+        "axis_m": {m["name"]: list(m["centre"]) for m in group},
+        "uncertainty": "intensity_low/high = I -/+ sqrt((2 sem_sectors)^2 + (2 * 0.02 I)^2): "
+                       f"{SECTORS} azimuthal sector refits and the calibration scale",
+    }
+    profile = cone.extend_profile(fit, first["configuration"], apparatus.materials.glass_ior,
+                                  fixture=first["fixture"], fill=first["fill"], provenance=provenance, band=band)
+    return fit, profile
+
+
+def _atomic_json(path, data):
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    handle, tmp = tempfile.mkstemp(suffix=".json", dir=folder, prefix=".tmp-")
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            json.dump(data, stream, indent=1)
+            stream.write("\n")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def _groups(measured):
+    groups = {}
+    for m in measured:
+        groups.setdefault(f"{m['fixture']}-{m['fill_name']}", []).append(m)
+    for key in groups:
+        groups[key].sort(key=lambda m: m["flame_z"])
+    return groups
+
+
+def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=False, progress=print):
+    from ..core.exr import write_exr
+
+    apparatus = load_apparatus()
+    folders = capture_folders(captures)
+    if configs:
+        folders = [f for f in folders if any(os.path.basename(f).startswith(c) for c in configs)]
+    if not folders:
+        raise InputError(f"no capture folders (with meta.toml) in {captures}"
+                         + (f" matching {' '.join(configs)}" if configs else ""))
+    measured = []
+    for folder in folders:
+        progress(f"measure {os.path.basename(folder)}")
+        measured.append(measure_capture(folder, apparatus, hdr_method))
+    results = {}
+    for key, group in sorted(_groups(measured).items()):
+        progress(f"fit {key} ({len(group)} heights)")
+        fit, profile = fit_group(group, apparatus)
+        entry = {"fit": fit, "profile": profile, "group": group}
+        by_height = {m["height_name"]: m for m in group}
+        if "fifteen_inch" in by_height and len(group) >= 3:
+            fewer = [m for m in group if m["height_name"] != "fifteen_inch"]
+            _, loo = fit_group(fewer, apparatus)
+            loo.provenance["kind"] = "leave-one-height-out"
+            entry["loo_height"] = loo
+        entry["ideal"] = {}
+        for m in group:
+            _, ideal = fit_group([m], apparatus, model="ideal")
+            ideal.provenance["kind"] = "ideal-single-height"
+            entry["ideal"][m["name"]] = ideal
+        results[key] = entry
+
+    # everything computed: now write
+    os.makedirs(out, exist_ok=True)
+    for m in measured:
+        write_exr(os.path.join(out, "measured", m["name"] + ".exr"), np.nan_to_num(m["map"], nan=-1.0), half=True)
+        _atomic_json(os.path.join(out, "measured", m["name"] + ".json"),
+                     {"name": m["name"], "centre": list(m["centre"]), "flame_z": m["flame_z"],
+                      "fixture": m["fixture"], "fill": m["fill"], "height": m["height"],
+                      "profile": m["profile"].to_dict(), "measurement": m["measurement"].to_dict(),
+                      "files": m["files"], "note": "map: W/m^2 per W, -1 where unknown (markers, outside photo)"})
+    for key, entry in results.items():
+        entry["profile"].save_json(os.path.join(out, key + ".json"))
+        write_ies(entry["profile"], os.path.join(out, key + ".ies"))
+        if "loo_height" in entry:
+            entry["loo_height"].save_json(os.path.join(out, "loo_height", key + ".json"))
+        for name, ideal in entry["ideal"].items():
+            ideal.save_json(os.path.join(out, "ideal", name + ".json"))
+        if export_builtins:
+            entry["profile"].save_json(os.path.join(ROOT, "caustic_cones", "profiles", key + ".json"))
+        fit = entry["fit"]
+        progress(f"{key}: apex {fit.apex_offset * 1000:.1f} mm below flame, source {fit.source_radius * 1000:.1f} mm, "
+                 "residual " + ", ".join(f"{n} {v:.3f}" for n, v in fit.residuals.items()))
+    return results
+
+
+def run(args):
+    out = args.out or os.path.join(args.captures, "fits")
+    run_fit(args.captures, out, args.config, args.hdr, args.export_builtins)
+    return 0

@@ -1,0 +1,188 @@
+"""Predict the floor caustic of any fixture at any fill, height and floor tilt from the fitted cones.
+
+Height and tilt are geometry: the fitted near-field cone (I(theta), apex offset a
+below the flame, source radius s) is placed with its apex at H = F - a, F the
+flame centre of the requested configuration (``core.apparatus``: the flame rides
+on the liquid, so F moves with fill and height), and
+
+    E(P) = I(theta) cos(incidence) / d^2      (``core.planes``; cos^3/H^2 on level floors)
+
+blurred by the source: a Gaussian of sigma = s/2 in the floor plane (computed on a
+grid padded by 3 sigma so light from outside the map blurs in).
+
+Fill: the captured fills (0, 0.5, 0.9) are interpolated by *displacement
+(quantile) interpolation* of the angular flux distribution, which moves a caustic
+instead of cross-fading it into two rings (what a linear blend of I does). With
+p(theta) = 2 pi I(theta) sin(theta) / Phi, its CDF C and quantile function Q = C^-1,
+
+    Q_w(u) = (1 - w) Q_0(u) + w Q_1(u),     Phi_w = (1 - w) Phi_0 + w Phi_1,
+
+between the two nearest captured fills (w in [0, 1]), and linear extrapolation
+of the same (w > 1, with Q kept monotone and in [0, pi]) past the last one. I_w
+per output cell [t0, t1] is Phi_w (C_w(t1) - C_w(t0)) / (2 pi (cos t0 - cos t1)).
+The apex offset and source radius are interpolated linearly in fill.
+
+``extrapolated`` is true when fill or height lies outside the captured range, or
+the floor is tilted (no capture saw a tilted floor).
+"""
+import glob
+import json
+import math
+import os
+
+import numpy as np
+
+from ..core import planes
+from ..core.apparatus import load_apparatus
+from ..core.errors import InputError
+from ..core.profile import CausticConeProfile
+
+FITS_FOLDER = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                           "captures", "fits")
+PACKAGE_PROFILES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "profiles")
+OUTPUT_STEP = math.radians(0.25)
+QUANTILES = 4001
+MIN_APEX_HEIGHT = 0.002
+
+
+def cdf(profile, theta):
+    """Normalised cumulative flux C(theta) of a profile at angles ``theta`` (exact for piecewise-linear I)."""
+    fine = np.union1d(profile.theta, theta)
+    partial = CausticConeProfile(theta=fine, intensity=profile.evaluate(fine))
+    t0, t1 = fine[:-1], fine[1:]
+    i0, i1 = partial.intensity[:-1], partial.intensity[1:]
+    slope = (i1 - i0) / (t1 - t0)
+    piece = i0 * (np.cos(t0) - np.cos(t1)) + slope * (-(t1 - t0) * np.cos(t1) + np.sin(t1) - np.sin(t0))
+    cumulative = np.r_[0.0, np.cumsum(2 * math.pi * piece)]
+    total = cumulative[-1]
+    if total <= 0:
+        raise InputError("profile has no flux to interpolate")
+    return np.interp(theta, fine, cumulative / total), total
+
+
+def quantile_function(profile, u):
+    grid = np.linspace(0.0, math.pi, 7201)
+    c, total = cdf(profile, grid)
+    # strictly increasing for inversion: drop flat stretches (no flux there)
+    keep = np.r_[True, np.diff(c) > 1e-15]
+    return np.interp(u, c[keep], grid[keep]), total
+
+
+def displacement_interpolate(profile_a, profile_b, w, **fields):
+    """Profile at weight w (0 -> a, 1 -> b, > 1 extrapolates) by quantile interpolation."""
+    u = np.linspace(0.0, 1.0, QUANTILES)
+    qa, flux_a = quantile_function(profile_a, u)
+    qb, flux_b = quantile_function(profile_b, u)
+    q = np.clip(np.maximum.accumulate((1 - w) * qa + w * qb), 0.0, math.pi)
+    flux = float(np.clip((1 - w) * flux_a + w * flux_b, 0.0, 1.0))
+    edges = np.arange(0.0, math.pi + OUTPUT_STEP / 2, OUTPUT_STEP)
+    keep = np.r_[True, np.diff(q) > 1e-12]
+    c = np.interp(edges, q[keep], u[keep])
+    solid = 2 * math.pi * (np.cos(edges[:-1]) - np.cos(edges[1:]))
+    cell = flux * np.diff(c) / solid
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    theta = np.r_[0.0, centres, math.pi]
+    intensity = np.r_[cell[0], cell, cell[-1]]
+    return CausticConeProfile(theta=theta, intensity=np.maximum(intensity, 0.0), **fields)
+
+
+def linear_blend(profile_a, profile_b, w, **fields):
+    """The naive alternative (for comparison): I_w = (1 - w) I_a + w I_b on a common grid."""
+    theta = np.union1d(profile_a.theta, profile_b.theta)
+    intensity = np.maximum((1 - w) * profile_a.evaluate(theta) + w * profile_b.evaluate(theta), 0.0)
+    return CausticConeProfile(theta=theta, intensity=intensity, **fields)
+
+
+class ProfileSet:
+    """The fitted profiles of every fixture and captured fill, and predictions from them."""
+
+    def __init__(self, profiles, apparatus=None):
+        self.apparatus = apparatus or load_apparatus()
+        self.profiles = {}
+        for profile in profiles:
+            if profile.fill is None:
+                raise InputError(f"profile of {profile.fixture!r} has no fill")
+            self.profiles.setdefault(profile.fixture, {})[float(profile.fill)] = profile
+
+    @classmethod
+    def load(cls, folder=None, apparatus=None):
+        """Fitted profiles from ``folder`` (default captures/fits, else the package's built-ins)."""
+        folders = [folder] if folder else [FITS_FOLDER, PACKAGE_PROFILES]
+        for candidate in folders:
+            paths = sorted(glob.glob(os.path.join(candidate, "*.json")))
+            profiles = []
+            for path in paths:
+                with open(path, encoding="utf-8") as handle:
+                    data = json.load(handle)
+                if data.get("provenance", {}).get("kind") == "fitted":
+                    profiles.append(CausticConeProfile.from_dict(data))
+            if profiles:
+                return cls(profiles, apparatus)
+        raise InputError(f"no fitted profiles found in {' or '.join(folders)} (run `python -m caustic_cones fit`)")
+
+    def captured_heights(self, fixture):
+        heights = []
+        for profile in self.profiles.get(fixture, {}).values():
+            heights += profile.provenance.get("heights_m", [])
+        return (min(heights), max(heights)) if heights else (0.0, 0.0)
+
+    def profile(self, fixture, fill, interpolation="displacement"):
+        """(profile at ``fill``, extrapolated?) for a fixture."""
+        if fixture not in self.profiles:
+            raise InputError(f"no fitted profile for fixture {fixture!r} (have {', '.join(sorted(self.profiles))})")
+        by_fill = self.profiles[fixture]
+        fills = sorted(by_fill)
+        fill = float(fill)
+        outside = not (fills[0] - 1e-9 <= fill <= fills[-1] + 1e-9)
+        for captured in fills:
+            if abs(captured - fill) < 1e-9:
+                return by_fill[captured], False
+        if len(fills) == 1:
+            return by_fill[fills[0]], True
+        if fill < fills[0]:
+            lo, hi = fills[0], fills[1]
+        elif fill > fills[-1]:
+            lo, hi = fills[-2], fills[-1]
+        else:
+            hi_index = int(np.searchsorted(fills, fill))
+            lo, hi = fills[hi_index - 1], fills[hi_index]
+        w = (fill - lo) / (hi - lo)
+        a, b = by_fill[lo], by_fill[hi]
+        fields = dict(apex_offset=(1 - w) * a.apex_offset + w * b.apex_offset,
+                      source_radius=max(0.0, (1 - w) * a.source_radius + w * b.source_radius),
+                      fixture=fixture, fill=fill,
+                      provenance={"kind": "interpolated", "method": interpolation, "from_fills": [lo, hi],
+                                  "weight": w})
+        blend = displacement_interpolate if interpolation == "displacement" else linear_blend
+        return blend(a, b, w, **fields), outside
+
+    def apex_height(self, profile, fixture, fill, height):
+        flame_z = self.apparatus.configuration(fixture, fill, height).flame_center[2]
+        return max(flame_z - profile.apex_offset, MIN_APEX_HEIGHT), flame_z
+
+    def floor_map(self, fixture, fill, height, tilt=0.0, extent=1.2, res=256, interpolation="displacement",
+                  supersample=2):
+        """(irradiance (res, res), extrapolated, details) for one configuration; tilt in radians."""
+        profile, fill_outside = self.profile(fixture, fill, interpolation)
+        apex, flame_z = self.apex_height(profile, fixture, fill, height)
+        low, high = self.captured_heights(fixture)
+        height_outside = not (low - 1e-9 <= height <= high + 1e-9)
+        image = near_field_map(profile, apex, extent, res, tilt, supersample)
+        details = {"apex_height": apex, "flame_z": flame_z, "fill_outside": fill_outside,
+                   "height_outside": height_outside, "tilted": abs(tilt) > 1e-12}
+        return image, bool(fill_outside or height_outside or abs(tilt) > 1e-12), details
+
+
+def near_field_map(profile, apex_height, extent, res, tilt=0.0, supersample=2):
+    """Point-apex map blurred by the source (Gaussian sigma = s/2 in the floor plane)."""
+    from scipy.ndimage import gaussian_filter
+
+    pixel = extent / res
+    sigma_px = profile.source_radius / 2 / pixel
+    if sigma_px < 0.3:
+        return planes.floor_map(profile, apex_height, extent, res, tilt, supersample=supersample)
+    pad = int(math.ceil(3 * sigma_px)) + 1
+    padded = planes.floor_map(profile, apex_height, extent + 2 * pad * pixel, res + 2 * pad, tilt,
+                              supersample=supersample)
+    blurred = gaussian_filter(padded, sigma_px, mode="constant", cval=0.0)
+    return blurred[pad:pad + res, pad:pad + res]
