@@ -246,6 +246,28 @@ def configure_cycles(scene, samples, *, seed=0, caustics=True, filter_glossy=0.0
     scene.world = None
 
 
+def configure_eevee(scene, samples):
+    """EEVEE settings for a floor render: no shadows (nothing occludes), no bloom, the same colour management."""
+    scene.render.engine = "BLENDER_EEVEE"
+    scene.eevee.taa_render_samples = int(samples)
+    scene.eevee.use_shadows = False
+    scene.eevee.use_raytracing = False
+    # EEVEE culls a light where its intensity falls below light_threshold (default 0.01):
+    # at the bench's 1 W flame that cut 25 % of the floor flux (measured); the
+    # extension's floor_render.py uses the same 1e-6.
+    scene.eevee.light_threshold = 1e-6
+    scene.render.filter_size = 0.5
+    scene.render.film_transparent = False
+    scene.render.use_compositing = False
+    scene.render.use_sequencer = False
+    scene.display_settings.display_device = "sRGB"
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    scene.world = None
+
+
 def render_floor(scene):
     """Render the scene's camera and return (irradiance map (res, res) float64 W/m^2, seconds of render)."""
     import time

@@ -1,0 +1,604 @@
+"""`python -m caustic_cones bench [--quick]`: speed against error of every way to light the floor.
+
+One configuration of the apparatus (default ``round-high-fifteen_inch``: the round
+globe, fill 0.9, floor 0.381 m below it) is rendered by every method on the
+floor-map grid of APPARATUS.md and compared with the ground truth
+``captures/<id>/floor.exr`` (Mitsuba light tracing, ~1 % noise, averaged 2 x 2 to the
+bench resolution):
+
+* brute force, the physical lamp (:mod:`caustic_cones.blender.physical_lamp`):
+  Cycles path tracing at a sweep of samples, plain (``pt``, emissive-mesh flame),
+  ``pt_light`` (the flame as a sphere light), ``filter_glossy`` (Filter Glossy 1.0),
+  ``mnee`` (shadow caustics: glass = casters, floor = receiver, flame = caustics
+  light), ``guiding`` (path guiding); and Mitsuba 3 ``ptracer`` (``scalar_rgb``) at a
+  sweep of samples per pixel, through the rig's tracer;
+* the Caustic Cone light (:func:`caustic_cones.blender.lights.add_caustic_cone`) in
+  Cycles at samples 1 ... 1024, in EEVEE with spot bundles of 1 ... 12 lights, and
+  the analytic model (the profile's irradiance, :func:`caustic_cones.core.planes.floor_map`);
+* naive baselines: a plain Blender spot (half-angle containing 95 % of the true
+  floor flux, power matching the true floor flux) and a spot projecting the
+  photograph as a texture (:mod:`caustic_cones.blender.baseline_lights`).
+
+Every Blender method renders the same calibrated floor and camera
+(:func:`caustic_cones.blender.physical_lamp.add_floor_receiver`). Wall time is the
+median of ``--repeats`` (3) runs of scene building + rendering + read-back
+(:mod:`caustic_cones.evaluate.bench_jobs`); the machine (``nproc``, CPU model,
+load averages before/after and per job) is recorded, because several engineers
+share it.
+
+Errors (:mod:`caustic_cones.evaluate.metrics`): relative L2 ||E - T|| / ||T||,
+flux error (sum E - sum T) / sum T, ring radius error |r_peak(E) - r_peak(T)|.
+
+Brute force is not run to convergence (Cycles would need hours). Each noisy method's
+sweep is fitted with the Monte Carlo law
+
+    err^2(t) = a / t + b        (a >= 0, b >= 0: variance ~ 1/t, plus a bias floor)
+
+by non-negative least squares on (1/t, err^2); the time it needs to reach an error
+e is t(e) = a / (e^2 - b) (never if e^2 <= b). Times read off the fit beyond the
+measured sweep are labelled *extrapolated*.
+
+Headline: e* = the Caustic Cone's error in Cycles (at the cheapest sample count
+within 5 % of its best error), t* = its time; the speed-ups are t_method(e*) / t*.
+The cost relative to a plain spot is t_cone(S) / t_spot(S) at equal samples S, of the
+render call (``cost_vs_spot``) and of the whole scene build + render (``cost_vs_spot_total``:
+it includes the Caustic Cone's IES table and EEVEE bundle fit, made when the light is created).
+Scaling: wall time against the number of lamps (1 ... 1000) and the map resolution.
+
+Outputs in ``--out`` (default ``reports/bench``; ``--quick`` writes to a temporary
+folder unless ``--out`` is given): ``bench.csv``, ``scaling.csv``, ``fits.csv``,
+``machine.json``, ``bench.md`` and the plots ``error_vs_time.png``, ``scaling.png``.
+"""
+import csv
+import json
+import math
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from ..core.errors import InputError
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DEFAULT_CONFIG = "round-high-fifteen_inch"
+EXTENT = 1.2
+
+CSV_FIELDS = ["method", "variant", "engine", "param", "value", "res", "lamps", "repeats", "seconds_median",
+              "seconds_min", "seconds_max", "render_seconds_median", "rel_l2", "flux_error", "ring_radius_error_m", "load1", "note"]
+SCALING_FIELDS = ["method", "axis", "lamps", "res", "samples", "repeats", "seconds_median", "seconds_min",
+                  "seconds_max", "render_seconds_median", "rel_l2", "load1", "note"]
+FIT_FIELDS = ["method", "variant", "points", "a", "b", "error_floor", "target_error", "seconds_to_target",
+              "extrapolated", "note"]
+
+
+def plan(quick):
+    """The sweeps: full run, or the CI smoke run (tiny maps, one repeat, short sweeps)."""
+    if quick:
+        return {"res": 32, "repeats": 1, "mitsuba": [2, 8], "physical": {"pt": [4, 16], "mnee": [4]},
+                "cone_samples": [1, 16], "spot_samples": [1, 16], "projector_samples": [4],
+                "eevee_spots": [], "eevee_samples": 8, "lamps": [1, 10], "lamp_samples": 4,
+                "resolutions": [16, 32], "res_samples": 4}
+    return {"res": 128, "repeats": 3, "mitsuba": [4, 16, 64, 256],
+            "physical": {"pt": [16, 64, 256, 1024], "pt_light": [16, 64, 256], "filter_glossy": [16, 64, 256],
+                         "mnee": [16, 64, 256], "guiding": [16, 64, 256]},
+            "cone_samples": [1, 4, 16, 64, 256, 1024], "spot_samples": [1, 4, 16, 64, 256, 1024],
+            "projector_samples": [1, 16, 256], "eevee_spots": [1, 2, 4, 8, 12], "eevee_samples": 16,
+            "lamps": [1, 10, 100, 1000], "lamp_samples": 16, "resolutions": [64, 128, 256, 512], "res_samples": 16}
+
+
+def add_arguments(parser):
+    parser.add_argument("--quick", action="store_true",
+                        help="CI smoke run (< 2 min): tiny maps, short sweeps, one repeat; checks the outputs' "
+                             "shape, not the numbers; writes to a temporary folder unless --out is given")
+    parser.add_argument("--out", help="output folder (default reports/bench)")
+    parser.add_argument("--config", default=DEFAULT_CONFIG, help=f"capture id (default {DEFAULT_CONFIG})")
+    parser.add_argument("--captures", default=os.path.join(ROOT, "captures"), help="captures folder")
+    parser.add_argument("--profile", help="Caustic Cone profile JSON (default: the fit's profile for this fixture "
+                        "and fill from captures/fits, else an ideal-cone inversion of the truth, labelled)")
+    parser.add_argument("--repeats", type=int, help="timing repeats per point (default 3, quick 1)")
+    parser.add_argument("--only", action="append", metavar="FAMILY",
+                        choices=["mitsuba", "physical", "cone", "eevee", "model", "spot", "projector", "scaling"],
+                        help="run only these method families (repeatable)")
+
+
+def machine_info():
+    cpu = ""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as stream:
+            cpu = next((line.split(":", 1)[1].strip() for line in stream if line.startswith("model name")), "")
+    except OSError:
+        pass
+    versions = {}
+    from importlib import metadata
+    for package in ("bpy", "mitsuba", "numpy"):
+        try:
+            versions[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            versions[package] = None
+    return {"nproc": os.cpu_count(), "cpu": cpu, "platform": platform.platform(), "python": platform.python_version(),
+            "versions": versions, "loadavg_start": list(os.getloadavg()),
+            "date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime())}
+
+
+def downsample(image, res):
+    """Block mean of a (N, N) map to (res, res); N must be a multiple of res."""
+    n = image.shape[0]
+    if image.shape != (n, n) or n % res:
+        raise InputError(f"cannot average a {image.shape[0]}x{image.shape[1]} map to {res}x{res}")
+    k = n // res
+    return image.reshape(res, k, res, k).mean(axis=(1, 3))
+
+
+def load_truth(captures, config_id, res):
+    from ..core.exr import read_exr
+    path = os.path.join(captures, config_id, "floor.exr")
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: no ground truth (run `python -m caustic_cones rig --config {config_id}`)")
+    truth = read_exr(path).astype(np.float64)
+    return downsample(truth, res), path
+
+
+def oracle_profile(truth, extent, flame_height, configuration):
+    """Ideal-cone inversion of the truth, I = E F^2 / cos^3(theta): used only when no fitted profile exists."""
+    from ..core.profile import CausticConeProfile
+    from ..fit.cone import extend_profile
+    res = truth.shape[0]
+    centres = (np.arange(res) + 0.5) / res * extent - extent / 2
+    radius = np.hypot(*np.meshgrid(centres, centres))
+    edges = np.arange(0.0, extent / math.sqrt(2) + extent / res, extent / res)   # out to the map's corners
+    index = np.digitize(radius.ravel(), edges) - 1
+    valid = index < len(edges) - 1
+    sums = np.bincount(index[valid], truth.ravel()[valid], len(edges) - 1)
+    counts = np.bincount(index[valid], minlength=len(edges) - 1)
+    r = 0.5 * (edges[:-1] + edges[1:])
+    keep = counts > 0
+    r, e = r[keep], sums[keep] / counts[keep]
+    theta = np.arctan2(r, flame_height)
+    intensity = e * flame_height ** 2 / np.cos(theta) ** 3
+    theta = np.r_[0.0, theta]
+    intensity = np.r_[intensity[0], intensity]
+
+    class _Fit:
+        pass
+    fit = _Fit()
+    fit.theta, fit.intensity, fit.apex_offset, fit.source_radius = theta, intensity, 0.0, 0.0
+    fit.theta_max = float(theta[-1])
+    from ..core.apparatus import load_apparatus
+    profile = extend_profile(fit, configuration, load_apparatus().materials.glass_ior,
+                             fixture=configuration.fixture.name, fill=configuration.fill,
+                             provenance={"method": "bench oracle: ideal-cone inversion of the ground truth"})
+    return CausticConeProfile.from_dict(profile.to_dict())
+
+
+def fitted_profiles():
+    """The fit's ProfileSet (captures/fits), or None with the reason."""
+    try:
+        from ..fit.predict import ProfileSet
+        return ProfileSet.load(), ""
+    except (InputError, ImportError, OSError, ValueError) as error:
+        return None, str(error)
+
+
+def run_jobs(jobs, folder, label):
+    """Run ``jobs`` in a child process; returns ({id: result}, warmup seconds)."""
+    if not jobs:
+        return {}, {}
+    jobs_path = os.path.join(folder, f"jobs-{label}.json")
+    results_path = os.path.join(folder, f"results-{label}.json")
+    with open(jobs_path, "w", encoding="utf-8") as stream:
+        json.dump(jobs, stream)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = ROOT + os.pathsep + env.get("PYTHONPATH", "")
+    start = time.perf_counter()
+    process = subprocess.run([sys.executable, "-m", "caustic_cones.evaluate.bench_jobs", jobs_path, results_path],
+                             cwd=ROOT, env=env, capture_output=True, text=True)
+    print(f"bench: {label}: {len(jobs)} jobs in {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+    results = {}
+    warmup = {}
+    if os.path.isfile(results_path):
+        with open(results_path, encoding="utf-8") as stream:
+            data = json.load(stream)
+        warmup = data.get("warmup_seconds", {})
+        results = {r["id"]: r for r in data["results"]}
+    for job in jobs:
+        if job["id"] not in results:
+            tail = (process.stderr.strip().splitlines() or ["no output"])[-1]
+            results[job["id"]] = {"id": job["id"], "error": f"worker exited {process.returncode}: {tail[:200]}"}
+    return results, warmup
+
+
+def job(job_id, kind, params, repeats, seed=1):
+    return {"id": job_id, "kind": kind, "params": params, "repeats": repeats, "seed": seed}
+
+
+def radial_flux_radius(truth, extent, fraction):
+    """Radius (m) of the disc about the axis holding ``fraction`` of the map's flux."""
+    res = truth.shape[0]
+    centres = (np.arange(res) + 0.5) / res * extent - extent / 2
+    radius = np.hypot(*np.meshgrid(centres, centres)).ravel()
+    order = np.argsort(radius)
+    cumulative = np.cumsum(truth.ravel()[order])
+    return float(radius[order][np.searchsorted(cumulative, fraction * cumulative[-1])])
+
+
+def spot_baseline(truth, extent, apex_height):
+    """Plain spot: half-angle holding 95 % of the true floor flux; power so its floor flux equals the truth's."""
+    from ..core.planes import floor_map
+    from ..core.profile import CausticConeProfile
+    alpha = math.atan2(radial_flux_radius(truth, extent, 0.95), apex_height)
+    theta = np.array([0.0, alpha, min(alpha + 1e-4, math.pi - 1e-4), math.pi])
+    unit = CausticConeProfile(theta=theta, intensity=[1 / (4 * math.pi)] * 2 + [0.0, 0.0])   # 1 W spot
+    flux_of_one_watt = floor_map(unit, apex_height, extent, truth.shape[0], supersample=4).sum()
+    return alpha, float(truth.sum() / flux_of_one_watt)
+
+
+def projector_baseline(truth, extent, apex_height, photo):
+    """Strength that gives the projected photo (with its cos^3 falloff) the true floor flux at power 1 W."""
+    res = truth.shape[0]
+    centres = (np.arange(res) + 0.5) / res * extent - extent / 2
+    x, y = np.meshgrid(centres, centres)
+    cos3 = (apex_height / np.sqrt(x * x + y * y + apex_height ** 2)) ** 3
+    floor_of_unit_strength = 1.0 / (4 * math.pi) * photo * cos3 / apex_height ** 2
+    return float(truth.sum() / floor_of_unit_strength.sum())
+
+
+def photo_map(captures, config_id, res, extent, truth):
+    """The floor as the photographer measured it (fit's HDR + markers chain); the truth if that fails."""
+    try:
+        from ..core.apparatus import load_apparatus
+        from ..fit.calibrate import measure_floor
+        from ..fit.photos import load_capture
+        measurement = measure_floor(load_capture(os.path.join(captures, config_id)), load_apparatus().photo_rig,
+                                    extent=extent, res=res)
+        image = np.nan_to_num(np.asarray(measurement.irradiance, dtype=np.float64), nan=0.0)
+        return np.maximum(image, 0.0), "photographs (fit.calibrate.measure_floor, markers as 0)"
+    except Exception as error:  # noqa: BLE001 - any failure of the photo chain falls back, and says so
+        return truth.copy(), f"ground truth as a perfect photo (photo chain failed: {type(error).__name__}: {error})"
+
+
+def error_metrics(image, truth, extent):
+    from . import metrics
+    return {"rel_l2": metrics.relative_l2(image, truth),
+            "flux_error": metrics.flux_error(image, truth),
+            "ring_radius_error_m": metrics.ring_radius_error(image, truth, extent)}
+
+
+def fit_error_law(seconds, errors):
+    """Non-negative least squares of err^2 = a/t + b; returns (a, b)."""
+    from scipy.optimize import nnls
+    t = np.asarray(seconds, dtype=np.float64)
+    e2 = np.asarray(errors, dtype=np.float64) ** 2
+    # relative residuals: every point counts alike whatever its error
+    design = np.c_[1.0 / t, np.ones_like(t)] / e2[:, None]
+    (a, b), _ = nnls(design, np.ones_like(t))
+    return float(a), float(b)
+
+
+def time_to_error(points, a, b, target):
+    """(seconds, extrapolated) to reach ``target``: measured if the sweep got there, else from the fit."""
+    points = sorted(points)
+    for (t0, e0), (t1, e1) in zip(points, points[1:]):
+        if e0 > target >= e1:
+            f = math.log(e0 / target) / math.log(e0 / e1)
+            return math.exp(math.log(t0) + f * (math.log(t1) - math.log(t0))), False
+    if points and points[0][1] <= target:
+        return points[0][0], False
+    if target ** 2 <= b:
+        return math.inf, True
+    return a / (target ** 2 - b), True
+
+
+def median(values):
+    return float(np.median(values)) if values else math.nan
+
+
+def _write_csv(path, fields, rows):
+    folder = os.path.dirname(os.path.abspath(path))
+    handle, tmp = tempfile.mkstemp(suffix=".csv", dir=folder, prefix=".tmp-")
+    with os.fdopen(handle, "w", newline="", encoding="utf-8") as stream:
+        writer = csv.DictWriter(stream, fieldnames=fields)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: _fmt(row.get(k, "")) for k in fields})
+    os.replace(tmp, path)
+
+
+def _fmt(value):
+    if isinstance(value, float):
+        return "" if math.isnan(value) else f"{value:.6g}"
+    return value
+
+
+def run(args):
+    start_all = time.perf_counter()
+    from ..core.apparatus import load_apparatus
+    from ..rig.captures import parse_config_id
+    fixture, fill_name, height_name = parse_config_id(args.config)
+    sweep = plan(args.quick)
+    repeats = args.repeats or sweep["repeats"]
+    if repeats < 1:
+        raise InputError(f"--repeats must be >= 1, got {repeats}")
+    res = sweep["res"]
+    out = args.out or (tempfile.mkdtemp(prefix="bench-quick-") if args.quick else os.path.join(ROOT, "reports", "bench"))
+    os.makedirs(out, exist_ok=True)
+    families = set(args.only or ["mitsuba", "physical", "cone", "eevee", "model", "spot", "projector", "scaling"])
+    machine = machine_info()
+    app = load_apparatus()
+    configuration = app.configuration(fixture, fill_name, height_name)
+    flame_height = configuration.flame_center[2]
+    truth, truth_path = load_truth(args.captures, args.config, res)
+    work = tempfile.mkdtemp(prefix="bench-work-")
+    fill_value, height_value = app.liquid.fill(fill_name), app.height(height_name)
+    profile_set, no_fit = (None, "--profile given") if args.profile else fitted_profiles()
+    if args.profile:
+        from ..core.profile import CausticConeProfile
+        profile = CausticConeProfile.load_json(args.profile)
+        profile_note = args.profile
+    elif profile_set is not None:
+        profile, _ = profile_set.profile(fixture, fill_value)
+        profile_note = f"fitted ({profile.provenance.get('kind', 'fit')}, captures/fits)"
+    else:
+        profile = oracle_profile(truth, EXTENT, flame_height, configuration)
+        profile_note = f"oracle: ideal-cone inversion of the truth (no fitted profile: {no_fit})"
+    profile_path = os.path.join(work, "profile.json")
+    profile.save_json(profile_path)
+    apex_height = flame_height - profile.apex_offset
+    base = {"extent": EXTENT, "res": res}
+    cfg = {"config": [fixture, fill_name, height_name]}
+    cone = {**base, "profile": profile_path, "apex_height": apex_height}
+    alpha, spot_power = spot_baseline(truth, EXTENT, flame_height)
+    photo, photo_note = photo_map(args.captures, args.config, res, EXTENT, truth)
+    photo_path = os.path.join(work, "photo.npy")
+    np.save(photo_path, photo)
+    strength = projector_baseline(truth, EXTENT, flame_height, photo)
+    spot = {**base, "apex_height": flame_height, "power": spot_power, "half_angle": alpha}
+
+    rows_meta = {}   # job id -> row fields
+    mitsuba_jobs, blender_jobs = [], []
+
+    def add(jobs, job_id, kind, params, meta, reps=repeats):
+        jobs.append(job(job_id, kind, params, reps))
+        rows_meta[job_id] = meta
+
+    if "mitsuba" in families:
+        for spp in sweep["mitsuba"]:
+            add(mitsuba_jobs, f"mitsuba-{spp}", "mitsuba", {**base, **cfg, "spp": spp},
+                {"method": "Mitsuba ptracer (physical lamp)", "variant": "ptracer", "engine": "mitsuba",
+                 "param": "spp", "value": spp, "kind": "brute"})
+    if "physical" in families:
+        for variant, samples in sweep["physical"].items():
+            for s in samples:
+                add(blender_jobs, f"physical-{variant}-{s}", "cycles_physical",
+                    {**base, **cfg, "samples": s, "variant": variant},
+                    {"method": "Cycles path tracing (physical lamp)", "variant": variant, "engine": "cycles",
+                     "param": "samples", "value": s, "kind": "brute"})
+    if "cone" in families:
+        for s in sweep["cone_samples"]:
+            add(blender_jobs, f"cone-cycles-{s}", "cycles_cone", {**cone, "samples": s},
+                {"method": "Caustic Cone (Cycles)", "variant": "ies", "engine": "cycles", "param": "samples",
+                 "value": s, "kind": "cone"})
+    if "spot" in families:
+        for s in sweep["spot_samples"]:
+            add(blender_jobs, f"spot-{s}", "cycles_spot", {**spot, "samples": s},
+                {"method": "plain spot (Cycles)", "variant": "spot", "engine": "cycles", "param": "samples",
+                 "value": s, "kind": "baseline"})
+    if "projector" in families:
+        for s in sweep["projector_samples"]:
+            add(blender_jobs, f"projector-{s}", "cycles_projector",
+                {**base, "apex_height": flame_height, "image": photo_path, "image_extent": EXTENT,
+                 "image_depth": flame_height, "power": 1.0, "strength": strength, "samples": s},
+                {"method": "spot projecting the photo (Cycles)", "variant": "projector", "engine": "cycles",
+                 "param": "samples", "value": s, "kind": "baseline"})
+    if "eevee" in families:
+        for n in sweep["eevee_spots"]:
+            add(blender_jobs, f"cone-eevee-{n}", "eevee_cone",
+                {**cone, "samples": sweep["eevee_samples"], "max_spots": n, "tolerance": 1e-6},
+                {"method": "Caustic Cone (EEVEE)", "variant": "bundle", "engine": "eevee", "param": "max_spots",
+                 "value": n, "kind": "cone"})
+    scaling_meta = {}
+    if "scaling" in families:
+        spacing = 0.4
+        for n in sweep["lamps"]:
+            side = int(math.ceil(math.sqrt(n)))
+            lamp_extent = max(EXTENT, side * spacing)
+            params = {"extent": lamp_extent, "res": res, "lamps": n, "spacing": spacing, "samples": sweep["lamp_samples"]}
+            blender_jobs.append(job(f"lamps-cone-{n}", "cycles_cone", {**params, "profile": profile_path,
+                                                                            "apex_height": apex_height}, repeats))
+            scaling_meta[f"lamps-cone-{n}"] = {"method": "Caustic Cone (Cycles)", "axis": "lamps", "lamps": n,
+                                               "res": res, "samples": sweep["lamp_samples"]}
+            blender_jobs.append(job(f"lamps-spot-{n}", "cycles_spot", {**params, **{k: spot[k] for k in (
+                "apex_height", "power", "half_angle")}}, repeats))
+            scaling_meta[f"lamps-spot-{n}"] = {"method": "plain spot (Cycles)", "axis": "lamps", "lamps": n,
+                                               "res": res, "samples": sweep["lamp_samples"]}
+        for r in sweep["resolutions"]:
+            blender_jobs.append(job(f"res-cone-{r}", "cycles_cone", {**cone, "res": r, "samples": sweep["res_samples"]},
+                                    repeats))
+            scaling_meta[f"res-cone-{r}"] = {"method": "Caustic Cone (Cycles)", "axis": "res", "lamps": 1, "res": r,
+                                             "samples": sweep["res_samples"]}
+
+    results = {}
+    warmups = {}
+    for label, jobs in (("mitsuba", mitsuba_jobs), ("blender", blender_jobs)):
+        got, warm = run_jobs(jobs, work, label)
+        results.update(got)
+        warmups[label] = warm
+
+    from . import metrics   # noqa: F401 - fail early and clearly if the metrics module is missing
+    rows = []
+    for job_id, meta in rows_meta.items():
+        result = results[job_id]
+        row = {k: v for k, v in meta.items() if k != "kind"}
+        row.update(res=res, lamps=1)
+        if "error" in result:
+            row.update(repeats=0, note=f"did not run: {result['error']}")
+        else:
+            images = [np.load(p) for p in result["maps"]]
+            errs = [error_metrics(im, truth, EXTENT) for im in images]
+            row.update(repeats=len(images), seconds_median=median(result["seconds"]),
+                       seconds_min=min(result["seconds"]), seconds_max=max(result["seconds"]),
+                       render_seconds_median=median(result["render_seconds"]),
+                       load1=result.get("load1", math.nan),
+                       **{k: median([e[k] for e in errs]) for k in errs[0]})
+            if not all(np.isfinite(im).all() for im in images):
+                row["note"] = "non-finite pixels"
+        rows.append(row)
+    if "model" in families:
+        rows.append(model_row(profile_set, profile, (fixture, fill_value, height_value), apex_height, res, repeats,
+                              truth))
+    scaling_rows = []
+    for job_id, meta in scaling_meta.items():
+        result = results[job_id]
+        row = dict(meta)
+        if "error" in result:
+            row.update(repeats=0, note=f"did not run: {result['error']}")
+        else:
+            row.update(repeats=len(result["seconds"]), seconds_median=median(result["seconds"]),
+                       seconds_min=min(result["seconds"]), seconds_max=max(result["seconds"]),
+                       render_seconds_median=median(result["render_seconds"]),
+                       load1=result.get("load1", math.nan))
+            if meta["axis"] == "res" and args.captures:
+                try:
+                    truth_r, _ = load_truth(args.captures, args.config, meta["res"])
+                    row["rel_l2"] = error_metrics(np.load(result["maps"][0]), truth_r, EXTENT)["rel_l2"]
+                except InputError as error:
+                    row["note"] = f"no truth at this resolution ({error})"
+        scaling_rows.append(row)
+    if "scaling" in families:
+        scaling_rows += model_scaling(profile, apex_height, sweep, repeats, res)
+
+    fits, headline = summarize(rows)
+    machine["loadavg_end"] = list(os.getloadavg())
+    machine["warmup_seconds"] = warmups
+    machine["bench_seconds"] = time.perf_counter() - start_all
+    machine.update(config=args.config, truth=os.path.relpath(truth_path, ROOT), profile=profile_note,
+                   projector_photo=photo_note, spot_half_angle_deg=math.degrees(alpha), spot_power_w=spot_power,
+                   projector_strength=strength, res=res, repeats=repeats, quick=bool(args.quick),
+                   command="python -m caustic_cones bench" + (" --quick" if args.quick else ""))
+    _write_csv(os.path.join(out, "bench.csv"), CSV_FIELDS, rows)
+    _write_csv(os.path.join(out, "scaling.csv"), SCALING_FIELDS, scaling_rows)
+    _write_csv(os.path.join(out, "fits.csv"), FIT_FIELDS, fits)
+    with open(os.path.join(out, "machine.json"), "w", encoding="utf-8") as stream:
+        json.dump({**machine, "headline": headline}, stream, indent=1, default=str)
+        stream.write("\n")
+    from . import bench_report
+    bench_report.write_markdown(os.path.join(out, "bench.md"), rows, scaling_rows, fits, headline, machine)
+    bench_report.plot_error_vs_time(os.path.join(out, "error_vs_time.png"), rows, fits, headline)
+    bench_report.plot_scaling(os.path.join(out, "scaling.png"), scaling_rows)
+    shutil.rmtree(work, ignore_errors=True)
+    print(json.dumps({"out": out, "rows": len(rows), "scaling_rows": len(scaling_rows),
+                      "seconds": round(machine["bench_seconds"], 1), **{k: v for k, v in headline.items()
+                                                                       if not isinstance(v, dict)}}))
+    return 0
+
+
+def model_row(profile_set, profile, config, apex_height, res, repeats, truth):
+    """The analytic model: the fit's near-field prediction (what `floor-map --engine model` runs), else the
+    ideal cone of the profile (core.planes.floor_map)."""
+    from ..core.planes import floor_map
+    if profile_set is not None:
+        variant = "fit.predict ProfileSet.floor_map (near field)"
+
+        def predict():
+            return profile_set.floor_map(*config, extent=EXTENT, res=res)[0]
+    else:
+        variant = "core.planes.floor_map 4x4 (ideal cone)"
+
+        def predict():
+            return floor_map(profile, apex_height, EXTENT, res, supersample=4)
+    seconds, image = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        image = predict()
+        seconds.append(time.perf_counter() - t0)
+    return {"method": "Caustic Cone (analytic model)", "variant": variant, "engine": "numpy", "param": "",
+            "value": "", "res": res, "lamps": 1, "repeats": repeats, "seconds_median": median(seconds),
+            "seconds_min": min(seconds), "seconds_max": max(seconds), "load1": os.getloadavg()[0],
+            **error_metrics(image, truth, EXTENT)}
+
+
+def model_scaling(profile, apex_height, sweep, repeats, res):
+    """Analytic model: cost of N lamps (sum of N maps) and of the resolution."""
+    from ..core.planes import floor_frame, floor_points, irradiance_at
+    rows = []
+    spacing = 0.4
+    for n in sweep["lamps"]:
+        side = int(math.ceil(math.sqrt(n)))
+        extent = max(EXTENT, side * spacing)
+        offsets = (np.arange(side) - (side - 1) / 2) * spacing
+        apexes = [(x, y, apex_height) for y in offsets for x in offsets][:n]
+        seconds = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            points = floor_points(extent, res)
+            normal = floor_frame(0.0)[0]
+            total = np.zeros((res, res))
+            for apex in apexes:
+                total += irradiance_at(profile, apex, points, normal).mean(axis=-1)
+            seconds.append(time.perf_counter() - t0)
+        rows.append({"method": "Caustic Cone (analytic model)", "axis": "lamps", "lamps": n, "res": res,
+                     "samples": 1, "repeats": repeats, "seconds_median": median(seconds),
+                     "seconds_min": min(seconds), "seconds_max": max(seconds), "load1": os.getloadavg()[0]})
+    from ..core.planes import floor_map
+    for r in sweep["resolutions"]:
+        seconds = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            floor_map(profile, apex_height, EXTENT, r, supersample=4)
+            seconds.append(time.perf_counter() - t0)
+        rows.append({"method": "Caustic Cone (analytic model)", "axis": "res", "lamps": 1, "res": r, "samples": 16,
+                     "repeats": repeats, "seconds_median": median(seconds), "seconds_min": min(seconds),
+                     "seconds_max": max(seconds), "load1": os.getloadavg()[0]})
+    return rows
+
+
+def summarize(rows):
+    """Fits of err^2 = a/t + b per noisy method and the headline ratios."""
+    groups = {}
+    for row in rows:
+        if row.get("repeats") and math.isfinite(row.get("rel_l2", math.nan)):
+            groups.setdefault((row["method"], row["variant"]), []).append(row)
+    cone = groups.get(("Caustic Cone (Cycles)", "ies"), [])
+    headline = {}
+    target = math.nan
+    if cone:
+        best = min(r["rel_l2"] for r in cone)
+        pick = min((r for r in cone if r["rel_l2"] <= 1.05 * best), key=lambda r: r["seconds_median"])
+        target = pick["rel_l2"]
+        headline.update(cone_error=target, cone_seconds=pick["seconds_median"], cone_samples=pick["value"])
+    fits = []
+    for (method, variant), members in groups.items():
+        if len(members) < 2 or method.startswith("Caustic Cone (analytic"):
+            continue
+        points = [(r["seconds_median"], r["rel_l2"]) for r in members]
+        a, b = fit_error_law(*zip(*points))
+        seconds, extrapolated = time_to_error(points, a, b, target) if math.isfinite(target) else (math.nan, False)
+        fits.append({"method": method, "variant": variant, "points": len(points), "a": a, "b": b,
+                     "error_floor": math.sqrt(b), "target_error": target, "seconds_to_target": seconds,
+                     "extrapolated": extrapolated if math.isfinite(target) else "",
+                     "note": "extrapolated from err^2 = a/t + b" if extrapolated else "measured (interpolated)"})
+    if cone:
+        ratios = {}
+        for fit in fits:
+            if fit["method"].startswith(("Cycles path tracing", "Mitsuba")):
+                ratios[f"{fit['method']} [{fit['variant']}]"] = {
+                    "seconds_to_target": fit["seconds_to_target"],
+                    "speedup": fit["seconds_to_target"] / headline["cone_seconds"],
+                    "extrapolated": fit["extrapolated"]}
+        headline["speedups"] = ratios
+        cycles = [v["speedup"] for k, v in ratios.items() if k.startswith("Cycles")]
+        mitsuba = [v["speedup"] for k, v in ratios.items() if k.startswith("Mitsuba")]
+        headline["speedup_vs_cycles_best"] = min(cycles) if cycles else math.nan
+        headline["speedup_vs_mitsuba"] = min(mitsuba) if mitsuba else math.nan
+        spot_rows = groups.get(("plain spot (Cycles)", "spot"), [])
+        for key, column in (("cost_vs_spot", "render_seconds_median"), ("cost_vs_spot_total", "seconds_median")):
+            spots = {r["value"]: r[column] for r in spot_rows}
+            cost = {r["value"]: r[column] / spots[r["value"]] for r in cone if r["value"] in spots}
+            headline[f"{key}_by_samples"] = cost
+            if headline["cone_samples"] in cost:
+                headline[key] = cost[headline["cone_samples"]]
+    return fits, headline
