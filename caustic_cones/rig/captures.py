@@ -5,7 +5,7 @@ For each configuration ``<fixture>-<fill>-<height>`` (TOML key names) the folder
 
 - ``floor.exr``  ground-truth floor irradiance E (W/m^2 per W of flame flux, floor-map
   layout, half float), the mean of two independent light-traced halves A and B
-  rendered at twice the resolution and averaged 2 x 2;
+  rendered at four times the resolution, averaged over azimuth and over 4 x 4 sub-pixels;
 - ``floor_noise.exr``  per-pixel standard error of that mean, |A - B| / 2;
 - ``photos/lamp_on_<t>s.jpg``, ``photos/lamp_off_<t>s.jpg``  for every bracketed
   exposure t (see :mod:`caustic_cones.rig.photos` for the camera and sheet model;
@@ -35,7 +35,8 @@ import numpy as np
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES, load_apparatus
 from ..core.errors import InputError
 
-PASS_SPP = 8
+PASS_SPP = 2          # samples per pixel of one pass at the render resolution
+RENDER_FACTOR = 4     # render at 4x the map resolution: radial bins finer than a map pixel
 REQUIRED = ("floor.exr", "floor_noise.exr", "meta.toml", "truth.toml", "flame.mp4")
 
 
@@ -136,22 +137,25 @@ def _downsample(image, factor):
 
 def render_truth(configuration, extent, resolution, config_seed, *, target_noise, budget_s, progress=None,
                  min_pairs=1, pass_spp=PASS_SPP):
-    """Progressive two-halves light tracing at 2x ``resolution``, azimuthally averaged.
+    """Progressive two-halves light tracing at 4x ``resolution``, azimuthally averaged.
 
     The level-floor apparatus is rotationally symmetric about z (its only asymmetry is
     the 512-fold tessellation of the meshes), so the expected map is a function of r
-    alone. Each half is averaged over azimuth (one-pixel radial bins of the 2x map,
+    alone. Each half is averaged over azimuth (one-pixel radial bins of the 4x map,
     :func:`caustic_cones.rig.tracer.symmetrize`) before the noise is measured; the raw
     2-D halves are kept for the record (``raw_noise``) and for the symmetry check
     ``symmetry_chi2`` = mean((raw - sym)^2) / mean(((A_raw - B_raw)/2)^2) on pixels
     >= 5 % of the peak, which is ~1 when the raw map agrees with its azimuthal mean
-    within its noise.
+    within its noise. Rendering at 4x matters where the caustic is sharp (fixtures on the
+    ground): with 2x the one-pixel radial bins smear sub-pixel structure and the check
+    fails (chi2 = 2.7 for round-none-ground; 0.91 at 4x).
 
-    Returns dict with mean (resolution^2), noise, hires mean (2x), passes, spp, noise reached, seconds.
+    Returns dict with mean (resolution^2), noise, hires mean (2x, for the photos), passes,
+    spp, noise reached, seconds.
     """
     from . import tracer
     start = time.perf_counter()
-    hires = 2 * resolution
+    hires = RENDER_FACTOR * resolution
     scene = tracer.build_scene(configuration, extent, hires, pass_spp, config_seed)
     sums = [np.zeros((hires, hires)), np.zeros((hires, hires))]
     counts = [0, 0]
@@ -163,8 +167,8 @@ def render_truth(configuration, extent, resolution, config_seed, *, target_noise
         pass_index += 1
         elapsed = time.perf_counter() - start
         if half == 1:
-            a = tracer.symmetrize(sums[0] / counts[0], extent, resolution, subsamples=2)
-            b = tracer.symmetrize(sums[1] / counts[1], extent, resolution, subsamples=2)
+            a = tracer.symmetrize(sums[0] / counts[0], extent, resolution, subsamples=RENDER_FACTOR)
+            b = tracer.symmetrize(sums[1] / counts[1], extent, resolution, subsamples=RENDER_FACTOR)
             reached = tracer.relative_noise(a, b)
             if progress is not None:
                 progress(min(1.0, max(elapsed / budget_s, (target_noise / reached) ** 2)),
@@ -172,12 +176,12 @@ def render_truth(configuration, extent, resolution, config_seed, *, target_noise
             if counts[1] >= min_pairs and (reached <= target_noise or elapsed >= budget_s):
                 break
     a_hi, b_hi = sums[0] / counts[0], sums[1] / counts[1]
-    raw_a, raw_b = _downsample(a_hi, 2), _downsample(b_hi, 2)
+    raw_a, raw_b = _downsample(a_hi, RENDER_FACTOR), _downsample(b_hi, RENDER_FACTOR)
     raw_mean = 0.5 * (raw_a + raw_b)
     mean = 0.5 * (a + b)
     mask = mean >= 0.05 * mean.max()
     chi2 = float(np.mean((raw_mean - mean)[mask] ** 2) / np.mean(((raw_a - raw_b)[mask] / 2) ** 2))
-    hires_mean = tracer.symmetrize(0.5 * (a_hi + b_hi), extent, hires)
+    hires_mean = tracer.symmetrize(0.5 * (a_hi + b_hi), extent, 2 * resolution, subsamples=RENDER_FACTOR // 2)
     return {"mean": mean, "noise": 0.5 * np.abs(a - b), "hires": hires_mean,
             "passes": pass_index, "spp_per_half": counts[0] * pass_spp,
             "paths_per_half": counts[0] * pass_spp * hires * hires, "noise_reached": reached,
@@ -258,7 +262,7 @@ def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0
     try:
         truth = render_truth(configuration, extent, resolution, config_seed, target_noise=target_noise,
                              budget_s=(3.0 if quick else budget_s), progress=progress,
-                             pass_spp=(2 if quick else PASS_SPP))
+                             pass_spp=PASS_SPP)
         write_exr(os.path.join(temporary, "floor.exr"), truth["mean"], half=True)
         write_exr(os.path.join(temporary, "floor_noise.exr"), truth["noise"], half=True)
         rng_pose = np.random.default_rng([base_seed, index, 1])
@@ -282,11 +286,12 @@ def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0
                 "engine": "mitsuba 3 scalar_rgb ptracer", "seed_base": base_seed, "config_seed": config_seed,
                 "pass_seeds": f"config_seed * 1000 + pass (even passes half A, odd half B)",
                 "passes": truth["passes"], "spp_per_half": truth["spp_per_half"],
-                "paths_per_half": truth["paths_per_half"], "render_resolution": 2 * resolution,
+                "paths_per_half": truth["paths_per_half"], "render_resolution": RENDER_FACTOR * resolution,
                 "map_resolution": resolution, "extent_m": extent, "seconds": round(truth["seconds"], 2),
                 "noise_reached": truth["noise_reached"],
                 "noise_definition": "sqrt(mean(((A-B)/2)^2 / mean^2)) over pixels >= 5% of the peak",
-                "azimuthal_average": "each half averaged over azimuth in one-pixel radial bins of the 2x map",
+                "azimuthal_average": "each half averaged over azimuth in one-pixel radial bins of the 4x render, "
+                                     "map pixels = mean of 4 x 4 sub-pixel samples of that profile",
                 "raw_noise": truth["raw_noise"], "symmetry_chi2": truth["symmetry_chi2"],
                 "target_noise": target_noise,
                 "photo_method": "projective warp of the 2x-resolution truth through the true camera, 3x3 sub-samples",
