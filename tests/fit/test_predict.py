@@ -1,0 +1,70 @@
+"""Prediction: displacement interpolation moves a caustic; maps follow the cone formula; extrapolation flag."""
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from caustic_cones.core.planes import level_floor_irradiance
+from caustic_cones.core.profile import CausticConeProfile
+from caustic_cones.fit import predict
+
+
+def _ring(peak_deg, fill, width_deg=2.0, flux=0.6):
+    theta = np.linspace(0, math.pi, 1441)
+    shape = np.exp(-0.5 * ((np.degrees(theta) - peak_deg) / width_deg) ** 2)
+    profile = CausticConeProfile(theta=theta, intensity=shape, fixture="round", fill=fill,
+                                 provenance={"kind": "fitted", "heights_m": [0.0001, 0.381]})
+    return profile.scaled(flux / profile.total_flux())
+
+
+def _peaks(profile):
+    theta = np.linspace(0, math.radians(90), 3601)
+    density = profile.evaluate(theta) * np.sin(theta)
+    inner = (density[1:-1] > density[:-2]) & (density[1:-1] >= density[2:]) & (density[1:-1] > 0.05 * density.max())
+    return np.degrees(theta[1:-1][inner])
+
+
+def test_displacement_interpolation_moves_the_ring_and_linear_blend_makes_two():
+    a, b = _ring(20.0, 0.0), _ring(40.0, 0.9)
+    moved = predict.displacement_interpolate(a, b, 0.5, fixture="round", fill=0.45)
+    assert_allclose(_peaks(moved), [30.0], atol=0.5)
+    assert_allclose(moved.total_flux(), 0.6, rtol=2e-3)
+    blended = predict.linear_blend(a, b, 0.5, fixture="round", fill=0.45)
+    assert len(_peaks(blended)) == 2
+
+
+def test_profile_set_interpolates_between_captured_fills_and_flags_extrapolation():
+    profiles = predict.ProfileSet([_ring(20.0, 0.0), _ring(30.0, 0.5), _ring(40.0, 0.9)])
+    mid, outside = profiles.profile("round", 0.25)
+    assert not outside
+    assert_allclose(_peaks(mid), [25.0], atol=0.5)
+    captured, outside = profiles.profile("round", 0.5)
+    assert captured.fill == 0.5 and not outside
+    _, outside = profiles.profile("round", 1.0)
+    assert outside
+    image, extrapolated, _ = profiles.floor_map("round", 0.5, 0.381, res=16)
+    assert not extrapolated
+    assert profiles.floor_map("round", 0.5, 2.0, res=16)[1]
+    assert profiles.floor_map("round", 0.5, 0.381, tilt=0.3, res=16)[1]
+
+
+def test_near_field_map_is_the_cone_formula_blurred_by_the_source():
+    sharp = _ring(30.0, 0.5)
+    apex = 0.4
+    image = predict.near_field_map(sharp, apex, 1.2, 240, supersample=1)
+    centres = -0.6 + (np.arange(240) + 0.5) * 0.005
+    expected = level_floor_irradiance(sharp, np.hypot(centres[None, :], centres[:, None]), apex)
+    assert_allclose(image, expected, rtol=1e-9)
+    blurred_profile = CausticConeProfile(theta=sharp.theta, intensity=sharp.intensity, source_radius=0.02,
+                                         fixture="round", fill=0.5)
+    blurred = predict.near_field_map(blurred_profile, apex, 1.2, 240, supersample=1)
+    # blur keeps the flux on the map and lowers the peak
+    assert_allclose(blurred.sum(), expected.sum(), rtol=0.01)
+    assert blurred.max() < 0.9 * expected.max()
+
+
+def test_unknown_fixture_is_an_input_error():
+    profiles = predict.ProfileSet([_ring(20.0, 0.0)])
+    with pytest.raises(ValueError, match="no fitted profile for fixture 'cone'"):
+        profiles.profile("cone", 0.5)
