@@ -31,6 +31,7 @@ from . import calibrate, cone, photos, radial
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CAPTURES = os.path.join(ROOT, "captures")
 PROFILE_RES = 512
+OVERSAMPLE = 2
 MAP_RES = 256
 EXTENT = 1.2
 SECTORS = 8
@@ -68,7 +69,7 @@ def measure_capture(folder, apparatus, hdr_method="srgb"):
     """One capture's measurement: floor maps, axis, radial profiles (whole and per sector)."""
     capture = photos.load_capture(folder)
     meta = capture.meta
-    measurement = calibrate.measure_floor(capture, apparatus.photo_rig, EXTENT, PROFILE_RES, hdr_method)
+    measurement = calibrate.measure_floor(capture, apparatus.photo_rig, EXTENT, PROFILE_RES, hdr_method, OVERSAMPLE)
     image = measurement.irradiance
     if not np.isfinite(image).any() or np.nanmax(image) <= 0:
         raise InputError(f"{capture.name}: the lamp adds no light to the sheet (lamp_on equals lamp_off)")

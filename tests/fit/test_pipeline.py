@@ -1,0 +1,111 @@
+"""The `fit` verb end to end on synthetic captures, and every bad-input path (exit 2, one line, no files)."""
+import glob
+import os
+import shutil
+
+import cv2
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import synthetic
+from caustic_cones import cli
+from caustic_cones.core.apparatus import load_apparatus
+from caustic_cones.core.exr import read_exr
+from caustic_cones.core.profile import CausticConeProfile
+from caustic_cones.fit import cone, pipeline, predict
+
+APEX_OFFSET = -0.0275   # the synthetic apex sits 27.5 mm above the flame at both heights
+
+
+@pytest.fixture(scope="module")
+def captures(tmp_path_factory):
+    root = tmp_path_factory.mktemp("captures")
+    apparatus = load_apparatus()
+    for height in ("six_inch", "fifteen_inch"):
+        flame_z = apparatus.configuration("round", "none", height).flame_center[2]
+        synthetic.write_capture(str(root / f"round-none-{height}"), synthetic.ring_intensity,
+                                flame_z - APEX_OFFSET, height=height, seed=len(height))
+    return str(root)
+
+
+def test_fit_writes_profiles_that_predict_the_floor(captures, tmp_path):
+    out = str(tmp_path / "fits")
+    results = pipeline.run_fit(captures, out, progress=lambda *_: None)
+    fit = results["round-none"]["fit"]
+    assert abs(fit.apex_offset - APEX_OFFSET) < 0.02   # two high floors pin the apex only loosely
+    profile = CausticConeProfile.load_json(os.path.join(out, "round-none.json"))
+    assert os.path.exists(os.path.join(out, "round-none.ies"))
+    assert len(profile.provenance["photographs"]) == 16
+    assert (profile.intensity_low <= profile.intensity).all() and (profile.intensity <= profile.intensity_high).all()
+    for height in ("six_inch", "fifteen_inch"):
+        assert os.path.exists(os.path.join(out, "measured", f"round-none-{height}.exr"))
+        assert os.path.exists(os.path.join(out, "ideal", f"round-none-{height}.json"))
+    profiles = predict.ProfileSet.load(out)
+    image, extrapolated, _ = profiles.floor_map("round", 0.0, load_apparatus().height("six_inch"), res=128)
+    truth = read_exr(os.path.join(captures, "round-none-six_inch", "floor.exr"))
+    assert not extrapolated
+    assert np.linalg.norm(image - truth) / np.linalg.norm(truth) < 0.06
+    assert_allclose(image.sum(), truth.sum(), rtol=0.03)
+
+
+def _broken(captures, tmp_path, damage):
+    root = tmp_path / "broken"
+    shutil.copytree(os.path.join(captures, "round-none-six_inch"), root / "round-none-six_inch")
+    damage(str(root / "round-none-six_inch" / "photos"))
+    return str(root)
+
+
+def _rewrite(photos, frame, transform):
+    for path in glob.glob(os.path.join(photos, f"{frame}_*.jpg")):
+        image = cv2.imread(path)
+        cv2.imwrite(path, transform(image, path))
+
+
+def _hide_marker(image, _):
+    h = synthetic.camera_homography()
+    p = h @ np.array([-0.55, 0.55, 1.0])
+    u, v = int(p[0] / p[2]), int(p[1] / p[2])
+    image[max(v - 45, 0):v + 45, max(u - 45, 0):u + 45] = 0
+    return image
+
+
+def _swap(photos):
+    for path in glob.glob(os.path.join(photos, "lamp_on_*.jpg")):
+        other = path.replace("lamp_on_", "lamp_off_")
+        os.replace(path, path + ".tmp")
+        os.replace(other, path)
+        os.replace(path + ".tmp", other)
+
+
+BAD = {
+    "missing photo": (lambda p: os.remove(os.path.join(p, "lamp_on_1.jpg")), "lamp_on at exposure 1 s is missing"),
+    "unreadable photo": (lambda p: open(os.path.join(p, "lamp_on_1.jpg"), "wb").write(b"not a jpeg"),
+                         "not a readable JPEG"),
+    "marker hidden": (lambda p: [_rewrite(p, f, _hide_marker) for f in ("lamp_on", "lamp_off")],
+                      "marker(s) [0] not found"),
+    "saturated bracket": (lambda p: _rewrite(p, "lamp_on", lambda im, _: np.full_like(im, 255)), "saturated"),
+    "black bracket": (lambda p: _rewrite(p, "lamp_on", lambda im, _: np.zeros_like(im)), "black"),
+    "lamp_off brighter": (_swap, "lamp_off is brighter than lamp_on"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_capture_exits_2_with_one_line_and_writes_nothing(case, captures, tmp_path, capsys):
+    damage, message = BAD[case]
+    root = _broken(captures, tmp_path, damage)
+    out = str(tmp_path / "fits")
+    status = cli.main(["fit", "--captures", root, "--out", out])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2
+    assert len(err) == 1 and "round-none-six_inch" in err[0] and message in err[0], err
+    assert not os.path.exists(out)
+
+
+def test_non_converging_profile_exits_2_naming_the_group(captures, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(cone, "MAX_RELATIVE_RESIDUAL", -1.0)
+    out = str(tmp_path / "fits")
+    status = cli.main(["fit", "--captures", captures, "--out", out, "--config", "round-none-six"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "round-none" in err[0] and "did not converge" in err[0], err
+    assert not os.path.exists(out)
