@@ -23,6 +23,18 @@ $(VENV)/.installed: requirements.txt
 test: venv
 	$(PY) -m pytest -q tests
 
+# The extension zip. Blender wants the manifest beside the package's __init__.py, so the
+# package's files and the top-level manifest are staged together, then built and validated
+# with Blender's own tool (it ships inside the bpy wheel).
+PACKAGE_STAGE := dist/stage/caustic_cones
+package: venv
+	rm -rf dist/stage && mkdir -p $(PACKAGE_STAGE)
+	cp -R caustic_cones/. $(PACKAGE_STAGE)/
+	cp blender_manifest.toml $(PACKAGE_STAGE)/
+	$(PY) $(BLENDER_EXT) build --source-dir $(PACKAGE_STAGE) --output-dir dist
+	$(PY) $(BLENDER_EXT) validate dist/caustic_cones-$$($(PY) -c "import tomllib; print(tomllib.load(open('blender_manifest.toml', 'rb'))['version'])").zip
+	rm -rf dist/stage
+
 # The capture rig (Mitsuba light tracing): all 27 configurations into captures/ (finished ones are
 # skipped; about 25 min on 2 cores), or one low-resolution configuration into a temporary folder.
 rig: venv
@@ -30,6 +42,14 @@ rig: venv
 
 rig-quick: venv
 	$(PY) -m caustic_cones rig --quick
+
+# Photographs -> fitted profiles (captures/fits, JSON + IES) and the add-on's built-ins
+# (caustic_cones/profiles/<fixture>-<fill>.json); then the validation report (reports/validation).
+fit: venv
+	nice -n 10 $(PY) -m caustic_cones fit --export-builtins
+
+validate: venv
+	nice -n 10 $(PY) -m caustic_cones validate
 
 clean-venv:
 	rm -rf $(VENV)

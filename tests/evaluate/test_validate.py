@@ -1,0 +1,62 @@
+"""The validation report on a small hand-made fits folder whose truth is known exactly."""
+import json
+import math
+import os
+
+import numpy as np
+from numpy.testing import assert_allclose
+
+from caustic_cones import cli
+from caustic_cones.core.apparatus import load_apparatus
+from caustic_cones.core.exr import write_exr
+from caustic_cones.core.profile import CausticConeProfile
+from caustic_cones.evaluate import validate
+from caustic_cones.fit import predict
+
+
+def _profile(fill, peak_deg):
+    theta = np.linspace(0, math.pi, 721)
+    intensity = 0.02 + np.exp(-0.5 * ((np.degrees(theta) - peak_deg) / 3.0) ** 2)
+    names = {0.0: "none", 0.5: "medium", 0.9: "high"}
+    captures = [f"round-{names[fill]}-{h}" for h in ("six_inch", "fifteen_inch")]
+    return CausticConeProfile(theta=theta, intensity=intensity, fixture="round", fill=fill,
+                              provenance={"kind": "fitted", "captures": captures, "heights_m": [0.1524, 0.381],
+                                          "apex_offset_m": 0.0, "source_radius_m": 0.0,
+                                          "residual_rel_l2": {c: 0.0 for c in captures}})
+
+
+def test_report_scores_a_perfect_prediction_and_the_fill_leave_one_out(tmp_path):
+    apparatus = load_apparatus()
+    captures, fits, out = tmp_path / "captures", tmp_path / "fits", tmp_path / "report"
+    profiles = {0.0: _profile(0.0, 20.0), 0.9: _profile(0.9, 40.0)}
+    # the medium fill's truth is the displacement interpolation itself: its leave-one-out is exact
+    w = 0.5 / 0.9
+    medium = predict.displacement_interpolate(profiles[0.0], profiles[0.9], w, fixture="round", fill=0.5,
+                                              provenance=_profile(0.5, 30.0).provenance)
+    profiles[0.5] = medium
+    for fill, profile in profiles.items():
+        name = {0.0: "none", 0.5: "medium", 0.9: "high"}[fill]
+        profile.save_json(str(fits / f"round-{name}.json"))
+        for height in ("six_inch", "fifteen_inch"):
+            flame_z = apparatus.configuration("round", fill, height).flame_center[2]
+            image = predict.near_field_map(profile, flame_z, 1.2, 64)
+            write_exr(str(captures / f"round-{name}-{height}" / "floor.exr"), image)
+            write_exr(str(fits / "measured" / f"round-{name}-{height}.exr"), image)
+    results = validate.run_validation(str(captures), str(fits), str(out), skip_hdr=True, progress=lambda *_: None)
+    assert_allclose(results["summary"]["captured_rel_l2"]["median"], 0.0, atol=1e-6)
+    loo = results["loo_fill"]["round-medium-fifteen_inch"]
+    assert loo["displacement"]["rel_l2"] < 0.02
+    assert loo["linear"]["rel_l2"] > 5 * loo["displacement"]["rel_l2"]
+    text = (out / "README.md").read_text()
+    assert "| rel. L2, captured configurations" in text and "met" in text
+    for png in ("intensity_curves.png", "side_by_side_round.png", "loo_fill_profiles.png"):
+        assert (out / png).stat().st_size > 1000
+    saved = json.loads((out / "results.json").read_text())
+    assert saved["summary"]["captured_rel_l2"]["n"] == 6
+
+
+def test_missing_fits_exit_2(tmp_path, capsys):
+    status = cli.main(["validate", "--captures", str(tmp_path), "--out", str(tmp_path / "r"), "--skip-hdr"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "no fitted profiles" in err[0]
+    assert not os.path.exists(tmp_path / "r")
