@@ -10,6 +10,7 @@ modules = [
     "properties",
     "operators",
     "panels",
+    "flicker_ops",
 ]
 
 
