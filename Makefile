@@ -51,5 +51,10 @@ fit: venv
 validate: venv
 	nice -n 10 $(PY) -m caustic_cones validate
 
+# Speed against error of every method (reports/bench: CSV, Markdown table, plots, machine);
+# about 30 min on 2 cores. `bench --quick` (< 2 min) runs inside `make test`.
+bench: venv
+	nice -n 10 $(PY) -m caustic_cones bench
+
 clean-venv:
 	rm -rf $(VENV)
