@@ -63,6 +63,8 @@ def add_arguments(parser):
     parser.add_argument("--apparatus", default=None, help="apparatus TOML (default captures/apparatus.toml)")
     parser.add_argument("--target-noise", type=float, default=0.02,
                         help="stop sampling at this relative RMS noise (pixels >= 5%% of peak; default 0.02)")
+    parser.add_argument("--summary", action="store_true",
+                        help="print a table (time, noise, flux) of the finished configurations and exit")
     parser.add_argument("--budget", type=float, default=120.0,
                         help="max light-tracing seconds per configuration (default 120)")
 
@@ -345,6 +347,8 @@ def run(args):
         out = args.out or tempfile.mkdtemp(prefix="rig-quick-")
     else:
         out = args.out or os.path.dirname(app.source)
+    if args.summary:
+        return print_summary(out, ids)
     os.makedirs(out, exist_ok=True)
     todo = [c for c in ids if args.quick or not is_complete(os.path.join(out, c))]
     skipped = [c for c in ids if c not in todo]
@@ -366,4 +370,24 @@ def run(args):
     print(f"out = {os.path.abspath(out)}")
     for s in summaries:
         print(f"{s['config']}\tseconds={s['seconds']:.1f}\tnoise={s['noise']:.4f}\tflux={s['flux']:.4f}")
+    return 0
+
+
+def print_summary(out, ids):
+    """Table of the finished configurations from their truth.toml files."""
+    import tomllib
+    print("config\trender_s\tpasses\tpaths_per_half\tnoise\traw_noise\tsymmetry_chi2\tflux_on_map_w\tpeak_w_m2")
+    total = 0.0
+    for config_id in ids:
+        path = os.path.join(out, config_id, "truth.toml")
+        if not os.path.isfile(path):
+            print(f"{config_id}\tmissing")
+            continue
+        with open(path, "rb") as handle:
+            truth = tomllib.load(handle)
+        r, f = truth["render"], truth["floor"]
+        total += r["seconds"]
+        print(f"{config_id}\t{r['seconds']:.1f}\t{r['passes']}\t{r['paths_per_half']}\t{r['noise_reached']:.4f}\t"
+              f"{r['raw_noise']:.4f}\t{r['symmetry_chi2']:.3f}\t{f['flux_on_map_w']:.4f}\t{f['peak_w_m2']:.4g}")
+    print(f"total light-tracing seconds\t{total:.0f}")
     return 0
