@@ -44,7 +44,8 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.profile import CausticConeProfile
 
-NODE_STEP = math.radians(0.25)
+NODE_STEP = math.radians(0.5)
+BIN_SUBSAMPLES = 5
 SMOOTHNESS_LADDER = (1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
 SEARCH_SMOOTHNESS = 1e-2
 DISCREPANCY_RELATIVE = 1.1
@@ -134,8 +135,14 @@ def design_matrix(obs, nodes, apex_offset, source_radius):
     sigma = source_radius / 2
     extra = int(math.ceil(3 * sigma / step))
     radius = np.r_[obs.radius, obs.radius[-1] + step * np.arange(1, extra + 1)]
-    theta = np.arctan2(radius, height)
+    # each bin is the area-weighted mean over its annulus (as a binned photo is), not a point sample:
+    # otherwise nodes between bin centres are free and the solution may zig-zag between them
+    offsets = (np.arange(BIN_SUBSAMPLES) + 0.5) / BIN_SUBSAMPLES - 0.5
+    sub = np.maximum(radius[:, None] + step * offsets[None, :], 0.0)
+    area = sub / sub.sum(axis=1, keepdims=True)
+    theta = np.arctan2(sub.ravel(), height)
     point = interpolation_matrix(theta, nodes) * (np.cos(theta) ** 3 / height ** 2)[:, None]
+    point = (point.reshape(radius.size, BIN_SUBSAMPLES, nodes.size) * area[:, :, None]).sum(axis=1)
     blurred = blur_matrix(radius, sigma) @ point
     return blurred[:obs.radius.size]
 

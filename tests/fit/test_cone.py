@@ -52,8 +52,9 @@ def test_near_field_fit_recovers_apex_source_and_intensity(near_fit):
 
 
 def test_ideal_cone_cannot_explain_several_heights_of_an_offset_apex(near_fit):
-    ideal = cone.fit_cone(_observations(), "ideal")
-    assert max(ideal.residuals.values()) > 5 * max(near_fit.residuals.values())
+    # the ideal cone is the near-field model at a = 0, s = 0 (fit_cone refuses it: residual > 0.6)
+    _, _, ideal, _ = cone.solve_intensity(_observations(), near_fit.theta, 0.0, 0.0)
+    assert max(ideal.values()) > 5 * max(near_fit.residuals.values())
 
 
 def test_inconsistent_heights_do_not_converge():
