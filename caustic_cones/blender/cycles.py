@@ -96,12 +96,3 @@ def build(light, profile, step_deg):
     drivers.drive(tree, f'nodes["{ies.name}"].inputs["Strength"].default_value', light, EMISSION_STRENGTH)
     return peak
 
-
-def remove(light):
-    """Drop the Cycles representation's own datablocks (the IES text)."""
-    import bpy
-    text = light.caustic_cone.ies_text
-    if text is not None:
-        light.caustic_cone.ies_text = None
-        if text.users == 0:
-            bpy.data.texts.remove(text)

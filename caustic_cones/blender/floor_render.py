@@ -44,10 +44,8 @@ def _diffuse_white(bpy):
     return material
 
 
-def setup_floor_scene(scene, *, extent, res, tilt_rad, engine, samples):
-    """Floor, camera and render settings in ``scene`` (expected empty). Returns the floor object."""
-    import bpy
-    from mathutils import Euler, Vector
+def configure_render(scene, *, res, engine, samples):
+    """Render settings for a calibrated floor render with ``engine`` ('cycles' or 'eevee')."""
     if engine not in ENGINES:
         raise ValueError(f"floor render: engine {engine!r} is not one of {sorted(ENGINES)}")
     render = scene.render
@@ -58,6 +56,7 @@ def setup_floor_scene(scene, *, extent, res, tilt_rad, engine, samples):
     render.use_compositing = False
     render.use_sequencer = False
     render.film_transparent = False
+    render.filter_size = 0.01
     render.image_settings.file_format = "OPEN_EXR"
     render.image_settings.color_depth = "32"
     render.image_settings.color_mode = "RGB"
@@ -84,7 +83,13 @@ def setup_floor_scene(scene, *, extent, res, tilt_rad, engine, samples):
         eevee.light_threshold = 1e-6
         eevee.use_shadows = True
         eevee.use_raytracing = False
-        render.filter_size = 0.01
+
+
+def setup_floor_scene(scene, *, extent, res, tilt_rad, engine, samples):
+    """Floor, camera and render settings in ``scene`` (expected empty). Returns the floor object."""
+    import bpy
+    from mathutils import Euler, Vector
+    configure_render(scene, res=res, engine=engine, samples=samples)
 
     half = 0.75 * extent   # floor larger than the frame so no edge is seen
     mesh = bpy.data.meshes.new("Caustic Cones floor")
@@ -148,17 +153,19 @@ def render_floor_map(profile, *, power=1.0, apex_height, tilt_rad=0.0, extent=1.
     if samples is None:
         samples = 4 if engine == "cycles" else 16
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    _ensure_registered()
-    scene = bpy.context.scene
-    setup_floor_scene(scene, extent=extent, res=res, tilt_rad=tilt_rad, engine=engine, samples=samples)
-    lights.add_caustic_cone(scene, profile, power=power, location=(0.0, 0.0, apex_height),
-                            **(light_settings or {}))
-    pixels, seconds = render_to_array(scene)
-    return math.pi * pixels, seconds
-
-
-def _ensure_registered():
-    import bpy
-    if not hasattr(bpy.types.Light, "caustic_cone"):
+    registered_here = not hasattr(bpy.types.Light, "caustic_cone")
+    if registered_here:
         from .. import register
         register()
+    try:
+        scene = bpy.context.scene
+        setup_floor_scene(scene, extent=extent, res=res, tilt_rad=tilt_rad, engine=engine, samples=samples)
+        lights.add_caustic_cone(scene, profile, power=power, location=(0.0, 0.0, apex_height),
+                                **(light_settings or {}))
+        pixels, seconds = render_to_array(scene)
+    finally:
+        if registered_here:
+            bpy.ops.wm.read_factory_settings(use_empty=True)
+            from .. import unregister
+            unregister()
+    return math.pi * pixels, seconds

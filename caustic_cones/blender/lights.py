@@ -227,8 +227,11 @@ def remove_caustic_cone(obj, light=None):
         eevee.remove_bundle(obj)
         bpy.data.objects.remove(obj, do_unlink=True)
     if light is not None and light.users == 0:
-        cycles.remove(light)
+        text = light.caustic_cone.ies_text
         bpy.data.lights.remove(light)
+        # A new Text keeps a user of its own, so "unused" means no other light points at it.
+        if text is not None and not any(other.caustic_cone.ies_text == text for other in bpy.data.lights):
+            bpy.data.texts.remove(text)
 
 
 def reload(light):

@@ -29,8 +29,8 @@ h-independent weight is w(theta) = |cos theta|^3 sin theta:
 
     err_hemisphere = sqrt( int w (I_bundle - I)^2 dtheta / int w I^2 dtheta )
 
-(the ceiling's denominator is floored at 1 % of the whole sphere's, so a lamp
-that sends almost nothing up needs no upward spots). ``fit_spot_bundle`` adds
+(each hemisphere's denominator is floored at 1 % of the whole sphere's, so a
+lamp that sends almost nothing up needs no upward spots). ``fit_spot_bundle`` adds
 spots greedily (a new hemisphere, or a knot where the error is largest) until
 both hemispheres are within the tolerance or ``max_spots`` lights are used.
 """
@@ -42,7 +42,7 @@ import numpy as np
 _GRID = 2048                    # fine theta samples per hemisphere for the fit and the error
 _MIN_KNOT_GAP = math.radians(0.5)
 _MIN_HALF_ANGLE = math.radians(0.5)   # Blender's smallest spot_size is 1 degree
-_UP_FLOOR = 0.01                # ceiling error denominator floor, fraction of the whole sphere's
+_HEMISPHERE_FLOOR = 0.01       # floor of each hemisphere's error denominator, fraction of the whole sphere's
 
 
 def smoothstep(x):
@@ -151,8 +151,8 @@ class _Fitter:
         self.up = ~self.down
         energy = self.weight * self.target ** 2
         total = energy.sum()
-        self.norm_down = max(energy[self.down].sum(), 1e-30)
-        self.norm_up = max(energy[self.up].sum(), _UP_FLOOR * total, 1e-30)
+        self.norm_down = max(energy[self.down].sum(), _HEMISPHERE_FLOOR * total, 1e-30)
+        self.norm_up = max(energy[self.up].sum(), _HEMISPHERE_FLOOR * total, 1e-30)
 
     def fit(self, down_knots, up_knots):
         lights = [BundleLight("POINT", 1.0)]
