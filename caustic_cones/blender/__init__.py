@@ -11,6 +11,8 @@ modules = [
     "operators",
     "panels",
     "flicker_ops",
+    "mosque",
+    "mosque_ops",
 ]
 
 

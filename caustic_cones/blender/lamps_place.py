@@ -1,0 +1,424 @@
+"""Hang jar lamps and polycandela in the Córdoba hall, each cup a Caustic Cone light.
+
+Lamp light: each lamp is a Caustic Cone light (``lights.add_caustic_cone``) at the
+profile's apex. Lamps with the same profile share one Light datablock (one
+Cycles node tree, one EEVEE bundle fit) and one set of bundle light datablocks;
+only the objects differ, so a thousand lamps cost a thousand small objects, not a
+thousand fits. (Sharing means lamps of one profile flicker together; pass
+``share=False`` for independent lights.)
+
+Flame power. A small oil-lamp flame gives about 5–13 lm (issue 6 brief; for
+scale, a standard candle is 1 cd, about 4 pi = 12.6 lm); the default is 10 lm,
+i.e. 10 / 683 W with Blender's 683 lm/W (``core.units``).
+
+Lamp models: the glass, water, oil, wick holder and flame of the apparatus
+(``core.apparatus``) are drawn for the camera only: every ray-visibility flag but
+camera is off (no shadows, not seen by diffuse/glossy/transmission rays) and the
+flame's emission is not sampled as a light, because the Caustic Cone already is
+the light that leaves the lamp. Polycandelon trays are drawn the same way; the
+light they block is in the cups' profiles (:mod:`.lamps_occlusion`).
+
+Every object carries ``obj["cc_role"]`` = "jar_lamp" or "polycandelon" and lives in
+its own collection; re-running an operator removes exactly its own role's
+objects (cone lights with their bundles, models, trays, rods) and nothing else.
+"""
+import math
+import time
+
+import bpy
+
+from ..core.apparatus import load_apparatus, revolve
+from ..core.errors import InputError
+from ..core.units import lumens_to_watts
+from . import eevee, lights
+from .lamps_occlusion import blocked_fraction, occluded_profile, ring_layout
+from .mosque import ROLE_KEY, hall_root, stored_plan
+
+JAR_ROLE, POLY_ROLE = "jar_lamp", "polycandelon"
+COLLECTIONS = {JAR_ROLE: "Cordoba Jar Lamps", POLY_ROLE: "Cordoba Polycandela"}
+DEFAULT_LUMENS = 10.0
+FIXTURES = ("round", "cone", "flat")
+STAND_IN_PROFILE = "test_ring"
+CUP_IN_TRAY = 0.08     # the cup's local z at the tray plane: half of the 0.16 m cone cup hangs below (estimate)
+CUP_SPACING = 0.16     # centre-to-centre spacing of cups on a ring (m; the cone cup's rim is 0.14 m wide)
+TRAY_TYPES = {
+    # ring radii (m) of the cups; al-Maqqari's "very large" chandeliers of the central nave vs the others
+    "large": (0.25, 0.45, 0.65),
+    "standard": (0.2, 0.35),
+}
+
+
+def predicted_profile(fixture, fill, height):
+    """The profile for a lamp of ``fixture`` filled to ``fill`` hung ``height`` m above the floor.
+
+    Uses the fitting issue's predictor when the project has it
+    (``caustic_cones.fit.predict.predict_profile``); otherwise the extension's
+    built-in stand-in ``test_ring`` with fixture/fill/height metadata set — a
+    TEST ring, not a lamp measurement; the provenance says so.
+    """
+    try:
+        from ..fit.predict import predict_profile
+    except ImportError:
+        predict_profile = None
+    if predict_profile is not None:
+        return predict_profile(fixture, fill, height)
+    from .. import profiles
+    profile = profiles.load_builtin(STAND_IN_PROFILE)
+    profile.fixture, profile.fill, profile.height = fixture, float(fill), float(height)
+    profile.provenance = dict(profile.provenance, stand_in=f"built-in {STAND_IN_PROFILE}: no fitted predictor yet")
+    return profile
+
+
+def _collection(scene, role):
+    name = COLLECTIONS[role]
+    coll = bpy.data.collections.get(name)
+    if coll is None:
+        coll = bpy.data.collections.new(name)
+        coll[ROLE_KEY] = role
+    if coll.name not in scene.collection.children:
+        scene.collection.children.link(coll)
+    return coll
+
+
+def remove_lamps(scene, role):
+    """Delete every object of ``role`` (cone lights with their bundles, models, trays, rods); returns the count."""
+    # collect first: removing a cone also removes its (untagged) bundle children
+    targets = [obj for obj in bpy.data.objects if obj.get(ROLE_KEY) == role]
+    for obj in targets:
+        if obj.type == "LIGHT" and lights.is_caustic_cone(obj):
+            lights.remove_caustic_cone(obj)
+        else:
+            bpy.data.objects.remove(obj, do_unlink=True)
+    removed = len(targets)
+    for mesh in list(bpy.data.meshes):
+        if mesh.get(ROLE_KEY) == role and mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+    return removed
+
+
+def _material(name, kind, colour, value):
+    mat = bpy.data.materials.get(name)
+    if mat is not None:
+        return mat
+    mat = bpy.data.materials.new(name)
+    tree = mat.node_tree
+    tree.nodes.clear()
+    out = tree.nodes.new("ShaderNodeOutputMaterial")
+    if kind == "glass":
+        node = tree.nodes.new("ShaderNodeBsdfGlass")
+        node.inputs["IOR"].default_value = value
+        node.inputs["Roughness"].default_value = 0.0
+        node.inputs["Color"].default_value = (*colour, 1.0)
+        tree.links.new(node.outputs["BSDF"], out.inputs["Surface"])
+    elif kind == "emission":
+        node = tree.nodes.new("ShaderNodeEmission")
+        node.inputs["Color"].default_value = (*colour, 1.0)
+        node.inputs["Strength"].default_value = value
+        tree.links.new(node.outputs["Emission"], out.inputs["Surface"])
+        mat.cycles.emission_sampling = "NONE"    # the Caustic Cone is the light; the flame is only seen
+    else:
+        node = tree.nodes.new("ShaderNodeBsdfPrincipled")
+        node.inputs["Base Color"].default_value = (*colour, 1.0)
+        node.inputs["Metallic"].default_value = value
+        node.inputs["Roughness"].default_value = 0.45
+        tree.links.new(node.outputs["BSDF"], out.inputs["Surface"])
+    mat.diffuse_color = (*colour, 1.0)
+    return mat
+
+
+def _flame_strength(power, radius):
+    """Emission strength of the visible flame sphere: radiance Phi / (pi * 4 pi r^2) (physical_lamp's calibration)."""
+    return power / (math.pi * 4.0 * math.pi * radius ** 2)
+
+
+def _sphere(center, radius, rings=6, segments=12):
+    verts = [(center[0], center[1], center[2] - radius)]
+    for i in range(1, rings):
+        a = -math.pi / 2 + math.pi * i / rings
+        for j in range(segments):
+            b = 2 * math.pi * j / segments
+            verts.append((center[0] + radius * math.cos(a) * math.cos(b), center[1] + radius * math.cos(a) * math.sin(b),
+                          center[2] + radius * math.sin(a)))
+    verts.append((center[0], center[1], center[2] + radius))
+    faces = [(0, 1 + (j + 1) % segments, 1 + j) for j in range(segments)]
+    for i in range(rings - 2):
+        for j in range(segments):
+            a, b = 1 + i * segments + j, 1 + i * segments + (j + 1) % segments
+            faces.append((a, b, b + segments, a + segments))
+    top = len(verts) - 1
+    faces += [(top, 1 + (rings - 2) * segments + j, 1 + (rings - 2) * segments + (j + 1) % segments) for j in range(segments)]
+    return verts, faces
+
+
+def lamp_model_mesh(role, fixture, fill, power, segments=24):
+    """Mesh of one lamp (fixture-local z, lowest outer point at 0) from the apparatus, shared by every lamp like it."""
+    name = f"Cordoba lamp {fixture} fill {fill:.2f} {power * 1000:.2f} mW"
+    mesh = bpy.data.meshes.get(name)
+    if mesh is not None and mesh.get(ROLE_KEY) == role:
+        return mesh
+    config = load_apparatus().configuration(fixture, fill, 0.0)
+    slots = {"glass": 0, "water": 1, "oil": 2, "holder": 3, "flame": 4}
+    verts, faces, mats = [], [], []
+
+    def add(v, f, slot):
+        base = len(verts)
+        verts.extend(tuple(map(float, p)) for p in v)
+        faces.extend(tuple(int(base + i) for i in face) for face in f)
+        mats.extend([slots[slot]] * len(f))
+
+    for interface in config.interfaces:
+        v, f, _ = revolve(interface.r, interface.z, interface.normal_r, interface.normal_z, segments)
+        slot = "water" if interface.name == "water_surface" else "oil" if interface.name == "oil_surface" else "glass"
+        add(v, f, slot)
+    hz = config.holder_center[2]
+    v, f, _ = revolve([config.holder_radius, 0.0], [hz, hz], [0.0, 0.0], [1.0, 1.0], 12)
+    add(v, f, "holder")
+    v, f = _sphere(config.flame_center, config.flame_radius)
+    add(v, f, "flame")
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    mesh.polygons.foreach_set("material_index", mats)
+    mesh.polygons.foreach_set("use_smooth", [True] * len(faces))
+    mesh.materials.append(_material("Cordoba lamp glass", "glass", (1.0, 1.0, 1.0), 1.52))
+    mesh.materials.append(_material("Cordoba lamp water", "glass", (0.95, 0.98, 1.0), 1.333))
+    mesh.materials.append(_material("Cordoba lamp oil", "glass", (1.0, 0.85, 0.45), 1.47))
+    mesh.materials.append(_material("Cordoba wick holder", "metal", (0.02, 0.02, 0.02), 1.0))
+    mesh.materials.append(_material(f"Cordoba flame {power * 1000:.2f} mW", "emission", (1.0, 0.55, 0.2),
+                                    _flame_strength(power, config.flame_radius)))
+    mesh.update()
+    mesh[ROLE_KEY] = role
+    return mesh
+
+
+def _camera_only(obj):
+    """Seen by the camera, invisible to every light path (the cone already carries the lamp's light)."""
+    obj.visible_diffuse = False
+    obj.visible_glossy = False
+    obj.visible_transmission = False
+    obj.visible_volume_scatter = False
+    obj.visible_shadow = False
+
+
+def _rod_mesh(role):
+    name = "Cordoba suspension rod"
+    mesh = bpy.data.meshes.get(name)
+    if mesh is not None:
+        return mesh
+    r, n = 0.006, 6
+    verts = [(r * math.cos(2 * math.pi * i / n), r * math.sin(2 * math.pi * i / n), z) for z in (0.0, 1.0) for i in range(n)]
+    faces = [(i, (i + 1) % n, n + (i + 1) % n, n + i) for i in range(n)]
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    mesh.materials.append(_material("Cordoba bronze", "metal", (0.45, 0.28, 0.12), 1.0))
+    mesh[ROLE_KEY] = role
+    return mesh
+
+
+def _tray_mesh(role, radius):
+    name = f"Cordoba polycandelon tray {radius:.2f} m"
+    mesh = bpy.data.meshes.get(name)
+    if mesh is not None:
+        return mesh
+    n, t = 48, 0.006
+    ring = [(radius * math.cos(2 * math.pi * i / n), radius * math.sin(2 * math.pi * i / n)) for i in range(n)]
+    verts = [(x, y, 0.0) for x, y in ring] + [(x, y, t) for x, y in ring]
+    faces = [tuple(range(n - 1, -1, -1)), tuple(range(n, 2 * n))] + [(i, (i + 1) % n, n + (i + 1) % n, n + i) for i in range(n)]
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    mesh.materials.append(_material("Cordoba bronze", "metal", (0.45, 0.28, 0.12), 1.0))
+    mesh[ROLE_KEY] = role
+    return mesh
+
+
+def _link(coll, root, role, name, data, location, scale=(1.0, 1.0, 1.0)):
+    obj = bpy.data.objects.new(name, data)
+    obj[ROLE_KEY] = role
+    obj.parent = root
+    obj.location = location
+    obj.scale = scale
+    coll.objects.link(obj)
+    return obj
+
+
+class _ConeFactory:
+    """Makes Caustic Cone objects, reusing one Light (and its bundle lights) per profile key."""
+
+    def __init__(self, scene, coll, root, role, share=True, eevee_tolerance=0.02, eevee_max_spots=12):
+        self.scene, self.coll, self.root, self.role, self.share = scene, coll, root, role, share
+        self.eevee_tolerance, self.eevee_max_spots = eevee_tolerance, eevee_max_spots
+        self.templates = {}
+
+    def make(self, key, profile, power, location, name):
+        template = self.templates.get(key) if self.share else None
+        if template is None:
+            obj = lights.add_caustic_cone(self.scene, profile, power=power, location=location, name=name,
+                                          height=profile.height if profile.height and profile.height > 0 else None,
+                                          fill=profile.fill, fixture=profile.fixture or None, collection=self.coll,
+                                          eevee_tolerance=self.eevee_tolerance, eevee_max_spots=self.eevee_max_spots)
+            self.templates[key] = obj
+        else:
+            obj = bpy.data.objects.new(name, template.data)
+            self.coll.objects.link(obj)
+            obj.location = location
+            for child in eevee.bundle_children(template):
+                twin = bpy.data.objects.new(child.name, child.data)
+                twin[eevee.BUNDLE_KEY] = child[eevee.BUNDLE_KEY]
+                self.coll.objects.link(twin)
+                twin.parent = obj
+                twin.matrix_parent_inverse.identity()
+                twin.rotation_euler = child.rotation_euler
+                twin.hide_select = True
+        obj[ROLE_KEY] = self.role
+        obj.parent = self.root
+        obj.matrix_parent_inverse.identity()
+        obj.location = location
+        return obj
+
+
+def _require_hall(scene):
+    plan = stored_plan(scene)
+    root = hall_root(scene)
+    if root is None:
+        raise InputError("the Córdoba hall's root object 'Cordoba' is missing; rebuild the hall")
+    return plan, root
+
+
+def _check(name, value, low, high):
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+        raise InputError(f"{name} must be in [{low}, {high}], got {value!r}")
+    return float(value)
+
+
+def jar_lamp_positions(plan, spacing, naves=None):
+    """(x, y) hall-local of a grid in every lateral bay cell (not the axial nave): about ``spacing`` apart."""
+    chosen = set(naves) if naves is not None else {n for n in range(plan.naves) if n != plan.axial_nave}
+    positions = []
+    for nave, bay, (x0, x1, y0, y1) in plan.bay_cells():
+        if nave not in chosen:
+            continue
+        nx = max(1, int(round((x1 - x0) / spacing)))
+        ny = max(1, int(round((y1 - y0) / spacing)))
+        for i in range(nx):
+            for j in range(ny):
+                positions.append((nave, bay, x0 + (x1 - x0) * (i + 0.5) / nx, y0 + (y1 - y0) * (j + 0.5) / ny))
+    return positions
+
+
+def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", lumens=DEFAULT_LUMENS,
+                    naves=None, models=True, share=True, eevee_tolerance=0.02, progress=None):
+    """Hang jar lamps in the lateral bays (replacing the previous jar lamps). Returns stats."""
+    started = time.perf_counter()
+    if fixture not in FIXTURES:
+        raise InputError(f"fixture must be one of {', '.join(FIXTURES)}, got {fixture!r}")
+    spacing = _check("spacing (m)", spacing, 0.5, 50.0)
+    height = _check("hanging height (m)", height, 2.0, 4.0)
+    fill = _check("fill", fill, 0.0, 1.0)
+    lumens = _check("flame lumens", lumens, 0.1, 1000.0)
+    plan, root = _require_hall(scene)
+    if naves is not None:
+        bad = [n for n in naves if not plan.first_nave <= n <= plan.last_nave]
+        if bad:
+            raise InputError(f"naves {bad} are outside the built section {plan.first_nave}-{plan.last_nave}")
+    positions = jar_lamp_positions(plan, spacing, naves)
+    if not positions:
+        raise InputError("no lateral bay in the built section (it holds only the axial nave); use polycandela there")
+    power = lumens_to_watts(lumens)
+    profile = predicted_profile(fixture, fill, height)
+    config = load_apparatus().configuration(fixture, fill, 0.0)
+    remove_lamps(scene, JAR_ROLE)
+    coll = _collection(scene, JAR_ROLE)
+    factory = _ConeFactory(scene, coll, root, JAR_ROLE, share=share, eevee_tolerance=eevee_tolerance)
+    mesh = lamp_model_mesh(JAR_ROLE, fixture, fill, power) if models else None
+    rod = _rod_mesh(JAR_ROLE) if models else None
+    apex_z = height + config.flame_center[2] - profile.apex_offset
+    top = height + config.fixture.rim_z
+    for index, (nave, bay, x, y) in enumerate(positions):
+        cone = factory.make(("jar", fixture, fill, height), profile, power, (x, y, apex_z), f"Jar lamp {nave}.{bay}.{index}")
+        cone["cc_bay"] = (nave, bay)
+        if models:
+            _camera_only(_link(coll, root, JAR_ROLE, f"Jar lamp glass {nave}.{bay}.{index}", mesh, (x, y, height)))
+            _camera_only(_link(coll, root, JAR_ROLE, f"Jar lamp rod {nave}.{bay}.{index}", rod, (x, y, top),
+                               (1.0, 1.0, max(plan.roof_height - top, 0.01))))
+        if progress is not None:
+            progress(index + 1, len(positions))
+    return {"lamps": len(positions), "lumens_per_lamp": lumens, "power_w_per_lamp": power,
+            "profile": profile.provenance.get("stand_in") or profile.provenance.get("label") or "predicted",
+            "seconds": time.perf_counter() - started}
+
+
+def tray_profiles(base_profile, ring_radii, tray_radius, cup_apex_local_z, hole_radius):
+    """One occluded profile per ring (cups of a ring are alike up to a rotation)."""
+    cups = ring_layout(ring_radii, CUP_SPACING)
+    centres = [c for ring in cups for c in ring]
+    out = []
+    for ring in cups:
+        cup = ring[0]
+
+        def fraction(theta, cup=cup):
+            return blocked_fraction(theta, cup, cup_apex_local_z, 0.0, tray_radius, centres, hole_radius)
+        note = (f"tray radius {tray_radius:.2f} m, hole {hole_radius * 1000:.0f} mm, cup at r = "
+                f"{math.hypot(*cup):.2f} m, apex {cup_apex_local_z * 1000:+.0f} mm from the tray plane; azimuth-averaged")
+        out.append((ring, occluded_profile(base_profile, fraction, note)))
+    return out
+
+
+def polycandelon_stations(plan, large=4):
+    """(bay, type) of a tray at the centre of every axial-nave bay outside the maqsura; the ``large`` nearest the maqsura are large."""
+    _, _, depth = plan.maqsura_range()
+    if not plan.first_nave <= plan.axial_nave <= plan.last_nave:
+        return []
+    bays = [b for b in range(plan.first_bay, plan.first_bay + plan.bays) if b >= depth] or \
+        list(range(plan.first_bay, plan.first_bay + plan.bays))
+    return [(bay, "large" if i < large else "standard") for i, bay in enumerate(bays)]
+
+
+def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=4, models=True, share=True,
+                      eevee_tolerance=0.02, progress=None):
+    """Hang bronze polycandela with cone cups along the axial nave (replacing the previous ones). Returns stats."""
+    started = time.perf_counter()
+    height = _check("tray height (m)", height, 2.0, 6.0)
+    fill = _check("fill", fill, 0.0, 1.0)
+    lumens = _check("flame lumens", lumens, 0.1, 1000.0)
+    if not (isinstance(large, int) and large >= 0):
+        raise InputError(f"large must be a whole number >= 0, got {large!r}")
+    plan, root = _require_hall(scene)
+    stations = polycandelon_stations(plan, large)
+    if not stations:
+        raise InputError("the built section has no axial-nave bay to hang polycandela in")
+    power = lumens_to_watts(lumens)
+    config = load_apparatus().configuration("cone", fill, 0.0)
+    cup_bottom = height - CUP_IN_TRAY
+    base = predicted_profile("cone", fill, cup_bottom)
+    apex_local = config.flame_center[2] - base.apex_offset          # cup-local z of the apex
+    hole_radius = config.fixture.outer_radius(CUP_IN_TRAY)
+    remove_lamps(scene, POLY_ROLE)
+    coll = _collection(scene, POLY_ROLE)
+    factory = _ConeFactory(scene, coll, root, POLY_ROLE, share=share, eevee_tolerance=eevee_tolerance)
+    mesh = lamp_model_mesh(POLY_ROLE, "cone", fill, power) if models else None
+    rod = _rod_mesh(POLY_ROLE) if models else None
+    per_type = {}
+    for kind, radii in TRAY_TYPES.items():
+        tray_radius = radii[-1] + CUP_SPACING * 0.6
+        per_type[kind] = (tray_radius, tray_profiles(base, radii, tray_radius, apex_local - CUP_IN_TRAY, hole_radius))
+    total = sum(len(ring) for _, kind in stations for ring, _ in per_type[kind][1])
+    done = 0
+    for bay, kind in stations:
+        x, y = 0.0, (bay + 0.5) * plan.bay_depth
+        tray_radius, rings = per_type[kind]
+        if models:
+            _camera_only(_link(coll, root, POLY_ROLE, f"Polycandelon tray {bay}", _tray_mesh(POLY_ROLE, tray_radius),
+                               (x, y, height)))
+            _camera_only(_link(coll, root, POLY_ROLE, f"Polycandelon rod {bay}", rod, (x, y, height),
+                               (1.0, 1.0, plan.roof_height - height)))
+        for ring_index, (ring, profile) in enumerate(rings):
+            for cup_index, (cx, cy) in enumerate(ring):
+                name = f"Polycandelon {bay} cup {ring_index}.{cup_index}"
+                cone = factory.make(("poly", kind, ring_index, fill), profile, power,
+                                    (x + cx, y + cy, cup_bottom + apex_local), name)
+                cone["cc_bay"] = (plan.axial_nave, bay)
+                if models:
+                    _camera_only(_link(coll, root, POLY_ROLE, name + " glass", mesh, (x + cx, y + cy, cup_bottom)))
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+    return {"trays": len(stations), "cones": total, "lumens_per_cup": lumens, "seconds": time.perf_counter() - started}

@@ -1,0 +1,50 @@
+"""`python -m caustic_cones lux-map SCENE.blend --plane-height 0.8`: reading light of the Córdoba hall.
+
+Writes OUT.exr (lux, float32, row 0 at +y of the hall), OUT.png (one colour per
+isolux band 1/5/10/20/50/100 lx, black isolux lines, legend strip),
+OUT_annotated.png (labelled isolux lines, bay grid, reading thresholds) and
+OUT_bays.csv (min/mean/max per bay), and prints the per-bay table and one JSON
+line. Method and calibration: :mod:`caustic_cones.blender.mosque_lux`.
+"""
+import json
+import os
+
+from ..core.errors import InputError
+
+
+def add_arguments(parser):
+    parser.add_argument("blend", help="a scene built by `mosque` (with lamps)")
+    parser.add_argument("--plane-height", type=float, default=0.8, help="m; 0.45 seated, 0.8 standing (default)")
+    parser.add_argument("--samples", type=int, default=64, help="Cycles samples per pixel (default 64)")
+    parser.add_argument("--pixel-size", type=float, default=0.1, help="m per pixel (default 0.1)")
+    parser.add_argument("--bounces", type=int, default=4, help="light bounces counted (0 = direct light only)")
+    parser.add_argument("--out", default=None, help="output prefix (default: BLEND without .blend + _lux)")
+
+
+def format_table(rows):
+    lines = [f"{'nave':>4} {'bay':>4} {'min lx':>8} {'mean lx':>8} {'max lx':>8}  readable"]
+    for row in rows:
+        lines.append(f"{row['nave']:>4} {row['bay']:>4} {row['min_lx']:8.2f} {row['mean_lx']:8.2f} {row['max_lx']:8.2f}"
+                     f"  {100 * row['readable_area']:5.1f} %")
+    lines.append("readable = share of the bay with >= 10 lx (reading needs ~10-20 lx; 50-100 lx is comfortable)")
+    return "\n".join(lines)
+
+
+def run(args):
+    if not (args.blend.endswith(".blend") and os.path.isfile(args.blend)):
+        raise InputError(f"blend: no such .blend file {args.blend!r}")
+    prefix = args.out or (args.blend[:-len(".blend")] + f"_lux_{args.plane_height:.2f}m")
+    import bpy
+
+    from .mosque_lux import lux_map, write_outputs
+
+    bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+    result = lux_map(bpy.context.scene, plane_height=args.plane_height, samples=args.samples,
+                     pixel_size=args.pixel_size, bounces=args.bounces)
+    paths = write_outputs(result, prefix)
+    print(format_table(result["bays"]))
+    lux = result["lux"]
+    print(json.dumps({"paths": paths, "plane_height": args.plane_height, "mean_lx": float(lux.mean()),
+                      "max_lx": float(result["smoothed"].max()), "seconds": round(result["seconds"], 2),
+                      "shape": list(lux.shape)}))
+    return 0
