@@ -56,5 +56,13 @@ validate: venv
 bench: venv
 	nice -n 10 $(PY) -m caustic_cones bench
 
+# Flicker: analysis of every captures/*/flame.mp4 against its truth.toml (table), and the
+# Build Flicker scale benchmark (1000 lamps x 1000 frames; time, memory, .blend size).
+flicker-table: venv
+	$(PY) -m caustic_cones.flicker.truth_table
+
+flicker-bench: venv
+	nice -n 10 $(PY) -m caustic_cones.flicker.bench_blender --lamps 1000 --frames 1000
+
 clean-venv:
 	rm -rf $(VENV)
