@@ -38,6 +38,9 @@ def run(args):
 
     from .mosque_lux import lux_map, write_outputs
 
+    from .mosque_cli import ensure_registered
+
+    ensure_registered()          # an unbaked file needs the add-on's drivers; a baked one does not care
     bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
     result = lux_map(bpy.context.scene, plane_height=args.plane_height, samples=args.samples,
                      pixel_size=args.pixel_size, bounces=args.bounces)

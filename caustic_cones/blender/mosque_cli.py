@@ -10,6 +10,16 @@ import os
 from ..core.errors import InputError
 
 
+def ensure_registered():
+    """Register the extension in this bpy session (the lamps are its lights; the drivers read its settings)."""
+    import bpy
+
+    if not hasattr(bpy.types.Light, "caustic_cone"):
+        from .. import register
+
+        register()
+
+
 def add_arguments(parser):
     parser.add_argument("--out", required=True, help="the .blend to write")
     parser.add_argument("--section", default="full", help="full | maqsura | test (default full)")
@@ -38,6 +48,7 @@ def run(args):
     from .mosque import build_mosque
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
+    ensure_registered()
     scene = bpy.context.scene
     stats = build_mosque(scene, plan)
     report = {"out": args.out, "build_seconds": round(stats["seconds"], 3), "arcade_units": stats["arcade_units"],
