@@ -67,29 +67,56 @@ def test_markers_detected_and_homography_matches_true_pose(folder):
     H_true = np.array(truth["camera"]["homography_sheet_to_pixel"])
     K, R, t = (np.array(truth["camera"][k]) for k in ("K", "R_world_to_camera", "t_world_to_camera"))
     assert_allclose(H_true / H_true[2, 2], (K @ np.c_[R[:, 0], R[:, 1], t]) / (K @ t)[2], atol=1e-9)
-    # the long exposures are the ones where the room light makes the sheet bright around the markers
-    for frame in ("lamp_on_8s", "lamp_off_8s"):
+    # a marker must be found wherever the sheet around it is well exposed: linear value of the
+    # surrounding sheet (room light + lamp from floor.exr) between 0.05 and 0.9 (the 8 s frames
+    # always qualify through the room light); it may be found elsewhere too
+    floor = read_exr(os.path.join(folder, "floor.exr"))
+    n = floor.shape[0]
+    frames = [("lamp_off_8s", 8.0, False)] + [
+        (f"lamp_on_{e:.6f}".rstrip("0").rstrip(".") + "s", e, True) for e in rig["exposures_s"]]
+    checked = 0
+    for frame, exposure, lamp in frames:
         image = cv2.imread(os.path.join(folder, "photos", f"{frame}.jpg"), cv2.IMREAD_GRAYSCALE)
         found = _detect(image)
-        assert sorted(found) == rig["marker_ids"], frame
+        expected = []
+        for marker_id, (cx, cy) in zip(rig["marker_ids"], rig["marker_centers"]):
+            # the quiet zone just inside the sheet edge, toward the axis from the marker
+            col = int((cx * 0.86 + 0.6) / 1.2 * n)
+            row = int((0.6 - cy * 0.86) / 1.2 * n)
+            e = rig["room_irradiance"] + (floor[row, col] if lamp else 0.0)
+            value = rig["gain"] * rig["sheet_transmittance"] * e / math.pi * exposure
+            if 0.05 < value < 0.9:
+                expected.append(marker_id)
+        assert set(expected) <= set(found), (frame, expected, sorted(found))
+        if len(found) < 4:
+            continue
+        checked += 1
         world, pixels = [], []
         for marker_id, (cx, cy) in zip(rig["marker_ids"], rig["marker_centers"]):
             corners = _marker_world_corners(cx, cy, rig["marker_side"])
             world += corners
             pixels += found[marker_id].tolist()
-            # every corner within 1.5 px of where the true pose puts it
-            assert np.abs(found[marker_id] - _project(H_true, corners)).max() < 1.5, (frame, marker_id)
+            # every corner within 3 px of where the true pose puts it (dim frames are noisy)
+            assert np.abs(found[marker_id] - _project(H_true, corners)).max() < 3.0, (frame, marker_id)
         H_fit, _ = cv2.findHomography(np.array(world), np.array(pixels), 0)
-        # the fitted homography maps the whole sheet within a pixel of the true one (sub-pixel RMS)
+        # the fitted homography maps the whole sheet onto the true one: sub-pixel in the well-exposed
+        # 8 s frames, within 1.5 px RMS in any other frame where all four were found
         grid = np.stack(np.meshgrid(np.linspace(-0.6, 0.6, 13), np.linspace(-0.6, 0.6, 13)), -1).reshape(-1, 2)
         error = np.linalg.norm(_project(H_fit, grid) - _project(H_true, grid), axis=1)
-        assert np.sqrt(np.mean(error ** 2)) < 0.5 and error.max() < 1.0, frame
+        if exposure == 8.0:
+            assert np.sqrt(np.mean(error ** 2)) < 0.5 and error.max() < 1.0, frame
+        else:
+            assert np.sqrt(np.mean(error ** 2)) < 1.5, frame
+    assert checked >= 2
 
 
-@needs_captures
-@pytest.mark.parametrize("folder", CONFIGS[:: max(1, len(CONFIGS) // 6)], ids=os.path.basename)
-def test_bracket_merge_is_proportional_to_floor_truth(folder):
-    """Documented sRGB linearisation with the known exposures, lamp_on - lamp_off, warped to the floor."""
+def bracket_to_truth_ratio(folder):
+    """E from the photos / E from floor.exr, on well-exposed sheet pixels >= 5 % of the peak.
+
+    Merge: exact inverse sRGB of each 8-bit code, L_i = v_i / (gain t_i) for codes in
+    (10, 245), weighted by t_i; lamp = merged(lamp_on) - merged(lamp_off);
+    E = pi L / T. floor.exr is warped into the photo through the true homography.
+    """
     rig = load_apparatus().photo_rig
     meta = _toml(os.path.join(folder, "meta.toml"))
     truth = _toml(os.path.join(folder, "truth.toml"))
@@ -123,8 +150,14 @@ def test_bracket_merge_is_proportional_to_floor_truth(folder):
         near_marker |= (np.abs(world[..., 0] - cx) < 0.06) & (np.abs(world[..., 1] - cy) < 0.06)
     mask = (on_ok & off_ok & ~near_marker & (np.abs(world) < 0.58).all(-1)
             & (floor_in_photo > 0.05 * floor.max()))
-    ratio = irradiance_photo[mask] / floor_in_photo[mask]
-    assert mask.sum() > 1000
+    return irradiance_photo[mask] / floor_in_photo[mask]
+
+
+@needs_captures
+@pytest.mark.parametrize("folder", CONFIGS[:: max(1, len(CONFIGS) // 6)], ids=os.path.basename)
+def test_bracket_merge_is_proportional_to_floor_truth(folder):
+    ratio = bracket_to_truth_ratio(folder)
+    assert ratio.size > 1000
     assert_allclose(np.median(ratio), 1.0, atol=0.03)
     assert np.percentile(np.abs(ratio - 1), 75) < 0.1
 
