@@ -10,6 +10,7 @@ modules = [
     "properties",
     "operators",
     "panels",
+    "handlers",
     "flicker_ops",
     "mosque",
     "mosque_ops",

@@ -62,7 +62,9 @@ def build(light, profile, step_deg):
     import bpy
     settings = light.caustic_cone
     text = settings.ies_text
-    if text is None:
+    shared = text is not None and any(other != light and other.caustic_cone.ies_text == text
+                                      for other in bpy.data.lights)
+    if text is None or shared:     # a duplicated light must not rewrite its original's table
         text = bpy.data.texts.new(f"{light.name}.ies")
         settings.ies_text = text
     text.from_string(ies_text(normalised, 1.0))

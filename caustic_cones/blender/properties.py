@@ -42,6 +42,12 @@ def _source_changed(self, context):
     lights.on_source_changed(self.id_data)
 
 
+def _power_changed(self, context):
+    # The drivers read this value; tagging the light makes the depsgraph re-run them
+    # (without it a reopened file kept the old energies until something else changed).
+    self.id_data.update_tag()
+
+
 def _representation_changed(self, context):
     from . import lights
     lights.on_representation_changed(self.id_data)
@@ -57,6 +63,7 @@ class CausticConeSettings(bpy.types.PropertyGroup):
     profile_json: StringProperty(name="Profile Data", options={"HIDDEN"},
                                  description="The loaded profile (JSON), so the .blend needs no external file")
     power: FloatProperty(name="Flame Power", default=1.0, min=0.0, soft_max=100.0, unit="POWER",
+                         update=_power_changed,
                          description="Radiant flux of the flame (W); the profile is W/sr per W of flame flux")
     fixture: StringProperty(name="Fixture", description="Glass fixture the profile was made for")
     fill: FloatProperty(name="Fill", default=0.0, min=0.0, max=1.0, subtype="FACTOR",

@@ -178,3 +178,55 @@ def test_operator_adds_light_at_cursor_with_undo(addon):
     assert tuple(obj.location) == pytest.approx((1.0, 2.0, 3.0))
     assert bpy.ops.light.caustic_cone_sync.poll()
     assert bpy.ops.light.caustic_cone_sync() == {"FINISHED"}
+
+
+def test_deleting_or_duplicating_a_cone_keeps_bundles_consistent(addon):
+    bpy = addon
+    from caustic_cones.blender import eevee, lights
+    scene = bpy.context.scene
+    empty = datablock_counts(bpy)
+    obj = lights.add_caustic_cone(scene, "test_ring")
+    copy = obj.copy()
+    copy.data = obj.data.copy()          # what Shift+D does to a light (its children are not copied)
+    scene.collection.objects.link(copy)
+    bpy.context.view_layer.update()      # depsgraph handler: the duplicate gets its own bundle
+    assert len(eevee.bundle_children(copy)) == copy.data.caustic_cone.bundle_size > 1
+    original_table = obj.data.caustic_cone.ies_text.as_string()
+    lights.set_profile(copy.data, "test_flat")
+    assert copy.data.caustic_cone.ies_text != obj.data.caustic_cone.ies_text
+    assert obj.data.caustic_cone.ies_text.as_string() == original_table
+    assert copy.data.caustic_cone.ies_text.as_string() != original_table
+    assert len(eevee.bundle_children(obj)) > 1 and len(eevee.bundle_children(copy)) == 1
+    for cone in (obj, copy):
+        light = cone.data
+        bpy.data.objects.remove(cone, do_unlink=True)   # what Delete does: children are unparented
+        bpy.data.lights.remove(light)
+        bpy.context.view_layer.update()
+    assert not [o for o in bpy.data.objects if eevee.BUNDLE_KEY in o.keys()]
+    assert datablock_counts(bpy)["objects"] == empty["objects"] and not bpy.data.lights
+
+
+def test_saved_file_reopens_with_both_representations(addon, tmp_path):
+    bpy = addon
+    from caustic_cones.blender import eevee, lights
+    obj = lights.add_caustic_cone(bpy.context.scene, "test_peak20", power=1.5)
+    count = len(eevee.bundle_children(obj))
+    saved_energies = [_depsgraph_energy(bpy, child) for child in eevee.bundle_children(obj)]
+    path = str(tmp_path / "cone.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    obj = bpy.data.objects["Caustic Cone"]
+    assert obj.data.caustic_cone.power == pytest.approx(1.5)
+    assert len(eevee.bundle_children(obj)) == count
+    assert obj.data.node_tree.nodes["Caustic Cone IES"].ies.as_string().startswith("IESNA:LM-63-2002")
+    obj.data.caustic_cone.power = 3.0      # the drivers survived the round trip
+    assert_allclose([_depsgraph_energy(bpy, child) for child in eevee.bundle_children(obj)],
+                    2.0 * np.array(saved_energies), rtol=1e-5)
+    settings = obj.data.caustic_cone
+    settings.keyframe_insert("power", frame=1)
+    settings.power = 0.75
+    settings.keyframe_insert("power", frame=5)
+    bpy.context.scene.frame_set(5)
+    assert_allclose([_depsgraph_energy(bpy, child) for child in eevee.bundle_children(obj)],
+                    0.5 * np.array(saved_energies), rtol=1e-5)

@@ -5,10 +5,22 @@ import pytest
 
 
 class RecordingLayout:
-    """Stands in for bpy.types.UILayout: records prop/label/operator calls, nested boxes and columns."""
+    """Stands in for bpy.types.UILayout: records prop/label/operator calls, nested boxes and columns.
+
+    Other parts of the extension append their own draw functions to these panels
+    (Blender's draw wrapper reads ``operator_context``); any other layout method is
+    recorded by name and returns a nested layout.
+    """
+
+    operator_context = "INVOKE_DEFAULT"
 
     def __init__(self, calls=None):
         self.calls = [] if calls is None else calls
+
+    def __getattr__(self, name):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return lambda *args, **kwargs: self._child(name, args=args, **kwargs)
 
     def _child(self, kind, **kwargs):
         self.calls.append((kind, kwargs))
@@ -43,6 +55,10 @@ class RecordingLayout:
         return [c[1]["idname"] for c in self.calls if c[0] == "operator"]
 
 
+# What Blender's draw wrapper for appended draw functions reads from the context.
+WORKSPACE = types.SimpleNamespace(use_filter_by_owner=False)
+
+
 def _draw(cls, layout, context):
     """Call the panel's draw() with a stand-in ``self`` whose layout records."""
     cls.draw(types.SimpleNamespace(layout=layout), context)
@@ -52,16 +68,17 @@ def test_light_properties_section(addon):
     bpy = addon
     from caustic_cones.blender import lights, panels
     obj = lights.add_caustic_cone(bpy.context.scene, "test_ring", power=0.7)
-    context = types.SimpleNamespace(light=obj.data, scene=bpy.context.scene)
+    context = types.SimpleNamespace(light=obj.data, scene=bpy.context.scene, workspace=WORKSPACE)
     assert panels.DATA_PT_caustic_cone.poll(context)
     assert not panels.DATA_PT_caustic_cone.poll(types.SimpleNamespace(light=None))
     layout = RecordingLayout()
     _draw(panels.DATA_PT_caustic_cone, layout, context)
-    assert layout.props() == ["source", "builtin", "power", "fixture", "fill", "height", "eevee_tolerance",
-                              "eevee_max_spots", "eevee_cutoff_distance", "cycles_step_deg"]
+    ours = ["source", "builtin", "power", "fixture", "fill", "height", "eevee_tolerance",
+            "eevee_max_spots", "eevee_cutoff_distance", "cycles_step_deg"]
+    assert layout.props()[:len(ours)] == ours
     settings = obj.data.caustic_cone
     assert f"{settings.bundle_size} lights, floor error {100 * settings.bundle_error:.2f} %" in layout.labels()
-    assert layout.operators() == ["light.caustic_cone_sync"]
+    assert layout.operators()[0] == "light.caustic_cone_sync"
     settings.source = "JSON"        # a file source without a path: the panel shows the problem
     layout = RecordingLayout()
     _draw(panels.DATA_PT_caustic_cone, layout, context)
@@ -74,17 +91,17 @@ def test_sidebar_lists_every_caustic_cone(addon):
     from caustic_cones.blender import lights, panels
     scene = bpy.context.scene
     layout = RecordingLayout()
-    _draw(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene))
-    assert layout.labels() == ["No Caustic Cone lights in this scene"]
-    assert layout.operators() == ["object.caustic_cone_add"]
+    _draw(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
+    assert layout.labels()[0] == "No Caustic Cone lights in this scene"
+    assert layout.operators()[0] == "object.caustic_cone_add"
     lights.add_caustic_cone(scene, "test_ring", power=0.5, name="B lamp", height=0.1524, fill=0.9, fixture="round")
     lights.add_caustic_cone(scene, "test_flat", power=2.0, name="A lamp")
     plain = bpy.data.objects.new("plain", bpy.data.lights.new("plain", "POINT"))
     scene.collection.objects.link(plain)
     layout = RecordingLayout()
-    _draw(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene))
+    _draw(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
     labels = layout.labels()
     assert labels[0] == "A lamp" and labels[2] == "B lamp" and "plain" not in labels
     assert labels[3] == "round, fill 0.90, height 0.152 m"
-    powers = [c[1]["data"].power for c in layout.calls if c[0] == "prop"]
+    powers = [c[1]["data"].power for c in layout.calls if c[0] == "prop" and c[1]["name"] == "power"]
     assert powers == pytest.approx([2.0, 0.5])
