@@ -82,6 +82,9 @@ def _collection(scene, role):
 
 def remove_lamps(scene, role):
     """Delete every object of ``role`` (cone lights with their bundles, models, trays, rods); returns the count."""
+    from .lamps_lod import clear_lod
+
+    clear_lod(scene)          # the level of detail refers to the lamps; drop it before they go
     # collect first: removing a cone also removes its (untagged) bundle children
     targets = [obj for obj in bpy.data.objects if obj.get(ROLE_KEY) == role]
     for obj in targets:
@@ -305,8 +308,11 @@ def jar_lamp_positions(plan, spacing, naves=None):
 
 
 def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", lumens=DEFAULT_LUMENS,
-                    naves=None, models=True, share=True, eevee_tolerance=0.02, progress=None):
-    """Hang jar lamps in the lateral bays (replacing the previous jar lamps). Returns stats."""
+                    naves=None, models=True, share=True, eevee_tolerance=0.02, count=None, progress=None):
+    """Hang jar lamps in the lateral bays (replacing the previous jar lamps). Returns stats.
+
+    ``count``: keep only this many grid positions, evenly spread over the grid (benchmarks).
+    """
     started = time.perf_counter()
     if fixture not in FIXTURES:
         raise InputError(f"fixture must be one of {', '.join(FIXTURES)}, got {fixture!r}")
@@ -322,6 +328,11 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
     positions = jar_lamp_positions(plan, spacing, naves)
     if not positions:
         raise InputError("no lateral bay in the built section (it holds only the axial nave); use polycandela there")
+    if count is not None:
+        if not (isinstance(count, int) and 1 <= count <= len(positions)):
+            raise InputError(f"count must be a whole number in 1..{len(positions)} (grid positions at this spacing), got {count!r}")
+        step = len(positions) / count
+        positions = [positions[int(i * step)] for i in range(count)]
     power = lumens_to_watts(lumens)
     profile = predicted_profile(fixture, fill, height)
     config = load_apparatus().configuration(fixture, fill, 0.0)
