@@ -64,5 +64,9 @@ flicker-table: venv
 flicker-bench: venv
 	nice -n 10 $(PY) -m caustic_cones.flicker.bench_blender --lamps 1000 --frames 1000
 
+# The Córdoba prayer hall with 240 jar lamps and 304 polycandelon cups, baked for add-on-free renders.
+mosque: venv
+	$(PY) -m caustic_cones mosque --out scenes/cordoba.blend --jar-lamps --polycandela --bake
+
 clean-venv:
 	rm -rf $(VENV)

@@ -350,6 +350,11 @@ def build_mosque(scene, plan, progress=None):
     if background is not None:
         background.inputs["Strength"].default_value = 0.0     # a night: the lamps are the only light
     world.color = (0.0, 0.0, 0.0)
+    # display only: lamplight of a few lux needs about +9 EV to look as a night-adapted eye sees it
+    scene.view_settings.exposure = 9.0
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 64
+    scene.render.resolution_x, scene.render.resolution_y = 1280, 720
     scene[PLAN_KEY] = json.dumps(plan.to_dict())
     scene.unit_settings.system = "METRIC"
     return {"objects": sum(1 for o in coll.objects), "arcade_units": placed,
