@@ -108,13 +108,13 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print):
     apparatus = load_apparatus()
     profiles, truth, measured = _load_inputs(captures, fits)
     profile_set = predict.ProfileSet(list(profiles.values()), apparatus)
-    results = {"measurement": {}, "captured": {}, "ideal_vs_near": {}, "loo_fill": {}, "loo_height": {},
-               "hdr": {}, "fits": {}}
+    results = {"measurement": {}, "captured": {}, "single_apex": {}, "ideal_vs_near": {}, "loo_fill": {},
+               "loo_height": {}, "hdr": {}, "fits": {}}
     predictions = {}
 
     def predict_map(profile, fixture, fill, height):
-        apex, _ = profile_set.apex_height(profile, fixture, fill, height)
-        return predict.near_field_map(profile, apex, EXTENT, truth_res, 0.0)
+        apex, flame_z = profile_set.apex_height(profile, fixture, fill, height)
+        return predict.near_field_map(profile, apex, EXTENT, truth_res, 0.0, flame_z=flame_z)
 
     truth_res = next(iter(truth.values())).shape[0]
     for key, profile in sorted(profiles.items()):
@@ -130,19 +130,32 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print):
             image = predict_map(profile, fixture, profile.fill, height)
             predictions[name] = image
             results["captured"][name] = metrics.compare(image, truth[name], EXTENT)
-            ideal_path = os.path.join(fits, "ideal", name + ".json")
-            if os.path.exists(ideal_path):
+            near_path = os.path.join(fits, "near_field", key + ".json")
+            if os.path.exists(near_path):
                 from ..core.profile import CausticConeProfile
 
-                ideal = CausticConeProfile.load_json(ideal_path)
-                row = {}
-                for other in profile.provenance["captures"]:
-                    other_height = apparatus.height(_height_name(other))
-                    row[_height_name(other)] = {
-                        "ideal": metrics.relative_l2(predict_map(ideal, fixture, profile.fill, other_height),
-                                                     truth[other]),
-                        "near_field": results["captured"].get(other, {}).get("rel_l2")}
-                results["ideal_vs_near"][name] = row
+                single = CausticConeProfile.load_json(near_path)
+                results["single_apex"][name] = metrics.compare(predict_map(single, fixture, profile.fill, height),
+                                                               truth[name], EXTENT)
+
+    # the ideal cone fitted at one height predicting every height (after all captured maps exist)
+    from ..core.profile import CausticConeProfile
+
+    for key, profile in sorted(profiles.items()):
+        for name in profile.provenance["captures"]:
+            ideal_path = os.path.join(fits, "ideal", name + ".json")
+            if not os.path.exists(ideal_path):
+                continue
+            ideal = CausticConeProfile.load_json(ideal_path)
+            row = {}
+            for other in profile.provenance["captures"]:
+                other_height = apparatus.height(_height_name(other))
+                row[_height_name(other)] = {
+                    "ideal": metrics.relative_l2(predict_map(ideal, profile.fixture, profile.fill, other_height),
+                                                 truth[other]),
+                    "single_apex": results["single_apex"].get(other, {}).get("rel_l2"),
+                    "near_field": results["captured"].get(other, {}).get("rel_l2")}
+            results["ideal_vs_near"][name] = row
 
     # leave one fill out: medium from none + high
     loo_fill_profiles = {}
@@ -150,12 +163,9 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print):
         none, medium, high = (profiles.get(f"{fixture}-{f}") for f in ("none", "medium", "high"))
         if none is None or medium is None or high is None:
             continue
-        w = (medium.fill - none.fill) / (high.fill - none.fill)
-        fields = dict(apex_offset=(1 - w) * none.apex_offset + w * high.apex_offset,
-                      source_radius=(1 - w) * none.source_radius + w * high.source_radius,
-                      fixture=fixture, fill=medium.fill)
-        for method, blend in (("displacement", predict.displacement_interpolate), ("linear", predict.linear_blend)):
-            candidate = blend(none, high, w, provenance={"kind": f"loo-fill-{method}"}, **fields)
+        for method in ("displacement", "linear"):
+            reduced = predict.ProfileSet([none, high], apparatus)
+            candidate, _ = reduced.profile(fixture, medium.fill, method)
             loo_fill_profiles[(fixture, method)] = candidate
             for name in medium.provenance["captures"]:
                 height = apparatus.height(_height_name(name))
@@ -375,24 +385,29 @@ def write_report(out, results, figures):
                          f"{_fmt(a['scale_error'], True)} | {_fmt(b['rel_l2'], True)} | "
                          f"{_fmt(b['rel_l2_best_scale'], True)} | {a['marker_residual_px']:.2f} px |")
     lines += ["", "## 2. Captured configurations", "",
-              "One near-field cone per fixture/fill, fitted jointly to its three heights, predicting each:", "",
+              "One crossing cone per fixture/fill (every direction θ from its own apex a(θ) on the axis, plus the source blur), fitted jointly to its three heights, predicting each:", "",
               TABLE_HEAD]
     lines += [_row(n, m) for n, m in sorted(captured.items())]
-    lines += ["", "Fitted parameters:", "", "| fit | apex below flame | source radius | total flux | fit residual per height |",
+    if results["single_apex"]:
+        lines += ["", "The same with the single-apex near-field cone (constant apex offset + blur), for comparison:",
+                  "", TABLE_HEAD]
+        lines += [_row(n, m) for n, m in sorted(results["single_apex"].items())]
+    lines += ["", "Fitted parameters (apex: flux-weighted mean depth of a(θ)):", "", "| fit | apex below flame | source radius | total flux | fit residual per height |",
               "|---|---|---|---|---|"]
     for key, f in sorted(results["fits"].items()):
         residual = ", ".join(f"{n.split('-')[-1]} {100 * v:.1f} %" for n, v in (f["residual_rel_l2"] or {}).items())
         lines.append(f"| {key} | {1000 * f['apex_offset_m']:.1f} mm | {1000 * f['source_radius_m']:.1f} mm | "
                      f"{f['total_flux']:.3f} | {residual} |")
-    lines += ["", "## 3. Ideal cone vs near-field cone", "",
+    lines += ["", "## 3. Ideal cone vs near-field cones", "",
               "The paper's ideal cone (point apex at the flame, no blur) fitted to ONE height, predicting every "
-              "height, against the near-field cone fitted to all three. Relative L2:", "",
-              "| ideal fitted at | predicts ground | six_inch | fifteen_inch | near-field: ground | six_inch | fifteen_inch |",
-              "|---|---|---|---|---|---|---|"]
+              "height; against the single-apex near-field cone and the crossing cone, both fitted to all three "
+              "heights of the fixture/fill. Relative L2 at ground / six_inch / fifteen_inch:", "",
+              "| ideal fitted at | ideal | single apex | crossing cone |", "|---|---|---|---|"]
+    heights = ("ground", "six_inch", "fifteen_inch")
     for source, row in sorted(results["ideal_vs_near"].items()):
-        cells = [_fmt(row.get(h, {}).get("ideal"), True) for h in ("ground", "six_inch", "fifteen_inch")]
-        near = [_fmt(row.get(h, {}).get("near_field"), True) for h in ("ground", "six_inch", "fifteen_inch")]
-        lines.append(f"| {source} | " + " | ".join(cells + near) + " |")
+        cells = [" / ".join(_fmt(row.get(h, {}).get(kind), True) for h in heights)
+                 for kind in ("ideal", "single_apex", "near_field")]
+        lines.append(f"| {source} | " + " | ".join(cells) + " |")
     if "ideal_vs_near" in figures:
         lines += ["", f"![ideal vs near field]({figures['ideal_vs_near']})"]
     lines += ["", "## 4. Leave one fill out (medium from none + high)", "",

@@ -46,6 +46,11 @@ from ..core.profile import CausticConeProfile
 
 NODE_STEP = math.radians(0.5)
 BIN_SUBSAMPLES = 5
+CROSSING_SAMPLES = 4000
+CROSSING_KNOTS = 6
+CROSSING_ITERATIONS = 200
+PREDICTION_SAMPLES = 40000
+DEPTH_RANGE = (-0.30, 0.30)   # metres below the flame, per knot of the crossing cone
 SMOOTHNESS_LADDER = (1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
 SEARCH_SMOOTHNESS = 1e-2
 DISCREPANCY_RELATIVE = 1.1
@@ -91,26 +96,43 @@ class ConeFit:
     theta_max: float
     smoothness: float = 0.0
     stat_sigma: np.ndarray = None
+    depth_theta: np.ndarray = None     # crossing cone: knot angles (radians) of the apex depth a(theta)
+    depth_knots: np.ndarray = None     # ... and the depths there, m below the flame
+
+    def depth(self):
+        """a(theta) as a function, or None for a single apex."""
+        return None if self.depth_knots is None else depth_function(self.depth_theta, self.depth_knots)
 
     def to_dict(self):
         return {"theta": self.theta.tolist(), "intensity": self.intensity.tolist(),
                 "apex_offset": self.apex_offset, "source_radius": self.source_radius, "model": self.model,
                 "residuals": self.residuals, "theta_max": self.theta_max, "smoothness": self.smoothness,
+                "depth_theta": None if self.depth_theta is None else self.depth_theta.tolist(),
+                "depth_knots": None if self.depth_knots is None else self.depth_knots.tolist(),
                 "stat_sigma": None if self.stat_sigma is None else self.stat_sigma.tolist()}
 
 
 def blur_matrix(radius, sigma):
-    """Radial 2-D Gaussian blur (rows normalised) on the bin centres ``radius``."""
+    """Radial 2-D Gaussian blur (rows normalised, sparse) on the bin centres ``radius``."""
     radius = np.asarray(radius, dtype=np.float64)
     n = radius.size
     step = float(radius[1] - radius[0]) if n > 1 else 1.0
-    if sigma < 0.3 * step:
-        return np.eye(n)
+    from scipy import sparse
     from scipy.special import i0e
 
-    r, rp = radius[:, None], radius[None, :]
-    kernel = np.exp(-(r - rp) ** 2 / (2 * sigma ** 2)) * i0e(r * rp / sigma ** 2) * rp / sigma ** 2
-    return kernel / kernel.sum(axis=1, keepdims=True)
+    if sigma < 0.3 * step:
+        return sparse.identity(n, format="csr")
+
+    # the kernel is negligible (< e^-18) beyond 6 sigma: evaluate it on that band only
+    band = int(math.ceil(6 * sigma / step))
+    rows, offsets = np.arange(n)[:, None], np.arange(-band, band + 1)[None, :]
+    cols = rows + offsets
+    ok = (cols >= 0) & (cols < n)
+    r, rp = radius[np.broadcast_to(rows, cols.shape)[ok]], radius[cols[ok]]
+    values = np.exp(-(r - rp) ** 2 / (2 * sigma ** 2)) * i0e(r * rp / sigma ** 2) * rp / sigma ** 2
+    row_index = np.broadcast_to(rows, cols.shape)[ok]
+    values = values / np.bincount(row_index, values, minlength=n)[row_index]
+    return sparse.csr_matrix((values, (row_index, cols[ok])), shape=(n, n))
 
 
 def interpolation_matrix(theta, nodes):
@@ -125,32 +147,64 @@ def interpolation_matrix(theta, nodes):
     return w
 
 
-def design_matrix(obs, nodes, apex_offset, source_radius):
-    """Model floor profile of ``obs`` = A @ I_nodes, for the near-field cone."""
-    height = obs.flame_z - apex_offset
-    if height <= 1e-3:
-        return None
-    # the blur reaches beyond the last bin: extend the grid by 3 sigma
+def depth_function(knots_theta, knots_depth):
+    """Piecewise-linear apex depth below the flame, a(theta), from knot values (constant past the ends)."""
+    knots_theta = np.asarray(knots_theta, dtype=np.float64)
+    knots_depth = np.asarray(knots_depth, dtype=np.float64)
+    return lambda theta: np.interp(theta, knots_theta, knots_depth)
+
+
+def design_matrix(obs, nodes, apex_offset, source_radius, depth=None, samples=None):
+    """Model floor profile of ``obs`` = A @ I_nodes.
+
+    ``depth`` None: the near-field cone with one apex ``apex_offset`` below the flame
+    (analytic cos^3/H^2, bins averaged over their annulus). ``depth`` a function
+    a(theta): the crossing cone, each direction theta radiating from its own apex on
+    the axis a(theta) below the flame (where that exit ray crosses the axis), so it
+    lands at r = |F - a(theta)| tan(theta); E per bin = flux landing in the bin / bin
+    area (flux binning on ``CROSSING_SAMPLES`` angle samples, exact for folds too).
+    """
     step = float(obs.radius[1] - obs.radius[0])
     sigma = source_radius / 2
     extra = int(math.ceil(3 * sigma / step))
     radius = np.r_[obs.radius, obs.radius[-1] + step * np.arange(1, extra + 1)]
-    # each bin is the area-weighted mean over its annulus (as a binned photo is), not a point sample:
-    # otherwise nodes between bin centres are free and the solution may zig-zag between them
-    offsets = (np.arange(BIN_SUBSAMPLES) + 0.5) / BIN_SUBSAMPLES - 0.5
-    sub = np.maximum(radius[:, None] + step * offsets[None, :], 0.0)
-    area = sub / sub.sum(axis=1, keepdims=True)
-    theta = np.arctan2(sub.ravel(), height)
-    point = interpolation_matrix(theta, nodes) * (np.cos(theta) ** 3 / height ** 2)[:, None]
-    point = (point.reshape(radius.size, BIN_SUBSAMPLES, nodes.size) * area[:, :, None]).sum(axis=1)
+    if depth is None:
+        height = obs.flame_z - apex_offset
+        if height <= 1e-3:
+            return None
+        # each bin is the area-weighted mean over its annulus (as a binned photo is), not a point sample:
+        # otherwise nodes between bin centres are free and the solution may zig-zag between them
+        offsets = (np.arange(BIN_SUBSAMPLES) + 0.5) / BIN_SUBSAMPLES - 0.5
+        sub = np.maximum(radius[:, None] + step * offsets[None, :], 0.0)
+        area = sub / sub.sum(axis=1, keepdims=True)
+        theta = np.arctan2(sub.ravel(), height)
+        point = interpolation_matrix(theta, nodes) * (np.cos(theta) ** 3 / height ** 2)[:, None]
+        point = (point.reshape(radius.size, BIN_SUBSAMPLES, nodes.size) * area[:, :, None]).sum(axis=1)
+    else:
+        samples = samples or CROSSING_SAMPLES
+        delta = nodes[-1] / samples
+        edges = np.arange(samples + 1) * delta
+        theta = 0.5 * (edges[:-1] + edges[1:])
+        solid = 2 * math.pi * (np.cos(edges[:-1]) - np.cos(edges[1:]))
+        landing = np.abs(obs.flame_z - depth(theta)) * np.tan(theta)
+        index = np.floor(landing / step).astype(np.int64)
+        inside = (index >= 0) & (index < radius.size)
+        j = np.clip(np.searchsorted(nodes, theta, side="right") - 1, 0, nodes.size - 2)
+        t = (theta - nodes[j]) / (nodes[j + 1] - nodes[j])
+        flat = np.zeros(radius.size * nodes.size)
+        for column, weight in ((j, 1 - t), (j + 1, t)):
+            flat += np.bincount(index[inside] * nodes.size + column[inside], (weight * solid)[inside],
+                                minlength=flat.size)
+        annulus = math.pi * step ** 2 * ((np.arange(radius.size) + 1) ** 2 - np.arange(radius.size) ** 2)
+        point = flat.reshape(radius.size, nodes.size) / annulus[:, None]
     blurred = blur_matrix(radius, sigma) @ point
     return blurred[:obs.radius.size]
 
 
 def _second_difference(n):
     d = np.zeros((n - 2, n))
-    for i in range(n - 2):
-        d[i, i:i + 3] = (1.0, -2.0, 1.0)
+    i = np.arange(n - 2)
+    d[i, i], d[i, i + 1], d[i, i + 2] = 1.0, -2.0, 1.0
     return d
 
 
@@ -165,11 +219,11 @@ def theta_max_of(observations):
     return max(math.atan2(float(obs.radius[obs.valid][-1]), obs.flame_z) for obs in observations)
 
 
-def _system(observations, nodes, apex_offset, source_radius):
+def _system(observations, nodes, apex_offset, source_radius, depth=None):
     """Stacked weighted design matrix and target, or None if an apex falls below a floor."""
     blocks, targets = [], []
     for obs in observations:
-        a = design_matrix(obs, nodes, apex_offset, source_radius)
+        a = design_matrix(obs, nodes, apex_offset, source_radius, depth)
         if a is None:
             return None
         w = _weights(obs)
@@ -201,7 +255,8 @@ def _nonnegative_solve(ata, atb, max_rounds=30):
     return np.maximum(solution, 0.0)
 
 
-def solve_intensity(observations, nodes, apex_offset, source_radius, smoothness=None, noise_factor=2.0):
+def solve_intensity(observations, nodes, apex_offset, source_radius, smoothness=None, noise_factor=2.0,
+                    depth=None):
     """Node intensities I >= 0 for fixed (a, s); returns (I, weighted residual^2, per-obs rel L2, lam).
 
     The smoothness weight ``lam`` is chosen by the discrepancy principle on the
@@ -210,7 +265,7 @@ def solve_intensity(observations, nodes, apex_offset, source_radius, smoothness=
     ``noise_factor`` times the noise variance of the data (from the bins'
     standard errors). A given ``smoothness`` skips the choice.
     """
-    system = _system(observations, nodes, apex_offset, source_radius)
+    system = _system(observations, nodes, apex_offset, source_radius, depth)
     if system is None:
         return None, math.inf, {}, None
     blocks, targets = system
@@ -243,8 +298,13 @@ def solve_intensity(observations, nodes, apex_offset, source_radius, smoothness=
     return solution, total, residuals, chosen
 
 
-def fit_cone(observations, model="near_field", apex_range=APEX_RANGE, source_range=SOURCE_RANGE):
-    """Fit I(theta), apex offset and source radius to one fixture/fill's observations."""
+def fit_cone(observations, model="near_field", apex_range=APEX_RANGE, source_range=SOURCE_RANGE, start_fit=None):
+    """Fit I(theta), apex offset(s) and source radius to one fixture/fill's observations.
+
+    ``model``: "ideal" (apex at the flame, no blur), "near_field" (one apex, blur) or
+    "crossing" (apex depth a(theta) on ``CROSSING_KNOTS`` knots, blur), which starts
+    from the near-field fit (``start_fit``, fitted here if not given).
+    """
     from scipy.optimize import minimize
 
     if not observations:
@@ -272,25 +332,61 @@ def fit_cone(observations, model="near_field", apex_range=APEX_RANGE, source_ran
                                    "initial_simplex": [start, start + [0.02, 0], start + [0, 0.003]]})
         best = tuple(float(v) for v in (result.x if result.fun <= min(costs) else start))
         intensity, total, residuals, lam = solve_intensity(observations, nodes, *best)
+    elif model == "crossing":
+        if start_fit is None:
+            start_fit = fit_cone(observations, "near_field", apex_range, source_range)
+        knots_theta = np.linspace(0.0, nodes[-1], CROSSING_KNOTS)
+
+        def cost(params):
+            depths, s = params[:-1], params[-1]
+            if not (source_range[0] <= s <= source_range[1]) or (depths < DEPTH_RANGE[0]).any() \
+                    or (depths > DEPTH_RANGE[1]).any():
+                return math.inf
+            return solve_intensity(observations, nodes, 0.0, s, smoothness=SEARCH_SMOOTHNESS,
+                                   depth=depth_function(knots_theta, depths))[1]
+
+        start = np.r_[np.full(CROSSING_KNOTS, start_fit.apex_offset), start_fit.source_radius]
+        simplex = [start] + [start + np.eye(start.size)[k] * (0.003 if k == start.size - 1 else 0.02)
+                             for k in range(start.size)]
+        result = minimize(cost, start, method="Nelder-Mead",
+                          options={"xatol": 2e-4, "fatol": 1e-8, "maxiter": CROSSING_ITERATIONS,
+                                   "initial_simplex": simplex})
+        params = result.x if result.fun <= cost(start) else start
+        depth = depth_function(knots_theta, params[:-1])
+        intensity, total, residuals, lam = solve_intensity(observations, nodes, 0.0, params[-1], depth=depth)
+        if intensity is None or not np.isfinite(total):
+            raise ConvergenceError("the cone fit did not converge (no finite solution)")
+        theta_measured = nodes[nodes <= theta_max]
+        weights = np.interp(theta_measured, nodes, intensity) * np.sin(theta_measured)
+        mean_depth = float(np.sum(weights * depth(theta_measured)) / max(np.sum(weights), 1e-300))
+        fit = ConeFit(nodes, intensity, mean_depth, float(params[-1]), model, residuals, float(theta_max),
+                      smoothness=lam, depth_theta=knots_theta, depth_knots=np.asarray(params[:-1], dtype=float))
+        _check_residual(residuals)
+        return fit
     else:
         raise ValueError(f"unknown cone model {model!r}")
     if intensity is None or not np.isfinite(total) or not np.isfinite(intensity).all():
         raise ConvergenceError("the cone fit did not converge (no finite solution)")
+    _check_residual(residuals)
+    return ConeFit(nodes, intensity, best[0], best[1], model, residuals, float(theta_max), smoothness=lam)
+
+
+def _check_residual(residuals):
     worst = max(residuals.values())
     if worst > MAX_RELATIVE_RESIDUAL:
         name = max(residuals, key=residuals.get)
         raise ConvergenceError(f"the cone fit did not converge ({name}: relative residual {worst:.2f} "
                                f"> {MAX_RELATIVE_RESIDUAL})")
-    return ConeFit(nodes, intensity, best[0], best[1], model, residuals, float(theta_max), smoothness=lam)
 
 
-def predict_radial(fit_or_profile, radius, flame_z):
+def predict_radial(fit_or_profile, radius, flame_z, depth=None):
     """Near-field model floor profile E(r) of a fit (or profile) under a flame at ``flame_z``."""
     nodes = np.asarray(fit_or_profile.theta)
     intensity = np.asarray(fit_or_profile.intensity)
     obs = Observation("predict", flame_z, np.asarray(radius, dtype=np.float64), np.zeros(len(radius)),
                       np.zeros(len(radius)), np.ones(len(radius), dtype=bool))
-    a = design_matrix(obs, nodes, fit_or_profile.apex_offset, fit_or_profile.source_radius)
+    a = design_matrix(obs, nodes, fit_or_profile.apex_offset, fit_or_profile.source_radius, depth,
+                      samples=PREDICTION_SAMPLES)
     if a is None:
         raise InputError(f"the apex lies below the floor (flame at {flame_z:.4f} m, "
                          f"apex {fit_or_profile.apex_offset:.4f} m below it)")
@@ -305,7 +401,7 @@ def sector_uncertainty(fit, sector_observations):
     solutions = []
     for observations in sector_observations:
         intensity, total, _, _ = solve_intensity(observations, fit.theta, fit.apex_offset, fit.source_radius,
-                                                 smoothness=fit.smoothness)
+                                                 smoothness=fit.smoothness, depth=fit.depth())
         if intensity is not None and np.isfinite(total):
             solutions.append(intensity)
     if len(solutions) < 2:
@@ -356,6 +452,11 @@ def extend_profile(fit, configuration, glass_ior, *, fixture, fill, height=None,
         low = np.r_[band[0], values]
         high = np.r_[band[1], values]
     provenance = dict(provenance or {})
+    if fit.depth_knots is not None:
+        provenance["apex_depth"] = {"theta_deg": np.degrees(fit.depth_theta).tolist(),
+                                    "depth_m": fit.depth_knots.tolist(),
+                                    "meaning": "crossing cone: direction theta radiates from the axis point "
+                                               "depth(theta) below the flame; apex_offset is its flux-weighted mean"}
     provenance.setdefault("extension", {
         "measured_theta_max_deg": math.degrees(fit.theta_max),
         "theta_liquid_deg": math.degrees(theta_liquid), "theta_open_deg": math.degrees(theta_open),

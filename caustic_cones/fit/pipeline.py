@@ -4,11 +4,12 @@ For every capture folder ``captures/<fixture>-<fill>-<height>/``:
 photos -> HDR -> markers -> calibrated floor irradiance (``calibrate``) on a grid of
 ``PROFILE_RES`` pixels (the photo's own resolution, 2.3 mm) -> axis and azimuthal
 profile in one-pixel bins, plus the same in ``SECTORS`` azimuthal sectors.
-For every fixture/fill: the near-field cone fitted jointly to its heights
-(``cone.fit_cone``), its uncertainty band (sector refits, 2 standard errors, plus
+For every fixture/fill: the crossing cone (apex depth a(theta), source blur) fitted
+jointly to its heights (``cone.fit_cone``), its uncertainty band (sector refits, 2 standard errors, plus
 the calibration uncertainty ``CALIBRATION_UNCERTAINTY`` in quadrature), extended
 to 0..180 degrees by the apparatus' geometry, saved as JSON + IES.
-Also saved: the leave-one-height-out fit (ground + six_inch only), the ideal cone
+Also saved: the single-apex near-field cone (``near_field/``), the
+leave-one-height-out fit (ground + six_inch only, ``loo_height/``), the ideal cone
 fitted to each height alone, and each capture's measured floor map (EXR, 256 px)
 and radial profile, which ``validate`` reads.
 
@@ -36,6 +37,7 @@ MAP_RES = 256
 EXTENT = 1.2
 SECTORS = 8
 CALIBRATION_UNCERTAINTY = 0.02   # relative, 1 sigma: residual scale error measured on the captures (see report)
+MODEL = "crossing"               # the main model; "near_field" (one apex) is saved beside it for comparison
 HEIGHT_ORDER = ("ground", "six_inch", "fifteen_inch")
 FILL_ORDER = ("none", "medium", "high")
 
@@ -100,12 +102,12 @@ def observation(measured, profile=None):
     return cone.Observation(measured["name"], measured["flame_z"], p.radius, p.mean, p.sem, p.valid(), measured["files"])
 
 
-def fit_group(group, apparatus, model="near_field"):
+def fit_group(group, apparatus, model=MODEL, start_fit=None):
     """Fitted ConeFit and full profile for one fixture/fill's measured captures."""
     observations = [observation(m) for m in group]
     name = f"{group[0]['fixture']}-{group[0]['fill_name']}"
     try:
-        fit = cone.fit_cone(observations, model)
+        fit = cone.fit_cone(observations, model, start_fit=start_fit)
     except cone.ConvergenceError as error:
         raise InputError(f"{name}: {error}") from None
     sector_sets = [[observation(m, m["sectors"][k]) for m in group] for k in range(SECTORS)]
@@ -170,8 +172,10 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
     results = {}
     for key, group in sorted(_groups(measured).items()):
         progress(f"fit {key} ({len(group)} heights)")
-        fit, profile = fit_group(group, apparatus)
-        entry = {"fit": fit, "profile": profile, "group": group}
+        near_fit, near_profile = fit_group(group, apparatus, "near_field")
+        near_profile.provenance["kind"] = "near-field-single-apex"
+        fit, profile = fit_group(group, apparatus, MODEL, start_fit=near_fit)
+        entry = {"fit": fit, "profile": profile, "group": group, "near_field": near_profile}
         by_height = {m["height_name"]: m for m in group}
         if "fifteen_inch" in by_height and len(group) >= 3:
             fewer = [m for m in group if m["height_name"] != "fifteen_inch"]
@@ -197,6 +201,7 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
     for key, entry in results.items():
         entry["profile"].save_json(os.path.join(out, key + ".json"))
         write_ies(entry["profile"], os.path.join(out, key + ".ies"))
+        entry["near_field"].save_json(os.path.join(out, "near_field", key + ".json"))
         if "loo_height" in entry:
             entry["loo_height"].save_json(os.path.join(out, "loo_height", key + ".json"))
         for name, ideal in entry["ideal"].items():

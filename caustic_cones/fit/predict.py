@@ -20,7 +20,14 @@ p(theta) = 2 pi I(theta) sin(theta) / Phi, its CDF C and quantile function Q = C
 between the two nearest captured fills (w in [0, 1]), and linear extrapolation
 of the same (w > 1, with Q kept monotone and in [0, pi]) past the last one. I_w
 per output cell [t0, t1] is Phi_w (C_w(t1) - C_w(t0)) / (2 pi (cos t0 - cos t1)).
-The apex offset and source radius are interpolated linearly in fill.
+The apex offset and source radius (and a crossing cone's apex depth a(theta),
+on common knots) are interpolated linearly in fill.
+
+Crossing cones (a profile whose provenance holds ``apex_depth``, a(theta)) are
+evaluated on level floors by their radial model (flux binning of the rays
+r = |F - a(theta)| tan(theta), see ``cone.design_matrix``); tilted floors use the
+single apex at the flux-weighted mean depth (``apex_offset``), the form the
+Blender light has.
 
 ``extrapolated`` is true when fill or height lies outside the captured range, or
 the floor is tilted (no capture saw a tilted floor).
@@ -153,6 +160,12 @@ class ProfileSet:
                       fixture=fixture, fill=fill,
                       provenance={"kind": "interpolated", "method": interpolation, "from_fills": [lo, hi],
                                   "weight": w})
+        depth_a, depth_b = profile_depth(a), profile_depth(b)
+        if depth_a is not None and depth_b is not None:
+            knots = np.linspace(0.0, math.radians(90.0), 10)
+            fields["provenance"]["apex_depth"] = {
+                "theta_deg": np.degrees(knots).tolist(),
+                "depth_m": ((1 - w) * depth_a(knots) + w * depth_b(knots)).tolist()}
         blend = displacement_interpolate if interpolation == "displacement" else linear_blend
         return blend(a, b, w, **fields), outside
 
@@ -167,15 +180,47 @@ class ProfileSet:
         apex, flame_z = self.apex_height(profile, fixture, fill, height)
         low, high = self.captured_heights(fixture)
         height_outside = not (low - 1e-9 <= height <= high + 1e-9)
-        image = near_field_map(profile, apex, extent, res, tilt, supersample)
+        image = near_field_map(profile, apex, extent, res, tilt, supersample, flame_z=flame_z)
         details = {"apex_height": apex, "flame_z": flame_z, "fill_outside": fill_outside,
                    "height_outside": height_outside, "tilted": abs(tilt) > 1e-12}
         return image, bool(fill_outside or height_outside or abs(tilt) > 1e-12), details
 
 
-def near_field_map(profile, apex_height, extent, res, tilt=0.0, supersample=2):
-    """Point-apex map blurred by the source (Gaussian sigma = s/2 in the floor plane)."""
+def profile_depth(profile):
+    """The crossing cone's apex depth a(theta) of a profile (from its provenance), or None."""
+    knots = (profile.provenance or {}).get("apex_depth")
+    if not knots:
+        return None
+    from .cone import depth_function
+
+    return depth_function(np.radians(knots["theta_deg"]), knots["depth_m"])
+
+
+def crossing_map(profile, flame_z, extent, res, supersample=2):
+    """Level-floor map of a crossing cone: its radial model (fine bins) sampled at the pixels."""
+    from .cone import predict_radial
+
+    pixel = extent / res
+    step = pixel / 4
+    radius = (np.arange(int(math.ceil(0.75 * extent / step)) + 1) + 0.5) * step
+    values = predict_radial(profile, radius, flame_z, profile_depth(profile))
+    sub = (np.arange(supersample) + 0.5) / supersample
+    centres = -extent / 2 + (np.arange(res)[:, None] + sub[None, :]) * pixel
+    x = centres[None, :, None, :]
+    y = centres[:, None, :, None]
+    r = np.sqrt(x ** 2 + y ** 2)
+    image = np.interp(r, radius, values, left=values[0], right=0.0)
+    return image.mean(axis=(2, 3))
+
+
+def near_field_map(profile, apex_height, extent, res, tilt=0.0, supersample=2, flame_z=None):
+    """Near-field map: the crossing cone's radial model on level floors (when the profile has an
+    apex depth a(theta) and ``flame_z`` is given), else the point apex at ``apex_height`` blurred by
+    the source (Gaussian sigma = s/2 in the floor plane; tilted floors always take this form)."""
     from scipy.ndimage import gaussian_filter
+
+    if flame_z is not None and abs(tilt) < 1e-12 and profile_depth(profile) is not None:
+        return crossing_map(profile, flame_z, extent, res, supersample)
 
     pixel = extent / res
     sigma_px = profile.source_radius / 2 / pixel
