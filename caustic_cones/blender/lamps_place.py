@@ -29,6 +29,7 @@ import bpy
 
 from ..core.apparatus import load_apparatus, revolve
 from ..core.errors import InputError
+from ..core.profile import CausticConeProfile
 from ..core.units import lumens_to_watts
 from . import eevee, lights
 from .lamps_occlusion import blocked_fraction, occluded_profile, ring_layout
@@ -48,24 +49,38 @@ TRAY_TYPES = {
 }
 
 
+_PROFILE_SETS = {}
+
+
 def predicted_profile(fixture, fill, height):
     """The profile for a lamp of ``fixture`` filled to ``fill`` hung ``height`` m above the floor.
 
-    Uses the fitting issue's predictor when the project has it
-    (``caustic_cones.fit.predict.predict_profile``); otherwise the extension's
-    built-in stand-in ``test_ring`` with fixture/fill/height metadata set — a
-    TEST ring, not a lamp measurement; the provenance says so.
+    The fitting issue's prediction (``fit.predict.ProfileSet``: fitted profiles of
+    captures/fits or the package's built-ins, displacement-interpolated over fill;
+    height only places the apex, so the profile does not depend on it). Where no
+    fixture of that kind has been fitted, the extension's built-in TEST ring
+    ``test_ring`` stands in — not a lamp measurement; the provenance says so.
     """
-    try:
-        from ..fit.predict import predict_profile
-    except ImportError:
-        predict_profile = None
-    if predict_profile is not None:
-        return predict_profile(fixture, fill, height)
-    from .. import profiles
-    profile = profiles.load_builtin(STAND_IN_PROFILE)
+    from ..fit.predict import ProfileSet
+
+    if "set" not in _PROFILE_SETS:
+        try:
+            _PROFILE_SETS["set"] = ProfileSet.load()
+        except InputError:
+            _PROFILE_SETS["set"] = None
+    profiles = _PROFILE_SETS["set"]
+    if profiles is not None and fixture in profiles.profiles:
+        profile, extrapolated = profiles.profile(fixture, fill)
+        profile = CausticConeProfile.from_dict(profile.to_dict())      # a copy we may annotate
+        profile.height = float(height)
+        profile.provenance = dict(profile.provenance, predicted_by="fit.predict.ProfileSet",
+                                  fill_extrapolated=bool(extrapolated))
+        return profile
+    from .. import profiles as builtins
+    profile = builtins.load_builtin(STAND_IN_PROFILE)
     profile.fixture, profile.fill, profile.height = fixture, float(fill), float(height)
-    profile.provenance = dict(profile.provenance, stand_in=f"built-in {STAND_IN_PROFILE}: no fitted predictor yet")
+    profile.provenance = dict(profile.provenance,
+                              stand_in=f"built-in {STAND_IN_PROFILE}: no fitted {fixture} profile in the project")
     return profile
 
 
@@ -353,7 +368,7 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
         if progress is not None:
             progress(index + 1, len(positions))
     return {"lamps": len(positions), "lumens_per_lamp": lumens, "power_w_per_lamp": power,
-            "profile": profile.provenance.get("stand_in") or profile.provenance.get("label") or "predicted",
+            "profile": profile.provenance.get("stand_in") or profile.provenance.get("predicted_by", "?"),
             "seconds": time.perf_counter() - started}
 
 

@@ -50,12 +50,16 @@ def test_direct_lux_matches_the_lamps_profiles(addon):
     xs, ys = pixel_centres(result["lux"].shape, result["extent"])
     expected = _analytic_lux(cones, xs, ys, 0.8)
     X, Y = np.meshgrid(xs, ys)
-    near = np.zeros_like(X, dtype=bool)
+    # compare 0.2 m wide rings around each lamp (within 1.6 m, no occluder there): the fitted profile's sharp
+    # caustic ring is smoothed by the Cycles IES table (the extension's representation error, tested there);
+    # ring means test this map's calibration, plane height and hall-to-pixel mapping
     for obj in cones:
-        near |= np.hypot(X - obj.location.x, Y - obj.location.y) < 1.5
-    assert near.sum() > 50
-    got = result["lux"][near]
-    assert np.linalg.norm(got - expected[near]) / np.linalg.norm(expected[near]) < 0.03
+        radius = np.hypot(X - obj.location.x, Y - obj.location.y)
+        for r0 in np.arange(0.0, 1.6, 0.2):
+            ring = (radius >= r0) & (radius < r0 + 0.2)
+            assert ring.sum() >= 3
+            if expected[ring].mean() > 0.1 * expected.max():
+                assert_allclose(result["lux"][ring].mean(), expected[ring].mean(), rtol=0.03)
     # per-bay table: the lamps' bays of nave 6 are lit, the axial nave 5 (no lamps, direct only) is darker
     table = {(row["nave"], row["bay"]): row for row in result["bays"]}
     assert set(table) == {(5, 0), (5, 1), (6, 0), (6, 1)}
