@@ -53,8 +53,15 @@ def _settings(scene, engine, samples, res=RES, seed=0):
 
 
 def _render(scene):
+    """(image, wall seconds); the process CPU seconds of the last render go to _LAST_CPU."""
     from .floor_render import render_to_array
-    return render_to_array(scene)
+    cpu = time.process_time()
+    image, seconds = render_to_array(scene)
+    _LAST_CPU[0] = time.process_time() - cpu
+    return image, seconds
+
+
+_LAST_CPU = [0.0]
 
 
 def bench_build(args):
@@ -92,7 +99,7 @@ def bench_lamps(args):
         _settings(scene, engine, samples[engine])
         warm[engine] = _render(scene)[1]
     print("warm-up (1 lamp, first render in the process): " + ", ".join(f"{e} {s:.1f} s" for e, s in warm.items()))
-    print("| lamps | light objects | place s | " + " | ".join(f"{e} render s" for e in engines) + " |")
+    print("| lamps | light objects | place s | " + " | ".join(f"{e} render s (CPU s)" for e in engines) + " |")
     print("|---:|---:|---:|" + "---:|" * len(engines))
     for count in counts:
         scene, _ = _fresh_hall()
@@ -102,9 +109,9 @@ def bench_lamps(args):
         times = []
         for engine in engines:
             _settings(scene, engine, samples[engine])
-            times.append(_render(scene)[1])
-        print(f"| {count} | {_count_lights(scene)} | {place:.2f} | " + " | ".join(f"{t:.1f}" for t in times) + " |",
-              flush=True)
+            times.append((_render(scene)[1], _LAST_CPU[0]))
+        print(f"| {count} | {_count_lights(scene)} | {place:.2f} | "
+              + " | ".join(f"{t:.1f} ({c:.1f})" for t, c in times) + " |", flush=True)
 
 
 def _lod_scene():
@@ -126,6 +133,7 @@ def bench_lod(args):
     _settings(scene, engine, samples)
     _render(scene)     # warm-up (shader compilation, BVH caches)
     reference, ref_seconds = _render(scene)
+    ref_cpu = _LAST_CPU[0]
     variants = [("full detail (reference)", {})]
     if engine == "cycles":
         variants.append(("full detail, another seed (noise floor)", {"seed": 1}))
@@ -141,7 +149,7 @@ def bench_lod(args):
                                                                           "cull_glass": True})]
     else:
         variants.append(("all: merge > 15 m, glass in view", {"merge_beyond": 15.0, "cull_glass": True}))
-    print("| variant | light objects rendered | render s | speed-up | rel. L2 error |")
+    print("| variant | light objects rendered | render s (CPU s) | speed-up (wall) | rel. L2 error |")
     print("|---|---:|---:|---:|---:|")
     for label, options in variants:
         options = dict(options)
@@ -151,12 +159,13 @@ def bench_lod(args):
             apply_lod(scene, **options)
         scene.cycles.seed = seed
         if label.startswith("full detail (reference)"):
-            image, seconds = reference, ref_seconds
+            image, seconds, cpu = reference, ref_seconds, ref_cpu
         else:
             image, seconds = _render(scene)
+            cpu = _LAST_CPU[0]
         error = float(np.linalg.norm(image - reference) / np.linalg.norm(reference))
-        print(f"| {label} | {_count_lights(scene)} | {seconds:.1f} | {ref_seconds / seconds:.2f}x | {error:.4f} |",
-              flush=True)
+        print(f"| {label} | {_count_lights(scene)} | {seconds:.1f} ({cpu:.1f}) | {ref_seconds / seconds:.2f}x |"
+              f" {error:.4f} |", flush=True)
     clear_lod(scene)
     scene.cycles.seed = 0
 
