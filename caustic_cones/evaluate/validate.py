@@ -11,8 +11,9 @@ ground-truth ``floor.exr`` of every capture, and writes ``reports/validation/``:
    its heights) predicting each capture (``--engine model`` of floor-map).
 3. Ideal cone (point apex at the flame, fitted to one height) against the
    near-field cone, at every height: where each is valid.
-4. Leave-one-out over fill: medium predicted from none + high, by displacement
-   (quantile) interpolation and by a linear blend of I(theta).
+4. Leave-one-out over fill: medium predicted from none + high, by quantile
+   displacement guided by the ray optics (the default), plain quantile
+   displacement, and a linear blend of I(theta).
 5. Leave-one-out over height: fifteen_inch predicted from ground + six_inch.
 6. Figures: I(theta) with uncertainty bands per fixture, photo | prediction |
    difference per fixture, radial profiles of the fill leave-one-out.
@@ -109,7 +110,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print):
     profiles, truth, measured = _load_inputs(captures, fits)
     profile_set = predict.ProfileSet(list(profiles.values()), apparatus)
     results = {"measurement": {}, "captured": {}, "single_apex": {}, "ideal_vs_near": {}, "loo_fill": {},
-               "loo_height": {}, "hdr": {}, "fits": {}}
+               "loo_height": {}, "hdr": {}, "fits": {}, "bare_flame": {}}
     predictions = {}
 
     def predict_map(profile, fixture, fill, height):
@@ -138,6 +139,26 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print):
                 results["single_apex"][name] = metrics.compare(predict_map(single, fixture, profile.fill, height),
                                                                truth[name], EXTENT)
 
+    # absolute cross-check: no-water captures, directions that leave above the oil (glass wall only)
+    import types
+
+    from ..fit import calibrate, cone
+
+    for key, profile in sorted(profiles.items()):
+        if profile.fill != 0.0:
+            continue
+        for name in profile.provenance["captures"]:
+            configuration = apparatus.configuration(profile.fixture, 0.0, apparatus.height(_height_name(name)))
+            theta_liquid, _ = cone.geometric_angles(configuration)
+            image = measured[name]
+            band = (theta_liquid + math.radians(3.0), math.radians(89.0))
+            view = types.SimpleNamespace(irradiance=image, extent=EXTENT, saturated=np.zeros(image.shape, bool))
+            ratio, spread = calibrate.bare_flame_ratio(view, configuration.flame_center[2], band)
+            results["bare_flame"][name] = {"ratio": ratio, "spread": spread,
+                                           "band_deg": [math.degrees(b) for b in band],
+                                           "expected_glass_slab": cone.slab_transmittance(
+                                               apparatus.materials.glass_ior)}
+
     # the ideal cone fitted at one height predicting every height (after all captured maps exist)
     from ..core.profile import CausticConeProfile
 
@@ -163,8 +184,8 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print):
         none, medium, high = (profiles.get(f"{fixture}-{f}") for f in ("none", "medium", "high"))
         if none is None or medium is None or high is None:
             continue
-        for method in ("displacement", "linear"):
-            reduced = predict.ProfileSet([none, high], apparatus)
+        reduced = predict.ProfileSet([none, high], apparatus)
+        for method in predict.INTERPOLATIONS:
             candidate, _ = reduced.profile(fixture, medium.fill, method)
             loo_fill_profiles[(fixture, method)] = candidate
             for name in medium.provenance["captures"]:
@@ -289,7 +310,7 @@ def make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles,
         for ax, name in zip(axes[0], loo_names):
             r, t = metrics.radial_mean(truth[name], EXTENT)
             ax.plot(r, 2 * math.pi * r * t, "k", lw=2, label="truth")
-            for method, style in (("displacement", "-"), ("linear", "--")):
+            for method, style in (("guided", "-"), ("displacement", "-."), ("linear", "--")):
                 if (name, method) in predictions:
                     rr, p = metrics.radial_mean(predictions[(name, method)], EXTENT)
                     l2 = results["loo_fill"][name][method]["rel_l2"]
@@ -318,7 +339,8 @@ def make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles,
 def write_report(out, results, figures):
     os.makedirs(out, exist_ok=True)
     captured = results["captured"]
-    loo_fill_disp = {n: r["displacement"] for n, r in results["loo_fill"].items()}
+    loo_fill_disp = {n: r["guided"] for n, r in results["loo_fill"].items()}
+    loo_fill_plain = {n: r["displacement"] for n, r in results["loo_fill"].items()}
     loo_fill_lin = {n: r["linear"] for n, r in results["loo_fill"].items()}
     loo_height = results["loo_height"]
     summary = {
@@ -327,7 +349,8 @@ def write_report(out, results, figures):
         "captured_flux_error": _summary([m["flux_error"] for m in captured.values()]),
         "captured_ssim": _summary([m["ssim"] for m in captured.values()]),
         "measurement_rel_l2": _summary([m["rel_l2"] for m in results["measurement"].values()]),
-        "loo_fill_displacement_rel_l2": _summary([m["rel_l2"] for m in loo_fill_disp.values()]),
+        "loo_fill_guided_rel_l2": _summary([m["rel_l2"] for m in loo_fill_disp.values()]),
+        "loo_fill_displacement_rel_l2": _summary([m["rel_l2"] for m in loo_fill_plain.values()]),
         "loo_fill_linear_rel_l2": _summary([m["rel_l2"] for m in loo_fill_lin.values()]),
         "loo_height_rel_l2": _summary([m["rel_l2"] for m in loo_height.values()]),
         "loo_ring_radius_error": _summary([m["ring_radius_error"] for m in
@@ -373,6 +396,24 @@ def write_report(out, results, figures):
               "Photo → sRGB-linear HDR merge → lamp_off subtracted → ArUco homography → E = π·v/(gain·t·T), "
               "against `floor.exr` (no fitting involved):", "", TABLE_HEAD]
     lines += [_row(n, m) for n, m in sorted(results["measurement"].items())]
+    lines += ["", "Calibration chain (what the photographer wrote down, nothing fitted): sRGB code → linear value v "
+              "(IEC 61966-2-1) → inverse-variance merge of the bracket → L = v/(gain·t) → minus the smoothed "
+              "lamp_off frame → E = π·L/T (Lambertian sheet of transmittance T) → per W of flame flux (the flame "
+              "emits 1 W). Its uncertainty: per-pixel noise from the camera model (shot + read + half a code), "
+              "propagated to each radial bin (azimuthal scatter ⊕ noise); the notes' gain and T are taken as exact. "
+              "The measured maps above carry the whole chain: their flux error is the calibration's scale error.",
+              ""]
+    if results["bare_flame"]:
+        lines += ["Absolute cross-check on the no-water captures: measured E over the bare-flame "
+                  "E = cos³θ/(4π d²) in directions that leave above the oil through the glass wall only "
+                  "(expected ≈ the slab transmittance (1−R)/(1+R) = "
+                  f"{next(iter(results['bare_flame'].values()))['expected_glass_slab']:.3f} at normal incidence, "
+                  "less at oblique incidence):", "", "| capture | angles | median ratio | robust spread |",
+                  "|---|---|---|---|"]
+        for name, row in sorted(results["bare_flame"].items()):
+            lines.append(f"| {name} | {row['band_deg'][0]:.0f}–{row['band_deg'][1]:.0f}° | {_fmt(row['ratio'])} | "
+                         f"{_fmt(row['spread'])} |")
+        lines.append("")
     if results["hdr"]:
         lines += ["", "HDR merge: documented sRGB linearisation vs OpenCV Debevec (response recovered from the "
                   "bracket; its scale tied to the sRGB merge on well-exposed pixels). `rel L2 (best scale)` is "
@@ -411,11 +452,19 @@ def write_report(out, results, figures):
     if "ideal_vs_near" in figures:
         lines += ["", f"![ideal vs near field]({figures['ideal_vs_near']})"]
     lines += ["", "## 4. Leave one fill out (medium from none + high)", "",
-              "| capture | displacement rel L2 | ring error | linear blend rel L2 | ring error |", "|---|---|---|---|---|"]
+              "Guided = quantile displacement guided by the ray optics of the apparatus (the default of "
+              "`floor-map`); displacement = plain quantile interpolation; linear = linear blend of I(θ).", "",
+              "| capture | guided rel L2 | ring error | displacement rel L2 | ring error | linear blend rel L2 | ring error |",
+              "|---|---|---|---|---|---|---|"]
     for name in sorted(results["loo_fill"]):
-        d, l = results["loo_fill"][name]["displacement"], results["loo_fill"][name]["linear"]
-        lines.append(f"| {name} | {_fmt(d['rel_l2'], True)} | {_fmt(d['ring_radius_error'], mm=True)} | "
-                     f"{_fmt(l['rel_l2'], True)} | {_fmt(l['ring_radius_error'], mm=True)} |")
+        row = results["loo_fill"][name]
+        lines.append(f"| {name} | " + " | ".join(
+            f"{_fmt(row[m]['rel_l2'], True)} | {_fmt(row[m]['ring_radius_error'], mm=True)}"
+            for m in ("guided", "displacement", "linear")) + " |")
+    s_ = summary
+    lines += ["", f"Medians: guided {_fmt(s_['loo_fill_guided_rel_l2']['median'], True)}, displacement "
+              f"{_fmt(s_['loo_fill_displacement_rel_l2']['median'], True)}, linear "
+              f"{_fmt(s_['loo_fill_linear_rel_l2']['median'], True)}."]
     if "loo_fill" in figures:
         lines += ["", f"![fill leave-one-out]({figures['loo_fill']})"]
     lines += ["", "## 5. Leave one height out (fifteen_inch from ground + six_inch)", "", TABLE_HEAD]

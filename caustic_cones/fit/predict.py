@@ -20,6 +20,13 @@ p(theta) = 2 pi I(theta) sin(theta) / Phi, its CDF C and quantile function Q = C
 between the two nearest captured fills (w in [0, 1]), and linear extrapolation
 of the same (w > 1, with Q kept monotone and in [0, pi]) past the last one. I_w
 per output cell [t0, t1] is Phi_w (C_w(t1) - C_w(t0)) / (2 pi (cos t0 - cos t1)).
+Guided (the default): the ray optics of the apparatus (:mod:`.rayoptics`, a point
+flame traced through the fixture's glass and liquids) says how the angular
+distribution moves between fills; each captured neighbour is first displaced by
+that model's change of quantiles (and its flux scaled by the model's flux ratio),
+then the two are blended as above. Past the last captured fill this is an
+extrapolation along the physics, not along a straight line.
+
 The apex offset and source radius (and a crossing cone's apex depth a(theta),
 on common knots) are interpolated linearly in fill.
 
@@ -50,6 +57,9 @@ PACKAGE_PROFILES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(
 OUTPUT_STEP = math.radians(0.25)
 QUANTILES = 4001
 MIN_APEX_HEIGHT = 0.002
+RAY_COUNT = 4000
+INTERPOLATIONS = ("guided", "displacement", "linear")
+DEFAULT_INTERPOLATION = "guided"
 
 
 def cdf(profile, theta):
@@ -75,13 +85,8 @@ def quantile_function(profile, u):
     return np.interp(u, c[keep], grid[keep]), total
 
 
-def displacement_interpolate(profile_a, profile_b, w, **fields):
-    """Profile at weight w (0 -> a, 1 -> b, > 1 extrapolates) by quantile interpolation."""
-    u = np.linspace(0.0, 1.0, QUANTILES)
-    qa, flux_a = quantile_function(profile_a, u)
-    qb, flux_b = quantile_function(profile_b, u)
-    q = np.clip(np.maximum.accumulate((1 - w) * qa + w * qb), 0.0, math.pi)
-    flux = float(np.clip((1 - w) * flux_a + w * flux_b, 0.0, 1.0))
+def _profile_from_quantiles(u, q, flux, **fields):
+    q = np.clip(np.maximum.accumulate(q), 0.0, math.pi)
     edges = np.arange(0.0, math.pi + OUTPUT_STEP / 2, OUTPUT_STEP)
     keep = np.r_[True, np.diff(q) > 1e-12]
     c = np.interp(edges, q[keep], u[keep])
@@ -91,6 +96,26 @@ def displacement_interpolate(profile_a, profile_b, w, **fields):
     theta = np.r_[0.0, centres, math.pi]
     intensity = np.r_[cell[0], cell, cell[-1]]
     return CausticConeProfile(theta=theta, intensity=np.maximum(intensity, 0.0), **fields)
+
+
+def displacement_interpolate(profile_a, profile_b, w, guide=None, **fields):
+    """Profile at weight w (0 -> a, 1 -> b, > 1 extrapolates) by quantile interpolation.
+
+    ``guide`` = (target, at_a, at_b), each (quantile function on ``QUANTILES`` levels,
+    flux) of the ray-optics model at the requested fill and at the two captured
+    ones: each captured profile is then first displaced by the model's change,
+    Q_x + (Q_target - Q_model,x), and its flux scaled by Phi_target / Phi_model,x.
+    """
+    u = np.linspace(0.0, 1.0, QUANTILES)
+    qa, flux_a = quantile_function(profile_a, u)
+    qb, flux_b = quantile_function(profile_b, u)
+    if guide is not None:
+        (q_target, phi_target), (q_model_a, phi_a), (q_model_b, phi_b) = guide
+        qa, flux_a = qa + (q_target - q_model_a), flux_a * phi_target / phi_a
+        qb, flux_b = qb + (q_target - q_model_b), flux_b * phi_target / phi_b
+    q = (1 - w) * qa + w * qb
+    flux = float(np.clip((1 - w) * flux_a + w * flux_b, 0.0, 1.0))
+    return _profile_from_quantiles(u, q, flux, **fields)
 
 
 def linear_blend(profile_a, profile_b, w, **fields):
@@ -106,6 +131,7 @@ class ProfileSet:
     def __init__(self, profiles, apparatus=None):
         self.apparatus = apparatus or load_apparatus()
         self.profiles = {}
+        self._ray_cache = {}
         for profile in profiles:
             if profile.fill is None:
                 raise InputError(f"profile of {profile.fixture!r} has no fill")
@@ -133,7 +159,7 @@ class ProfileSet:
             heights += profile.provenance.get("heights_m", [])
         return (min(heights), max(heights)) if heights else (0.0, 0.0)
 
-    def profile(self, fixture, fill, interpolation="displacement"):
+    def profile(self, fixture, fill, interpolation=DEFAULT_INTERPOLATION):
         """(profile at ``fill``, extrapolated?) for a fixture."""
         if fixture not in self.profiles:
             raise InputError(f"no fitted profile for fixture {fixture!r} (have {', '.join(sorted(self.profiles))})")
@@ -166,14 +192,27 @@ class ProfileSet:
             fields["provenance"]["apex_depth"] = {
                 "theta_deg": np.degrees(knots).tolist(),
                 "depth_m": ((1 - w) * depth_a(knots) + w * depth_b(knots)).tolist()}
+        if interpolation == "guided":
+            guide = (self.ray_model(fixture, fill), self.ray_model(fixture, lo), self.ray_model(fixture, hi))
+            return displacement_interpolate(a, b, w, guide=guide, **fields), outside
         blend = displacement_interpolate if interpolation == "displacement" else linear_blend
         return blend(a, b, w, **fields), outside
+
+    def ray_model(self, fixture, fill):
+        """(quantile function, flux) of the meridional ray-optics model at a fill (cached)."""
+        key = (fixture, round(float(fill), 6))
+        if key not in self._ray_cache:
+            from . import rayoptics
+
+            theta, weight, _ = rayoptics.trace(self.apparatus.configuration(fixture, fill, 0.0), RAY_COUNT)
+            self._ray_cache[key] = rayoptics.quantiles(theta, weight, np.linspace(0.0, 1.0, QUANTILES))
+        return self._ray_cache[key]
 
     def apex_height(self, profile, fixture, fill, height):
         flame_z = self.apparatus.configuration(fixture, fill, height).flame_center[2]
         return max(flame_z - profile.apex_offset, MIN_APEX_HEIGHT), flame_z
 
-    def floor_map(self, fixture, fill, height, tilt=0.0, extent=1.2, res=256, interpolation="displacement",
+    def floor_map(self, fixture, fill, height, tilt=0.0, extent=1.2, res=256, interpolation=DEFAULT_INTERPOLATION,
                   supersample=2):
         """(irradiance (res, res), extrapolated, details) for one configuration; tilt in radians."""
         profile, fill_outside = self.profile(fixture, fill, interpolation)

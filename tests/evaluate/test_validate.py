@@ -25,7 +25,8 @@ def _profile(fill, peak_deg):
                                           "residual_rel_l2": {c: 0.0 for c in captures}})
 
 
-def test_report_scores_a_perfect_prediction_and_the_fill_leave_one_out(tmp_path):
+def test_report_scores_a_perfect_prediction_and_the_fill_leave_one_out(tmp_path, monkeypatch):
+    monkeypatch.setattr(predict, "RAY_COUNT", 400)   # the guided column only needs to run here
     apparatus = load_apparatus()
     captures, fits, out = tmp_path / "captures", tmp_path / "fits", tmp_path / "report"
     profiles = {0.0: _profile(0.0, 20.0), 0.9: _profile(0.9, 40.0)}

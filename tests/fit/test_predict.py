@@ -36,14 +36,14 @@ def test_displacement_interpolation_moves_the_ring_and_linear_blend_makes_two():
 
 def test_profile_set_interpolates_between_captured_fills_and_flags_extrapolation():
     profiles = predict.ProfileSet([_ring(20.0, 0.0), _ring(30.0, 0.5), _ring(40.0, 0.9)])
-    mid, outside = profiles.profile("round", 0.25)
+    mid, outside = profiles.profile("round", 0.25, "displacement")
     assert not outside
     assert_allclose(_peaks(mid), [25.0], atol=0.5)
     captured, outside = profiles.profile("round", 0.5)
     assert captured.fill == 0.5 and not outside
-    _, outside = profiles.profile("round", 1.0)
+    _, outside = profiles.profile("round", 1.0, "displacement")
     assert outside
-    image, extrapolated, _ = profiles.floor_map("round", 0.5, 0.381, res=16)
+    image, extrapolated, _ = profiles.floor_map("round", 0.5, 0.381, res=16)   # captured: no interpolation
     assert not extrapolated
     assert profiles.floor_map("round", 0.5, 2.0, res=16)[1]
     assert profiles.floor_map("round", 0.5, 0.381, tilt=0.3, res=16)[1]
@@ -68,3 +68,17 @@ def test_unknown_fixture_is_an_input_error():
     profiles = predict.ProfileSet([_ring(20.0, 0.0)])
     with pytest.raises(ValueError, match="no fitted profile for fixture 'cone'"):
         profiles.profile("cone", 0.5)
+
+
+def test_guided_interpolation_follows_the_ray_model_shift(monkeypatch):
+    # with a guide that moves every quantile by +5 degrees from either captured fill, the result moves too
+    a, b = _ring(20.0, 0.0), _ring(40.0, 0.9)
+    u = np.linspace(0.0, 1.0, predict.QUANTILES)
+    qa, _ = predict.quantile_function(a, u)
+    qb, _ = predict.quantile_function(b, u)
+    shift = math.radians(5.0)
+    guide = (((1 - 0.5) * qa + 0.5 * qb + shift, 0.5), (qa, 0.5), (qb, 0.5))
+    guided = predict.displacement_interpolate(a, b, 0.5, guide=guide, fixture="round", fill=0.45)
+    plain = predict.displacement_interpolate(a, b, 0.5, fixture="round", fill=0.45)
+    assert_allclose(_peaks(plain), [30.0], atol=0.5)
+    assert_allclose(_peaks(guided), [35.0], atol=0.7)
