@@ -220,3 +220,13 @@ def test_mosque_verb_builds_a_file_with_lamps(tmp_path):
     report = json.loads(result.stdout.strip().splitlines()[-1])
     assert report["jar_lamps"] == 2 and report["baked"]["drivers"] > 0
     assert out.is_file() and not (tmp_path / "hall.blend.tmp.blend").exists()
+
+
+def test_lamp_operators_report_errors_and_cancel(addon):
+    bpy = addon
+    bpy.ops.caustic_cones.build_mosque(section="test", naves="5-5")          # the axial nave only
+    names = sorted(obj.name for obj in bpy.data.objects)
+    with pytest.raises(RuntimeError, match="no lateral bay"):
+        bpy.ops.caustic_cones.place_jar_lamps()
+    assert sorted(obj.name for obj in bpy.data.objects) == names
+    assert bpy.ops.caustic_cones.place_polycandela(large=0) == {"FINISHED"}
