@@ -10,7 +10,8 @@ bench resolution):
   Cycles path tracing at a sweep of samples, plain (``pt``, emissive-mesh flame),
   ``pt_light`` (the flame as a sphere light), ``filter_glossy`` (Filter Glossy 1.0),
   ``mnee`` (shadow caustics: glass = casters, floor = receiver, flame = caustics
-  light), ``guiding`` (path guiding); and Mitsuba 3 ``ptracer`` (``scalar_rgb``) at a
+  light); path guiding is left out: with ``use_guiding`` on, this bpy build rendered
+  bit-identical maps to plain path tracing at 16, 64 and 256 samples; and Mitsuba 3 ``ptracer`` (``scalar_rgb``) at a
   sweep of samples per pixel, through the rig's tracer;
 * the Caustic Cone light (:func:`caustic_cones.blender.lights.add_caustic_cone`) in
   Cycles at samples 1 ... 1024, in EEVEE with spot bundles of 1 ... 12 lights, and
@@ -21,7 +22,8 @@ bench resolution):
 
 Every Blender method renders the same calibrated floor and camera
 (:func:`caustic_cones.blender.physical_lamp.add_floor_receiver`). Wall time is the
-median of ``--repeats`` (3) runs of scene building + rendering + read-back
+median of ``--repeats`` (3) runs of scene building + rendering + read-back (a point
+whose first run takes over a minute is run once; its ``repeats`` column says so)
 (:mod:`caustic_cones.evaluate.bench_jobs`); the machine (``nproc``, CPU model,
 load averages before/after and per job) is recorded, because several engineers
 share it.
@@ -34,7 +36,10 @@ sweep is fitted with the Monte Carlo law
 
     err^2(t) = a / t + b        (a >= 0, b >= 0: variance ~ 1/t, plus a bias floor)
 
-by non-negative least squares on (1/t, err^2); the time it needs to reach an error
+by non-negative least squares on (1/t, err^2), with b at least the bias bound
+that the flux error of the slowest point gives (:func:`flux_bias_floor`): a biased
+method (Filter Glossy, MNEE here) then never reaches an error below its bias, however
+long it runs. The time it needs to reach an error
 e is t(e) = a / (e^2 - b) (never if e^2 <= b). Times read off the fit beyond the
 measured sweep are labelled *extrapolated*.
 
@@ -69,7 +74,8 @@ DEFAULT_CONFIG = "round-high-fifteen_inch"
 EXTENT = 1.2
 
 CSV_FIELDS = ["method", "variant", "engine", "param", "value", "res", "lamps", "repeats", "seconds_median",
-              "seconds_min", "seconds_max", "render_seconds_median", "rel_l2", "flux_error", "ring_radius_error_m", "load1", "note"]
+              "seconds_min", "seconds_max", "render_seconds_median", "rel_l2", "flux_error", "ring_radius_error_m", "bias_floor", "load1",
+              "note"]
 SCALING_FIELDS = ["method", "axis", "lamps", "res", "samples", "repeats", "seconds_median", "seconds_min",
                   "seconds_max", "render_seconds_median", "rel_l2", "load1", "note"]
 FIT_FIELDS = ["method", "variant", "points", "a", "b", "error_floor", "target_error", "seconds_to_target",
@@ -84,8 +90,9 @@ def plan(quick):
                 "eevee_spots": [], "eevee_samples": 8, "lamps": [1, 10], "lamp_samples": 4,
                 "resolutions": [16, 32], "res_samples": 4}
     return {"res": 128, "repeats": 3, "mitsuba": [4, 16, 64, 256],
+            # MNEE costs ~4x a plain path per sample and finds almost none of this lamp's light: two points
             "physical": {"pt": [16, 64, 256, 1024], "pt_light": [16, 64, 256], "filter_glossy": [16, 64, 256],
-                         "mnee": [16, 64, 256], "guiding": [16, 64, 256]},
+                         "mnee": [16, 64]},
             "cone_samples": [1, 4, 16, 64, 256, 1024], "spot_samples": [1, 4, 16, 64, 256, 1024],
             "projector_samples": [1, 16, 256], "eevee_spots": [1, 2, 4, 8, 12], "eevee_samples": 16,
             "lamps": [1, 10, 100, 1000], "lamp_samples": 16, "resolutions": [64, 128, 256, 512], "res_samples": 16}
@@ -212,8 +219,12 @@ def run_jobs(jobs, folder, label):
     return results, warmup
 
 
+SINGLE_RUN_ABOVE_S = 60.0   # a sweep point slower than this is timed once, not three times
+
+
 def job(job_id, kind, params, repeats, seed=1):
-    return {"id": job_id, "kind": kind, "params": params, "repeats": repeats, "seed": seed}
+    return {"id": job_id, "kind": kind, "params": params, "repeats": repeats, "seed": seed,
+            "single_run_above_s": SINGLE_RUN_ABOVE_S}
 
 
 def radial_flux_radius(truth, extent, fraction):
@@ -268,15 +279,26 @@ def error_metrics(image, truth, extent):
             "ring_radius_error_m": metrics.ring_radius_error(image, truth, extent)}
 
 
-def fit_error_law(seconds, errors):
-    """Non-negative least squares of err^2 = a/t + b; returns (a, b)."""
+def fit_error_law(seconds, errors, floor=0.0):
+    """Non-negative least squares of err^2 = a/t + b with b >= ``floor``; returns (a, b)."""
     from scipy.optimize import nnls
     t = np.asarray(seconds, dtype=np.float64)
     e2 = np.asarray(errors, dtype=np.float64) ** 2
     # relative residuals: every point counts alike whatever its error
     design = np.c_[1.0 / t, np.ones_like(t)] / e2[:, None]
-    (a, b), _ = nnls(design, np.ones_like(t))
-    return float(a), float(b)
+    (a, b_extra), _ = nnls(design, 1.0 - floor / e2)
+    return float(a), float(floor + b_extra)
+
+
+def flux_bias_floor(flux_error, truth):
+    """A lower bound on a method's bias in relative L2 from its (low-noise) flux error.
+
+    Cauchy-Schwarz: |sum(E - T)| <= sqrt(N) ||E - T||, so
+    rel_L2 >= |flux error| * sum(T) / (sqrt(N) ||T||). The flux of a map averages every
+    pixel, so its noise is far below the per-pixel noise and what is left is bias
+    (Filter Glossy loses half the flux; MNEE nearly all of it)."""
+    t = np.asarray(truth, dtype=np.float64)
+    return abs(flux_error) * t.sum() / (math.sqrt(t.size) * np.linalg.norm(t))
 
 
 def time_to_error(points, a, b, target):
@@ -439,6 +461,7 @@ def run(args):
         else:
             images = [np.load(p) for p in result["maps"]]
             errs = [error_metrics(im, truth, EXTENT) for im in images]
+            row["bias_floor"] = flux_bias_floor(median([e["flux_error"] for e in errs]), truth)
             row.update(repeats=len(images), seconds_median=median(result["seconds"]),
                        seconds_min=min(result["seconds"]), seconds_max=max(result["seconds"]),
                        render_seconds_median=median(result["render_seconds"]),
@@ -572,10 +595,13 @@ def summarize(rows):
         headline.update(cone_error=target, cone_seconds=pick["seconds_median"], cone_samples=pick["value"])
     fits = []
     for (method, variant), members in groups.items():
-        if len(members) < 2 or method.startswith("Caustic Cone (analytic"):
+        # the law is for Monte Carlo noise: sweeps over samples only (not EEVEE's bundle size)
+        if len(members) < 2 or members[0].get("param") not in ("samples", "spp"):
             continue
         points = [(r["seconds_median"], r["rel_l2"]) for r in members]
-        a, b = fit_error_law(*zip(*points))
+        longest = max(members, key=lambda r: r["seconds_median"])
+        floor = min(longest.get("bias_floor", 0.0), min(e for _, e in points)) ** 2
+        a, b = fit_error_law(*zip(*points), floor=floor)
         seconds, extrapolated = time_to_error(points, a, b, target) if math.isfinite(target) else (math.nan, False)
         fits.append({"method": method, "variant": variant, "points": len(points), "a": a, "b": b,
                      "error_floor": math.sqrt(b), "target_error": target, "seconds_to_target": seconds,

@@ -177,7 +177,9 @@ def _warm_up(kinds):
 
 
 def run_job(job, folder):
-    """Run one job ``{"id", "kind", "params", "repeats", "seed"}``; maps go to ``folder``."""
+    """Run one job ``{"id", "kind", "params", "repeats", "seed"[, "single_run_above_s"]}``; maps go to ``folder``.
+
+    A job whose first run takes longer than ``single_run_above_s`` is not repeated."""
     function = KINDS[job["kind"]]
     seconds, render_seconds, maps = [], [], []
     for repeat in range(int(job.get("repeats", 1))):
@@ -190,6 +192,8 @@ def run_job(job, folder):
         path = os.path.join(folder, f"{job['id']}-r{repeat}.npy")
         np.save(path, image)
         maps.append(path)
+        if seconds[-1] > float(job.get("single_run_above_s", math.inf)):
+            break   # a point this slow is timed once (its row's ``repeats`` says so)
     return {"id": job["id"], "seconds": seconds, "render_seconds": render_seconds, "maps": maps,
             "load1": os.getloadavg()[0]}
 

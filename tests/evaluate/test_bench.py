@@ -41,12 +41,12 @@ def test_time_to_error_interpolates_measured_and_extrapolates_beyond():
 
 
 def test_summary_headline_ratios():
-    cone = [{"method": "Caustic Cone (Cycles)", "variant": "ies", "value": s, "seconds_median": t,
+    cone = [{"method": "Caustic Cone (Cycles)", "variant": "ies", "param": "samples", "value": s, "seconds_median": t,
              "render_seconds_median": t / 2, "rel_l2": e, "repeats": 1}
             for s, t, e in ((1, 1.0, 0.0505), (16, 2.0, 0.05))]
-    spot = [{"method": "plain spot (Cycles)", "variant": "spot", "value": s, "seconds_median": t,
+    spot = [{"method": "plain spot (Cycles)", "variant": "spot", "param": "samples", "value": s, "seconds_median": t,
              "render_seconds_median": t / 4, "rel_l2": 0.5, "repeats": 1} for s, t in ((1, 0.5), (16, 1.0))]
-    brute = [{"method": "Mitsuba ptracer (physical lamp)", "variant": "ptracer", "value": s, "seconds_median": t,
+    brute = [{"method": "Mitsuba ptracer (physical lamp)", "variant": "ptracer", "param": "spp", "value": s, "seconds_median": t,
               "render_seconds_median": t, "rel_l2": math.sqrt(1.0 / t), "repeats": 1} for s, t in ((4, 4.0), (16, 16.0))]
     fits, headline = bench.summarize(cone + spot + brute)
     # the cheapest cone point within 5 % of its best error: 1 sample, 1 s, error 0.0505
@@ -55,6 +55,19 @@ def test_summary_headline_ratios():
     assert_allclose(headline["cost_vs_spot"], (1.0 / 2) / (0.5 / 4))
     assert_allclose(headline["cost_vs_spot_total"], 1.0 / 0.5)
     assert {f["method"] for f in fits} >= {"Mitsuba ptracer (physical lamp)", "Caustic Cone (Cycles)"}
+    # a biased method never reaches an error below its bias floor
+    biased = [dict(r, variant="biased", bias_floor=0.3) for r in brute]
+    _, headline = bench.summarize(cone + biased)
+    assert headline["speedup_vs_mitsuba"] == math.inf
+
+
+def test_flux_bias_floor_bounds_the_relative_l2():
+    rng = np.random.default_rng(1)
+    truth = rng.random((16, 16)) + 0.1
+    for scale in (0.5, 0.9, 1.3):
+        image = scale * truth + 0.05 * rng.standard_normal(truth.shape)
+        flux = image.sum() / truth.sum() - 1
+        assert bench.flux_bias_floor(flux, truth) <= np.linalg.norm(image - truth) / np.linalg.norm(truth)
 
 
 def test_downsample_is_a_block_mean():
