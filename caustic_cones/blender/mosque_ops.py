@@ -47,6 +47,9 @@ class CC_OT_place_jar_lamps(bpy.types.Operator):
     lumens: bpy.props.FloatProperty(name="Flame (lm)", default=lamps_place.DEFAULT_LUMENS, min=0.1, max=1000.0,
                                     description="luminous flux of one flame; a small oil flame gives ~5-13 lm")
     models: bpy.props.BoolProperty(name="Glass Models", default=True)
+    share: bpy.props.BoolProperty(name="Share Light Data", default=True,
+                                  description="lamps with one profile share one light (fast); off: one light each, "
+                                              "so each can flicker on its own")
 
     @classmethod
     def poll(cls, context):
@@ -57,7 +60,7 @@ class CC_OT_place_jar_lamps(bpy.types.Operator):
             with _Progress(context) as progress:
                 stats = lamps_place.place_jar_lamps(context.scene, spacing=self.spacing, height=self.height,
                                                     fill=self.fill, fixture=self.fixture, lumens=self.lumens,
-                                                    models=self.models, progress=progress)
+                                                    models=self.models, share=self.share, progress=progress)
         except InputError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -78,6 +81,9 @@ class CC_OT_place_polycandela(bpy.types.Operator):
     large: bpy.props.IntProperty(name="Large Trays", default=4, min=0, max=100,
                                  description="how many trays nearest the maqsura are very large (al-Maqqari: four)")
     models: bpy.props.BoolProperty(name="Glass Models", default=True)
+    share: bpy.props.BoolProperty(name="Share Light Data", default=True,
+                                  description="lamps with one profile share one light (fast); off: one light each, "
+                                              "so each can flicker on its own")
 
     @classmethod
     def poll(cls, context):
@@ -88,7 +94,7 @@ class CC_OT_place_polycandela(bpy.types.Operator):
             with _Progress(context) as progress:
                 stats = lamps_place.place_polycandela(context.scene, height=self.height, fill=self.fill,
                                                       lumens=self.lumens, large=self.large, models=self.models,
-                                                      progress=progress)
+                                                      share=self.share, progress=progress)
         except InputError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}

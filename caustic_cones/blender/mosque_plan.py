@@ -47,7 +47,7 @@ range the brief of issue 6 gives; S = stated by a source):
   with five-lobed lower arches and interlacing (two-bay) polylobed upper arches
   along the naves and across the front; the domes are not modelled (flat roof).
 """
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 from ..core.errors import InputError
 
@@ -77,7 +77,6 @@ class HallPlan:
     last_nave: int = 10
     first_bay: int = 0
     bays: int = 12
-    extra: dict = field(default_factory=dict)
 
     @property
     def axial_nave(self):

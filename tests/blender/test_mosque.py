@@ -230,3 +230,25 @@ def test_lamp_operators_report_errors_and_cancel(addon):
         bpy.ops.caustic_cones.place_jar_lamps()
     assert sorted(obj.name for obj in bpy.data.objects) == names
     assert bpy.ops.caustic_cones.place_polycandela(large=0) == {"FINISHED"}
+
+
+def test_cordoba_panel_offers_every_step_and_counts_the_lamps(addon):
+    import types
+
+    from test_panels import RecordingLayout
+
+    bpy = addon
+    from caustic_cones.blender import lamps_place
+    from caustic_cones.blender.mosque_ops import VIEW3D_PT_caustic_cones_cordoba
+
+    bpy.ops.caustic_cones.build_mosque(section="test")
+    lamps_place.place_jar_lamps(bpy.context.scene, spacing=6.0)
+    layout = RecordingLayout()
+    panel = types.SimpleNamespace(layout=layout)
+    VIEW3D_PT_caustic_cones_cordoba.draw(panel, types.SimpleNamespace(scene=bpy.context.scene))
+    ops = layout.operators()
+    for idname in ("caustic_cones.build_mosque", "caustic_cones.place_jar_lamps", "caustic_cones.place_polycandela",
+                   "caustic_cones.lux_map", "caustic_cones.bake_lights"):
+        assert idname in ops
+        assert getattr(bpy.ops.caustic_cones, idname.split(".")[1]).idname()
+    assert "2 jar lamps, 0 cups" in layout.labels()
