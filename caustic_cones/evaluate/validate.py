@@ -364,7 +364,8 @@ def write_report(out, results, figures):
         if not table:
             return "n/a"
         name = max(table, key=lambda n: abs(table[n][key]))
-        return f"{name} ({_fmt(table[name][key], percent=key == 'rel_l2', mm=key != 'rel_l2')})"
+        percent = key in ("rel_l2", "flux_error")
+        return f"{name} ({_fmt(table[name][key], percent=percent, mm=not percent)})"
 
     def met(value, target):
         return "met" if math.isfinite(value) and abs(value) <= target else "NOT met"
@@ -388,7 +389,7 @@ def write_report(out, results, figures):
                  f"{_fmt(s['loo_ring_radius_error']['worst'], mm=True)} | within 1 cm | "
                  f"{met(s['loo_ring_radius_error']['worst'], 0.01)} (worst) |")
     lines.append(f"| flux error, captured | {_fmt(s['captured_flux_error']['median'], True)} | "
-                 f"{worst(captured, 'flux_error').replace(' mm', '')} | | |")
+                 f"{worst(captured, 'flux_error')} | | |")
     lines.append(f"| SSIM, captured | {_fmt(s['captured_ssim']['median'])} | | | |")
     lines.append(f"| rel. L2 of the photo measurement itself | {_fmt(s['measurement_rel_l2']['median'], True)} | "
                  f"{worst(results['measurement'])} | | |")

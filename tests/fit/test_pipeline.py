@@ -29,7 +29,8 @@ def captures(tmp_path_factory):
     return str(root)
 
 
-def test_fit_writes_profiles_that_predict_the_floor(captures, tmp_path):
+def test_fit_writes_profiles_that_predict_the_floor(captures, tmp_path, monkeypatch):
+    monkeypatch.setattr(cone, "CROSSING_ITERATIONS", 60)   # test budget; the synthetic apex is constant anyway
     out = str(tmp_path / "fits")
     results = pipeline.run_fit(captures, out, progress=lambda *_: None)
     fit = results["round-none"]["fit"]
