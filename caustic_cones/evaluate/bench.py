@@ -540,8 +540,8 @@ def model_row(profile_set, profile, config, apex_height, res, repeats, truth):
         seconds.append(time.perf_counter() - t0)
     return {"method": "Caustic Cone (analytic model)", "variant": variant, "engine": "numpy", "param": "",
             "value": "", "res": res, "lamps": 1, "repeats": repeats, "seconds_median": median(seconds),
-            "seconds_min": min(seconds), "seconds_max": max(seconds), "load1": os.getloadavg()[0],
-            **error_metrics(image, truth, EXTENT)}
+            "seconds_min": min(seconds), "seconds_max": max(seconds), "render_seconds_median": median(seconds),
+            "load1": os.getloadavg()[0], **error_metrics(image, truth, EXTENT)}
 
 
 def model_scaling(profile, apex_height, sweep, repeats, res):
@@ -580,26 +580,49 @@ def model_scaling(profile, apex_height, sweep, repeats, res):
 
 
 def summarize(rows):
-    """Fits of err^2 = a/t + b per noisy method and the headline ratios."""
+    """Fits of err^2 = a/t + b per noisy method and the headline ratios.
+
+    Times are the whole scene build + render (``seconds_median``); the same ratios on
+    the render call alone (``render_seconds_median``) are under ``headline["render_call"]``.
+    """
+    fits, headline = _summarize(rows, "seconds_median")
+    headline["render_call"] = {k: v for k, v in _summarize(rows, "render_seconds_median")[1].items()
+                               if k.startswith(("speedup", "cone_seconds", "model"))}
+    spot_rows = [r for r in rows if (r["method"], r.get("variant")) == ("plain spot (Cycles)", "spot")
+                 and r.get("repeats")]
+    cone = [r for r in rows if (r["method"], r.get("variant")) == ("Caustic Cone (Cycles)", "ies") and r.get("repeats")]
+    if "cone_samples" in headline:
+        for key, column in (("cost_vs_spot", "render_seconds_median"), ("cost_vs_spot_total", "seconds_median")):
+            spots = {r["value"]: r[column] for r in spot_rows}
+            cost = {r["value"]: r[column] / spots[r["value"]] for r in cone if r["value"] in spots}
+            headline[f"{key}_by_samples"] = cost
+            if headline["cone_samples"] in cost:
+                headline[key] = cost[headline["cone_samples"]]
+    return fits, headline
+
+
+def _summarize(rows, column):
     groups = {}
     for row in rows:
-        if row.get("repeats") and math.isfinite(row.get("rel_l2", math.nan)):
+        if row.get("repeats") and math.isfinite(row.get("rel_l2", math.nan)) and \
+                math.isfinite(row.get(column, math.nan)) and row[column] > 0:
             groups.setdefault((row["method"], row["variant"]), []).append(row)
     cone = groups.get(("Caustic Cone (Cycles)", "ies"), [])
     headline = {}
     target = math.nan
     if cone:
         best = min(r["rel_l2"] for r in cone)
-        pick = min((r for r in cone if r["rel_l2"] <= 1.05 * best), key=lambda r: r["seconds_median"])
+        pick = min((r for r in cone if r["rel_l2"] <= 1.05 * best), key=lambda r: r[column])
         target = pick["rel_l2"]
-        headline.update(cone_error=target, cone_seconds=pick["seconds_median"], cone_samples=pick["value"])
-    fits = []
+        headline.update(cone_error=target, cone_seconds=pick[column], cone_samples=pick["value"])
+    fits, sweeps = [], {}
     for (method, variant), members in groups.items():
         # the law is for Monte Carlo noise: sweeps over samples only (not EEVEE's bundle size)
         if len(members) < 2 or members[0].get("param") not in ("samples", "spp"):
             continue
-        points = [(r["seconds_median"], r["rel_l2"]) for r in members]
-        longest = max(members, key=lambda r: r["seconds_median"])
+        points = [(r[column], r["rel_l2"]) for r in members]
+        sweeps[(method, variant)] = points
+        longest = max(members, key=lambda r: r[column])
         floor = min(longest.get("bias_floor", 0.0), min(e for _, e in points)) ** 2
         a, b = fit_error_law(*zip(*points), floor=floor)
         seconds, extrapolated = time_to_error(points, a, b, target) if math.isfinite(target) else (math.nan, False)
@@ -620,11 +643,13 @@ def summarize(rows):
         mitsuba = [v["speedup"] for k, v in ratios.items() if k.startswith("Mitsuba")]
         headline["speedup_vs_cycles_best"] = min(cycles) if cycles else math.nan
         headline["speedup_vs_mitsuba"] = min(mitsuba) if mitsuba else math.nan
-        spot_rows = groups.get(("plain spot (Cycles)", "spot"), [])
-        for key, column in (("cost_vs_spot", "render_seconds_median"), ("cost_vs_spot_total", "seconds_median")):
-            spots = {r["value"]: r[column] for r in spot_rows}
-            cost = {r["value"]: r[column] / spots[r["value"]] for r in cone if r["value"] in spots}
-            headline[f"{key}_by_samples"] = cost
-            if headline["cone_samples"] in cost:
-                headline[key] = cost[headline["cone_samples"]]
+    model = [r for (m, _), members in groups.items() if m == "Caustic Cone (analytic model)" for r in members]
+    if model:
+        # the analytic model against brute force at the model's own error
+        error, seconds = model[0]["rel_l2"], model[0][column]
+        headline.update(model_error=error, model_seconds=seconds)
+        for prefix, key in (("Mitsuba", "model_speedup_vs_mitsuba"), ("Cycles path tracing", "model_speedup_vs_cycles_best")):
+            times = [time_to_error(sweeps[(f["method"], f["variant"])], f["a"], f["b"], error)[0]
+                     for f in fits if f["method"].startswith(prefix)]
+            headline[key] = min(times) / seconds if times else math.nan
     return fits, headline

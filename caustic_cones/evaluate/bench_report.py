@@ -65,10 +65,23 @@ def write_markdown(path, rows, scaling_rows, fits, headline, machine):
             how = "extrapolated (err² = a/t + b)" if item["extrapolated"] else "measured"
             if item["seconds_to_target"] == math.inf:
                 how = "never: its fitted error floor is above the target"
-            lines.append(f"| {name} | {_duration(item['seconds_to_target'])} | {_num(item['speedup'])}× | {how} |")
-        lines += ["", f"Goals: ≥ 1000× against Cycles brute force (best variant: "
-                      f"{_num(headline.get('speedup_vs_cycles_best'))}×), ≥ 10× against Mitsuba "
-                      f"({_num(headline.get('speedup_vs_mitsuba'))}×)."]
+            speedup = "—" if item["speedup"] == math.inf else f"{_num(item['speedup'])}×"
+            lines.append(f"| {name} | {_duration(item['seconds_to_target'])} | {speedup} | {how} |")
+        lines += ["", f"Goals: ≥ 1000× against Cycles brute force (its fastest variant: "
+                      f"**{_num(headline.get('speedup_vs_cycles_best'))}×**), ≥ 10× against Mitsuba "
+                      f"(**{_num(headline.get('speedup_vs_mitsuba'))}×**). These times include building the scene "
+                      "(for the Caustic Cone: its IES table and EEVEE bundle fit, made when the light is created)."]
+        render = headline.get("render_call", {})
+        if render:
+            lines += ["", f"Render call alone (scene build excluded on both sides): the Caustic Cone renders in "
+                      f"{_duration(render.get('cone_seconds', math.nan))}; speed-ups "
+                      f"{_num(render.get('speedup_vs_cycles_best'))}× against Cycles brute force and "
+                      f"{_num(render.get('speedup_vs_mitsuba'))}× against Mitsuba."]
+        if "model_seconds" in headline:
+            lines += ["", f"The analytic model (the fitted cone evaluated in numpy, `floor-map --engine model`) reaches "
+                      f"{_num(headline['model_error'])} in {_duration(headline['model_seconds'])}: "
+                      f"{_num(headline.get('model_speedup_vs_cycles_best'))}× faster than Cycles brute force and "
+                      f"{_num(headline.get('model_speedup_vs_mitsuba'))}× faster than Mitsuba at that error."]
         for key, what in (("cost_vs_spot", "render call"), ("cost_vs_spot_total", "scene build + render")):
             cost = headline.get(f"{key}_by_samples", {})
             if cost:
@@ -79,7 +92,7 @@ def write_markdown(path, rows, scaling_rows, fits, headline, machine):
                              if key in headline else ".")]
         lines.append("")
     lines += ["## Every method", "",
-              "| method | variant | param | time (median) | render call | rel. L2 | flux error | ring radius error | load | note |",
+              "| method | variant | param | time (median) | render call | rel. L2 | flux error | ring radius error (pred − truth) | load | note |",
               "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         ring = r.get("ring_radius_error_m")
