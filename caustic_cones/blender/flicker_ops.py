@@ -214,6 +214,24 @@ def _users_of(light_set):
     return [obj for obj in bpy.data.objects if obj.type == "LIGHT" and obj.data in light_set]
 
 
+def _collections_of_objects():
+    """{object name: [collections linking it]} in one pass (``Object.users_collection`` and
+    ``Object.children`` scan every object per call, which is quadratic over a thousand lamps)."""
+    found = {}
+    for collection in list(bpy.data.collections) + [scene.collection for scene in bpy.data.scenes]:
+        for obj in collection.objects:
+            found.setdefault(obj.name, []).append(collection)
+    return found
+
+
+def _children_of_objects():
+    found = {}
+    for obj in bpy.data.objects:
+        if obj.parent is not None:
+            found.setdefault(obj.parent.name, []).append(obj)
+    return found
+
+
 def has_flicker(light):
     return STATE_KEY in light.keys()
 
@@ -255,9 +273,11 @@ def build_flicker(scene, objects, model, *, seed=0, strength=1.0, draw_flame=Tru
             mesh = _flame_mesh()
             vertices, faces = _teardrop()
             per_watt = 1.0 / _area(vertices, faces, (flame_width, flame_width, flame_height))
+            collections = _collections_of_objects()
             for obj in _users_of(light_set):
                 i = index_of[obj.data]
-                _build_flame(obj, mesh, per_watt, apex_offsets[obj.data.name], frame_numbers,
+                _build_flame(obj, collections.get(obj.name) or [scene.collection], mesh, per_watt,
+                             apex_offsets[obj.data.name], frame_numbers,
                              flame_height * (1 + strength * (relative_height[i] - 1)),
                              flame_width * (1 + strength * (relative_width[i] - 1)),
                              strength * lean_angle[i], lamp_seed(seed, obj.name))
@@ -284,12 +304,12 @@ def _build_light(light, index, series, strength, frame_numbers, seed):
     _set_keys(action.fcurve_ensure_for_datablock(light, "caustic_cone.power"), frame_numbers, power)
 
 
-def _build_flame(obj, mesh, per_watt, apex_offset, frame_numbers, height, width, lean, seed):
+def _build_flame(obj, collections, mesh, per_watt, apex_offset, frame_numbers, height, width, lean, seed):
     flame = bpy.data.objects.new(f"{obj.name} Flame", mesh)
     flame[MADE_KEY] = 1
     flame[FLAME_KEY] = 1
     flame[STRENGTH_KEY] = obj.data.caustic_cone.power * per_watt
-    for collection in (list(obj.users_collection) or [bpy.context.scene.collection]):
+    for collection in collections:
         collection.objects.link(flame)
     flame.parent = obj
     flame.matrix_parent_inverse.identity()
@@ -310,21 +330,20 @@ def _build_flame(obj, mesh, per_watt, apex_offset, frame_numbers, height, width,
     return flame
 
 
-def _remove_flames(obj):
-    for child in list(obj.children):
-        if not child.get(FLAME_KEY):
-            continue
-        action = child.animation_data.action if child.animation_data is not None else None
-        bpy.data.objects.remove(child, do_unlink=True)
-        if action is not None and action.get(MADE_KEY) and action.users == 0:
-            bpy.data.actions.remove(action)
-    for mesh in [m for m in bpy.data.meshes if m.get(MADE_KEY) and m.users == 0]:
-        bpy.data.meshes.remove(mesh)
-    for material in [m for m in bpy.data.materials if m.get(MADE_KEY) and m.users == 0]:
-        bpy.data.materials.remove(material)
+def _flames_and_actions(children):
+    """The flame objects among ``children`` and the flicker actions they use."""
+    flames, actions = [], []
+    for child in children:
+        if child.get(FLAME_KEY):
+            flames.append(child)
+            action = child.animation_data.action if child.animation_data is not None else None
+            if action is not None and action.get(MADE_KEY):
+                actions.append(action)
+    return flames, actions
 
 
 def _restore_light(light):
+    """Put back the light's state from before Build; returns the flicker action to delete (or None)."""
     state = light[STATE_KEY]
     power = float(state["power"])
     had_animation = bool(state["had_animation_data"])
@@ -341,22 +360,33 @@ def _restore_light(light):
         if not had_animation and not animation.drivers and not animation.nla_tracks and animation.action is None:
             light.animation_data_clear()
     del light[STATE_KEY]
-    if made is not None and made.get(MADE_KEY) and made.users == 0:
-        bpy.data.actions.remove(made)
     light.caustic_cone.power = power
+    return made if made is not None and made.get(MADE_KEY) else None
 
 
 def clear_flicker(objects):
     """Undo Build on the lights of ``objects`` (and their flames on every object using them).
-    Returns the number of lights restored; lights without flicker are left alone."""
+    Returns the number of lights restored; lights without flicker are left alone.
+    Deletion is one ``bpy.data.batch_remove`` (removing IDs one by one is quadratic)."""
     light_set = {obj.data for obj in objects if obj is not None and obj.type == "LIGHT"}
+    doomed = []
+    children = _children_of_objects()
     for obj in _users_of(light_set):
-        _remove_flames(obj)
+        flames, actions = _flames_and_actions(children.get(obj.name, []))
+        doomed += flames + actions
     restored = 0
     for light in sorted(light_set, key=lambda light: light.name):
         if has_flicker(light):
-            _restore_light(light)
+            action = _restore_light(light)
+            if action is not None:
+                doomed.append(action)
             restored += 1
+    if doomed:
+        bpy.data.batch_remove(doomed)
+    for collection in (bpy.data.meshes, bpy.data.materials):      # the mesh holds the material: in order
+        unused = [block for block in collection if block.get(MADE_KEY) and block.users == 0]
+        if unused:
+            bpy.data.batch_remove(unused)
     return restored
 
 
@@ -468,9 +498,9 @@ def benchmark(lamps=1000, frames=1000, fps=24, profile="test_ring", folder=None)
     model = load_flicker_model("")
     rss_before = _rss_mb()
     peak_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     build_flicker(scene, objects, model, seed=1)
-    build_seconds = time.perf_counter() - started
+    build_seconds, build_cpu = time.perf_counter() - started, time.process_time() - cpu_started
     rss_after = _rss_mb()
     peak_after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     started = time.perf_counter()
@@ -481,12 +511,12 @@ def benchmark(lamps=1000, frames=1000, fps=24, profile="test_ring", folder=None)
     keys = sum(len(fc.keyframe_points) for action in bpy.data.actions if action.get(MADE_KEY)
                for layer in action.layers for strip in layer.strips for bag in strip.channelbags
                for fc in bag.fcurves)
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     clear_flicker(objects)
-    clear_seconds = time.perf_counter() - started
+    clear_seconds, clear_cpu = time.perf_counter() - started, time.process_time() - cpu_started
     for path in (before_path, after_path):
         os.remove(path)
-    return {"lamps": lamps, "frames": frames, "keys": keys, "setup_s": setup, "build_s": build_seconds,
+    return {"lamps": lamps, "frames": frames, "keys": keys, "setup_s": setup, "build_s": build_seconds, "build_cpu_s": build_cpu, "clear_cpu_s": clear_cpu,
             "frame_change_s": frame_seconds, "clear_s": clear_seconds, "rss_growth_mb": rss_after - rss_before,
             "peak_rss_growth_mb": max(peak_after - peak_before, 0.0), "blend_added_mb": added}
 

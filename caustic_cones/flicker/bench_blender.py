@@ -6,8 +6,9 @@ Creates N Caustic Cone lights (``lights.add_caustic_cone``, built-in 'test_ring'
 each with its Cycles node tree and EEVEE spot bundle) in a fresh bpy file, runs
 ``build_flicker`` with the built-in candle model over frames 1..F at R fps (power keys
 on every light plus a drawn flame per lamp: scale x/y/z and lean rotation x/y keys),
-and prints one table: light-creation time (not part of Build), Build time, one frame
-change (drivers of every bundle evaluated), Clear time, resident-memory growth during
+and prints one table: light-creation time (not part of Build), Build time (wall clock
+and this process's CPU time: the machine may be shared), one frame change (drivers of
+every bundle evaluated), Clear time, resident-memory growth during
 Build, and the .blend size Build adds (file saved before and after).  Needs bpy.
 """
 import argparse
@@ -34,9 +35,9 @@ def main(argv=None):
     rows = [("lamps x frames", f"{result['lamps']} x {result['frames']}"),
             ("keyframes written", f"{result['keys']:,}"),
             ("create lights (setup, not Build)", f"{result['setup_s']:.2f} s"),
-            ("Build Flicker", f"{result['build_s']:.2f} s"),
-            ("one frame change", f"{result['frame_change_s']:.2f} s"),
-            ("Clear Flicker", f"{result['clear_s']:.2f} s"),
+            ("Build Flicker (wall / CPU)", f"{result['build_s']:.2f} s / {result['build_cpu_s']:.2f} s"),
+            ("one frame change (wall)", f"{result['frame_change_s']:.2f} s"),
+            ("Clear Flicker (wall / CPU)", f"{result['clear_s']:.2f} s / {result['clear_cpu_s']:.2f} s"),
             ("resident memory growth (Build)", f"{result['rss_growth_mb']:.0f} MB"),
             ("peak memory growth (Build)", f"{result['peak_rss_growth_mb']:.0f} MB"),
             (".blend size added", f"{result['blend_added_mb']:.1f} MB")]
