@@ -287,3 +287,49 @@ def test_light_tracing_is_deterministic_for_a_seed():
     # identical up to the order of Mitsuba's multi-threaded float accumulation
     assert_allclose(first["mean"], second["mean"], rtol=1e-5, atol=1e-9)
     assert np.abs(first["mean"] - other["mean"]).max() > 1e-3 * first["mean"].max()
+
+
+def test_photo_warp_equals_a_direct_render_through_the_photo_camera():
+    """The photos are a projective warp of the sheet radiance (Lambertian sheet); check that warp,
+    and the camera conventions (K, R, t, OpenCV axes, the mirror view from below), against
+    Mitsuba rendering the same camera directly, with an off-axis bare flame (not symmetric)."""
+    pytest.importorskip("mitsuba")
+    from caustic_cones.rig import photos, tracer
+    m = tracer._mi()
+    size, focal, extent = 64, 460.0 * 64 / 768, 1.2
+    R, t, centre, _ = photos.camera_pose(np.random.default_rng(3), 1.1, 15.0, 3.0)
+    K = photos.intrinsics(focal, (size, size))
+    # Mitsuba's camera frame is +x = image left, +y = image up, +z forward; OpenCV's is x right, y down
+    to_world = np.eye(4)
+    to_world[:3, :3] = R.T @ np.diag([-1.0, -1.0, 1.0])
+    to_world[:3, 3] = centre
+    source, radius = (0.25, 0.1, 0.3), 0.005
+    scene = m.load_dict({
+        "type": "scene", "integrator": {"type": "ptracer", "max_depth": 4, "hide_emitters": True},
+        "sensor": {"type": "perspective", "fov_axis": "x", "fov": 2 * math.degrees(math.atan(size / 2 / focal)),
+                   "to_world": m.ScalarTransform4f(to_world.tolist()),
+                   "sampler": {"type": "independent", "sample_count": 64},
+                   "film": {"type": "hdrfilm", "width": size, "height": size, "rfilter": {"type": "box"}}},
+        "sheet": tracer.sheet_dict(m, extent),
+        "flame": tracer.flame_dict(m, source, radius, 1 / (4 * math.pi ** 2 * radius ** 2))})
+    a = np.asarray(m.render(scene, seed=1))[:, :, 0]
+    b = np.asarray(m.render(scene, seed=2))[:, :, 0]
+    # analytic floor irradiance on a fine floor-layout grid, warped through the same camera
+    fine = 512
+    s = (np.arange(fine) + 0.5) / fine * extent - extent / 2
+    x, y = np.meshgrid(s, s[::-1])
+    h = source[2]
+    floor = h / (4 * math.pi * ((x - source[0]) ** 2 + (y - source[1]) ** 2 + h * h) ** 1.5)
+    warp = photos.sheet_radiance_view(floor, extent, K, R, t, (size, size), transmittance=1.0, room_irradiance=0.0,
+                                      marker_centers=[], marker_side=0.08, patterns={})
+    block = lambda img: img.reshape(16, 4, 16, 4).mean(axis=(1, 3))
+    inside = block(warp) > 0.2 * warp.max()
+    ratio = block(0.5 * (a + b))[inside] / block(warp)[inside]
+    sigma = (np.abs(block(a) - block(b)) / 2)[inside] / block(warp)[inside]
+    assert_allclose(ratio, 1.0, atol=5 * np.sqrt(np.mean(sigma ** 2)) + 0.01)
+    # the bright spot sits at the same photo pixel (a mirrored or rotated convention would move it)
+    v, u = np.mgrid[0:size, 0:size]
+    rendered = 0.5 * (a + b) * (warp > 0.5 * warp.max())
+    target = warp * (warp > 0.5 * warp.max())
+    assert_allclose([(rendered * u).sum() / rendered.sum(), (rendered * v).sum() / rendered.sum()],
+                    [(target * u).sum() / target.sum(), (target * v).sum() / target.sum()], atol=0.3)
