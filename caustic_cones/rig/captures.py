@@ -5,7 +5,9 @@ For each configuration ``<fixture>-<fill>-<height>`` (TOML key names) the folder
 
 - ``floor.exr``  ground-truth floor irradiance E (W/m^2 per W of flame flux, floor-map
   layout, half float), the mean of two independent light-traced halves A and B
-  rendered at four times the resolution, averaged over azimuth and over 4 x 4 sub-pixels;
+  rendered at four times the resolution, averaged over azimuth (the level-floor
+  apparatus is rotationally symmetric; see :func:`render_truth` for the check that the
+  raw 2-D map agrees) and over 4 x 4 sub-pixels;
 - ``floor_noise.exr``  per-pixel standard error of that mean, |A - B| / 2;
 - ``photos/lamp_on_<t>s.jpg``, ``photos/lamp_off_<t>s.jpg``  for every bracketed
   exposure t (see :mod:`caustic_cones.rig.photos` for the camera and sheet model;

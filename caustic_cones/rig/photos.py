@@ -12,7 +12,11 @@ viewing direction, a photograph is exactly a projective warp of L through the
 camera: each photo pixel's ray (pinhole K, pose R, t) is intersected with the plane
 z = 0 and L is looked up there (bilinear on the high-resolution truth map, 3 x 3
 sub-samples per pixel as the pixel's box footprint). Outside the sheet the photo
-sees nothing (L = 0).
+sees nothing (L = 0). Measured against Mitsuba rendering the photo camera directly
+(round-high-fifteen_inch, 96 px, 4.7 M paths): ratio 0.9994 median, 0.96 % RMS
+deviation against 0.79 % RMS render noise; the direct render would cost a light
+tracing per photo instead of one per configuration. ``tests/rig/test_captures.py``
+repeats the comparison with an off-axis flame (it also pins the camera conventions).
 
 Sensor model (linear value v, exposure t seconds, gain g):
 
