@@ -76,8 +76,8 @@ EXTENT = 1.2
 CSV_FIELDS = ["method", "variant", "engine", "param", "value", "res", "lamps", "repeats", "seconds_median",
               "seconds_min", "seconds_max", "render_seconds_median", "rel_l2", "flux_error", "ring_radius_error_m", "bias_floor", "load1",
               "note"]
-SCALING_FIELDS = ["method", "axis", "lamps", "res", "samples", "repeats", "seconds_median", "seconds_min",
-                  "seconds_max", "render_seconds_median", "rel_l2", "load1", "note"]
+SCALING_FIELDS = ["method", "axis", "lamps", "res", "extent", "samples", "repeats", "seconds_median", "seconds_min",
+                  "seconds_max", "render_seconds_median", "flux_on_map_w", "rel_l2", "load1", "note"]
 FIT_FIELDS = ["method", "variant", "points", "a", "b", "error_floor", "target_error", "seconds_to_target",
               "extrapolated", "note"]
 
@@ -425,23 +425,31 @@ def run(args):
     scaling_meta = {}
     if "scaling" in families:
         spacing = 0.4
+
+        def scaling_job(job_id, kind, params, method, axis, lamps, extent, samples):
+            blender_jobs.append(job(job_id, kind, params, repeats))
+            scaling_meta[job_id] = {"method": method, "axis": axis, "lamps": lamps, "res": params["res"],
+                                    "extent": extent, "samples": samples}
+
         for n in sweep["lamps"]:
             side = int(math.ceil(math.sqrt(n)))
-            lamp_extent = max(EXTENT, side * spacing)
-            params = {"extent": lamp_extent, "res": res, "lamps": n, "spacing": spacing, "samples": sweep["lamp_samples"]}
-            blender_jobs.append(job(f"lamps-cone-{n}", "cycles_cone", {**params, "profile": profile_path,
-                                                                            "apex_height": apex_height}, repeats))
-            scaling_meta[f"lamps-cone-{n}"] = {"method": "Caustic Cone (Cycles)", "axis": "lamps", "lamps": n,
-                                               "res": res, "samples": sweep["lamp_samples"]}
-            blender_jobs.append(job(f"lamps-spot-{n}", "cycles_spot", {**params, **{k: spot[k] for k in (
-                "apex_height", "power", "half_angle")}}, repeats))
-            scaling_meta[f"lamps-spot-{n}"] = {"method": "plain spot (Cycles)", "axis": "lamps", "lamps": n,
-                                               "res": res, "samples": sweep["lamp_samples"]}
+            extent = max(EXTENT, side * spacing)
+            grid = {"extent": extent, "res": res, "lamps": n, "spacing": spacing}
+            cone_grid = {**grid, "profile": profile_path, "apex_height": apex_height}
+            samples = sweep["lamp_samples"]
+            scaling_job(f"lamps-cone-{n}", "cycles_cone", {**cone_grid, "samples": samples},
+                        "Caustic Cone (Cycles)", "lamps", n, extent, samples)
+            if sweep["eevee_spots"]:
+                scaling_job(f"lamps-eevee-{n}", "eevee_cone", {**cone_grid, "samples": sweep["eevee_samples"]},
+                            "Caustic Cone (EEVEE)", "lamps", n, extent, sweep["eevee_samples"])
+            scaling_job(f"lamps-spot-{n}", "cycles_spot",
+                        {**grid, "samples": samples, **{k: spot[k] for k in ("apex_height", "power", "half_angle")}},
+                        "plain spot (Cycles)", "lamps", n, extent, samples)
         for r in sweep["resolutions"]:
-            blender_jobs.append(job(f"res-cone-{r}", "cycles_cone", {**cone, "res": r, "samples": sweep["res_samples"]},
-                                    repeats))
-            scaling_meta[f"res-cone-{r}"] = {"method": "Caustic Cone (Cycles)", "axis": "res", "lamps": 1, "res": r,
-                                             "samples": sweep["res_samples"]}
+            scaling_job(f"res-cone-{r}", "cycles_cone", {**cone, "res": r, "samples": sweep["res_samples"]},
+                        "Caustic Cone (Cycles)", "res", 1, EXTENT, sweep["res_samples"])
+        # EEVEE with many lamps last: the slowest jobs, and a crash there loses nothing else
+        blender_jobs.sort(key=lambda j: j["id"].startswith("lamps-eevee-"))
 
     results = {}
     warmups = {}
@@ -483,6 +491,7 @@ def run(args):
             row.update(repeats=len(result["seconds"]), seconds_median=median(result["seconds"]),
                        seconds_min=min(result["seconds"]), seconds_max=max(result["seconds"]),
                        render_seconds_median=median(result["render_seconds"]),
+                       flux_on_map_w=float(np.load(result["maps"][0]).sum() * (meta["extent"] / meta["res"]) ** 2),
                        load1=result.get("load1", math.nan))
             if meta["axis"] == "res" and args.captures:
                 try:
@@ -506,17 +515,28 @@ def run(args):
     _write_csv(os.path.join(out, "scaling.csv"), SCALING_FIELDS, scaling_rows)
     _write_csv(os.path.join(out, "fits.csv"), FIT_FIELDS, fits)
     with open(os.path.join(out, "machine.json"), "w", encoding="utf-8") as stream:
-        json.dump({**machine, "headline": headline}, stream, indent=1, default=str)
+        json.dump(_json_safe({**machine, "headline": headline}), stream, indent=1, default=str)
         stream.write("\n")
     from . import bench_report
     bench_report.write_markdown(os.path.join(out, "bench.md"), rows, scaling_rows, fits, headline, machine)
     bench_report.plot_error_vs_time(os.path.join(out, "error_vs_time.png"), rows, fits, headline)
     bench_report.plot_scaling(os.path.join(out, "scaling.png"), scaling_rows)
     shutil.rmtree(work, ignore_errors=True)
-    print(json.dumps({"out": out, "rows": len(rows), "scaling_rows": len(scaling_rows),
-                      "seconds": round(machine["bench_seconds"], 1), **{k: v for k, v in headline.items()
-                                                                       if not isinstance(v, dict)}}))
+    print(json.dumps(_json_safe({"out": out, "rows": len(rows), "scaling_rows": len(scaling_rows),
+                                 "seconds": round(machine["bench_seconds"], 1),
+                                 **{k: v for k, v in headline.items() if not isinstance(v, dict)}})))
     return 0
+
+
+def _json_safe(value):
+    """Strict JSON: non-finite numbers become strings ("inf": a method that never reaches the error)."""
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    return value
 
 
 def model_row(profile_set, profile, config, apex_height, res, repeats, truth):
@@ -564,7 +584,7 @@ def model_scaling(profile, apex_height, sweep, repeats, res):
                 total += irradiance_at(profile, apex, points, normal).mean(axis=-1)
             seconds.append(time.perf_counter() - t0)
         rows.append({"method": "Caustic Cone (analytic model)", "axis": "lamps", "lamps": n, "res": res,
-                     "samples": 1, "repeats": repeats, "seconds_median": median(seconds),
+                     "extent": extent, "flux_on_map_w": float(total.sum() * (extent / res) ** 2), "samples": 1, "repeats": repeats, "seconds_median": median(seconds),
                      "seconds_min": min(seconds), "seconds_max": max(seconds), "load1": os.getloadavg()[0]})
     from ..core.planes import floor_map
     for r in sweep["resolutions"]:
@@ -573,7 +593,8 @@ def model_scaling(profile, apex_height, sweep, repeats, res):
             t0 = time.perf_counter()
             floor_map(profile, apex_height, EXTENT, r, supersample=4)
             seconds.append(time.perf_counter() - t0)
-        rows.append({"method": "Caustic Cone (analytic model)", "axis": "res", "lamps": 1, "res": r, "samples": 16,
+        rows.append({"method": "Caustic Cone (analytic model)", "axis": "res", "lamps": 1, "res": r, "extent": EXTENT,
+                     "samples": 16,
                      "repeats": repeats, "seconds_median": median(seconds), "seconds_min": min(seconds),
                      "seconds_max": max(seconds), "load1": os.getloadavg()[0]})
     return rows

@@ -111,13 +111,17 @@ def write_markdown(path, rows, scaling_rows, fits, headline, machine):
                          f"{_num(f['error_floor'])} | {_duration(f['seconds_to_target'])} | {f['note']} |")
     if scaling_rows:
         lines += ["", "## Cost against lamp count and resolution", "",
-                  "| method | axis | lamps | res | samples | time (median) | render call | rel. L2 | note |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "Lamps on a square grid 0.4 m apart at the configuration's height; the map covers the grid "
+                  "(at least 1.2 m). Resolution rows: one lamp, the 1.2 m map.", "",
+                  "| method | axis | lamps | res | map side | samples | time (median) | render call | flux on the map | "
+                  "rel. L2 | note |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in scaling_rows:
-            lines.append(f"| {r['method']} | {r['axis']} | {r['lamps']} | {r['res']} | {r.get('samples', '')} | "
-                         f"{_duration(r.get('seconds_median', math.nan))} | "
-                         f"{_duration(r.get('render_seconds_median', math.nan))} | {_num(r.get('rel_l2', math.nan))} | "
-                         f"{r.get('note', '')} |")
+            lines.append(f"| {r['method']} | {r['axis']} | {r['lamps']} | {r['res']} | {_num(r.get('extent', ''))} m | "
+                         f"{r.get('samples', '')} | {_duration(r.get('seconds_median', math.nan))} | "
+                         f"{_duration(r.get('render_seconds_median', math.nan))} | "
+                         f"{_num(r.get('flux_on_map_w', math.nan))} W | "
+                         f"{_num(r.get('rel_l2', math.nan))} | {r.get('note', '')} |")
     lines += ["", "Baselines: the plain spot has the half-angle holding 95 % of the true floor flux "
               f"({_num(machine.get('spot_half_angle_deg'))}°) and the power giving the true floor flux "
               f"({_num(machine.get('spot_power_w'))} W); the projector projects {machine.get('projector_photo')} "
