@@ -23,7 +23,7 @@ bench resolution):
 Every Blender method renders the same calibrated floor and camera
 (:func:`caustic_cones.blender.physical_lamp.add_floor_receiver`). Wall time is the
 median of ``--repeats`` (3) runs of scene building + rendering + read-back (a point
-whose first run takes over a minute is run once; its ``repeats`` column says so)
+whose first run takes over 30 s is run once; its ``repeats`` column says so)
 (:mod:`caustic_cones.evaluate.bench_jobs`); the machine (``nproc``, CPU model,
 load averages before/after and per job) is recorded, because several engineers
 share it.
@@ -219,7 +219,7 @@ def run_jobs(jobs, folder, label):
     return results, warmup
 
 
-SINGLE_RUN_ABOVE_S = 60.0   # a sweep point slower than this is timed once, not three times
+SINGLE_RUN_ABOVE_S = 30.0   # a sweep point slower than this is timed once, not three times
 
 
 def job(job_id, kind, params, repeats, seed=1):
