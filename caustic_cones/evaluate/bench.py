@@ -9,6 +9,7 @@ bench resolution):
 * brute force, the physical lamp (:mod:`caustic_cones.blender.physical_lamp`):
   Cycles path tracing at a sweep of samples, plain (``pt``, emissive-mesh flame),
   ``pt_light`` (the flame as a sphere light), ``filter_glossy`` (Filter Glossy 1.0),
+  ``no_caustics`` (Cycles' refractive and reflective caustics off: the floor goes dark),
   ``mnee`` (shadow caustics: glass = casters, floor = receiver, flame = caustics
   light); path guiding is left out: with ``use_guiding`` on, this bpy build rendered
   bit-identical maps to plain path tracing at 16, 64 and 256 samples; and Mitsuba 3 ``ptracer`` (``scalar_rgb``) at a
@@ -92,7 +93,7 @@ def plan(quick):
     return {"res": 128, "repeats": 3, "mitsuba": [4, 16, 64, 256],
             # MNEE costs ~4x a plain path per sample and finds almost none of this lamp's light: two points
             "physical": {"pt": [16, 64, 256, 1024], "pt_light": [16, 64, 256], "filter_glossy": [16, 64, 256],
-                         "mnee": [16, 64]},
+                         "mnee": [16, 64], "no_caustics": [16, 64]},
             "cone_samples": [1, 4, 16, 64, 256, 1024], "spot_samples": [1, 4, 16, 64, 256, 1024],
             "projector_samples": [1, 16, 256], "eevee_spots": [1, 2, 4, 8, 12], "eevee_samples": 16,
             "lamps": [1, 10, 100, 1000], "lamp_samples": 16, "resolutions": [64, 128, 256, 512], "res_samples": 16}

@@ -58,7 +58,7 @@ def _cycles_physical(params, seed):
     pl.build_physical_lamp(scene, _configuration(params), flame=flame, caustics=mnee)
     pl.add_floor_receiver(scene, params["extent"], params["res"], caustics_receiver=mnee)
     pl.configure_cycles(scene, params["samples"], seed=seed, filter_glossy=1.0 if variant == "filter_glossy" else 0.0,
-                        guiding=variant == "guiding")
+                        caustics=variant != "no_caustics")
     return pl.render_floor(scene)
 
 
