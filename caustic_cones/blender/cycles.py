@@ -1,7 +1,8 @@
 """Cycles representation: a point light whose node tree is IES Texture -> Emission.
 
-Convention (measured, see tests/blender/test_render_correctness.py and the
-issue note; source: Cycles ``util/ies.cpp`` and ``kernel/svm/ies.h``):
+Convention (measured by renders in tests/blender/test_cycles_convention.py and
+test_render_correctness.py; source: Cycles ``util/ies.cpp``, ``kernel/svm/ies.h``,
+``kernel/light/spot.h``):
 
 * A Blender point or spot light of power P (``normalize`` on, radius 0) has the
   radiant intensity P / (4 pi) W/sr; on a level floor h below it that is
@@ -18,6 +19,10 @@ issue note; source: Cycles ``util/ies.cpp`` and ``kernel/svm/ies.h``):
   to the receiver, and the table is smeared over the sphere's visible cap.
 * Cycles interpolates the table with uniform-spacing cubics, so the table is
   written on a uniform grid (``cycles_step_deg``).
+* World light adds to the floor: the factory world (grey 0.05) adds
+  pi * 0.05 W/m^2 everywhere, a few per cent under a 1 W/sr lamp and, since the
+  lamp's share falls as cos^3, tens of per cent at 60 degrees - an error of the
+  measuring scene, not of the light (floor renders therefore have no world).
 
 So the light gets P = 4 pi * I_peak, the IES table holds candela =
 683 * I(theta) / I_peak, and the IES node's Strength is power / (683 K_ies)

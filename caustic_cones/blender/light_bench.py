@@ -1,16 +1,19 @@
 """Accuracy and render cost of the Caustic Cone light against a plain spot light.
 
-    .venv/bin/python -m caustic_cones.blender.light_bench [--res 256] [--samples 64] [--repeat 3]
+    .venv/bin/python -m caustic_cones.blender.light_bench [--res 256] [--samples 64] [--repeat 5]
 
 For each engine (Cycles, EEVEE) and test profile (flat, ring, peak at 20 deg)
 it renders the floor map (apex 0.381 m over a 1.2 m square) and prints the
-relative L2 error against E = I(theta) cos^3(theta) / h^2, and the best-of-
-``repeat`` render time of the Caustic Cone next to that of a plain 180-degree
-spot light of the same height at the same samples (same floor, camera,
-settings). Prints one table row per case.
+relative L2 error against E = I(theta) cos^3(theta) / h^2, and the render cost
+of the Caustic Cone next to that of a plain 180-degree spot light of the same
+height at the same samples (same floor, camera and settings, in a second scene
+of the same file). The two are rendered alternately ``repeat`` times and the
+best of each is kept, as CPU seconds of this process (all render threads:
+robust to other programs sharing the machine) and wall seconds.
 """
 import argparse
 import math
+import time
 
 import numpy as np
 
@@ -20,64 +23,73 @@ from ..profiles import analytic
 HEIGHT, EXTENT = 0.381, 1.2
 
 
-def _render_best(scene, repeat):
+def _timed_render(scene):
     from .floor_render import render_to_array
-    best, pixels = math.inf, None
-    for _ in range(repeat):
-        pixels, seconds = render_to_array(scene)
-        best = min(best, seconds)
-    return pixels, best
+    cpu = time.process_time()
+    pixels, wall = render_to_array(scene)
+    return pixels, time.process_time() - cpu, wall
 
 
-def _scene(engine, res, samples):
+def _floor_scene(name, engine, res, samples):
     import bpy
     from .floor_render import setup_floor_scene
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    scene = bpy.context.scene
+    scene = bpy.data.scenes.new(name)
     setup_floor_scene(scene, extent=EXTENT, res=res, tilt_rad=0.0, engine=engine, samples=samples)
     return scene
 
 
-def plain_spot_seconds(engine, res, samples, repeat):
+def compare(engine, profile_name, res, samples, repeat, ies_step=None):
+    """(relative L2, bundle size, best cone cpu s, best spot cpu s, best cone wall s, best spot wall s)."""
     import bpy
-    scene = _scene(engine, res, samples)
+    from . import lights
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    spot_scene = _floor_scene("plain spot", engine, res, samples)
     data = bpy.data.lights.new("plain spot", "SPOT")
     data.energy, data.spot_size, data.spot_blend, data.shadow_soft_size = 10.0, math.pi, 0.0, 0.0
-    obj = bpy.data.objects.new("plain spot", data)
-    obj.location = (0.0, 0.0, HEIGHT)
-    scene.collection.objects.link(obj)
-    return _render_best(scene, repeat)[1]
-
-
-def caustic_cone_case(engine, name, res, samples, repeat):
-    from . import lights
-    scene = _scene(engine, res, samples)
-    obj = lights.add_caustic_cone(scene, name, power=1.0, location=(0.0, 0.0, HEIGHT))
-    pixels, seconds = _render_best(scene, repeat)
-    expected = floor_map(analytic.test_profile(name), HEIGHT, extent=EXTENT, res=res)
+    spot = bpy.data.objects.new("plain spot", data)
+    spot.location = (0.0, 0.0, HEIGHT)
+    spot_scene.collection.objects.link(spot)
+    cone_scene = _floor_scene("caustic cone", engine, res, samples)
+    extra = {} if ies_step is None else {"cycles_step_deg": ies_step}
+    cone = lights.add_caustic_cone(cone_scene, profile_name, power=1.0, location=(0.0, 0.0, HEIGHT), **extra)
+    if engine == "eevee":
+        _timed_render(spot_scene)      # the first EEVEE render compiles shaders
+        _timed_render(cone_scene)
+    best = {"cone": [math.inf, math.inf], "spot": [math.inf, math.inf]}
+    pixels = None
+    for _ in range(repeat):
+        for key, scene in (("spot", spot_scene), ("cone", cone_scene)):
+            image, cpu, wall = _timed_render(scene)
+            best[key] = [min(best[key][0], cpu), min(best[key][1], wall)]
+            if key == "cone":
+                pixels = image
+    expected = floor_map(analytic.test_profile(profile_name), HEIGHT, extent=EXTENT, res=res)
     error = float(np.linalg.norm(math.pi * pixels - expected) / np.linalg.norm(expected))
-    return error, seconds, obj.data.caustic_cone.bundle_size
+    return error, cone.data.caustic_cone.bundle_size, best["cone"][0], best["spot"][0], best["cone"][1], \
+        best["spot"][1]
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--res", type=int, default=256)
     parser.add_argument("--samples", type=int, default=64)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--engines", default="cycles,eevee")
+    parser.add_argument("--ies-step", type=float, default=None, help="IES table step, degrees (default: the light's)")
     args = parser.parse_args(argv)
     import caustic_cones
     caustic_cones.register()
-    print(f"res {args.res}, samples {args.samples}, best of {args.repeat}; apex {HEIGHT} m, extent {EXTENT} m")
-    print(f"{'engine':7} {'profile':12} {'rel L2':>8} {'EEVEE lights':>12} {'cone s':>8} {'spot s':>8} {'ratio':>6}")
+    print(f"res {args.res}, samples {args.samples}, best of {args.repeat}; apex {HEIGHT} m, extent {EXTENT} m; "
+          f"IES step {args.ies_step or 'default'}")
+    print(f"{'engine':7} {'profile':12} {'rel L2':>8} {'lights':>6} {'cone cpu':>9} {'spot cpu':>9} {'ratio':>6}"
+          f" {'cone wall':>9} {'spot wall':>9} {'ratio':>6}")
     for engine in args.engines.split(","):
-        if engine == "eevee":
-            plain_spot_seconds(engine, 16, 1, 1)    # the first EEVEE render compiles shaders
-        spot = plain_spot_seconds(engine, args.res, args.samples, args.repeat)
         for name in analytic.TEST_PROFILES:
-            error, seconds, count = caustic_cone_case(engine, name, args.res, args.samples, args.repeat)
-            print(f"{engine:7} {name:12} {100 * error:7.3f}% {count:12d} {seconds:8.3f} {spot:8.3f} "
-                  f"{seconds / spot:6.2f}", flush=True)
+            error, count, cone_cpu, spot_cpu, cone_wall, spot_wall = compare(engine, name, args.res, args.samples,
+                                                                             args.repeat, args.ies_step)
+            print(f"{engine:7} {name:12} {100 * error:7.3f}% {count:6d} {cone_cpu:9.3f} {spot_cpu:9.3f} "
+                  f"{cone_cpu / spot_cpu:6.2f} {cone_wall:9.3f} {spot_wall:9.3f} {cone_wall / spot_wall:6.2f}",
+                  flush=True)
     caustic_cones.unregister()
     return 0
 

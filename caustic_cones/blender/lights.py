@@ -27,6 +27,10 @@ from ..core.profile import CausticConeProfile
 from ..core.spot_bundle import fit_spot_bundle
 from . import cycles, eevee
 
+# Bundle fits by (profile JSON, tolerance, max spots): scenes with many lamps share a few profiles.
+_bundle_cache = {}
+_BUNDLE_CACHE_SIZE = 64
+
 # Set while the API itself writes settings, so the update callbacks do not rebuild mid-way.
 _updating = {"depth": 0}
 
@@ -156,13 +160,22 @@ def sync(light):
     profile = get_profile(light)
     with _Quiet():
         cycles.build(light, profile, settings.cycles_step_deg)
-        bundle = fit_spot_bundle(profile, settings.eevee_tolerance, settings.eevee_max_spots)
+        bundle = _fitted_bundle(settings.profile_json, profile, settings.eevee_tolerance, settings.eevee_max_spots)
         for obj in _objects_of(light):
             eevee.build_bundle(obj, bundle)
         settings.bundle_size = len(bundle.lights)
         settings.bundle_error = bundle.error
         settings.status = ""
     return bundle
+
+
+def _fitted_bundle(key_text, profile, tolerance, max_spots):
+    key = (key_text, round(float(tolerance), 9), int(max_spots))
+    if key not in _bundle_cache:
+        if len(_bundle_cache) >= _BUNDLE_CACHE_SIZE:
+            _bundle_cache.pop(next(iter(_bundle_cache)))
+        _bundle_cache[key] = fit_spot_bundle(profile, tolerance, max_spots)
+    return _bundle_cache[key]
 
 
 def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, source=None, name="Caustic Cone",
