@@ -16,7 +16,7 @@ Build, for each Caustic Cone light (selected, or all in the scene):
 - draws the flame (unless ``draw_flame`` is off) as an emissive teardrop of revolution,
   a child of each lamp object at the flame centre (``apex_offset`` above the apex), its
   height and width keyframed from the height and width series and tilted by the lean
-  (angle atan(lean / height) about a seeded horizontal axis).  It is seen by camera
+  (angle atan(lean / height) about a seeded horizontal axis, one keyed axis-angle).  It is seen by camera
   rays (also through the lamp's glass: transmission rays) and by nothing else: ray
   visibility off for diffuse, glossy, volume and shadow rays, and a Light Path mix
   makes it transparent and dark on any path that has bounced diffusely or glossily,
@@ -322,9 +322,12 @@ def _build_flame(obj, collections, mesh, per_watt, apex_offset, frame_numbers, h
     _drive_strength(flame, obj.data, per_watt)
     action = _new_action(f"{obj.name} Flame")
     flame.animation_data_create().action = action
+    # the lean tilts the tip towards a seeded azimuth phi: rotation about the fixed horizontal
+    # axis (-sin phi, cos phi, 0), so one keyed angle carries it
     azimuth = np.random.default_rng([seed, 0x1EA4]).uniform(0.0, 2.0 * math.pi)
-    curves = {("scale", 0): width, ("scale", 1): width, ("scale", 2): height,
-              ("rotation_euler", 0): -lean * math.sin(azimuth), ("rotation_euler", 1): lean * math.cos(azimuth)}
+    flame.rotation_mode = "AXIS_ANGLE"
+    flame.rotation_axis_angle = (0.0, -math.sin(azimuth), math.cos(azimuth), 0.0)
+    curves = {("scale", 0): width, ("scale", 1): width, ("scale", 2): height, ("rotation_axis_angle", 0): lean}
     for (path, axis), values in curves.items():
         _set_keys(action.fcurve_ensure_for_datablock(flame, path, index=axis), frame_numbers, values)
     return flame

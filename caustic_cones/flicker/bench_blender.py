@@ -5,7 +5,7 @@
 Creates N Caustic Cone lights (``lights.add_caustic_cone``, built-in 'test_ring',
 each with its Cycles node tree and EEVEE spot bundle) in a fresh bpy file, runs
 ``build_flicker`` with the built-in candle model over frames 1..F at R fps (power keys
-on every light plus a drawn flame per lamp: scale x/y/z and lean rotation x/y keys),
+on every light plus a drawn flame per lamp: scale x/y/z and lean angle keys),
 and prints one table: light-creation time (not part of Build), Build time (wall clock
 and this process's CPU time: the machine may be shared), one frame change (drivers of
 every bundle evaluated), Clear time, resident-memory growth during
