@@ -114,12 +114,18 @@ def bench_lamps(args):
               + " | ".join(f"{t:.1f} ({c:.1f})" for t, c in times) + " |", flush=True)
 
 
-def _lod_scene():
+def _lod_scene(jar_spacing, polycandela):
     from . import lamps_place
     scene, _ = _fresh_hall()
-    jar = lamps_place.place_jar_lamps(scene, spacing=3.1)
-    poly = lamps_place.place_polycandela(scene)
+    jar = lamps_place.place_jar_lamps(scene, spacing=jar_spacing)
+    poly = lamps_place.place_polycandela(scene) if polycandela else {"cones": 0}
     return scene, jar["lamps"] + poly["cones"]
+
+
+def _blocks(image, block):
+    """Means over block x block pixels: the LOD changes light on the scale of bays, noise is per pixel."""
+    rows, cols = (image.shape[0] // block) * block, (image.shape[1] // block) * block
+    return image[:rows, :cols].reshape(rows // block, block, cols // block, block).mean(axis=(1, 3))
 
 
 def bench_lod(args):
@@ -127,9 +133,11 @@ def bench_lod(args):
 
     engine = args.engine
     samples = args.cycles_samples if engine == "cycles" else args.eevee_samples
-    scene, cones = _lod_scene()
-    print(f"# full hall, {cones} cones (jar lamps every 3.1 m in the lateral bays + polycandela in the axial nave),"
-          f" default camera; {engine} {samples} spp, {RES[0]}x{RES[1]} px; load average {os.getloadavg()[0]:.1f}")
+    scene, cones = _lod_scene(args.jar_spacing, not args.no_polycandela)
+    print(f"# full hall, {cones} cones (jar lamps every {args.jar_spacing} m in the lateral bays"
+          f"{'' if args.no_polycandela else ' + polycandela in the axial nave'}), default camera; {engine} {samples} spp,"
+          f" {RES[0]}x{RES[1]} px; error = relative L2 of {args.block}x{args.block}-pixel block means;"
+          f" load average {os.getloadavg()[0]:.1f}")
     _settings(scene, engine, samples)
     _render(scene)     # warm-up (shader compilation, BVH caches)
     reference, ref_seconds = _render(scene)
@@ -163,7 +171,8 @@ def bench_lod(args):
         else:
             image, seconds = _render(scene)
             cpu = _LAST_CPU[0]
-        error = float(np.linalg.norm(image - reference) / np.linalg.norm(reference))
+        ref_blocks = _blocks(reference, args.block)
+        error = float(np.linalg.norm(_blocks(image, args.block) - ref_blocks) / np.linalg.norm(ref_blocks))
         print(f"| {label} | {_count_lights(scene)} | {seconds:.1f} ({cpu:.1f}) | {ref_seconds / seconds:.2f}x |"
               f" {error:.4f} |", flush=True)
     clear_lod(scene)
@@ -180,6 +189,9 @@ def main(argv=None):
     lamps.add_argument("--engines", default="cycles,eevee")
     lod = sub.add_parser("lod")
     lod.add_argument("--engine", default="cycles", choices=("cycles", "eevee"))
+    lod.add_argument("--jar-spacing", type=float, default=3.1)
+    lod.add_argument("--no-polycandela", action="store_true")
+    lod.add_argument("--block", type=int, default=8)
     for p in (lamps, lod):
         p.add_argument("--cycles-samples", type=int, default=8)
         p.add_argument("--eevee-samples", type=int, default=4)

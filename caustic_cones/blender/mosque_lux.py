@@ -251,7 +251,7 @@ def annotated_figure(result, path):
     ax.set_title(f"Horizontal illuminance at {result['plane_height']:.2f} m "
                  f"({result['samples']} spp, {result['bounces']} bounces)", fontsize=9)
     bar = fig.colorbar(im, ax=ax, ticks=ISOLUX, fraction=0.04)
-    bar.set_label("lux")
+    bar.ax.set_title("lx", fontsize=8)
     bar.ax.axhspan(*THRESHOLDS["reading_min_lx"], facecolor="none", hatch="///", edgecolor="k")
     bar.ax.text(1.8, 15.0, "reading\nmin 10-20", transform=bar.ax.get_yaxis_transform(), fontsize=6, va="center")
     bar.ax.text(1.8, 75.0, "comfortable\n50-100", transform=bar.ax.get_yaxis_transform(), fontsize=6, va="center")
