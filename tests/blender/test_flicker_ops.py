@@ -202,3 +202,57 @@ def test_buttons_are_in_the_caustic_cone_panels(addon):
 
     for panel in (panels.DATA_PT_caustic_cone, panels.VIEW3D_PT_caustic_cones):
         assert flicker_ops.draw_flicker_buttons in panel._dyn_ui_initialize()
+
+
+def _render(bpy, path):
+    import cv2
+
+    bpy.context.scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    return cv2.imread(str(path), cv2.IMREAD_UNCHANGED).astype(np.float64) / 65535.0
+
+
+def test_flame_is_seen_but_casts_no_light(addon, tmp_path):
+    """Tiny Cycles render: the drawn flame is bright in the camera, and the lit floor is the same
+    with and without it (the cone carries the light; the flame neither lights nor shadows)."""
+    bpy = addon
+    from caustic_cones.blender import lights
+
+    scene = bpy.context.scene
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = 16
+    scene.cycles.use_denoising = False
+    scene.cycles.seed = 1
+    scene.render.resolution_x = scene.render.resolution_y = 64
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_depth = "16"
+    scene.render.image_settings.color_management = "OVERRIDE"
+    scene.view_settings.view_transform = "Standard"
+    scene.frame_start, scene.frame_end = 1, 4
+    floor = bpy.data.meshes.new("floor")
+    floor.from_pydata([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], [], [(0, 1, 2, 3)])
+    scene.collection.objects.link(bpy.data.objects.new("floor", floor))
+    lamp = lights.add_caustic_cone(scene, "test_ring", power=5.0, location=(0, 0, 0.3), name="Lamp")
+    camera = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
+    camera.data.lens = 12.0
+    camera.location = (0.0, -0.12, 0.31)
+    camera.rotation_euler = (math.radians(60.0), 0.0, 0.0)        # 30 degrees below the horizon
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    lamp.select_set(True)
+
+    assert bpy.ops.object.caustic_cone_flicker_build(draw_flame=False, flame_height=0.05,
+                                                     flame_width=0.02) == {"FINISHED"}
+    scene.frame_set(2)
+    without = _render(bpy, tmp_path / "without.png")
+    assert bpy.ops.object.caustic_cone_flicker_build(draw_flame=True, flame_height=0.05,
+                                                     flame_width=0.02) == {"FINISHED"}
+    scene.frame_set(2)
+    with_flame = _render(bpy, tmp_path / "with.png")
+    changed = np.abs(with_flame - without).max(axis=2) > 0.02
+    assert 4 <= changed.sum() < 0.2 * changed.size                  # the flame covers a few pixels
+    assert with_flame[changed].mean() > 2 * without[changed].mean()  # and is bright there
+    floor_lit = ~changed & (without.mean(axis=2) > 0.02)
+    assert floor_lit.sum() > 100                                     # the cone lights the floor in view
+    assert_allclose(with_flame[floor_lit].mean(), without[floor_lit].mean(), rtol=0.01)
