@@ -33,7 +33,6 @@ Bad input raises InputError before anything changes.
 """
 import math
 import os
-import resource
 import time
 import zlib
 
@@ -479,13 +478,15 @@ def draw_flicker_buttons(self, context):
 
 # -- benchmark -------------------------------------------------------------------------
 def _rss_mb():
-    with open("/proc/self/statm") as handle:
+    with open("/proc/self/statm") as handle:          # Linux; only the benchmark needs it
         return int(handle.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
 
 
 def benchmark(lamps=1000, frames=1000, fps=24, profile="test_ring", folder=None):
     """Build Flicker on ``lamps`` fresh Caustic Cones x ``frames`` frames: a dict of timings (s),
     resident memory growth (MB) and the .blend size it adds (MB).  Resets the file first."""
+    import resource                                    # Unix only: not imported by the add-on itself
+
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     scene.render.fps, scene.render.fps_base = int(fps), 1.0
