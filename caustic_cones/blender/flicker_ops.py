@@ -178,6 +178,13 @@ def _set_keys(fcurve, frames, values):
     fcurve.update()
 
 
+def _fcurve(action, owner, data_path, index=0):
+    """A new F-curve for ``owner.data_path[index]`` in ``action`` (assigned to ``owner``)."""
+    if hasattr(action, "fcurve_ensure_for_datablock"):   # Blender 4.4+: layered actions with slots
+        return action.fcurve_ensure_for_datablock(owner, data_path, index=index)
+    return action.fcurves.new(data_path, index=index)    # 4.2/4.3 legacy actions (untested here)
+
+
 def _new_action(name):
     action = bpy.data.actions.new(name)
     action[MADE_KEY] = 1
@@ -293,14 +300,15 @@ def _build_light(light, index, series, strength, frame_numbers, seed):
              "seed": lamp_seed(seed, light.name) % (2 ** 31), "strength": strength}
     if animation is not None and animation.action is not None:
         state["action"] = animation.action
-        state["slot_handle"] = animation.action_slot.handle if animation.action_slot is not None else -1
+        slot = getattr(animation, "action_slot", None)
+        state["slot_handle"] = slot.handle if slot is not None else -1
     action = _new_action(f"{light.name} Flicker")
     animation = light.animation_data_create()
     animation.action = action
     state["flicker_action"] = action
     light[STATE_KEY] = state
     power = np.maximum(state["power"] * (1.0 + strength * (series["brightness"][index] - 1.0)), 0.0)
-    _set_keys(action.fcurve_ensure_for_datablock(light, "caustic_cone.power"), frame_numbers, power)
+    _set_keys(_fcurve(action, light, "caustic_cone.power"), frame_numbers, power)
 
 
 def _build_flame(obj, collections, mesh, per_watt, apex_offset, frame_numbers, height, width, lean, seed):
@@ -328,7 +336,7 @@ def _build_flame(obj, collections, mesh, per_watt, apex_offset, frame_numbers, h
     flame.rotation_axis_angle = (0.0, -math.sin(azimuth), math.cos(azimuth), 0.0)
     curves = {("scale", 0): width, ("scale", 1): width, ("scale", 2): height, ("rotation_axis_angle", 0): lean}
     for (path, axis), values in curves.items():
-        _set_keys(action.fcurve_ensure_for_datablock(flame, path, index=axis), frame_numbers, values)
+        _set_keys(_fcurve(action, flame, path, axis), frame_numbers, values)
     return flame
 
 
@@ -355,7 +363,7 @@ def _restore_light(light):
     animation = light.animation_data
     if animation is not None:
         animation.action = previous
-        if previous is not None and slot_handle >= 0:
+        if previous is not None and slot_handle >= 0 and hasattr(previous, "slots"):
             for slot in previous.slots:
                 if slot.handle == slot_handle:
                     animation.action_slot = slot
