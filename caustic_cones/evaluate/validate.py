@@ -339,8 +339,11 @@ def make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles,
 def write_report(out, results, figures):
     os.makedirs(out, exist_ok=True)
     captured = results["captured"]
-    loo_fill_disp = {n: r["guided"] for n, r in results["loo_fill"].items()}
+    from ..fit.predict import DEFAULT_INTERPOLATION
+
+    loo_fill_disp = {n: r[DEFAULT_INTERPOLATION] for n, r in results["loo_fill"].items()}
     loo_fill_plain = {n: r["displacement"] for n, r in results["loo_fill"].items()}
+    loo_fill_guided = {n: r["guided"] for n, r in results["loo_fill"].items()}
     loo_fill_lin = {n: r["linear"] for n, r in results["loo_fill"].items()}
     loo_height = results["loo_height"]
     summary = {
@@ -349,7 +352,8 @@ def write_report(out, results, figures):
         "captured_flux_error": _summary([m["flux_error"] for m in captured.values()]),
         "captured_ssim": _summary([m["ssim"] for m in captured.values()]),
         "measurement_rel_l2": _summary([m["rel_l2"] for m in results["measurement"].values()]),
-        "loo_fill_guided_rel_l2": _summary([m["rel_l2"] for m in loo_fill_disp.values()]),
+        "loo_fill_default_method": DEFAULT_INTERPOLATION,
+        "loo_fill_guided_rel_l2": _summary([m["rel_l2"] for m in loo_fill_guided.values()]),
         "loo_fill_displacement_rel_l2": _summary([m["rel_l2"] for m in loo_fill_plain.values()]),
         "loo_fill_linear_rel_l2": _summary([m["rel_l2"] for m in loo_fill_lin.values()]),
         "loo_height_rel_l2": _summary([m["rel_l2"] for m in loo_height.values()]),
@@ -380,7 +384,7 @@ def write_report(out, results, figures):
     s = summary
     lines.append(f"| rel. L2, captured configurations (near-field cone) | {_fmt(s['captured_rel_l2']['median'], True)} | "
                  f"{worst(captured)} | ≤ 10 % median | {met(s['captured_rel_l2']['median'], 0.10)} |")
-    lines.append(f"| rel. L2, leave-one-out (fill + height) | {_fmt(s['loo_rel_l2']['median'], True)} | "
+    lines.append(f"| rel. L2, leave-one-out (fill, {s['loo_fill_default_method']}; + height) | {_fmt(s['loo_rel_l2']['median'], True)} | "
                  f"{_fmt(s['loo_rel_l2']['worst'], True)} | ≤ 20 % median | {met(s['loo_rel_l2']['median'], 0.20)} |")
     lines.append(f"| ring radius error, captured | {_fmt(s['captured_ring_radius_error']['median'], mm=True)} | "
                  f"{worst(captured, 'ring_radius_error')} | within 1 cm | "
@@ -452,9 +456,14 @@ def write_report(out, results, figures):
         lines.append(f"| {source} | " + " | ".join(cells) + " |")
     if "ideal_vs_near" in figures:
         lines += ["", f"![ideal vs near field]({figures['ideal_vs_near']})"]
+    from ..fit.predict import DEFAULT_INTERPOLATION
+
     lines += ["", "## 4. Leave one fill out (medium from none + high)", "",
-              "Guided = quantile displacement guided by the ray optics of the apparatus (the default of "
-              "`floor-map`); displacement = plain quantile interpolation; linear = linear blend of I(θ).", "",
+              "Guided = quantile displacement guided by the meridional ray optics of the apparatus; "
+              "displacement = plain quantile interpolation; linear = linear blend of I(θ). The summary's "
+              f"leave-one-out uses `floor-map`'s default, {DEFAULT_INTERPOLATION}. Linear blending scores a "
+              "lower L2 here by hedging (it spreads light over both candidate rings: see the figure), "
+              "which is not a prediction of where the caustic is.", "",
               "| capture | guided rel L2 | ring error | displacement rel L2 | ring error | linear blend rel L2 | ring error |",
               "|---|---|---|---|---|---|---|"]
     for name in sorted(results["loo_fill"]):

@@ -37,9 +37,9 @@ def add_arguments(parser):
     parser.add_argument("--samples", type=int, default=None, help="render samples (cycles/eevee)")
     parser.add_argument("--profiles", default=None, help="folder of fitted profile JSON files "
                         "(default captures/fits, else the add-on's built-ins)")
-    parser.add_argument("--interpolation", choices=("guided", "displacement", "linear"), default="guided",
-                        help="how fills between captured ones are interpolated: guided by the ray optics of "
-                        "the apparatus (default), plain quantile displacement, or a linear blend of I")
+    parser.add_argument("--interpolation", choices=("guided", "displacement", "linear"), default="displacement",
+                        help="how fills between captured ones are interpolated: quantile displacement (default), "
+                        "the same guided by the ray optics of the apparatus, or a linear blend of I")
     parser.add_argument("--out", required=True, help="output EXR path")
 
 

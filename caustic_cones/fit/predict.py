@@ -20,7 +20,8 @@ p(theta) = 2 pi I(theta) sin(theta) / Phi, its CDF C and quantile function Q = C
 between the two nearest captured fills (w in [0, 1]), and linear extrapolation
 of the same (w > 1, with Q kept monotone and in [0, pi]) past the last one. I_w
 per output cell [t0, t1] is Phi_w (C_w(t1) - C_w(t0)) / (2 pi (cos t0 - cos t1)).
-Guided (the default): the ray optics of the apparatus (:mod:`.rayoptics`, a point
+Guided (an option; the default is plain displacement, which did better on the
+fill leave-one-out of reports/validation): the ray optics of the apparatus (:mod:`.rayoptics`, a point
 flame traced through the fixture's glass and liquids) says how the angular
 distribution moves between fills; each captured neighbour is first displaced by
 that model's change of quantiles (and its flux scaled by the model's flux ratio),
@@ -59,7 +60,7 @@ QUANTILES = 4001
 MIN_APEX_HEIGHT = 0.002
 RAY_COUNT = 4000
 INTERPOLATIONS = ("guided", "displacement", "linear")
-DEFAULT_INTERPOLATION = "guided"
+DEFAULT_INTERPOLATION = "displacement"   # it beat "guided" on the fill leave-one-out (reports/validation)
 
 
 def cdf(profile, theta):
