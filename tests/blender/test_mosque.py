@@ -252,3 +252,30 @@ def test_cordoba_panel_offers_every_step_and_counts_the_lamps(addon):
         assert idname in ops
         assert getattr(bpy.ops.caustic_cones, idname.split(".")[1]).idname()
     assert "2 jar lamps, 0 cups" in layout.labels()
+
+
+def test_bake_turns_an_animated_flame_power_into_energy_keyframes(addon):
+    bpy = addon
+    from caustic_cones.blender import lamps_bake, lamps_place
+
+    scene = bpy.context.scene
+    bpy.ops.caustic_cones.build_mosque(section="test")
+    lamps_place.place_jar_lamps(scene, spacing=6.0, share=False)
+    cone = next(o for o in scene.objects if o.get("cc_role") == "jar_lamp" and o.type == "LIGHT")
+    child = cone.children[0]
+    settings = cone.data.caustic_cone
+    scene.frame_start, scene.frame_end = 1, 3
+    for frame, power in ((1, 0.01), (3, 0.03)):
+        settings.power = power
+        cone.data.keyframe_insert("caustic_cone.power", frame=frame)
+    driven = {}
+    for frame in (1, 2, 3):
+        scene.frame_set(frame)
+        driven[frame] = child.data.energy
+    assert driven[3] == pytest.approx(3 * driven[1], rel=1e-5)
+    stats = lamps_bake.bake_scene(scene)
+    assert stats["frames"] == 3
+    assert not any(lamps_bake._reads_caustic_cone(fc) for fc in (child.data.animation_data.drivers or []))
+    for frame in (1, 2, 3):
+        scene.frame_set(frame)
+        assert child.data.energy == pytest.approx(driven[frame], rel=1e-6)
