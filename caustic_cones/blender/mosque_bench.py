@@ -138,8 +138,9 @@ def bench_lod(args):
           f"{'' if args.no_polycandela else ' + polycandela in the axial nave'}), default camera; {engine} {samples} spp,"
           f" {RES[0]}x{RES[1]} px; error = relative L2 of {args.block}x{args.block}-pixel block means;"
           f" load average {os.getloadavg()[0]:.1f}")
+    _settings(scene, engine, samples, res=(16, 9))
+    _render(scene)     # warm-up at a tiny size (shader compilation)
     _settings(scene, engine, samples)
-    _render(scene)     # warm-up (shader compilation, BVH caches)
     reference, ref_seconds = _render(scene)
     ref_cpu = _LAST_CPU[0]
     variants = [("full detail (reference)", {})]
@@ -151,6 +152,8 @@ def bench_lod(args):
         ("glass only in view", {"cull_glass": True}),
         ("glass only in view and within 15 m", {"cull_glass": True, "glass_beyond": 15.0}),
     ]
+    if args.quick:
+        variants = [v for v in variants if v[0].startswith(("full detail (", "merge bays beyond 15"))]
     if engine == "eevee":
         variants += [("coarse bundles (15 %, <= 3 spots) beyond 10 m", {"coarse_beyond": 10.0}),
                      ("all: merge > 15 m, coarse > 10 m, glass in view", {"merge_beyond": 15.0, "coarse_beyond": 10.0,
@@ -192,6 +195,7 @@ def main(argv=None):
     lod.add_argument("--jar-spacing", type=float, default=3.1)
     lod.add_argument("--no-polycandela", action="store_true")
     lod.add_argument("--block", type=int, default=8)
+    lod.add_argument("--quick", action="store_true", help="reference, merge > 15 m and the engine's combined variants")
     for p in (lamps, lod):
         p.add_argument("--cycles-samples", type=int, default=8)
         p.add_argument("--eevee-samples", type=int, default=4)
