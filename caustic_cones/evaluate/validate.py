@@ -479,7 +479,25 @@ def write_report(out, results, figures):
         lines += ["", f"![fill leave-one-out]({figures['loo_fill']})"]
     lines += ["", "## 5. Leave one height out (fifteen_inch from ground + six_inch)", "", TABLE_HEAD]
     lines += [_row(n, m) for n, m in sorted(loo_height.items())]
-    lines += ["", "## 6. Figures", "", f"![I(theta)]({figures['intensity']})", ""]
+    lines += ["", "## Known limits (read before using the numbers)", "",
+              "- Ground-mounted lamps (the fixture resting on the floor) are the worst captured cases: the floor "
+              "cuts the near field, and one I(θ) with an apex per direction shared by all three heights does not "
+              "reproduce them as well as the raised ones (see section 2 and the ideal-cone table: an ideal cone fitted "
+              "to one height reproduces that height but no other).",
+              "- Leave-one-fill-out is far from the 20 % target: predicting *medium* from *none* (no water at all) and "
+              "*high* crosses the appearance of the water lens; no interpolation of two profiles knows where the "
+              "medium caustic lies. The ray-optics guidance (a point flame through the apparatus) places the medium "
+              "caustic well at 15 in for round/cone but its quantile shifts made the leave-one-out worse on two "
+              "fixtures of three, so it is not the default.",
+              "- `floor-map --engine model` evaluates the crossing cone on level floors; tilted floors, and the Blender "
+              "light (`--engine cycles|eevee`, the add-on), use one apex at the flux-weighted mean depth of a(θ) with the "
+              "same I(θ). Far from the lamp (the mosque's 1–4 m) the two agree; at 15 in they can differ by tens of "
+              "per cent in L2 (measured for round-high at 15 in, 32 px, Cycles against the model: 35.5 %).",
+              "- I(θ) is measured only up to the widest angle a photograph saw (dotted lines in the I(θ) figure); beyond "
+              "it, it is the apparatus geometry's bare-flame/glass-wall value (`cone.extend_profile`), not a measurement.",
+              "- Heights beyond 15 in and tilted floors are extrapolations (`extrapolated: true`): no capture checks them.",
+              ""]
+    lines += ["## 6. Figures", "", f"![I(theta)]({figures['intensity']})", ""]
     for key, name in sorted(figures.items()):
         if key.startswith("side_by_side"):
             lines += [f"![{key}]({name})", ""]
