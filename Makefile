@@ -23,6 +23,12 @@ $(VENV)/.installed: requirements.txt
 test: venv
 	$(PY) -m pytest -q tests
 
+# The demo: the maqsura of the Córdoba hall with its jar lamps and a polycandelon (67 Caustic
+# Cones, baked so the file renders without the add-on), one Cycles frame -> renders/demo_0001.png.
+demo: venv
+	$(PY) -m caustic_cones mosque --section maqsura --jar-lamps --polycandela --bake --out renders/demo.blend
+	$(PY) scenes/render.py renders/demo.blend --engine cycles --samples 32 --resolution 640x360 --out renders/ --prefix demo
+
 # The extension zip. Blender wants the manifest beside the package's __init__.py, so the
 # package's files and the top-level manifest are staged together, then built and validated
 # with Blender's own tool (it ships inside the bpy wheel).
