@@ -279,3 +279,19 @@ def test_bake_turns_an_animated_flame_power_into_energy_keyframes(addon):
     for frame in (1, 2, 3):
         scene.frame_set(frame)
         assert child.data.energy == pytest.approx(driven[frame], rel=1e-6)
+
+
+def test_full_hall_with_over_300_cones_renders_in_cycles(addon):
+    bpy = addon
+    from caustic_cones.blender import lamps_place
+    from caustic_cones.blender.floor_render import render_to_array
+
+    scene = bpy.context.scene
+    bpy.ops.caustic_cones.build_mosque(section="full")
+    stats = lamps_place.place_polycandela(scene, models=False)
+    assert stats["cones"] >= 300
+    scene.render.resolution_x, scene.render.resolution_y = 16, 9
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.cycles.samples = 1
+    image, _ = render_to_array(scene)
+    assert np.isfinite(image).all() and image.max() > 0
