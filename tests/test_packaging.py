@@ -58,7 +58,9 @@ def test_make_package_builds_validates_installs_and_uninstalls(tmp_path):
     manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
     assert manifest["id"] == "caustic_cones" and manifest["type"] == "add-on"
     assert manifest["license"] == ["SPDX:GPL-3.0-or-later"] and manifest["blender_version_min"] == "4.2.0"
-    assert manifest["permissions"]["files"]
+    # The reason must name every kind of file the add-on reads: profiles and the flicker operators' inputs.
+    files_reason = manifest["permissions"]["files"].lower()
+    assert all(word in files_reason for word in ("json", "ies", "flicker", "video")), files_reason
     user_folders = _user_folders()
     before = {folder: _listing(folder) for folder in user_folders}
 
