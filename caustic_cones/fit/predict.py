@@ -233,7 +233,12 @@ def profile_depth(profile):
         return None
     from .cone import depth_function
 
-    return depth_function(np.radians(knots["theta_deg"]), knots["depth_m"])
+    theta_knots = np.radians(knots["theta_deg"])
+    inside = depth_function(theta_knots, knots["depth_m"])
+    last = float(theta_knots[-1])
+    # past the measured angles the light leaves the flame straight through the glass wall
+    # (cone.extend_profile): its apex is the flame itself, depth 0
+    return lambda theta: np.where(np.asarray(theta) <= last + 1e-9, inside(theta), 0.0)
 
 
 def crossing_map(profile, flame_z, extent, res, supersample=2):
