@@ -114,9 +114,9 @@ def bench_lamps(args):
               + " | ".join(f"{t:.1f} ({c:.1f})" for t, c in times) + " |", flush=True)
 
 
-def _lod_scene(jar_spacing, polycandela):
+def _lod_scene(jar_spacing, polycandela, section="full"):
     from . import lamps_place
-    scene, _ = _fresh_hall()
+    scene, _ = _fresh_hall(section)
     jar = lamps_place.place_jar_lamps(scene, spacing=jar_spacing)
     poly = lamps_place.place_polycandela(scene) if polycandela else {"cones": 0}
     return scene, jar["lamps"] + poly["cones"]
@@ -133,8 +133,9 @@ def bench_lod(args):
 
     engine = args.engine
     samples = args.cycles_samples if engine == "cycles" else args.eevee_samples
-    scene, cones = _lod_scene(args.jar_spacing, not args.no_polycandela)
-    print(f"# full hall, {cones} cones (jar lamps every {args.jar_spacing} m in the lateral bays"
+    scene, cones = _lod_scene(args.jar_spacing, not args.no_polycandela, args.section)
+    near, far = args.near, args.far
+    print(f"# {args.section} section, {cones} cones (jar lamps every {args.jar_spacing} m in the lateral bays"
           f"{'' if args.no_polycandela else ' + polycandela in the axial nave'}), default camera; {engine} {samples} spp,"
           f" {RES[0]}x{RES[1]} px; error = relative L2 of {args.block}x{args.block}-pixel block means;"
           f" load average {os.getloadavg()[0]:.1f}")
@@ -147,19 +148,19 @@ def bench_lod(args):
     if engine == "cycles":
         variants.append(("full detail, another seed (noise floor)", {"seed": 1}))
     variants += [
-        ("merge bays beyond 15 m", {"merge_beyond": 15.0}),
-        ("merge bays beyond 8 m", {"merge_beyond": 8.0}),
+        (f"merge bays beyond {far:g} m", {"merge_beyond": far}),
+        (f"merge bays beyond {near:g} m", {"merge_beyond": near}),
         ("glass only in view", {"cull_glass": True}),
-        ("glass only in view and within 15 m", {"cull_glass": True, "glass_beyond": 15.0}),
+        (f"glass only in view and within {far:g} m", {"cull_glass": True, "glass_beyond": far}),
     ]
     if args.quick:
-        variants = [v for v in variants if v[0].startswith(("full detail (", "merge bays beyond 15"))]
+        variants = [v for v in variants if v[0].startswith(("full detail (", f"merge bays beyond {far:g}"))]
     if engine == "eevee":
-        variants += [("coarse bundles (15 %, <= 3 spots) beyond 10 m", {"coarse_beyond": 10.0}),
-                     ("all: merge > 15 m, coarse > 10 m, glass in view", {"merge_beyond": 15.0, "coarse_beyond": 10.0,
-                                                                          "cull_glass": True})]
+        variants += [(f"coarse bundles (15 %, <= 3 spots) beyond {near:g} m", {"coarse_beyond": near}),
+                     (f"all: merge > {far:g} m, coarse > {near:g} m, glass in view",
+                      {"merge_beyond": far, "coarse_beyond": near, "cull_glass": True})]
     else:
-        variants.append(("all: merge > 15 m, glass in view", {"merge_beyond": 15.0, "cull_glass": True}))
+        variants.append((f"all: merge > {far:g} m, glass in view", {"merge_beyond": far, "cull_glass": True}))
     print("| variant | light objects rendered | render s (CPU s) | speed-up (wall) | rel. L2 error |")
     print("|---|---:|---:|---:|---:|")
     for label, options in variants:
@@ -195,7 +196,10 @@ def main(argv=None):
     lod.add_argument("--jar-spacing", type=float, default=3.1)
     lod.add_argument("--no-polycandela", action="store_true")
     lod.add_argument("--block", type=int, default=8)
-    lod.add_argument("--quick", action="store_true", help="reference, merge > 15 m and the engine's combined variants")
+    lod.add_argument("--quick", action="store_true", help="reference, merge > FAR and the engine's combined variants")
+    lod.add_argument("--section", default="full", choices=("full", "maqsura", "test"))
+    lod.add_argument("--near", type=float, default=8.0, help="m: coarse bundles / the nearer merge distance")
+    lod.add_argument("--far", type=float, default=15.0, help="m: merge distance")
     for p in (lamps, lod):
         p.add_argument("--cycles-samples", type=int, default=8)
         p.add_argument("--eevee-samples", type=int, default=4)
