@@ -382,7 +382,7 @@ def write_report(out, results, figures):
              "## Summary", "",
              "| quantity | median | worst | target | |", "|---|---|---|---|---|"]
     s = summary
-    lines.append(f"| rel. L2, captured configurations (near-field cone) | {_fmt(s['captured_rel_l2']['median'], True)} | "
+    lines.append(f"| rel. L2, captured configurations (crossing cone) | {_fmt(s['captured_rel_l2']['median'], True)} | "
                  f"{worst(captured)} | ≤ 10 % median | {met(s['captured_rel_l2']['median'], 0.10)} |")
     lines.append(f"| rel. L2, leave-one-out (fill, {s['loo_fill_default_method']}; + height) | {_fmt(s['loo_rel_l2']['median'], True)} | "
                  f"{_fmt(s['loo_rel_l2']['worst'], True)} | ≤ 20 % median | {met(s['loo_rel_l2']['median'], 0.20)} |")
@@ -480,6 +480,8 @@ def write_report(out, results, figures):
     lines += ["", "## 5. Leave one height out (fifteen_inch from ground + six_inch)", "", TABLE_HEAD]
     lines += [_row(n, m) for n, m in sorted(loo_height.items())]
     lines += ["", "## Known limits (read before using the numbers)", "",
+              "- The brightest ground-mounted spots saturate even the shortest exposure (flat-high-ground: the "
+              "photo measurement itself is 19 % from the truth); saturated pixels are left out of the fit.",
               "- Ground-mounted lamps (the fixture resting on the floor) are the worst captured cases: the floor "
               "cuts the near field, and one I(θ) with an apex per direction shared by all three heights does not "
               "reproduce them as well as the raised ones (see section 2 and the ideal-cone table: an ideal cone fitted "
@@ -491,8 +493,8 @@ def write_report(out, results, figures):
               "fixtures of three, so it is not the default.",
               "- `floor-map --engine model` evaluates the crossing cone on level floors; tilted floors, and the Blender "
               "light (`--engine cycles|eevee`, the add-on), use one apex at the flux-weighted mean depth of a(θ) with the "
-              "same I(θ). Far from the lamp (the mosque's 1–4 m) the two agree; at 15 in they can differ by tens of "
-              "per cent in L2 (measured for round-high at 15 in, 32 px, Cycles against the model: 35.5 %).",
+              "same I(θ). Measured for round-high (64 px maps): at 15 in Cycles is 34 % (rel L2) from the truth where the "
+              "model is 11 %; at 3 m the two engines differ by 8 % with equal flux.",
               "- I(θ) is measured only up to the widest angle a photograph saw (dotted lines in the I(θ) figure); beyond "
               "it, it is the apparatus geometry's bare-flame/glass-wall value (`cone.extend_profile`), not a measurement.",
               "- Heights beyond 15 in and tilted floors are extrapolations (`extrapolated: true`): no capture checks them.",
