@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 BPY_SITE = $(VENV)/lib/python3.11/site-packages/bpy/5.0/python/lib/python3.11/site-packages
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test demo package rig rig-quick fit validate bench clean-venv
+.PHONY: venv test demo package rig rig-quick references fit validate validate-far-field bench clean-venv
 
 venv: $(VENV)/.installed
 
@@ -56,6 +56,14 @@ fit: venv
 
 validate: venv
 	nice -n 10 $(PY) -m caustic_cones validate
+
+# Far-field ground truth (1 m and 3 m, fills 0.9 and 0.7; Mitsuba, ~4 min) into captures/references,
+# and the validation report's far-field section alone (seconds).
+references: venv
+	nice -n 10 $(PY) -m caustic_cones.rig.references
+
+validate-far-field: venv
+	$(PY) -m caustic_cones validate --far-field-only
 
 # Speed against error of every method (reports/bench: CSV, Markdown table, plots, machine);
 # about 30 min on 2 cores. `bench --quick` (< 2 min) runs inside `make test`.
