@@ -17,6 +17,9 @@ ground-truth ``floor.exr`` of every capture, and writes ``reports/validation/``:
 5. Leave-one-out over height: fifteen_inch predicted from ground + six_inch.
 6. Figures: I(theta) with uncertainty bands per fixture, photo | prediction |
    difference per fixture, radial profiles of the fill leave-one-out.
+7. Far field: ``floor-map --engine model`` at 1 m and 3 m, fills 0.9 and 0.7, against
+   the Mitsuba references of :mod:`caustic_cones.rig.references` (``--far-field-only``
+   recomputes just this section of an existing report).
 
 Metrics are those of :mod:`.metrics` (relative L2, flux error, ring radius and
 width error, SSIM) on 256 x 256 maps of 1.2 m.
@@ -43,6 +46,10 @@ def add_arguments(parser):
     parser.add_argument("--fits", default=None, help="fits folder (default <captures>/fits)")
     parser.add_argument("--out", default=os.path.join(ROOT, "reports", "validation"))
     parser.add_argument("--skip-hdr", action="store_true", help="skip the sRGB-vs-Debevec comparison (slow)")
+    parser.add_argument("--references", default=os.path.join(ROOT, "captures", "references"),
+                        help="far-field reference maps (caustic_cones.rig.references)")
+    parser.add_argument("--far-field-only", action="store_true",
+                        help="recompute only the far-field section of an existing report")
 
 
 def _height_name(name):
@@ -101,7 +108,7 @@ TABLE_HEAD = ("| configuration | rel. L2 | flux error | ring radius error | ring
               "|---|---|---|---|---|---|")
 
 
-def run_validation(captures, fits, out, skip_hdr=False, progress=print):
+def run_validation(captures, fits, out, skip_hdr=False, progress=print, references=None):
     from ..core.apparatus import load_apparatus
     from ..fit import predict
     from . import metrics
@@ -204,6 +211,9 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print):
         if target in truth:
             image = predict_map(loo, loo.fixture, loo.fill, apparatus.height("fifteen_inch"))
             results["loo_height"][target] = metrics.compare(image, truth[target], EXTENT)
+
+    if references:
+        results["far_field"] = far_field_results(references, profile_set, progress)
 
     if not skip_hdr:
         results["hdr"] = hdr_comparison(captures, apparatus, truth, progress)
@@ -479,7 +489,8 @@ def write_report(out, results, figures):
         lines += ["", f"![fill leave-one-out]({figures['loo_fill']})"]
     lines += ["", "## 5. Leave one height out (fifteen_inch from ground + six_inch)", "", TABLE_HEAD]
     lines += [_row(n, m) for n, m in sorted(loo_height.items())]
-    lines += ["", "## Known limits (read before using the numbers)", "",
+    lines += [""] + far_field_lines(results.get("far_field", {}))
+    lines += ["## Known limits (read before using the numbers)", "",
               "- The brightest ground-mounted spots saturate even the shortest exposure (flat-high-ground: the "
               "photo measurement itself is 19 % from the truth); saturated pixels are left out of the fit.",
               "- Ground-mounted lamps (the fixture resting on the floor) are the worst captured cases: the floor "
@@ -497,7 +508,7 @@ def write_report(out, results, figures):
               "model is 11 %; at 3 m the two engines differ by 8 % with equal flux.",
               "- I(θ) is measured only up to the widest angle a photograph saw (dotted lines in the I(θ) figure); beyond "
               "it, it is the apparatus geometry's bare-flame/glass-wall value (`cone.extend_profile`), not a measurement.",
-              "- Heights beyond 15 in and tilted floors are extrapolations (`extrapolated: true`): no capture checks them.",
+              "- Heights beyond 15 in and tilted floors are extrapolations (`extrapolated: true`): no capture checks them; section 7 checks 1 m and 3 m (level floors) against Mitsuba references, nothing checks tilted floors.",
               ""]
     lines += ["## 6. Figures", "", f"![I(theta)]({figures['intensity']})", ""]
     for key, name in sorted(figures.items()):
@@ -522,9 +533,104 @@ def _atomic_write(path, text):
 
 def run(args):
     fits = args.fits or os.path.join(args.captures, "fits")
-    results = run_validation(args.captures, fits, args.out, args.skip_hdr)
+    if args.far_field_only:
+        rows = update_far_field(args.references, fits, args.out)
+        l2 = [m["rel_l2"] for m in rows.values()]
+        print(f"far field: {len(rows)} references, median rel L2 {100 * statistics.median(l2):.1f} %, "
+              f"worst {100 * max(l2):.1f} %, report {os.path.join(args.out, 'README.md')}")
+        return 0
+    results = run_validation(args.captures, fits, args.out, args.skip_hdr, references=args.references)
     s = results["summary"]
     print(f"captured median rel L2 {100 * s['captured_rel_l2']['median']:.1f} %, "
           f"leave-one-out median {100 * s['loo_rel_l2']['median']:.1f} %, "
           f"report {os.path.join(args.out, 'README.md')}")
     return 0
+
+
+# ---------------------------------------------------------------- far field (mosque heights)
+FAR_FIELD_TITLE = "## 7. Far field (mosque heights) and uncaptured fill, vs Mitsuba references"
+
+
+def far_field_results(references, profile_set, progress=print):
+    """`floor-map --engine model` (``ProfileSet.floor_map``) against every reference of ``references``.
+
+    {id: metrics + fixture, fill, height, extent, reference noise, flux on map}; empty if the folder is absent.
+    """
+    from ..rig.references import load_reference
+    from . import metrics
+
+    rows = {}
+    for folder in sorted(glob.glob(os.path.join(references, "*", "reference.toml"))):
+        folder = os.path.dirname(folder)
+        truth, settings = load_reference(folder)
+        fixture, fill, height = settings["fixture"], settings["fill"], settings["height_m"]
+        extent = settings["extent_m"]
+        progress(f"far field {os.path.basename(folder)}")
+        image, extrapolated, _ = profile_set.floor_map(fixture, fill, height, 0.0, extent, truth.shape[0])
+        row = metrics.compare(image, truth, extent)
+        row.update({"fixture": fixture, "fill": fill, "height_m": height, "extent_m": extent,
+                    "extrapolated": bool(extrapolated), "reference_noise": settings["render"]["noise_reached"],
+                    "reference_flux_on_map_w": settings["floor"]["flux_on_map_w"],
+                    "finite": bool(np.isfinite(image).all())})
+        rows[os.path.basename(folder)] = row
+    return rows
+
+
+def far_field_lines(rows):
+    """Markdown lines of the far-field section."""
+    if not rows:
+        return []
+    lines = [FAR_FIELD_TITLE, "",
+             "Ground truth light traced by the rig's own Mitsuba tracer at heights and a fill no capture saw "
+             f"(`captures/references/`, regenerate with `make references` = `python -m caustic_cones.rig.references`; "
+             "128 x 128 maps, 3 m wide at 1 m, 8 m wide at 3 m; noise = the references' own relative RMS noise on "
+             "pixels ≥ 5 % of the peak). Prediction = `floor-map --engine model` (`ProfileSet.floor_map`, default "
+             "fill interpolation); every row is an extrapolation in height, fill 0.7 also in fill "
+             "(interpolated between the medium and high fits). Flux error = flux on the map.", "",
+             "| reference | rel. L2 | flux error | ring radius (ref) | ring radius error | ring width error | SSIM | ref. noise |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, m in sorted(rows.items(), key=lambda kv: (kv[1]["fixture"], -kv[1]["fill"], kv[1]["height_m"])):
+        lines.append(f"| {name} | {_fmt(m['rel_l2'], True)} | {_fmt(m['flux_error'], True)} | "
+                     f"{1000 * m['ring_radius_truth']:.0f} mm | {_fmt(m['ring_radius_error'], mm=True)} | "
+                     f"{_fmt(m['ring_width_error'], mm=True)} | {_fmt(m['ssim'])} | {_fmt(m['reference_noise'], True)} |")
+    l2 = [m["rel_l2"] for m in rows.values()]
+    flux = [abs(m["flux_error"]) for m in rows.values()]
+    lines += ["", f"Median rel. L2 {_fmt(statistics.median(l2), True)}, worst {_fmt(max(l2), True)}; "
+              f"median |flux error| {_fmt(statistics.median(flux), True)}, worst {_fmt(max(flux), True)} "
+              f"({len(rows)} references).", ""]
+    return lines
+
+
+def splice_far_field(readme, rows):
+    """README text with its far-field section replaced (or inserted before the known limits)."""
+    new = far_field_lines(rows)
+    lines = readme.split("\n")
+    if FAR_FIELD_TITLE in lines:
+        start = lines.index(FAR_FIELD_TITLE)
+        end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines))
+        del lines[start:end]
+    else:
+        start = next((i for i, line in enumerate(lines) if line.startswith("## Known limits")), len(lines))
+    lines[start:start] = new
+    return "\n".join(lines)
+
+
+def update_far_field(references, fits, out, progress=print):
+    """Recompute only the far-field section of an existing report (README.md + results.json)."""
+    from ..fit import predict
+
+    readme_path, json_path = os.path.join(out, "README.md"), os.path.join(out, "results.json")
+    for path in (readme_path, json_path):
+        if not os.path.isfile(path):
+            raise InputError(f"--far-field-only: {path} missing (run the full validation first)")
+    rows = far_field_results(references, predict.ProfileSet.load(fits), progress)
+    if not rows:
+        raise InputError(f"--far-field-only: no references in {references} (run `make references`)")
+    with open(readme_path, encoding="utf-8") as handle:
+        readme = handle.read()
+    with open(json_path, encoding="utf-8") as handle:
+        results = json.load(handle)
+    results["far_field"] = rows
+    _atomic_write(readme_path, splice_far_field(readme, rows))
+    _atomic_write(json_path, json.dumps(results, indent=1, default=float) + "\n")
+    return rows

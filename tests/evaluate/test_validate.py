@@ -61,3 +61,40 @@ def test_missing_fits_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(err) == 1 and "no fitted profiles" in err[0]
     assert not os.path.exists(tmp_path / "r")
+
+
+# ---------------------------------------------------------------- far field against the committed references
+# Flux-on-map tolerance of `floor-map --engine model` against the Mitsuba references at 1 m and 3 m
+# (fills 0.9 and 0.7): set from the measured worst case (reports/validation section 7) with a margin.
+FAR_FIELD_FLUX_TOLERANCE = 0.10
+REFERENCE_COUNT = 12
+
+
+def test_far_field_references_load_and_predictions_keep_their_flux():
+    from caustic_cones.rig.references import DEFAULT_FOLDER, all_references, load_reference
+
+    ids = [r[0] for r in all_references()]
+    assert len(ids) == REFERENCE_COUNT
+    for ident in ids:
+        truth, settings = load_reference(os.path.join(DEFAULT_FOLDER, ident))
+        assert truth.shape == (settings["resolution"],) * 2 and np.isfinite(truth).all() and truth.min() >= 0
+        assert settings["render"]["noise_reached"] <= 0.03
+        assert_allclose(truth.sum() * (settings["extent_m"] / truth.shape[0]) ** 2,
+                        settings["floor"]["flux_on_map_w"], rtol=1e-3)
+    rows = validate.far_field_results(DEFAULT_FOLDER, predict.ProfileSet.load(), progress=lambda *_: None)
+    assert sorted(rows) == sorted(ids)
+    for ident, row in rows.items():
+        assert row["finite"], ident
+        assert abs(row["flux_error"]) <= FAR_FIELD_FLUX_TOLERANCE, (ident, row["flux_error"])
+
+
+def test_far_field_section_is_spliced_before_the_known_limits():
+    row = {"rel_l2": 0.25, "flux_error": -0.02, "ring_radius_truth": 0.5, "ring_radius_error": 0.01,
+           "ring_width_error": -0.02, "ssim": 0.9, "reference_noise": 0.012, "fixture": "round", "fill": 0.9,
+           "height_m": 1.0}
+    readme = "# R\n\n## 5. x\n\nrow\n\n## Known limits\n\n- y\n"
+    once = validate.splice_far_field(readme, {"round-0.9-1": row})
+    assert once.index(validate.FAR_FIELD_TITLE) < once.index("## Known limits") and "| round-0.9-1 | 25.0 % |" in once
+    twice = validate.splice_far_field(once, {"round-0.9-1": dict(row, rel_l2=0.5)})
+    assert twice.count(validate.FAR_FIELD_TITLE) == 1 and "| round-0.9-1 | 50.0 % |" in twice
+    assert "| round-0.9-1 | 25.0 % |" not in twice
