@@ -49,10 +49,25 @@ _EEVEE_FACTORS = ("diffuse_factor", "specular_factor", "volume_factor", "transmi
 
 
 def table(profile, step_deg):
-    """(theta, intensity / peak, peak): the profile on the uniform IES grid."""
+    """(theta, intensity / peak, peak): the profile on the uniform IES grid, flux-conserving.
+
+    Each node holds the profile's mean intensity over its cell (the angles nearer
+    to it than to its neighbours), weighted by solid angle:
+    I_k = integral_cell I sin(theta) dtheta / integral_cell sin(theta) dtheta.
+    Point samples would drop (or multiply) a fold caustic narrower than a step;
+    cell means keep every cell's flux, and differ from point samples of a smooth
+    profile only by O(step^2 I'').
+    """
     count = int(round(180.0 / step_deg)) + 1
     theta = np.linspace(0.0, math.pi, count)
-    intensity = profile.evaluate(theta)
+    edges = np.concatenate([[0.0], (theta[:-1] + theta[1:]) / 2, [math.pi]])
+    # Every profile sample and 32 points per cell, so the trapezoid rule follows the profile's own kinks.
+    fine = np.union1d(np.linspace(0.0, math.pi, 32 * (count - 1) + 1), profile.theta)
+    weighted = profile.evaluate(fine) * np.sin(fine)
+    cumulative = np.concatenate([[0.0], np.cumsum(np.diff(fine) * (weighted[1:] + weighted[:-1]) / 2)])
+    cell_flux = np.diff(np.interp(edges, fine, cumulative))
+    cell_solid_angle = np.cos(edges[:-1]) - np.cos(edges[1:])
+    intensity = np.maximum(cell_flux, 0.0) / cell_solid_angle
     peak = float(intensity.max())
     relative = intensity / peak if peak > 0 else np.zeros_like(intensity)
     return theta, relative, peak

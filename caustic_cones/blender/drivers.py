@@ -23,6 +23,9 @@ def drive(owner, data_path, cone_light, coefficient):
     fcurve = owner.driver_add(data_path)
     for modifier in list(fcurve.modifiers):
         fcurve.modifiers.remove(modifier)
+    # Blender 5.0 gives a new driver F-curve two Bezier keys (0,0), (1,1) that remap the
+    # driver's value: below ~1e-4 it evaluated to 0 (a 1e-6 W flame rendered black).
+    fcurve.keyframe_points.clear()
     driver = fcurve.driver
     driver.type = "SCRIPTED"
     variable = driver.variables.new()

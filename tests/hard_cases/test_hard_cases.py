@@ -409,14 +409,13 @@ def case(blender, name):
     return data
 
 
-@pytest.mark.xfail(strict=True, reason="caustic_cones/blender/drivers.py: in Blender 5.0 driver_add() gives the "
-                   "driver F-curve two Bezier keys (0,0),(1,1); a driven value below ~1e-4 evaluates to 0, so a "
-                   "1e-6 W Caustic Cone renders black in Cycles and EEVEE (fix: clear fcurve.keyframe_points)")
 @pytest.mark.parametrize("engine", ["cycles", "eevee"])
 def test_blender_flame_power_1e_minus_6_is_linear(blender, engine):
     data = case(blender, f"power_extremes_{engine}")
     assert data["stats_1e-06"]["finite"]
-    assert_allclose(data["ratio_small"], 1e-6, rtol=1e-3)
+    # EEVEE's film is half float: ~1e-6 W/m^2 lies among its subnormals (spacing 2^-24 = 6e-8),
+    # so it quantizes to a few per cent; Cycles' float film keeps 1e-3.
+    assert_allclose(data["ratio_small"], 1e-6, rtol=1e-3 if engine == "cycles" else 0.1)
 
 
 def test_cycles_flame_power_1e6_is_linear(blender):
@@ -447,9 +446,6 @@ def test_blender_grazing_floor_tilt_80(blender):
     assert data["left"] > data["right"]
 
 
-@pytest.mark.xfail(strict=True, reason="caustic_cones/blender/cycles.py table(): the IES table point-samples the "
-                   "profile every cycles_step_deg (0.5 deg), so a fold narrower than a step loses (or gains) its "
-                   "flux; fix: cell-averaged (flux-conserving) resampling")
 def test_cycles_fold_caustic_conserves_the_fold_flux(blender):
     data = case(blender, "fold")
     assert_allclose(data["table_flux"], data["profile_flux"], rtol=0.02)
