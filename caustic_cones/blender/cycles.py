@@ -34,6 +34,7 @@ The light's EEVEE influence factors are 0: EEVEE ignores light node trees, so
 EEVEE renders the spot bundle (:mod:`.eevee`) instead, and Cycles ignores those
 factors.
 """
+import json
 import math
 
 import numpy as np
@@ -73,12 +74,100 @@ def table(profile, step_deg):
     return theta, relative, peak
 
 
+# Name of the last light this module gave a complete node tree. New Caustic Cone lights are
+# copies of it: naming a node and adding a driver each scan every ID's animation data in
+# the file (Blender's RNA fixes animation paths), so building each tree from scratch made
+# adding N lamps O(N^2), while copying a light (with its tree and driver) does not.
+_template = {"name": ""}
+_ies_cache = {}
+_IES_CACHE_SIZE = 64
+
+
+def _tree_parts(light):
+    """(IES node, Emission node) if ``light`` has the complete Caustic Cone tree, else None."""
+    tree = light.node_tree if light.use_nodes else None
+    if tree is None:
+        return None
+    ies, emission = tree.nodes.get("Caustic Cone IES"), tree.nodes.get("Caustic Cone Emission")
+    outputs = [node for node in tree.nodes if node.bl_idname == "ShaderNodeOutputLight"]
+    if ies is None or emission is None or len(outputs) != 1 or len(tree.nodes) != 3 or len(tree.links) != 2:
+        return None
+    strength, surface = emission.inputs["Strength"], outputs[0].inputs["Surface"]
+    if not (strength.is_linked and strength.links[0].from_node == ies and surface.is_linked
+            and surface.links[0].from_node == emission):
+        return None
+    return ies, emission
+
+
+# Light settings build() writes itself; a template may differ from a new light only in these.
+_SET_BY_BUILD = frozenset(("name", "type", "energy", "shadow_soft_size", "normalize", "exposure", "color",
+                           "use_nodes") + _EEVEE_FACTORS)
+_defaults = {}
+
+
+def _settings(light):
+    """{name: value} of the light's plain settings and its Cycles settings (what ``copy()`` carries over)."""
+    values = {}
+    for owner, prefix in ((light, ""), (getattr(light, "cycles", None), "cycles.")):
+        if owner is None:
+            continue
+        for prop in owner.bl_rna.properties:
+            if prop.is_readonly or prop.type in ("POINTER", "COLLECTION"):
+                continue
+            value = getattr(owner, prop.identifier)
+            values[prefix + prop.identifier] = tuple(value) if hasattr(value, "__len__") and \
+                not isinstance(value, str) else value
+    return values
+
+
+def is_pristine(light, set_by_caller):
+    """True if ``light`` has a new light's settings, except ``set_by_caller`` (so a copy of it is like a new one)."""
+    if light.type not in _defaults:       # once per light type and session
+        import bpy
+        fresh = bpy.data.lights.new("Caustic Cones defaults", light.type)
+        _defaults[light.type] = _settings(fresh)
+        bpy.data.lights.remove(fresh)
+    defaults = _defaults[light.type]
+    return all(value == defaults.get(key) for key, value in _settings(light).items() if key not in set_by_caller)
+
+
+def new_light(name):
+    """A new POINT light for a Caustic Cone, settings at defaults.
+
+    A copy of the last one built (so its node tree is reused) if that still has a new
+    light's settings apart from those build() writes; otherwise a new light.
+    """
+    import bpy
+    template = bpy.data.lights.get(_template["name"]) if _template["name"] else None
+    animation = template.node_tree.animation_data if template is not None and template.node_tree else None
+    if template is None or template.type != "POINT" or _tree_parts(template) is None \
+            or animation is None or animation.action is not None or len(animation.drivers) != 1 \
+            or not is_pristine(template, _SET_BY_BUILD):
+        return bpy.data.lights.new(name, "POINT")
+    light = template.copy()
+    light.name = name
+    light.property_unset("caustic_cone")          # the copy's own settings start from the defaults
+    light.animation_data_clear()                  # e.g. a keyframed (flickering) power of the template
+    return light
+
+
+def _ies_table(profile, step_deg):
+    """(IES file text of the normalised table, peak W/sr per W), cached: many lamps share a few profiles."""
+    key = (json.dumps(profile.to_dict(), sort_keys=True), float(step_deg))
+    if key not in _ies_cache:
+        if len(_ies_cache) >= _IES_CACHE_SIZE:
+            _ies_cache.pop(next(iter(_ies_cache)))
+        theta, relative, peak = table(profile, step_deg)
+        normalised = CausticConeProfile(theta=theta, intensity=relative, fixture=profile.fixture,
+                                        provenance={"ies_keywords": [("TEST", "Caustic Cones Cycles table"),
+                                                                     ("MANUFAC", "Caustic Cones")]})
+        _ies_cache[key] = ies_text(normalised, 1.0), peak
+    return _ies_cache[key]
+
+
 def build(light, profile, step_deg):
     """Make ``light`` (bpy.types.Light, POINT) reproduce ``profile`` in Cycles; returns the peak W/sr per W."""
-    theta, relative, peak = table(profile, step_deg)
-    normalised = CausticConeProfile(theta=theta, intensity=relative, fixture=profile.fixture,
-                                    provenance={"ies_keywords": [("TEST", "Caustic Cones Cycles table"),
-                                                                 ("MANUFAC", "Caustic Cones")]})
+    table_text, peak = _ies_table(profile, step_deg)
     import bpy
     settings = light.caustic_cone
     text = settings.ies_text
@@ -87,7 +176,7 @@ def build(light, profile, step_deg):
     if text is None or shared:     # a duplicated light must not rewrite its original's table
         text = bpy.data.texts.new(f"{light.name}.ies")
         settings.ies_text = text
-    text.from_string(ies_text(normalised, 1.0))
+    text.from_string(table_text)
 
     light.shadow_soft_size = 0.0
     light.normalize = True
@@ -95,13 +184,30 @@ def build(light, profile, step_deg):
     light.color = (1.0, 1.0, 1.0)
     for name in _EEVEE_FACTORS:
         setattr(light, name, 0.0)
+    parts = _tree_parts(light)
+    if parts is None:
+        ies = _build_tree(light)
+    else:
+        ies = parts[0]
+    if ies.ies != text:
+        ies.ies = text
+    # The flame power drives the IES factor's Strength (the node tree is its own ID, so no
+    # dependency cycle); the light's energy is the constant per-watt part.
+    light.energy = 4.0 * math.pi * peak
+    drivers.drive(light.node_tree, f'nodes["{ies.name}"].inputs["Strength"].default_value', light,
+                  EMISSION_STRENGTH)
+    _template["name"] = light.name
+    return peak
+
+
+def _build_tree(light):
+    """Give ``light`` the node tree IES Texture -> Emission Strength -> Light Output; returns the IES node."""
     light.use_nodes = True
     tree = light.node_tree
     tree.nodes.clear()
     ies = tree.nodes.new("ShaderNodeTexIES")
     ies.name = ies.label = "Caustic Cone IES"
     ies.mode = "INTERNAL"
-    ies.ies = text
     ies.location = (-400, 0)
     emission = tree.nodes.new("ShaderNodeEmission")
     emission.name = "Caustic Cone Emission"
@@ -112,9 +218,4 @@ def build(light, profile, step_deg):
     output.location = (100, 0)
     tree.links.new(ies.outputs["Fac"], emission.inputs["Strength"])
     tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
-    # The flame power drives the IES factor's Strength (the node tree is its own ID, so no
-    # dependency cycle); the light's energy is the constant per-watt part.
-    light.energy = 4.0 * math.pi * peak
-    drivers.drive(tree, f'nodes["{ies.name}"].inputs["Strength"].default_value', light, EMISSION_STRENGTH)
-    return peak
-
+    return ies

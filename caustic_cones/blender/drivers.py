@@ -19,24 +19,42 @@ def drive(owner, data_path, cone_light, coefficient):
     parameters is a dependency cycle); the cone light's own factor sits on its
     node tree instead.
     """
-    owner.driver_remove(data_path)
-    fcurve = owner.driver_add(data_path)
-    for modifier in list(fcurve.modifiers):
-        fcurve.modifiers.remove(modifier)
-    # Blender 5.0 gives a new driver F-curve two Bezier keys (0,0), (1,1) that remap the
-    # driver's value: below ~1e-4 it evaluated to 0 (a 1e-6 W flame rendered black).
-    fcurve.keyframe_points.clear()
-    driver = fcurve.driver
-    driver.type = "SCRIPTED"
-    variable = driver.variables.new()
-    variable.name = "power"
-    variable.type = "SINGLE_PROP"
+    fcurve = _power_driver(owner, data_path)
+    if fcurve is None:
+        owner.driver_remove(data_path)
+        fcurve = owner.driver_add(data_path)
+        for modifier in list(fcurve.modifiers):
+            fcurve.modifiers.remove(modifier)
+        # Blender 5.0 gives a new driver F-curve two Bezier keys (0,0), (1,1) that remap the
+        # driver's value: below ~1e-4 it evaluated to 0 (a 1e-6 W flame rendered black).
+        fcurve.keyframe_points.clear()
+        driver = fcurve.driver
+        driver.type = "SCRIPTED"
+        variable = driver.variables.new()
+        variable.name = "power"
+        variable.type = "SINGLE_PROP"
+    else:     # re-point the existing driver: adding one scans all animation data in the file
+        driver = fcurve.driver
+        variable = driver.variables[0]
     variable.targets[0].id_type = "LIGHT"
     variable.targets[0].id = cone_light
     variable.targets[0].data_path = "caustic_cone.power"
     driver.expression = f"power * {coefficient!r}" if coefficient >= 0 else f"power * ({coefficient!r})"
     _set(owner, data_path, cone_light.caustic_cone.power * coefficient)
     return fcurve
+
+
+def _power_driver(owner, data_path):
+    """The existing driver of ``owner.<data_path>`` if it has exactly the shape :func:`drive` makes, else None."""
+    animation = owner.animation_data
+    fcurve = animation.drivers.find(data_path) if animation is not None else None
+    if fcurve is None or fcurve.modifiers or fcurve.keyframe_points:
+        return None
+    driver = fcurve.driver
+    if driver.type != "SCRIPTED" or len(driver.variables) != 1:
+        return None
+    variable = driver.variables[0]
+    return fcurve if variable.name == "power" and variable.type == "SINGLE_PROP" else None
 
 
 def _set(owner, data_path, value):

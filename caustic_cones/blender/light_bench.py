@@ -1,6 +1,8 @@
 """Accuracy and render cost of the Caustic Cone light against a plain spot light.
 
     .venv/bin/python -m caustic_cones.blender.light_bench [--res 256] [--samples 64] [--repeat 5]
+    .venv/bin/python -m caustic_cones.blender.light_bench --lamps 1,10,100,1000
+
 
 For each engine (Cycles, EEVEE) and test profile (flat, ring, peak at 20 deg)
 it renders the floor map (apex 0.381 m over a 1.2 m square) and prints the
@@ -10,6 +12,12 @@ height at the same samples (same floor, camera and settings, in a second scene
 of the same file). The two are rendered alternately ``repeat`` times and the
 best of each is kept, as CPU seconds of this process (all render threads:
 robust to other programs sharing the machine) and wall seconds.
+
+``--lamps`` instead times creating N Caustic Cones with ``lights.add_caustic_cone``
+in a fresh file (built-in profile, a grid of lamps), as a table of N, total and
+per-lamp seconds (CPU and wall), then one depsgraph update with the repair handler
+and adding one more lamp to the full scene: all three must stay flat per lamp as N
+grows (creation linear in N).
 """
 import argparse
 import math
@@ -69,6 +77,32 @@ def compare(engine, profile_name, res, samples, repeat, ies_step=None):
         best["spot"][1]
 
 
+def creation_times(count, profile_name="test_ring"):
+    """(cpu s, wall s) to add ``count`` cones, (cpu, wall) of the next depsgraph update, (cpu, wall) of one more."""
+    import bpy
+    from . import lights
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    side = max(1, math.ceil(math.sqrt(count)))
+
+    def add(index):
+        lights.add_caustic_cone(scene, profile_name, power=1.0,
+                                location=(index % side * 1.5, index // side * 1.5, 3.0))
+
+    cpu, wall = time.process_time(), time.perf_counter()
+    for index in range(count):
+        add(index)
+    created = time.process_time() - cpu, time.perf_counter() - wall
+    cpu, wall = time.process_time(), time.perf_counter()
+    bpy.context.view_layer.update()        # runs the depsgraph_update_post repair handler
+    updated = time.process_time() - cpu, time.perf_counter() - wall
+    cpu, wall = time.process_time(), time.perf_counter()
+    add(count)
+    bpy.context.view_layer.update()
+    one_more = time.process_time() - cpu, time.perf_counter() - wall
+    return created, updated, one_more
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--res", type=int, default=256)
@@ -76,9 +110,20 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--engines", default="cycles,eevee")
     parser.add_argument("--ies-step", type=float, default=None, help="IES table step, degrees (default: the light's)")
+    parser.add_argument("--lamps", default=None,
+                        help="comma-separated lamp counts: time creating that many cones instead of rendering")
     args = parser.parse_args(argv)
     import caustic_cones
     caustic_cones.register()
+    if args.lamps:
+        print(f"{'lamps':>6} {'create cpu':>10} {'wall':>8} {'ms/lamp cpu':>11} {'ms/lamp wall':>12} "
+              f"{'update ms':>9} {'+1 lamp ms':>10}")
+        for count in (int(value) for value in args.lamps.split(",")):
+            (cpu, wall), (update_cpu, _), (one_cpu, _) = creation_times(count)
+            print(f"{count:6d} {cpu:10.2f} {wall:8.2f} {1e3 * cpu / count:11.2f} {1e3 * wall / count:12.2f} "
+                  f"{1e3 * update_cpu:9.1f} {1e3 * one_cpu:10.1f}", flush=True)
+        caustic_cones.unregister()
+        return 0
     print(f"res {args.res}, samples {args.samples}, best of {args.repeat}; apex {HEIGHT} m, extent {EXTENT} m; "
           f"IES step {args.ies_step or 'default'}")
     print(f"{'engine':7} {'profile':12} {'rel L2':>8} {'lights':>6} {'cone cpu':>9} {'spot cpu':>9} {'ratio':>6}"

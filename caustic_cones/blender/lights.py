@@ -145,24 +145,36 @@ def set_profile(light, profile):
 
 
 def _objects_of(light):
+    """Every object (not a bundle child) using ``light``: a scan of bpy.data.objects, O(objects)."""
     import bpy
     return [obj for obj in bpy.data.objects if obj.data == light and eevee.BUNDLE_KEY not in obj.keys()]
 
 
-def sync(light):
+def sync(light, *, _profile=None, _new_object=None, _collection=None):
     """Rebuild the Cycles node tree and every object's EEVEE bundle from the light's settings.
 
-    ``light`` is a Caustic Cone bpy.types.Light (or an object using one). Returns the SpotBundle.
+    ``light`` is a Caustic Cone bpy.types.Light, or an object using one: then, if that
+    object is the light's only user, only it is rebuilt, without scanning every object
+    in the file (which made creating many lamps quadratic). Returns the SpotBundle.
     """
+    objects = None
     if hasattr(light, "data") and hasattr(light, "type"):
+        objects = [light]
         light = light.data
+    if _new_object is not None:
+        objects = [_new_object]
+    if objects is None or light.users != len(objects):
+        objects = _objects_of(light)
     settings = light.caustic_cone
-    profile = get_profile(light)
+    profile = _profile if _profile is not None else get_profile(light)
     with _Quiet():
         cycles.build(light, profile, settings.cycles_step_deg)
         bundle = _fitted_bundle(settings.profile_json, profile, settings.eevee_tolerance, settings.eevee_max_spots)
-        for obj in _objects_of(light):
-            eevee.build_bundle(obj, bundle)
+        for obj in objects:
+            if obj is _new_object:     # just created: no children yet, and we know where it was linked
+                eevee.build_bundle(obj, bundle, collections=[_collection], children=[])
+            else:
+                eevee.build_bundle(obj, bundle)
         settings.bundle_size = len(bundle.lights)
         settings.bundle_error = bundle.error
         settings.status = ""
@@ -204,11 +216,12 @@ def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, sou
     if len(location) != 3 or not all(math.isfinite(float(v)) for v in location):
         raise InputError(f"location must be three finite numbers, got {location!r}")
 
-    light = bpy.data.lights.new(name, "POINT")
+    light = cycles.new_light(name)
     obj = None
     try:
         obj = bpy.data.objects.new(name, light)
-        (collection or scene.collection).objects.link(obj)
+        collection = collection or scene.collection
+        collection.objects.link(obj)
         obj.location = location
         settings = light.caustic_cone
         with _Quiet():
@@ -225,7 +238,7 @@ def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, sou
                 settings.fill = float(fill)
             if fixture is not None:
                 settings.fixture = str(fixture)
-        sync(light)
+        sync(light, _profile=resolved, _new_object=obj, _collection=collection)
     except BaseException:
         remove_caustic_cone(obj, light)
         raise

@@ -33,8 +33,15 @@ def test_add_builds_both_representations(addon):
     assert ies.mode == "INTERNAL" and ies.ies == settings.ies_text
     assert light.diffuse_factor == light.specular_factor == light.volume_factor == 0.0
     profile = lights.get_profile(light)
-    peak = analytic.ring(np.linspace(0, math.pi, 361)).max()
-    assert light.energy == pytest.approx(4 * math.pi * peak, rel=1e-6)
+    # The IES table holds solid-angle-weighted cell means on the 0.5 deg grid; its peak (the
+    # light's per-watt energy / 4 pi) from a fine quadrature of every cell:
+    nodes = np.linspace(0, math.pi, 361)
+    low, high = np.maximum(nodes - math.radians(0.25), 0), np.minimum(nodes + math.radians(0.25), math.pi)
+    fine = low[:, None] + (high - low)[:, None] * np.linspace(0, 1, 401)[None, :]
+    peak = (np.trapz(profile.evaluate(fine) * np.sin(fine), fine, axis=1)
+            / np.trapz(np.sin(fine), fine, axis=1)).max()
+    assert peak == pytest.approx(analytic.ring(nodes).max(), rel=1e-3)     # and near the analytic ring's
+    assert light.energy == pytest.approx(4 * math.pi * peak, rel=1e-5)
     assert ies.inputs["Strength"].default_value == pytest.approx(2.0 * cycles.EMISSION_STRENGTH, rel=1e-6)
     # EEVEE: the bundle reproduces the profile analytically within the tolerance
     children = eevee.bundle_children(obj)
