@@ -214,6 +214,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
 
     if references:
         results["far_field"] = far_field_results(references, profile_set, progress)
+        results["far_field_cause"] = far_field_alternatives(references, captures, fits, progress)
 
     if not skip_hdr:
         results["hdr"] = hdr_comparison(captures, apparatus, truth, progress)
@@ -489,7 +490,8 @@ def write_report(out, results, figures):
         lines += ["", f"![fill leave-one-out]({figures['loo_fill']})"]
     lines += ["", "## 5. Leave one height out (fifteen_inch from ground + six_inch)", "", TABLE_HEAD]
     lines += [_row(n, m) for n, m in sorted(loo_height.items())]
-    lines += [""] + far_field_lines(results.get("far_field", {}))
+    lines += [""] + far_field_lines(results.get("far_field", {})) + far_field_cause_lines(
+        results.get("far_field_cause", {}))
     lines += ["## Known limits (read before using the numbers)", "",
               "- The brightest ground-mounted spots saturate even the shortest exposure (flat-high-ground: the "
               "photo measurement itself is 19 % from the truth); saturated pixels are left out of the fit.",
@@ -508,6 +510,12 @@ def write_report(out, results, figures):
               "model is 11 %; at 3 m the two engines differ by 8 % with equal flux.",
               "- I(θ) is measured only up to the widest angle a photograph saw (dotted lines in the I(θ) figure); beyond "
               "it, it is the apparatus geometry's bare-flame/glass-wall value (`cone.extend_profile`), not a measurement.",
+              "- Far field (section 7): three heights up to 0.38 m do not pin I(θ) and the crossing cone's apex "
+              "depth a(θ) separately (light can be moved between directions and apexes with the same near-field "
+              "maps); the far field sees I(θ) alone, so a fit that is good at the captured heights can be far off at "
+              "1-3 m. Neither alternative in the cause table (a(θ) from ray optics, the ideal cone at 15 in) is better "
+              "for every fixture, so the prediction is unchanged; a(θ) needs a physical prior (e.g. ray optics of a "
+              "finite flame as the fit's start and regulariser) and a refit.",
               "- Heights beyond 15 in and tilted floors are extrapolations (`extrapolated: true`): no capture checks them; section 7 checks 1 m and 3 m (level floors) against Mitsuba references, nothing checks tilted floors.",
               ""]
     lines += ["## 6. Figures", "", f"![I(theta)]({figures['intensity']})", ""]
@@ -534,7 +542,7 @@ def _atomic_write(path, text):
 def run(args):
     fits = args.fits or os.path.join(args.captures, "fits")
     if args.far_field_only:
-        rows = update_far_field(args.references, fits, args.out)
+        rows = update_far_field(args.references, fits, args.out, args.captures)
         l2 = [m["rel_l2"] for m in rows.values()]
         print(f"far field: {len(rows)} references, median rel L2 {100 * statistics.median(l2):.1f} %, "
               f"worst {100 * max(l2):.1f} %, report {os.path.join(args.out, 'README.md')}")
@@ -601,9 +609,30 @@ def far_field_lines(rows):
     return lines
 
 
-def splice_far_field(readme, rows):
+def far_field_cause_lines(alternatives):
+    """Markdown lines: the far-field error of the current cone against two alternatives (fill 0.9)."""
+    if not alternatives:
+        return []
+    lines = ["Where the error comes from (fill 0.9 = the captured *high* fill, so no fill interpolation is "
+             "involved: the far field depends on I(θ) and, through the parallax of the apex, a(θ)). Rel. L2 of "
+             "the current crossing cone (I(θ) and a(θ) on 6 knots fitted jointly), of the ideal cone fitted at "
+             "fifteen_inch alone (`fits/ideal`), and of a diagnostic cone whose a(θ) is NOT fitted but taken from the "
+             "apparatus' meridional ray optics (`fit.rayoptics`, a point flame, 2° knots) with I(θ) and the source "
+             "radius re-solved on the same photographs (`validate.ray_depth_profile`):", "",
+             "| reference | current | ideal @ 15 in | ray-optics a(θ) | captured ground / six / fifteen: current | "
+             "ray-optics a(θ) |", "|---|---|---|---|---|---|"]
+    for ident, a in sorted(alternatives.items()):
+        cap = a["captured"]
+        names = sorted(cap, key=lambda n: ("ground", "six_inch", "fifteen_inch").index(_height_name(n)))
+        lines.append(f"| {ident} | {_fmt(a['current'], True)} | {_fmt(a['ideal_fifteen_inch'], True)} | "
+                     f"{_fmt(a['ray_depth'], True)} | {' / '.join(_fmt(cap[n]['current'], True) for n in names)} | "
+                     f"{' / '.join(_fmt(cap[n]['ray_depth'], True) for n in names)} |")
+    return lines + [""]
+
+
+def splice_far_field(readme, rows, alternatives=None):
     """README text with its far-field section replaced (or inserted before the known limits)."""
-    new = far_field_lines(rows)
+    new = far_field_lines(rows) + far_field_cause_lines(alternatives or {})
     lines = readme.split("\n")
     if FAR_FIELD_TITLE in lines:
         start = lines.index(FAR_FIELD_TITLE)
@@ -615,7 +644,7 @@ def splice_far_field(readme, rows):
     return "\n".join(lines)
 
 
-def update_far_field(references, fits, out, progress=print):
+def update_far_field(references, fits, out, captures=None, progress=print):
     """Recompute only the far-field section of an existing report (README.md + results.json)."""
     from ..fit import predict
 
@@ -630,7 +659,92 @@ def update_far_field(references, fits, out, progress=print):
         readme = handle.read()
     with open(json_path, encoding="utf-8") as handle:
         results = json.load(handle)
+    alternatives = far_field_alternatives(references, captures, fits, progress) if captures else {}
     results["far_field"] = rows
-    _atomic_write(readme_path, splice_far_field(readme, rows))
+    results["far_field_cause"] = alternatives
+    _atomic_write(readme_path, splice_far_field(readme, rows, alternatives))
     _atomic_write(json_path, json.dumps(results, indent=1, default=float) + "\n")
     return rows
+
+
+RAY_DEPTH_STEP_DEG = 2.0
+RAY_DEPTH_SOURCE_GRID = (0.0, 0.004, 0.008, 0.012, 0.016, 0.024, 0.032)
+
+
+def ray_depth_profile(group, apparatus):
+    """Diagnostic cone: a(theta) from the apparatus' meridional ray optics (2-degree knots, not fitted),
+    I(theta) and the source radius re-solved on the photographs (``group`` = measured captures of one
+    fixture/fill, :func:`caustic_cones.fit.pipeline.measure_capture`). Returns (profile, residuals)."""
+    from ..fit import cone, pipeline, predict, rayoptics
+
+    observations = [pipeline.observation(m) for m in group]
+    theta_max = cone.theta_max_of(observations)
+    nodes = np.arange(0.0, theta_max + cone.NODE_STEP, cone.NODE_STEP)
+    configuration = group[0]["configuration"]
+    theta, weight, depth = rayoptics.trace(configuration, predict.RAY_COUNT)
+    knots = np.radians(np.arange(0.0, 90.0 + RAY_DEPTH_STEP_DEG / 2, RAY_DEPTH_STEP_DEG))
+    depth_knots = rayoptics.depth_profile(theta, weight, depth, knots)
+    depth_of = cone.depth_function(knots, depth_knots)
+    best = None
+    for s in RAY_DEPTH_SOURCE_GRID:
+        intensity, total, residuals, lam = cone.solve_intensity(observations, nodes, 0.0, s, depth=depth_of)
+        if intensity is not None and (best is None or total < best[1]):
+            best = (s, total, intensity, residuals, lam)
+    s, _, intensity, residuals, lam = best
+    fit = cone.ConeFit(nodes, intensity, 0.0, s, "crossing", residuals, float(theta_max), smoothness=lam,
+                       depth_theta=knots, depth_knots=depth_knots)
+    profile = cone.extend_profile(fit, configuration, apparatus.materials.glass_ior, fixture=group[0]["fixture"],
+                                  fill=group[0]["fill"],
+                                  provenance={"kind": "diagnostic", "heights_m": [m["height"] for m in group]})
+    return profile, residuals
+
+
+def far_field_alternatives(references, captures, fits, progress=print):
+    """Where the far-field error comes from, on the fill of the captured 'high' level (0.9).
+
+    Per reference: rel. L2 of (a) `floor-map --engine model`, (b) the ideal cone fitted at fifteen_inch
+    (``fits/ideal``), (c) :func:`ray_depth_profile`; and per capture the rel. L2 of (a) and (c) against
+    ``floor.exr`` (does the alternative also keep the captured configurations?)."""
+    from ..core import planes
+    from ..core.apparatus import load_apparatus
+    from ..core.exr import read_exr
+    from ..core.profile import CausticConeProfile
+    from ..fit import pipeline, predict
+    from ..rig.references import load_reference
+    from . import metrics
+
+    apparatus = load_apparatus()
+    current = predict.ProfileSet.load(fits)
+    out = {}
+    by_fixture = {}
+    for folder in sorted(glob.glob(os.path.join(references, "*", "reference.toml"))):
+        truth, settings = load_reference(os.path.dirname(folder))
+        if abs(settings["fill"] - 0.9) > 1e-9:
+            continue
+        by_fixture.setdefault(settings["fixture"], []).append((os.path.basename(os.path.dirname(folder)), truth,
+                                                               settings))
+    for fixture, items in sorted(by_fixture.items()):
+        progress(f"far-field cause {fixture}-high")
+        group = [pipeline.measure_capture(os.path.join(captures, f"{fixture}-high-{h}"), apparatus)
+                 for h in ("ground", "six_inch", "fifteen_inch")]
+        ray_profile, _ = ray_depth_profile(group, apparatus)
+        ray_set = predict.ProfileSet([ray_profile], apparatus)
+        ideal = CausticConeProfile.load_json(os.path.join(fits, "ideal", f"{fixture}-high-fifteen_inch.json"))
+        captured = {}
+        for m in group:
+            floor = read_exr(os.path.join(captures, m["name"], "floor.exr"))
+            res = floor.shape[0]
+            captured[m["name"]] = {
+                "current": metrics.relative_l2(current.floor_map(fixture, 0.9, m["height"], 0.0, EXTENT, res)[0], floor),
+                "ray_depth": metrics.relative_l2(ray_set.floor_map(fixture, 0.9, m["height"], 0.0, EXTENT, res)[0],
+                                                 floor)}
+        for ident, truth, settings in items:
+            extent, res, height = settings["extent_m"], truth.shape[0], settings["height_m"]
+            flame_z = apparatus.configuration(fixture, 0.9, height).flame_center[2]
+            out[ident] = {
+                "current": metrics.relative_l2(current.floor_map(fixture, 0.9, height, 0.0, extent, res)[0], truth),
+                "ideal_fifteen_inch": metrics.relative_l2(planes.floor_map(ideal, flame_z, extent, res, 0.0,
+                                                                           supersample=2), truth),
+                "ray_depth": metrics.relative_l2(ray_set.floor_map(fixture, 0.9, height, 0.0, extent, res)[0], truth),
+                "captured": captured}
+    return out
