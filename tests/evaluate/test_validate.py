@@ -98,3 +98,16 @@ def test_far_field_section_is_spliced_before_the_known_limits():
     twice = validate.splice_far_field(once, {"round-0.9-1": dict(row, rel_l2=0.5)})
     assert twice.count(validate.FAR_FIELD_TITLE) == 1 and "| round-0.9-1 | 50.0 % |" in twice
     assert "| round-0.9-1 | 25.0 % |" not in twice
+
+
+def test_a_reference_without_its_floor_map_is_named(tmp_path):
+    import pytest
+
+    from caustic_cones.core.errors import InputError
+    from caustic_cones.rig.references import load_reference
+
+    folder = tmp_path / "round-0.9-3"
+    folder.mkdir()
+    (folder / "reference.toml").write_text('fixture = "round"\n')
+    with pytest.raises(InputError, match="round-0.9-3: missing floor.exr"):
+        load_reference(str(folder))
