@@ -11,7 +11,10 @@ of the Caustic Cone next to that of a plain 180-degree spot light of the same
 height at the same samples (same floor, camera and settings, in a second scene
 of the same file). The two are rendered alternately ``repeat`` times and the
 best of each is kept, as CPU seconds of this process (all render threads:
-robust to other programs sharing the machine) and wall seconds.
+robust to other programs sharing the machine) and wall seconds. ``--no-ies`` adds
+the cone with its IES node unlinked (ratio to the spot): the IES lookup is the
+cost, since Cycles finds the table row by a linear search over the vertical angles
+(``kernel/svm/ies.h``), i.e. ~theta/step steps per light sample at 0.5 deg.
 
 ``--lamps`` instead times creating N Caustic Cones with ``lights.add_caustic_cone``
 in a fresh file (built-in profile, a grid of lamps), as a table of N, total and
@@ -46,8 +49,12 @@ def _floor_scene(name, engine, res, samples):
     return scene
 
 
-def compare(engine, profile_name, res, samples, repeat, ies_step=None):
-    """(relative L2, bundle size, best cone cpu s, best spot cpu s, best cone wall s, best spot wall s)."""
+def compare(engine, profile_name, res, samples, repeat, ies_step=None, unlinked=None):
+    """(relative L2, bundle size, best cone cpu s, best spot cpu s, best cone wall s, best spot wall s).
+
+    ``unlinked``: a dict that receives the best CPU seconds of a third scene, the same cone
+    with its IES node unlinked from the Emission (constant strength): the cost of the IES lookup.
+    """
     import bpy
     from . import lights
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -63,16 +70,25 @@ def compare(engine, profile_name, res, samples, repeat, ies_step=None):
     if engine == "eevee":
         _timed_render(spot_scene)      # the first EEVEE render compiles shaders
         _timed_render(cone_scene)
-    best = {"cone": [math.inf, math.inf], "spot": [math.inf, math.inf]}
+    scenes = [("spot", spot_scene), ("cone", cone_scene)]
+    if unlinked is not None and engine == "cycles":
+        no_ies_scene = _floor_scene("cone without IES", engine, res, samples)
+        no_ies = lights.add_caustic_cone(no_ies_scene, profile_name, power=1.0, location=(0.0, 0.0, HEIGHT), **extra)
+        tree = no_ies.data.node_tree
+        tree.links.remove(tree.nodes["Caustic Cone Emission"].inputs["Strength"].links[0])
+        scenes.append(("no ies", no_ies_scene))
+    best = {key: [math.inf, math.inf] for key, _ in scenes}
     pixels = None
     for _ in range(repeat):
-        for key, scene in (("spot", spot_scene), ("cone", cone_scene)):
+        for key, scene in scenes:
             image, cpu, wall = _timed_render(scene)
             best[key] = [min(best[key][0], cpu), min(best[key][1], wall)]
             if key == "cone":
                 pixels = image
     expected = floor_map(analytic.test_profile(profile_name), HEIGHT, extent=EXTENT, res=res)
     error = float(np.linalg.norm(math.pi * pixels - expected) / np.linalg.norm(expected))
+    if "no ies" in best:
+        unlinked["cpu"] = best["no ies"][0]
     return error, cone.data.caustic_cone.bundle_size, best["cone"][0], best["spot"][0], best["cone"][1], \
         best["spot"][1]
 
@@ -110,6 +126,8 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--engines", default="cycles,eevee")
     parser.add_argument("--ies-step", type=float, default=None, help="IES table step, degrees (default: the light's)")
+    parser.add_argument("--no-ies", action="store_true",
+                        help="Cycles: also time the cone with its IES node unlinked (what the lookup costs)")
     parser.add_argument("--lamps", default=None,
                         help="comma-separated lamp counts: time creating that many cones instead of rendering")
     args = parser.parse_args(argv)
@@ -127,13 +145,15 @@ def main(argv=None):
     print(f"res {args.res}, samples {args.samples}, best of {args.repeat}; apex {HEIGHT} m, extent {EXTENT} m; "
           f"IES step {args.ies_step or 'default'}")
     print(f"{'engine':7} {'profile':12} {'rel L2':>8} {'lights':>6} {'cone cpu':>9} {'spot cpu':>9} {'ratio':>6}"
-          f" {'cone wall':>9} {'spot wall':>9} {'ratio':>6}")
+          f" {'cone wall':>9} {'spot wall':>9} {'ratio':>6}" + (f" {'no-IES cpu rat':>14}" if args.no_ies else ""))
     for engine in args.engines.split(","):
         for name in analytic.TEST_PROFILES:
+            unlinked = {} if args.no_ies else None
             error, count, cone_cpu, spot_cpu, cone_wall, spot_wall = compare(engine, name, args.res, args.samples,
-                                                                             args.repeat, args.ies_step)
+                                                                             args.repeat, args.ies_step, unlinked)
+            no_ies = f" {unlinked['cpu'] / spot_cpu:14.3f}" if unlinked else ""
             print(f"{engine:7} {name:12} {100 * error:7.3f}% {count:6d} {cone_cpu:9.3f} {spot_cpu:9.3f} "
-                  f"{cone_cpu / spot_cpu:6.2f} {cone_wall:9.3f} {spot_wall:9.3f} {cone_wall / spot_wall:6.2f}",
+                  f"{cone_cpu / spot_cpu:6.3f} {cone_wall:9.3f} {spot_wall:9.3f} {cone_wall / spot_wall:6.3f}{no_ies}",
                   flush=True)
     caustic_cones.unregister()
     return 0
