@@ -33,6 +33,14 @@ profile covers theta up to 180 degrees (light sent up to the ceiling).
 The light's EEVEE influence factors are 0: EEVEE ignores light node trees, so
 EEVEE renders the spot bundle (:mod:`.eevee`) instead, and Cycles ignores those
 factors.
+
+Render cost: the IES lookup is the light's whole overhead over a plain spot
+(measured: the same tree with the IES node unlinked costs what a spot costs,
+``light_bench --no-ies``; removing the bundle lights changes nothing). Cycles
+finds the table row by a linear search over the vertical angles
+(``kernel/svm/ies.h``, ``kernel_ies_interp``), about theta / step iterations per
+light sample; a 2 degree table was not measurably cheaper than 0.5 degrees on
+the shared machine, and it costs accuracy (1.9 % on the 20 degree peak).
 """
 import json
 import math
