@@ -72,8 +72,12 @@ def render(args):
         image, extrapolated, _ = profiles.floor_map(args.fixture, args.fill, args.height, tilt, args.extent,
                                                     args.res, args.interpolation)
         return image, time.perf_counter() - start, extrapolated
-    profile, fill_outside = profiles.profile(args.fixture, args.fill, args.interpolation)
-    apex, _ = profiles.apex_height(profile, args.fixture, args.fill, args.height)
+    fitted, fill_outside = profiles.profile(args.fixture, args.fill, args.interpolation)
+    apex, flame_z = profiles.apex_height(fitted, args.fixture, args.fill, args.height)
+    # A Blender light has one apex: give it the profile that reproduces the crossing cone at this height.
+    profile = predict.light_profile(fitted, flame_z)
+    if profile is not fitted:
+        apex = flame_z
     low, high = profiles.captured_heights(args.fixture)
     extrapolated = fill_outside or not (low - 1e-9 <= args.height <= high + 1e-9) or abs(tilt) > 1e-12
     try:

@@ -226,6 +226,47 @@ class ProfileSet:
         return image, bool(fill_outside or height_outside or abs(tilt) > 1e-12), details
 
 
+# The effective light profile holds E(r) at these angles from the flame and the fitted
+# profile beyond 80 deg, where every apex a(theta) is seen from the floor at nearly the same
+# angle (r > 5.7 h), so the single-apex profile is already right there.
+LIGHT_PROFILE_ANGLES_DEG = np.arange(0.0, 80.01, 0.25)
+
+
+def light_profile(profile, flame_z):
+    """The single-apex profile at the flame that reproduces the crossing cone on a level floor.
+
+    A Blender light has one apex, but the crossing cone sends each direction from its own
+    apex a(theta) (plus the source blur). At a known mounting height the level-floor
+    irradiance E(r) of the crossing cone (``crossing_map``'s radial model) is reproduced
+    exactly by a point light at the flame centre with
+
+        I_eff(theta) = E(h tan theta) * h^2 / cos^3(theta),    h = flame_z,
+
+    which is the Caustic Cone of the paper: one profile per fixture, fill and height.
+    Directions past 80 degrees (far floor, walls, ceiling) keep the fitted I(theta). Returns the
+    profile itself when it has no apex depth (a single-apex fit is already of this form).
+    """
+    depth = profile_depth(profile)
+    if depth is None or not flame_z > 0:
+        return profile
+    from .cone import predict_radial
+
+    theta = np.radians(LIGHT_PROFILE_ANGLES_DEG)
+    radius = flame_z * np.tan(theta)
+    # The radial model takes evenly spaced annulus centres (as crossing_map gives it): evaluate
+    # on such a grid, fine enough for the sharpest ring, then read it at r = h tan(theta).
+    step = flame_z * math.radians(0.05)
+    grid = (np.arange(int(math.ceil(radius[-1] / step)) + 1) + 0.5) * step
+    floor = np.interp(radius, grid, np.maximum(predict_radial(profile, grid, flame_z, depth), 0.0), right=0.0)
+    near = floor * flame_z ** 2 / np.cos(theta) ** 3
+    beyond = profile.theta[profile.theta > theta[-1] + 1e-9]
+    return CausticConeProfile(
+        theta=np.r_[theta, beyond], intensity=np.r_[near, profile.evaluate(beyond)],
+        apex_offset=0.0, source_radius=0.0, fixture=profile.fixture, fill=profile.fill, height=None,
+        provenance={"kind": "light profile at a height", "flame_z_m": float(flame_z),
+                    "from": {k: v for k, v in (profile.provenance or {}).items() if k != "apex_depth"}})
+
+
 def profile_depth(profile):
     """The crossing cone's apex depth a(theta) of a profile (from its provenance), or None."""
     knots = (profile.provenance or {}).get("apex_depth")
