@@ -57,11 +57,12 @@ def predicted_profile(fixture, fill, height):
 
     The fitting issue's prediction (``fit.predict.ProfileSet``: fitted profiles of
     captures/fits or the package's built-ins, displacement-interpolated over fill;
-    height only places the apex, so the profile does not depend on it). Where no
+    a Blender light has one apex, so the crossing cone becomes the single-apex profile
+    at the flame that reproduces its floor at this height, ``fit.predict.light_profile``). Where no
     fixture of that kind has been fitted, the extension's built-in TEST ring
     ``test_ring`` stands in — not a lamp measurement; the provenance says so.
     """
-    from ..fit.predict import ProfileSet
+    from ..fit.predict import ProfileSet, light_profile
 
     if "set" not in _PROFILE_SETS:
         try:
@@ -71,7 +72,8 @@ def predicted_profile(fixture, fill, height):
     profiles = _PROFILE_SETS["set"]
     if profiles is not None and fixture in profiles.profiles:
         profile, extrapolated = profiles.profile(fixture, fill)
-        profile = CausticConeProfile.from_dict(profile.to_dict())      # a copy we may annotate
+        flame_z = profiles.apex_height(profile, fixture, fill, height)[1]
+        profile = CausticConeProfile.from_dict(light_profile(profile, flame_z).to_dict())   # a copy we may annotate
         profile.height = float(height)
         profile.provenance = dict(profile.provenance, predicted_by="fit.predict.ProfileSet",
                                   fill_extrapolated=bool(extrapolated))

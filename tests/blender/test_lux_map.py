@@ -41,7 +41,9 @@ def test_direct_lux_matches_the_lamps_profiles(addon):
     build_mosque(scene, plan_for_section("test"))
     lamps_place.place_jar_lamps(scene, spacing=6.0, height=3.0, lumens=10.0)
     render_settings = (scene.render.engine, scene.render.resolution_x, scene.cycles.samples)
-    result = lux_map(scene, plane_height=0.8, samples=8, pixel_size=0.2, bounces=0)
+    # 32 spp: the height-specific light profile keeps the fitted caustic ring sharp, and at 8 spp
+    # its ring means carried ~3 % of sampling noise, as much as the tolerance below
+    result = lux_map(scene, plane_height=0.8, samples=32, pixel_size=0.2, bounces=0)
     assert (scene.render.engine, scene.render.resolution_x, scene.cycles.samples) == render_settings
     assert not any(obj.name.startswith("Cordoba lux") for obj in bpy.data.objects)
     assert len(bpy.data.scenes) == 1
