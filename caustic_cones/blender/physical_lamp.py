@@ -32,13 +32,11 @@ floor-to-floor inter-reflection, which the ground truth excludes. The pixel filt
 is a 1-pixel box, so a pixel is the mean over its square, like the rig's film.
 """
 import math
-import os
-import tempfile
 
 import bpy
 import numpy as np
 
-from ..core.exr import read_exr
+from .floor_render import render_to_array
 
 CAMERA_DISTANCE = 50.0   # m from the floor along its normal; orthographic, so only clipping cares
 
@@ -270,22 +268,9 @@ def configure_eevee(scene, samples):
 
 def render_floor(scene):
     """Render the scene's camera and return (irradiance map (res, res) float64 W/m^2, seconds of render)."""
-    import time
     settings = scene.render.image_settings
     settings.file_format = "OPEN_EXR"
     settings.color_depth = "32"
     settings.color_mode = "RGB"
-    folder = tempfile.mkdtemp(prefix="cc-floor-")
-    path = os.path.join(folder, "floor.exr")
-    scene.render.filepath = path
-    start = time.perf_counter()
-    bpy.ops.render.render(write_still=True)
-    seconds = time.perf_counter() - start
-    try:
-        image = read_exr(path)
-    finally:
-        if os.path.exists(path):
-            os.remove(path)
-        os.rmdir(folder)
-    radiance = image[..., 0] if image.ndim == 3 else image
-    return math.pi * radiance.astype(np.float64), seconds
+    radiance, seconds = render_to_array(scene)
+    return math.pi * radiance, seconds
