@@ -29,7 +29,7 @@ draw_functions = bpy.types.VIEW3D_MT_light_add._dyn_ui_initialize()
 assert any(f.__module__.endswith("caustic_cones.blender.operators") for f in draw_functions)
 assert bpy.ops.object.caustic_cone_add(builtin="test_ring") == {"FINISHED"}
 cone = bpy.context.view_layer.objects.active
-assert cone.data.caustic_cone.is_caustic_cone and cone.data.node_tree.nodes["Caustic Cone IES"]
+assert cone.data.caustic_cone.is_caustic_cone and cone.data.node_tree.nodes["Caustic Cone Profile"]
 assert bpy.ops.extensions.package_uninstall(repo_index=index, pkg_id="caustic_cones") == {"FINISHED"}
 assert not hasattr(bpy.types, "OBJECT_OT_caustic_cone_add")
 assert not hasattr(bpy.types.Light, "caustic_cone")

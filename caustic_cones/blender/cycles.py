@@ -1,64 +1,77 @@
-"""Cycles representation: a point light whose node tree is IES Texture -> Emission.
+"""Cycles representation: a point light whose node tree looks I(theta) up in a Float Curve.
+
+Node tree: Texture Coordinate (Normal) -> Separate XYZ (Z) -> Math arccos ->
+Float Curve (the profile) -> Math multiply (the flame power) -> Emission Strength.
 
 Convention (measured by renders in tests/blender/test_cycles_convention.py and
-test_render_correctness.py; source: Cycles ``util/ies.cpp``, ``kernel/svm/ies.h``,
-``kernel/light/spot.h``):
+test_render_correctness.py; source: Cycles ``kernel/svm/tex_coord.h``,
+``kernel/svm/ramp.h``, ``blender/shader.cpp``, ``kernel/light/point.h``):
 
 * A Blender point or spot light of power P (``normalize`` on, radius 0) has the
   radiant intensity P / (4 pi) W/sr; on a level floor h below it that is
-  E = P / (4 pi) cos^3(theta) / h^2 exactly.
-* With a node tree, the Emission strength s and the IES Texture factor F(theta)
-  multiply it: I(theta) = P / (4 pi) * s * F(theta).
-* Cycles converts the IES candela to its units with the factor
-  K_ies = 4 pi / 177.83 = 0.0706650768394 (D65 efficacy), so F = K_ies * candela.
-  There is no other normalisation.
-* The IES node's default vector (the light's incoming direction, in light
-  coordinates) gives theta from the light's -Z axis exactly: the lookup angle is
-  acos(-z). It is exact only for radius 0 (``shadow_soft_size = 0``): with a
-  radius the shading normal is a point on the light's sphere, not the direction
-  to the receiver, and the table is smeared over the sphere's visible cap.
-* Cycles interpolates the table with uniform-spacing cubics, so the table is
-  written on a uniform grid (``cycles_step_deg``).
+  E = P / (4 pi) cos^3(theta) / h^2 exactly. The Emission strength s of its node
+  tree multiplies it: I(theta) = P / (4 pi) * s(theta).
+* In a light's shader the Texture Coordinate Normal (object space) is the unit
+  direction from the light to the shaded point in the light's coordinates, so
+  z = -cos(theta) with theta from the light's -Z axis, and arccos(z) = pi - theta.
+  It is exact only for radius 0 (``shadow_soft_size = 0``): with a radius the
+  normal is a point on the light's sphere, not the direction to the receiver.
+* Cycles bakes a Float Curve into RAMP_TABLE_SIZE + 1 = 257 values at uniform x
+  between its first and last points and interpolates them linearly
+  (``curvemapping_float_to_array``, ``float_ramp_lookup``). So the curve has
+  exactly those 257 points over [0, pi], with vector (straight) handles: Blender's
+  own table and Cycles' then hold the profile's values at the nodes unchanged, and
+  the light is the piecewise-linear profile on a 0.70 degree grid.
 * World light adds to the floor: the factory world (grey 0.05) adds
   pi * 0.05 W/m^2 everywhere, a few per cent under a 1 W/sr lamp and, since the
   lamp's share falls as cos^3, tens of per cent at 60 degrees - an error of the
   measuring scene, not of the light (floor renders therefore have no world).
 
-So the light gets P = 4 pi * I_peak, the IES table holds candela =
-683 * I(theta) / I_peak, and the IES node's Strength is power / (683 K_ies)
-(a driver on ``caustic_cone.power``), giving
-I(theta) = power * I_profile(theta). A point light (not a spot) because the
-profile covers theta up to 180 degrees (light sent up to the ceiling).
+So the light gets P = 4 pi * I_peak, the curve holds I(theta) / I_peak and the
+multiply node's second input is the flame power (a driver on
+``caustic_cone.power``), giving I(theta) = power * I_profile(theta). A point light
+(not a spot) because the profile covers theta up to 180 degrees (light sent up to
+the ceiling).
+
+Why not the IES Texture node (the first version): Cycles finds an IES row by a
+linear search over the vertical angles and interpolates bicubically
+(``kernel/svm/ies.h``); that lookup made a Caustic Cone cost 1.11-1.17x a plain
+spot at equal samples, the Float Curve's O(1) lookup costs about what any
+non-constant light shader costs (``python -m caustic_cones.blender.light_bench``).
+IES files are still read and written (:mod:`caustic_cones.core.ies`): a profile
+loaded from one becomes this curve.
 
 The light's EEVEE influence factors are 0: EEVEE ignores light node trees, so
 EEVEE renders the spot bundle (:mod:`.eevee`) instead, and Cycles ignores those
 factors.
-
-Render cost: the IES lookup is the light's whole overhead over a plain spot
-(measured: the same tree with the IES node unlinked costs what a spot costs,
-``light_bench --no-ies``; removing the bundle lights changes nothing). Cycles
-finds the table row by a linear search over the vertical angles
-(``kernel/svm/ies.h``, ``kernel_ies_interp``), about theta / step iterations per
-light sample; a 2 degree table was not measurably cheaper than 0.5 degrees on
-the shared machine, and it costs accuracy (1.9 % on the 20 degree peak).
 """
 import json
 import math
 
 import numpy as np
 
-from ..core.ies import ies_text
-from ..core.profile import CausticConeProfile
-from ..core.units import LUMENS_PER_WATT
 from . import drivers
 
-CYCLES_IES_FACTOR = 0.0706650768394   # Cycles util/ies.cpp: candela -> its units, 4 pi / 177.83
-EMISSION_STRENGTH = 1.0 / (LUMENS_PER_WATT * CYCLES_IES_FACTOR)
+TABLE_NODES = 257                      # Cycles RAMP_TABLE_SIZE + 1: the values a Float Curve becomes
+TABLE_STEP_DEG = 180.0 / (TABLE_NODES - 1)
 _EEVEE_FACTORS = ("diffuse_factor", "specular_factor", "volume_factor", "transmission_factor")
+# (node name, bl_idname, {attribute: value}, (input socket, from node, its output socket)), in tree order.
+_NODES = (
+    ("Caustic Cone Direction", "ShaderNodeTexCoord", {}, None),
+    ("Caustic Cone Z", "ShaderNodeSeparateXYZ", {}, ("Vector", "Caustic Cone Direction", "Normal")),
+    ("Caustic Cone Angle", "ShaderNodeMath", {"operation": "ARCCOSINE", "use_clamp": False},
+     ("Value", "Caustic Cone Z", "Z")),
+    ("Caustic Cone Profile", "ShaderNodeFloatCurve", {}, ("Value", "Caustic Cone Angle", "Value")),
+    ("Caustic Cone Power", "ShaderNodeMath", {"operation": "MULTIPLY", "use_clamp": False},
+     (0, "Caustic Cone Profile", "Value")),
+    ("Caustic Cone Emission", "ShaderNodeEmission", {}, ("Strength", "Caustic Cone Power", "Value")),
+    ("Caustic Cone Output", "ShaderNodeOutputLight", {}, ("Surface", "Caustic Cone Emission", "Emission")),
+)
+POWER_PATH = 'nodes["Caustic Cone Power"].inputs[1].default_value'
 
 
-def table(profile, step_deg):
-    """(theta, intensity / peak, peak): the profile on the uniform IES grid, flux-conserving.
+def table(profile, count=TABLE_NODES):
+    """(theta, intensity / peak, peak): the profile on ``count`` uniform nodes over [0, pi], flux-conserving.
 
     Each node holds the profile's mean intensity over its cell (the angles nearer
     to it than to its neighbours), weighted by solid angle:
@@ -67,7 +80,6 @@ def table(profile, step_deg):
     cell means keep every cell's flux, and differ from point samples of a smooth
     profile only by O(step^2 I'').
     """
-    count = int(round(180.0 / step_deg)) + 1
     theta = np.linspace(0.0, math.pi, count)
     edges = np.concatenate([[0.0], (theta[:-1] + theta[1:]) / 2, [math.pi]])
     # Every profile sample and 32 points per cell, so the trapezoid rule follows the profile's own kinks.
@@ -87,24 +99,29 @@ def table(profile, step_deg):
 # the file (Blender's RNA fixes animation paths), so building each tree from scratch made
 # adding N lamps O(N^2), while copying a light (with its tree and driver) does not.
 _template = {"name": ""}
-_ies_cache = {}
-_IES_CACHE_SIZE = 64
+_curve_cache = {}
+_CURVE_CACHE_SIZE = 64
 
 
 def _tree_parts(light):
-    """(IES node, Emission node) if ``light`` has the complete Caustic Cone tree, else None."""
+    """{name: node} of the light's Caustic Cone tree if it is complete and wired as :data:`_NODES`, else None."""
     tree = light.node_tree if light.use_nodes else None
-    if tree is None:
+    if tree is None or len(tree.nodes) != len(_NODES) or len(tree.links) != len(_NODES) - 1:
         return None
-    ies, emission = tree.nodes.get("Caustic Cone IES"), tree.nodes.get("Caustic Cone Emission")
-    outputs = [node for node in tree.nodes if node.bl_idname == "ShaderNodeOutputLight"]
-    if ies is None or emission is None or len(outputs) != 1 or len(tree.nodes) != 3 or len(tree.links) != 2:
+    nodes = {}
+    for name, idname, _, link in _NODES:
+        node = tree.nodes.get(name)
+        if node is None or node.bl_idname != idname:
+            return None
+        nodes[name] = node
+        if link is not None:
+            socket = node.inputs[link[0]]
+            if not socket.is_linked or socket.links[0].from_node != nodes[link[1]] \
+                    or socket.links[0].from_socket != nodes[link[1]].outputs[link[2]]:
+                return None
+    if len(nodes["Caustic Cone Profile"].mapping.curves[0].points) != TABLE_NODES:
         return None
-    strength, surface = emission.inputs["Strength"], outputs[0].inputs["Surface"]
-    if not (strength.is_linked and strength.links[0].from_node == ies and surface.is_linked
-            and surface.links[0].from_node == emission):
-        return None
-    return ies, emission
+    return nodes
 
 
 # Light settings build() writes itself; a template may differ from a new light only in these.
@@ -159,71 +176,67 @@ def new_light(name):
     return light
 
 
-def _ies_table(profile, step_deg):
-    """(IES file text of the normalised table, peak W/sr per W), cached: many lamps share a few profiles."""
-    key = (json.dumps(profile.to_dict(), sort_keys=True), float(step_deg))
-    if key not in _ies_cache:
-        if len(_ies_cache) >= _IES_CACHE_SIZE:
-            _ies_cache.pop(next(iter(_ies_cache)))
-        theta, relative, peak = table(profile, step_deg)
-        normalised = CausticConeProfile(theta=theta, intensity=relative, fixture=profile.fixture,
-                                        provenance={"ies_keywords": [("TEST", "Caustic Cones Cycles table"),
-                                                                     ("MANUFAC", "Caustic Cones")]})
-        _ies_cache[key] = ies_text(normalised, 1.0), peak
-    return _ies_cache[key]
+def _curve(profile):
+    """(flat (x, y) point locations of the Float Curve, peak W/sr per W), cached: many lamps share a few profiles.
+
+    x = pi - theta ascending (the tree feeds the curve arccos(z) = pi - theta).
+    """
+    key = json.dumps(profile.to_dict(), sort_keys=True)
+    if key not in _curve_cache:
+        if len(_curve_cache) >= _CURVE_CACHE_SIZE:
+            _curve_cache.pop(next(iter(_curve_cache)))
+        theta, relative, peak = table(profile)
+        locations = np.c_[math.pi - theta[::-1], relative[::-1]].astype(np.float32).ravel()
+        _curve_cache[key] = locations, peak
+    return _curve_cache[key]
 
 
-def build(light, profile, step_deg):
+def build(light, profile):
     """Make ``light`` (bpy.types.Light, POINT) reproduce ``profile`` in Cycles; returns the peak W/sr per W."""
-    table_text, peak = _ies_table(profile, step_deg)
-    import bpy
-    settings = light.caustic_cone
-    text = settings.ies_text
-    shared = text is not None and any(other != light and other.caustic_cone.ies_text == text
-                                      for other in bpy.data.lights)
-    if text is None or shared:     # a duplicated light must not rewrite its original's table
-        text = bpy.data.texts.new(f"{light.name}.ies")
-        settings.ies_text = text
-    text.from_string(table_text)
-
+    locations, peak = _curve(profile)
     light.shadow_soft_size = 0.0
     light.normalize = True
     light.exposure = 0.0
     light.color = (1.0, 1.0, 1.0)
     for name in _EEVEE_FACTORS:
         setattr(light, name, 0.0)
-    parts = _tree_parts(light)
-    if parts is None:
-        ies = _build_tree(light)
-    else:
-        ies = parts[0]
-    if ies.ies != text:
-        ies.ies = text
-    # The flame power drives the IES factor's Strength (the node tree is its own ID, so no
-    # dependency cycle); the light's energy is the constant per-watt part.
+    nodes = _tree_parts(light)
+    if nodes is None:
+        nodes = _build_tree(light)
+    mapping = nodes["Caustic Cone Profile"].mapping
+    mapping.curves[0].points.foreach_set("location", locations)
+    mapping.update()
+    # The flame power drives the multiply node (the node tree is its own ID, so no dependency
+    # cycle); the light's energy is the constant per-watt part.
     light.energy = 4.0 * math.pi * peak
-    drivers.drive(light.node_tree, f'nodes["{ies.name}"].inputs["Strength"].default_value', light,
-                  EMISSION_STRENGTH)
+    drivers.drive(light.node_tree, POWER_PATH, light, 1.0)
     _template["name"] = light.name
     return peak
 
 
 def _build_tree(light):
-    """Give ``light`` the node tree IES Texture -> Emission Strength -> Light Output; returns the IES node."""
+    """Give ``light`` the node tree of :data:`_NODES` with a 257-point straight-segment curve; returns its nodes."""
     light.use_nodes = True
     tree = light.node_tree
     tree.nodes.clear()
-    ies = tree.nodes.new("ShaderNodeTexIES")
-    ies.name = ies.label = "Caustic Cone IES"
-    ies.mode = "INTERNAL"
-    ies.location = (-400, 0)
-    emission = tree.nodes.new("ShaderNodeEmission")
-    emission.name = "Caustic Cone Emission"
-    emission.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    emission.inputs["Strength"].default_value = 1.0
-    emission.location = (-150, 0)
-    output = tree.nodes.new("ShaderNodeOutputLight")
-    output.location = (100, 0)
-    tree.links.new(ies.outputs["Fac"], emission.inputs["Strength"])
-    tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
-    return ies
+    nodes = {}
+    for index, (name, idname, attributes, link) in enumerate(_NODES):
+        node = tree.nodes.new(idname)
+        node.name = node.label = name
+        node.location = (-1200 + 200 * index, 0)
+        for attribute, value in attributes.items():
+            setattr(node, attribute, value)
+        if link is not None:
+            tree.links.new(nodes[link[1]].outputs[link[2]], node.inputs[link[0]])
+        nodes[name] = node
+    nodes["Caustic Cone Emission"].inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    mapping = nodes["Caustic Cone Profile"].mapping
+    mapping.use_clip = False
+    mapping.clip_min_x, mapping.clip_max_x = 0.0, math.pi
+    mapping.extend = "HORIZONTAL"
+    points = mapping.curves[0].points
+    for _ in range(TABLE_NODES - len(points)):
+        points.new(0.5, 0.0)
+    for point in points:
+        point.handle_type = "VECTOR"        # straight segments: the curve is the table, not a spline through it
+    return nodes

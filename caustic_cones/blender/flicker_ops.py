@@ -9,7 +9,7 @@ Build, for each Caustic Cone light (selected, or all in the scene):
   lamp's flicker does not depend on which other lamps are built with it;
 - keyframes ``caustic_cone.power`` = P0 * (1 + strength * (b(t) - 1)) (P0 the power
   before Build, b the relative brightness) in a new action on the Light.  The power is
-  the cone's intensity scale (I(theta) = power * profile): the Cycles IES strength and
+  the cone's intensity scale (I(theta) = power * profile): the Cycles power node and
   every EEVEE spot of the bundle follow it through the light's drivers.  The rig's
   lamp photographs are made with one fixed flame, so nothing measured says how the
   cone's shape depends on flame height or lean; only the power is animated;

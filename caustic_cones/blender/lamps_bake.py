@@ -1,7 +1,7 @@
 """Bake Caustic Cone lights to plain Blender data, so a .blend renders without the add-on.
 
 What the add-on leaves in a file is already plain data except the drivers: the
-Cycles representation is a light node tree with an internal IES text, the EEVEE
+Cycles representation is a light node tree with the profile as a Float Curve, the EEVEE
 representation is child spot lights with node trees that silence them in Cycles,
 and the engines' influence factors keep each representation to its engine. The
 drivers (energy = ``caustic_cone.power`` x coefficient) read a property that only

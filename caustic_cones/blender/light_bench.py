@@ -11,10 +11,10 @@ of the Caustic Cone next to that of a plain 180-degree spot light of the same
 height at the same samples (same floor, camera and settings, in a second scene
 of the same file). The two are rendered alternately ``repeat`` times and the
 best of each is kept, as CPU seconds of this process (all render threads:
-robust to other programs sharing the machine) and wall seconds. ``--no-ies`` adds
-the cone with its IES node unlinked (ratio to the spot): the IES lookup is the
-cost, since Cycles finds the table row by a linear search over the vertical angles
-(``kernel/svm/ies.h``), i.e. ~theta/step steps per light sample at 0.5 deg.
+robust to other programs sharing the machine) and wall seconds. ``--unlinked`` adds
+the cone with its profile unlinked from the Emission (ratio to the spot): a constant
+emission, which Cycles evaluates without running the light's shader, so the
+difference to the cone is what evaluating the node tree costs.
 
 ``--lamps`` instead times creating N Caustic Cones with ``lights.add_caustic_cone``
 in a fresh file (built-in profile, a grid of lamps), as a table of N, total and
@@ -49,11 +49,11 @@ def _floor_scene(name, engine, res, samples):
     return scene
 
 
-def compare(engine, profile_name, res, samples, repeat, ies_step=None, unlinked=None):
+def compare(engine, profile_name, res, samples, repeat, unlinked=None):
     """(relative L2, bundle size, best cone cpu s, best spot cpu s, best cone wall s, best spot wall s).
 
     ``unlinked``: a dict that receives the best CPU seconds of a third scene, the same cone
-    with its IES node unlinked from the Emission (constant strength): the cost of the IES lookup.
+    with its Emission strength unlinked (constant): the cost of evaluating the node tree.
     """
     import bpy
     from . import lights
@@ -65,18 +65,17 @@ def compare(engine, profile_name, res, samples, repeat, ies_step=None, unlinked=
     spot.location = (0.0, 0.0, HEIGHT)
     spot_scene.collection.objects.link(spot)
     cone_scene = _floor_scene("caustic cone", engine, res, samples)
-    extra = {} if ies_step is None else {"cycles_step_deg": ies_step}
-    cone = lights.add_caustic_cone(cone_scene, profile_name, power=1.0, location=(0.0, 0.0, HEIGHT), **extra)
+    cone = lights.add_caustic_cone(cone_scene, profile_name, power=1.0, location=(0.0, 0.0, HEIGHT))
     if engine == "eevee":
         _timed_render(spot_scene)      # the first EEVEE render compiles shaders
         _timed_render(cone_scene)
     scenes = [("spot", spot_scene), ("cone", cone_scene)]
     if unlinked is not None and engine == "cycles":
-        no_ies_scene = _floor_scene("cone without IES", engine, res, samples)
-        no_ies = lights.add_caustic_cone(no_ies_scene, profile_name, power=1.0, location=(0.0, 0.0, HEIGHT), **extra)
-        tree = no_ies.data.node_tree
+        constant_scene = _floor_scene("cone, constant emission", engine, res, samples)
+        constant = lights.add_caustic_cone(constant_scene, profile_name, power=1.0, location=(0.0, 0.0, HEIGHT))
+        tree = constant.data.node_tree
         tree.links.remove(tree.nodes["Caustic Cone Emission"].inputs["Strength"].links[0])
-        scenes.append(("no ies", no_ies_scene))
+        scenes.append(("constant", constant_scene))
     best = {key: [math.inf, math.inf] for key, _ in scenes}
     pixels = None
     for _ in range(repeat):
@@ -87,8 +86,8 @@ def compare(engine, profile_name, res, samples, repeat, ies_step=None, unlinked=
                 pixels = image
     expected = floor_map(analytic.test_profile(profile_name), HEIGHT, extent=EXTENT, res=res)
     error = float(np.linalg.norm(math.pi * pixels - expected) / np.linalg.norm(expected))
-    if "no ies" in best:
-        unlinked["cpu"] = best["no ies"][0]
+    if "constant" in best:
+        unlinked["cpu"] = best["constant"][0]
     return error, cone.data.caustic_cone.bundle_size, best["cone"][0], best["spot"][0], best["cone"][1], \
         best["spot"][1]
 
@@ -125,9 +124,8 @@ def main(argv=None):
     parser.add_argument("--samples", type=int, default=64)
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--engines", default="cycles,eevee")
-    parser.add_argument("--ies-step", type=float, default=None, help="IES table step, degrees (default: the light's)")
-    parser.add_argument("--no-ies", action="store_true",
-                        help="Cycles: also time the cone with its IES node unlinked (what the lookup costs)")
+    parser.add_argument("--unlinked", action="store_true",
+                        help="Cycles: also time the cone with its profile unlinked (what evaluating the tree costs)")
     parser.add_argument("--lamps", default=None,
                         help="comma-separated lamp counts: time creating that many cones instead of rendering")
     args = parser.parse_args(argv)
@@ -142,18 +140,17 @@ def main(argv=None):
                   f"{1e3 * update_cpu:9.1f} {1e3 * one_cpu:10.1f}", flush=True)
         caustic_cones.unregister()
         return 0
-    print(f"res {args.res}, samples {args.samples}, best of {args.repeat}; apex {HEIGHT} m, extent {EXTENT} m; "
-          f"IES step {args.ies_step or 'default'}")
+    print(f"res {args.res}, samples {args.samples}, best of {args.repeat}; apex {HEIGHT} m, extent {EXTENT} m")
     print(f"{'engine':7} {'profile':12} {'rel L2':>8} {'lights':>6} {'cone cpu':>9} {'spot cpu':>9} {'ratio':>6}"
-          f" {'cone wall':>9} {'spot wall':>9} {'ratio':>6}" + (f" {'no-IES cpu rat':>14}" if args.no_ies else ""))
+          f" {'cone wall':>9} {'spot wall':>9} {'ratio':>6}" + (f" {'const cpu rat':>13}" if args.unlinked else ""))
     for engine in args.engines.split(","):
         for name in analytic.TEST_PROFILES:
-            unlinked = {} if args.no_ies else None
+            unlinked = {} if args.unlinked else None
             error, count, cone_cpu, spot_cpu, cone_wall, spot_wall = compare(engine, name, args.res, args.samples,
-                                                                             args.repeat, args.ies_step, unlinked)
-            no_ies = f" {unlinked['cpu'] / spot_cpu:14.3f}" if unlinked else ""
+                                                                             args.repeat, unlinked)
+            constant = f" {unlinked['cpu'] / spot_cpu:13.3f}" if unlinked else ""
             print(f"{engine:7} {name:12} {100 * error:7.3f}% {count:6d} {cone_cpu:9.3f} {spot_cpu:9.3f} "
-                  f"{cone_cpu / spot_cpu:6.3f} {cone_wall:9.3f} {spot_wall:9.3f} {cone_wall / spot_wall:6.3f}{no_ies}",
+                  f"{cone_cpu / spot_cpu:6.3f} {cone_wall:9.3f} {spot_wall:9.3f} {cone_wall / spot_wall:6.3f}{constant}",
                   flush=True)
     caustic_cones.unregister()
     return 0

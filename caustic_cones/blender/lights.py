@@ -168,7 +168,7 @@ def sync(light, *, _profile=None, _new_object=None, _collection=None):
     settings = light.caustic_cone
     profile = _profile if _profile is not None else get_profile(light)
     with _Quiet():
-        cycles.build(light, profile, settings.cycles_step_deg)
+        cycles.build(light, profile)
         bundle = _fitted_bundle(settings.profile_json, profile, settings.eevee_tolerance, settings.eevee_max_spots)
         for obj in objects:
             if obj is _new_object:     # just created: no children yet, and we know where it was linked
@@ -192,7 +192,7 @@ def _fitted_bundle(key_text, profile, tolerance, max_spots):
 
 def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, source=None, name="Caustic Cone",
                      height=None, fill=None, fixture=None, collection=None, eevee_tolerance=0.02,
-                     eevee_max_spots=12, cycles_step_deg=0.5):
+                     eevee_max_spots=12):
     """Create a Caustic Cone light object in ``scene`` (or a context: its scene) and return it.
 
     ``profile``: a CausticConeProfile, a built-in name (``caustic_cones.profiles.builtin_names()``)
@@ -210,7 +210,6 @@ def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, sou
     if fill is not None and not (0.0 <= float(fill) <= 1.0):
         raise InputError(f"fill must be in [0, 1], got {fill!r}")
     _check_positive("EEVEE tolerance", eevee_tolerance)
-    _check_positive("IES step", cycles_step_deg)
     if int(eevee_max_spots) < 1:
         raise InputError(f"EEVEE max spots must be >= 1, got {eevee_max_spots!r}")
     if len(location) != 3 or not all(math.isfinite(float(v)) for v in location):
@@ -229,7 +228,6 @@ def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, sou
             settings.power = power
             settings.eevee_tolerance = eevee_tolerance
             settings.eevee_max_spots = int(eevee_max_spots)
-            settings.cycles_step_deg = cycles_step_deg
         _store_profile(light, resolved, source, builtin, filepath)
         with _Quiet():
             if height is not None:
@@ -246,18 +244,14 @@ def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, sou
 
 
 def remove_caustic_cone(obj, light=None):
-    """Delete a Caustic Cone object, its bundle, and its light data and IES text if unused."""
+    """Delete a Caustic Cone object, its bundle, and its light data if unused."""
     import bpy
     light = light if light is not None else (obj.data if obj is not None else None)
     if obj is not None:
         eevee.remove_bundle(obj)
         bpy.data.objects.remove(obj, do_unlink=True)
     if light is not None and light.users == 0:
-        text = light.caustic_cone.ies_text
         bpy.data.lights.remove(light)
-        # A new Text keeps a user of its own, so "unused" means no other light points at it.
-        if text is not None and not any(other.caustic_cone.ies_text == text for other in bpy.data.lights):
-            bpy.data.texts.remove(text)
 
 
 def reload(light):

@@ -1,7 +1,7 @@
 """Panels: the Caustic Cone section in Light properties, and the 3D View sidebar tab."""
 import bpy
 
-from . import lights
+from . import cycles, lights
 
 
 def draw_settings(layout, light):
@@ -26,7 +26,7 @@ def draw_settings(layout, light):
     box.label(text=f"{settings.bundle_size} lights, floor error {100 * settings.bundle_error:.2f} %")
     box = layout.box()
     box.label(text="Cycles Node Tree")
-    box.prop(settings, "cycles_step_deg")
+    box.label(text=f"Profile curve: {cycles.TABLE_NODES} nodes, {cycles.TABLE_STEP_DEG:.2f}\N{DEGREE SIGN} apart")
     if settings.status:
         layout.label(text=settings.status, icon="ERROR")
     layout.operator("light.caustic_cone_sync", icon="FILE_REFRESH")

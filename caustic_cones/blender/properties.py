@@ -79,10 +79,6 @@ class CausticConeSettings(bpy.types.PropertyGroup):
                                          update=_representation_changed,
                                          description="EEVEE light influence distance, the same for every spot "
                                                      "of the bundle so that negative spots cancel exactly")
-    cycles_step_deg: FloatProperty(name="IES Step", default=0.5, min=0.05, max=5.0, precision=2,
-                                   update=_representation_changed,
-                                   description="Angular step (degrees) of the IES table in the Cycles node tree")
-    ies_text: PointerProperty(name="IES Text", type=bpy.types.Text, options={"HIDDEN"})
     bundle_size: IntProperty(name="Bundle Size", default=0, options={"HIDDEN"})
     bundle_error: FloatProperty(name="Bundle Error", default=0.0, options={"HIDDEN"})
     status: StringProperty(name="Status", default="", options={"HIDDEN"},

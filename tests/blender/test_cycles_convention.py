@@ -9,20 +9,36 @@ import math
 import numpy as np
 import pytest
 
-from caustic_cones.blender.cycles import CYCLES_IES_FACTOR
-
 RES, EXTENT, HEIGHT = 32, 1.6, 0.4
 
 
-def _ies_text(candela_at_degrees):
-    angles = np.linspace(0.0, 180.0, 181)
-    values = candela_at_degrees(angles)
-    return "\n".join(["IESNA:LM-63-2002", "[TEST] convention", "TILT=NONE",
-                      f"1 -1 1 {angles.size} 1 1 2 0 0 0", "1 1 0",
-                      " ".join(f"{a:g}" for a in angles), "0", " ".join(f"{v:.6g}" for v in values)]) + "\n"
+def _curve_tree(tree, relative_at_degrees):
+    """Texture Coordinate Normal -> Z -> arccos -> Float Curve (257 straight segments) -> Emission Strength.
+
+    Built here by hand, not by the add-on, so the renders test Cycles' convention itself:
+    arccos(z) = 180 deg - theta, theta from the light's -Z axis.
+    """
+    coordinates = tree.nodes.new("ShaderNodeTexCoord")
+    separate = tree.nodes.new("ShaderNodeSeparateXYZ")
+    angle = tree.nodes.new("ShaderNodeMath")
+    angle.operation = "ARCCOSINE"
+    curve = tree.nodes.new("ShaderNodeFloatCurve")
+    curve.mapping.use_clip = False
+    points = curve.mapping.curves[0].points
+    for _ in range(255):
+        points.new(0.5, 0.0)
+    x = np.linspace(0.0, math.pi, 257)
+    points.foreach_set("location", np.c_[x, relative_at_degrees(180.0 - np.degrees(x))].astype(np.float32).ravel())
+    for point in points:
+        point.handle_type = "VECTOR"
+    curve.mapping.update()
+    tree.links.new(coordinates.outputs["Normal"], separate.inputs["Vector"])
+    tree.links.new(separate.outputs["Z"], angle.inputs[0])
+    tree.links.new(angle.outputs["Value"], curve.inputs["Value"])
+    tree.links.new(curve.outputs["Value"], tree.nodes["Emission"].inputs["Strength"])
 
 
-def _render(bpy, kind, energy, *, ies=None, radius=0.0, rotation=(0.0, 0.0, 0.0), world_grey=None):
+def _render(bpy, kind, energy, *, relative=None, radius=0.0, rotation=(0.0, 0.0, 0.0), world_grey=None):
     from caustic_cones.blender.floor_render import render_to_array, setup_floor_scene
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
@@ -34,14 +50,9 @@ def _render(bpy, kind, energy, *, ies=None, radius=0.0, rotation=(0.0, 0.0, 0.0)
     data.energy, data.shadow_soft_size = energy, radius
     if kind == "SPOT":
         data.spot_size, data.spot_blend = math.pi, 0.0
-    if ies is not None:
+    if relative is not None:
         data.use_nodes = True
-        tree = data.node_tree
-        node = tree.nodes.new("ShaderNodeTexIES")
-        node.mode = "INTERNAL"
-        node.ies = bpy.data.texts.new("convention.ies")
-        node.ies.from_string(_ies_text(ies))
-        tree.links.new(node.outputs["Fac"], tree.nodes["Emission"].inputs["Strength"])
+        _curve_tree(data.node_tree, relative)
     obj = bpy.data.objects.new("light", data)
     obj.location, obj.rotation_euler = (0.0, 0.0, HEIGHT), rotation
     scene.collection.objects.link(obj)
@@ -69,32 +80,30 @@ def test_point_and_spot_power_is_intensity_times_four_pi(blender):
         assert _rel(rendered, _analytic(lambda a: np.full_like(a, 2.5))) < 1e-4
 
 
-def test_ies_node_factor_and_angle(blender):
-    # flat 100 cd: exactly 100 * K_ies times P / (4 pi); no other normalisation
-    rendered, _ = _render(blender, "SPOT", 4 * math.pi, ies=lambda a: np.full_like(a, 100.0))
-    assert _rel(rendered, _analytic(lambda a: np.full_like(a, 100.0 * CYCLES_IES_FACTOR))) < 1e-4
-    # a ramp: the default vector looks up theta from the light's -Z axis, on a point light too
-    ramp = lambda a: 100.0 + 80.0 * np.cos(np.radians(a) * 3.0)
-    for kind in ("SPOT", "POINT"):
-        rendered, _ = _render(blender, kind, 4 * math.pi, ies=ramp)
-        assert _rel(rendered, _analytic(lambda a: ramp(a) * CYCLES_IES_FACTOR)) < 2e-3
+def test_curve_of_arccos_z_is_the_profile_in_theta_from_minus_z(blender):
+    # a ramp: the Emission strength is the curve's value, times P / (4 pi), on a point and a spot light
+    ramp = lambda a: 1.0 + 0.8 * np.cos(np.radians(a) * 3.0)
+    for kind in ("POINT", "SPOT"):
+        rendered, _ = _render(blender, kind, 4 * math.pi * 2.0, relative=ramp)
+        assert _rel(rendered, _analytic(lambda a: 2.0 * ramp(a))) < 2e-3
+    # and a wrong reading of the angle (theta itself fed to the curve) would be far off
+    assert _rel(rendered, _analytic(lambda a: 2.0 * ramp(180.0 - a))) > 0.05
 
 
-def test_ies_follows_the_light_object_rotation(blender):
-    ramp = lambda a: 100.0 + 80.0 * np.cos(np.radians(a) * 3.0)
+def test_curve_follows_the_light_object_rotation(blender):
+    ramp = lambda a: 1.0 + 0.8 * np.cos(np.radians(a) * 3.0)
     tilt = math.radians(20.0)
-    rendered, _ = _render(blender, "POINT", 4 * math.pi, ies=ramp, rotation=(0.0, tilt, 0.0))
+    rendered, _ = _render(blender, "POINT", 4 * math.pi, relative=ramp, rotation=(0.0, tilt, 0.0))
     axis = (-math.sin(tilt), 0.0, -math.cos(tilt))      # the object's -Z after rotating about +y
-    assert _rel(rendered, _analytic(lambda a: ramp(a) * CYCLES_IES_FACTOR, axis)) < 2e-3
-    assert _rel(rendered, _analytic(lambda a: ramp(a) * CYCLES_IES_FACTOR)) > 0.05
+    assert _rel(rendered, _analytic(ramp, axis)) < 2e-3
+    assert _rel(rendered, _analytic(ramp)) > 0.05
 
 
 def test_what_breaks_it_radius_and_world_light(blender):
-    """The two ways an IES light stops matching I cos^3 / h^2: a light radius, and world light."""
-    ramp = lambda a: 100.0 + 80.0 * np.cos(np.radians(a) * 3.0)
-    expected = _analytic(lambda a: ramp(a) * CYCLES_IES_FACTOR)
-    rendered, _ = _render(blender, "POINT", 4 * math.pi, ies=ramp, radius=0.1)
-    assert _rel(rendered, expected) > 0.05
+    """The two ways a profiled light stops matching I cos^3 / h^2: a light radius, and world light."""
+    ramp = lambda a: 1.0 + 0.8 * np.cos(np.radians(a) * 3.0)
+    rendered, _ = _render(blender, "POINT", 4 * math.pi, relative=ramp, radius=0.1)
+    assert _rel(rendered, _analytic(ramp)) > 0.05
     # the factory world (grey 0.05) adds pi * 0.05 W/m^2 everywhere: at 1 W/sr it is a
     # few % under the lamp and tens of % at 60 degrees, growing as cos^-3
     flat = lambda a: np.full_like(a, 1.0)

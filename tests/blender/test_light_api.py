@@ -12,6 +12,10 @@ from caustic_cones.profiles import analytic
 from tests.conftest import datablock_counts
 
 
+def _curve_values(light):
+    return [tuple(point.location) for point in light.node_tree.nodes["Caustic Cone Profile"].mapping.curves[0].points]
+
+
 def _depsgraph_energy(bpy, obj):
     """Energies after driver evaluation (the evaluated copy of each light)."""
     depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -28,21 +32,30 @@ def test_add_builds_both_representations(addon):
     assert settings.is_caustic_cone and settings.source == "BUILTIN" and settings.builtin == "test_ring"
     assert light.type == "POINT" and light.shadow_soft_size == 0.0 and light.use_nodes
     assert tuple(obj.location) == pytest.approx((0.5, 0.0, 1.2))
-    # Cycles: IES -> Emission -> Output; invisible to EEVEE (influence factors 0)
-    ies = light.node_tree.nodes["Caustic Cone IES"]
-    assert ies.mode == "INTERNAL" and ies.ies == settings.ies_text
+    # Cycles: direction -> arccos -> Float Curve -> x power -> Emission; invisible to EEVEE (influence factors 0)
+    tree = light.node_tree
     assert light.diffuse_factor == light.specular_factor == light.volume_factor == 0.0
+    curve = tree.nodes["Caustic Cone Profile"].mapping.curves[0]
+    assert len(curve.points) == cycles.TABLE_NODES == 257
+    assert all(point.handle_type == "VECTOR" for point in curve.points)
+    assert tree.nodes["Caustic Cone Angle"].operation == "ARCCOSINE"
     profile = lights.get_profile(light)
-    # The IES table holds solid-angle-weighted cell means on the 0.5 deg grid; its peak (the
-    # light's per-watt energy / 4 pi) from a fine quadrature of every cell:
-    nodes = np.linspace(0, math.pi, 361)
-    low, high = np.maximum(nodes - math.radians(0.25), 0), np.minimum(nodes + math.radians(0.25), math.pi)
+    # The curve holds solid-angle-weighted cell means on the 256-step grid over [0, pi], at
+    # x = pi - theta; its peak (the light's per-watt energy / 4 pi) from a fine quadrature of every cell:
+    nodes = np.linspace(0, math.pi, 257)
+    half = math.pi / 256 / 2
+    low, high = np.maximum(nodes - half, 0), np.minimum(nodes + half, math.pi)
     fine = low[:, None] + (high - low)[:, None] * np.linspace(0, 1, 401)[None, :]
-    peak = (np.trapz(profile.evaluate(fine) * np.sin(fine), fine, axis=1)
-            / np.trapz(np.sin(fine), fine, axis=1)).max()
-    assert peak == pytest.approx(analytic.ring(nodes).max(), rel=1e-3)     # and near the analytic ring's
+    means = (np.trapz(profile.evaluate(fine) * np.sin(fine), fine, axis=1)
+             / np.trapz(np.sin(fine), fine, axis=1))
+    peak = means.max()
+    assert peak == pytest.approx(analytic.ring(nodes).max(), rel=3e-3)     # and near the analytic ring's
     assert light.energy == pytest.approx(4 * math.pi * peak, rel=1e-5)
-    assert ies.inputs["Strength"].default_value == pytest.approx(2.0 * cycles.EMISSION_STRENGTH, rel=1e-6)
+    x = np.array([point.location[0] for point in curve.points])
+    y = np.array([point.location[1] for point in curve.points])
+    assert_allclose(x, math.pi - nodes[::-1], atol=1e-6)
+    assert_allclose(y, means[::-1] / peak, atol=1e-5)
+    assert tree.nodes["Caustic Cone Power"].inputs[1].default_value == pytest.approx(2.0, rel=1e-6)
     # EEVEE: the bundle reproduces the profile analytically within the tolerance
     children = eevee.bundle_children(obj)
     assert len(children) == settings.bundle_size >= 2
@@ -80,8 +93,8 @@ def test_power_drives_every_energy_and_can_be_keyframed(addon):
     bpy.context.scene.frame_set(11)
     assert_allclose([_depsgraph_energy(bpy, child) for child in children], np.array(per_watt) * 3.0, rtol=1e-5)
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    ies = obj.evaluated_get(depsgraph).data.node_tree.nodes["Caustic Cone IES"]
-    assert ies.inputs["Strength"].default_value == pytest.approx(3.0 * cycles.EMISSION_STRENGTH, rel=1e-5)
+    power = obj.evaluated_get(depsgraph).data.node_tree.nodes["Caustic Cone Power"]
+    assert power.inputs[1].default_value == pytest.approx(3.0, rel=1e-5)
     bpy.context.scene.frame_set(6)
     assert_allclose([_depsgraph_energy(bpy, child) for child in children], np.array(per_watt) * 2.0, rtol=1e-3)
 
@@ -95,7 +108,7 @@ def test_profile_changes_rebuild_and_leave_no_orphans(addon):
     obj.data.caustic_cone.builtin = "test_flat"       # update callback re-reads and rebuilds
     assert json.loads(obj.data.caustic_cone.profile_json)["provenance"]["analytic"] == "test_flat"
     assert len(eevee.bundle_children(obj)) == 1 < ring_count
-    assert len(bpy.data.lights) == 2 and len(bpy.data.objects) == 2 and len(bpy.data.texts) == 1
+    assert len(bpy.data.lights) == 2 and len(bpy.data.objects) == 2 and len(bpy.data.texts) == 0
     obj.data.caustic_cone.eevee_tolerance = 0.01
     obj.data.caustic_cone.builtin = "test_peak20"
     tight = len(eevee.bundle_children(obj))
@@ -198,11 +211,11 @@ def test_deleting_or_duplicating_a_cone_keeps_bundles_consistent(addon):
     scene.collection.objects.link(copy)
     bpy.context.view_layer.update()      # depsgraph handler: the duplicate gets its own bundle
     assert len(eevee.bundle_children(copy)) == copy.data.caustic_cone.bundle_size > 1
-    original_table = obj.data.caustic_cone.ies_text.as_string()
+    original_table = _curve_values(obj.data)
     lights.set_profile(copy.data, "test_flat")
-    assert copy.data.caustic_cone.ies_text != obj.data.caustic_cone.ies_text
-    assert obj.data.caustic_cone.ies_text.as_string() == original_table
-    assert copy.data.caustic_cone.ies_text.as_string() != original_table
+    assert obj.data.node_tree != copy.data.node_tree
+    assert _curve_values(obj.data) == original_table
+    assert _curve_values(copy.data) != original_table
     assert len(eevee.bundle_children(obj)) > 1 and len(eevee.bundle_children(copy)) == 1
     for cone in (obj, copy):
         light = cone.data
@@ -226,7 +239,7 @@ def test_saved_file_reopens_with_both_representations(addon, tmp_path):
     obj = bpy.data.objects["Caustic Cone"]
     assert obj.data.caustic_cone.power == pytest.approx(1.5)
     assert len(eevee.bundle_children(obj)) == count
-    assert obj.data.node_tree.nodes["Caustic Cone IES"].ies.as_string().startswith("IESNA:LM-63-2002")
+    assert len(obj.data.node_tree.nodes["Caustic Cone Profile"].mapping.curves[0].points) == 257
     obj.data.caustic_cone.power = 3.0      # the drivers survived the round trip
     assert_allclose([_depsgraph_energy(bpy, child) for child in eevee.bundle_children(obj)],
                     2.0 * np.array(saved_energies), rtol=1e-5)

@@ -49,13 +49,11 @@ def test_two_hundred_lamps_get_their_own_bundles_tables_and_drivers(addon):
         assert settings.is_caustic_cone and settings.builtin == names[index % len(names)]
         assert settings.power == pytest.approx(0.5 + 0.01 * index)
         assert light.use_shadow and light.users == 1
-        # Cycles: its own IES table, node tree and driver, reading its own power
-        ies = light.node_tree.nodes["Caustic Cone IES"]
-        assert ies.ies == settings.ies_text and settings.ies_text.users >= 1
+        # Cycles: its own node tree (embedded in its light) and driver, reading its own power
         fcurve = light.node_tree.animation_data.drivers[0]
         assert fcurve.driver.variables[0].targets[0].id == light
-        assert ies.inputs["Strength"].default_value == pytest.approx(settings.power * cycles.EMISSION_STRENGTH,
-                                                                     rel=1e-6)
+        assert light.node_tree.nodes["Caustic Cone Power"].inputs[1].default_value == pytest.approx(settings.power,
+                                                                                                  rel=1e-6)
         # EEVEE: its own children, in its own collection, driven by its own power
         children = children_of[cone.name]
         assert len(children) == settings.bundle_size >= 1
@@ -75,11 +73,12 @@ def test_two_hundred_lamps_get_their_own_bundles_tables_and_drivers(addon):
         reference = per_watt.setdefault(settings.builtin, signature)
         assert [row[:2] for row in signature] == [row[:2] for row in reference]
         assert_allclose([row[2:] for row in signature], [row[2:] for row in reference], rtol=1e-5, atol=1e-7)
-    tables = {cone.data.caustic_cone.ies_text.name for cone in cones}
-    assert len(tables) == len(cones)
-    for name in names:         # the same profile gives the same table text, whichever lamp it was copied from
-        texts = {cone.data.caustic_cone.ies_text.as_string() for cone in cones if cone.data.caustic_cone.builtin == name}
-        assert len(texts) == 1
+    assert len({cone.data.node_tree.as_pointer() for cone in cones}) == len(cones)
+    for name in names:         # the same profile gives the same curve, whichever lamp it was copied from
+        curves = {tuple(tuple(point.location) for point in
+                        cone.data.node_tree.nodes["Caustic Cone Profile"].mapping.curves[0].points)
+                  for cone in cones if cone.data.caustic_cone.builtin == name}
+        assert len(curves) == 1
     assert not edited.data.use_shadow and not any(child.data.use_shadow for child in edited_children)
 
     # Changing one lamp's power changes its lights only.
@@ -91,5 +90,5 @@ def test_two_hundred_lamps_get_their_own_bundles_tables_and_drivers(addon):
             [row[-1] for row in per_watt[target.data.caustic_cone.builtin] if row[0] == child[eevee.BUNDLE_KEY]][0],
             rel=1e-5, abs=1e-7)
     assert {child.name: _evaluated_energy(bpy, child) for child in children_of[neighbour.name]} == before
-    assert math.isclose(target.data.node_tree.nodes["Caustic Cone IES"].inputs["Strength"].default_value,
-                        target.data.caustic_cone.power * cycles.EMISSION_STRENGTH, rel_tol=1e-6)
+    assert math.isclose(target.data.node_tree.nodes["Caustic Cone Power"].inputs[1].default_value,
+                        target.data.caustic_cone.power, rel_tol=1e-6)

@@ -74,8 +74,9 @@ def test_light_properties_section(addon):
     layout = RecordingLayout()
     _draw(panels.DATA_PT_caustic_cone, layout, context)
     ours = ["source", "builtin", "power", "fixture", "fill", "height", "eevee_tolerance",
-            "eevee_max_spots", "eevee_cutoff_distance", "cycles_step_deg"]
+            "eevee_max_spots", "eevee_cutoff_distance"]
     assert layout.props()[:len(ours)] == ours
+    assert "Profile curve: 257 nodes, 0.70\N{DEGREE SIGN} apart" in layout.labels()
     settings = obj.data.caustic_cone
     assert f"{settings.bundle_size} lights, floor error {100 * settings.bundle_error:.2f} %" in layout.labels()
     assert layout.operators()[0] == "light.caustic_cone_sync"

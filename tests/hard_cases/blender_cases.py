@@ -80,10 +80,10 @@ def case_tilt80():
 
 
 def case_fold():
-    """The fold profile as a Cycles light: its IES table's flux, and a render."""
+    """The fold profile as a Cycles light: its curve table's flux, and a render."""
     from caustic_cones.blender import cycles
     profile = fold_profile()
-    theta, relative, peak = cycles.table(profile, 0.5)
+    theta, relative, peak = cycles.table(profile)
     table = CausticConeProfile(theta=theta, intensity=np.asarray(relative) * peak)
     image = cone_map(profile, res=16, samples=4)
     return {"stats": stats(image), "table_flux": table.total_flux(), "profile_flux": profile.total_flux()}
