@@ -7,19 +7,24 @@ ground-truth ``floor.exr`` of every capture, and writes ``reports/validation/``:
 
 1. Measurement: the photo-derived floor map (HDR + markers + calibration, no true
    pose) against ``floor.exr``; sRGB-linear merge against OpenCV Debevec on a subset.
-2. Captured configurations: the near-field cone of each fixture/fill (fitted to all
-   its heights) predicting each capture (``--engine model`` of floor-map).
+2. Captured configurations: the cone of each fixture/fill (fitted to all its heights;
+   the physical crossing cone of ``fit.cone.fit_physical`` unless the fit fell back to
+   the free crossing cone) predicting each capture (``--engine model`` of floor-map),
+   against the free crossing cone (``fits/crossing``) and the single-apex cone.
 3. Ideal cone (point apex at the flame, fitted to one height) against the
    near-field cone, at every height: where each is valid.
-4. Leave-one-out over fill: medium predicted from none + high, by quantile
-   displacement guided by the ray optics (the default), plain quantile
+4. Leave-one-out over fill: medium predicted from none + high, by the ray optics at
+   the target fill with the neighbours' photo corrections (physical, the default),
+   quantile displacement guided by the point-flame ray optics, plain quantile
    displacement, and a linear blend of I(theta).
 5. Leave-one-out over height: fifteen_inch predicted from ground + six_inch.
 6. Figures: I(theta) with uncertainty bands per fixture, photo | prediction |
    difference per fixture, radial profiles of the fill leave-one-out.
 7. Far field: ``floor-map --engine model`` at 1 m and 3 m, fills 0.9 and 0.7, against
    the Mitsuba references of :mod:`caustic_cones.rig.references` (``--far-field-only``
-   recomputes just this section of an existing report).
+   recomputes just this section of an existing report), and the same for the free
+   crossing cone and the ideal cone fitted at fifteen_inch (where the error comes from).
+   The references only score predictions; nothing is fitted to them.
 
 Metrics are those of :mod:`.metrics` (relative L2, flux error, ring radius and
 width error, SSIM) on 256 x 256 maps of 1.2 m.
@@ -116,7 +121,8 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
     apparatus = load_apparatus()
     profiles, truth, measured = _load_inputs(captures, fits)
     profile_set = predict.ProfileSet(list(profiles.values()), apparatus)
-    results = {"measurement": {}, "captured": {}, "single_apex": {}, "ideal_vs_near": {}, "loo_fill": {},
+    results = {"measurement": {}, "captured": {}, "single_apex": {}, "free_crossing": {}, "ideal_vs_near": {},
+               "loo_fill": {},
                "loo_height": {}, "hdr": {}, "fits": {}, "bare_flame": {}}
     predictions = {}
 
@@ -129,7 +135,8 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
         fixture = profile.fixture
         results["fits"][key] = {k: profile.provenance.get(k) for k in
                                 ("apex_offset_m", "source_radius_m", "residual_rel_l2", "smoothness",
-                                 "measured_theta_max_deg")}
+                                 "measured_theta_max_deg", "model_choice")}
+        results["fits"][key]["correction"] = (profile.provenance.get("ray_optics") or {}).get("correction")
         results["fits"][key]["total_flux"] = profile.total_flux()
         for name in profile.provenance["captures"]:
             progress(f"validate {name}")
@@ -145,6 +152,13 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
                 single = CausticConeProfile.load_json(near_path)
                 results["single_apex"][name] = metrics.compare(predict_map(single, fixture, profile.fill, height),
                                                                truth[name], EXTENT)
+            free_path = os.path.join(fits, "crossing", key + ".json")
+            if os.path.exists(free_path):
+                from ..core.profile import CausticConeProfile
+
+                free = CausticConeProfile.load_json(free_path)
+                results["free_crossing"][name] = metrics.compare(predict_map(free, fixture, profile.fill, height),
+                                                                 truth[name], EXTENT)
 
     # absolute cross-check: no-water captures, directions that leave above the oil (glass wall only)
     import types
@@ -321,7 +335,7 @@ def make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles,
         for ax, name in zip(axes[0], loo_names):
             r, t = metrics.radial_mean(truth[name], EXTENT)
             ax.plot(r, 2 * math.pi * r * t, "k", lw=2, label="truth")
-            for method, style in (("guided", "-"), ("displacement", "-."), ("linear", "--")):
+            for method, style in (("physical", "-"), ("guided", ":"), ("displacement", "-."), ("linear", "--")):
                 if (name, method) in predictions:
                     rr, p = metrics.radial_mean(predictions[(name, method)], EXTENT)
                     l2 = results["loo_fill"][name][method]["rel_l2"]
@@ -350,10 +364,11 @@ def make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles,
 def write_report(out, results, figures):
     os.makedirs(out, exist_ok=True)
     captured = results["captured"]
-    from ..fit.predict import DEFAULT_INTERPOLATION
+    from ..fit.predict import DEFAULT_INTERPOLATION, PREDICT_RAYS as predict_rays
 
     loo_fill_disp = {n: r[DEFAULT_INTERPOLATION] for n, r in results["loo_fill"].items()}
     loo_fill_plain = {n: r["displacement"] for n, r in results["loo_fill"].items()}
+    loo_fill_physical = {n: r["physical"] for n, r in results["loo_fill"].items()}
     loo_fill_guided = {n: r["guided"] for n, r in results["loo_fill"].items()}
     loo_fill_lin = {n: r["linear"] for n, r in results["loo_fill"].items()}
     loo_height = results["loo_height"]
@@ -364,13 +379,19 @@ def write_report(out, results, figures):
         "captured_ssim": _summary([m["ssim"] for m in captured.values()]),
         "measurement_rel_l2": _summary([m["rel_l2"] for m in results["measurement"].values()]),
         "loo_fill_default_method": DEFAULT_INTERPOLATION,
+        "loo_fill_physical_rel_l2": _summary([m["rel_l2"] for m in loo_fill_physical.values()]),
         "loo_fill_guided_rel_l2": _summary([m["rel_l2"] for m in loo_fill_guided.values()]),
         "loo_fill_displacement_rel_l2": _summary([m["rel_l2"] for m in loo_fill_plain.values()]),
         "loo_fill_linear_rel_l2": _summary([m["rel_l2"] for m in loo_fill_lin.values()]),
         "loo_height_rel_l2": _summary([m["rel_l2"] for m in loo_height.values()]),
         "loo_ring_radius_error": _summary([m["ring_radius_error"] for m in
                                            list(loo_fill_disp.values()) + list(loo_height.values())]),
+        "free_crossing_rel_l2": _summary([m["rel_l2"] for m in results["free_crossing"].values()]),
     }
+    far = results.get("far_field") or {}
+    if far:
+        summary["far_field_rel_l2"] = _summary([m["rel_l2"] for m in far.values()])
+        summary["far_field_ring_radius_error"] = _summary([m["ring_radius_error"] for m in far.values()])
     loo_all = [m["rel_l2"] for m in list(loo_fill_disp.values()) + list(loo_height.values())]
     summary["loo_rel_l2"] = _summary(loo_all)
     results["summary"] = summary
@@ -393,7 +414,7 @@ def write_report(out, results, figures):
              "## Summary", "",
              "| quantity | median | worst | target | |", "|---|---|---|---|---|"]
     s = summary
-    lines.append(f"| rel. L2, captured configurations (crossing cone) | {_fmt(s['captured_rel_l2']['median'], True)} | "
+    lines.append(f"| rel. L2, captured configurations | {_fmt(s['captured_rel_l2']['median'], True)} | "
                  f"{worst(captured)} | ≤ 10 % median | {met(s['captured_rel_l2']['median'], 0.10)} |")
     lines.append(f"| rel. L2, leave-one-out (fill, {s['loo_fill_default_method']}; + height) | {_fmt(s['loo_rel_l2']['median'], True)} | "
                  f"{_fmt(s['loo_rel_l2']['worst'], True)} | ≤ 20 % median | {met(s['loo_rel_l2']['median'], 0.20)} |")
@@ -403,6 +424,11 @@ def write_report(out, results, figures):
     lines.append(f"| ring radius error, leave-one-out | {_fmt(s['loo_ring_radius_error']['median'], mm=True)} | "
                  f"{_fmt(s['loo_ring_radius_error']['worst'], mm=True)} | within 1 cm | "
                  f"{met(s['loo_ring_radius_error']['worst'], 0.01)} (worst) |")
+    if far:
+        lines.append(f"| rel. L2, far field 1 m / 3 m vs Mitsuba references | "
+                     f"{_fmt(s['far_field_rel_l2']['median'], True)} | {worst(far)} | | |")
+        lines.append(f"| ring radius error, far field | {_fmt(s['far_field_ring_radius_error']['median'], mm=True)} | "
+                     f"{worst(far, 'ring_radius_error')} | | |")
     lines.append(f"| flux error, captured | {_fmt(s['captured_flux_error']['median'], True)} | "
                  f"{worst(captured, 'flux_error')} | | |")
     lines.append(f"| SSIM, captured | {_fmt(s['captured_ssim']['median'])} | | | |")
@@ -442,24 +468,44 @@ def write_report(out, results, figures):
                          f"{_fmt(a['scale_error'], True)} | {_fmt(b['rel_l2'], True)} | "
                          f"{_fmt(b['rel_l2_best_scale'], True)} | {a['marker_residual_px']:.2f} px |")
     lines += ["", "## 2. Captured configurations", "",
-              "One crossing cone per fixture/fill (every direction θ from its own apex a(θ) on the axis, plus the source blur), fitted jointly to its three heights, predicting each:", "",
+              "One cone per fixture/fill, fitted jointly to its three heights, predicting each. The cone is the "
+              "*physical crossing cone* (`fit.cone.fit_physical`): I(θ) and, per direction θ, the spread of apexes "
+              f"a_q(θ) (equal-flux quantiles of where the rays' lines pass the axis) come from a 3-D ray trace of the "
+              "finite flame (a Lambertian sphere) through the apparatus' glass, water and oil (`fit.raytrace`, the "
+              "geometry of `captures/apparatus.toml`; the water level is geometry); the photographs fit the source "
+              "blur s and a smooth factor c(θ) on I (10° knots, pulled to 1). If the photographs disagree with the "
+              "ray optics (worst height residual more than the tolerance above the free fit's) the fit falls back to "
+              "the free crossing cone (a(θ) on 6 knots and I fitted to the photographs alone); the model column of "
+              "the parameter table says which was kept.", "",
               TABLE_HEAD]
     lines += [_row(n, m) for n, m in sorted(captured.items())]
+    if results["free_crossing"]:
+        lines += ["", "The free crossing cone (I(θ) and a(θ) on 6 knots fitted to the photographs alone, "
+                  "`fits/crossing`), for comparison (median "
+                  f"{_fmt(s['free_crossing_rel_l2']['median'], True)}):", "", TABLE_HEAD]
+        lines += [_row(n, m) for n, m in sorted(results["free_crossing"].items())]
     if results["single_apex"]:
         lines += ["", "The same with the single-apex near-field cone (constant apex offset + blur), for comparison:",
                   "", TABLE_HEAD]
         lines += [_row(n, m) for n, m in sorted(results["single_apex"].items())]
-    lines += ["", "Fitted parameters (apex: flux-weighted mean depth of a(θ)):", "", "| fit | apex below flame | source radius | total flux | fit residual per height |",
-              "|---|---|---|---|---|"]
+    lines += ["", "Fitted parameters (apex: flux-weighted mean depth of a(θ); c: the photographs' factor on the "
+              "ray-optics I(θ), range over its knots; worst residuals of the physical and the free fit):", "",
+              "| fit | model | apex below flame | source radius | total flux | c(θ) | worst residual physical / free | fit residual per height |",
+              "|---|---|---|---|---|---|---|---|"]
     for key, f in sorted(results["fits"].items()):
         residual = ", ".join(f"{n.split('-')[-1]} {100 * v:.1f} %" for n, v in (f["residual_rel_l2"] or {}).items())
-        lines.append(f"| {key} | {1000 * f['apex_offset_m']:.1f} mm | {1000 * f['source_radius_m']:.1f} mm | "
-                     f"{f['total_flux']:.3f} | {residual} |")
+        choice = f.get("model_choice") or {}
+        factor = (f.get("correction") or {}).get("factor")
+        c_range = f"{min(factor):.3f}–{max(factor):.3f}" if factor else "n/a"
+        lines.append(f"| {key} | {choice.get('chosen', 'n/a')} | {1000 * f['apex_offset_m']:.1f} mm | "
+                     f"{1000 * f['source_radius_m']:.1f} mm | {f['total_flux']:.3f} | {c_range} | "
+                     f"{_fmt(choice.get('physical_worst_residual'), True)} / "
+                     f"{_fmt(choice.get('free_crossing_worst_residual'), True)} | {residual} |")
     lines += ["", "## 3. Ideal cone vs near-field cones", "",
               "The paper's ideal cone (point apex at the flame, no blur) fitted to ONE height, predicting every "
               "height; against the single-apex near-field cone and the crossing cone, both fitted to all three "
               "heights of the fixture/fill. Relative L2 at ground / six_inch / fifteen_inch:", "",
-              "| ideal fitted at | ideal | single apex | crossing cone |", "|---|---|---|---|"]
+              "| ideal fitted at | ideal | single apex | fitted cone (section 2) |", "|---|---|---|---|"]
     heights = ("ground", "six_inch", "fifteen_inch")
     for source, row in sorted(results["ideal_vs_near"].items()):
         cells = [" / ".join(_fmt(row.get(h, {}).get(kind), True) for h in heights)
@@ -470,20 +516,24 @@ def write_report(out, results, figures):
     from ..fit.predict import DEFAULT_INTERPOLATION
 
     lines += ["", "## 4. Leave one fill out (medium from none + high)", "",
-              "Guided = quantile displacement guided by the meridional ray optics of the apparatus; "
+              "Physical = the 3-D ray optics of the apparatus at the target fill (it places the caustic: the water "
+              "level is geometry) times the photographs' correction c(θ) of the two neighbouring fits blended "
+              "linearly in fill, and their source radii likewise; guided = quantile displacement guided by the "
+              "meridional point-flame ray optics; "
               "displacement = plain quantile interpolation; linear = linear blend of I(θ). The summary's "
               f"leave-one-out uses `floor-map`'s default, {DEFAULT_INTERPOLATION}. Linear blending scores a "
               "lower L2 here by hedging (it spreads light over both candidate rings: see the figure), "
               "which is not a prediction of where the caustic is.", "",
-              "| capture | guided rel L2 | ring error | displacement rel L2 | ring error | linear blend rel L2 | ring error |",
-              "|---|---|---|---|---|---|---|"]
+              "| capture | physical rel L2 | ring error | guided rel L2 | ring error | displacement rel L2 | ring error | linear blend rel L2 | ring error |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for name in sorted(results["loo_fill"]):
         row = results["loo_fill"][name]
         lines.append(f"| {name} | " + " | ".join(
             f"{_fmt(row[m]['rel_l2'], True)} | {_fmt(row[m]['ring_radius_error'], mm=True)}"
-            for m in ("guided", "displacement", "linear")) + " |")
+            for m in ("physical", "guided", "displacement", "linear")) + " |")
     s_ = summary
-    lines += ["", f"Medians: guided {_fmt(s_['loo_fill_guided_rel_l2']['median'], True)}, displacement "
+    lines += ["", f"Medians: physical {_fmt(s_['loo_fill_physical_rel_l2']['median'], True)}, "
+              f"guided {_fmt(s_['loo_fill_guided_rel_l2']['median'], True)}, displacement "
               f"{_fmt(s_['loo_fill_displacement_rel_l2']['median'], True)}, linear "
               f"{_fmt(s_['loo_fill_linear_rel_l2']['median'], True)}."]
     if "loo_fill" in figures:
@@ -492,31 +542,36 @@ def write_report(out, results, figures):
     lines += [_row(n, m) for n, m in sorted(loo_height.items())]
     lines += [""] + far_field_lines(results.get("far_field", {})) + far_field_cause_lines(
         results.get("far_field_cause", {}))
+    chosen = {k: (f.get("model_choice") or {}).get("chosen", "n/a") for k, f in results["fits"].items()}
+    fallback = sorted(k for k, c in chosen.items() if c != "physical")
+    ground = {n: m for n, m in captured.items() if _height_name(n) == "ground"}
+    raised = {n: m for n, m in captured.items() if _height_name(n) != "ground"}
     lines += ["## Known limits (read before using the numbers)", "",
               "- The brightest ground-mounted spots saturate even the shortest exposure (flat-high-ground: the "
-              "photo measurement itself is 19 % from the truth); saturated pixels are left out of the fit.",
-              "- Ground-mounted lamps (the fixture resting on the floor) are the worst captured cases: the floor "
-              "cuts the near field, and one I(θ) with an apex per direction shared by all three heights does not "
-              "reproduce them as well as the raised ones (see section 2 and the ideal-cone table: an ideal cone fitted "
-              "to one height reproduces that height but no other).",
-              "- Leave-one-fill-out is far from the 20 % target: predicting *medium* from *none* (no water at all) and "
-              "*high* crosses the appearance of the water lens; no interpolation of two profiles knows where the "
-              "medium caustic lies. The ray-optics guidance (a point flame through the apparatus) places the medium "
-              "caustic well at 15 in for round/cone but its quantile shifts made the leave-one-out worse on two "
-              "fixtures of three, so it is not the default.",
-              "- `floor-map --engine model` evaluates the crossing cone on level floors; tilted floors, and the Blender "
-              "light (`--engine cycles|eevee`, the add-on), use one apex at the flux-weighted mean depth of a(θ) with the "
-              "same I(θ). Measured for round-high (64 px maps): at 15 in Cycles is 34 % (rel L2) from the truth where the "
-              "model is 11 %; at 3 m the two engines differ by 8 % with equal flux.",
-              "- I(θ) is measured only up to the widest angle a photograph saw (dotted lines in the I(θ) figure); beyond "
-              "it, it is the apparatus geometry's bare-flame/glass-wall value (`cone.extend_profile`), not a measurement.",
-              "- Far field (section 7): three heights up to 0.38 m do not pin I(θ) and the crossing cone's apex "
-              "depth a(θ) separately (light can be moved between directions and apexes with the same near-field "
-              "maps); the far field sees I(θ) alone, so a fit that is good at the captured heights can be far off at "
-              "1-3 m. Neither alternative in the cause table (a(θ) from ray optics, the ideal cone at 15 in) is better "
-              "for every fixture, so the prediction is unchanged; a(θ) needs a physical prior (e.g. ray optics of a "
-              "finite flame as the fit's start and regulariser) and a refit.",
-              "- Heights beyond 15 in and tilted floors are extrapolations (`extrapolated: true`): no capture checks them; section 7 checks 1 m and 3 m (level floors) against Mitsuba references, nothing checks tilted floors.",
+              f"photo measurement itself is {_fmt(results['measurement'].get('flat-high-ground', {}).get('rel_l2'), True)} "
+              "from the truth); saturated pixels are left out of the fit.",
+              "- The predictions rest on the apparatus description (`captures/apparatus.toml`: the fixtures' glass, "
+              "the liquids' indices, the water level of each fill, the flame's size): the ray optics gives I(θ) and "
+              "the apex spread, the photographs only fit the source blur and a smooth factor c(θ) on I (10° knots, "
+              "pulled to 1; the range per fit is in section 2). A lamp that differs from its description shows up as "
+              "a fit residual above the free fit's; beyond the tolerance the fit falls back to the free crossing cone "
+              "(fallbacks here: " + (", ".join(fallback) if fallback else "none") + "). Nothing else checks the "
+              "description.",
+              "- The crossing cone (each direction from a few apexes on the axis, plus a Gaussian blur of the floor) "
+              "approximates the rays of a finite flame; it is worst where the floor cuts the near field: ground-mounted "
+              f"lamps, median {_fmt(_summary([m['rel_l2'] for m in ground.values()])['median'], True)} "
+              f"(worst {worst(ground)}) against {_fmt(_summary([m['rel_l2'] for m in raised.values()])['median'], True)} "
+              "for the raised ones.",
+              "- Predictions at an uncaptured fill trace the ray optics at that fill when they are asked for "
+              f"({predict_rays} rays, 10-60 s per fixture and fill on this machine, cached per process); Monte Carlo "
+              "noise of the traced I(θ) is about 1/sqrt(rays per 0.5° cell), a few % at the caustic.",
+              "- `floor-map --engine model` evaluates the crossing cone on level floors; tilted floors use one apex at "
+              "the flux-weighted mean depth of a(θ) with the same I(θ); the Blender light (`--engine cycles|eevee`, "
+              "the add-on) gets `fit.predict.light_profile`, the single-apex profile that reproduces the crossing cone "
+              "on a level floor at its mounting height.",
+              "- Heights beyond 15 in and tilted floors are extrapolations (`extrapolated: true`): no capture checks "
+              "them; section 7 checks 1 m and 3 m (level floors) against Mitsuba references (used only to score), "
+              "nothing checks tilted floors.",
               ""]
     lines += ["## 6. Figures", "", f"![I(theta)]({figures['intensity']})", ""]
     for key, name in sorted(figures.items()):
@@ -551,7 +606,8 @@ def run(args):
     s = results["summary"]
     print(f"captured median rel L2 {100 * s['captured_rel_l2']['median']:.1f} %, "
           f"leave-one-out median {100 * s['loo_rel_l2']['median']:.1f} %, "
-          f"report {os.path.join(args.out, 'README.md')}")
+          + (f"far field median {100 * s['far_field_rel_l2']['median']:.1f} %, " if "far_field_rel_l2" in s else "")
+          + f"report {os.path.join(args.out, 'README.md')}")
     return 0
 
 
@@ -594,7 +650,8 @@ def far_field_lines(rows):
              "128 x 128 maps, 3 m wide at 1 m, 8 m wide at 3 m; noise = the references' own relative RMS noise on "
              "pixels ≥ 5 % of the peak). Prediction = `floor-map --engine model` (`ProfileSet.floor_map`, default "
              "fill interpolation); every row is an extrapolation in height, fill 0.7 also in fill "
-             "(interpolated between the medium and high fits). Flux error = flux on the map.", "",
+             "(the ray optics at 0.7 with the medium and high fits' corrections). Flux error = flux on the map. "
+             "The references only score: nothing is fitted to them.", "",
              "| reference | rel. L2 | flux error | ring radius (ref) | ring radius error | ring width error | SSIM | ref. noise |",
              "|---|---|---|---|---|---|---|---|"]
     for name, m in sorted(rows.items(), key=lambda kv: (kv[1]["fixture"], -kv[1]["fill"], kv[1]["height_m"])):
@@ -610,23 +667,23 @@ def far_field_lines(rows):
 
 
 def far_field_cause_lines(alternatives):
-    """Markdown lines: the far-field error of the current cone against two alternatives (fill 0.9)."""
+    """Markdown lines: the far-field error of the current cones against the free crossing cone and the ideal cone."""
     if not alternatives:
         return []
-    lines = ["Where the error comes from (fill 0.9 = the captured *high* fill, so no fill interpolation is "
-             "involved: the far field depends on I(θ) and, through the parallax of the apex, a(θ)). Rel. L2 of "
-             "the current crossing cone (I(θ) and a(θ) on 6 knots fitted jointly), of the ideal cone fitted at "
-             "fifteen_inch alone (`fits/ideal`), and of a diagnostic cone whose a(θ) is NOT fitted but taken from the "
-             "apparatus' meridional ray optics (`fit.rayoptics`, a point flame, 2° knots) with I(θ) and the source "
-             "radius re-solved on the same photographs (`validate.ray_depth_profile`):", "",
-             "| reference | current | ideal @ 15 in | ray-optics a(θ) | captured ground / six / fifteen: current | "
-             "ray-optics a(θ) |", "|---|---|---|---|---|---|"]
+    lines = ["Where the error comes from. Rel. L2 of the current cones (section 2), of the free crossing cone "
+             "(I(θ) and a(θ) on 6 knots fitted to the photographs alone, `fits/crossing`, fill 0.7 by quantile "
+             "displacement between medium and high: the previous default) and, at the captured fill 0.9, of the "
+             "ideal cone fitted at fifteen_inch alone (`fits/ideal`). Three heights up to 0.38 m do not pin I(θ) "
+             "and a(θ) of the free fit separately (light trades between directions and apexes with the same "
+             "near-field maps); the far field sees I(θ) alone:", "",
+             "| reference | current | free crossing cone | ideal @ 15 in |", "|---|---|---|---|"]
     for ident, a in sorted(alternatives.items()):
-        cap = a["captured"]
-        names = sorted(cap, key=lambda n: ("ground", "six_inch", "fifteen_inch").index(_height_name(n)))
-        lines.append(f"| {ident} | {_fmt(a['current'], True)} | {_fmt(a['ideal_fifteen_inch'], True)} | "
-                     f"{_fmt(a['ray_depth'], True)} | {' / '.join(_fmt(cap[n]['current'], True) for n in names)} | "
-                     f"{' / '.join(_fmt(cap[n]['ray_depth'], True) for n in names)} |")
+        lines.append(f"| {ident} | {_fmt(a.get('current'), True)} | {_fmt(a.get('free_crossing'), True)} | "
+                     f"{_fmt(a.get('ideal_fifteen_inch'), True)} |")
+    free = [a["free_crossing"] for a in alternatives.values() if "free_crossing" in a]
+    if free:
+        lines += ["", f"Free crossing cone: median {_fmt(statistics.median(free), True)}, worst "
+                  f"{_fmt(max(free), True)}."]
     return lines + [""]
 
 
@@ -667,84 +724,39 @@ def update_far_field(references, fits, out, captures=None, progress=print):
     return rows
 
 
-RAY_DEPTH_STEP_DEG = 2.0
-RAY_DEPTH_SOURCE_GRID = (0.0, 0.004, 0.008, 0.012, 0.016, 0.024, 0.032)
-
-
-def ray_depth_profile(group, apparatus):
-    """Diagnostic cone: a(theta) from the apparatus' meridional ray optics (2-degree knots, not fitted),
-    I(theta) and the source radius re-solved on the photographs (``group`` = measured captures of one
-    fixture/fill, :func:`caustic_cones.fit.pipeline.measure_capture`). Returns (profile, residuals)."""
-    from ..fit import cone, pipeline, predict, rayoptics
-
-    observations = [pipeline.observation(m) for m in group]
-    theta_max = cone.theta_max_of(observations)
-    nodes = np.arange(0.0, theta_max + cone.NODE_STEP, cone.NODE_STEP)
-    configuration = group[0]["configuration"]
-    theta, weight, depth = rayoptics.trace(configuration, predict.RAY_COUNT)
-    knots = np.radians(np.arange(0.0, 90.0 + RAY_DEPTH_STEP_DEG / 2, RAY_DEPTH_STEP_DEG))
-    depth_knots = rayoptics.depth_profile(theta, weight, depth, knots)
-    depth_of = cone.depth_function(knots, depth_knots)
-    best = None
-    for s in RAY_DEPTH_SOURCE_GRID:
-        intensity, total, residuals, lam = cone.solve_intensity(observations, nodes, 0.0, s, depth=depth_of)
-        if intensity is not None and (best is None or total < best[1]):
-            best = (s, total, intensity, residuals, lam)
-    s, _, intensity, residuals, lam = best
-    fit = cone.ConeFit(nodes, intensity, 0.0, s, "crossing", residuals, float(theta_max), smoothness=lam,
-                       depth_theta=knots, depth_knots=depth_knots)
-    profile = cone.extend_profile(fit, configuration, apparatus.materials.glass_ior, fixture=group[0]["fixture"],
-                                  fill=group[0]["fill"],
-                                  provenance={"kind": "diagnostic", "heights_m": [m["height"] for m in group]})
-    return profile, residuals
-
-
 def far_field_alternatives(references, captures, fits, progress=print):
-    """Where the far-field error comes from, on the fill of the captured 'high' level (0.9).
-
-    Per reference: rel. L2 of (a) `floor-map --engine model`, (b) the ideal cone fitted at fifteen_inch
-    (``fits/ideal``), (c) :func:`ray_depth_profile`; and per capture the rel. L2 of (a) and (c) against
-    ``floor.exr`` (does the alternative also keep the captured configurations?)."""
+    """Where the far-field error comes from: per reference, the rel. L2 of (a) `floor-map --engine model`
+    (the fitted cones of ``fits``), (b) the same with the free crossing cones (``fits/crossing``: I(theta) and
+    a(theta) fitted to the photographs alone, interpolated in fill by quantile displacement) and (c) at the
+    captured fill 0.9 the ideal cone fitted at fifteen_inch (``fits/ideal``). ``captures`` is unused (kept for
+    the call signature of ``update_far_field``)."""
     from ..core import planes
     from ..core.apparatus import load_apparatus
-    from ..core.exr import read_exr
     from ..core.profile import CausticConeProfile
-    from ..fit import pipeline, predict
+    from ..fit import predict
     from ..rig.references import load_reference
     from . import metrics
 
     apparatus = load_apparatus()
     current = predict.ProfileSet.load(fits)
+    free_paths = sorted(glob.glob(os.path.join(fits, "crossing", "*.json")))
+    free = predict.ProfileSet([CausticConeProfile.load_json(p) for p in free_paths], apparatus) if free_paths else None
     out = {}
-    by_fixture = {}
     for folder in sorted(glob.glob(os.path.join(references, "*", "reference.toml"))):
+        ident = os.path.basename(os.path.dirname(folder))
         truth, settings = load_reference(os.path.dirname(folder))
-        if abs(settings["fill"] - 0.9) > 1e-9:
-            continue
-        by_fixture.setdefault(settings["fixture"], []).append((os.path.basename(os.path.dirname(folder)), truth,
-                                                               settings))
-    for fixture, items in sorted(by_fixture.items()):
-        progress(f"far-field cause {fixture}-high")
-        group = [pipeline.measure_capture(os.path.join(captures, f"{fixture}-high-{h}"), apparatus)
-                 for h in ("ground", "six_inch", "fifteen_inch")]
-        ray_profile, _ = ray_depth_profile(group, apparatus)
-        ray_set = predict.ProfileSet([ray_profile], apparatus)
-        ideal = CausticConeProfile.load_json(os.path.join(fits, "ideal", f"{fixture}-high-fifteen_inch.json"))
-        captured = {}
-        for m in group:
-            floor = read_exr(os.path.join(captures, m["name"], "floor.exr"))
-            res = floor.shape[0]
-            captured[m["name"]] = {
-                "current": metrics.relative_l2(current.floor_map(fixture, 0.9, m["height"], 0.0, EXTENT, res)[0], floor),
-                "ray_depth": metrics.relative_l2(ray_set.floor_map(fixture, 0.9, m["height"], 0.0, EXTENT, res)[0],
-                                                 floor)}
-        for ident, truth, settings in items:
-            extent, res, height = settings["extent_m"], truth.shape[0], settings["height_m"]
-            flame_z = apparatus.configuration(fixture, 0.9, height).flame_center[2]
-            out[ident] = {
-                "current": metrics.relative_l2(current.floor_map(fixture, 0.9, height, 0.0, extent, res)[0], truth),
-                "ideal_fifteen_inch": metrics.relative_l2(planes.floor_map(ideal, flame_z, extent, res, 0.0,
-                                                                           supersample=2), truth),
-                "ray_depth": metrics.relative_l2(ray_set.floor_map(fixture, 0.9, height, 0.0, extent, res)[0], truth),
-                "captured": captured}
+        fixture, fill, height = settings["fixture"], settings["fill"], settings["height_m"]
+        extent, res = settings["extent_m"], truth.shape[0]
+        progress(f"far-field cause {ident}")
+        row = {"current": metrics.relative_l2(current.floor_map(fixture, fill, height, 0.0, extent, res)[0], truth)}
+        if free is not None and fixture in free.profiles:
+            row["free_crossing"] = metrics.relative_l2(free.floor_map(fixture, fill, height, 0.0, extent, res)[0],
+                                                       truth)
+        ideal_path = os.path.join(fits, "ideal", f"{fixture}-high-fifteen_inch.json")
+        if abs(fill - 0.9) < 1e-9 and os.path.exists(ideal_path):
+            ideal = CausticConeProfile.load_json(ideal_path)
+            flame_z = apparatus.configuration(fixture, fill, height).flame_center[2]
+            row["ideal_fifteen_inch"] = metrics.relative_l2(planes.floor_map(ideal, flame_z, extent, res, 0.0,
+                                                                             supersample=2), truth)
+        out[ident] = row
     return out

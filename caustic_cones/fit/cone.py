@@ -56,6 +56,9 @@ SEARCH_SMOOTHNESS = 1e-2
 DISCREPANCY_RELATIVE = 1.1
 MAX_RELATIVE_RESIDUAL = 0.6
 APEX_RANGE = (-0.10, 0.30)     # metres below the flame centre
+PHYSICAL_SOURCE_GRID = (0.0, 0.002, 0.004, 0.006, 0.008, 0.010, 0.012, 0.016, 0.020, 0.025, 0.030)
+CORRECTION_STEP = math.radians(10.0)
+CORRECTION_WEIGHT = 10.0
 SOURCE_RANGE = (0.0, 0.04)     # metres
 
 
@@ -97,7 +100,8 @@ class ConeFit:
     smoothness: float = 0.0
     stat_sigma: np.ndarray = None
     depth_theta: np.ndarray = None     # crossing cone: knot angles (radians) of the apex depth a(theta)
-    depth_knots: np.ndarray = None     # ... and the depths there, m below the flame
+    depth_knots: np.ndarray = None     # ... and the depths there, m below the flame ((K, Q): Q quantiles each)
+    correction: dict = None            # physical fit: the photographs' factor c(theta) on the ray-optics I
 
     def depth(self):
         """a(theta) as a function, or None for a single apex."""
@@ -109,7 +113,8 @@ class ConeFit:
                 "residuals": self.residuals, "theta_max": self.theta_max, "smoothness": self.smoothness,
                 "depth_theta": None if self.depth_theta is None else self.depth_theta.tolist(),
                 "depth_knots": None if self.depth_knots is None else self.depth_knots.tolist(),
-                "stat_sigma": None if self.stat_sigma is None else self.stat_sigma.tolist()}
+                "stat_sigma": None if self.stat_sigma is None else self.stat_sigma.tolist(),
+                "correction": self.correction}
 
 
 def blur_matrix(radius, sigma):
@@ -148,9 +153,14 @@ def interpolation_matrix(theta, nodes):
 
 
 def depth_function(knots_theta, knots_depth):
-    """Piecewise-linear apex depth below the flame, a(theta), from knot values (constant past the ends)."""
+    """Piecewise-linear apex depth below the flame, a(theta), from knot values (constant past the ends).
+
+    ``knots_depth`` (K,) gives one apex per direction; (K, Q) gives Q apexes per direction
+    (equal-flux quantiles of the apex spread), and the function returns (len(theta), Q)."""
     knots_theta = np.asarray(knots_theta, dtype=np.float64)
     knots_depth = np.asarray(knots_depth, dtype=np.float64)
+    if knots_depth.ndim == 2:
+        return lambda theta: np.stack([np.interp(theta, knots_theta, column) for column in knots_depth.T], axis=-1)
     return lambda theta: np.interp(theta, knots_theta, knots_depth)
 
 
@@ -186,7 +196,13 @@ def design_matrix(obs, nodes, apex_offset, source_radius, depth=None, samples=No
         edges = np.arange(samples + 1) * delta
         theta = 0.5 * (edges[:-1] + edges[1:])
         solid = 2 * math.pi * (np.cos(edges[:-1]) - np.cos(edges[1:]))
-        landing = np.abs(obs.flame_z - depth(theta)) * np.tan(theta)
+        depths = np.asarray(depth(theta), dtype=np.float64)
+        if depths.ndim == 2:
+            # a spread of apexes per direction (quantiles of equal flux): each sample splits evenly
+            count = depths.shape[1]
+            theta, solid = np.repeat(theta, count), np.repeat(solid / count, count)
+            depths = depths.ravel()
+        landing = np.abs(obs.flame_z - depths) * np.tan(theta)
         index = np.floor(landing / step).astype(np.int64)
         inside = (index >= 0) & (index < radius.size)
         j = np.clip(np.searchsorted(nodes, theta, side="right") - 1, 0, nodes.size - 2)
@@ -371,6 +387,89 @@ def fit_cone(observations, model="near_field", apex_range=APEX_RANGE, source_ran
     return ConeFit(nodes, intensity, best[0], best[1], model, residuals, float(theta_max), smoothness=lam)
 
 
+def _physical_system(observations, prior, nodes, knots, source_radius):
+    """Weighted blocks M_h (per observation) of the correction c on ``knots``: model E_h = M_h c, target b_h."""
+    depth = depth_function(prior.depth_theta, prior.depth_quantiles)
+    base = np.interp(nodes, prior.theta, prior.intensity)
+    spread = interpolation_matrix(nodes, knots) * base[:, None]
+    blocks, targets = [], []
+    for obs in observations:
+        a = design_matrix(obs, nodes, 0.0, source_radius, depth)
+        w = _weights(obs)
+        blocks.append((a * w[:, None]) @ spread)
+        targets.append(np.nan_to_num(obs.mean) * w)
+    return blocks, targets
+
+
+def _solve_correction(blocks, targets, weight):
+    """min sum_h |M_h c - b_h|^2 + weight * mean(diag M^T M) |c - 1|^2, c >= 0."""
+    m = np.vstack(blocks)
+    b = np.concatenate(targets)
+    ata = m.T @ m
+    scale = weight * float(np.mean(np.diag(ata)))
+    c = np.linalg.solve(ata + scale * np.eye(ata.shape[0]), m.T @ b + scale)
+    return np.maximum(c, 0.0)
+
+
+def fit_physical(observations, prior, source_grid=PHYSICAL_SOURCE_GRID, correction_step=CORRECTION_STEP,
+                 correction_weight=CORRECTION_WEIGHT):
+    """The ray-optics crossing cone (``raytrace.Prior``: I_ray(theta), apex quantiles a_q(theta)) with the
+    photographs fitting the source blur s (grid) and a smooth correction of the intensity,
+
+        I(theta) = I_ray(theta) c(theta),  c piecewise linear on ``correction_step`` knots over the measured
+        angles, min sum_h |E_h - photo_h|^2 / |photo_h|^2 + weight |c - 1|^2 (weight on the data's scale),
+
+    c tapering to 1 over one knot step past the measured angles (there the prior alone holds)."""
+    if not observations:
+        raise ConvergenceError("no observations to fit")
+    theta_max = theta_max_of(observations)
+    top = min(theta_max + math.radians(5.0), math.radians(89.5))
+    nodes = prior.theta[prior.theta <= top + 1e-12]
+    knots = np.arange(0.0, nodes[-1] + correction_step / 2, correction_step)
+    knots[-1] = min(knots[-1], nodes[-1])
+    best = None
+    for s in source_grid:
+        blocks, targets = _physical_system(observations, prior, nodes, knots, s)
+        c = _solve_correction(blocks, targets, correction_weight)
+        total = sum(float(np.sum((blk @ c - t) ** 2)) for blk, t in zip(blocks, targets))
+        if best is None or total < best[0]:
+            best = (total, s, c, blocks, targets)
+    total, s, c, blocks, targets = best
+    residuals = {obs.name: math.sqrt(float(np.sum((blk @ c - t) ** 2)))
+                 for obs, blk, t in zip(observations, blocks, targets)}
+    correction = np.interp(prior.theta, knots, c)
+    past = prior.theta > knots[-1]
+    taper = np.clip((prior.theta - knots[-1]) / correction_step, 0.0, 1.0)
+    correction = np.where(past, c[-1] + (1.0 - c[-1]) * taper, correction)
+    intensity = prior.intensity * correction
+    median = prior.depth_quantiles.mean(axis=1)   # equal-flux quantiles: their mean is the flux mean
+    measured = prior.theta <= theta_max
+    weights = intensity[measured] * np.sin(prior.theta[measured])
+    mean_depth = float(np.sum(weights * np.interp(prior.theta[measured], prior.depth_theta, median))
+                       / max(np.sum(weights), 1e-300))
+    fit = ConeFit(prior.theta.copy(), intensity, mean_depth, float(s), "physical", residuals, float(theta_max),
+                  depth_theta=prior.depth_theta.copy(), depth_knots=prior.depth_quantiles.copy(),
+                  correction={"theta_deg": np.degrees(knots).tolist(), "factor": c.tolist(),
+                              "weight": correction_weight})
+    return fit
+
+
+def physical_sector_uncertainty(fit, prior, sector_observations):
+    """Standard error of I(theta) from refits of the correction on azimuthal sectors (fixed s)."""
+    knots = np.radians(fit.correction["theta_deg"])
+    top = min(fit.theta_max + math.radians(5.0), math.radians(89.5))
+    nodes = prior.theta[prior.theta <= top + 1e-12]
+    curves = []
+    for observations in sector_observations:
+        blocks, targets = _physical_system(observations, prior, nodes, knots, fit.source_radius)
+        c = _solve_correction(blocks, targets, fit.correction["weight"])
+        curves.append(prior.intensity * np.interp(prior.theta, knots, c, right=1.0))
+    if len(curves) < 2:
+        return np.zeros_like(fit.intensity)
+    sigma = np.std(curves, axis=0, ddof=1) / math.sqrt(len(curves))
+    return np.where(prior.theta <= knots[-1], sigma, 0.0)
+
+
 def _check_residual(residuals):
     worst = max(residuals.values())
     if worst > MAX_RELATIVE_RESIDUAL:
@@ -437,12 +536,13 @@ def extend_profile(fit, configuration, glass_ior, *, fixture, fill, height=None,
     bare = 1 / (4 * math.pi)
     start = float(fit.theta[-1]) + NODE_STEP
     first_geometric = max(theta_liquid, start + math.radians(2.0))
-    beyond = np.linspace(start, math.pi, samples_beyond)
+    # a physical fit already covers 0..pi (the ray optics beyond the measured angles): nothing to extend
+    beyond = np.linspace(start, math.pi, samples_beyond) if start < math.pi else np.zeros(0)
 
     def geometric(theta):
         return np.where(theta >= theta_open, bare, tau)
 
-    last = float(np.mean(fit.intensity[-8:]))
+    last = float(np.mean(fit.intensity[-8:])) if beyond.size else 0.0
     blend = np.clip((beyond - start) / max(first_geometric - start, 1e-9), 0.0, 1.0)
     values = np.where(beyond >= first_geometric, geometric(beyond), (1 - blend) * last + blend * tau)
     theta = np.r_[fit.theta, beyond]

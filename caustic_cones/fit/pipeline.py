@@ -4,11 +4,15 @@ For every capture folder ``captures/<fixture>-<fill>-<height>/``:
 photos -> HDR -> markers -> calibrated floor irradiance (``calibrate``) on a grid of
 ``PROFILE_RES`` pixels (the photo's own resolution, 2.3 mm) -> axis and azimuthal
 profile in one-pixel bins, plus the same in ``SECTORS`` azimuthal sectors.
-For every fixture/fill: the crossing cone (apex depth a(theta), source blur) fitted
-jointly to its heights (``cone.fit_cone``), its uncertainty band (sector refits, 2 standard errors, plus
-the calibration uncertainty ``CALIBRATION_UNCERTAINTY`` in quadrature), extended
-to 0..180 degrees by the apparatus' geometry, saved as JSON + IES.
-Also saved: the single-apex near-field cone (``near_field/``), the
+For every fixture/fill: the physical crossing cone (``cone.fit_physical``: I(theta) and the
+apex spread a_q(theta) from the 3-D ray optics of the finite flame through the apparatus,
+``raytrace.prior``; the source blur and a smooth correction c(theta) of I from the photographs
+of all its heights), unless the photographs disagree with it (its worst height residual more
+than ``PRIOR_TOLERANCE`` above the free fit's), then the free crossing cone (apex depth
+a(theta) on knots, source blur, ``cone.fit_cone``, I extended past the measured angles by the
+apparatus' geometry); its uncertainty band (sector refits, 2 standard errors, plus the
+calibration uncertainty ``CALIBRATION_UNCERTAINTY`` in quadrature); saved as JSON + IES.
+Also saved: the free crossing cone (``crossing/``), the single-apex near-field cone (``near_field/``), the
 leave-one-height-out fit (ground + six_inch only, ``loo_height/``), the ideal cone
 fitted to each height alone, and each capture's measured floor map (EXR, 256 px)
 and radial profile, which ``validate`` reads.
@@ -27,7 +31,7 @@ import numpy as np
 from ..core.apparatus import load_apparatus
 from ..core.errors import InputError
 from ..core.ies import write_ies
-from . import calibrate, cone, photos, radial
+from . import calibrate, cone, photos, radial, raytrace
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CAPTURES = os.path.join(ROOT, "captures")
@@ -37,7 +41,7 @@ MAP_RES = 256
 EXTENT = 1.2
 SECTORS = 8
 CALIBRATION_UNCERTAINTY = 0.02   # relative, 1 sigma: residual scale error measured on the captures (see report)
-MODEL = "crossing"               # the main model; "near_field" (one apex) is saved beside it for comparison
+PRIOR_TOLERANCE = 0.15           # physical fit kept if its worst height residual is within this of the free fit's
 HEIGHT_ORDER = ("ground", "six_inch", "fifteen_inch")
 FILL_ORDER = ("none", "medium", "high")
 
@@ -102,16 +106,24 @@ def observation(measured, profile=None):
     return cone.Observation(measured["name"], measured["flame_z"], p.radius, p.mean, p.sem, p.valid(), measured["files"])
 
 
-def fit_group(group, apparatus, model=MODEL, start_fit=None):
-    """Fitted ConeFit and full profile for one fixture/fill's measured captures."""
+def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None):
+    """Fitted ConeFit and full profile for one fixture/fill's measured captures.
+
+    ``model`` "physical" needs the ray-optics ``prior`` (``raytrace.prior`` of the group's configuration)."""
     observations = [observation(m) for m in group]
     name = f"{group[0]['fixture']}-{group[0]['fill_name']}"
     try:
-        fit = cone.fit_cone(observations, model, start_fit=start_fit)
+        if model == "physical":
+            fit = cone.fit_physical(observations, prior)
+        else:
+            fit = cone.fit_cone(observations, model, start_fit=start_fit)
     except cone.ConvergenceError as error:
         raise InputError(f"{name}: {error}") from None
     sector_sets = [[observation(m, m["sectors"][k]) for m in group] for k in range(SECTORS)]
-    sigma = cone.sector_uncertainty(fit, sector_sets)
+    if model == "physical":
+        sigma = cone.physical_sector_uncertainty(fit, prior, sector_sets)
+    else:
+        sigma = cone.sector_uncertainty(fit, sector_sets)
     spread = np.sqrt((2 * sigma) ** 2 + (2 * CALIBRATION_UNCERTAINTY * fit.intensity) ** 2)
     band = (np.maximum(fit.intensity - spread, 0.0), fit.intensity + spread)
     first = group[0]
@@ -127,9 +139,41 @@ def fit_group(group, apparatus, model=MODEL, start_fit=None):
         "uncertainty": "intensity_low/high = I -/+ sqrt((2 sem_sectors)^2 + (2 * 0.02 I)^2): "
                        f"{SECTORS} azimuthal sector refits and the calibration scale",
     }
+    if model == "physical":
+        provenance["ray_optics"] = {
+            "rays": prior.rays, "seed": raytrace.SEED, "lost_flux": prior.lost,
+            "depth_quantiles": int(prior.depth_quantiles.shape[1]), "correction": fit.correction,
+            "meaning": "I = I_ray(theta) c(theta): I_ray and the apex quantiles from the 3-D ray optics of a "
+                       "finite flame through the apparatus (caustic_cones.fit.raytrace); s and c from the photographs"}
+        provenance["extension"] = {"measured_theta_max_deg": math.degrees(fit.theta_max),
+                                   "rule": "beyond the measured angles: the ray optics (c tapers to 1)"}
     profile = cone.extend_profile(fit, first["configuration"], apparatus.materials.glass_ior,
                                   fixture=first["fixture"], fill=first["fill"], provenance=provenance, band=band)
     return fit, profile
+
+
+def fit_best(group, apparatus, prior, start_fit=None):
+    """The physical fit unless the photographs disagree with the apparatus' ray optics.
+
+    Both the free crossing cone and the physical one (:func:`cone.fit_physical`) are fitted; the physical one
+    is kept when its worst per-height residual is within ``PRIOR_TOLERANCE`` of the free fit's (the prior
+    explains the photographs), otherwise the free crossing cone (the photographs show a lamp the apparatus
+    description does not). Returns (fit, profile, choice dict, the free crossing cone's profile)."""
+    free_fit, free_profile = fit_group(group, apparatus, "crossing", start_fit=start_fit)
+    choice = {"free_crossing_worst_residual": max(free_fit.residuals.values()), "tolerance": PRIOR_TOLERANCE}
+    try:
+        physical_fit, physical_profile = fit_group(group, apparatus, "physical", prior=prior)
+    except InputError:
+        physical_fit = None
+    if physical_fit is not None:
+        choice["physical_worst_residual"] = max(physical_fit.residuals.values())
+        if choice["physical_worst_residual"] <= choice["free_crossing_worst_residual"] + PRIOR_TOLERANCE:
+            choice["chosen"] = "physical"
+            physical_profile.provenance["model_choice"] = choice
+            return physical_fit, physical_profile, choice, free_profile
+    choice["chosen"] = "crossing"
+    free_profile.provenance["model_choice"] = choice
+    return free_fit, free_profile, choice, free_profile
 
 
 def _atomic_json(path, data):
@@ -174,12 +218,20 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
         progress(f"fit {key} ({len(group)} heights)")
         near_fit, near_profile = fit_group(group, apparatus, "near_field")
         near_profile.provenance["kind"] = "near-field-single-apex"
-        fit, profile = fit_group(group, apparatus, MODEL, start_fit=near_fit)
-        entry = {"fit": fit, "profile": profile, "group": group, "near_field": near_profile}
+        first = group[0]
+        prior = raytrace.prior(apparatus.configuration(first["fixture"], first["fill"], 0.0))
+        fit, profile, choice, free_profile = fit_best(group, apparatus, prior, start_fit=near_fit)
+        free_profile = cone.CausticConeProfile.from_dict(free_profile.to_dict())
+        free_profile.provenance["kind"] = "free-crossing-cone"
+        progress(f"{key}: model {choice['chosen']} (worst residual physical "
+                 f"{choice.get('physical_worst_residual', math.nan):.3f}, free crossing "
+                 f"{choice['free_crossing_worst_residual']:.3f})")
+        entry = {"fit": fit, "profile": profile, "group": group, "near_field": near_profile,
+                 "free_crossing": free_profile}
         by_height = {m["height_name"]: m for m in group}
         if "fifteen_inch" in by_height and len(group) >= 3:
             fewer = [m for m in group if m["height_name"] != "fifteen_inch"]
-            _, loo = fit_group(fewer, apparatus)
+            _, loo, _, _ = fit_best(fewer, apparatus, prior)
             loo.provenance["kind"] = "leave-one-height-out"
             entry["loo_height"] = loo
         entry["ideal"] = {}
@@ -202,6 +254,7 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
         entry["profile"].save_json(os.path.join(out, key + ".json"))
         write_ies(entry["profile"], os.path.join(out, key + ".ies"))
         entry["near_field"].save_json(os.path.join(out, "near_field", key + ".json"))
+        entry["free_crossing"].save_json(os.path.join(out, "crossing", key + ".json"))
         if "loo_height" in entry:
             entry["loo_height"].save_json(os.path.join(out, "loo_height", key + ".json"))
         for name, ideal in entry["ideal"].items():

@@ -10,7 +10,15 @@ on the liquid, so F moves with fill and height), and
 blurred by the source: a Gaussian of sigma = s/2 in the floor plane (computed on a
 grid padded by 3 sigma so light from outside the map blurs in).
 
-Fill: the captured fills (0, 0.5, 0.9) are interpolated by *displacement
+Fill (default, "physical"): when both captured neighbours are physical fits (their
+provenance holds ``ray_optics``, :func:`.cone.fit_physical`), the profile at the
+requested fill is the 3-D ray optics of the apparatus at that fill (:mod:`.raytrace`:
+the water level is geometry, so the ray optics places the caustic), I_ray(theta) and
+its apex spread, times the photographs' correction c(theta) of the two neighbours
+blended linearly in fill (held at the nearer one past the captured fills); the source
+radius is blended the same way.
+
+Otherwise the captured fills (0, 0.5, 0.9) are interpolated by *displacement
 (quantile) interpolation* of the angular flux distribution, which moves a caustic
 instead of cross-fading it into two rings (what a linear blend of I does). With
 p(theta) = 2 pi I(theta) sin(theta) / Phi, its CDF C and quantile function Q = C^-1,
@@ -59,8 +67,9 @@ OUTPUT_STEP = math.radians(0.25)
 QUANTILES = 4001
 MIN_APEX_HEIGHT = 0.002
 RAY_COUNT = 4000
-INTERPOLATIONS = ("guided", "displacement", "linear")
-DEFAULT_INTERPOLATION = "displacement"   # it beat "guided" on the fill leave-one-out (reports/validation)
+PREDICT_RAYS = 200000
+INTERPOLATIONS = ("physical", "guided", "displacement", "linear")
+DEFAULT_INTERPOLATION = "physical"   # falls back to "displacement" for profiles without ray optics
 
 
 def cdf(profile, theta):
@@ -193,11 +202,55 @@ class ProfileSet:
             fields["provenance"]["apex_depth"] = {
                 "theta_deg": np.degrees(knots).tolist(),
                 "depth_m": ((1 - w) * depth_a(knots) + w * depth_b(knots)).tolist()}
+        if interpolation == "physical" and all("ray_optics" in p.provenance for p in (a, b)):
+            return self.physical_profile(fixture, fill, a, b, w, fields), outside
+        if interpolation == "physical":
+            interpolation = "displacement"
+            fields["provenance"]["method"] = interpolation
         if interpolation == "guided":
             guide = (self.ray_model(fixture, fill), self.ray_model(fixture, lo), self.ray_model(fixture, hi))
             return displacement_interpolate(a, b, w, guide=guide, **fields), outside
         blend = displacement_interpolate if interpolation == "displacement" else linear_blend
         return blend(a, b, w, **fields), outside
+
+    def ray_prior(self, fixture, fill):
+        """The ray-optics prior (:func:`raytrace.prior`, ``PREDICT_RAYS`` rays) at a fill (cached)."""
+        key = ("prior", fixture, round(float(fill), 6))
+        if key not in self._ray_cache:
+            from . import raytrace
+
+            self._ray_cache[key] = raytrace.prior(self.apparatus.configuration(fixture, fill, 0.0), PREDICT_RAYS)
+        return self._ray_cache[key]
+
+    def physical_profile(self, fixture, fill, a, b, w, fields):
+        """Ray optics at the requested fill (the water level is geometry: it places the caustic), times the
+        photographs' correction c(theta) of the two captured neighbours blended with weight w (clamped to
+        [0, 1] past the captured fills); the source radius is blended as ``fields`` says."""
+        from .cone import CORRECTION_STEP
+
+        prior = self.ray_prior(fixture, fill)
+        factors = []
+        for neighbour in (a, b):
+            c = neighbour.provenance["ray_optics"]["correction"]
+            knots = np.radians(c["theta_deg"])
+            past = np.clip((prior.theta - knots[-1]) / CORRECTION_STEP, 0.0, 1.0)
+            inside = np.interp(prior.theta, knots, c["factor"])
+            factors.append(np.where(prior.theta > knots[-1], c["factor"][-1] + (1 - c["factor"][-1]) * past, inside))
+        # the correction is a calibration of the neighbours, not a trend: it is blended, never extrapolated
+        blend = min(max(w, 0.0), 1.0)
+        factor = np.maximum((1 - blend) * factors[0] + blend * factors[1], 0.0)
+        fields = dict(fields)
+        provenance = dict(fields.pop("provenance"))
+        median = prior.depth_quantiles.mean(axis=1)   # equal-flux quantiles: their mean is the flux mean
+        weights = prior.intensity * np.sin(prior.theta) * (prior.theta <= math.radians(80.0))
+        fields["apex_offset"] = float(np.sum(weights * np.interp(prior.theta, prior.depth_theta, median))
+                                      / max(np.sum(weights), 1e-300))
+        provenance["apex_depth"] = {"theta_deg": np.degrees(prior.depth_theta).tolist(),
+                                    "depth_m": prior.depth_quantiles.tolist()}
+        provenance["ray_optics"] = {"rays": prior.rays, "correction_blend_weight": blend,
+                                    "meaning": "I = I_ray(theta at this fill) * blended c(theta) of the neighbours"}
+        return CausticConeProfile(theta=prior.theta.copy(), intensity=prior.intensity * factor,
+                                  provenance=provenance, **fields)
 
     def ray_model(self, fixture, fill):
         """(quantile function, flux) of the meridional ray-optics model at a fill (cached)."""
@@ -279,7 +332,12 @@ def profile_depth(profile):
     last = float(theta_knots[-1])
     # past the measured angles the light leaves the flame straight through the glass wall
     # (cone.extend_profile): its apex is the flame itself, depth 0
-    return lambda theta: np.where(np.asarray(theta) <= last + 1e-9, inside(theta), 0.0)
+    def depth(theta):
+        values = inside(theta)
+        measured = np.asarray(theta) <= last + 1e-9
+        return np.where(measured[..., None] if values.ndim > measured.ndim else measured, values, 0.0)
+
+    return depth
 
 
 def crossing_map(profile, flame_z, extent, res, supersample=2):

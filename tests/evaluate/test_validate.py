@@ -70,8 +70,10 @@ FAR_FIELD_FLUX_TOLERANCE = 0.10
 REFERENCE_COUNT = 12
 
 
-def test_far_field_references_load_and_predictions_keep_their_flux():
+def test_far_field_references_load_and_predictions_keep_their_flux(monkeypatch):
     from caustic_cones.rig.references import DEFAULT_FOLDER, all_references, load_reference
+
+    monkeypatch.setattr(predict, "PREDICT_RAYS", 40000)   # fill 0.7 is traced; flux needs few rays
 
     ids = [r[0] for r in all_references()]
     assert len(ids) == REFERENCE_COUNT

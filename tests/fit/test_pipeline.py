@@ -13,7 +13,7 @@ from caustic_cones import cli
 from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.exr import read_exr
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.fit import cone, pipeline, predict
+from caustic_cones.fit import cone, pipeline, predict, raytrace
 
 APEX_OFFSET = -0.0275   # the synthetic apex sits 27.5 mm above the flame at both heights
 
@@ -31,9 +31,16 @@ def captures(tmp_path_factory):
 
 def test_fit_writes_profiles_that_predict_the_floor(captures, tmp_path, monkeypatch):
     monkeypatch.setattr(cone, "CROSSING_ITERATIONS", 60)   # test budget; the synthetic apex is constant anyway
+    monkeypatch.setattr(raytrace, "FIT_RAYS", 20000)
     out = str(tmp_path / "fits")
     results = pipeline.run_fit(captures, out, progress=lambda *_: None)
     fit = results["round-none"]["fit"]
+    # the synthetic ring is not what the apparatus' round lamp without water sends: the ray-optics prior
+    # does not explain these photographs, and the fit falls back to the free crossing cone
+    choice = results["round-none"]["profile"].provenance["model_choice"]
+    assert choice["chosen"] == "crossing"
+    assert choice["physical_worst_residual"] > choice["free_crossing_worst_residual"] + pipeline.PRIOR_TOLERANCE
+    assert os.path.exists(os.path.join(out, "crossing", "round-none.json"))
     assert abs(fit.apex_offset - APEX_OFFSET) < 0.02   # two high floors pin the apex only loosely
     profile = CausticConeProfile.load_json(os.path.join(out, "round-none.json"))
     assert os.path.exists(os.path.join(out, "round-none.ies"))

@@ -1,0 +1,322 @@
+"""3-D ray optics of the apparatus with a finite flame (bpy-free, numpy): the physical prior of the fit.
+
+The lamp is rotationally symmetric, but a flame of finite size is not a point on
+the axis, so its rays are not meridional: they are traced in 3-D here. Every
+interface of ``core.apparatus`` is a profile polyline (r_i, z_i) revolved about the
+z axis; each profile step is a frustum (a cone piece; a cylinder if r is constant, a
+flat annulus if z is constant)
+
+    x^2 + y^2 = (c + k z)^2,   k = (r1 - r0)/(z1 - z0),  c = r0 - k z0,   z0 <= z <= z1,
+
+intersected exactly with the ray p + t d (a quadratic in t; the nappe c + k z < 0 is
+rejected). The surface normal is the profile normal interpolated linearly along the
+step (smooth shading, as the reference meshes have), turned to 3-D by the azimuth
+of the hit. At each hit the unpolarised Fresnel reflectance
+
+    R = (R_s + R_p)/2,  R_s = ((n1 ci - n2 ct)/(n1 ci + n2 ct))^2,  R_p = ((n1 ct - n2 ci)/(n1 ct + n2 ci))^2
+
+chooses reflection with probability R, refraction (Snell) otherwise (total internal
+reflection: R = 1), so every ray keeps its weight (Russian roulette, unbiased).
+The wick holder (a disc) and the flame sphere itself absorb.
+
+Emission: the flame is a Lambertian sphere of radius r_f and flux Phi: points uniform
+on the sphere, directions cosine-distributed about the outward normal, each ray
+carrying Phi / N. A ray that leaves the lamp is recorded with its last position and
+direction: from these follow, with no photograph involved,
+
+* the far-field intensity I(theta) = (flux leaving into the cell) / (its solid angle),
+  W/sr per W, theta from straight down;
+* the floor irradiance at any mounting height h (the lamp moved up by h, the ray lines
+  cut with z = 0), as an azimuthal radial profile E(r) = flux in the annulus / its area;
+* the crossing cone's apex depth a(theta) (:mod:`.cone`): where the ray's line passes
+  closest to the axis, as a depth below the flame centre (flux-weighted median per
+  direction cell).
+
+Limits: no absorption or scattering in the liquids (none in the apparatus), the
+``MAX_BOUNCES``-th bounce ends a ray (its flux is lost, < 1e-3 of the total), Monte
+Carlo noise of order 1/sqrt(rays per cell).
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+MAX_BOUNCES = 40
+CHUNK = 6000
+T_MIN = 1e-7          # m: ignore hits this close to the ray origin (the surface it starts on)
+NUDGE = 1e-8          # m: a new ray starts this far off the surface it leaves
+
+
+@dataclass
+class EscapedRays:
+    """Rays that left the lamp: last position (N,3) in the lamp frame (floor at z = -height), direction (N,3),
+    weight (N,) in W per W of flame flux; ``flame_z`` = the flame centre's z in the same frame."""
+    position: np.ndarray
+    direction: np.ndarray
+    weight: np.ndarray
+    flame_z: float
+    lost: float
+
+    def theta(self):
+        return np.arccos(np.clip(-self.direction[:, 2], -1.0, 1.0))
+
+    def intensity(self, edges):
+        """Far-field I(theta) on the cells ``edges`` (radians), W/sr per W."""
+        counts = np.histogram(self.theta(), bins=edges, weights=self.weight)[0]
+        return counts / (2 * math.pi * (np.cos(edges[:-1]) - np.cos(edges[1:])))
+
+    def landing_radius(self, flame_height):
+        """(radius on the floor, weight) of the downward rays when the flame centre is ``flame_height`` above it."""
+        down = self.direction[:, 2] < -1e-12
+        p, d = self.position[down], self.direction[down]
+        z = p[:, 2] - self.flame_z + flame_height          # height above the floor
+        t = -z / d[:, 2]
+        ok = t >= 0
+        x = p[ok, 0] + t[ok] * d[ok, 0]
+        y = p[ok, 1] + t[ok] * d[ok, 1]
+        return np.hypot(x, y), self.weight[down][ok]
+
+    def radial_profile(self, flame_height, radius):
+        """Floor irradiance E(r) at the evenly spaced bin centres ``radius``, W/m^2 per W."""
+        radius = np.asarray(radius, dtype=np.float64)
+        step = float(radius[1] - radius[0])
+        edges = np.r_[radius - step / 2, radius[-1] + step / 2]
+        edges[0] = max(edges[0], 0.0)
+        r, w = self.landing_radius(flame_height)
+        flux = np.histogram(r, bins=edges, weights=w)[0]
+        return flux / (math.pi * (edges[1:] ** 2 - edges[:-1] ** 2))
+
+    def axis_depth(self):
+        """Depth below the flame centre of the point where each ray's line passes closest to the axis."""
+        p, d = self.position, self.direction
+        horizontal = d[:, 0] ** 2 + d[:, 1] ** 2
+        t = np.where(horizontal > 1e-18, -(p[:, 0] * d[:, 0] + p[:, 1] * d[:, 1]) / np.maximum(horizontal, 1e-18),
+                     0.0)
+        return self.flame_z - (p[:, 2] + t * d[:, 2])
+
+    def apex_depth(self, knots):
+        """Flux-weighted median a(theta) at ``knots`` (radians, evenly spaced) from the rays within half a step."""
+        theta, depth = self.theta(), self.axis_depth()
+        half = 0.5 * (knots[1] - knots[0])
+        out = np.full(knots.size, np.nan)
+        for k, centre in enumerate(knots):
+            near = np.abs(theta - centre) <= half
+            if near.sum() >= 20:
+                order = np.argsort(depth[near])
+                cw = np.cumsum(self.weight[near][order])
+                out[k] = depth[near][order][np.searchsorted(cw, 0.5 * cw[-1])]
+        valid = np.isfinite(out)
+        return np.interp(knots, knots[valid], out[valid]) if valid.any() else np.zeros(knots.size)
+
+
+def _surfaces(configuration):
+    """Per profile step: r0, z0, r1, z1, nr0, nz0, nr1, nz1, ior_inside, ior_outside (arrays of length S)."""
+    cols = [[] for _ in range(10)]
+    for interface in configuration.interfaces:
+        r, z = np.asarray(interface.r, float), np.asarray(interface.z, float)
+        nr, nz = np.asarray(interface.normal_r, float), np.asarray(interface.normal_z, float)
+        count = len(r) - 1
+        for column, values in zip(cols, (r[:-1], z[:-1], r[1:], z[1:], nr[:-1], nz[:-1], nr[1:], nz[1:],
+                                         np.full(count, interface.ior_inside),
+                                         np.full(count, interface.ior_outside))):
+            column.append(values)
+    return [np.concatenate(c) if c else np.zeros(0) for c in cols]
+
+
+def _hit_frustums(p, d, surf):
+    """Nearest hit of each ray with the revolved profile steps: (t (n,), segment index (n,), s along it (n,))."""
+    r0, z0, r1, z1 = surf[:4]
+    if r0.size == 0:
+        return np.full(p.shape[0], np.inf), np.zeros(p.shape[0], dtype=np.int64), np.zeros(p.shape[0])
+    flat = np.abs(z1 - z0) < 1e-12
+    dz_seg = np.where(flat, 1.0, z1 - z0)
+    k = np.where(flat, 0.0, (r1 - r0) / dz_seg)
+    c = r0 - k * z0
+    px, py, pz = p[:, 0:1], p[:, 1:2], p[:, 2:3]
+    dx, dy, dz = d[:, 0:1], d[:, 1:2], d[:, 2:3]
+    radius_at_p = c + k * pz
+    qa = dx * dx + dy * dy - (k * dz) ** 2
+    qb = 2 * (px * dx + py * dy - k * dz * radius_at_p)
+    qc = px * px + py * py - radius_at_p ** 2
+    disc = qb * qb - 4 * qa * qc
+    root = np.sqrt(np.maximum(disc, 0.0))
+    q = -0.5 * (qb + np.where(qb >= 0, root, -root))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = np.where(np.abs(qa) > 1e-300, q / qa, np.inf)
+        t2 = np.where(np.abs(q) > 1e-300, qc / q, np.inf)
+    zlo, zhi = np.minimum(z0, z1), np.maximum(z0, z1)
+    best_t = np.full(p.shape[0], np.inf)
+    best_s = np.zeros(p.shape[0])
+    best_j = np.zeros(p.shape[0], dtype=np.int64)
+    candidates = []
+    for t in (t1, t2):
+        z = pz + t * dz
+        ok = (disc >= 0) & (t > T_MIN) & np.isfinite(t) & (z >= zlo) & (z <= zhi) & (c + k * z >= 0) & ~flat
+        candidates.append((np.where(ok, t, np.inf), (z - z0) / dz_seg))
+    # flat annuli z = z0, r between r0 and r1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tf = np.where(np.abs(dz) > 1e-15, (z0 - pz) / dz, np.inf)
+    rho = np.hypot(px + tf * dx, py + tf * dy)
+    rlo, rhi = np.minimum(r0, r1), np.maximum(r0, r1)
+    ok = flat & (tf > T_MIN) & np.isfinite(tf) & (rho >= rlo) & (rho <= rhi)
+    span = np.where(np.abs(r1 - r0) > 1e-15, r1 - r0, 1.0)
+    candidates.append((np.where(ok, tf, np.inf), (rho - r0) / span))
+    for t, s in candidates:
+        j = np.argmin(t, axis=1)
+        rows = np.arange(p.shape[0])
+        tj = t[rows, j]
+        better = tj < best_t
+        best_t = np.where(better, tj, best_t)
+        best_j = np.where(better, j, best_j)
+        best_s = np.where(better, s[rows, j], best_s)
+    return best_t, best_j, np.clip(best_s, 0.0, 1.0)
+
+
+def _hit_sphere(p, d, centre, radius):
+    offset = p - centre
+    b = np.einsum("ij,ij->i", offset, d)
+    c = np.einsum("ij,ij->i", offset, offset) - radius ** 2
+    disc = b * b - c
+    root = np.sqrt(np.maximum(disc, 0.0))
+    t = np.where(-b - root > T_MIN, -b - root, -b + root)
+    return np.where((disc >= 0) & (t > T_MIN), t, np.inf)
+
+
+def _hit_disc(p, d, centre, radius):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(np.abs(d[:, 2]) > 1e-15, (centre[2] - p[:, 2]) / d[:, 2], np.inf)
+    x, y = p[:, 0] + t * d[:, 0], p[:, 1] + t * d[:, 1]
+    return np.where((t > T_MIN) & np.isfinite(t) & (x * x + y * y <= radius ** 2), t, np.inf)
+
+
+def emit(configuration, rays, rng):
+    """Points uniform on the flame sphere, Lambertian directions about the outward normal."""
+    centre = np.asarray(configuration.flame_center, dtype=np.float64)
+    normal = rng.normal(size=(rays, 3))
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    # cosine-weighted direction in the normal's frame
+    u1, u2 = rng.random(rays), rng.random(rays)
+    sin_t, phi = np.sqrt(u1), 2 * math.pi * u2
+    local = np.c_[sin_t * np.cos(phi), sin_t * np.sin(phi), np.sqrt(1 - u1)]
+    helper = np.where(np.abs(normal[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
+    tangent = np.cross(helper, normal)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    bitangent = np.cross(normal, tangent)
+    direction = local[:, :1] * tangent + local[:, 1:2] * bitangent + local[:, 2:3] * normal
+    position = centre + (configuration.flame_radius + NUDGE) * normal
+    return position, direction
+
+
+def trace(configuration, rays=200000, seed=2009):
+    """Escaped rays of the finite Lambertian flame through one configuration (deterministic for a seed)."""
+    rng = np.random.default_rng(seed)
+    surf = _surfaces(configuration)
+    r0, z0, r1, z1, nr0, nz0, nr1, nz1, ior_in, ior_out = surf
+    centre = np.asarray(configuration.flame_center, dtype=np.float64)
+    holder = np.asarray(configuration.holder_center, dtype=np.float64)
+    flux_per_ray = configuration.flame_flux / rays
+    out_p, out_d = [], []
+    lost = 0
+    for start in range(0, rays, CHUNK):
+        p, d = emit(configuration, min(CHUNK, rays - start), rng)
+        for _ in range(MAX_BOUNCES):
+            if p.shape[0] == 0:
+                break
+            t, j, s = _hit_frustums(p, d, surf)
+            t_absorb = np.minimum(_hit_sphere(p, d, centre, configuration.flame_radius),
+                                  _hit_disc(p, d, holder, configuration.holder_radius))
+            escaped = ~np.isfinite(t) & ~np.isfinite(t_absorb)
+            out_p.append(p[escaped])
+            out_d.append(d[escaped])
+            keep = np.isfinite(t) & (t < t_absorb)
+            p, d, t, j, s = p[keep], d[keep], t[keep], j[keep], s[keep]
+            hit = p + t[:, None] * d
+            rho = np.hypot(hit[:, 0], hit[:, 1])
+            n_r = nr0[j] + s * (nr1[j] - nr0[j])
+            n_z = nz0[j] + s * (nz1[j] - nz0[j])
+            cos_az = np.where(rho > 1e-15, hit[:, 0] / np.maximum(rho, 1e-15), 1.0)
+            sin_az = np.where(rho > 1e-15, hit[:, 1] / np.maximum(rho, 1e-15), 0.0)
+            normal = np.c_[n_r * cos_az, n_r * sin_az, n_z]
+            normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+            cos_d = np.einsum("ij,ij->i", d, normal)
+            facing = cos_d < 0                       # arriving from the normal's (outside) side
+            n1 = np.where(facing, ior_out[j], ior_in[j])
+            n2 = np.where(facing, ior_in[j], ior_out[j])
+            normal = np.where(facing[:, None], normal, -normal)
+            cos_i = np.abs(cos_d)
+            eta = n1 / n2
+            sin2_t = eta ** 2 * (1 - cos_i ** 2)
+            total = sin2_t >= 1.0
+            cos_t = np.sqrt(np.maximum(1 - sin2_t, 0.0))
+            rs = ((n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t)) ** 2
+            rp = ((n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i)) ** 2
+            reflectance = np.where(total, 1.0, 0.5 * (rs + rp))
+            reflect = rng.random(p.shape[0]) < reflectance
+            reflected = d + 2 * cos_i[:, None] * normal
+            refracted = eta[:, None] * d + (eta * cos_i - cos_t)[:, None] * normal
+            d = np.where(reflect[:, None], reflected, refracted)
+            d /= np.linalg.norm(d, axis=1, keepdims=True)
+            p = hit + NUDGE * d
+        lost += p.shape[0]
+    position, direction = np.concatenate(out_p), np.concatenate(out_d)
+    return EscapedRays(position, direction, np.full(position.shape[0], flux_per_ray),
+                       float(configuration.flame_center[2]), lost * flux_per_ray)
+
+
+def apex_depth_quantiles(rays, knots, count):
+    """(K, count) equal-flux quantiles (mid-levels (q + 1/2)/count) of a(theta) at ``knots`` (evenly spaced,
+    radians) from the rays within half a step; knots with too few rays take their neighbours' values."""
+    theta, depth = rays.theta(), rays.axis_depth()
+    levels = (np.arange(count) + 0.5) / count
+    half = 0.5 * (knots[1] - knots[0])
+    out = np.full((knots.size, count), np.nan)
+    for k, centre in enumerate(knots):
+        near = np.abs(theta - centre) <= half
+        if near.sum() >= 4 * count:
+            order = np.argsort(depth[near])
+            cw = np.cumsum(rays.weight[near][order])
+            out[k] = depth[near][order][np.minimum(np.searchsorted(cw, levels * cw[-1]), order.size - 1)]
+    valid = np.isfinite(out[:, 0])
+    if not valid.any():
+        return np.zeros((knots.size, count))
+    return np.stack([np.interp(knots, knots[valid], out[valid, q]) for q in range(count)], axis=1)
+
+
+PRIOR_STEP = math.radians(0.5)          # I(theta) cells of the prior (its nodes are the cell centres)
+DEPTH_STEP = math.radians(1.0)          # knots of the apex spread a_q(theta)
+DEPTH_QUANTILES = 8
+FIT_RAYS = 300000
+SEED = 2009
+
+
+@dataclass
+class Prior:
+    """The ray-optics crossing cone of one configuration: I(theta) on ``theta`` (0..pi) and Q apex depths per
+    direction (equal-flux quantiles) on ``depth_theta`` (0..90 deg); ``rays`` traced, ``lost`` flux."""
+    theta: np.ndarray
+    intensity: np.ndarray
+    depth_theta: np.ndarray
+    depth_quantiles: np.ndarray
+    rays: int
+    lost: float
+
+    def to_dict(self):
+        return {"theta": self.theta.tolist(), "intensity": self.intensity.tolist(),
+                "depth_theta": self.depth_theta.tolist(), "depth_quantiles": self.depth_quantiles.tolist(),
+                "rays": self.rays, "lost": self.lost}
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(np.array(d["theta"]), np.array(d["intensity"]), np.array(d["depth_theta"]),
+                   np.array(d["depth_quantiles"]), int(d["rays"]), float(d["lost"]))
+
+
+def prior(configuration, rays=None, seed=SEED):
+    """Trace ``rays`` (default ``FIT_RAYS``) flame rays through ``configuration``, reduced to a :class:`Prior`."""
+    rays = FIT_RAYS if rays is None else int(rays)
+    escaped = trace(configuration, rays, seed)
+    theta = np.arange(0.0, math.pi + PRIOR_STEP / 2, PRIOR_STEP)
+    edges = np.r_[0.0, 0.5 * (theta[:-1] + theta[1:]), math.pi]
+    knots = np.arange(0.0, math.pi / 2 + DEPTH_STEP / 2, DEPTH_STEP)
+    return Prior(theta, escaped.intensity(edges), knots, apex_depth_quantiles(escaped, knots, DEPTH_QUANTILES),
+                 rays, escaped.lost)
