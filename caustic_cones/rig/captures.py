@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 import os
-import shutil
 import sys
 import time
 
@@ -36,6 +35,7 @@ import numpy as np
 
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES, load_apparatus
 from ..core.errors import InputError
+from ..core.folders import replacing_folder
 
 PASS_SPP = 2          # samples per pixel of one pass at the render resolution
 RENDER_FACTOR = 4     # render at 4x the map resolution: radial bins finer than a map pixel
@@ -259,11 +259,7 @@ def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0
     extent = app.floor_map["extent"]
     resolution = 64 if quick else app.floor_map["resolution"]
     final = os.path.join(out, config_id)
-    temporary = os.path.join(out, f".tmp-{config_id}")
-    if os.path.isdir(temporary):
-        shutil.rmtree(temporary)
-    os.makedirs(temporary)
-    try:
+    with replacing_folder(final) as temporary:
         truth = render_truth(configuration, extent, resolution, config_seed, target_noise=target_noise,
                              budget_s=(3.0 if quick else budget_s), progress=progress,
                              pass_spp=PASS_SPP)
@@ -312,12 +308,6 @@ def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0
         }
         _write_text(os.path.join(temporary, "meta.toml"), toml_dumps(meta_dict(app, fixture, fill, height, photo_names)))
         _write_text(os.path.join(temporary, "truth.toml"), toml_dumps(truth_doc))
-        if os.path.isdir(final):
-            shutil.rmtree(final)
-        os.rename(temporary, final)
-    except BaseException:
-        shutil.rmtree(temporary, ignore_errors=True)
-        raise
     return {"config": config_id, "seconds": truth["seconds"], "noise": truth["noise_reached"],
             "flux": truth_doc["floor"]["flux_on_map_w"], "passes": truth["passes"]}
 

@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import sys
 
 import numpy as np
+
+from ..core.folders import replacing_folder
 
 # (height m, map extent m): the extent holds the caustic out to ~55 deg from the axis
 HEIGHTS = ((1.0, 3.0), (3.0, 8.0))
@@ -50,10 +51,8 @@ def render_reference(app, fixture, fill, height, extent, out, seed, *, budget_s,
 
     ident = reference_id(fixture, fill, height)
     configuration = app.configuration(fixture, fill, height)
-    final, temporary = os.path.join(out, ident), os.path.join(out, f".tmp-{ident}")
-    shutil.rmtree(temporary, ignore_errors=True)
-    os.makedirs(temporary)
-    try:
+    final = os.path.join(out, ident)
+    with replacing_folder(final) as temporary:
         truth = render_truth(configuration, extent, resolution, seed, target_noise=target_noise, budget_s=budget_s,
                              pass_spp=PASS_SPP)
         mean = truth["mean"]
@@ -76,11 +75,6 @@ def render_reference(app, fixture, fill, height, extent, out, seed, *, budget_s,
         }
         with open(os.path.join(temporary, "reference.toml"), "w", encoding="utf-8") as handle:
             handle.write(toml_dumps(doc))
-        shutil.rmtree(final, ignore_errors=True)
-        os.rename(temporary, final)
-    except BaseException:
-        shutil.rmtree(temporary, ignore_errors=True)
-        raise
     return {"id": ident, "seconds": truth["seconds"], "noise": truth["noise_reached"],
             "flux": doc["floor"]["flux_on_map_w"], "passes": truth["passes"]}
 
