@@ -44,6 +44,19 @@ def _diffuse_white(bpy):
     return material
 
 
+def linear_film(scene):
+    """The film holds the scene's radiance as rendered: no compositor, sequencer, transparency,
+    view transform, look or exposure, and no world light (which would add to the floor)."""
+    scene.render.use_compositing = False
+    scene.render.use_sequencer = False
+    scene.render.film_transparent = False
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    scene.world = None
+
+
 def configure_render(scene, *, res, engine, samples):
     """Render settings for a calibrated floor render with ``engine`` ('cycles' or 'eevee')."""
     if engine not in ENGINES:
@@ -53,19 +66,12 @@ def configure_render(scene, *, res, engine, samples):
     render.resolution_x = render.resolution_y = int(res)
     render.resolution_percentage = 100
     render.pixel_aspect_x = render.pixel_aspect_y = 1.0
-    render.use_compositing = False
-    render.use_sequencer = False
-    render.film_transparent = False
     render.filter_size = 0.01
     render.image_settings.file_format = "OPEN_EXR"
     render.image_settings.color_depth = "32"
     render.image_settings.color_mode = "RGB"
     render.image_settings.exr_codec = "ZIP"
-    scene.view_settings.view_transform = "Standard"
-    scene.view_settings.look = "None"
-    scene.view_settings.exposure = 0.0
-    scene.view_settings.gamma = 1.0
-    scene.world = None
+    linear_film(scene)
     if engine == "cycles":
         cycles = scene.cycles
         cycles.device = "CPU"

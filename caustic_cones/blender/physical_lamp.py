@@ -36,7 +36,7 @@ import math
 import bpy
 import numpy as np
 
-from .floor_render import render_to_array
+from .floor_render import linear_film, render_to_array
 
 CAMERA_DISTANCE = 50.0   # m from the floor along its normal; orthographic, so only clipping cares
 
@@ -233,15 +233,8 @@ def configure_cycles(scene, samples, *, seed=0, caustics=True, filter_glossy=0.0
         c.use_guiding = bool(guiding)
     elif guiding:
         raise ValueError("this Cycles build has no path guiding")
-    scene.render.film_transparent = False
-    scene.render.use_compositing = False
-    scene.render.use_sequencer = False
     scene.display_settings.display_device = "sRGB"
-    scene.view_settings.view_transform = "Standard"
-    scene.view_settings.look = "None"
-    scene.view_settings.exposure = 0.0
-    scene.view_settings.gamma = 1.0
-    scene.world = None
+    linear_film(scene)
 
 
 def configure_eevee(scene, samples):
@@ -255,15 +248,8 @@ def configure_eevee(scene, samples):
     # extension's floor_render.py uses the same 1e-6.
     scene.eevee.light_threshold = 1e-6
     scene.render.filter_size = 0.5
-    scene.render.film_transparent = False
-    scene.render.use_compositing = False
-    scene.render.use_sequencer = False
     scene.display_settings.display_device = "sRGB"
-    scene.view_settings.view_transform = "Standard"
-    scene.view_settings.look = "None"
-    scene.view_settings.exposure = 0.0
-    scene.view_settings.gamma = 1.0
-    scene.world = None
+    linear_film(scene)
 
 
 def render_floor(scene):
