@@ -363,8 +363,13 @@ def run(args):
         profile = CausticConeProfile.load_json(args.profile)
         profile_note = args.profile
     elif profile_set is not None:
-        profile, _ = profile_set.profile(fixture, fill_value)
-        profile_note = f"fitted ({profile.provenance.get('kind', 'fit')}, captures/fits)"
+        from ..fit.predict import light_profile
+        fitted, _ = profile_set.profile(fixture, fill_value)
+        # A Blender light has one apex: it gets the single-apex profile that reproduces the
+        # fitted crossing cone at this flame height, as the mosque's placed lamps do.
+        profile = light_profile(fitted, flame_height)
+        profile_note = (f"fitted ({fitted.provenance.get('kind', 'fit')}, captures/fits), as the light profile "
+                        f"at the flame height {flame_height:.3f} m (fit.predict.light_profile)")
     else:
         profile = oracle_profile(truth, EXTENT, flame_height, configuration)
         profile_note = f"oracle: ideal-cone inversion of the truth (no fitted profile: {no_fit})"
