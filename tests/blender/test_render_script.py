@@ -124,3 +124,29 @@ def test_unbaked_file_differs_without_the_addon(small_hall, tmp_path):
     assert result.returncode == 0, result.stderr
     image = read_exr(str(tmp_path / "unbaked_0001.exr"))[..., 0]
     assert abs(image.mean() - reference["cycles"].mean()) > 0.05 * reference["cycles"].mean()
+
+
+def _run_as_blender(blend, *args):
+    """render.py the way ``blender -b BLEND -P render.py -- ARGS`` runs it: the file already open,
+    Blender's own arguments before ``--`` in sys.argv, the script run as __main__."""
+    open_file = f"bpy.ops.wm.open_mainfile(filepath={blend!r}); " if blend else ""
+    argv = ["blender", "-b", *([blend] if blend else []), "-P", SCRIPT, "--", *args]
+    code = (f"import runpy, sys, bpy; {open_file}sys.argv = {argv!r}; "
+            f"runpy.run_path({SCRIPT!r}, run_name='__main__')")
+    env = dict(os.environ, PYTHONPATH="")
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, env=env, cwd=ROOT)
+
+
+def test_blender_command_line_form(small_hall, tmp_path):
+    baked, _, reference = small_hall
+    result = _run_as_blender(baked, "--engine", "cycles", "--samples", "4", "--frames", "1", "--resolution", "48x32",
+                             "--format", "exr", "--out", str(tmp_path), "--prefix", "farm")
+    assert result.returncode == 0, result.stderr
+    assert [line for line in result.stdout.splitlines() if line.startswith("frame 1 (1/1)")]
+    image = read_exr(str(tmp_path / "farm_0001.exr"))[..., 0].astype(np.float64)
+    assert_allclose(image.mean(), reference["cycles"].mean(), rtol=1e-5)
+    # the same form without a file loaded, or with a bad argument: one line, exit 2
+    result = _run_as_blender(None, "--engine", "cycles")
+    assert result.returncode == 2 and result.stderr.strip().splitlines()[-1].startswith("error: no .blend loaded")
+    result = _run_as_blender(baked, "--engine", "foo")
+    assert result.returncode == 2 and "--engine" in result.stderr.strip().splitlines()[-1]
