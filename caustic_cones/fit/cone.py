@@ -102,10 +102,18 @@ class ConeFit:
     depth_theta: np.ndarray = None     # crossing cone: knot angles (radians) of the apex depth a(theta)
     depth_knots: np.ndarray = None     # ... and the depths there, m below the flame ((K, Q): Q quantiles each)
     correction: dict = None            # physical fit: the photographs' factor c(theta) on the ray-optics I
+    # physical fit: depth_knots are the flame-plane offsets x0_q (K, Q), apexes a_q = -x0_q / tan(theta)
+    skew: np.ndarray = None            # ... and quantiles of the distance at which the lines pass the axis (K, B)
 
     def depth(self):
         """a(theta) as a function, or None for a single apex."""
-        return None if self.depth_knots is None else depth_function(self.depth_theta, self.depth_knots)
+        if self.depth_knots is None:
+            return None
+        if self.model == "physical":
+            from .raytrace import offset_depth_function
+
+            return offset_depth_function(self.depth_theta, self.depth_knots, self.skew)
+        return depth_function(self.depth_theta, self.depth_knots)
 
     def to_dict(self):
         return {"theta": self.theta.tolist(), "intensity": self.intensity.tolist(),
@@ -196,13 +204,22 @@ def design_matrix(obs, nodes, apex_offset, source_radius, depth=None, samples=No
         edges = np.arange(samples + 1) * delta
         theta = 0.5 * (edges[:-1] + edges[1:])
         solid = 2 * math.pi * (np.cos(edges[:-1]) - np.cos(edges[1:]))
-        depths = np.asarray(depth(theta), dtype=np.float64)
+        depths = depth(theta)
+        skew = None
+        if isinstance(depths, tuple):
+            # lines that pass the axis at a distance b (skew rays of a finite flame)
+            depths, skew = depths
+            skew = np.asarray(skew, dtype=np.float64).ravel()
+        depths = np.asarray(depths, dtype=np.float64)
         if depths.ndim == 2:
             # a spread of apexes per direction (quantiles of equal flux): each sample splits evenly
             count = depths.shape[1]
             theta, solid = np.repeat(theta, count), np.repeat(solid / count, count)
             depths = depths.ravel()
         landing = np.abs(obs.flame_z - depths) * np.tan(theta)
+        if skew is not None:
+            # (upward directions, tan < 0, stay off the floor)
+            landing = np.where(landing >= 0, np.hypot(landing, skew), landing)
         index = np.floor(landing / step).astype(np.int64)
         inside = (index >= 0) & (index < radius.size)
         j = np.clip(np.searchsorted(nodes, theta, side="right") - 1, 0, nodes.size - 2)
@@ -389,7 +406,7 @@ def fit_cone(observations, model="near_field", apex_range=APEX_RANGE, source_ran
 
 def _physical_system(observations, prior, nodes, knots, source_radius):
     """Weighted blocks M_h (per observation) of the correction c on ``knots``: model E_h = M_h c, target b_h."""
-    depth = depth_function(prior.depth_theta, prior.depth_quantiles)
+    depth = prior.depth()
     base = np.interp(nodes, prior.theta, prior.intensity)
     spread = interpolation_matrix(nodes, knots) * base[:, None]
     blocks, targets = [], []
@@ -442,13 +459,9 @@ def fit_physical(observations, prior, source_grid=PHYSICAL_SOURCE_GRID, correcti
     taper = np.clip((prior.theta - knots[-1]) / correction_step, 0.0, 1.0)
     correction = np.where(past, c[-1] + (1.0 - c[-1]) * taper, correction)
     intensity = prior.intensity * correction
-    median = prior.depth_quantiles.mean(axis=1)   # equal-flux quantiles: their mean is the flux mean
-    measured = prior.theta <= theta_max
-    weights = intensity[measured] * np.sin(prior.theta[measured])
-    mean_depth = float(np.sum(weights * np.interp(prior.theta[measured], prior.depth_theta, median))
-                       / max(np.sum(weights), 1e-300))
+    mean_depth = prior.mean_depth(intensity, high=min(theta_max, math.radians(80.0)))
     fit = ConeFit(prior.theta.copy(), intensity, mean_depth, float(s), "physical", residuals, float(theta_max),
-                  depth_theta=prior.depth_theta.copy(), depth_knots=prior.depth_quantiles.copy(),
+                  depth_theta=prior.depth_theta.copy(), depth_knots=prior.offsets.copy(), skew=prior.skew.copy(),
                   correction={"theta_deg": np.degrees(knots).tolist(), "factor": c.tolist(),
                               "weight": correction_weight})
     return fit
@@ -552,7 +565,17 @@ def extend_profile(fit, configuration, glass_ior, *, fixture, fill, height=None,
         low = np.r_[band[0], values]
         high = np.r_[band[1], values]
     provenance = dict(provenance or {})
-    if fit.depth_knots is not None:
+    if fit.depth_knots is not None and fit.model == "physical":
+        from .raytrace import offset_depth_function
+
+        provenance["apex_depth"] = {
+            "theta_deg": np.degrees(fit.depth_theta).tolist(), "offset_m": fit.depth_knots.tolist(),
+            "skew_m": fit.skew.tolist(),
+            "meaning": "physical crossing cone: direction theta leaves along Q equal-flux lines that cross the "
+                       "flame's plane at signed offsets offset_m (apex depth -offset/tan(theta)) and pass the axis at "
+                       "the distances skew_m (equal-flux quantiles, every pair); apex_offset is "
+                       "the flux-weighted mean depth over 5-80 deg"}
+    elif fit.depth_knots is not None:
         provenance["apex_depth"] = {"theta_deg": np.degrees(fit.depth_theta).tolist(),
                                     "depth_m": fit.depth_knots.tolist(),
                                     "meaning": "crossing cone: direction theta radiates from the axis point "

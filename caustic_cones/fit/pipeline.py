@@ -142,7 +142,7 @@ def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None):
     if model == "physical":
         provenance["ray_optics"] = {
             "rays": prior.rays, "seed": raytrace.SEED, "lost_flux": prior.lost,
-            "depth_quantiles": int(prior.depth_quantiles.shape[1]), "correction": fit.correction,
+            "apex_quantiles": int(prior.offsets.shape[1]), "correction": fit.correction,
             "meaning": "I = I_ray(theta) c(theta): I_ray and the apex quantiles from the 3-D ray optics of a "
                        "finite flame through the apparatus (caustic_cones.fit.raytrace); s and c from the photographs"}
         provenance["extension"] = {"measured_theta_max_deg": math.degrees(fit.theta_max),

@@ -10,13 +10,14 @@ on the liquid, so F moves with fill and height), and
 blurred by the source: a Gaussian of sigma = s/2 in the floor plane (computed on a
 grid padded by 3 sigma so light from outside the map blurs in).
 
-Fill (default, "physical"): when both captured neighbours are physical fits (their
+Fill (default, "physical"): when a captured neighbour is a physical fit (their
 provenance holds ``ray_optics``, :func:`.cone.fit_physical`), the profile at the
 requested fill is the 3-D ray optics of the apparatus at that fill (:mod:`.raytrace`:
 the water level is geometry, so the ray optics places the caustic), I_ray(theta) and
 its apex spread, times the photographs' correction c(theta) of the two neighbours
-blended linearly in fill (held at the nearer one past the captured fills); the source
-radius is blended the same way.
+blended linearly in fill (held at the nearer one past the captured fills; a neighbour
+that fell back to the free crossing cone has no correction, the other's is used);
+the source radius is blended linearly.
 
 Otherwise the captured fills (0, 0.5, 0.9) are interpolated by *displacement
 (quantile) interpolation* of the angular flux distribution, which moves a caustic
@@ -197,12 +198,25 @@ class ProfileSet:
                       provenance={"kind": "interpolated", "method": interpolation, "from_fills": [lo, hi],
                                   "weight": w})
         depth_a, depth_b = profile_depth(a), profile_depth(b)
-        if depth_a is not None and depth_b is not None:
-            knots = np.linspace(0.0, math.radians(90.0), 10)
+        knots_a, knots_b = (p.provenance.get("apex_depth") or {} for p in (a, b))
+        if "offset_m" in knots_a and "offset_m" in knots_b and knots_a["theta_deg"] == knots_b["theta_deg"] \
+                and np.shape(knots_a["offset_m"]) == np.shape(knots_b["offset_m"]):
             fields["provenance"]["apex_depth"] = {
-                "theta_deg": np.degrees(knots).tolist(),
-                "depth_m": ((1 - w) * depth_a(knots) + w * depth_b(knots)).tolist()}
-        if interpolation == "physical" and all("ray_optics" in p.provenance for p in (a, b)):
+                "theta_deg": knots_a["theta_deg"],
+                "offset_m": ((1 - w) * np.asarray(knots_a["offset_m"]) + w * np.asarray(knots_b["offset_m"])).tolist()}
+            if "skew_m" in knots_a and "skew_m" in knots_b:
+                fields["provenance"]["apex_depth"]["skew_m"] = (
+                    (1 - w) * np.asarray(knots_a["skew_m"]) + w * np.asarray(knots_b["skew_m"])).tolist()
+        elif depth_a is not None and depth_b is not None:
+            # (not from 0: an apex from a flame-plane offset, -x0/tan(theta), is ill-posed on the axis)
+            knots = np.linspace(math.radians(0.5), math.radians(90.0), 10)
+            da, db = (d(knots) for d in (depth_a, depth_b))
+            da, db = (np.asarray(x[0] if isinstance(x, tuple) else x) for x in (da, db))
+            if da.ndim != db.ndim:
+                da, db = (x if x.ndim == 2 else x[:, None] for x in (da, db))
+            fields["provenance"]["apex_depth"] = {"theta_deg": np.degrees(knots).tolist(),
+                                                  "depth_m": ((1 - w) * da + w * db).tolist()}
+        if interpolation == "physical" and any("ray_optics" in p.provenance for p in (a, b)):
             return self.physical_profile(fixture, fill, a, b, w, fields), outside
         if interpolation == "physical":
             interpolation = "displacement"
@@ -225,12 +239,16 @@ class ProfileSet:
     def physical_profile(self, fixture, fill, a, b, w, fields):
         """Ray optics at the requested fill (the water level is geometry: it places the caustic), times the
         photographs' correction c(theta) of the two captured neighbours blended with weight w (clamped to
-        [0, 1] past the captured fills); the source radius is blended as ``fields`` says."""
+        [0, 1] past the captured fills; only the one that has it if the other fell back to the free crossing
+        cone); the source radius is blended as ``fields`` says."""
         from .cone import CORRECTION_STEP
 
         prior = self.ray_prior(fixture, fill)
-        factors = []
+        factors, sources = [], []
         for neighbour in (a, b):
+            if "ray_optics" not in neighbour.provenance:
+                continue      # a neighbour that fell back to the free fit has no correction of the ray optics
+            sources.append(float(neighbour.fill))
             c = neighbour.provenance["ray_optics"]["correction"]
             knots = np.radians(c["theta_deg"])
             past = np.clip((prior.theta - knots[-1]) / CORRECTION_STEP, 0.0, 1.0)
@@ -238,16 +256,16 @@ class ProfileSet:
             factors.append(np.where(prior.theta > knots[-1], c["factor"][-1] + (1 - c["factor"][-1]) * past, inside))
         # the correction is a calibration of the neighbours, not a trend: it is blended, never extrapolated
         blend = min(max(w, 0.0), 1.0)
-        factor = np.maximum((1 - blend) * factors[0] + blend * factors[1], 0.0)
+        if len(factors) == 2:
+            factor = np.maximum((1 - blend) * factors[0] + blend * factors[1], 0.0)
+        else:
+            factor = np.maximum(factors[0], 0.0)
         fields = dict(fields)
         provenance = dict(fields.pop("provenance"))
-        median = prior.depth_quantiles.mean(axis=1)   # equal-flux quantiles: their mean is the flux mean
-        weights = prior.intensity * np.sin(prior.theta) * (prior.theta <= math.radians(80.0))
-        fields["apex_offset"] = float(np.sum(weights * np.interp(prior.theta, prior.depth_theta, median))
-                                      / max(np.sum(weights), 1e-300))
+        fields["apex_offset"] = prior.mean_depth(prior.intensity * factor)
         provenance["apex_depth"] = {"theta_deg": np.degrees(prior.depth_theta).tolist(),
-                                    "depth_m": prior.depth_quantiles.tolist()}
-        provenance["ray_optics"] = {"rays": prior.rays, "correction_blend_weight": blend,
+                                    "offset_m": prior.offsets.tolist(), "skew_m": prior.skew.tolist()}
+        provenance["ray_optics"] = {"rays": prior.rays, "correction_blend_weight": blend, "corrections_from_fills": sources,
                                     "meaning": "I = I_ray(theta at this fill) * blended c(theta) of the neighbours"}
         return CausticConeProfile(theta=prior.theta.copy(), intensity=prior.intensity * factor,
                                   provenance=provenance, **fields)
@@ -328,13 +346,20 @@ def profile_depth(profile):
     from .cone import depth_function
 
     theta_knots = np.radians(knots["theta_deg"])
-    inside = depth_function(theta_knots, knots["depth_m"])
+    if "offset_m" in knots:
+        from .raytrace import offset_depth_function
+
+        inside = offset_depth_function(theta_knots, knots["offset_m"], knots.get("skew_m"))
+    else:
+        inside = depth_function(theta_knots, knots["depth_m"])
     last = float(theta_knots[-1])
     # past the measured angles the light leaves the flame straight through the glass wall
     # (cone.extend_profile): its apex is the flame itself, depth 0
     def depth(theta):
         values = inside(theta)
         measured = np.asarray(theta) <= last + 1e-9
+        if isinstance(values, tuple):
+            return tuple(np.where(measured[..., None], v, 0.0) for v in values)
         return np.where(measured[..., None] if values.ndim > measured.ndim else measured, values, 0.0)
 
     return depth

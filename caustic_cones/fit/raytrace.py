@@ -28,9 +28,10 @@ direction: from these follow, with no photograph involved,
   W/sr per W, theta from straight down;
 * the floor irradiance at any mounting height h (the lamp moved up by h, the ray lines
   cut with z = 0), as an azimuthal radial profile E(r) = flux in the annulus / its area;
-* the crossing cone's apex depth a(theta) (:mod:`.cone`): where the ray's line passes
-  closest to the axis, as a depth below the flame centre (flux-weighted median per
-  direction cell).
+* the crossing cone's apexes (:mod:`.cone`): per direction cell, equal-flux quantiles
+  of the signed offset x0 at which the rays' lines cross the flame's plane (along their
+  horizontal direction), each an apex a = -x0/tan(theta) below the flame: on a floor F
+  below the flame such a ray lands at x0 + F tan(theta).
 
 Limits: no absorption or scattering in the liquids (none in the apparatus), the
 ``MAX_BOUNCES``-th bounce ends a ray (its flux is lost, < 1e-3 of the total), Monte
@@ -85,28 +86,6 @@ class EscapedRays:
         r, w = self.landing_radius(flame_height)
         flux = np.histogram(r, bins=edges, weights=w)[0]
         return flux / (math.pi * (edges[1:] ** 2 - edges[:-1] ** 2))
-
-    def axis_depth(self):
-        """Depth below the flame centre of the point where each ray's line passes closest to the axis."""
-        p, d = self.position, self.direction
-        horizontal = d[:, 0] ** 2 + d[:, 1] ** 2
-        t = np.where(horizontal > 1e-18, -(p[:, 0] * d[:, 0] + p[:, 1] * d[:, 1]) / np.maximum(horizontal, 1e-18),
-                     0.0)
-        return self.flame_z - (p[:, 2] + t * d[:, 2])
-
-    def apex_depth(self, knots):
-        """Flux-weighted median a(theta) at ``knots`` (radians, evenly spaced) from the rays within half a step."""
-        theta, depth = self.theta(), self.axis_depth()
-        half = 0.5 * (knots[1] - knots[0])
-        out = np.full(knots.size, np.nan)
-        for k, centre in enumerate(knots):
-            near = np.abs(theta - centre) <= half
-            if near.sum() >= 20:
-                order = np.argsort(depth[near])
-                cw = np.cumsum(self.weight[near][order])
-                out[k] = depth[near][order][np.searchsorted(cw, 0.5 * cw[-1])]
-        valid = np.isfinite(out)
-        return np.interp(knots, knots[valid], out[valid]) if valid.any() else np.zeros(knots.size)
 
 
 def _surfaces(configuration):
@@ -263,52 +242,136 @@ def trace(configuration, rays=200000, seed=2009):
                        float(configuration.flame_center[2]), lost * flux_per_ray)
 
 
-def apex_depth_quantiles(rays, knots, count):
-    """(K, count) equal-flux quantiles (mid-levels (q + 1/2)/count) of a(theta) at ``knots`` (evenly spaced,
-    radians) from the rays within half a step; knots with too few rays take their neighbours' values."""
-    theta, depth = rays.theta(), rays.axis_depth()
+def flame_plane_offset(rays):
+    """Signed distance from the axis, along each ray's horizontal direction, where its line crosses the flame's
+    horizontal plane (negative: the ray is heading for the axis there). A ray at polar angle theta then reaches
+    the radius x0 + F tan(theta) (plus its skew, the blur) on a floor F below the flame: the crossing cone with
+    apex depth a = -x0 / tan(theta)."""
+    p, d = rays.position, rays.direction
+    horizontal = np.hypot(d[:, 0], d[:, 1])
+    u = np.stack([d[:, 0], d[:, 1]], axis=1) / np.maximum(horizontal, 1e-300)[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(np.abs(d[:, 2]) > 1e-15, (rays.flame_z - p[:, 2]) / d[:, 2], 0.0)
+    q = p[:, :2] + t[:, None] * d[:, :2]
+    return np.einsum("ij,ij->i", q, u)
+
+
+def skew_distance(rays):
+    """How far each ray's line passes from the axis (0 for a meridional ray)."""
+    d = rays.direction
+    horizontal = np.hypot(d[:, 0], d[:, 1])
+    return np.abs(rays.position[:, 0] * d[:, 1] - rays.position[:, 1] * d[:, 0]) / np.maximum(horizontal, 1e-300)
+
+
+def skew_quantiles(rays, knots, count):
+    """(K, count) equal-flux quantiles of :func:`skew_distance` at ``knots`` (radians, evenly spaced)."""
+    theta, skew = rays.theta(), skew_distance(rays)
     levels = (np.arange(count) + 0.5) / count
     half = 0.5 * (knots[1] - knots[0])
     out = np.full((knots.size, count), np.nan)
     for k, centre in enumerate(knots):
         near = np.abs(theta - centre) <= half
         if near.sum() >= 4 * count:
-            order = np.argsort(depth[near])
+            order = np.argsort(skew[near])
             cw = np.cumsum(rays.weight[near][order])
-            out[k] = depth[near][order][np.minimum(np.searchsorted(cw, levels * cw[-1]), order.size - 1)]
+            out[k] = skew[near][order][np.minimum(np.searchsorted(cw, levels * cw[-1]), order.size - 1)]
     valid = np.isfinite(out[:, 0])
     if not valid.any():
         return np.zeros((knots.size, count))
     return np.stack([np.interp(knots, knots[valid], out[valid, q]) for q in range(count)], axis=1)
 
 
+def offset_quantiles(rays, knots, count):
+    """(K, count) equal-flux quantiles (mid-levels (q + 1/2)/count) of :func:`flame_plane_offset` at ``knots``
+    (evenly spaced, radians) from the rays within half a step; knots with too few rays take their neighbours'.
+
+    The offset, unlike the apex depth, stays bounded near the axis (a ray nearly parallel to it crosses the
+    axis far away, but passes the flame plane within the lamp), so quantiles pooled over a knot's cell mix
+    rays of neighbouring angles without flinging near-axis light outwards."""
+    theta, offset = rays.theta(), flame_plane_offset(rays)
+    levels = (np.arange(count) + 0.5) / count
+    half = 0.5 * (knots[1] - knots[0])
+    out = np.full((knots.size, count), np.nan)
+    for k, centre in enumerate(knots):
+        near = (np.abs(theta - centre) <= half) & np.isfinite(offset)
+        if near.sum() >= 4 * count:
+            order = np.argsort(offset[near])
+            cw = np.cumsum(rays.weight[near][order])
+            out[k] = offset[near][order][np.minimum(np.searchsorted(cw, levels * cw[-1]), order.size - 1)]
+    valid = np.isfinite(out[:, 0])
+    if not valid.any():
+        return np.zeros((knots.size, count))
+    return np.stack([np.interp(knots, knots[valid], out[valid, q]) for q in range(count)], axis=1)
+
+
+def offset_depth_function(knots, offsets, skew=None):
+    """a_q(theta) = -x0_q(theta) / tan(theta), x0_q interpolated linearly between ``knots``: (n, Q).
+
+    With ``skew`` (K, B), equal-flux quantiles of the distance b at which the lines pass the axis (taken
+    as independent of x0), the function returns (a, b), both (n, Q B) (every pair of quantiles), and a ray
+    lands at sqrt(b^2 + ((F - a) tan(theta))^2) (``cone.design_matrix``)."""
+    knots = np.asarray(knots, dtype=np.float64)
+    offsets = np.asarray(offsets, dtype=np.float64)
+
+    def interpolate(theta, table):
+        return np.stack([np.interp(theta, knots, column) for column in np.asarray(table, dtype=np.float64).T],
+                        axis=-1)
+
+    def depth(theta):
+        theta = np.asarray(theta, dtype=np.float64)
+        apex = -interpolate(theta, offsets) / np.maximum(np.tan(theta), 1e-6)[..., None]
+        if skew is None:
+            return apex
+        b = interpolate(theta, skew)
+        return np.repeat(apex, b.shape[-1], axis=-1), np.tile(b, (1,) * (b.ndim - 1) + (apex.shape[-1],))
+
+    return depth
+
+
 PRIOR_STEP = math.radians(0.5)          # I(theta) cells of the prior (its nodes are the cell centres)
 DEPTH_STEP = math.radians(1.0)          # knots of the apex spread a_q(theta)
 DEPTH_QUANTILES = 8
+SKEW_QUANTILES = 3
 FIT_RAYS = 300000
 SEED = 2009
 
 
 @dataclass
 class Prior:
-    """The ray-optics crossing cone of one configuration: I(theta) on ``theta`` (0..pi) and Q apex depths per
-    direction (equal-flux quantiles) on ``depth_theta`` (0..90 deg); ``rays`` traced, ``lost`` flux."""
+    """The ray-optics crossing cone of one configuration: I(theta) on ``theta`` (0..pi) and, per direction,
+    Q equal-flux quantiles of the flame-plane offset x0 (:func:`flame_plane_offset`) on ``depth_theta``
+    (0..90 deg), i.e. Q apexes a_q = -x0_q / tan(theta), and B quantiles of the skew distance (``skew``,
+    (K, B)); ``rays`` traced, ``lost`` flux."""
     theta: np.ndarray
     intensity: np.ndarray
     depth_theta: np.ndarray
-    depth_quantiles: np.ndarray
+    offsets: np.ndarray
+    skew: np.ndarray
     rays: int
     lost: float
 
+    def depth(self, with_skew=True):
+        """a_q(theta) (and the skew b) as a function (``offset_depth_function``)."""
+        return offset_depth_function(self.depth_theta, self.offsets, self.skew if with_skew else None)
+
+    def mean_depth(self, intensity=None, low=math.radians(5.0), high=math.radians(80.0)):
+        """Flux-weighted mean apex depth over ``low``..``high`` (near the axis a = -x0/tan(theta) is ill-posed
+        and its flux small)."""
+        intensity = self.intensity if intensity is None else intensity
+        band = (self.theta >= low) & (self.theta <= high)
+        weights = intensity[band] * np.sin(self.theta[band])
+        depth = self.depth(with_skew=False)(self.theta[band]).mean(axis=1)
+        return float(np.sum(weights * depth) / max(np.sum(weights), 1e-300))
+
     def to_dict(self):
         return {"theta": self.theta.tolist(), "intensity": self.intensity.tolist(),
-                "depth_theta": self.depth_theta.tolist(), "depth_quantiles": self.depth_quantiles.tolist(),
-                "rays": self.rays, "lost": self.lost}
+                "depth_theta": self.depth_theta.tolist(), "offsets": self.offsets.tolist(),
+                "skew": self.skew.tolist(), "rays": self.rays, "lost": self.lost}
 
     @classmethod
     def from_dict(cls, d):
         return cls(np.array(d["theta"]), np.array(d["intensity"]), np.array(d["depth_theta"]),
-                   np.array(d["depth_quantiles"]), int(d["rays"]), float(d["lost"]))
+                   np.array(d["offsets"]), np.array(d["skew"]), int(d["rays"]), float(d["lost"]))
 
 
 def prior(configuration, rays=None, seed=SEED):
@@ -318,5 +381,5 @@ def prior(configuration, rays=None, seed=SEED):
     theta = np.arange(0.0, math.pi + PRIOR_STEP / 2, PRIOR_STEP)
     edges = np.r_[0.0, 0.5 * (theta[:-1] + theta[1:]), math.pi]
     knots = np.arange(0.0, math.pi / 2 + DEPTH_STEP / 2, DEPTH_STEP)
-    return Prior(theta, escaped.intensity(edges), knots, apex_depth_quantiles(escaped, knots, DEPTH_QUANTILES),
-                 rays, escaped.lost)
+    return Prior(theta, escaped.intensity(edges), knots, offset_quantiles(escaped, knots, DEPTH_QUANTILES),
+                 skew_quantiles(escaped, knots, SKEW_QUANTILES), rays, escaped.lost)

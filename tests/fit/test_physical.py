@@ -8,15 +8,18 @@ from caustic_cones.core.profile import CausticConeProfile
 from caustic_cones.fit import cone, predict, raytrace
 
 
-def _prior(ring_deg=35.0, depths=(0.01, 0.03)):
+def _prior(ring_deg=35.0, offsets=(-0.01, -0.03)):
+    """Two equal-flux bundles per direction crossing the flame plane 1 and 3 cm before the axis (apexes
+    -x0/tan(theta) below the flame)."""
     theta = np.arange(0.0, math.pi + raytrace.PRIOR_STEP / 2, raytrace.PRIOR_STEP)
     intensity = 0.01 + 0.3 * np.exp(-0.5 * ((np.degrees(theta) - ring_deg) / 4.0) ** 2)
     knots = np.radians(np.arange(0.0, 90.5, 1.0))
-    return raytrace.Prior(theta, intensity, knots, np.tile(np.asarray(depths), (knots.size, 1)), 1000, 0.0)
+    return raytrace.Prior(theta, intensity, knots, np.tile(np.asarray(offsets), (knots.size, 1)), np.zeros((knots.size, 1)),
+                          1000, 0.0)
 
 
 def _observations(prior, scale, source_radius):
-    depth = cone.depth_function(prior.depth_theta, prior.depth_quantiles)
+    depth = prior.depth()
     out = []
     for name, flame_z in (("low", 0.15), ("high", 0.4)):
         radius = (np.arange(240) + 0.5) * 0.0025
@@ -36,9 +39,12 @@ def test_the_photographs_set_the_blur_and_the_scale_of_the_prior():
     measured = prior.theta <= math.radians(40.0)
     assert_allclose(fit.intensity[measured], 1.1 * prior.intensity[measured], rtol=0.03)
     assert max(fit.residuals.values()) < 0.02
-    # the apex spread is the prior's (two equal-flux apexes 1 and 3 cm below the flame); its mean is 2 cm
-    assert_allclose(fit.depth_knots[10], [0.01, 0.03])
-    assert_allclose(fit.apex_offset, 0.02, atol=1e-9)
+    # the apex spread is the prior's: at 45 deg the two bundles' apexes lie 1 and 3 cm below the flame
+    assert_allclose(fit.depth()(np.radians([45.0]))[0][0], [0.01, 0.03])
+    band = (prior.theta >= math.radians(5.0)) & (prior.theta <= min(fit.theta_max, math.radians(80.0)))
+    weights = fit.intensity[band] * np.sin(prior.theta[band])
+    expected = np.sum(weights * 0.02 / np.tan(prior.theta[band])) / np.sum(weights)
+    assert_allclose(fit.apex_offset, expected, rtol=1e-3)
     # a strong pull to 1 keeps the prior's intensity; past the measured angles c tapers to 1
     stiff = cone.fit_physical(observations, prior, correction_weight=1e6)
     assert_allclose(stiff.intensity, prior.intensity, rtol=1e-3)
@@ -70,11 +76,17 @@ def test_an_uncaptured_fill_is_the_ray_optics_there_times_the_blended_correction
     assert_allclose(mid.intensity[at], 1.1 * prior.intensity[at])
     assert_allclose(mid.intensity[-1], prior.intensity[-1])          # c tapers to 1 past its knots
     assert_allclose(mid.source_radius, 0.004)
-    assert_allclose(np.array(mid.provenance["apex_depth"]["depth_m"])[0], [0.01, 0.03])
+    assert_allclose(np.array(mid.provenance["apex_depth"]["offset_m"])[0], [-0.01, -0.03])
     # past the captured fills the correction is held at the last neighbour's, not extrapolated
     beyond, outside = profiles.profile("round", 1.0)
     assert outside
     assert_allclose(beyond.intensity[at], 1.2 * prior.intensity[at])
+    # a neighbour that fell back to the free crossing cone has no correction: the other one's is used
+    free = _fitted(0.0, 1.0, 0.002)
+    del free.provenance["ray_optics"]
+    one = predict.ProfileSet([free, _fitted(0.9, 1.2, 0.006)]).profile("round", 0.45)[0]
+    assert_allclose(one.intensity[at], 1.2 * prior.intensity[at])
+    assert one.provenance["ray_optics"]["corrections_from_fills"] == [0.9]
     # without ray optics in the neighbours' provenance the default falls back to quantile displacement
     plain = predict.ProfileSet([CausticConeProfile(theta=p.theta, intensity=p.intensity, fixture="round", fill=p.fill,
                                                    provenance={"kind": "fitted"})

@@ -33,8 +33,13 @@ def test_a_bare_lambertian_sphere_is_isotropic_and_lands_as_the_inverse_square_l
     radius = np.arange(0.05, 0.8, 0.1)
     expected = np.cos(np.arctan(radius / height)) ** 3 / (4 * math.pi * height ** 2)
     assert_allclose(rays.radial_profile(height, radius), expected, rtol=0.12)
-    # rays of a sphere 5 mm across pass within its radius of the centre: apex depth ~ 0
-    assert np.all(np.abs(raytrace.apex_depth_quantiles(rays, np.radians([20.0, 40.0, 60.0]), 4)) < 0.03)
+    # a line leaving the sphere passes within r of its centre, so it crosses the flame's plane within
+    # r (1 + tan(theta)) of it; on average (by symmetry) at the centre
+    knots = np.radians([20.0, 40.0, 60.0])
+    offsets = raytrace.offset_quantiles(rays, knots, 4)
+    bound = configuration.flame_radius * (1 + np.tan(knots + np.radians(10.0)))
+    assert np.all(np.abs(offsets) <= bound[:, None])
+    assert_allclose(offsets.mean(axis=1), 0.0, atol=5e-4)
 
 
 def test_a_glass_slab_transmits_its_multiple_reflection_fraction_at_normal_incidence():
@@ -57,5 +62,6 @@ def test_a_slab_shifts_rays_sideways_so_their_lines_cross_the_axis_below_the_fla
     theta = math.radians(30.0)
     inside = math.asin(math.sin(theta) / 1.52)
     expected = thickness * (1 - math.tan(inside) / math.tan(theta))
-    median = raytrace.apex_depth_quantiles(rays, np.radians([29.0, 30.0, 31.0]), 1)[1, 0]
-    assert abs(median - expected) < 1.5e-3
+    offsets = raytrace.offset_quantiles(rays, np.radians([29.0, 30.0, 31.0]), 1)
+    depth = raytrace.offset_depth_function(np.radians([29.0, 30.0, 31.0]), offsets)(np.array([theta]))[0, 0]
+    assert abs(depth - expected) < 1.5e-3
