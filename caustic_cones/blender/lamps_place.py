@@ -18,6 +18,15 @@ flame's emission is not sampled as a light, because the Caustic Cone already is
 the light that leaves the lamp. Polycandelon trays are drawn the same way; the
 light they block is in the cups' profiles (:mod:`.lamps_occlusion`).
 
+EEVEE influence distance: each lamp's bundle lights share the distance R at
+which EEVEE's fade-out window removes at most ``eevee_threshold_lux`` from any
+surface (``core.spot_bundle.influence_distance``: R = sqrt(1.0887 I_peak P / E_t)).
+Beyond R EEVEE neither shades nor shadows the lamp; with the default influence
+distance of 100 m every lamp in the hall touches every pixel, and EEVEE's shadow
+update (tile-map passes repeated for each batch of 64 shadow views, each pass over
+all lights' tile-maps) grows with the square of the lamp count (reports/mosque).
+Cycles ignores the influence distance.
+
 Every object carries ``obj["cc_role"]`` = "jar_lamp" or "polycandelon" and lives in
 its own collection; re-running an operator removes exactly its own role's
 objects (cone lights with their bundles, models, trays, rods) and nothing else.
@@ -30,6 +39,8 @@ import bpy
 from ..core.apparatus import load_apparatus, revolve
 from ..core.errors import InputError
 from ..core.profile import CausticConeProfile
+from ..core.spot_bundle import influence_distance
+from ..core.units import LUMENS_PER_WATT
 from ..core.units import lumens_to_watts
 from . import eevee, lights
 from .lamps_occlusion import blocked_fraction, occluded_profile, ring_layout
@@ -38,6 +49,7 @@ from .mosque import ROLE_KEY, hall_root, stored_plan
 JAR_ROLE, POLY_ROLE = "jar_lamp", "polycandelon"
 COLLECTIONS = {JAR_ROLE: "Cordoba Jar Lamps", POLY_ROLE: "Cordoba Polycandela"}
 DEFAULT_LUMENS = 10.0
+DEFAULT_EEVEE_THRESHOLD_LUX = 0.01    # irradiance the EEVEE cutoff may drop per lamp (lx); see reports/mosque
 FIXTURES = ("round", "cone", "flat")
 STAND_IN_PROFILE = "test_ring"
 CUP_IN_TRAY = 0.08     # the cup's local z at the tray plane: half of the 0.16 m cone cup hangs below (estimate)
@@ -263,9 +275,11 @@ def _link(coll, root, role, name, data, location, scale=(1.0, 1.0, 1.0)):
 class _ConeFactory:
     """Makes Caustic Cone objects, reusing one Light (and its bundle lights) per profile key."""
 
-    def __init__(self, scene, coll, root, role, share=True, eevee_tolerance=0.02, eevee_max_spots=12):
+    def __init__(self, scene, coll, root, role, share=True, eevee_tolerance=0.02, eevee_max_spots=12,
+                 eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX):
         self.scene, self.coll, self.root, self.role, self.share = scene, coll, root, role, share
         self.eevee_tolerance, self.eevee_max_spots = eevee_tolerance, eevee_max_spots
+        self.eevee_threshold = None if eevee_threshold_lux is None else eevee_threshold_lux / LUMENS_PER_WATT
         self.templates = {}
 
     def make(self, key, profile, power, location, name):
@@ -275,6 +289,11 @@ class _ConeFactory:
                                           height=profile.height if profile.height and profile.height > 0 else None,
                                           fill=profile.fill, fixture=profile.fixture or None, collection=self.coll,
                                           eevee_tolerance=self.eevee_tolerance, eevee_max_spots=self.eevee_max_spots)
+            if self.eevee_threshold is not None:
+                # obj is the light's only user: sync rebuilds just it (the bundle fit is cached)
+                bundle = lights.sync(obj)
+                obj.data.caustic_cone.eevee_cutoff_distance = max(
+                    influence_distance(bundle, power, self.eevee_threshold), 0.01)   # the update rebuilds the bundle
             self.templates[key] = obj
         else:
             obj = bpy.data.objects.new(name, template.data)
@@ -309,6 +328,11 @@ def _check(name, value, low, high):
     return float(value)
 
 
+def _check_threshold(lux):
+    if lux is not None:
+        _check("EEVEE threshold (lx)", lux, 1e-6, 100.0)
+
+
 def jar_lamp_positions(plan, spacing, naves=None):
     """(x, y) hall-local of a grid in every lateral bay cell (not the axial nave): about ``spacing`` apart."""
     chosen = set(naves) if naves is not None else {n for n in range(plan.naves) if n != plan.axial_nave}
@@ -325,10 +349,13 @@ def jar_lamp_positions(plan, spacing, naves=None):
 
 
 def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", lumens=DEFAULT_LUMENS,
-                    naves=None, models=True, share=True, eevee_tolerance=0.02, count=None, progress=None):
+                    naves=None, models=True, share=True, eevee_tolerance=0.02, count=None, progress=None,
+                    eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX):
     """Hang jar lamps in the lateral bays (replacing the previous jar lamps). Returns stats.
 
     ``count``: keep only this many grid positions, evenly spread over the grid (benchmarks).
+    ``eevee_threshold_lux``: the EEVEE influence distance's irradiance threshold (module
+    docstring); None keeps the light's default distance.
     """
     started = time.perf_counter()
     if fixture not in FIXTURES:
@@ -337,6 +364,7 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
     height = _check("hanging height (m)", height, 2.0, 4.0)
     fill = _check("fill", fill, 0.0, 1.0)
     lumens = _check("flame lumens", lumens, 0.1, 1000.0)
+    _check_threshold(eevee_threshold_lux)
     plan, root = _require_hall(scene)
     if naves is not None:
         bad = [n for n in naves if not plan.first_nave <= n <= plan.last_nave]
@@ -355,7 +383,8 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
     config = load_apparatus().configuration(fixture, fill, 0.0)
     remove_lamps(scene, JAR_ROLE)
     coll = _collection(scene, JAR_ROLE)
-    factory = _ConeFactory(scene, coll, root, JAR_ROLE, share=share, eevee_tolerance=eevee_tolerance)
+    factory = _ConeFactory(scene, coll, root, JAR_ROLE, share=share, eevee_tolerance=eevee_tolerance,
+                           eevee_threshold_lux=eevee_threshold_lux)
     mesh = lamp_model_mesh(JAR_ROLE, fixture, fill, power) if models else None
     rod = _rod_mesh(JAR_ROLE) if models else None
     apex_z = height + config.flame_center[2] - profile.apex_offset
@@ -401,12 +430,13 @@ def polycandelon_stations(plan, large=4):
 
 
 def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=4, models=True, share=True,
-                      eevee_tolerance=0.02, progress=None):
+                      eevee_tolerance=0.02, progress=None, eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX):
     """Hang bronze polycandela with cone cups along the axial nave (replacing the previous ones). Returns stats."""
     started = time.perf_counter()
     height = _check("tray height (m)", height, 2.0, 6.0)
     fill = _check("fill", fill, 0.0, 1.0)
     lumens = _check("flame lumens", lumens, 0.1, 1000.0)
+    _check_threshold(eevee_threshold_lux)
     if not (isinstance(large, int) and large >= 0):
         raise InputError(f"large must be a whole number >= 0, got {large!r}")
     plan, root = _require_hall(scene)
@@ -421,7 +451,8 @@ def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=
     hole_radius = config.fixture.outer_radius(CUP_IN_TRAY)
     remove_lamps(scene, POLY_ROLE)
     coll = _collection(scene, POLY_ROLE)
-    factory = _ConeFactory(scene, coll, root, POLY_ROLE, share=share, eevee_tolerance=eevee_tolerance)
+    factory = _ConeFactory(scene, coll, root, POLY_ROLE, share=share, eevee_tolerance=eevee_tolerance,
+                           eevee_threshold_lux=eevee_threshold_lux)
     mesh = lamp_model_mesh(POLY_ROLE, "cone", fill, power) if models else None
     rod = _rod_mesh(POLY_ROLE) if models else None
     per_type = {}

@@ -3,11 +3,14 @@
     python -m caustic_cones.blender.mosque_bench build
     python -m caustic_cones.blender.mosque_bench lamps [--counts 1,10,100,300,1000] [--engines cycles,eevee]
     python -m caustic_cones.blender.mosque_bench lod [--engine cycles|eevee]
+    python -m caustic_cones.blender.mosque_bench cutoff [--lamps 100] [--thresholds none,0.003,0.01,0.03]
 
 Every table states its resolution and samples. Render seconds are wall-clock
 ``bpy.ops.render.render`` times on this machine (CPU Cycles, EEVEE through EGL);
 EEVEE's first render in a process compiles shaders, so a 1-lamp warm-up render
-runs first and its time is printed apart. The LOD error is the relative L2
+runs first and its time is printed apart. ``cutoff`` renders N lamps in EEVEE
+with the influence distance of each EEVEE threshold (lx; ``none`` = the light's
+default 100 m, the reference) and prints time and error. The LOD and cutoff error is the relative L2
 difference of the linear image from the full-detail render of the same engine,
 ``||I_lod - I_ref|| / ||I_ref||``; the Cycles noise floor is the same measure
 between two full-detail renders with different seeds.
@@ -83,28 +86,44 @@ def _count_lights(scene):
     return sum(1 for obj in scene.objects if obj.type == "LIGHT" and not obj.hide_render)
 
 
+def _threshold(text):
+    """'none' -> None (the light's default distance), 'default' -> the placement default, else lx."""
+    from .lamps_place import DEFAULT_EEVEE_THRESHOLD_LUX
+    text = text.strip().lower()
+    return None if text == "none" else DEFAULT_EEVEE_THRESHOLD_LUX if text == "default" else float(text)
+
+
+def _cone_distance(scene):
+    """The EEVEE influence distance of the placed lamps (m; one shared light per profile)."""
+    from .lights import caustic_cone_lights
+    distances = {round(obj.data.caustic_cone.eevee_cutoff_distance, 2) for obj in caustic_cone_lights(scene)}
+    return ", ".join(f"{d:g}" for d in sorted(distances))
+
+
 def bench_lamps(args):
     from . import lamps_place
 
+    threshold = _threshold(args.eevee_threshold)
     counts = [int(c) for c in args.counts.split(",")]
     engines = args.engines.split(",")
     samples = {"cycles": args.cycles_samples, "eevee": args.eevee_samples}
     print(f"# full hall (11 naves x 12 bays), jar lamps (round, fill 0.5, 3 m, 10 lm) spread over the lateral bays;"
           f" {RES[0]}x{RES[1]} px, Cycles {samples['cycles']} spp (CPU, no denoising), EEVEE {samples['eevee']} spp;"
-          f" load average at start {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+          f" EEVEE threshold {threshold} lx; load average at start {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     warm = {}
     for engine in engines:
         scene, _ = _fresh_hall()
-        lamps_place.place_jar_lamps(scene, spacing=1.0, count=1)
+        lamps_place.place_jar_lamps(scene, spacing=1.0, count=1, eevee_threshold_lux=threshold)
         _settings(scene, engine, samples[engine])
         warm[engine] = _render(scene)[1]
-    print("warm-up (1 lamp, first render in the process): " + ", ".join(f"{e} {s:.1f} s" for e, s in warm.items()))
+    print("warm-up (1 lamp, first render in the process): " + ", ".join(f"{e} {s:.1f} s" for e, s in warm.items())
+          + f"; EEVEE influence distance {_cone_distance(scene)} m")
     print("| lamps | light objects | place s | " + " | ".join(f"{e} render s (CPU s)" for e in engines) + " |")
     print("|---:|---:|---:|" + "---:|" * len(engines))
     for count in counts:
         scene, _ = _fresh_hall()
         started = time.perf_counter()
-        lamps_place.place_jar_lamps(scene, spacing=1.0, count=count)
+        lamps_place.place_jar_lamps(scene, spacing=1.0, count=count, eevee_threshold_lux=threshold)
         place = time.perf_counter() - started
         times = []
         for engine in engines:
@@ -112,6 +131,50 @@ def bench_lamps(args):
             times.append((_render(scene)[1], _LAST_CPU[0]))
         print(f"| {count} | {_count_lights(scene)} | {place:.2f} | "
               + " | ".join(f"{t:.1f} ({c:.1f})" for t, c in times) + " |", flush=True)
+
+
+def bench_cutoff(args):
+    """EEVEE time and error against the influence distance's threshold, N jar lamps in the full hall."""
+    from . import lamps_place
+
+    thresholds = [_threshold(t) for t in args.thresholds.split(",")]
+    if thresholds[0] is not None:
+        thresholds.insert(0, None)      # the reference: the light's default distance
+    scene, _ = _fresh_hall()
+    print(f"# full hall, {args.lamps} jar lamps (round, fill 0.5, 3 m, 10 lm) spread over the lateral bays; EEVEE"
+          f" {args.eevee_samples} spp, {RES[0]}x{RES[1]} px; error = relative L2 of the image or of"
+          f" {args.block}x{args.block}-pixel block means; load average {os.getloadavg()[0]:.1f}")
+    lamps_place.place_jar_lamps(scene, spacing=1.0, count=1)
+    _settings(scene, "eevee", args.eevee_samples, res=(16, 9))
+    _render(scene)     # warm-up at a tiny size (shader compilation)
+    rows = []
+    for threshold in thresholds:
+        lamps_place.place_jar_lamps(scene, spacing=1.0, count=args.lamps, eevee_threshold_lux=threshold)
+        _settings(scene, "eevee", args.eevee_samples)
+        image, seconds = _render(scene)
+        rows.append(("none (100 m)" if threshold is None else f"{threshold:g}", _cone_distance(scene), seconds,
+                     _LAST_CPU[0], image))
+    # Cycles, direct light only (EEVEE here has no indirect light either): the lamps' light as the IES node tree
+    # gives it, exact up to noise; its noise floor is a second seed.
+    _settings(scene, "cycles", args.cycles_samples)
+    scene.cycles.max_bounces = 0
+    truth, cycles_seconds = _render(scene)
+    scene.cycles.seed = 1
+    second = _render(scene)[0]
+    print(f"Cycles direct light, {args.cycles_samples} spp: {cycles_seconds:.1f} s; its block noise floor (second seed)"
+          f" {_rel_l2(_blocks(second, args.block), _blocks(truth, args.block)):.4f}")
+    reference = rows[0][4]
+    print("| EEVEE threshold lx | influence distance m | render s (CPU s) | rel. L2 to EEVEE 100 m |"
+          " block error to EEVEE 100 m | block error to Cycles direct |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for label, distance, seconds, cpu, image in rows:
+        print(f"| {label} | {distance} | {seconds:.1f} ({cpu:.1f}) | {_rel_l2(image, reference):.4f} |"
+              f" {_rel_l2(_blocks(image, args.block), _blocks(reference, args.block)):.4f} |"
+              f" {_rel_l2(_blocks(image, args.block), _blocks(truth, args.block)):.4f} |", flush=True)
+
+
+def _rel_l2(image, reference):
+    return float(np.linalg.norm(image - reference) / np.linalg.norm(reference))
 
 
 def _lod_scene(jar_spacing, polycandela, section="full"):
@@ -191,6 +254,13 @@ def main(argv=None):
     lamps = sub.add_parser("lamps")
     lamps.add_argument("--counts", default="1,10,100,300,1000")
     lamps.add_argument("--engines", default="cycles,eevee")
+    lamps.add_argument("--eevee-threshold", default="default",
+                       help="lx: EEVEE influence distance threshold of the placed lamps, 'default' (the placement"
+                            " default) or 'none' (the light's 100 m)")
+    cutoff = sub.add_parser("cutoff")
+    cutoff.add_argument("--lamps", type=int, default=100)
+    cutoff.add_argument("--thresholds", default="none,0.003,0.01,0.03")
+    cutoff.add_argument("--block", type=int, default=8)
     lod = sub.add_parser("lod")
     lod.add_argument("--engine", default="cycles", choices=("cycles", "eevee"))
     lod.add_argument("--jar-spacing", type=float, default=3.1)
@@ -200,11 +270,11 @@ def main(argv=None):
     lod.add_argument("--section", default="full", choices=("full", "maqsura", "test"))
     lod.add_argument("--near", type=float, default=8.0, help="m: coarse bundles / the nearer merge distance")
     lod.add_argument("--far", type=float, default=15.0, help="m: merge distance")
-    for p in (lamps, lod):
+    for p in (lamps, lod, cutoff):
         p.add_argument("--cycles-samples", type=int, default=8)
         p.add_argument("--eevee-samples", type=int, default=4)
     args = parser.parse_args(argv)
-    {"build": bench_build, "lamps": bench_lamps, "lod": bench_lod}[args.what](args)
+    {"build": bench_build, "lamps": bench_lamps, "lod": bench_lod, "cutoff": bench_cutoff}[args.what](args)
     return 0
 
 

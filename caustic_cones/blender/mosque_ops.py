@@ -32,74 +32,71 @@ class _Progress:
         self.wm.progress_end()
 
 
-class CC_OT_place_jar_lamps(bpy.types.Operator):
-    """Hang jar lamps on a grid in the lateral bays (replaces the jar lamps placed before, nothing else)"""
+class _PlaceLamps:
+    """Settings and execute() shared by the two placement operators; ``_place`` does the role's placement."""
 
-    bl_idname = "caustic_cones.place_jar_lamps"
-    bl_label = "Place Jar Lamps"
     bl_options = {"REGISTER", "UNDO"}
 
-    spacing: bpy.props.FloatProperty(name="Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH")
-    height: bpy.props.FloatProperty(name="Hanging Height", default=3.0, min=2.0, max=4.0, unit="LENGTH",
-                                    description="height of the lamp's lowest point above the floor")
     fill: bpy.props.FloatProperty(name="Fill", default=0.5, min=0.0, max=1.0, subtype="FACTOR")
-    fixture: bpy.props.EnumProperty(name="Fixture", items=FIXTURE_ITEMS, default="round")
     lumens: bpy.props.FloatProperty(name="Flame (lm)", default=lamps_place.DEFAULT_LUMENS, min=0.1, max=1000.0,
                                     description="luminous flux of one flame; a small oil flame gives ~5-13 lm")
     models: bpy.props.BoolProperty(name="Glass Models", default=True)
     share: bpy.props.BoolProperty(name="Share Light Data", default=True,
                                   description="lamps with one profile share one light (fast); off: one light each, "
                                               "so each can flicker on its own")
+    eevee_threshold: bpy.props.FloatProperty(
+        name="EEVEE Threshold (lx)", default=lamps_place.DEFAULT_EEVEE_THRESHOLD_LUX, min=0.0, max=100.0,
+        precision=4, description="EEVEE influence distance: the most light (lx) its cut-off may take from any "
+                                 "surface per lamp; 0 keeps the light's own distance (100 m, slow with many lamps)")
 
     @classmethod
     def poll(cls, context):
         return _has_hall(cls, context)
 
     def execute(self, context):
+        common = dict(fill=self.fill, lumens=self.lumens, models=self.models, share=self.share,
+                      eevee_threshold_lux=self.eevee_threshold if self.eevee_threshold > 0 else None)
         try:
             with _Progress(context) as progress:
-                stats = lamps_place.place_jar_lamps(context.scene, spacing=self.spacing, height=self.height,
-                                                    fill=self.fill, fixture=self.fixture, lumens=self.lumens,
-                                                    models=self.models, share=self.share, progress=progress)
+                message = self._place(context.scene, progress, common)
         except InputError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        self.report({"INFO"}, f"{stats['lamps']} jar lamps in {stats['seconds']:.1f} s")
+        self.report({"INFO"}, message)
         return {"FINISHED"}
 
 
-class CC_OT_place_polycandela(bpy.types.Operator):
+class CC_OT_place_jar_lamps(_PlaceLamps, bpy.types.Operator):
+    """Hang jar lamps on a grid in the lateral bays (replaces the jar lamps placed before, nothing else)"""
+
+    bl_idname = "caustic_cones.place_jar_lamps"
+    bl_label = "Place Jar Lamps"
+
+    spacing: bpy.props.FloatProperty(name="Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH")
+    height: bpy.props.FloatProperty(name="Hanging Height", default=3.0, min=2.0, max=4.0, unit="LENGTH",
+                                    description="height of the lamp's lowest point above the floor")
+    fixture: bpy.props.EnumProperty(name="Fixture", items=FIXTURE_ITEMS, default="round")
+
+    def _place(self, scene, progress, common):
+        stats = lamps_place.place_jar_lamps(scene, spacing=self.spacing, height=self.height, fixture=self.fixture,
+                                            progress=progress, **common)
+        return f"{stats['lamps']} jar lamps in {stats['seconds']:.1f} s"
+
+
+class CC_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
     """Hang bronze polycandela with glass cups along the axial nave (replaces the polycandela placed before)"""
 
     bl_idname = "caustic_cones.place_polycandela"
     bl_label = "Place Polycandela"
-    bl_options = {"REGISTER", "UNDO"}
 
     height: bpy.props.FloatProperty(name="Tray Height", default=3.5, min=2.0, max=6.0, unit="LENGTH")
-    fill: bpy.props.FloatProperty(name="Fill", default=0.5, min=0.0, max=1.0, subtype="FACTOR")
-    lumens: bpy.props.FloatProperty(name="Flame (lm)", default=lamps_place.DEFAULT_LUMENS, min=0.1, max=1000.0)
     large: bpy.props.IntProperty(name="Large Trays", default=4, min=0, max=100,
                                  description="how many trays nearest the maqsura are very large (al-Maqqari: four)")
-    models: bpy.props.BoolProperty(name="Glass Models", default=True)
-    share: bpy.props.BoolProperty(name="Share Light Data", default=True,
-                                  description="lamps with one profile share one light (fast); off: one light each, "
-                                              "so each can flicker on its own")
 
-    @classmethod
-    def poll(cls, context):
-        return _has_hall(cls, context)
-
-    def execute(self, context):
-        try:
-            with _Progress(context) as progress:
-                stats = lamps_place.place_polycandela(context.scene, height=self.height, fill=self.fill,
-                                                      lumens=self.lumens, large=self.large, models=self.models,
-                                                      share=self.share, progress=progress)
-        except InputError as error:
-            self.report({"ERROR"}, str(error))
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"{stats['trays']} polycandela, {stats['cones']} cups in {stats['seconds']:.1f} s")
-        return {"FINISHED"}
+    def _place(self, scene, progress, common):
+        stats = lamps_place.place_polycandela(scene, height=self.height, large=self.large, progress=progress,
+                                              **common)
+        return f"{stats['trays']} polycandela, {stats['cones']} cups in {stats['seconds']:.1f} s"
 
 
 class CC_OT_bake_lights(bpy.types.Operator):

@@ -33,6 +33,23 @@ h-independent weight is w(theta) = |cos theta|^3 sin theta:
 lamp that sends almost nothing up needs no upward spots). ``fit_spot_bundle`` adds
 spots greedily (a new hemisphere, or a knot where the error is largest) until
 both hemispheres are within the tolerance or ``max_spots`` lights are used.
+
+Influence distance (EEVEE). EEVEE fades every local light with the window
+(``light_influence_attenuation``, eevee_light_lib.glsl, Frostbite's)
+
+    w(d) = clamp(1 - (d / R)^4, 0, 1)^2
+
+of its influence distance R, and culls it (no shading, no shadow pages) beyond R.
+All lights of a bundle share R, so the bundle's sum is faded as a whole: the
+irradiance the window removes from a surface at distance d is at most
+I_peak P (1 - w(d/R)) / d^2, where I_peak = max |I_bundle| (W/sr per W) and P the
+flame power (W). With x = d / R, (1 - w) / x^2 = 2 x^2 - x^6 (x < 1), 1 / x^2 (x >= 1),
+largest at x^4 = 2/3 with value (4/3) sqrt(2/3) = 1.0887. So
+
+    R = sqrt(1.0887 I_peak P / E_t)
+
+is the smallest influence distance at which no lamp loses more than E_t (W/m^2)
+anywhere (:func:`influence_distance`).
 """
 import math
 from dataclasses import dataclass, field
@@ -43,6 +60,7 @@ _GRID = 2048                    # fine theta samples per hemisphere for the fit 
 _MIN_KNOT_GAP = math.radians(0.5)
 _MIN_HALF_ANGLE = math.radians(0.5)   # Blender's smallest spot_size is 1 degree
 _HEMISPHERE_FLOOR = 0.01       # floor of each hemisphere's error denominator, fraction of the whole sphere's
+WINDOW_LOSS_PEAK = 4.0 / 3.0 * math.sqrt(2.0 / 3.0)   # max over x of (1 - w(x)) / x^2 for EEVEE's window
 
 
 def smoothstep(x):
@@ -274,3 +292,24 @@ def fit_spot_bundle(profile, tolerance=0.02, max_spots=8):
     return SpotBundle(lights=lights, error_down=error_down, error_up=error_up, tolerance=float(tolerance),
                       provenance={"max_spots": int(max_spots),
                                   "method": "greedy overlapping smoothstep knots, refined, weighted least squares"})
+
+
+def peak_intensity(bundle):
+    """max over theta of |I_bundle(theta)| (W/sr per W of flame flux), on the fit's fine grid plus the spot edges."""
+    theta = np.linspace(0.0, math.pi, 2 * _GRID + 1)
+    edges = [light.half_angle if light.kind == "DOWN" else math.pi - light.half_angle
+             for light in bundle.lights if light.kind != "POINT"]
+    theta = np.unique(np.concatenate([theta, np.clip(edges, 0.0, math.pi)]))
+    return float(np.max(np.abs(bundle.evaluate(theta))))
+
+
+def influence_distance(bundle, flame_power, threshold_irradiance):
+    """R (m) with which EEVEE's distance window removes at most ``threshold_irradiance`` W/m^2 (module docstring).
+
+    ``flame_power`` in W. A bundle that emits nothing gets 0.
+    """
+    if not (math.isfinite(flame_power) and flame_power >= 0):
+        raise ValueError(f"spot bundle: flame_power {flame_power} must be >= 0")
+    if not (math.isfinite(threshold_irradiance) and threshold_irradiance > 0):
+        raise ValueError(f"spot bundle: threshold_irradiance {threshold_irradiance} must be > 0")
+    return math.sqrt(WINDOW_LOSS_PEAK * peak_intensity(bundle) * flame_power / threshold_irradiance)

@@ -181,9 +181,35 @@ def test_lamp_models_are_seen_only_by_the_camera(addon):
         assert not (obj.visible_shadow or obj.visible_diffuse or obj.visible_glossy or obj.visible_transmission)
 
 
+def test_placed_lamps_get_the_eevee_influence_distance_of_their_threshold(addon):
+    bpy = addon
+    from caustic_cones.blender import eevee, lamps_place
+    from caustic_cones.core.spot_bundle import fit_spot_bundle
+
+    bpy.ops.caustic_cones.build_mosque(section="test")
+    scene = bpy.context.scene
+    lamps_place.place_jar_lamps(scene, spacing=6.0, lumens=10.0, eevee_threshold_lux=0.02)
+    cones = [obj for obj in _tagged(bpy, "jar_lamp") if obj.type == "LIGHT" and eevee.BUNDLE_KEY not in obj.keys()]
+    settings = cones[0].data.caustic_cone
+    # independently: R^2 = (4/3) sqrt(2/3) I_peak P / E_t, I_peak from the bundle on a fine grid, E_t = 0.02 lx
+    bundle = fit_spot_bundle(lamps_place.predicted_profile("round", 0.5, 3.0), settings.eevee_tolerance,
+                             settings.eevee_max_spots)
+    peak = np.abs(bundle.evaluate(np.linspace(0.0, math.pi, 100001))).max()
+    expected = math.sqrt(4 / 3 * math.sqrt(2 / 3) * peak * (10.0 / 683.0) / (0.02 / 683.0))
+    assert_allclose(settings.eevee_cutoff_distance, expected, rtol=1e-4)
+    children = [obj for obj in bpy.data.objects if eevee.BUNDLE_KEY in obj.keys()]
+    assert len(children) == len(cones) * settings.bundle_size
+    for child in children:       # every spot of every bundle cuts off at the same distance
+        assert child.data.use_custom_distance
+        assert_allclose(child.data.cutoff_distance, expected, rtol=1e-4)
+    assert bpy.ops.caustic_cones.place_jar_lamps(spacing=6.0, eevee_threshold=0.0) == {"FINISHED"}   # 0: none
+    cone = next(obj for obj in _tagged(bpy, "jar_lamp") if obj.type == "LIGHT" and eevee.BUNDLE_KEY not in obj.keys())
+    assert_allclose(cone.data.caustic_cone.eevee_cutoff_distance, 100.0)    # the light's default
+
+
 @pytest.mark.parametrize("kwargs, word", [({"height": 5.0}, "hanging height"), ({"fixture": "bowl"}, "fixture"),
                                           ({"fill": 1.5}, "fill"), ({"lumens": -1.0}, "lumens"),
-                                          ({"naves": [2]}, "outside")])
+                                          ({"naves": [2]}, "outside"), ({"eevee_threshold_lux": 0.0}, "EEVEE threshold")])
 def test_bad_lamp_settings_are_refused_before_anything_changes(addon, kwargs, word):
     bpy = addon
     from caustic_cones.blender import lamps_place

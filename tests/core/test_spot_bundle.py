@@ -7,7 +7,8 @@ from numpy.testing import assert_allclose
 from scipy.integrate import quad
 
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.core.spot_bundle import BundleLight, SpotBundle, fit_spot_bundle, spot_attenuation
+from caustic_cones.core.spot_bundle import (BundleLight, SpotBundle, fit_spot_bundle, influence_distance,
+                                            spot_attenuation)
 from caustic_cones.profiles import analytic
 
 
@@ -78,3 +79,22 @@ def test_round_trip_and_bad_arguments():
         SpotBundle.from_dict({})
     with pytest.raises(ValueError, match="kind"):
         BundleLight.from_dict({"kind": "AREA", "intensity": 1.0})
+
+
+def test_influence_distance_bounds_the_eevee_window_loss_by_the_threshold():
+    # Brute force: the irradiance EEVEE's window w = clamp(1 - (d/R)^4)^2 removes, I(theta) P (1 - w) / d^2,
+    # maximised over a fine grid of distances and directions, equals the threshold.
+    bundle = fit_spot_bundle(analytic.test_profile("test_ring"), tolerance=0.05)
+    power, threshold = 0.0146, 2e-5
+    radius = influence_distance(bundle, power, threshold)
+    theta = np.linspace(0.0, math.pi, 20001)
+    peak = np.abs(bundle.evaluate(theta)).max()
+    d = np.linspace(1e-3, 3.0, 300001) * radius
+    w = np.clip(1.0 - (d / radius) ** 4, 0.0, 1.0) ** 2
+    loss = (peak * power * (1.0 - w) / d ** 2).max()
+    assert_allclose(loss, threshold, rtol=1e-4)
+    # R grows as the square root of power / threshold
+    assert_allclose(influence_distance(bundle, 4 * power, threshold), 2 * radius, rtol=1e-12)
+    assert influence_distance(bundle, 0.0, threshold) == 0.0
+    with pytest.raises(ValueError, match="threshold_irradiance"):
+        influence_distance(bundle, power, 0.0)
