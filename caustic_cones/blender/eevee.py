@@ -11,13 +11,21 @@ The children must not add light in Cycles: each has a node tree whose Emission
 strength is 0 (Cycles then drops the light; EEVEE ignores node trees). Every
 child shares one custom influence distance so positive and negative spots cut
 off together.
+
+Shadows: the weakest lights, together at most ``SHADOW_LEAK_FRACTION`` of the
+bundle's peak intensity, cast none (``core.spot_bundle.shadowless_lights``): all
+spots share one position and so one visibility, and the shadow maps of lights
+that carry ~1 % of the light cost as much as those of the strong ones (with many
+lamps EEVEE's shadow update is most of its render time, reports/mosque).
 """
 import math
 
+from ..core.spot_bundle import shadowless_lights
 from . import cycles, drivers
 
 BUNDLE_KEY = "caustic_cone_bundle_index"   # custom property marking a bundle child, value = index
 _MIN_SPOT_SIZE = math.radians(1.0)
+SHADOW_LEAK_FRACTION = 0.02    # light that may reach a shadowed point, fraction of the bundle's peak intensity
 
 
 def bundle_children(obj):
@@ -40,7 +48,8 @@ def remove_bundle(obj, children=None):
 _template = {"POINT": "", "SPOT": ""}
 # Light settings build_bundle() writes itself (a template may differ from a new light only in these).
 _SET_BY_BUILD = frozenset(("name", "type", "energy", "spot_size", "spot_blend", "show_cone", "shadow_soft_size",
-                           "normalize", "color", "use_custom_distance", "cutoff_distance", "use_nodes"))
+                           "normalize", "color", "use_custom_distance", "cutoff_distance", "use_nodes",
+                           "use_shadow"))
 
 
 def _silenced(light):
@@ -101,6 +110,7 @@ def build_bundle(obj, bundle, collections=None, children=None):
         collections = list(obj.users_collection) or [bpy.context.scene.collection]
     created = []
     made = {}      # kind -> the last light made here (a template without a name lookup)
+    shadowless = set(shadowless_lights(bundle, SHADOW_LEAK_FRACTION))
     for index, part in enumerate(bundle.lights):
         kind = "POINT" if part.kind == "POINT" else "SPOT"
         data = made[kind] = _new_bundle_light(f"{obj.name} EEVEE {index}", kind, made.get(kind))
@@ -113,6 +123,7 @@ def build_bundle(obj, bundle, collections=None, children=None):
         data.color = (1.0, 1.0, 1.0)
         data.use_custom_distance = True
         data.cutoff_distance = settings.eevee_cutoff_distance
+        data.use_shadow = index not in shadowless
         drivers.drive_energy(data, cone_light, 4.0 * math.pi * part.intensity)
         child = bpy.data.objects.new(f"{obj.name} EEVEE {index}", data)
         child[BUNDLE_KEY] = index

@@ -50,6 +50,16 @@ largest at x^4 = 2/3 with value (4/3) sqrt(2/3) = 1.0887. So
 
 is the smallest influence distance at which no lamp loses more than E_t (W/m^2)
 anywhere (:func:`influence_distance`).
+
+Shadows (EEVEE). All lights of a bundle sit at one point, so one occluder hides
+all of them from a surface point; EEVEE still gives each light its own shadow
+maps (cube faces: 6 for a point light, 5 for a spot wider than 90 deg, else 1),
+and their update is most of EEVEE's render time with many lamps. A light that
+casts no shadow shines through occluders; if the lights U do not cast shadows,
+what a shadowed point wrongly receives is sum_{k in U} I_k S_k(theta), at most
+sum_{k in U} |I_k|. :func:`shadowless_lights` picks the largest U (weakest lights
+first) with sum_{k in U} |I_k| <= f I_peak, so that light leaking into any shadow
+is at most the fraction f of the bundle's peak intensity.
 """
 import math
 from dataclasses import dataclass, field
@@ -313,3 +323,17 @@ def influence_distance(bundle, flame_power, threshold_irradiance):
     if not (math.isfinite(threshold_irradiance) and threshold_irradiance > 0):
         raise ValueError(f"spot bundle: threshold_irradiance {threshold_irradiance} must be > 0")
     return math.sqrt(WINDOW_LOSS_PEAK * peak_intensity(bundle) * flame_power / threshold_irradiance)
+
+
+def shadowless_lights(bundle, fraction):
+    """Indices of the bundle lights that may skip shadows: weakest first while sum |I_k| <= ``fraction`` I_peak."""
+    if not (math.isfinite(fraction) and fraction >= 0):
+        raise ValueError(f"spot bundle: shadow fraction {fraction} must be >= 0")
+    budget = fraction * peak_intensity(bundle)
+    chosen, spent = [], 0.0
+    for index in sorted(range(len(bundle.lights)), key=lambda i: (abs(bundle.lights[i].intensity), i)):
+        spent += abs(bundle.lights[index].intensity)
+        if spent > budget:
+            break
+        chosen.append(index)
+    return sorted(chosen)

@@ -19,6 +19,7 @@ def _evaluated_energy(bpy, obj):
 def test_two_hundred_lamps_get_their_own_bundles_tables_and_drivers(addon):
     bpy = addon
     from caustic_cones.blender import cycles, eevee, handlers, lights
+    from caustic_cones.core.spot_bundle import fit_spot_bundle, shadowless_lights
     scene = bpy.context.scene
     halls = [bpy.data.collections.new(name) for name in ("hall A", "hall B")]
     for hall in halls:
@@ -43,6 +44,8 @@ def test_two_hundred_lamps_get_their_own_bundles_tables_and_drivers(addon):
         if eevee.BUNDLE_KEY in obj.keys():
             children_of.setdefault(obj.parent.name, []).append(obj)
     per_watt = {}          # profile -> sorted (kind, spot size, blend, energy per watt) of its bundle
+    shadowless = {name: set(shadowless_lights(fit_spot_bundle(analytic.test_profile(name), 0.02, 12),
+                                              eevee.SHADOW_LEAK_FRACTION)) for name in names}
     bundle_data = set()
     for index, cone in enumerate(cones):
         light, settings = cone.data, cone.data.caustic_cone
@@ -62,7 +65,10 @@ def test_two_hundred_lamps_get_their_own_bundles_tables_and_drivers(addon):
         signature = []
         for child in children:
             assert set(child.users_collection) == {halls[index % 2]}
-            assert child.data.users == 1 and child.data.name not in bundle_data and child.data.use_shadow
+            assert child.data.users == 1 and child.data.name not in bundle_data
+            # the edited template's use_shadow does not leak: each light casts shadows unless it is one of the
+            # weakest that eevee.build_bundle leaves shadowless
+            assert child.data.use_shadow == (child[eevee.BUNDLE_KEY] not in shadowless[settings.builtin])
             bundle_data.add(child.data.name)
             assert child.data.node_tree.nodes["Emission"].inputs["Strength"].default_value == 0.0
             assert child.data.animation_data.drivers[0].driver.variables[0].targets[0].id == light

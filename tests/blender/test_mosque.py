@@ -202,6 +202,12 @@ def test_placed_lamps_get_the_eevee_influence_distance_of_their_threshold(addon)
     for child in children:       # every spot of every bundle cuts off at the same distance
         assert child.data.use_custom_distance
         assert_allclose(child.data.cutoff_distance, expected, rtol=1e-4)
+    # the lights without shadows are the weakest, together within SHADOW_LEAK_FRACTION of the peak
+    index = {child["caustic_cone_bundle_index"]: child.data.use_shadow for child in children}
+    leak = sum(abs(bundle.lights[i].intensity) for i, shadow in index.items() if not shadow)
+    assert leak <= eevee.SHADOW_LEAK_FRACTION * peak
+    weakest_shadowed = min(abs(bundle.lights[i].intensity) for i, shadow in index.items() if shadow)
+    assert leak + weakest_shadowed > eevee.SHADOW_LEAK_FRACTION * peak
     assert bpy.ops.caustic_cones.place_jar_lamps(spacing=6.0, eevee_threshold=0.0) == {"FINISHED"}   # 0: none
     cone = next(obj for obj in _tagged(bpy, "jar_lamp") if obj.type == "LIGHT" and eevee.BUNDLE_KEY not in obj.keys())
     assert_allclose(cone.data.caustic_cone.eevee_cutoff_distance, 100.0)    # the light's default

@@ -8,7 +8,7 @@ from scipy.integrate import quad
 
 from caustic_cones.core.profile import CausticConeProfile
 from caustic_cones.core.spot_bundle import (BundleLight, SpotBundle, fit_spot_bundle, influence_distance,
-                                            spot_attenuation)
+                                            shadowless_lights, spot_attenuation)
 from caustic_cones.profiles import analytic
 
 
@@ -98,3 +98,17 @@ def test_influence_distance_bounds_the_eevee_window_loss_by_the_threshold():
     assert influence_distance(bundle, 0.0, threshold) == 0.0
     with pytest.raises(ValueError, match="threshold_irradiance"):
         influence_distance(bundle, power, 0.0)
+
+
+def test_shadowless_lights_are_the_weakest_within_the_fraction_of_the_peak():
+    # I_peak = 1.004 at theta = 0 (every light is on there): 0.004 + 0.55 + 0.5 - 0.05
+    bundle = SpotBundle(lights=[BundleLight("POINT", 0.004), BundleLight("DOWN", 0.55, math.radians(30), 0.0),
+                                BundleLight("DOWN", 0.5, math.radians(60), 0.0),
+                                BundleLight("DOWN", -0.05, math.radians(80), 0.0)])
+    # weakest first: 0.004 (sum 0.004), then -0.05 (0.054), then 0.5 (0.554)
+    assert shadowless_lights(bundle, 0.0) == []
+    assert shadowless_lights(bundle, 0.01) == [0]
+    assert shadowless_lights(bundle, 0.06) == [0, 3]
+    assert shadowless_lights(bundle, 0.6) == [0, 2, 3]
+    with pytest.raises(ValueError, match="shadow fraction"):
+        shadowless_lights(bundle, -1.0)
