@@ -4,13 +4,16 @@
     python -m caustic_cones.blender.mosque_bench lamps [--counts 1,10,100,300,1000] [--engines cycles,eevee]
     python -m caustic_cones.blender.mosque_bench lod [--engine cycles|eevee]
     python -m caustic_cones.blender.mosque_bench cutoff [--lamps 100] [--thresholds none,0.003,0.01,0.03]
+    python -m caustic_cones.blender.mosque_bench shadows [--lamps 100]
 
 Every table states its resolution and samples. Render seconds are wall-clock
 ``bpy.ops.render.render`` times on this machine (CPU Cycles, EEVEE through EGL);
 EEVEE's first render in a process compiles shaders, so a 1-lamp warm-up render
 runs first and its time is printed apart. ``cutoff`` renders N lamps in EEVEE
 with the influence distance of each EEVEE threshold (lx; ``none`` = the light's
-default 100 m, the reference) and prints time and error. The LOD and cutoff error is the relative L2
+default 100 m, the reference) and prints time and error; ``shadows`` does the
+same for EEVEE's shadow settings. Both also compare with Cycles' direct light
+(max_bounces 0). The LOD and cutoff error is the relative L2
 difference of the linear image from the full-detail render of the same engine,
 ``||I_lod - I_ref|| / ||I_ref||``; the Cycles noise floor is the same measure
 between two full-detail renders with different seeds.
@@ -154,23 +157,65 @@ def bench_cutoff(args):
         image, seconds = _render(scene)
         rows.append(("none (100 m)" if threshold is None else f"{threshold:g}", _cone_distance(scene), seconds,
                      _LAST_CPU[0], image))
-    # Cycles, direct light only (EEVEE here has no indirect light either): the lamps' light as the IES node tree
-    # gives it, exact up to noise; its noise floor is a second seed.
+    truth = _cycles_truth(scene, args)
+    _print_rows("EEVEE threshold lx | influence distance m", rows, truth, args.block)
+
+
+def _cycles_truth(scene, args):
+    """Cycles, direct light only (EEVEE here has no indirect light either): the lamps' light as the node tree
+    gives it, exact up to noise, whose floor (a second seed) is printed."""
     _settings(scene, "cycles", args.cycles_samples)
     scene.cycles.max_bounces = 0
-    truth, cycles_seconds = _render(scene)
+    truth, seconds = _render(scene)
     scene.cycles.seed = 1
     second = _render(scene)[0]
-    print(f"Cycles direct light, {args.cycles_samples} spp: {cycles_seconds:.1f} s; its block noise floor (second seed)"
+    print(f"Cycles direct light, {args.cycles_samples} spp: {seconds:.1f} s; its block noise floor (second seed)"
           f" {_rel_l2(_blocks(second, args.block), _blocks(truth, args.block)):.4f}")
+    return truth
+
+
+def _print_rows(head, rows, truth, block):
+    """rows: (label, extra column, wall s, CPU s, image); the first row is the EEVEE reference."""
     reference = rows[0][4]
-    print("| EEVEE threshold lx | influence distance m | render s (CPU s) | rel. L2 to EEVEE 100 m |"
-          " block error to EEVEE 100 m | block error to Cycles direct |")
+    print(f"| {head} | render s (CPU s) | rel. L2 to first row | block error to first row |"
+          " block error to Cycles direct |")
     print("|---|---:|---:|---:|---:|---:|")
-    for label, distance, seconds, cpu, image in rows:
-        print(f"| {label} | {distance} | {seconds:.1f} ({cpu:.1f}) | {_rel_l2(image, reference):.4f} |"
-              f" {_rel_l2(_blocks(image, args.block), _blocks(reference, args.block)):.4f} |"
-              f" {_rel_l2(_blocks(image, args.block), _blocks(truth, args.block)):.4f} |", flush=True)
+    for label, extra, seconds, cpu, image in rows:
+        print(f"| {label} | {extra} | {seconds:.1f} ({cpu:.1f}) | {_rel_l2(image, reference):.4f} |"
+              f" {_rel_l2(_blocks(image, block), _blocks(reference, block)):.4f} |"
+              f" {_rel_l2(_blocks(image, block), _blocks(truth, block)):.4f} |", flush=True)
+
+
+def bench_shadows(args):
+    """EEVEE time and error of shadow settings, N jar lamps as placed (influence distance, shadowless weakest)."""
+    import bpy
+
+    from . import eevee, lamps_place
+
+    scene, _ = _fresh_hall()
+    print(f"# full hall, {args.lamps} jar lamps as placed (EEVEE threshold default); EEVEE {args.eevee_samples} spp,"
+          f" {RES[0]}x{RES[1]} px; load average {os.getloadavg()[0]:.1f}")
+    lamps_place.place_jar_lamps(scene, spacing=1.0, count=1)
+    _settings(scene, "eevee", args.eevee_samples, res=(16, 9))
+    _render(scene)     # warm-up at a tiny size (shader compilation)
+    lamps_place.place_jar_lamps(scene, spacing=1.0, count=args.lamps)
+    bundle = [bpy.data.lights[name] for name in
+              sorted({obj.data.name for obj in scene.objects if eevee.BUNDLE_KEY in obj.keys()})]
+    placed = {light.name: light.use_shadow for light in bundle}
+    variants = [("as placed", {}), ("bundle lights without shadows", {"shadows": False}),
+                ("scene shadow resolution 0.5", {"scale": 0.5}), ("shadow pool 1024 MB", {"pool": "1024"})]
+    rows = []
+    for label, change in variants:
+        for light in bundle:
+            light.use_shadow = placed[light.name] and change.get("shadows", True)
+        _settings(scene, "eevee", args.eevee_samples)
+        scene.eevee.shadow_resolution_scale = change.get("scale", 1.0)
+        scene.eevee.shadow_pool_size = change.get("pool", "512")
+        image, seconds = _render(scene)
+        rows.append((label, sum(1 for light in bundle if light.use_shadow), seconds, _LAST_CPU[0], image))
+    scene.eevee.shadow_resolution_scale, scene.eevee.shadow_pool_size = 1.0, "512"
+    truth = _cycles_truth(scene, args)
+    _print_rows("variant | shadowed bundle light data", rows, truth, args.block)
 
 
 def _rel_l2(image, reference):
@@ -261,6 +306,9 @@ def main(argv=None):
     cutoff.add_argument("--lamps", type=int, default=100)
     cutoff.add_argument("--thresholds", default="none,0.003,0.01,0.03")
     cutoff.add_argument("--block", type=int, default=8)
+    shadows = sub.add_parser("shadows")
+    shadows.add_argument("--lamps", type=int, default=100)
+    shadows.add_argument("--block", type=int, default=8)
     lod = sub.add_parser("lod")
     lod.add_argument("--engine", default="cycles", choices=("cycles", "eevee"))
     lod.add_argument("--jar-spacing", type=float, default=3.1)
@@ -270,11 +318,12 @@ def main(argv=None):
     lod.add_argument("--section", default="full", choices=("full", "maqsura", "test"))
     lod.add_argument("--near", type=float, default=8.0, help="m: coarse bundles / the nearer merge distance")
     lod.add_argument("--far", type=float, default=15.0, help="m: merge distance")
-    for p in (lamps, lod, cutoff):
+    for p in (lamps, lod, cutoff, shadows):
         p.add_argument("--cycles-samples", type=int, default=8)
         p.add_argument("--eevee-samples", type=int, default=4)
     args = parser.parse_args(argv)
-    {"build": bench_build, "lamps": bench_lamps, "lod": bench_lod, "cutoff": bench_cutoff}[args.what](args)
+    {"build": bench_build, "lamps": bench_lamps, "lod": bench_lod, "cutoff": bench_cutoff,
+     "shadows": bench_shadows}[args.what](args)
     return 0
 
 
