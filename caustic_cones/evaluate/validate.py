@@ -557,6 +557,26 @@ def write_report(out, results, figures):
               "a fit residual above the free fit's; beyond the tolerance the fit falls back to the free crossing cone "
               "(fallbacks here: " + (", ".join(fallback) if fallback else "none") + "). Nothing else checks the "
               "description.",
+              "- `floor.exr` and the far-field references are Mitsuba light tracings of the same apparatus description "
+              "that `fit.raytrace` traces (independently written: numpy, analytic surfaces of revolution, smooth "
+              "normals, Russian-roulette Fresnel), so sections 2, 4, 5 and 7 show that the photographs are "
+              "consistent with the description and that the two tracers agree; they cannot show how a real lamp "
+              "that departs from its description would be predicted (only the fit residual and the fallback guard "
+              "against that).",
+              "- Ring radius errors above 1 cm (the ring = the brightest annulus of 2πr E(r)): captured "
+              + (", ".join(f"{n} {_fmt(m['ring_radius_error'], mm=True)}" for n, m in sorted(captured.items())
+                           if abs(m["ring_radius_error"]) > 0.01) or "none")
+              + "; far field " + (", ".join(f"{n} {_fmt(m['ring_radius_error'], mm=True)} (ring "
+                                          f"{_fmt(m['ring_radius_truth'], mm=True).lstrip('+')})"
+                                          for n, m in sorted(far.items()) if abs(m["ring_radius_error"]) > 0.01)
+                                 or "none")
+              + ". The no-water lamps' 2πr E(r) has no sharp ring at 15 in (the brightest annulus moves along a "
+              "plateau: the photo measurement itself is off by "
+              f"{_fmt(results['measurement'].get('round-none-fifteen_inch', {}).get('ring_radius_error'), mm=True)} "
+              "on round-none-fifteen_inch)"
+              + (f"; in the far field the worst ring is placed to "
+                 f"{_fmt(max(abs(m['ring_radius_error']) / m['ring_radius_truth'] for m in far.values()), True)} "
+                 "of its radius." if far else "."),
               "- The crossing cone (each direction from a few apexes on the axis, plus a Gaussian blur of the floor) "
               "approximates the rays of a finite flame; it is worst where the floor cuts the near field: ground-mounted "
               f"lamps, median {_fmt(_summary([m['rel_l2'] for m in ground.values()])['median'], True)} "
