@@ -583,7 +583,8 @@ def write_report(out, results, figures):
               f"(worst {worst(ground)}) against {_fmt(_summary([m['rel_l2'] for m in raised.values()])['median'], True)} "
               "for the raised ones.",
               "- Predictions at an uncaptured fill trace the ray optics at that fill when they are asked for "
-              f"({predict_rays} rays, 10-60 s per fixture and fill on this machine, cached per process); Monte Carlo "
+              f"({predict_rays} rays; `floor-map --engine model --fill 0.7 --height 1`: 6 s cone, 6 s flat, 21 s "
+              "round on this machine, idle; cached per process); Monte Carlo "
               "noise of the traced I(θ) is about 1/sqrt(rays per 0.5° cell), a few % at the caustic.",
               "- `floor-map --engine model` evaluates the crossing cone on level floors; tilted floors use one apex at "
               "the flux-weighted mean depth of a(θ) with the same I(θ); the Blender light (`--engine cycles|eevee`, "

@@ -37,9 +37,12 @@ def add_arguments(parser):
     parser.add_argument("--samples", type=int, default=None, help="render samples (cycles/eevee)")
     parser.add_argument("--profiles", default=None, help="folder of fitted profile JSON files "
                         "(default captures/fits, else the add-on's built-ins)")
-    parser.add_argument("--interpolation", choices=("guided", "displacement", "linear"), default="displacement",
-                        help="how fills between captured ones are interpolated: quantile displacement (default), "
-                        "the same guided by the ray optics of the apparatus, or a linear blend of I")
+    parser.add_argument("--interpolation", choices=("physical", "guided", "displacement", "linear"),
+                        default="physical",
+                        help="how fills between captured ones are predicted: the 3-D ray optics of the apparatus "
+                        "at that fill times the neighbouring fits' photo corrections (default; quantile displacement "
+                        "for profiles without ray optics), quantile displacement guided by the point-flame ray "
+                        "optics, plain quantile displacement, or a linear blend of I")
     parser.add_argument("--out", required=True, help="output EXR path")
 
 

@@ -41,3 +41,15 @@ def test_bad_arguments_exit_2_and_write_nothing(bad, message, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
     assert not out.exists()
+
+
+def test_floor_map_defaults_to_the_profile_sets_fill_prediction():
+    import argparse
+
+    from caustic_cones.fit import floor_map
+
+    parser = argparse.ArgumentParser()
+    floor_map.add_arguments(parser)
+    args = parser.parse_args(["--fixture", "round", "--fill", "0.7", "--height", "1", "--out", "x.exr"])
+    assert args.interpolation == predict.DEFAULT_INTERPOLATION == "physical"
+    assert set(predict.INTERPOLATIONS) == set(parser._option_string_actions["--interpolation"].choices)
