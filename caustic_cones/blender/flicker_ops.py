@@ -405,6 +405,14 @@ SCOPE_ITEMS = [("SELECTED", "Selected", "The selected Caustic Cone lights"),
                ("ALL", "All", "Every Caustic Cone light in the scene")]
 
 
+def _in_object_mode(cls, context):
+    """Both flicker operators' poll: a scene in Object Mode."""
+    if context.scene is None or context.mode != "OBJECT":
+        cls.poll_message_set("Needs a scene in Object Mode")
+        return False
+    return True
+
+
 def _targets(context, scope):
     if scope == "ALL":
         return lights.caustic_cone_lights(context.scene)
@@ -431,10 +439,7 @@ class OBJECT_OT_caustic_cone_flicker_build(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if context.scene is None or context.mode != "OBJECT":
-            cls.poll_message_set("Needs a scene in Object Mode")
-            return False
-        return True
+        return _in_object_mode(cls, context)
 
     def execute(self, context):
         try:
@@ -460,10 +465,7 @@ class OBJECT_OT_caustic_cone_flicker_clear(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if context.scene is None or context.mode != "OBJECT":
-            cls.poll_message_set("Needs a scene in Object Mode")
-            return False
-        return True
+        return _in_object_mode(cls, context)
 
     def execute(self, context):
         targets = _targets(context, self.scope)
