@@ -48,7 +48,7 @@ Headline: e* = the Caustic Cone's error in Cycles (at the cheapest sample count
 within 5 % of its best error), t* = its time; the speed-ups are t_method(e*) / t*.
 The cost relative to a plain spot is t_cone(S) / t_spot(S) at equal samples S, of the
 render call (``cost_vs_spot``) and of the whole scene build + render (``cost_vs_spot_total``:
-it includes the Caustic Cone's IES table and EEVEE bundle fit, made when the light is created).
+it includes the Caustic Cone's node-tree curve and EEVEE bundle fit, made when the light is created).
 Scaling: wall time against the number of lamps (1 ... 1000) and the map resolution.
 
 Outputs in ``--out`` (default ``reports/bench``; ``--quick`` writes to a temporary
@@ -408,7 +408,7 @@ def run(args):
     if "cone" in families:
         for s in sweep["cone_samples"]:
             add(blender_jobs, f"cone-cycles-{s}", "cycles_cone", {**cone, "samples": s},
-                {"method": "Caustic Cone (Cycles)", "variant": "ies", "engine": "cycles", "param": "samples",
+                {"method": "Caustic Cone (Cycles)", "variant": "curve", "engine": "cycles", "param": "samples",
                  "value": s, "kind": "cone"})
     if "spot" in families:
         for s in sweep["spot_samples"]:
@@ -617,7 +617,7 @@ def summarize(rows):
                                if k.startswith(("speedup", "cone_seconds", "model"))}
     spot_rows = [r for r in rows if (r["method"], r.get("variant")) == ("plain spot (Cycles)", "spot")
                  and r.get("repeats")]
-    cone = [r for r in rows if (r["method"], r.get("variant")) == ("Caustic Cone (Cycles)", "ies") and r.get("repeats")]
+    cone = [r for r in rows if (r["method"], r.get("variant")) == ("Caustic Cone (Cycles)", "curve") and r.get("repeats")]
     if "cone_samples" in headline:
         for key, column in (("cost_vs_spot", "render_seconds_median"), ("cost_vs_spot_total", "seconds_median")):
             spots = {r["value"]: r[column] for r in spot_rows}
@@ -634,7 +634,7 @@ def _summarize(rows, column):
         if row.get("repeats") and math.isfinite(row.get("rel_l2", math.nan)) and \
                 math.isfinite(row.get(column, math.nan)) and row[column] > 0:
             groups.setdefault((row["method"], row["variant"]), []).append(row)
-    cone = groups.get(("Caustic Cone (Cycles)", "ies"), [])
+    cone = groups.get(("Caustic Cone (Cycles)", "curve"), [])
     headline = {}
     target = math.nan
     if cone:

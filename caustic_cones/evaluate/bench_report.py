@@ -70,7 +70,7 @@ def write_markdown(path, rows, scaling_rows, fits, headline, machine):
         lines += ["", f"Goals: ≥ 1000× against Cycles brute force (its fastest variant: "
                       f"**{_num(headline.get('speedup_vs_cycles_best'))}×**), ≥ 10× against Mitsuba "
                       f"(**{_num(headline.get('speedup_vs_mitsuba'))}×**). These times include building the scene "
-                      "(for the Caustic Cone: its IES table and EEVEE bundle fit, made when the light is created; the "
+                      "(for the Caustic Cone: its node-tree curve and EEVEE bundle fit, made when the light is created; the "
                       "extension caches the bundle fit per profile, so the first of the 3 runs pays it once and the "
                       "median does not: `seconds_max` in the CSV shows the first run)."]
         render = headline.get("render_call", {})

@@ -41,7 +41,7 @@ def test_time_to_error_interpolates_measured_and_extrapolates_beyond():
 
 
 def test_summary_headline_ratios():
-    cone = [{"method": "Caustic Cone (Cycles)", "variant": "ies", "param": "samples", "value": s, "seconds_median": t,
+    cone = [{"method": "Caustic Cone (Cycles)", "variant": "curve", "param": "samples", "value": s, "seconds_median": t,
              "render_seconds_median": t / 2, "rel_l2": e, "repeats": 1}
             for s, t, e in ((1, 1.0, 0.0505), (16, 2.0, 0.05))]
     spot = [{"method": "plain spot (Cycles)", "variant": "spot", "param": "samples", "value": s, "seconds_median": t,
