@@ -408,8 +408,9 @@ def write_report(out, results, figures):
 
     lines = ["# Validation: fitted Caustic Cones against the ground truth", "",
              "Written by `python -m caustic_cones validate` (`make validate`) from the fits of "
-             "`python -m caustic_cones fit` (`make fit`). Every prediction comes from the photographs only "
-             "(no true pose, no ground truth); `floor.exr` is used here to score them. Maps: 256 x 256 px over "
+             "`python -m caustic_cones fit` (`make fit`). Every prediction comes from the photographs and "
+             "the apparatus description (`captures/apparatus.toml`; no true pose, no ground truth); `floor.exr` "
+             "is used here to score them. Maps: 256 x 256 px over "
              "1.2 m; metrics in `caustic_cones/evaluate/metrics.py` (ring = brightest annulus of 2πr E(r)).", "",
              "## Summary", "",
              "| quantity | median | worst | target | |", "|---|---|---|---|---|"]
