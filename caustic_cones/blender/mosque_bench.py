@@ -112,7 +112,8 @@ def bench_lamps(args):
     samples = {"cycles": args.cycles_samples, "eevee": args.eevee_samples}
     print(f"# full hall (11 naves x 12 bays), jar lamps (round, fill 0.5, 3 m, 10 lm) spread over the lateral bays;"
           f" {RES[0]}x{RES[1]} px, Cycles {samples['cycles']} spp (CPU, no denoising), EEVEE {samples['eevee']} spp;"
-          f" EEVEE threshold {threshold} lx; load average at start {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+          f" EEVEE threshold {threshold} lx{'; bundle lights without shadows' if args.no_bundle_shadows else ''};"
+          f" load average at start {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     warm = {}
     for engine in engines:
         scene, _ = _fresh_hall()
@@ -128,12 +129,21 @@ def bench_lamps(args):
         started = time.perf_counter()
         lamps_place.place_jar_lamps(scene, spacing=1.0, count=count, eevee_threshold_lux=threshold)
         place = time.perf_counter() - started
+        if args.no_bundle_shadows:
+            _bundle_shadows_off(scene)
         times = []
         for engine in engines:
             _settings(scene, engine, samples[engine])
             times.append((_render(scene)[1], _LAST_CPU[0]))
         print(f"| {count} | {_count_lights(scene)} | {place:.2f} | "
               + " | ".join(f"{t:.1f} ({c:.1f})" for t, c in times) + " |", flush=True)
+
+
+def _bundle_shadows_off(scene):
+    from . import eevee
+    for obj in scene.objects:
+        if eevee.BUNDLE_KEY in obj.keys():
+            obj.data.use_shadow = False
 
 
 def bench_cutoff(args):
@@ -302,6 +312,8 @@ def main(argv=None):
     lamps.add_argument("--eevee-threshold", default="default",
                        help="lx: EEVEE influence distance threshold of the placed lamps, 'default' (the placement"
                             " default) or 'none' (the light's 100 m)")
+    lamps.add_argument("--no-bundle-shadows", action="store_true",
+                       help="EEVEE bundle lights cast no shadows (their shadow maps are most of EEVEE's time)")
     cutoff = sub.add_parser("cutoff")
     cutoff.add_argument("--lamps", type=int, default=100)
     cutoff.add_argument("--thresholds", default="none,0.003,0.01,0.03")
