@@ -123,7 +123,7 @@ def build_bundle(obj, bundle, collections=None, children=None):
         data.color = (1.0, 1.0, 1.0)
         data.use_custom_distance = True
         data.cutoff_distance = settings.eevee_cutoff_distance
-        data.use_shadow = index not in shadowless
+        data.use_shadow = settings.eevee_shadows and index not in shadowless
         drivers.drive_energy(data, cone_light, 4.0 * math.pi * part.intensity)
         child = bpy.data.objects.new(f"{obj.name} EEVEE {index}", data)
         child[BUNDLE_KEY] = index

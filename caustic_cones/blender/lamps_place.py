@@ -276,10 +276,11 @@ class _ConeFactory:
     """Makes Caustic Cone objects, reusing one Light (and its bundle lights) per profile key."""
 
     def __init__(self, scene, coll, root, role, share=True, eevee_tolerance=0.02, eevee_max_spots=12,
-                 eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX):
+                 eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX, eevee_shadows=True):
         self.scene, self.coll, self.root, self.role, self.share = scene, coll, root, role, share
         self.eevee_tolerance, self.eevee_max_spots = eevee_tolerance, eevee_max_spots
         self.eevee_threshold = None if eevee_threshold_lux is None else eevee_threshold_lux / LUMENS_PER_WATT
+        self.eevee_shadows = bool(eevee_shadows)
         self.templates = {}
 
     def make(self, key, profile, power, location, name):
@@ -294,6 +295,8 @@ class _ConeFactory:
                 bundle = lights.sync(obj)
                 obj.data.caustic_cone.eevee_cutoff_distance = max(
                     influence_distance(bundle, power, self.eevee_threshold), 0.01)   # the update rebuilds the bundle
+            if not self.eevee_shadows:
+                obj.data.caustic_cone.eevee_shadows = False
             self.templates[key] = obj
         else:
             obj = bpy.data.objects.new(name, template.data)
@@ -350,12 +353,13 @@ def jar_lamp_positions(plan, spacing, naves=None):
 
 def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", lumens=DEFAULT_LUMENS,
                     naves=None, models=True, share=True, eevee_tolerance=0.02, count=None, progress=None,
-                    eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX):
+                    eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX, eevee_shadows=True):
     """Hang jar lamps in the lateral bays (replacing the previous jar lamps). Returns stats.
 
     ``count``: keep only this many grid positions, evenly spread over the grid (benchmarks).
     ``eevee_threshold_lux``: the EEVEE influence distance's irradiance threshold (module
-    docstring); None keeps the light's default distance.
+    docstring); None keeps the light's default distance. ``eevee_shadows`` False: the lamps'
+    EEVEE bundles cast no shadows (fast with hundreds of lamps).
     """
     started = time.perf_counter()
     if fixture not in FIXTURES:
@@ -384,7 +388,7 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
     remove_lamps(scene, JAR_ROLE)
     coll = _collection(scene, JAR_ROLE)
     factory = _ConeFactory(scene, coll, root, JAR_ROLE, share=share, eevee_tolerance=eevee_tolerance,
-                           eevee_threshold_lux=eevee_threshold_lux)
+                           eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows)
     mesh = lamp_model_mesh(JAR_ROLE, fixture, fill, power) if models else None
     rod = _rod_mesh(JAR_ROLE) if models else None
     apex_z = height + config.flame_center[2] - profile.apex_offset
@@ -430,7 +434,8 @@ def polycandelon_stations(plan, large=4):
 
 
 def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=4, models=True, share=True,
-                      eevee_tolerance=0.02, progress=None, eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX):
+                      eevee_tolerance=0.02, progress=None, eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX,
+                      eevee_shadows=True):
     """Hang bronze polycandela with cone cups along the axial nave (replacing the previous ones). Returns stats."""
     started = time.perf_counter()
     height = _check("tray height (m)", height, 2.0, 6.0)
@@ -452,7 +457,7 @@ def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=
     remove_lamps(scene, POLY_ROLE)
     coll = _collection(scene, POLY_ROLE)
     factory = _ConeFactory(scene, coll, root, POLY_ROLE, share=share, eevee_tolerance=eevee_tolerance,
-                           eevee_threshold_lux=eevee_threshold_lux)
+                           eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows)
     mesh = lamp_model_mesh(POLY_ROLE, "cone", fill, power) if models else None
     rod = _rod_mesh(POLY_ROLE) if models else None
     per_type = {}

@@ -127,23 +127,15 @@ def bench_lamps(args):
     for count in counts:
         scene, _ = _fresh_hall()
         started = time.perf_counter()
-        lamps_place.place_jar_lamps(scene, spacing=1.0, count=count, eevee_threshold_lux=threshold)
+        lamps_place.place_jar_lamps(scene, spacing=1.0, count=count, eevee_threshold_lux=threshold,
+                                    eevee_shadows=not args.no_bundle_shadows)
         place = time.perf_counter() - started
-        if args.no_bundle_shadows:
-            _bundle_shadows_off(scene)
         times = []
         for engine in engines:
             _settings(scene, engine, samples[engine])
             times.append((_render(scene)[1], _LAST_CPU[0]))
         print(f"| {count} | {_count_lights(scene)} | {place:.2f} | "
               + " | ".join(f"{t:.1f} ({c:.1f})" for t, c in times) + " |", flush=True)
-
-
-def _bundle_shadows_off(scene):
-    from . import eevee
-    for obj in scene.objects:
-        if eevee.BUNDLE_KEY in obj.keys():
-            obj.data.use_shadow = False
 
 
 def bench_cutoff(args):

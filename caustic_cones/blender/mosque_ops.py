@@ -48,6 +48,10 @@ class _PlaceLamps:
         name="EEVEE Threshold (lx)", default=lamps_place.DEFAULT_EEVEE_THRESHOLD_LUX, min=0.0, max=100.0,
         precision=4, description="EEVEE influence distance: the most light (lx) its cut-off may take from any "
                                  "surface per lamp; 0 keeps the light's own distance (100 m, slow with many lamps)")
+    eevee_shadows: bpy.props.BoolProperty(
+        name="EEVEE Shadows", default=True,
+        description="the lamps' EEVEE spot bundles cast shadows; off: hundreds of lamps render in seconds "
+                    "instead of minutes, but columns cast no lamp shadows in EEVEE")
 
     @classmethod
     def poll(cls, context):
@@ -55,7 +59,8 @@ class _PlaceLamps:
 
     def execute(self, context):
         common = dict(fill=self.fill, lumens=self.lumens, models=self.models, share=self.share,
-                      eevee_threshold_lux=self.eevee_threshold if self.eevee_threshold > 0 else None)
+                      eevee_threshold_lux=self.eevee_threshold if self.eevee_threshold > 0 else None,
+                      eevee_shadows=self.eevee_shadows)
         try:
             with _Progress(context) as progress:
                 message = self._place(context.scene, progress, common)

@@ -23,6 +23,7 @@ def draw_settings(layout, light):
     box.prop(settings, "eevee_tolerance")
     box.prop(settings, "eevee_max_spots")
     box.prop(settings, "eevee_cutoff_distance")
+    box.prop(settings, "eevee_shadows")
     box.label(text=f"{settings.bundle_size} lights, floor error {100 * settings.bundle_error:.2f} %")
     box = layout.box()
     box.label(text="Cycles Node Tree")

@@ -79,6 +79,10 @@ class CausticConeSettings(bpy.types.PropertyGroup):
                                          update=_representation_changed,
                                          description="EEVEE light influence distance, the same for every spot "
                                                      "of the bundle so that negative spots cancel exactly")
+    eevee_shadows: BoolProperty(name="EEVEE Shadows", default=True, update=_representation_changed,
+                                description="The bundle's lights cast shadows. Off: hundreds of lamps render in "
+                                            "seconds instead of minutes (EEVEE's shadow update is most of its "
+                                            "time), but nothing casts this lamp's shadow in EEVEE")
     bundle_size: IntProperty(name="Bundle Size", default=0, options={"HIDDEN"})
     bundle_error: FloatProperty(name="Bundle Error", default=0.0, options={"HIDDEN"})
     status: StringProperty(name="Status", default="", options={"HIDDEN"},

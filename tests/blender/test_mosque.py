@@ -211,6 +211,14 @@ def test_placed_lamps_get_the_eevee_influence_distance_of_their_threshold(addon)
     assert bpy.ops.caustic_cones.place_jar_lamps(spacing=6.0, eevee_threshold=0.0) == {"FINISHED"}   # 0: none
     cone = next(obj for obj in _tagged(bpy, "jar_lamp") if obj.type == "LIGHT" and eevee.BUNDLE_KEY not in obj.keys())
     assert_allclose(cone.data.caustic_cone.eevee_cutoff_distance, 100.0)    # the light's default
+    # EEVEE Shadows off: no bundle light of any placed lamp casts a shadow; on again: the pattern above
+    assert bpy.ops.caustic_cones.place_jar_lamps(spacing=6.0, eevee_shadows=False) == {"FINISHED"}
+    children = [obj for obj in bpy.data.objects if eevee.BUNDLE_KEY in obj.keys()]
+    assert children and not any(child.data.use_shadow for child in children)
+    cone = next(obj for obj in _tagged(bpy, "jar_lamp") if obj.type == "LIGHT" and eevee.BUNDLE_KEY not in obj.keys())
+    cone.data.caustic_cone.eevee_shadows = True
+    assert {child["caustic_cone_bundle_index"]: child.data.use_shadow
+            for child in eevee.bundle_children(cone)} == index
 
 
 @pytest.mark.parametrize("kwargs, word", [({"height": 5.0}, "hanging height"), ({"fixture": "bowl"}, "fixture"),
