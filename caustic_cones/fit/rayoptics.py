@@ -30,6 +30,29 @@ MAX_BOUNCES = 24
 EPS = 1e-9
 
 
+def fresnel_split(d, normal, ior_in, ior_out):
+    """(R, total, reflected, refracted) of unit rays ``d`` meeting a surface of unit ``normal`` (pointing to
+    the ``ior_out`` side), per ray: the unpolarised Fresnel reflectance of the module docstring (1 at total
+    internal reflection, where ``total``), the mirror direction and the Snell direction (meaningless where total).
+    """
+    cos_d = np.einsum("ij,ij->i", d, normal)
+    facing = cos_d < 0                                   # arriving from the normal's (outside) side
+    n1 = np.where(facing, ior_out, ior_in)
+    n2 = np.where(facing, ior_in, ior_out)
+    normal = np.where(facing[:, None], normal, -normal)  # now against the ray
+    cos_i = np.abs(cos_d)
+    eta = n1 / n2
+    sin2_t = eta ** 2 * (1 - cos_i ** 2)
+    total = sin2_t >= 1.0
+    cos_t = np.sqrt(np.maximum(1 - sin2_t, 0.0))
+    rs = ((n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t)) ** 2
+    rp = ((n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i)) ** 2
+    reflectance = np.where(total, 1.0, 0.5 * (rs + rp))
+    reflected = d + 2 * cos_i[:, None] * normal
+    refracted = eta[:, None] * d + (eta * cos_i - cos_t)[:, None] * normal
+    return reflectance, total, reflected, refracted
+
+
 def segments(configuration):
     """(a (S,2), b (S,2), normal (S,2), ior_inside (S,), ior_outside (S,), absorbing (S,)) in the (x, z) plane."""
     a, b, n, ior_in, ior_out, absorb = [], [], [], [], [], []
@@ -102,21 +125,7 @@ def trace(configuration, rays=6000):
         d = direction[keep]
         p = pos[keep] + distance[keep, None] * d
         w = weight[keep]
-        normal = seg_n[index]
-        facing = np.einsum("ij,ij->i", d, normal) < 0           # coming from the normal's (outside) side
-        n1 = np.where(facing, ior_out[index], ior_in[index])
-        n2 = np.where(facing, ior_in[index], ior_out[index])
-        normal = np.where(facing[:, None], normal, -normal)      # now against the ray
-        cos_i = -np.einsum("ij,ij->i", d, normal)
-        eta = n1 / n2
-        sin2_t = eta ** 2 * (1 - cos_i ** 2)
-        total = sin2_t >= 1.0
-        cos_t = np.sqrt(np.maximum(1 - sin2_t, 0.0))
-        rs = ((n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t)) ** 2
-        rp = ((n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i)) ** 2
-        reflectance = np.where(total, 1.0, 0.5 * (rs + rp))
-        reflected = d + 2 * cos_i[:, None] * normal
-        refracted = eta[:, None] * d + (eta * cos_i - cos_t)[:, None] * normal
+        reflectance, total, reflected, refracted = fresnel_split(d, seg_n[index], ior_in[index], ior_out[index])
         refracted /= np.maximum(np.linalg.norm(refracted, axis=1, keepdims=True), 1e-300)
         w_reflect, w_transmit = w * reflectance, w * (1 - reflectance)
         keep_r, keep_t = w_reflect > MIN_WEIGHT * weight.max(), (w_transmit > 0) & ~total

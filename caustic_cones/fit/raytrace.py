@@ -42,6 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .rayoptics import fresnel_split
+
 MAX_BOUNCES = 40
 CHUNK = 6000
 T_MIN = 1e-7          # m: ignore hits this close to the ray origin (the surface it starts on)
@@ -217,22 +219,8 @@ def trace(configuration, rays=200000, seed=2009):
             sin_az = np.where(rho > 1e-15, hit[:, 1] / np.maximum(rho, 1e-15), 0.0)
             normal = np.c_[n_r * cos_az, n_r * sin_az, n_z]
             normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
-            cos_d = np.einsum("ij,ij->i", d, normal)
-            facing = cos_d < 0                       # arriving from the normal's (outside) side
-            n1 = np.where(facing, ior_out[j], ior_in[j])
-            n2 = np.where(facing, ior_in[j], ior_out[j])
-            normal = np.where(facing[:, None], normal, -normal)
-            cos_i = np.abs(cos_d)
-            eta = n1 / n2
-            sin2_t = eta ** 2 * (1 - cos_i ** 2)
-            total = sin2_t >= 1.0
-            cos_t = np.sqrt(np.maximum(1 - sin2_t, 0.0))
-            rs = ((n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t)) ** 2
-            rp = ((n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i)) ** 2
-            reflectance = np.where(total, 1.0, 0.5 * (rs + rp))
+            reflectance, _, reflected, refracted = fresnel_split(d, normal, ior_in[j], ior_out[j])
             reflect = rng.random(p.shape[0]) < reflectance
-            reflected = d + 2 * cos_i[:, None] * normal
-            refracted = eta[:, None] * d + (eta * cos_i - cos_t)[:, None] * normal
             d = np.where(reflect[:, None], reflected, refracted)
             d /= np.linalg.norm(d, axis=1, keepdims=True)
             p = hit + NUDGE * d
