@@ -537,12 +537,13 @@ def benchmark(lamps=1000, frames=1000, fps=24, profile="test_ring", folder=None)
 
 classes = (OBJECT_OT_caustic_cone_flicker_build, OBJECT_OT_caustic_cone_flicker_clear)
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
 
 def register():
     from . import panels
 
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     panels.DATA_PT_caustic_cone.append(draw_flicker_buttons)
     panels.VIEW3D_PT_caustic_cones.append(draw_flicker_buttons)
 
@@ -552,5 +553,4 @@ def unregister():
 
     panels.VIEW3D_PT_caustic_cones.remove(draw_flicker_buttons)
     panels.DATA_PT_caustic_cone.remove(draw_flicker_buttons)
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

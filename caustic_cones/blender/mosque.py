@@ -405,14 +405,8 @@ class CC_OT_build_mosque(bpy.types.Operator):
 classes = (CC_OT_build_mosque,)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+# Registers in order, unregisters in reverse.
+register, unregister = bpy.utils.register_classes_factory(classes)
 
 
 __all__ = ["build_mosque", "remove_mosque", "stored_plan", "hall_root", "SECTIONS", "CC_OT_build_mosque"]

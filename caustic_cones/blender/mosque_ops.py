@@ -173,11 +173,5 @@ classes = (CC_OT_place_jar_lamps, CC_OT_place_polycandela, CC_OT_bake_lights, CC
            VIEW3D_PT_caustic_cones_cordoba)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+# Registers in order, unregisters in reverse.
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -76,11 +76,5 @@ class VIEW3D_PT_caustic_cones(bpy.types.Panel):
 classes = (DATA_PT_caustic_cone, VIEW3D_PT_caustic_cones)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+# Registers in order, unregisters in reverse.
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -91,14 +91,14 @@ class CausticConeSettings(bpy.types.PropertyGroup):
 
 classes = (CausticConeSettings,)
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
 
 def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.Light.caustic_cone = PointerProperty(type=CausticConeSettings)
 
 
 def unregister():
     del bpy.types.Light.caustic_cone
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()
