@@ -44,7 +44,7 @@ from ..core.units import LUMENS_PER_WATT
 from ..core.units import lumens_to_watts
 from . import eevee, lights
 from .lamps_occlusion import blocked_fraction, occluded_profile, ring_layout
-from .mosque import ROLE_KEY, hall_root, stored_plan
+from .mosque import ROLE_KEY, hall_root, role_collection, stored_plan
 
 JAR_ROLE, POLY_ROLE = "jar_lamp", "polycandelon"
 COLLECTIONS = {JAR_ROLE: "Cordoba Jar Lamps", POLY_ROLE: "Cordoba Polycandela"}
@@ -96,17 +96,6 @@ def predicted_profile(fixture, fill, height):
     profile.provenance = dict(profile.provenance,
                               stand_in=f"built-in {STAND_IN_PROFILE}: no fitted {fixture} profile in the project")
     return profile
-
-
-def _collection(scene, role):
-    name = COLLECTIONS[role]
-    coll = bpy.data.collections.get(name)
-    if coll is None:
-        coll = bpy.data.collections.new(name)
-        coll[ROLE_KEY] = role
-    if coll.name not in scene.collection.children:
-        scene.collection.children.link(coll)
-    return coll
 
 
 def remove_lamps(scene, role):
@@ -386,7 +375,7 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
     profile = predicted_profile(fixture, fill, height)
     config = load_apparatus().configuration(fixture, fill, 0.0)
     remove_lamps(scene, JAR_ROLE)
-    coll = _collection(scene, JAR_ROLE)
+    coll = role_collection(scene, COLLECTIONS[JAR_ROLE], JAR_ROLE)
     factory = _ConeFactory(scene, coll, root, JAR_ROLE, share=share, eevee_tolerance=eevee_tolerance,
                            eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows)
     mesh = lamp_model_mesh(JAR_ROLE, fixture, fill, power) if models else None
@@ -455,7 +444,7 @@ def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=
     apex_local = config.flame_center[2] - base.apex_offset          # cup-local z of the apex
     hole_radius = config.fixture.outer_radius(CUP_IN_TRAY)
     remove_lamps(scene, POLY_ROLE)
-    coll = _collection(scene, POLY_ROLE)
+    coll = role_collection(scene, COLLECTIONS[POLY_ROLE], POLY_ROLE)
     factory = _ConeFactory(scene, coll, root, POLY_ROLE, share=share, eevee_tolerance=eevee_tolerance,
                            eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows)
     mesh = lamp_model_mesh(POLY_ROLE, "cone", fill, power) if models else None

@@ -218,11 +218,12 @@ def qibla_wall_parts(plan, x0, x1):
     return parts
 
 
-def _collection(scene):
-    coll = bpy.data.collections.get(COLLECTION)
+def role_collection(scene, name, role):
+    """The collection ``name`` (tagged with ``role``), made if missing, linked under the scene."""
+    coll = bpy.data.collections.get(name)
     if coll is None:
-        coll = bpy.data.collections.new(COLLECTION)
-        coll[ROLE_KEY] = ROLE
+        coll = bpy.data.collections.new(name)
+        coll[ROLE_KEY] = role
     if coll.name not in scene.collection.children:
         scene.collection.children.link(coll)
     return coll
@@ -276,7 +277,7 @@ def build_mosque(scene, plan, progress=None):
     plan.validate()
     started = time.perf_counter()
     remove_mosque(scene)
-    coll = _collection(scene)
+    coll = role_collection(scene, COLLECTION, ROLE)
     root = bpy.data.objects.new(ROOT_NAME, None)
     root[ROLE_KEY] = ROLE
     root.empty_display_type = "ARROWS"
@@ -409,4 +410,4 @@ classes = (CC_OT_build_mosque,)
 register, unregister = bpy.utils.register_classes_factory(classes)
 
 
-__all__ = ["build_mosque", "remove_mosque", "stored_plan", "hall_root", "SECTIONS", "CC_OT_build_mosque"]
+__all__ = ["build_mosque", "remove_mosque", "stored_plan", "hall_root", "role_collection", "SECTIONS", "CC_OT_build_mosque"]
