@@ -47,9 +47,15 @@ and takes everything before it as header:
   which Cycles closes to 360): they are mirrored to the full circle as type C
   symmetry says and averaged over azimuth (the trapezoid mean over the circle, which
   is the mean of Cycles' periodic cubic interpolation for evenly spaced planes),
-  because a Caustic Cone is radially symmetric. The profile is linear in theta
-  between the file's vertical angles; Cycles interpolates them cubically (the
-  difference is measured on a corpus of real files in tests/core/ies_corpus).
+  because a Caustic Cone is radially symmetric.
+* Between the vertical angles: a file this module wrote (it carries
+  ``[_FLAME_POWER_W]``) holds the samples of a piecewise-linear profile and reads
+  back to exactly that profile. Any other file is read as Cycles reads it: the
+  Catmull-Rom cubic through the values (:func:`cycles_vertical_curve`), sampled every
+  ``CUBIC_STEP_DEG`` degrees. Coarse files differ a lot between the two readings (the
+  LM-63-2002 example, 22.5 deg steps: 9 % on a floor read linearly, measured by
+  ``python -m caustic_cones.blender.ies_check``), and a Caustic Cone from a file
+  should light a scene as Blender's own IES light of that file does.
 * The numbers after the header are parted by spaces, line breaks or commas. Text
   after the last candela value (some generators end with ``END``) is ignored, as
   Cycles ignores it; more numbers than the counts announce are refused.
@@ -68,6 +74,14 @@ from .profile import CausticConeProfile
 from .units import LUMENS_PER_WATT
 
 HEADER = "IESNA:LM-63-2002"
+# Cycles turns candela into its light units with 4 pi / 177.83 (the luminous efficacy of D65,
+# ``intern/cycles/util/ies.cpp``): a point light of power P whose Emission strength is an IES
+# Texture node has the radiant intensity P / (4 pi) * candela * 4 pi / 177.83 = P * candela / 177.83
+# W/sr. A Caustic Cone read from the same file has candela / 683 W/sr per W of flame flux, so the
+# plain light matches it at P = 177.83 / 683 = 0.2604 W per W of flame (measured on real files:
+# tests/blender/test_ies_cycles.py).
+CYCLES_IES_CANDELA_FACTOR = 0.0706650768394
+CYCLES_IES_WATTS_PER_FLAME_WATT = 4.0 * math.pi / (LUMENS_PER_WATT * CYCLES_IES_CANDELA_FACTOR)
 _NEWLINE = "\r\n"
 _VALUES_PER_LINE = 10
 _DEFAULT_KEYWORDS = (("TEST", "Caustic Cones profile"), ("TESTLAB", "Caustic Cones"),
@@ -75,6 +89,8 @@ _DEFAULT_KEYWORDS = (("TEST", "Caustic Cones profile"), ("TESTLAB", "Caustic Con
 _PROFILE_KEYWORDS = ("_FIXTURE", "_FILL", "_HEIGHT_M", "_APEX_OFFSET_M", "_SOURCE_RADIUS_M", "_FLAME_POWER_W")
 # Angles closer than this (degrees) to the hemisphere edge bound the zero half of a half-range file.
 _EDGE_STEP_DEG = 1e-6
+# Foreign files are resampled along Cycles' cubic between their vertical angles at this step (degrees).
+CUBIC_STEP_DEG = 0.25
 
 
 def _number(value):
@@ -285,9 +301,14 @@ def parse_ies(text, flame_power_w=1.0):
         raise InputError(f"IES: vertical angles {vertical[0]:g}..{vertical[-1]:g} are outside 0..180")
 
     mean_candela = _azimuthal_mean(horizontal, candela)
+    fields = {key: value for key, value in keywords if key in _PROFILE_KEYWORDS}
+    if "_FLAME_POWER_W" in fields:       # written by write_ies: the samples of a piecewise-linear profile
+        provenance["ies_interpolation"] = "linear"
+    else:                                # any other file: between its angles as Cycles reads it
+        provenance["ies_interpolation"] = "cubic (Cycles)"
+        vertical, mean_candela = cycles_vertical_curve(vertical, mean_candela)
     vertical, mean_candela = _full_range(vertical, mean_candela)
 
-    fields = {key: value for key, value in keywords if key in _PROFILE_KEYWORDS}
     provenance["ies_keywords"] = [[key, value] for key, value in keywords if key not in _PROFILE_KEYWORDS]
     try:
         power = float(fields.get("_FLAME_POWER_W", flame_power_w))
@@ -306,6 +327,30 @@ def parse_ies(text, flame_power_w=1.0):
                                   provenance=provenance, **profile_fields)
     except ValueError as error:
         raise InputError(f"IES: {error}") from None
+
+
+def cycles_vertical_curve(vertical, candela, step_deg=CUBIC_STEP_DEG):
+    """(angles, candela) sampling Cycles' interpolation of one plane between its vertical angles.
+
+    ``kernel/svm/ies.h``: on the segment from angle v_i to v_i+1 at fraction t, the
+    Catmull-Rom cubic of the values at indices i-1, i, i+1, i+2 (index 1 for i-1 at
+    the first angle, the last index for i+2 past it), whatever the angles' spacing,
+    and never below zero. Each segment is cut into pieces of at most ``step_deg``
+    degrees; the file's own angles and values are kept.
+    """
+    values = np.asarray(candela, dtype=np.float64)
+    count = len(values)
+    angles, samples = [vertical[:1]], [values[:1]]
+    for i in range(count - 1):
+        a = values[1 if i == 0 else i - 1]
+        b, c = values[i], values[i + 1]
+        d = values[min(i + 2, count - 1)]
+        pieces = max(1, int(math.ceil((vertical[i + 1] - vertical[i]) / step_deg)))
+        t = np.arange(1, pieces + 1) / pieces
+        cubic = 0.5 * (((d + 3.0 * (b - c) - a) * t + (2.0 * a - 5.0 * b + 4.0 * c - d)) * t + (c - a)) * t + b
+        angles.append(vertical[i] + t * (vertical[i + 1] - vertical[i]))
+        samples.append(np.maximum(cubic, 0.0))
+    return np.concatenate(angles), np.concatenate(samples)
 
 
 def _full_circle(horizontal, candela):

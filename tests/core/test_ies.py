@@ -137,17 +137,17 @@ def test_fluxes_match_the_lumens_the_files_state():
 def test_ballast_and_ballast_lamp_factors_scale_candela_as_cycles_does():
     base = read_ies(CORPUS / "infinity_phlb32_1995.ies")
     ballast = read_ies(CORPUS / "derived" / "infinity_phlb32_ballast_088.ies")
-    assert_allclose(ballast.intensity, 0.88 * base.intensity, rtol=1e-12)
+    assert_allclose(ballast.intensity, 0.88 * base.intensity, rtol=1e-12, atol=1e-12)
     assert ballast.provenance["ies_factors"]["applied"] == pytest.approx(0.88)
     bega = read_ies(CORPUS / "bega_50988_1995.ies")
     lamp_factor = read_ies(CORPUS / "derived" / "bega_50988_ballast_lamp_095.ies")
-    assert_allclose(lamp_factor.intensity, 0.95 * bega.intensity, rtol=1e-12)
+    assert_allclose(lamp_factor.intensity, 0.95 * bega.intensity, rtol=1e-12, atol=1e-12)
 
 
 def test_lm63_2019_file_generation_type_is_a_code_not_a_factor():
     bega = read_ies(CORPUS / "bega_50988_1995.ies")
     newer = read_ies(CORPUS / "derived" / "bega_50988_lm63_2019.ies")
-    assert_allclose(newer.intensity, bega.intensity, rtol=1e-12)
+    assert_allclose(newer.intensity, bega.intensity, rtol=1e-12, atol=1e-12)
     assert newer.provenance["ies_standard"] == "LM-63-2019"
     assert newer.provenance["ies_factors"]["file_generation_type"] == pytest.approx(1.1)
 
@@ -198,3 +198,17 @@ def test_planes_to_345_degrees_are_closed_to_the_circle():
     # 0, 120, 240: Cycles closes the circle (360 - 240 = the step); the mean weights each plane 1/3.
     text = GOOD.replace("1 -1 1 2 1 1 2", "1 -1 1 2 3 1 2").replace("0\r\n5 5", "0 120 240\r\n3 3 6 6 9 9")
     assert_allclose(parse_ies(text).evaluate(0.0), 6.0 / LUMENS_PER_WATT)
+
+
+def test_foreign_files_follow_cycles_cubic_between_their_angles():
+    # One plane, angles 0, 30, 60, 90, values 8, 4, 2, 0 (Cycles' Catmull-Rom, worked by hand):
+    # segment 30..60 at t = 1/2 uses a, b, c, d = 8, 4, 2, 0:
+    # 0.5 * (((0 + 3 * 2 - 8) / 2 + (16 - 20 + 8 - 0)) / 2 + (2 - 8)) / 2 + 4 = 2.875
+    # segment 0..30 at t = 1/2 uses a = the value at index 1 (4), b, c, d = 8, 4, 2:
+    # 0.5 * (((2 + 12 - 4) / 2 + (8 - 40 + 16 - 2)) / 2 + (4 - 4)) / 2 + 8 = 6.375
+    text = GOOD.replace("1 -1 1 2 1 1 2", "1 -1 1 4 1 1 2").replace("0 180\r\n0\r\n5 5", "0 30 60 90\r\n0\r\n8 4 2 0")
+    profile = parse_ies(text)
+    assert profile.provenance["ies_interpolation"] == "cubic (Cycles)"
+    assert_allclose(profile.evaluate(np.radians([0, 15, 30, 45, 60])) * LUMENS_PER_WATT, [8, 6.375, 4, 2.875, 2])
+    own = read_ies(GOLDEN / "ring_round_high.ies")
+    assert own.provenance["ies_interpolation"] == "linear" and own.theta.size == 13
