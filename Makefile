@@ -5,19 +5,17 @@
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
-BPY_SITE = $(VENV)/lib/python3.11/site-packages/bpy/5.0/python/lib/python3.11/site-packages
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
 .PHONY: venv test demo package rig rig-quick references fit validate validate-far-field bench clean-venv
 
 venv: $(VENV)/.installed
 
-# The .pth file puts the OpenImageIO binding that ships inside the bpy wheel on the
-# path of the plain interpreter too, so EXR files read the same with or without bpy.
+# Every package is a pinned wheel from requirements.txt (OpenImageIO too: nothing is
+# borrowed from inside the bpy wheel).
 $(VENV)/.installed: requirements.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
-	echo "$(abspath $(BPY_SITE))" > $(VENV)/lib/python3.11/site-packages/blender_bundled.pth
 	touch $@
 
 test: venv

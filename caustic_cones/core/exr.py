@@ -1,4 +1,4 @@
-"""Single-channel float EXR read/write through OpenImageIO (it ships with Blender).
+"""Single-channel float EXR read/write through OpenImageIO (Blender ships it; outside, the pinned wheel).
 
 Floor maps follow the layout of APPARATUS.md: a 2-D float array, row 0 at +y,
 column 0 at -x, seen from above, values in W/m^2 per W of flame flux.
@@ -6,9 +6,7 @@ column 0 at -x, seen from above, values in W/m^2 per W of flame flux.
 Writes are atomic (a temporary file in the same folder, then ``os.replace``), so an
 interrupted run never leaves a half-written map.
 """
-import importlib.util
 import os
-import sys
 import tempfile
 
 import numpy as np
@@ -17,27 +15,19 @@ from .errors import InputError
 
 
 def _oiio():
+    """OpenImageIO's Python binding: Blender's own inside Blender, the pinned wheel (requirements.txt) outside."""
     try:
         import OpenImageIO
     except ImportError:
-        # The pip `bpy` module bundles OpenImageIO's Python binding in its own
-        # site-packages folder; inside Blender it is already on sys.path.
-        spec = importlib.util.find_spec("bpy")
-        if spec is None or spec.origin is None:
-            raise
-        version_dirs = [d for d in os.listdir(os.path.dirname(spec.origin)) if d[:1].isdigit()]
-        for version in version_dirs:
-            bundled = os.path.join(os.path.dirname(spec.origin), version, "python", "lib",
-                                   f"python{sys.version_info[0]}.{sys.version_info[1]}", "site-packages")
-            if os.path.isdir(os.path.join(bundled, "OpenImageIO")) and bundled not in sys.path:
-                sys.path.append(bundled)
-        import OpenImageIO
+        raise InputError("EXR files need OpenImageIO: install the pinned requirements "
+                         "(pip install -r requirements.txt) or run inside Blender") from None
     return OpenImageIO
 
 
 def write_exr(path, image, half=False):
     """Write a 2-D array (H, W) or (H, W, C) as EXR; float32 unless ``half``."""
     oiio = _oiio()
+    path = os.fspath(path)
     array = np.asarray(image, dtype=np.float32)
     if array.ndim == 2:
         array = array[:, :, None]
@@ -67,6 +57,7 @@ def write_exr(path, image, half=False):
 def read_exr(path):
     """Read an image as float32 (H, W) for one channel, else (H, W, C)."""
     oiio = _oiio()
+    path = os.fspath(path)
     if not os.path.isfile(path):
         raise InputError(f"{path}: no such file")
     inp = oiio.ImageInput.open(path)
