@@ -32,6 +32,8 @@ import sys
 import time
 
 import numpy as np
+import tomli_w
+from tqdm import tqdm
 
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES, load_apparatus
 from ..core.errors import InputError
@@ -72,36 +74,26 @@ def add_arguments(parser):
 
 
 # ---------------------------------------------------------------- TOML writing
-def _toml_value(value):
-    if isinstance(value, bool):
-        return "true" if value else "false"
+def _plain(value):
+    """``value`` with numpy numbers and arrays as Python ones (what tomli_w writes); no NaN or infinity."""
+    if isinstance(value, dict):
+        return {str(key): _plain(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(item) for item in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
     if isinstance(value, (int, np.integer)):
-        return str(int(value))
+        return int(value)
     if isinstance(value, (float, np.floating)):
-        value = float(value)
         if not math.isfinite(value):
             raise ValueError(f"cannot write non-finite number {value} to TOML")
-        return repr(value)
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise TypeError(f"cannot write {type(value).__name__} to TOML")
+        return float(value)
+    return value
 
 
-def toml_dumps(data, prefix=""):
-    """Minimal TOML writer for nested dicts of numbers, strings, booleans and lists."""
-    lines, tables = [], []
-    for key, value in data.items():
-        if isinstance(value, dict):
-            tables.append((key, value))
-        else:
-            lines.append(f"{key} = {_toml_value(value)}")
-    out = "\n".join(lines) + ("\n" if lines else "")
-    for key, value in tables:
-        name = f"{prefix}.{key}" if prefix else key
-        out += f"\n[{name}]\n" + toml_dumps(value, name)
-    return out
+def toml_dumps(data):
+    """TOML text of nested dicts of numbers, strings, booleans, lists and numpy values (tomli_w)."""
+    return tomli_w.dumps(_plain(data))
 
 
 def _write_text(path, text):
@@ -111,26 +103,19 @@ def _write_text(path, text):
 
 # ---------------------------------------------------------------- progress
 class Progress:
-    """One-line progress bar on stderr with elapsed time and time left."""
+    """One-line progress bar on stderr (tqdm: elapsed time, time left) in units of configurations."""
 
     def __init__(self, total_units):
-        self.total = max(total_units, 1e-9)
-        self.done = 0.0
-        self.start = time.perf_counter()
+        self.bar = tqdm(total=total_units, file=sys.stderr, unit="config", dynamic_ncols=True,
+                        bar_format="{l_bar}{bar:30}| {n:.1f}/{total} [{elapsed}<{remaining}]")
 
     def show(self, done, label):
-        self.done = done
-        elapsed = time.perf_counter() - self.start
-        fraction = min(self.done / self.total, 1.0)
-        left = elapsed / fraction - elapsed if fraction > 0 else float("nan")
-        bar = "#" * int(30 * fraction) + "." * (30 - int(30 * fraction))
-        left_text = "?" if not math.isfinite(left) else f"{left / 60:.1f} min"
-        sys.stderr.write(f"\r[{bar}] {100 * fraction:5.1f}% {elapsed / 60:5.1f} min, left {left_text} | {label:<60.60}")
-        sys.stderr.flush()
+        self.bar.n = done
+        self.bar.set_description_str(f"{label:<60.60}", refresh=False)
+        self.bar.refresh()
 
     def finish(self):
-        sys.stderr.write("\n")
-        sys.stderr.flush()
+        self.bar.close()
 
 
 # ---------------------------------------------------------------- one configuration

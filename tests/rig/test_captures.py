@@ -333,3 +333,31 @@ def test_photo_warp_equals_a_direct_render_through_the_photo_camera():
     target = warp * (warp > 0.5 * warp.max())
     assert_allclose([(rendered * u).sum() / rendered.sum(), (rendered * v).sum() / rendered.sum()],
                     [(target * u).sum() / target.sum(), (target * v).sum() / target.sum()], atol=0.3)
+
+
+@pytest.mark.parametrize("name", ["meta.toml", "truth.toml"])
+def test_toml_writer_keeps_what_the_committed_captures_say(name):
+    """The rig's TOML (tomli_w) reads back to exactly what the committed files, written before, hold."""
+    from caustic_cones.rig.captures import toml_dumps
+    for folder in CONFIGS:
+        data = _toml(os.path.join(folder, name))
+        assert tomllib.loads(toml_dumps(data)) == data
+
+
+def test_toml_writer_takes_numpy_and_refuses_non_finite():
+    from caustic_cones.rig.captures import toml_dumps
+    data = {"n": np.int64(3), "x": np.float32(0.5), "flag": np.bool_(True), "a": np.arange(3), "t": {"m": np.eye(2)}}
+    assert tomllib.loads(toml_dumps(data)) == {"n": 3, "x": 0.5, "flag": True, "a": [0, 1, 2],
+                                               "t": {"m": [[1.0, 0.0], [0.0, 1.0]]}}
+    with pytest.raises(ValueError, match="non-finite"):
+        toml_dumps({"x": float("nan")})
+
+
+def test_progress_bar_writes_one_line_to_stderr(capsys):
+    from caustic_cones.rig.captures import Progress
+    bar = Progress(2)
+    bar.show(0.5, "1/2 round-high-ground trace")
+    bar.show(2, "2/2 round-high-ground done")
+    bar.finish()
+    err = capsys.readouterr().err
+    assert "2/2 round-high-ground done" in err and "2.0/2" in err
