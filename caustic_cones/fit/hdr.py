@@ -27,6 +27,8 @@ is flagged in ``saturated``.
 """
 import numpy as np
 
+from ..core import srgb
+
 CLIP_CODE = 250
 BLACK_CODE = 2.0
 QUANTISATION_CODES = 0.5
@@ -34,16 +36,12 @@ QUANTISATION_CODES = 0.5
 
 def srgb_to_linear(codes):
     """8-bit sRGB codes (any shape) -> linear values in [0, 1]."""
-    c = np.asarray(codes, dtype=np.float64) / 255.0
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return srgb.decode(np.asarray(codes, dtype=np.float64) / 255.0)
 
 
 def _srgb_slope(linear):
     """d(linear)/d(code) at a linear value, from the inverse sRGB curve."""
-    v = np.clip(linear, 0.0, 1.0)
-    c = np.where(v <= 0.0031308, 12.92 * v, 1.055 * v ** (1 / 2.4) - 0.055)
-    slope = np.where(c <= 0.04045, 1 / 12.92, 2.4 / 1.055 * ((c + 0.055) / 1.055) ** 1.4)
-    return slope / 255.0
+    return srgb.decode_slope(srgb.encode(linear)) / 255.0
 
 
 def merge_srgb(frames, exposures, gain, shot, read):

@@ -39,6 +39,8 @@ import math
 
 import numpy as np
 
+from ..core import srgb
+
 SUBSAMPLES = 3
 
 
@@ -139,16 +141,6 @@ def sheet_radiance_view(irradiance, extent, K, R, t, size, *, transmittance, roo
     return total / SUBSAMPLES ** 2
 
 
-def srgb_encode(linear):
-    linear = np.clip(linear, 0.0, 1.0)
-    return np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * np.power(linear, 1 / 2.4) - 0.055)
-
-
-def srgb_decode(encoded):
-    encoded = np.asarray(encoded, dtype=float)
-    return np.where(encoded <= 0.04045, encoded / 12.92, np.power((encoded + 0.055) / 1.055, 2.4))
-
-
 def expose(radiance, exposure_s, gain, shot, read, rng):
     """Linear sensor value with shot + read noise, clipped to [0, 1]."""
     value = gain * radiance * exposure_s
@@ -159,7 +151,7 @@ def expose(radiance, exposure_s, gain, shot, read, rng):
 def encode_jpeg(linear, quality=95):
     """8-bit sRGB grey JPEG bytes (no EXIF or other metadata: OpenCV writes a bare JFIF header)."""
     import cv2
-    pixels = np.round(srgb_encode(linear) * 255.0).astype(np.uint8)
+    pixels = np.round(srgb.encode(linear) * 255.0).astype(np.uint8)
     ok, data = cv2.imencode(".jpg", pixels, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
     if not ok:
         raise OSError("JPEG encoding failed")
