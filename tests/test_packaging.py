@@ -58,9 +58,12 @@ def test_make_package_builds_validates_installs_and_uninstalls(tmp_path):
     manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
     assert manifest["id"] == "caustic_cones" and manifest["type"] == "add-on"
     assert manifest["license"] == ["SPDX:GPL-3.0-or-later"] and manifest["blender_version_min"] == "4.2.0"
-    # The reason must name every kind of file the add-on reads: profiles and the flicker operators' inputs.
+    # The reason must name every kind of file the add-on reads (profiles, the flicker operators' inputs)
+    # and writes (the lux map's EXR, PNG and CSV), in Blender's 64 characters.
     files_reason = manifest["permissions"]["files"].lower()
-    assert all(word in files_reason for word in ("json", "ies", "flicker", "video")), files_reason
+    assert all(word in files_reason for word in ("read", "json", "ies", "flicker", "video", "write", "exr", "png",
+                                                 "csv")), files_reason
+    assert len(manifest["permissions"]["files"]) <= 64
     user_folders = _user_folders()
     before = {folder: _listing(folder) for folder in user_folders}
 
