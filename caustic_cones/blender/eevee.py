@@ -12,6 +12,12 @@ strength is 0 (Cycles then drops the light; EEVEE ignores node trees). Every
 child shares one custom influence distance so positive and negative spots cut
 off together.
 
+Light linking and shadow linking: the cone object's ``light_linking`` receiver and
+blocker collections are copied to every bundle light (EEVEE links per light object,
+and the bundle lights are the ones EEVEE renders); :func:`sync_light_linking` keeps
+them equal afterwards (the depsgraph handler calls it when a cone changes), so
+setting or clearing a collection on the lamp sets or clears it on its bundle.
+
 Shadows: the weakest lights, together at most ``SHADOW_LEAK_FRACTION`` of the
 bundle's peak intensity, cast none (``core.spot_bundle.shadowless_lights``): all
 spots share one position and so one visibility, and the shadow maps of lights
@@ -20,6 +26,7 @@ lamps EEVEE's shadow update is most of its render time, reports/mosque).
 """
 import math
 
+from ..core.errors import InputError
 from ..core.spot_bundle import shadowless_lights
 from . import cycles, drivers
 
@@ -31,6 +38,21 @@ SHADOW_LEAK_FRACTION = 0.02    # light that may reach a shadowed point, fraction
 def bundle_children(obj):
     """``obj``'s bundle lights. Blender's ``obj.children`` scans every object in the file."""
     return [child for child in obj.children if BUNDLE_KEY in child.keys()]
+
+
+LINKING_SLOTS = ("receiver_collection", "blocker_collection")
+
+
+def sync_light_linking(obj, children=None):
+    """Give ``obj``'s bundle lights the cone's light- and shadow-linking collections; returns how many changed."""
+    wanted = [getattr(obj.light_linking, slot) for slot in LINKING_SLOTS]
+    changed = 0
+    for child in bundle_children(obj) if children is None else children:
+        for slot, collection in zip(LINKING_SLOTS, wanted):
+            if getattr(child.light_linking, slot) != collection:
+                setattr(child.light_linking, slot, collection)
+                changed += 1
+    return changed
 
 
 def remove_bundle(obj, children=None):
@@ -127,11 +149,16 @@ def build_bundle(obj, bundle, collections=None, children=None):
         drivers.drive_energy(data, cone_light, 4.0 * math.pi * part.intensity)
         child = bpy.data.objects.new(f"{obj.name} EEVEE {index}", data)
         child[BUNDLE_KEY] = index
-        for collection in collections:
-            collection.objects.link(child)
+        created.append(child)
+        try:
+            for collection in collections:
+                collection.objects.link(child)
+        except RuntimeError as error:       # e.g. a collection linked from a library: leave nothing behind
+            remove_bundle(obj, created)
+            raise InputError(f"{obj.name!r}: its EEVEE bundle cannot be built ({error})") from None
         child.parent = obj
         child.matrix_parent_inverse.identity()
         child.rotation_euler = (math.pi, 0.0, 0.0) if part.kind == "UP" else (0.0, 0.0, 0.0)
         child.hide_select = True
-        created.append(child)
+    sync_light_linking(obj, created)
     return created

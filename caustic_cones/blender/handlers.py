@@ -1,8 +1,11 @@
 """Keep bundles consistent with what the user does to the objects.
 
 After each depsgraph update: EEVEE bundle lights whose Caustic Cone was deleted
-are deleted too (otherwise they would keep lighting EEVEE renders), and a
-Caustic Cone object without its bundle (a fresh duplicate) gets one.
+are deleted too (otherwise they would keep lighting EEVEE renders), a
+Caustic Cone object without its bundle (a fresh duplicate) gets one, and a cone
+whose light- or shadow-linking collections changed passes them to its bundle
+(a change of them tags the cone for a shading update). Lamps linked from a library
+are left alone (they cannot be edited here).
 
 Both events tag the objects concerned for a transform update (a child losing its
 parent, a new object), so the handler looks only at the depsgraph's
@@ -23,6 +26,13 @@ def _transform_updated_objects(depsgraph):
             if update.is_updated_transform and isinstance(update.id, bpy.types.Object)]
 
 
+def _shading_updated_cones(depsgraph):
+    from . import lights
+    return [update.id.original for update in depsgraph.updates
+            if update.is_updated_shading and isinstance(update.id, bpy.types.Object)
+            and lights.is_caustic_cone(update.id.original) and eevee.BUNDLE_KEY not in update.id.original.keys()]
+
+
 def repair(scene=None, depsgraph=None):
     """Delete orphaned bundle lights and rebuild missing bundles; returns (deleted, rebuilt).
 
@@ -30,8 +40,9 @@ def repair(scene=None, depsgraph=None):
     """
     from . import lights
     candidates = list(bpy.data.objects) if depsgraph is None else _transform_updated_objects(depsgraph)
-    cones = [obj for obj in candidates if eevee.BUNDLE_KEY not in obj.keys() and lights.is_caustic_cone(obj)]
-    orphans = [obj for obj in candidates if eevee.BUNDLE_KEY in obj.keys() and obj.parent is None]
+    cones = [obj for obj in candidates if eevee.BUNDLE_KEY not in obj.keys() and lights.is_caustic_cone(obj)
+             and lights.is_editable(obj)]
+    orphans = [obj for obj in candidates if eevee.BUNDLE_KEY in obj.keys() and obj.parent is None and obj.is_editable]
     for obj in orphans:
         data = obj.data
         bpy.data.objects.remove(obj, do_unlink=True)
@@ -53,6 +64,10 @@ def repair(scene=None, depsgraph=None):
         if settings.profile_json and bundle_size[obj.name] != settings.bundle_size:
             lights.sync(obj)
             rebuilt += 1
+    linked = list(bpy.data.objects) if depsgraph is None else _shading_updated_cones(depsgraph)
+    for obj in linked:
+        if lights.is_caustic_cone(obj) and eevee.BUNDLE_KEY not in obj.keys() and lights.is_editable(obj):
+            eevee.sync_light_linking(obj)
     return len(orphans), rebuilt
 
 

@@ -105,6 +105,24 @@ def is_caustic_cone(obj):
     return obj is not None and obj.type == "LIGHT" and obj.data.caustic_cone.is_caustic_cone
 
 
+def is_editable(obj):
+    """True if ``obj`` and its light can be changed here (neither is linked from a library).
+
+    A local object cannot sit in a linked collection, so the objects' collections need no check
+    (``users_collection`` scans the whole file).
+    """
+    return obj.is_editable and obj.data.is_editable
+
+
+def check_editable(light, objects):
+    """Raise InputError if ``light`` or one of ``objects`` is linked from a library."""
+    for owner in [light, *objects]:
+        if not owner.is_editable:
+            library = owner.library.filepath if owner.library is not None else "a library"
+            raise InputError(f"{light.name!r} cannot be rebuilt: {owner.name!r} is linked from {library}; "
+                             f"make it local (Object > Relations > Make Local) or rebuild it in that file")
+
+
 def caustic_cone_lights(scene):
     """Every Caustic Cone light object in ``scene``, sorted by name."""
     return sorted((obj for obj in scene.objects if is_caustic_cone(obj)), key=lambda obj: obj.name)
@@ -165,6 +183,7 @@ def sync(light, *, _profile=None, _new_object=None, _collection=None):
         objects = [_new_object]
     if objects is None or light.users != len(objects):
         objects = _objects_of(light)
+    check_editable(light, [obj for obj in objects if obj is not _new_object])
     settings = light.caustic_cone
     profile = _profile if _profile is not None else get_profile(light)
     with _Quiet():
@@ -256,6 +275,7 @@ def remove_caustic_cone(obj, light=None):
 
 def reload(light):
     """Re-read the light's profile from its source (file or built-in) and rebuild; raises InputError."""
+    check_editable(light, _objects_of(light))
     settings = light.caustic_cone
     if settings.source == "EMBEDDED":
         return sync(light)

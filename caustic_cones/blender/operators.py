@@ -75,7 +75,7 @@ class LIGHT_OT_caustic_cone_sync(bpy.types.Operator):
         light = getattr(context, "light", None) or context.object.data
         try:
             lights.reload(light)
-        except (InputError, ValueError) as error:
+        except (InputError, ValueError) as error:      # a bad profile, or a lamp linked from a library
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         return {"FINISHED"}
