@@ -9,6 +9,7 @@ import importlib
 modules = [
     "properties",
     "operators",
+    "convert",
     "panels",
     "handlers",
     "flicker_ops",

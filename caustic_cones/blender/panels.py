@@ -31,6 +31,7 @@ def draw_settings(layout, light):
     if settings.status:
         layout.label(text=settings.status, icon="ERROR")
     layout.operator("light.caustic_cone_sync", icon="FILE_REFRESH")
+    layout.operator("object.caustic_cone_to_ies_light", icon="LIGHT_POINT")
 
 
 class DATA_PT_caustic_cone(bpy.types.Panel):

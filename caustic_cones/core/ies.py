@@ -322,6 +322,7 @@ def parse_ies(text, flame_power_w=1.0):
         raise InputError(f"IES: a Caustic Cones keyword is not a number ({error})") from None
     if not power > 0:
         raise InputError(f"IES: flame power {power} W must be > 0")
+    provenance["ies_flame_power_w"] = power      # candela / 683 / this = the profile's W/sr per W of flame
     try:
         return CausticConeProfile(theta=np.radians(vertical), intensity=mean_candela / LUMENS_PER_WATT / power,
                                   provenance=provenance, **profile_fields)
