@@ -29,7 +29,15 @@ test_render_correctness.py; source: Cycles ``kernel/svm/tex_coord.h``,
 
 So the light gets P = 4 pi * I_peak, the curve holds I(theta) / I_peak and the
 multiply node's second input is the flame power (a driver on
-``caustic_cone.power``), giving I(theta) = power * I_profile(theta). A point light
+``caustic_cone.power``), giving I(theta) = power * I_profile(theta).
+
+Light ▸ Power is therefore not the lamp's flux but the tree's scale, 4 pi * I_peak
+per watt of flame, and it is locked by a driver that reads nothing
+(:func:`drivers.lock`): shown as driven, put back on every evaluation. It cannot be
+made the lamp's flux (flame power x the profile's flux): only a driver on the light
+itself could follow an animated flame power, and a driver reading its own light is a
+dependency cycle (Blender: "Detected 2 dependency cycles"); a Python handler would not
+run on a render farm without the add-on. The panel shows the flux instead. A point light
 (not a spot) because the profile covers theta up to 180 degrees (light sent up to
 the ceiling).
 
@@ -172,7 +180,8 @@ def new_light(name):
     light = template.copy()
     light.name = name
     light.property_unset("caustic_cone")          # the copy's own settings start from the defaults
-    light.animation_data_clear()                  # e.g. a keyframed (flickering) power of the template
+    if light.animation_data is not None:          # e.g. a keyframed (flickering) power of the template;
+        light.animation_data.action = None        # its energy lock stays (adding a driver scans the file)
     return light
 
 
@@ -208,7 +217,7 @@ def build(light, profile):
     mapping.update()
     # The flame power drives the multiply node (the node tree is its own ID, so no dependency
     # cycle); the light's energy is the constant per-watt part.
-    light.energy = 4.0 * math.pi * peak
+    drivers.lock(light, "energy", 4.0 * math.pi * peak)
     drivers.drive(light.node_tree, POWER_PATH, light, 1.0)
     _template["name"] = light.name
     return peak

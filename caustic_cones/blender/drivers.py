@@ -44,6 +44,27 @@ def drive(owner, data_path, cone_light, coefficient):
     return fcurve
 
 
+def lock(owner, data_path, value):
+    """Hold ``owner.<data_path>`` at ``value`` with a driver that reads nothing (a constant simple expression).
+
+    Blender shows a driven value as driven and puts it back on every evaluation, so an
+    edit cannot silently disagree with what renders; it evaluates without Python and
+    without the add-on, so baking leaves it in place.
+    """
+    animation = owner.animation_data
+    fcurve = animation.drivers.find(data_path) if animation is not None else None
+    if fcurve is None or fcurve.driver.variables or fcurve.modifiers or fcurve.keyframe_points:
+        owner.driver_remove(data_path)
+        fcurve = owner.driver_add(data_path)
+        for modifier in list(fcurve.modifiers):
+            fcurve.modifiers.remove(modifier)
+        fcurve.keyframe_points.clear()      # see drive(): the default keys would remap small values
+        fcurve.driver.type = "SCRIPTED"
+    fcurve.driver.expression = repr(float(value))
+    _set(owner, data_path, value)
+    return fcurve
+
+
 def _power_driver(owner, data_path):
     """The existing driver of ``owner.<data_path>`` if it has exactly the shape :func:`drive` makes, else None."""
     animation = owner.animation_data

@@ -196,6 +196,7 @@ def sync(light, *, _profile=None, _new_object=None, _collection=None):
                 eevee.build_bundle(obj, bundle)
         settings.bundle_size = len(bundle.lights)
         settings.bundle_error = bundle.error
+        settings.profile_flux = profile.total_flux()
         settings.status = ""
     return bundle
 

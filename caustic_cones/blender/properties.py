@@ -85,6 +85,8 @@ class CausticConeSettings(bpy.types.PropertyGroup):
                                             "time), but nothing casts this lamp's shadow in EEVEE")
     bundle_size: IntProperty(name="Bundle Size", default=0, options={"HIDDEN"})
     bundle_error: FloatProperty(name="Bundle Error", default=0.0, options={"HIDDEN"})
+    profile_flux: FloatProperty(name="Profile Flux", default=0.0, options={"HIDDEN"},
+                                description="Radiant flux the lamp emits per W of flame flux (W/W)")
     status: StringProperty(name="Status", default="", options={"HIDDEN"},
                            description="Last problem with this light's profile, empty when all is well")
 

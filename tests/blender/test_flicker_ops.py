@@ -88,7 +88,7 @@ def test_build_clear_round_trip(addon):
         assert curves[0].keyframe_points[10].interpolation == "LINEAR"
         powers[obj.name] = keys[:, 1]
     assert abs(np.corrcoef(powers["Lamp A"], powers["Lamp B"])[0, 1]) < 0.6      # lamps do not pulse together
-    assert c.data.animation_data is None and not flicker_ops.has_flicker(c.data)  # not selected
+    assert c.data.animation_data.action is None and not flicker_ops.has_flicker(c.data)  # not selected
 
     # the EEVEE bundle and the Cycles IES strength follow the keyed power
     scene.frame_set(17)
@@ -127,7 +127,9 @@ def test_build_clear_round_trip(addon):
     # B's own animation is back in charge of its power (Clear ran at frame 17), A keeps its value
     user_curve = _fcurves(b.data.animation_data.action)[0]
     assert_allclose(b.data.caustic_cone.power, user_curve.evaluate(17), rtol=1e-6)
-    assert a.data.animation_data is None and a.data.caustic_cone.power == 1.5
+    # only the Light > Power lock (a driver) is left, as before Build
+    assert a.data.animation_data.action is None and len(a.data.animation_data.drivers) == 1
+    assert a.data.caustic_cone.power == 1.5
     scene.frame_set(1)
     assert _snapshot(bpy) == before
 
