@@ -1,7 +1,34 @@
-"""Panels: the Caustic Cone section in Light properties, and the 3D View sidebar tab."""
-import bpy
+"""Panels: the Caustic Cone section in Light properties, and the 3D View sidebar tab.
 
+Labels with numbers are translated templates (``iface_``) filled in afterwards, and
+lengths are written as Blender writes a length property: in the scene's unit system,
+times the scene's unit scale (``bpy.utils.units.to_string``).
+"""
+import bpy
+from bpy.app.translations import pgettext_iface as iface_
+
+from ..core.units import LUMENS_PER_WATT
 from . import cycles, lights
+
+
+# Blender's length units: metres per unit, symbol (Scene > Units > Length).
+_LENGTH_UNITS = {"KILOMETERS": (1e3, "km"), "METERS": (1.0, "m"), "CENTIMETERS": (1e-2, "cm"),
+                 "MILLIMETERS": (1e-3, "mm"), "MICROMETERS": (1e-6, "\u00b5m"), "MILES": (1609.344, "mi"),
+                 "FEET": (0.3048, "'"), "INCHES": (0.0254, '"'), "THOU": (2.54e-5, "thou")}
+
+
+def scene_length(scene, value):
+    """``value`` (Blender units) as Blender shows a length property in ``scene``: unit system, length unit
+    and unit scale."""
+    units = scene.unit_settings
+    metres = value * units.scale_length
+    if units.system == "NONE":
+        return f"{metres:.3f}"
+    if units.length_unit in _LENGTH_UNITS:
+        factor, symbol = _LENGTH_UNITS[units.length_unit]
+        return f"{metres / factor:.3f} {symbol}" if symbol[0].isalpha() or symbol[0] == "\u00b5" \
+            else f"{metres / factor:.3f}{symbol}"
+    return bpy.utils.units.to_string(units.system, "LENGTH", metres, precision=3, split_unit=units.use_separate)
 
 
 def draw_settings(layout, light):
@@ -14,6 +41,10 @@ def draw_settings(layout, light):
     elif settings.source in ("JSON", "IES"):
         layout.prop(settings, "filepath")
     layout.prop(settings, "power")
+    flux = settings.power * settings.profile_flux
+    layout.label(text=iface_("Emits {:.4g} W ({:.4g} lm)").format(flux, flux * LUMENS_PER_WATT), translate=False)
+    layout.label(text=iface_("Light Power {:.4g} W: the node tree's scale, 4\u03c0 \u00d7 peak W/sr per W of flame "
+                             "(locked)").format(light.energy), translate=False)
     column = layout.column(heading="Made For")
     column.prop(settings, "fixture")
     column.prop(settings, "fill")
@@ -24,10 +55,12 @@ def draw_settings(layout, light):
     box.prop(settings, "eevee_max_spots")
     box.prop(settings, "eevee_cutoff_distance")
     box.prop(settings, "eevee_shadows")
-    box.label(text=f"{settings.bundle_size} lights, floor error {100 * settings.bundle_error:.2f} %")
+    box.label(text=iface_("{:d} lights, floor error {:.2f} %").format(settings.bundle_size,
+                                                                      100 * settings.bundle_error), translate=False)
     box = layout.box()
     box.label(text="Cycles Node Tree")
-    box.label(text=f"Profile curve: {cycles.TABLE_NODES} nodes, {cycles.TABLE_STEP_DEG:.2f}\N{DEGREE SIGN} apart")
+    box.label(text=iface_("Profile curve: {:d} nodes, {:.2f}\N{DEGREE SIGN} apart").format(
+        cycles.TABLE_NODES, cycles.TABLE_STEP_DEG), translate=False)
     if settings.status:
         layout.label(text=settings.status, icon="ERROR")
     layout.operator("light.caustic_cone_sync", icon="FILE_REFRESH")
@@ -60,7 +93,9 @@ def draw_scene_list(layout, scene):
         settings = obj.data.caustic_cone
         box = layout.box()
         box.label(text=obj.name, icon="LIGHT_SPOT")
-        box.label(text=f"{settings.fixture or '?'}, fill {settings.fill:.2f}, height {settings.height:.3f} m")
+        box.label(text=iface_("{}, fill {:.2f}, height {}").format(settings.fixture or "?", settings.fill,
+                                                                   scene_length(scene, settings.height)),
+                  translate=False)
         box.prop(settings, "power")
 
 
