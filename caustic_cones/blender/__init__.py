@@ -10,6 +10,7 @@ modules = [
     "properties",
     "operators",
     "convert",
+    "overlay",
     "panels",
     "handlers",
     "flicker_ops",

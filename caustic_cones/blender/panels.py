@@ -82,8 +82,10 @@ class DATA_PT_caustic_cone(bpy.types.Panel):
         draw_settings(self.layout, context.light)
 
 
-def draw_scene_list(layout, scene):
+def draw_scene_list(layout, scene, window_manager=None):
     """The sidebar list: every Caustic Cone light with its fixture, fill, height and power."""
+    if window_manager is not None:
+        layout.prop(window_manager.caustic_cones, "show_cones")
     cones = lights.caustic_cone_lights(scene)
     if not cones:
         layout.label(text="No Caustic Cone lights in this scene")
@@ -106,7 +108,7 @@ class VIEW3D_PT_caustic_cones(bpy.types.Panel):
     bl_category = "Caustic Cones"
 
     def draw(self, context):
-        draw_scene_list(self.layout, context.scene)
+        draw_scene_list(self.layout, context.scene, getattr(context, "window_manager", None))
 
 
 classes = (DATA_PT_caustic_cone, VIEW3D_PT_caustic_cones)
