@@ -363,7 +363,7 @@ def build_mosque(scene, plan, progress=None):
             "faces": sum(len(o.data.polygons) for o in coll.objects if o.type == "MESH")}
 
 
-class CC_OT_build_mosque(bpy.types.Operator):
+class CAUSTIC_CONES_OT_build_mosque(bpy.types.Operator):
     """Build (or rebuild) the prayer hall of the Great Mosque of Córdoba; lamps and other objects are kept"""
 
     bl_idname = "caustic_cones.build_mosque"
@@ -382,14 +382,15 @@ class CC_OT_build_mosque(bpy.types.Operator):
     first_bay: bpy.props.IntProperty(name="First Bay", default=0, min=0, max=39, description="0 = the bay at the qibla wall")
     naves: bpy.props.StringProperty(name="Naves", default="", description="'A-B' (0-based; the axial nave is 5), empty: the section's")
     roof_height: bpy.props.FloatProperty(name="Roof Height", default=10.0, min=9.0, max=12.0, unit="LENGTH")
-    qibla_azimuth: bpy.props.FloatProperty(name="Qibla Azimuth", default=150.0, min=0.0, max=360.0,
-                                           description="degrees clockwise from north (world +y)")
+    qibla_azimuth: bpy.props.FloatProperty(name="Qibla Azimuth", default=math.radians(150.0), min=0.0,
+                                           max=2.0 * math.pi, subtype="ANGLE",
+                                           description="Direction of the qibla wall, clockwise from north (world +y)")
 
     def execute(self, context):
         try:
             plan = plan_for_section(self.section, naves=self.naves or None, bays=self.bays or None,
                                     first_bay=self.first_bay, total_bays=self.total_bays,
-                                    roof_height=self.roof_height, qibla_azimuth_deg=self.qibla_azimuth)
+                                    roof_height=self.roof_height, qibla_azimuth_deg=math.degrees(self.qibla_azimuth))
         except InputError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -403,11 +404,11 @@ class CC_OT_build_mosque(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (CC_OT_build_mosque,)
+classes = (CAUSTIC_CONES_OT_build_mosque,)
 
 
 # Registers in order, unregisters in reverse.
 register, unregister = bpy.utils.register_classes_factory(classes)
 
 
-__all__ = ["build_mosque", "remove_mosque", "stored_plan", "hall_root", "role_collection", "SECTIONS", "CC_OT_build_mosque"]
+__all__ = ["build_mosque", "remove_mosque", "stored_plan", "hall_root", "role_collection", "SECTIONS", "CAUSTIC_CONES_OT_build_mosque"]

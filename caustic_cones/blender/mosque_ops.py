@@ -5,6 +5,7 @@ Each operator only gathers its settings and calls the Python API
 one ``self.report({'ERROR'}, ...)`` and ``{'CANCELLED'}``.
 """
 import bpy
+from bpy.app.translations import pgettext_iface as iface_
 
 from ..core.errors import InputError
 from . import lamps_bake, lamps_place
@@ -71,7 +72,7 @@ class _PlaceLamps:
         return {"FINISHED"}
 
 
-class CC_OT_place_jar_lamps(_PlaceLamps, bpy.types.Operator):
+class CAUSTIC_CONES_OT_place_jar_lamps(_PlaceLamps, bpy.types.Operator):
     """Hang jar lamps on a grid in the lateral bays (replaces the jar lamps placed before, nothing else)"""
 
     bl_idname = "caustic_cones.place_jar_lamps"
@@ -88,7 +89,7 @@ class CC_OT_place_jar_lamps(_PlaceLamps, bpy.types.Operator):
         return f"{stats['lamps']} jar lamps in {stats['seconds']:.1f} s"
 
 
-class CC_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
+class CAUSTIC_CONES_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
     """Hang bronze polycandela with glass cups along the axial nave (replaces the polycandela placed before)"""
 
     bl_idname = "caustic_cones.place_polycandela"
@@ -104,7 +105,7 @@ class CC_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
         return f"{stats['trays']} polycandela, {stats['cones']} cups in {stats['seconds']:.1f} s"
 
 
-class CC_OT_bake_lights(bpy.types.Operator):
+class CAUSTIC_CONES_OT_bake_lights(bpy.types.Operator):
     """Bake the Caustic Cone lights' drivers into plain values so the file renders without the add-on"""
 
     bl_idname = "caustic_cones.bake_lights"
@@ -117,7 +118,7 @@ class CC_OT_bake_lights(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class CC_OT_lux_map(bpy.types.Operator):
+class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
     """Render horizontal illuminance (lux) on a reading plane; write EXR, PNG and a per-bay table"""
 
     bl_idname = "caustic_cones.lux_map"
@@ -166,10 +167,12 @@ class VIEW3D_PT_caustic_cones_cordoba(bpy.types.Panel):
         if scene is not None and scene.get(PLAN_KEY):
             counts = {role: sum(1 for obj in scene.objects if obj.get("cc_role") == role and obj.type == "LIGHT")
                       for role in (lamps_place.JAR_ROLE, lamps_place.POLY_ROLE)}
-            layout.label(text=f"{counts[lamps_place.JAR_ROLE]} jar lamps, {counts[lamps_place.POLY_ROLE]} cups")
+            layout.label(text=iface_("{:d} jar lamps, {:d} cups").format(counts[lamps_place.JAR_ROLE],
+                                                                          counts[lamps_place.POLY_ROLE]),
+                         translate=False)
 
 
-classes = (CC_OT_place_jar_lamps, CC_OT_place_polycandela, CC_OT_bake_lights, CC_OT_lux_map,
+classes = (CAUSTIC_CONES_OT_place_jar_lamps, CAUSTIC_CONES_OT_place_polycandela, CAUSTIC_CONES_OT_bake_lights, CAUSTIC_CONES_OT_lux_map,
            VIEW3D_PT_caustic_cones_cordoba)
 
 
