@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test demo package rig rig-quick references fit validate validate-far-field bench clean-venv
+.PHONY: venv test demo package ies-check rig rig-quick references fit validate validate-far-field bench clean-venv
 
 venv: $(VENV)/.installed
 
@@ -79,6 +79,11 @@ flicker-bench: venv
 # The Córdoba prayer hall with 240 jar lamps and 304 polycandelon cups, baked for add-on-free renders.
 mosque: venv
 	$(PY) -m caustic_cones mosque --out scenes/cordoba.blend --jar-lamps --polycandela --bake
+
+# Caustic Cones read from the real IES files of tests/core/ies_corpus against Cycles' own IES
+# Texture node on a floor: flux ratio and shape error per file (about 1 min).
+ies-check: venv
+	nice -n 10 $(PY) -m caustic_cones.blender.ies_check tests/core/ies_corpus tests/core/ies_corpus/derived
 
 clean-venv:
 	rm -rf $(VENV)

@@ -112,10 +112,30 @@ def compare(maps):
     return float(ratio), float(shape)
 
 
-def check_file(path, res=128):
+class _QuietRenders:
+    """Blender's renders print a line each to the process's stdout (file descriptor 1): keep the table readable."""
+
+    def __enter__(self):
+        sys.stdout.flush()
+        self.saved = os.dup(1)
+        self.null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(self.null, 1)
+
+    def __exit__(self, *exc):
+        os.dup2(self.saved, 1)
+        os.close(self.saved)
+        os.close(self.null)
+
+
+def check_file(path, res=128, quiet=False):
     """(profile, flux ratio, shape error) for one IES file."""
     profile = read_ies(path)
-    ratio, shape = compare(render_pair(path, res))
+    if quiet:
+        with _QuietRenders():
+            maps = render_pair(path, res)
+    else:
+        maps = render_pair(path, res)
+    ratio, shape = compare(maps)
     return profile, ratio, shape
 
 
@@ -146,12 +166,12 @@ def main(argv=None):
     ensure_registered()
     for path in files:
         try:
-            profile, ratio, shape = check_file(path, args.res)
+            profile, ratio, shape = check_file(path, args.res, quiet=True)
         except InputError as error:
             print(f"{os.path.basename(path):42} refused: {error}")
             continue
         print(f"{os.path.basename(path):42} {profile.provenance['ies_standard']:12} {ratio:10.4f} "
-              f"{expected_ratio(profile):9.4f} {100 * shape:10.2f}%")
+              f"{expected_ratio(profile):9.4f} {100 * shape:10.2f}%", flush=True)
     return 0
 
 

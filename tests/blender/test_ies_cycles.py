@@ -45,3 +45,9 @@ def test_the_check_sees_an_ignored_ballast_factor(addon):
     ratio, shape = compare({"cone": plain["cone"], "cycles": ballast["cycles"]})
     assert ratio == pytest.approx(1 / 0.88, rel=0.01)
     assert shape <= 0.03
+
+
+def test_the_report_command_refuses_a_missing_path(tmp_path, capsys):
+    from caustic_cones.blender.ies_check import main
+    assert main([str(tmp_path / "nothing.ies")]) == 2
+    assert capsys.readouterr().err.strip() == f"error: {tmp_path / 'nothing.ies'}: no such IES file or folder"
