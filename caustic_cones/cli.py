@@ -7,9 +7,18 @@ is imported, so `floor-map --engine model` never loads Mitsuba or Blender.
 Bad input exits with status 2 and one line on stderr: argparse does that for
 malformed arguments, and :class:`caustic_cones.core.errors.InputError` (or a
 ``ValueError``/``OSError`` raised while reading user data) does it for the rest.
+
+An interrupt (SIGINT, as Ctrl-C sends, or SIGTERM) ends every verb the same way: it is
+raised as :class:`Interrupted` wherever the verb is, so each output written through
+:mod:`caustic_cones.core.folders` is left as it was before, and the command prints one
+line and exits with the shell's status for that signal (130, 143). SIGINT is handled even
+when the process was started with it ignored (a background job of a non-interactive
+shell inherits SIG_IGN), because Mitsuba's renderer catches it during a render anyway and
+the verb must react to it the same way at any moment.
 """
 import argparse
 import importlib
+import signal
 import sys
 
 from .core.errors import InputError
@@ -25,6 +34,32 @@ VERBS = {
     "lux-map": ("caustic_cones.blender.lux_map_cli", "reading-light illuminance map of a scene"),
     "bench": ("caustic_cones.evaluate.bench", "speed against error of every method"),
 }
+
+
+class Interrupted(KeyboardInterrupt):
+    """The command received ``signum``; raised from the signal handler."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+_signals_received = []
+
+
+def _raise_interrupted(signum, frame):
+    _signals_received.append(signum)
+    raise Interrupted(signum)
+
+
+def _signal_behind(error):
+    """The signal that caused ``error``, or None. Once a signal has arrived, whatever the verb
+    raises is its consequence: a library may re-raise the interrupt as another exception (Dr.Jit
+    turns one that lands while its binary extension loads into an ImportError)."""
+    if isinstance(error, KeyboardInterrupt):
+        # a Mitsuba pass cancelled by SIGINT arrives as the tracer's RenderInterrupted, without a signum
+        return getattr(error, "signum", signal.SIGINT)
+    return _signals_received[-1] if _signals_received else None
 
 
 def main(argv=None):
@@ -44,8 +79,17 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog=f"python -m caustic_cones {ns.verb}", description=VERBS[ns.verb][1])
     module.add_arguments(parser)
     args = parser.parse_args(argv[1:])
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _raise_interrupted)
     try:
         return int(module.run(args) or 0)
-    except (InputError, ValueError, OSError) as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except BaseException as error:
+        signum = _signal_behind(error)
+        if signum is not None:
+            print(f"error: interrupted ({signal.Signals(signum).name}); the output in progress was not written, "
+                  f"outputs finished before it are kept", file=sys.stderr)
+            return 128 + signum
+        if isinstance(error, (InputError, ValueError, OSError)):
+            print(f"error: {error}", file=sys.stderr)
+            return 2
+        raise

@@ -263,6 +263,8 @@ def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0
         truth = render_truth(configuration, extent, resolution, config_seed, target_noise=target_noise,
                              budget_s=(3.0 if quick else budget_s), progress=progress,
                              pass_spp=PASS_SPP)
+        if progress is not None:
+            progress(1.0, "photographs and flame video")
         write_exr(os.path.join(temporary, "floor.exr"), truth["mean"], half=True)
         write_exr(os.path.join(temporary, "floor_noise.exr"), truth["noise"], half=True)
         rng_pose = np.random.default_rng([base_seed, index, 1])
@@ -317,19 +319,16 @@ def is_complete(folder):
         os.path.join(folder, "photos"))
 
 
-def _terminate(signum, frame):
-    # turn SIGTERM into an exception so the temporary folder is removed on the way out
-    raise SystemExit(128 + signum)
-
-
 def run(args):
-    import signal
-    signal.signal(signal.SIGTERM, _terminate)
+    """The ``rig`` verb. An interrupt (see :mod:`caustic_cones.cli`) ends it with a non-zero
+    status: the configuration being rendered is not written (its temporary folder is removed,
+    a previous folder in its place stays as it was); finished configurations are kept and the
+    next run skips them. A light-tracing pass cut short by the interrupt is never used."""
     app = load_apparatus(args.apparatus)
     if not 0 < args.target_noise < 1:
         raise InputError(f"--target-noise must be in (0, 1), got {args.target_noise}")
-    if args.budget <= 0:
-        raise InputError(f"--budget must be > 0 seconds, got {args.budget}")
+    if not (math.isfinite(args.budget) and args.budget > 0):
+        raise InputError(f"--budget must be a finite number of seconds > 0, got {args.budget}")
     ids = args.config or all_config_ids()
     for config_id in ids:
         parse_config_id(config_id)
@@ -347,6 +346,17 @@ def run(args):
     if skipped:
         print(f"skipping {len(skipped)} finished configuration(s)", file=sys.stderr)
     bar = Progress(len(todo))
+    try:
+        summaries = _render_all(app, todo, out, args, bar)
+    finally:
+        bar.finish()   # whatever ends the run, its next line starts on a line of its own
+    print(f"out = {os.path.abspath(out)}")
+    for s in summaries:
+        print(f"{s['config']}\tseconds={s['seconds']:.1f}\tnoise={s['noise']:.4f}\tflux={s['flux']:.4f}")
+    return 0
+
+
+def _render_all(app, todo, out, args, bar):
     summaries = []
     for k, config_id in enumerate(todo):
         def progress(fraction, label, k=k, config_id=config_id):
@@ -358,11 +368,7 @@ def run(args):
         bar.show(k + 1, f"{k + 1}/{len(todo)} {config_id} done")
         sys.stderr.write(f"\n{config_id}: {summary['seconds']:.0f} s, {summary['passes']} passes, "
                          f"noise {100 * summary['noise']:.2f}%, flux on map {summary['flux']:.4f} W\n")
-    bar.finish()
-    print(f"out = {os.path.abspath(out)}")
-    for s in summaries:
-        print(f"{s['config']}\tseconds={s['seconds']:.1f}\tnoise={s['noise']:.4f}\tflux={s['flux']:.4f}")
-    return 0
+    return summaries
 
 
 def print_summary(out, ids):

@@ -144,10 +144,23 @@ def build_scene(configuration, extent, resolution, spp, seed, *, azimuth_segment
     return mi.load_dict(scene)
 
 
+class RenderInterrupted(KeyboardInterrupt):
+    """A light-tracing pass was cancelled before it finished; its image is partial and was discarded."""
+
+
 def render_irradiance(scene, seed):
-    """Render ``scene`` and return the floor irradiance map (floor-map layout), W/m^2 per W."""
+    """Render ``scene`` and return the floor irradiance map (floor-map layout), W/m^2 per W.
+
+    Mitsuba catches SIGINT itself while it renders: it cancels the integrator and returns
+    the image of the samples traced so far, and Python's own handler never sees the signal.
+    A cancelled pass is therefore recognised here by the integrator's stop flag (set by the
+    cancel, cleared when the next render starts) and raised as :class:`RenderInterrupted`
+    rather than returned as if it were a full pass.
+    """
     mi = _mi()
     image = np.asarray(mi.render(scene, seed=int(seed)), dtype=np.float64)
+    if scene.integrator().should_stop():
+        raise RenderInterrupted("light tracing interrupted")
     return math.pi * image[:, :, 0][:, ::-1]
 
 
