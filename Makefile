@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 BPY_SITE = $(VENV)/lib/python3.11/site-packages/bpy/5.0/python/lib/python3.11/site-packages
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test demo package rig rig-quick references fit validate validate-far-field bench clean-venv
+.PHONY: venv test demo package rig rig-quick references fit validate validate-far-field fixtures bench clean-venv
 
 venv: $(VENV)/.installed
 
@@ -64,6 +64,10 @@ references: venv
 
 validate-far-field: venv
 	$(PY) -m caustic_cones validate --far-field-only
+
+# The seed paper's comparison, fixture x fill x height, from the fitted cones (reports/fixtures; ~20 s).
+fixtures: venv
+	$(PY) -m caustic_cones.evaluate.fixtures
 
 # Speed against error of every method (reports/bench: CSV, Markdown table, plots, machine);
 # about 30 min on 2 cores. `bench --quick` (< 2 min) runs inside `make test`.
