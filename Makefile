@@ -31,7 +31,8 @@ demo: venv
 
 # The extension zip. Blender wants the manifest beside the package's __init__.py, so the
 # package's files and the top-level manifest are staged together, then built and validated
-# with Blender's own tool (it ships inside the bpy wheel).
+# with Blender's own tool (it ships inside the bpy wheel). What the zip leaves out (the CLI,
+# rig, fit, evaluate, benches) is the manifest's [build] paths_exclude_pattern.
 PACKAGE_STAGE := dist/stage/caustic_cones
 package: venv
 	rm -rf dist/stage && mkdir -p $(PACKAGE_STAGE)
@@ -50,7 +51,8 @@ rig-quick: venv
 	$(PY) -m caustic_cones rig --quick
 
 # Photographs -> fitted profiles (captures/fits, JSON + IES) and the add-on's built-ins
-# (caustic_cones/profiles/<fixture>-<fill>.json); then the validation report (reports/validation).
+# (caustic_cones/data/profiles/<fixture>-<fill>.json, which lamp placement predicts from); then
+# `make validate` writes the validation report (reports/validation).
 fit: venv
 	nice -n 10 $(PY) -m caustic_cones fit --export-builtins
 
@@ -76,7 +78,7 @@ flicker-table: venv
 	$(PY) -m caustic_cones.flicker.truth_table
 
 flicker-bench: venv
-	nice -n 10 $(PY) -m caustic_cones.flicker.bench_blender --lamps 1000 --frames 1000
+	nice -n 10 $(PY) -m caustic_cones.blender.bench.flicker --lamps 1000 --frames 1000
 
 # The Córdoba prayer hall with 240 jar lamps and 304 polycandelon cups, baked for add-on-free renders.
 mosque: venv

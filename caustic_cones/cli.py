@@ -16,13 +16,13 @@ from .core.errors import InputError
 
 # verb -> (module, one-line help)
 VERBS = {
-    "floor-map": ("caustic_cones.fit.floor_map", "floor irradiance map of a lamp (model, Cycles or EEVEE)"),
+    "floor-map": ("caustic_cones.evaluate.floor_map", "floor irradiance map of a lamp (model, Cycles or EEVEE)"),
     "rig": ("caustic_cones.rig.captures", "simulate the capture experiment (Mitsuba light tracing)"),
     "fit": ("caustic_cones.fit.pipeline", "fit Caustic Cone profiles from the captures' photographs"),
     "validate": ("caustic_cones.evaluate.validate", "validate predictions against ground truth"),
     "flicker": ("caustic_cones.flicker.cli", "analyse flame videos and synthesize flicker"),
-    "mosque": ("caustic_cones.blender.mosque_cli", "build the Mosque of Cordoba scene"),
-    "lux-map": ("caustic_cones.blender.lux_map_cli", "reading-light illuminance map of a scene"),
+    "mosque": ("caustic_cones.blender.verbs.mosque", "build the Mosque of Cordoba scene"),
+    "lux-map": ("caustic_cones.blender.verbs.lux_map", "reading-light illuminance map of a scene"),
     "bench": ("caustic_cones.evaluate.bench", "speed against error of every method"),
 }
 

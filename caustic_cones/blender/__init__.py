@@ -7,13 +7,13 @@ append their module names here.
 import importlib
 
 modules = [
-    "properties",
-    "operators",
-    "panels",
-    "handlers",
-    "flicker_ops",
-    "mosque",
-    "mosque_ops",
+    "light.properties",
+    "light.operators",
+    "light.panels",
+    "light.handlers",
+    "flicker.build",
+    "hall.build",
+    "hall.operators",
 ]
 
 

@@ -9,10 +9,10 @@ interrupted run never leaves a half-written map.
 import importlib.util
 import os
 import sys
-import tempfile
 
 import numpy as np
 
+from .atomic import replacing_file
 from .errors import InputError
 
 
@@ -46,11 +46,7 @@ def write_exr(path, image, half=False):
     if not np.isfinite(array).all():
         raise ValueError(f"write_exr: refusing to write non-finite values to {path}")
     height, width, channels = array.shape
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    handle, tmp = tempfile.mkstemp(suffix=".exr", dir=folder, prefix=".tmp-")
-    os.close(handle)
-    try:
+    with replacing_file(path) as tmp:
         out = oiio.ImageOutput.create(tmp)
         spec = oiio.ImageSpec(width, height, channels, oiio.HALF if half else oiio.FLOAT)
         spec.channelnames = ("Y",) if channels == 1 else tuple("RGBA"[:channels]) if channels <= 4 else spec.channelnames
@@ -58,10 +54,6 @@ def write_exr(path, image, half=False):
         if not out.open(tmp, spec) or not out.write_image(array):
             raise OSError(f"cannot write {path}: {oiio.geterror()}")
         out.close()
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def read_exr(path):

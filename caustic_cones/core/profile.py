@@ -22,12 +22,11 @@ format's unit; everything in memory is radians).
 """
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .atomic import write_text
 from .errors import InputError
 
 _REQUIRED_KEYS = ("theta_deg", "intensity")
@@ -163,17 +162,7 @@ class CausticConeProfile:
 
     def save_json(self, path):
         """Write the profile as JSON, atomically (never a half-written file)."""
-        folder = os.path.dirname(os.path.abspath(path))
-        os.makedirs(folder, exist_ok=True)
-        handle, tmp = tempfile.mkstemp(suffix=".json", dir=folder, prefix=".tmp-")
-        try:
-            with os.fdopen(handle, "w", encoding="utf-8") as stream:
-                json.dump(self.to_dict(), stream, indent=1)
-                stream.write("\n")
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
+        write_text(path, json.dumps(self.to_dict(), indent=1) + "\n")
 
     @classmethod
     def load_json(cls, path):

@@ -6,7 +6,7 @@ floor-map grid of APPARATUS.md and compared with the ground truth
 ``captures/<id>/floor.exr`` (Mitsuba light tracing, ~1 % noise, averaged 2 x 2 to the
 bench resolution):
 
-* brute force, the physical lamp (:mod:`caustic_cones.blender.physical_lamp`):
+* brute force, the physical lamp (:mod:`caustic_cones.blender.bench.physical_lamp`):
   Cycles path tracing at a sweep of samples, plain (``pt``, emissive-mesh flame),
   ``pt_light`` (the flame as a sphere light), ``filter_glossy`` (Filter Glossy 1.0),
   ``no_caustics`` (Cycles' refractive and reflective caustics off: the floor goes dark),
@@ -14,18 +14,18 @@ bench resolution):
   light); path guiding is left out: with ``use_guiding`` on, this bpy build rendered
   bit-identical maps to plain path tracing at 16, 64 and 256 samples; and Mitsuba 3 ``ptracer`` (``scalar_rgb``) at a
   sweep of samples per pixel, through the rig's tracer;
-* the Caustic Cone light (:func:`caustic_cones.blender.lights.add_caustic_cone`) in
+* the Caustic Cone light (:func:`caustic_cones.blender.light.lights.add_caustic_cone`) in
   Cycles at samples 1 ... 1024, in EEVEE with spot bundles of 1 ... 12 lights, and
   the analytic model (the profile's irradiance, :func:`caustic_cones.core.planes.floor_map`);
 * naive baselines: a plain Blender spot (half-angle containing 95 % of the true
   floor flux, power matching the true floor flux) and a spot projecting the
-  photograph as a texture (:mod:`caustic_cones.blender.baseline_lights`).
+  photograph as a texture (:mod:`caustic_cones.blender.bench.baseline_lights`).
 
 Every Blender method renders the same calibrated floor and camera
-(:func:`caustic_cones.blender.physical_lamp.add_floor_receiver`). Wall time is the
+(:func:`caustic_cones.blender.bench.physical_lamp.add_floor_receiver`). Wall time is the
 median of ``--repeats`` (3) runs of scene building + rendering + read-back (a point
 whose first run takes over 30 s is run once; its ``repeats`` column says so)
-(:mod:`caustic_cones.evaluate.bench_jobs`); the machine (``nproc``, CPU model,
+(:mod:`caustic_cones.blender.bench.jobs`); the machine (``nproc``, CPU model,
 load averages before/after and per job) is recorded, because several engineers
 share it.
 
@@ -68,6 +68,7 @@ import time
 
 import numpy as np
 
+from ..core.atomic import replacing_file
 from ..core.errors import InputError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -186,8 +187,9 @@ def oracle_profile(truth, extent, flame_height, configuration):
 def fitted_profiles():
     """The fit's ProfileSet (captures/fits), or None with the reason."""
     try:
-        from ..fit.predict import ProfileSet
-        return ProfileSet.load(), ""
+        from ..lamp_profiles.predict import ProfileSet
+        from .floor_map import FITTED_FOLDERS
+        return ProfileSet.load(FITTED_FOLDERS), ""
     except (InputError, ImportError, OSError, ValueError) as error:
         return None, str(error)
 
@@ -203,7 +205,7 @@ def run_jobs(jobs, folder, label):
     env = dict(os.environ)
     env["PYTHONPATH"] = ROOT + os.pathsep + env.get("PYTHONPATH", "")
     start = time.perf_counter()
-    process = subprocess.run([sys.executable, "-m", "caustic_cones.evaluate.bench_jobs", jobs_path, results_path],
+    process = subprocess.run([sys.executable, "-m", "caustic_cones.blender.bench.jobs", jobs_path, results_path],
                              cwd=ROOT, env=env, capture_output=True, text=True)
     print(f"bench: {label}: {len(jobs)} jobs in {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
     results = {}
@@ -321,14 +323,11 @@ def median(values):
 
 
 def _write_csv(path, fields, rows):
-    folder = os.path.dirname(os.path.abspath(path))
-    handle, tmp = tempfile.mkstemp(suffix=".csv", dir=folder, prefix=".tmp-")
-    with os.fdopen(handle, "w", newline="", encoding="utf-8") as stream:
+    with replacing_file(path) as temporary, open(temporary, "w", newline="", encoding="utf-8") as stream:
         writer = csv.DictWriter(stream, fieldnames=fields)
         writer.writeheader()
         for row in rows:
             writer.writerow({k: _fmt(row.get(k, "")) for k in fields})
-    os.replace(tmp, path)
 
 
 def _fmt(value):
@@ -363,13 +362,13 @@ def run(args):
         profile = CausticConeProfile.load_json(args.profile)
         profile_note = args.profile
     elif profile_set is not None:
-        from ..fit.predict import light_profile
+        from ..lamp_profiles.predict import light_profile
         fitted, _ = profile_set.profile(fixture, fill_value)
         # A Blender light has one apex: it gets the single-apex profile that reproduces the
         # fitted crossing cone at this flame height, as the mosque's placed lamps do.
         profile = light_profile(fitted, flame_height)
         profile_note = (f"fitted ({fitted.provenance.get('kind', 'fit')}, captures/fits), as the light profile "
-                        f"at the flame height {flame_height:.3f} m (fit.predict.light_profile)")
+                        f"at the flame height {flame_height:.3f} m (lamp_profiles.predict.light_profile)")
     else:
         profile = oracle_profile(truth, EXTENT, flame_height, configuration)
         profile_note = f"oracle: ideal-cone inversion of the truth (no fitted profile: {no_fit})"
@@ -549,11 +548,12 @@ def model_row(profile_set, profile, config, apex_height, res, repeats, truth):
     """The analytic model: the fit's near-field prediction (what `floor-map --engine model` runs), else the
     ideal cone of the profile (core.planes.floor_map)."""
     from ..core.planes import floor_map
+    from ..fit import floor_maps
     if profile_set is not None:
-        variant = "fit.predict ProfileSet.floor_map (near field)"
+        variant = "fit.floor_maps.floor_map (near field)"
 
         def predict():
-            return profile_set.floor_map(*config, extent=EXTENT, res=res)[0]
+            return floor_maps.floor_map(profile_set, *config, extent=EXTENT, res=res)[0]
     else:
         variant = "core.planes.floor_map 4x4 (ideal cone)"
 

@@ -1,7 +1,7 @@
 """The bench's Markdown table and plots (matplotlib, Agg): error against time, cost against lamps and resolution."""
 import math
-import os
-import tempfile
+
+from ..core.atomic import replacing_file, write_text
 
 
 def _num(value, digits=3):
@@ -30,14 +30,6 @@ def _duration(seconds):
     if seconds < 172800:
         return f"{seconds / 3600:.3g} h"
     return f"{seconds / 86400:.3g} days"
-
-
-def _atomic_write(path, text):
-    folder = os.path.dirname(os.path.abspath(path))
-    handle, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-")
-    with os.fdopen(handle, "w", encoding="utf-8") as stream:
-        stream.write(text)
-    os.replace(tmp, path)
 
 
 def write_markdown(path, rows, scaling_rows, fits, headline, machine):
@@ -129,7 +121,7 @@ def write_markdown(path, rows, scaling_rows, fits, headline, machine):
               f"({_num(machine.get('spot_power_w'))} W); the projector projects {machine.get('projector_photo')} "
               "from the flame centre with the strength giving the true floor flux. Brute force = the physical "
               "lamp of `core/apparatus.py` (Cycles: `blender/physical_lamp.py`; Mitsuba: `rig/tracer.py`).", ""]
-    _atomic_write(path, "\n".join(lines))
+    write_text(path, "\n".join(lines))
 
 
 def _plt():
@@ -199,8 +191,5 @@ def plot_scaling(path, scaling_rows):
 
 
 def _save(fig, path):
-    folder = os.path.dirname(os.path.abspath(path))
-    handle, tmp = tempfile.mkstemp(suffix=".png", dir=folder, prefix=".tmp-")
-    os.close(handle)
-    fig.savefig(tmp, dpi=120)
-    os.replace(tmp, path)
+    with replacing_file(path) as temporary:
+        fig.savefig(temporary, dpi=120)

@@ -34,10 +34,10 @@ import json
 import math
 import os
 import statistics
-import tempfile
 
 import numpy as np
 
+from ..core.atomic import write_text
 from ..core.errors import InputError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -115,7 +115,8 @@ TABLE_HEAD = ("| configuration | rel. L2 | flux error | ring radius error | ring
 
 def run_validation(captures, fits, out, skip_hdr=False, progress=print, references=None):
     from ..core.apparatus import load_apparatus
-    from ..fit import predict
+    from ..fit import floor_maps
+    from ..lamp_profiles import predict
     from . import metrics
 
     apparatus = load_apparatus()
@@ -128,7 +129,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
 
     def predict_map(profile, fixture, fill, height):
         apex, flame_z = profile_set.apex_height(profile, fixture, fill, height)
-        return predict.near_field_map(profile, apex, EXTENT, truth_res, 0.0, flame_z=flame_z)
+        return floor_maps.near_field_map(profile, apex, EXTENT, truth_res, 0.0, flame_z=flame_z)
 
     truth_res = next(iter(truth.values())).shape[0]
     for key, profile in sorted(profiles.items()):
@@ -364,7 +365,7 @@ def make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles,
 def write_report(out, results, figures):
     os.makedirs(out, exist_ok=True)
     captured = results["captured"]
-    from ..fit.predict import DEFAULT_INTERPOLATION, PREDICT_RAYS as predict_rays
+    from ..lamp_profiles.predict import DEFAULT_INTERPOLATION, PREDICT_RAYS as predict_rays
 
     loo_fill_disp = {n: r[DEFAULT_INTERPOLATION] for n, r in results["loo_fill"].items()}
     loo_fill_plain = {n: r["displacement"] for n, r in results["loo_fill"].items()}
@@ -514,7 +515,7 @@ def write_report(out, results, figures):
         lines.append(f"| {source} | " + " | ".join(cells) + " |")
     if "ideal_vs_near" in figures:
         lines += ["", f"![ideal vs near field]({figures['ideal_vs_near']})"]
-    from ..fit.predict import DEFAULT_INTERPOLATION
+    from ..lamp_profiles.predict import DEFAULT_INTERPOLATION
 
     lines += ["", "## 4. Leave one fill out (medium from none + high)", "",
               "Physical = the 3-D ray optics of the apparatus at the target fill (it places the caustic: the water "
@@ -599,21 +600,8 @@ def write_report(out, results, figures):
     for key, name in sorted(figures.items()):
         if key.startswith("side_by_side"):
             lines += [f"![{key}]({name})", ""]
-    _atomic_write(os.path.join(out, "README.md"), "\n".join(lines) + "\n")
-    _atomic_write(os.path.join(out, "results.json"), json.dumps(results, indent=1, default=float) + "\n")
-
-
-def _atomic_write(path, text):
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    handle, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    write_text(os.path.join(out, "README.md"), "\n".join(lines) + "\n")
+    write_text(os.path.join(out, "results.json"), json.dumps(results, indent=1, default=float) + "\n")
 
 
 def run(args):
@@ -638,10 +626,11 @@ FAR_FIELD_TITLE = "## 7. Far field (mosque heights) and uncaptured fill, vs Mits
 
 
 def far_field_results(references, profile_set, progress=print):
-    """`floor-map --engine model` (``ProfileSet.floor_map``) against every reference of ``references``.
+    """`floor-map --engine model` (``fit.floor_maps.floor_map``) against every reference of ``references``.
 
     {id: metrics + fixture, fill, height, extent, reference noise, flux on map}; empty if the folder is absent.
     """
+    from ..fit import floor_maps
     from ..rig.references import load_reference
     from . import metrics
 
@@ -652,7 +641,7 @@ def far_field_results(references, profile_set, progress=print):
         fixture, fill, height = settings["fixture"], settings["fill"], settings["height_m"]
         extent = settings["extent_m"]
         progress(f"far field {os.path.basename(folder)}")
-        image, extrapolated, _ = profile_set.floor_map(fixture, fill, height, 0.0, extent, truth.shape[0])
+        image, extrapolated, _ = floor_maps.floor_map(profile_set, fixture, fill, height, 0.0, extent, truth.shape[0])
         row = metrics.compare(image, truth, extent)
         row.update({"fixture": fixture, "fill": fill, "height_m": height, "extent_m": extent,
                     "extrapolated": bool(extrapolated), "reference_noise": settings["render"]["noise_reached"],
@@ -725,7 +714,7 @@ def splice_far_field(readme, rows, alternatives=None):
 
 def update_far_field(references, fits, out, captures=None, progress=print):
     """Recompute only the far-field section of an existing report (README.md + results.json)."""
-    from ..fit import predict
+    from ..lamp_profiles import predict
 
     readme_path, json_path = os.path.join(out, "README.md"), os.path.join(out, "results.json")
     for path in (readme_path, json_path):
@@ -741,8 +730,8 @@ def update_far_field(references, fits, out, captures=None, progress=print):
     alternatives = far_field_alternatives(references, captures, fits, progress) if captures else {}
     results["far_field"] = rows
     results["far_field_cause"] = alternatives
-    _atomic_write(readme_path, splice_far_field(readme, rows, alternatives))
-    _atomic_write(json_path, json.dumps(results, indent=1, default=float) + "\n")
+    write_text(readme_path, splice_far_field(readme, rows, alternatives))
+    write_text(json_path, json.dumps(results, indent=1, default=float) + "\n")
     return rows
 
 
@@ -755,7 +744,8 @@ def far_field_alternatives(references, captures, fits, progress=print):
     from ..core import planes
     from ..core.apparatus import load_apparatus
     from ..core.profile import CausticConeProfile
-    from ..fit import predict
+    from ..fit import floor_maps
+    from ..lamp_profiles import predict
     from ..rig.references import load_reference
     from . import metrics
 
@@ -770,9 +760,9 @@ def far_field_alternatives(references, captures, fits, progress=print):
         fixture, fill, height = settings["fixture"], settings["fill"], settings["height_m"]
         extent, res = settings["extent_m"], truth.shape[0]
         progress(f"far-field cause {ident}")
-        row = {"current": metrics.relative_l2(current.floor_map(fixture, fill, height, 0.0, extent, res)[0], truth)}
+        row = {"current": metrics.relative_l2(floor_maps.floor_map(current, fixture, fill, height, 0.0, extent, res)[0], truth)}
         if free is not None and fixture in free.profiles:
-            row["free_crossing"] = metrics.relative_l2(free.floor_map(fixture, fill, height, 0.0, extent, res)[0],
+            row["free_crossing"] = metrics.relative_l2(floor_maps.floor_map(free, fixture, fill, height, 0.0, extent, res)[0],
                                                        truth)
         ideal_path = os.path.join(fits, "ideal", f"{fixture}-high-fifteen_inch.json")
         if abs(fill - 0.9) < 1e-9 and os.path.exists(ideal_path):

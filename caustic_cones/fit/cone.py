@@ -37,19 +37,17 @@ flame (1/(4 pi)); between the last measured angle and the first geometric one,
 I is interpolated linearly.
 """
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..core.errors import InputError
 from ..core.profile import CausticConeProfile
+from ..lamp_profiles.cone_model import CORRECTION_STEP, depth_function, design_matrix, interpolation_matrix
 
 NODE_STEP = math.radians(0.5)
-BIN_SUBSAMPLES = 5
-CROSSING_SAMPLES = 4000
 CROSSING_KNOTS = 6
 CROSSING_ITERATIONS = 200
-PREDICTION_SAMPLES = 40000
 DEPTH_RANGE = (-0.30, 0.30)   # metres below the flame, per knot of the crossing cone
 SMOOTHNESS_LADDER = (1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
 SEARCH_SMOOTHNESS = 1e-2
@@ -57,35 +55,12 @@ DISCREPANCY_RELATIVE = 1.1
 MAX_RELATIVE_RESIDUAL = 0.6
 APEX_RANGE = (-0.10, 0.30)     # metres below the flame centre
 PHYSICAL_SOURCE_GRID = (0.0, 0.002, 0.004, 0.006, 0.008, 0.010, 0.012, 0.016, 0.020, 0.025, 0.030)
-CORRECTION_STEP = math.radians(10.0)
 CORRECTION_WEIGHT = 10.0
 SOURCE_RANGE = (0.0, 0.04)     # metres
 
 
 class ConvergenceError(InputError):
     """The profile fit found no acceptable solution."""
-
-
-@dataclass
-class Observation:
-    """One height's azimuthal floor profile and the flame's height above that floor."""
-    name: str
-    flame_z: float
-    radius: np.ndarray
-    mean: np.ndarray
-    sem: np.ndarray
-    valid: np.ndarray
-    files: list = field(default_factory=list)
-
-    def to_dict(self):
-        return {"name": self.name, "flame_z": self.flame_z, "radius": self.radius.tolist(),
-                "mean": self.mean.tolist(), "sem": self.sem.tolist(), "valid": self.valid.tolist(),
-                "files": list(self.files)}
-
-    @classmethod
-    def from_dict(cls, d):
-        return cls(d["name"], float(d["flame_z"]), np.array(d["radius"]), np.array(d["mean"]),
-                   np.array(d["sem"]), np.array(d["valid"], dtype=bool), list(d.get("files", [])))
 
 
 @dataclass
@@ -110,7 +85,7 @@ class ConeFit:
         if self.depth_knots is None:
             return None
         if self.model == "physical":
-            from .raytrace import offset_depth_function
+            from ..lamp_profiles.raytrace import offset_depth_function
 
             return offset_depth_function(self.depth_theta, self.depth_knots, self.skew)
         return depth_function(self.depth_theta, self.depth_knots)
@@ -123,115 +98,6 @@ class ConeFit:
                 "depth_knots": None if self.depth_knots is None else self.depth_knots.tolist(),
                 "stat_sigma": None if self.stat_sigma is None else self.stat_sigma.tolist(),
                 "correction": self.correction}
-
-
-def blur_matrix(radius, sigma):
-    """Radial 2-D Gaussian blur (rows normalised, sparse) on the bin centres ``radius``."""
-    radius = np.asarray(radius, dtype=np.float64)
-    n = radius.size
-    step = float(radius[1] - radius[0]) if n > 1 else 1.0
-    from scipy import sparse
-    from scipy.special import i0e
-
-    if sigma < 0.3 * step:
-        return sparse.identity(n, format="csr")
-
-    # the kernel is negligible (< e^-18) beyond 6 sigma: evaluate it on that band only
-    band = int(math.ceil(6 * sigma / step))
-    rows, offsets = np.arange(n)[:, None], np.arange(-band, band + 1)[None, :]
-    cols = rows + offsets
-    ok = (cols >= 0) & (cols < n)
-    r, rp = radius[np.broadcast_to(rows, cols.shape)[ok]], radius[cols[ok]]
-    values = np.exp(-(r - rp) ** 2 / (2 * sigma ** 2)) * i0e(r * rp / sigma ** 2) * rp / sigma ** 2
-    row_index = np.broadcast_to(rows, cols.shape)[ok]
-    values = values / np.bincount(row_index, values, minlength=n)[row_index]
-    return sparse.csr_matrix((values, (row_index, cols[ok])), shape=(n, n))
-
-
-def interpolation_matrix(theta, nodes):
-    """Weights (len(theta), len(nodes)) of piecewise-linear interpolation, constant past the ends."""
-    theta = np.clip(np.asarray(theta, dtype=np.float64), nodes[0], nodes[-1])
-    j = np.clip(np.searchsorted(nodes, theta, side="right") - 1, 0, len(nodes) - 2)
-    t = (theta - nodes[j]) / (nodes[j + 1] - nodes[j])
-    w = np.zeros((theta.size, nodes.size))
-    rows = np.arange(theta.size)
-    w[rows, j] = 1 - t
-    w[rows, j + 1] += t
-    return w
-
-
-def depth_function(knots_theta, knots_depth):
-    """Piecewise-linear apex depth below the flame, a(theta), from knot values (constant past the ends).
-
-    ``knots_depth`` (K,) gives one apex per direction; (K, Q) gives Q apexes per direction
-    (equal-flux quantiles of the apex spread), and the function returns (len(theta), Q)."""
-    knots_theta = np.asarray(knots_theta, dtype=np.float64)
-    knots_depth = np.asarray(knots_depth, dtype=np.float64)
-    if knots_depth.ndim == 2:
-        return lambda theta: np.stack([np.interp(theta, knots_theta, column) for column in knots_depth.T], axis=-1)
-    return lambda theta: np.interp(theta, knots_theta, knots_depth)
-
-
-def design_matrix(obs, nodes, apex_offset, source_radius, depth=None, samples=None):
-    """Model floor profile of ``obs`` = A @ I_nodes.
-
-    ``depth`` None: the near-field cone with one apex ``apex_offset`` below the flame
-    (analytic cos^3/H^2, bins averaged over their annulus). ``depth`` a function
-    a(theta): the crossing cone, each direction theta radiating from its own apex on
-    the axis a(theta) below the flame (where that exit ray crosses the axis), so it
-    lands at r = |F - a(theta)| tan(theta); E per bin = flux landing in the bin / bin
-    area (flux binning on ``CROSSING_SAMPLES`` angle samples, exact for folds too).
-    """
-    step = float(obs.radius[1] - obs.radius[0])
-    sigma = source_radius / 2
-    extra = int(math.ceil(3 * sigma / step))
-    radius = np.r_[obs.radius, obs.radius[-1] + step * np.arange(1, extra + 1)]
-    if depth is None:
-        height = obs.flame_z - apex_offset
-        if height <= 1e-3:
-            return None
-        # each bin is the area-weighted mean over its annulus (as a binned photo is), not a point sample:
-        # otherwise nodes between bin centres are free and the solution may zig-zag between them
-        offsets = (np.arange(BIN_SUBSAMPLES) + 0.5) / BIN_SUBSAMPLES - 0.5
-        sub = np.maximum(radius[:, None] + step * offsets[None, :], 0.0)
-        area = sub / sub.sum(axis=1, keepdims=True)
-        theta = np.arctan2(sub.ravel(), height)
-        point = interpolation_matrix(theta, nodes) * (np.cos(theta) ** 3 / height ** 2)[:, None]
-        point = (point.reshape(radius.size, BIN_SUBSAMPLES, nodes.size) * area[:, :, None]).sum(axis=1)
-    else:
-        samples = samples or CROSSING_SAMPLES
-        delta = nodes[-1] / samples
-        edges = np.arange(samples + 1) * delta
-        theta = 0.5 * (edges[:-1] + edges[1:])
-        solid = 2 * math.pi * (np.cos(edges[:-1]) - np.cos(edges[1:]))
-        depths = depth(theta)
-        skew = None
-        if isinstance(depths, tuple):
-            # lines that pass the axis at a distance b (skew rays of a finite flame)
-            depths, skew = depths
-            skew = np.asarray(skew, dtype=np.float64).ravel()
-        depths = np.asarray(depths, dtype=np.float64)
-        if depths.ndim == 2:
-            # a spread of apexes per direction (quantiles of equal flux): each sample splits evenly
-            count = depths.shape[1]
-            theta, solid = np.repeat(theta, count), np.repeat(solid / count, count)
-            depths = depths.ravel()
-        landing = np.abs(obs.flame_z - depths) * np.tan(theta)
-        if skew is not None:
-            # (upward directions, tan < 0, stay off the floor)
-            landing = np.where(landing >= 0, np.hypot(landing, skew), landing)
-        index = np.floor(landing / step).astype(np.int64)
-        inside = (index >= 0) & (index < radius.size)
-        j = np.clip(np.searchsorted(nodes, theta, side="right") - 1, 0, nodes.size - 2)
-        t = (theta - nodes[j]) / (nodes[j + 1] - nodes[j])
-        flat = np.zeros(radius.size * nodes.size)
-        for column, weight in ((j, 1 - t), (j + 1, t)):
-            flat += np.bincount(index[inside] * nodes.size + column[inside], (weight * solid)[inside],
-                                minlength=flat.size)
-        annulus = math.pi * step ** 2 * ((np.arange(radius.size) + 1) ** 2 - np.arange(radius.size) ** 2)
-        point = flat.reshape(radius.size, nodes.size) / annulus[:, None]
-    blurred = blur_matrix(radius, sigma) @ point
-    return blurred[:obs.radius.size]
 
 
 def _second_difference(n):
@@ -491,20 +357,6 @@ def _check_residual(residuals):
                                f"> {MAX_RELATIVE_RESIDUAL})")
 
 
-def predict_radial(fit_or_profile, radius, flame_z, depth=None):
-    """Near-field model floor profile E(r) of a fit (or profile) under a flame at ``flame_z``."""
-    nodes = np.asarray(fit_or_profile.theta)
-    intensity = np.asarray(fit_or_profile.intensity)
-    obs = Observation("predict", flame_z, np.asarray(radius, dtype=np.float64), np.zeros(len(radius)),
-                      np.zeros(len(radius)), np.ones(len(radius), dtype=bool))
-    a = design_matrix(obs, nodes, fit_or_profile.apex_offset, fit_or_profile.source_radius, depth,
-                      samples=PREDICTION_SAMPLES)
-    if a is None:
-        raise InputError(f"the apex lies below the floor (flame at {flame_z:.4f} m, "
-                         f"apex {fit_or_profile.apex_offset:.4f} m below it)")
-    return a @ intensity
-
-
 def sector_uncertainty(fit, sector_observations):
     """Standard error of the node intensities from refits on azimuthal sectors (fixed a, s).
 
@@ -566,7 +418,7 @@ def extend_profile(fit, configuration, glass_ior, *, fixture, fill, height=None,
         high = np.r_[band[1], values]
     provenance = dict(provenance or {})
     if fit.depth_knots is not None and fit.model == "physical":
-        from .raytrace import offset_depth_function
+        from ..lamp_profiles.raytrace import offset_depth_function
 
         provenance["apex_depth"] = {
             "theta_deg": np.degrees(fit.depth_theta).tolist(), "offset_m": fit.depth_knots.tolist(),

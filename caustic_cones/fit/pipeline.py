@@ -24,14 +24,17 @@ import glob
 import json
 import math
 import os
-import tempfile
 
 import numpy as np
 
 from ..core.apparatus import load_apparatus
+from ..core.atomic import write_text
 from ..core.errors import InputError
 from ..core.ies import write_ies
-from . import calibrate, cone, photos, radial, raytrace
+from ..data import PROFILES
+from ..lamp_profiles import raytrace
+from ..lamp_profiles.cone_model import Observation
+from . import calibrate, cone, photos, radial
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CAPTURES = os.path.join(ROOT, "captures")
@@ -52,7 +55,7 @@ def add_arguments(parser):
     parser.add_argument("--config", nargs="*", default=None, help="only these fixture-fill groups, e.g. round-high")
     parser.add_argument("--hdr", choices=calibrate.HDR_METHODS, default="srgb", help="HDR merge (default srgb)")
     parser.add_argument("--export-builtins", action="store_true",
-                        help="also copy the fitted profiles into the add-on's built-ins (caustic_cones/profiles)")
+                        help="also copy the fitted profiles into the add-on's built-ins (caustic_cones/data/profiles)")
 
 
 def capture_folders(captures):
@@ -103,7 +106,7 @@ def measure_capture(folder, apparatus, hdr_method="srgb"):
 
 def observation(measured, profile=None):
     p = measured["profile"] if profile is None else profile
-    return cone.Observation(measured["name"], measured["flame_z"], p.radius, p.mean, p.sem, p.valid(), measured["files"])
+    return Observation(measured["name"], measured["flame_z"], p.radius, p.mean, p.sem, p.valid(), measured["files"])
 
 
 def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None):
@@ -144,7 +147,7 @@ def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None):
             "rays": prior.rays, "seed": raytrace.SEED, "lost_flux": prior.lost,
             "apex_quantiles": int(prior.offsets.shape[1]), "correction": fit.correction,
             "meaning": "I = I_ray(theta) c(theta): I_ray and the apex quantiles from the 3-D ray optics of a "
-                       "finite flame through the apparatus (caustic_cones.fit.raytrace); s and c from the photographs"}
+                       "finite flame through the apparatus (caustic_cones.lamp_profiles.raytrace); s and c from the photographs"}
         provenance["extension"] = {"measured_theta_max_deg": math.degrees(fit.theta_max),
                                    "rule": "beyond the measured angles: the ray optics (c tapers to 1)"}
     profile = cone.extend_profile(fit, first["configuration"], apparatus.materials.glass_ior,
@@ -177,17 +180,7 @@ def fit_best(group, apparatus, prior, start_fit=None):
 
 
 def _atomic_json(path, data):
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    handle, tmp = tempfile.mkstemp(suffix=".json", dir=folder, prefix=".tmp-")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            json.dump(data, stream, indent=1)
-            stream.write("\n")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    write_text(path, json.dumps(data, indent=1) + "\n")
 
 
 def _groups(measured):
@@ -260,7 +253,7 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
         for name, ideal in entry["ideal"].items():
             ideal.save_json(os.path.join(out, "ideal", name + ".json"))
         if export_builtins:
-            entry["profile"].save_json(os.path.join(ROOT, "caustic_cones", "profiles", key + ".json"))
+            entry["profile"].save_json(os.path.join(PROFILES, key + ".json"))
         fit = entry["fit"]
         progress(f"{key}: apex {fit.apex_offset * 1000:.1f} mm below flame, source {fit.source_radius * 1000:.1f} mm, "
                  "residual " + ", ".join(f"{n} {v:.3f}" for n, v in fit.residuals.items()))

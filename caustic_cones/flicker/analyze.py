@@ -23,11 +23,11 @@ are at most 2 % of the video; more than that is an error (a video with no flame)
 """
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core.atomic import write_text
 from ..core.errors import InputError
 from . import spectrum
 from .video import open_video
@@ -196,18 +196,7 @@ def read_json(path):
 
 
 def write_json_atomic(path, data):
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            json.dump(data, handle, separators=(",", ":"))
-        os.chmod(temporary, 0o644)          # mkstemp makes 0600; a result file is for everyone to read
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.remove(temporary)
+    write_text(path, json.dumps(data, separators=(",", ":")))
 
 
 def analyze_video(path, fps=None):

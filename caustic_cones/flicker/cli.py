@@ -13,12 +13,11 @@ Bad input (unreadable or empty video, no flame, bad JSON) raises InputError: the
 prints one line and exits 2, and nothing is written.
 """
 import json
-import os
 import sys
-import tempfile
 
 import numpy as np
 
+from ..core.atomic import replacing_file
 from ..core.errors import InputError
 
 
@@ -53,17 +52,8 @@ def load_model(path):
 
 
 def _write_npz_atomic(path, arrays):
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=folder)
-    os.close(fd)
-    try:
+    with replacing_file(path) as temporary:
         np.savez_compressed(temporary, **arrays)
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.remove(temporary)
 
 
 def run(args):

@@ -1,19 +1,14 @@
-"""The built-in flicker model (``models/candle.json``) and how it is made.
-
-    python -m caustic_cones.flicker.default_model      # regenerate models/candle.json
+"""The built-in flicker model (``caustic_cones/data/flicker/candle.json``): loading it needs only numpy.
 
 It is the FlickerModel of a 10 s, 120 fps, 256 x 256 flame video rendered by
 ``caustic_cones.rig.flame_video.write_flame_video`` with seed DEFAULT_SEED, analysed
 by ``caustic_cones.flicker.analyze.analyze_video``: the same path a user's own flame
-video takes.  Loading it needs only numpy (it works inside Blender); regenerating it
-needs OpenCV and scipy.
+video takes. ``python -m caustic_cones.flicker.make_default_model`` regenerates it
+(that needs OpenCV and scipy, which Blender does not ship).
 """
-import os
-import sys
-import tempfile
+from ..data import FLICKER_MODEL as MODEL_PATH
 
 DEFAULT_SEED = 2009
-MODEL_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models", "candle.json")
 
 
 def load_default_model():
@@ -21,26 +16,3 @@ def load_default_model():
     from .model import FlickerModel
 
     return FlickerModel.from_dict(read_json(MODEL_PATH))
-
-
-def make_default_model(path=MODEL_PATH):
-    from ..rig.flame_video import write_flame_video
-    from .analyze import analyze_video, write_json_atomic
-    from .model import FlickerModel
-
-    with tempfile.TemporaryDirectory() as folder:
-        video = os.path.join(folder, "flame.mp4")
-        truth = write_flame_video(video, fps=120, seconds=10, size=[256, 256], seed=DEFAULT_SEED)
-        analysis = analyze_video(video)
-    model = FlickerModel.from_analysis(analysis)
-    model.provenance.update({"source": f"caustic_cones.rig.flame_video seed {DEFAULT_SEED}, 120 fps, 10 s, 256x256",
-                             "truth_dominant_frequency_hz": truth["dominant_frequency_hz"],
-                             "regenerate": "python -m caustic_cones.flicker.default_model"})
-    write_json_atomic(path, model.to_dict())
-    return model
-
-
-if __name__ == "__main__":
-    made = make_default_model()
-    print(f"{MODEL_PATH}: dominant {made.dominant_peak()[0]:.3f} Hz, VAR order {len(made.coefficients)}")
-    sys.exit(0)

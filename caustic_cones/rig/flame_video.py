@@ -50,6 +50,7 @@ import tempfile
 
 import numpy as np
 
+from ..core.atomic import replacing_file
 from ..core.errors import InputError
 
 BACKGROUND_CORNERS_HZ = (0.3, 1.5, 7.5)
@@ -264,9 +265,7 @@ def write_flame_video(path, *, fps, seconds, size, seed):
     rng = np.random.default_rng([seed, 0xBAC6])
     peak = 0.0
     if suffix in (".mp4", ".avi"):
-        fd, temporary = tempfile.mkstemp(prefix=".flame-", suffix=suffix, dir=folder)
-        os.close(fd)
-        try:
+        with replacing_file(path) as temporary:
             fourcc = cv2.VideoWriter_fourcc(*("mp4v" if suffix == ".mp4" else "MJPG"))
             writer = cv2.VideoWriter(temporary, fourcc, float(fps), (cols, rows))
             if not writer.isOpened():
@@ -275,11 +274,6 @@ def write_flame_video(path, *, fps, seconds, size, seed):
                 writer.write(frame)
                 peak = max(peak, frame_peak)
             writer.release()
-            os.chmod(temporary, 0o644)      # mkstemp makes 0600
-            os.replace(temporary, path)
-        finally:
-            if os.path.exists(temporary):
-                os.remove(temporary)
     elif suffix == "":
         temporary = tempfile.mkdtemp(prefix=".flame-", dir=folder)
         try:

@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-from ..core.folders import replacing_folder
+from ..core.atomic import replacing_folder
 
 # (height m, map extent m): the extent holds the caustic out to ~55 deg from the axis
 HEIGHTS = ((1.0, 3.0), (3.0, 8.0))

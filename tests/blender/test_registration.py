@@ -15,7 +15,7 @@ def _handlers(bpy):
 
 
 def _registered(bpy):
-    from caustic_cones.blender.properties import CausticConeSettings
+    from caustic_cones.blender.light.properties import CausticConeSettings
     names = [name for name in CLASS_NAMES if hasattr(bpy.types, name)]
     return names + (["CausticConeSettings"] if CausticConeSettings.is_registered else [])
 

@@ -9,6 +9,7 @@ from numpy.testing import assert_allclose
 
 from caustic_cones.core.apparatus import DEFAULT_PATH, FILL_NAMES, FIXTURE_NAMES, load_apparatus, parse_apparatus, revolve
 from caustic_cones.core.errors import InputError
+from caustic_cones.data import APPARATUS
 
 SHARED = os.path.join(os.path.dirname(DEFAULT_PATH), "..", "..", "shared", "apparatus.toml")
 
@@ -18,6 +19,13 @@ def test_project_copy_matches_shared():
         pytest.skip("../shared/apparatus.toml not present (user clone)")
     with open(SHARED, "rb") as a, open(DEFAULT_PATH, "rb") as b:
         assert a.read() == b.read()
+
+
+def test_shipped_copy_matches_the_project_copy():
+    """The add-on reads its own copy (it never reads outside its folder); the rig and the fit read captures/."""
+    assert os.path.abspath(APPARATUS) != os.path.abspath(DEFAULT_PATH)
+    with open(APPARATUS, "rb") as shipped, open(DEFAULT_PATH, "rb") as project:
+        assert shipped.read() == project.read(), "copy captures/apparatus.toml to caustic_cones/data/apparatus.toml"
 
 
 def test_liquid_levels_and_flame_round_high():

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import caustic_cones
 
-BPY_FREE_PACKAGES = ("core", "profiles", "rig", "fit", "flicker", "evaluate")
+BPY_FREE_PACKAGES = ("core", "data", "lamp_profiles", "scene", "rig", "fit", "flicker", "evaluate")
 
 
 def bpy_free_modules():

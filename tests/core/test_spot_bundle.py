@@ -9,7 +9,7 @@ from scipy.integrate import quad
 from caustic_cones.core.profile import CausticConeProfile
 from caustic_cones.core.spot_bundle import (BundleLight, SpotBundle, fit_spot_bundle, influence_distance,
                                             shadowless_lights, spot_attenuation)
-from caustic_cones.profiles import analytic
+from caustic_cones.lamp_profiles import analytic
 
 
 def test_spot_attenuation_is_blenders_smoothstep_in_cos_theta():

@@ -81,7 +81,8 @@ def test_physical_lamp_flame_calibration_matches_bare_flame_analytic():
     """Both flame forms of the brute-force scene give Phi/(4 pi) cos^3/h^2 on the calibrated floor."""
     script = r"""
 import math, sys, numpy as np
-from caustic_cones.blender import physical_lamp as pl
+from caustic_cones.blender.bench import physical_lamp as pl
+from caustic_cones.blender.headless import fresh_file
 h, res, extent = 0.3, 16, 1.2
 c = (np.arange(res) + 0.5) / res * extent - extent / 2
 x, y = np.meshgrid(c, -c)
@@ -93,7 +94,7 @@ for dx in sub:
         d2 = (x + dx) ** 2 + (y + dy) ** 2 + h * h
         expected += 1 / (4 * math.pi) * h / d2 ** 1.5 / 64
 for flame, samples in (("light", 16), ("mesh", 256)):
-    scene = pl.fresh_scene()
+    scene = fresh_file()
     pl.add_flame(scene, (0, 0, h), 0.005, 1.0, flame=flame)
     pl.add_floor_receiver(scene, extent, res)
     pl.configure_cycles(scene, samples)

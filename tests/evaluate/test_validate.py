@@ -11,7 +11,8 @@ from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.exr import write_exr
 from caustic_cones.core.profile import CausticConeProfile
 from caustic_cones.evaluate import validate
-from caustic_cones.fit import predict
+from caustic_cones.fit import floor_maps
+from caustic_cones.lamp_profiles import predict
 
 
 def _profile(fill, peak_deg):
@@ -40,7 +41,7 @@ def test_report_scores_a_perfect_prediction_and_the_fill_leave_one_out(tmp_path,
         profile.save_json(str(fits / f"round-{name}.json"))
         for height in ("six_inch", "fifteen_inch"):
             flame_z = apparatus.configuration("round", fill, height).flame_center[2]
-            image = predict.near_field_map(profile, flame_z, 1.2, 64)
+            image = floor_maps.near_field_map(profile, flame_z, 1.2, 64)
             write_exr(str(captures / f"round-{name}-{height}" / "floor.exr"), image)
             write_exr(str(fits / "measured" / f"round-{name}-{height}.exr"), image)
     results = validate.run_validation(str(captures), str(fits), str(out), skip_hdr=True, progress=lambda *_: None)

@@ -7,6 +7,7 @@ from numpy.testing import assert_allclose
 
 import synthetic
 from caustic_cones.fit import cone
+from caustic_cones.lamp_profiles import cone_model
 
 
 class _Truth:
@@ -21,15 +22,15 @@ def _observations(noise=0.01, heights=(("ground", 0.05), ("six_inch", 0.2), ("fi
     radius = (np.arange(360) + 0.5) * 0.00234
     out = []
     for name, flame_z in heights:
-        e = cone.predict_radial(_Truth, radius, flame_z)
-        out.append(cone.Observation(name, flame_z, radius, e * (1 + noise * rng.normal(size=radius.size)),
+        e = cone_model.predict_radial(_Truth, radius, flame_z)
+        out.append(cone_model.Observation(name, flame_z, radius, e * (1 + noise * rng.normal(size=radius.size)),
                                     noise * e, np.ones(radius.size, dtype=bool)))
     return out
 
 
 def test_blur_matrix_preserves_a_constant_and_matches_a_2d_gaussian():
     radius = (np.arange(200) + 0.5) * 0.002
-    b = cone.blur_matrix(radius, 0.01)
+    b = cone_model.blur_matrix(radius, 0.01)
     assert_allclose(b @ np.ones(200), 1.0, rtol=1e-12)
     # a narrow disc of radius 2 cm blurred by sigma = 1 cm: at the centre, 1 - exp(-R^2 / (2 sigma^2))
     disc = (radius < 0.02).astype(float)

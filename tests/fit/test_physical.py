@@ -5,7 +5,9 @@ import numpy as np
 from numpy.testing import assert_allclose
 
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.fit import cone, predict, raytrace
+from caustic_cones.fit import cone
+from caustic_cones.lamp_profiles import raytrace
+from caustic_cones.lamp_profiles import cone_model, predict
 
 
 def _prior(ring_deg=35.0, offsets=(-0.01, -0.03)):
@@ -23,9 +25,9 @@ def _observations(prior, scale, source_radius):
     out = []
     for name, flame_z in (("low", 0.15), ("high", 0.4)):
         radius = (np.arange(240) + 0.5) * 0.0025
-        obs = cone.Observation(name, flame_z, radius, np.zeros(radius.size), np.full(radius.size, 1e-6),
+        obs = cone_model.Observation(name, flame_z, radius, np.zeros(radius.size), np.full(radius.size, 1e-6),
                                np.ones(radius.size, dtype=bool))
-        obs.mean = cone.design_matrix(obs, prior.theta, 0.0, source_radius, depth, samples=20000) @ (
+        obs.mean = cone_model.design_matrix(obs, prior.theta, 0.0, source_radius, depth, samples=20000) @ (
             scale * prior.intensity)
         out.append(obs)
     return out

@@ -13,7 +13,8 @@ from caustic_cones import cli
 from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.exr import read_exr
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.fit import cone, pipeline, predict, raytrace
+from caustic_cones.fit import cone, floor_maps, pipeline
+from caustic_cones.lamp_profiles import predict, raytrace
 
 APEX_OFFSET = -0.0275   # the synthetic apex sits 27.5 mm above the flame at both heights
 
@@ -50,7 +51,7 @@ def test_fit_writes_profiles_that_predict_the_floor(captures, tmp_path, monkeypa
         assert os.path.exists(os.path.join(out, "measured", f"round-none-{height}.exr"))
         assert os.path.exists(os.path.join(out, "ideal", f"round-none-{height}.json"))
     profiles = predict.ProfileSet.load(out)
-    image, extrapolated, _ = profiles.floor_map("round", 0.0, load_apparatus().height("six_inch"), res=128)
+    image, extrapolated, _ = floor_maps.floor_map(profiles, "round", 0.0, load_apparatus().height("six_inch"), res=128)
     truth = read_exr(os.path.join(captures, "round-none-six_inch", "floor.exr"))
     assert not extrapolated
     assert np.linalg.norm(image - truth) / np.linalg.norm(truth) < 0.06

@@ -4,7 +4,7 @@
 
 Each case renders tiny maps (<= 16 x 16) and records numbers, or the exception's
 type and message; the assertions live in test_hard_cases.py. Every case starts
-from a factory-fresh file (``render_floor_map`` and ``physical_lamp.fresh_scene``
+from a factory-fresh file (``render_floor_map`` and ``headless.fresh_file``
 reset it).
 """
 import json
@@ -43,7 +43,7 @@ def stats(image):
 
 
 def cone_map(profile, engine="cycles", **kwargs):
-    from caustic_cones.blender.floor_render import render_floor_map
+    from caustic_cones.blender.measure.floor_render import render_floor_map
     settings = dict(power=1.0, apex_height=0.5, extent=1.2, res=8, engine=engine, samples=1)
     settings.update(kwargs)
     image, _ = render_floor_map(profile, **settings)
@@ -81,7 +81,7 @@ def case_tilt80():
 
 def case_fold():
     """The fold profile as a Cycles light: its curve table's flux, and a render."""
-    from caustic_cones.blender import cycles
+    from caustic_cones.blender.light import cycles
     profile = fold_profile()
     theta, relative, peak = cycles.table(profile)
     table = CausticConeProfile(theta=theta, intensity=np.asarray(relative) * peak)
@@ -102,14 +102,11 @@ def case_samples():
 
 
 def _cone_scene(profile, positions, view_offset, res, samples):
-    import caustic_cones
-    import bpy
-    from caustic_cones.blender import physical_lamp as pl
-    from caustic_cones.blender.lamps_place import _ConeFactory
-    scene = pl.fresh_scene()
-    if not hasattr(bpy.types.Light, "caustic_cone"):
-        caustic_cones.register()
-    factory = _ConeFactory(scene, scene.collection, None, "hard_case")
+    from caustic_cones.blender.bench import physical_lamp as pl
+    from caustic_cones.blender.headless import fresh_file
+    from caustic_cones.blender.lamps.cones import ConeFactory
+    scene = fresh_file(register=True)
+    factory = ConeFactory(scene, scene.collection, None, "hard_case")
     for k, position in enumerate(positions):
         factory.make("p", profile, 1.0, position, f"cone{k}")
     floor, camera = pl.add_floor_receiver(scene, 1.2, res)
@@ -142,8 +139,8 @@ def case_thousand_cones():
 
 def case_bad_profiles(folder):
     import bpy
-    from caustic_cones.blender import lights, physical_lamp as pl
-    import caustic_cones
+    from caustic_cones.blender.light import lights
+    from caustic_cones.blender.headless import fresh_file
     out = {}
     for name, text in (("truncated", '{"theta_deg": [0, 90, 180], "intensity": [1, 2'),
                        ("nan", '{"theta_deg": [0, 90, 180], "intensity": [0.1, NaN, 0.1]}'),
@@ -152,9 +149,7 @@ def case_bad_profiles(folder):
         path = os.path.join(folder, f"{name}.{'ies' if name.endswith('ies') else 'json'}")
         with open(path, "w", encoding="utf-8") as stream:
             stream.write(text)
-        scene = pl.fresh_scene()
-        if not hasattr(bpy.types.Light, "caustic_cone"):
-            caustic_cones.register()
+        scene = fresh_file(register=True)
         before = (len(bpy.data.objects), len(bpy.data.lights), len(bpy.data.texts), len(bpy.data.node_groups))
         try:
             lights.add_caustic_cone(scene, path)

@@ -1,0 +1,330 @@
+"""Measurements of the Córdoba scene: build time, render time against lamp count, level of detail.
+
+    python -m caustic_cones.blender.bench.hall build
+    python -m caustic_cones.blender.bench.hall lamps [--counts 1,10,100,300,1000] [--engines cycles,eevee]
+    python -m caustic_cones.blender.bench.hall lod [--engine cycles|eevee]
+    python -m caustic_cones.blender.bench.hall cutoff [--lamps 100] [--thresholds none,0.003,0.01,0.03]
+    python -m caustic_cones.blender.bench.hall shadows [--lamps 100]
+
+Every table states its resolution and samples. Render seconds are wall-clock
+``bpy.ops.render.render`` times on this machine (CPU Cycles, EEVEE through EGL);
+EEVEE's first render in a process compiles shaders, so a 1-lamp warm-up render
+runs first and its time is printed apart. ``cutoff`` renders N lamps in EEVEE
+with the influence distance of each EEVEE threshold (lx; ``none`` = the light's
+default 100 m, the reference) and prints time and error; ``shadows`` does the
+same for EEVEE's shadow settings. Both also compare with Cycles' direct light
+(max_bounces 0). The LOD and cutoff error is the relative L2
+difference of the linear image from the full-detail render of the same engine,
+``||I_lod - I_ref|| / ||I_ref||``; the Cycles noise floor is the same measure
+between two full-detail renders with different seeds.
+"""
+import argparse
+import os
+import time
+
+import numpy as np
+
+RES = (160, 90)
+
+
+def _fresh_hall(section="full", total_bays=None):
+    from ...scene.plan import plan_for_section
+    from ..hall.build import build_mosque
+    from ..headless import fresh_file
+
+    scene = fresh_file(register=True)
+    stats = build_mosque(scene, plan_for_section(section, total_bays=total_bays))
+    return scene, stats
+
+
+def _settings(scene, engine, samples, res=RES, seed=0):
+    scene.render.engine = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE"}[engine]
+    scene.render.resolution_x, scene.render.resolution_y = res
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.view_settings.view_transform = "Standard"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = samples
+    scene.cycles.seed = seed
+    scene.cycles.use_denoising = False
+    scene.cycles.use_adaptive_sampling = False
+    scene.eevee.taa_render_samples = samples
+
+
+def _render(scene):
+    """(image, wall seconds); the process CPU seconds of the last render go to _LAST_CPU."""
+    from ..measure.floor_render import render_to_array
+    cpu = time.process_time()
+    image, seconds = render_to_array(scene)
+    _LAST_CPU[0] = time.process_time() - cpu
+    return image, seconds
+
+
+_LAST_CPU = [0.0]
+
+
+def bench_build(args):
+    rows = []
+    for label, section, bays in (("test section (2 naves x 2 bays)", "test", None),
+                                 ("maqsura section (3 x 4)", "maqsura", None),
+                                 ("full hall of al-Hakam II (11 x 12)", "full", None),
+                                 ("11 naves x 36 bays", "full", 36)):
+        started = time.perf_counter()
+        scene, stats = _fresh_hall(section, bays)
+        rows.append((label, stats["arcade_units"], stats["faces"], stats["seconds"], time.perf_counter() - started))
+    print("| section | arcade units | faces | build_mosque s | incl. fresh file s |")
+    print("|---|---:|---:|---:|---:|")
+    for row in rows:
+        print(f"| {row[0]} | {row[1]} | {row[2]} | {row[3]:.3f} | {row[4]:.3f} |")
+
+
+def _count_lights(scene):
+    return sum(1 for obj in scene.objects if obj.type == "LIGHT" and not obj.hide_render)
+
+
+def _threshold(text):
+    """'none' -> None (the light's default distance), 'default' -> the placement default, else lx."""
+    from ..lamps.place import DEFAULT_EEVEE_THRESHOLD_LUX
+    text = text.strip().lower()
+    return None if text == "none" else DEFAULT_EEVEE_THRESHOLD_LUX if text == "default" else float(text)
+
+
+def _cone_distance(scene):
+    """The EEVEE influence distance of the placed lamps (m; one shared light per profile)."""
+    from ..light.lights import caustic_cone_lights
+    distances = {round(obj.data.caustic_cone.eevee_cutoff_distance, 2) for obj in caustic_cone_lights(scene)}
+    return ", ".join(f"{d:g}" for d in sorted(distances))
+
+
+def bench_lamps(args):
+    from ..lamps import place as lamps_place
+
+    threshold = _threshold(args.eevee_threshold)
+    counts = [int(c) for c in args.counts.split(",")]
+    engines = args.engines.split(",")
+    samples = {"cycles": args.cycles_samples, "eevee": args.eevee_samples}
+    print(f"# full hall (11 naves x 12 bays), jar lamps (round, fill 0.5, 3 m, 10 lm) spread over the lateral bays;"
+          f" {RES[0]}x{RES[1]} px, Cycles {samples['cycles']} spp (CPU, no denoising), EEVEE {samples['eevee']} spp;"
+          f" EEVEE threshold {threshold} lx{'; bundle lights without shadows' if args.no_bundle_shadows else ''};"
+          f" load average at start {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    warm = {}
+    for engine in engines:
+        scene, _ = _fresh_hall()
+        lamps_place.place_jar_lamps(scene, spacing=1.0, count=1, eevee_threshold_lux=threshold)
+        _settings(scene, engine, samples[engine])
+        warm[engine] = _render(scene)[1]
+    print("warm-up (1 lamp, first render in the process): " + ", ".join(f"{e} {s:.1f} s" for e, s in warm.items())
+          + f"; EEVEE influence distance {_cone_distance(scene)} m")
+    print("| lamps | light objects | place s | " + " | ".join(f"{e} render s (CPU s)" for e in engines) + " |")
+    print("|---:|---:|---:|" + "---:|" * len(engines))
+    for count in counts:
+        scene, _ = _fresh_hall()
+        started = time.perf_counter()
+        lamps_place.place_jar_lamps(scene, spacing=1.0, count=count, eevee_threshold_lux=threshold,
+                                    eevee_shadows=not args.no_bundle_shadows)
+        place = time.perf_counter() - started
+        times = []
+        for engine in engines:
+            _settings(scene, engine, samples[engine])
+            times.append((_render(scene)[1], _LAST_CPU[0]))
+        print(f"| {count} | {_count_lights(scene)} | {place:.2f} | "
+              + " | ".join(f"{t:.1f} ({c:.1f})" for t, c in times) + " |", flush=True)
+
+
+def bench_cutoff(args):
+    """EEVEE time and error against the influence distance's threshold, N jar lamps in the full hall."""
+    from ..lamps import place as lamps_place
+
+    thresholds = [_threshold(t) for t in args.thresholds.split(",")]
+    if thresholds[0] is not None:
+        thresholds.insert(0, None)      # the reference: the light's default distance
+    scene, _ = _fresh_hall()
+    print(f"# full hall, {args.lamps} jar lamps (round, fill 0.5, 3 m, 10 lm) spread over the lateral bays; EEVEE"
+          f" {args.eevee_samples} spp, {RES[0]}x{RES[1]} px; error = relative L2 of the image or of"
+          f" {args.block}x{args.block}-pixel block means; load average {os.getloadavg()[0]:.1f}")
+    lamps_place.place_jar_lamps(scene, spacing=1.0, count=1)
+    _settings(scene, "eevee", args.eevee_samples, res=(16, 9))
+    _render(scene)     # warm-up at a tiny size (shader compilation)
+    rows = []
+    for threshold in thresholds:
+        lamps_place.place_jar_lamps(scene, spacing=1.0, count=args.lamps, eevee_threshold_lux=threshold)
+        _settings(scene, "eevee", args.eevee_samples)
+        image, seconds = _render(scene)
+        rows.append(("none (100 m)" if threshold is None else f"{threshold:g}", _cone_distance(scene), seconds,
+                     _LAST_CPU[0], image))
+    truth = _cycles_truth(scene, args)
+    _print_rows("EEVEE threshold lx | influence distance m", rows, truth, args.block)
+
+
+def _cycles_truth(scene, args):
+    """Cycles, direct light only (EEVEE here has no indirect light either): the lamps' light as the node tree
+    gives it, exact up to noise, whose floor (a second seed) is printed."""
+    _settings(scene, "cycles", args.cycles_samples)
+    scene.cycles.max_bounces = 0
+    truth, seconds = _render(scene)
+    scene.cycles.seed = 1
+    second = _render(scene)[0]
+    print(f"Cycles direct light, {args.cycles_samples} spp: {seconds:.1f} s; its block noise floor (second seed)"
+          f" {_rel_l2(_blocks(second, args.block), _blocks(truth, args.block)):.4f}")
+    return truth
+
+
+def _print_rows(head, rows, truth, block):
+    """rows: (label, extra column, wall s, CPU s, image); the first row is the EEVEE reference."""
+    reference = rows[0][4]
+    print(f"| {head} | render s (CPU s) | rel. L2 to first row | block error to first row |"
+          " block error to Cycles direct |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for label, extra, seconds, cpu, image in rows:
+        print(f"| {label} | {extra} | {seconds:.1f} ({cpu:.1f}) | {_rel_l2(image, reference):.4f} |"
+              f" {_rel_l2(_blocks(image, block), _blocks(reference, block)):.4f} |"
+              f" {_rel_l2(_blocks(image, block), _blocks(truth, block)):.4f} |", flush=True)
+
+
+def bench_shadows(args):
+    """EEVEE time and error of shadow settings, N jar lamps as placed (influence distance, shadowless weakest)."""
+    import bpy
+
+    from ..light import eevee
+    from ..lamps import place as lamps_place
+
+    scene, _ = _fresh_hall()
+    print(f"# full hall, {args.lamps} jar lamps as placed (EEVEE threshold default); EEVEE {args.eevee_samples} spp,"
+          f" {RES[0]}x{RES[1]} px; load average {os.getloadavg()[0]:.1f}")
+    lamps_place.place_jar_lamps(scene, spacing=1.0, count=1)
+    _settings(scene, "eevee", args.eevee_samples, res=(16, 9))
+    _render(scene)     # warm-up at a tiny size (shader compilation)
+    lamps_place.place_jar_lamps(scene, spacing=1.0, count=args.lamps)
+    bundle = [bpy.data.lights[name] for name in
+              sorted({obj.data.name for obj in scene.objects if eevee.BUNDLE_KEY in obj.keys()})]
+    placed = {light.name: light.use_shadow for light in bundle}
+    variants = [("as placed", {}), ("bundle lights without shadows", {"shadows": False}),
+                ("scene shadow resolution 0.5", {"scale": 0.5}), ("shadow pool 1024 MB", {"pool": "1024"})]
+    rows = []
+    for label, change in variants:
+        for light in bundle:
+            light.use_shadow = placed[light.name] and change.get("shadows", True)
+        _settings(scene, "eevee", args.eevee_samples)
+        scene.eevee.shadow_resolution_scale = change.get("scale", 1.0)
+        scene.eevee.shadow_pool_size = change.get("pool", "512")
+        image, seconds = _render(scene)
+        rows.append((label, sum(1 for light in bundle if light.use_shadow), seconds, _LAST_CPU[0], image))
+    scene.eevee.shadow_resolution_scale, scene.eevee.shadow_pool_size = 1.0, "512"
+    truth = _cycles_truth(scene, args)
+    _print_rows("variant | shadowed bundle light data", rows, truth, args.block)
+
+
+def _rel_l2(image, reference):
+    return float(np.linalg.norm(image - reference) / np.linalg.norm(reference))
+
+
+def _lod_scene(jar_spacing, polycandela, section="full"):
+    from ..lamps import place as lamps_place
+    scene, _ = _fresh_hall(section)
+    jar = lamps_place.place_jar_lamps(scene, spacing=jar_spacing)
+    poly = lamps_place.place_polycandela(scene) if polycandela else {"cones": 0}
+    return scene, jar["lamps"] + poly["cones"]
+
+
+def _blocks(image, block):
+    """Means over block x block pixels: the LOD changes light on the scale of bays, noise is per pixel."""
+    rows, cols = (image.shape[0] // block) * block, (image.shape[1] // block) * block
+    return image[:rows, :cols].reshape(rows // block, block, cols // block, block).mean(axis=(1, 3))
+
+
+def bench_lod(args):
+    from ..lamps.lod import apply_lod, clear_lod
+
+    engine = args.engine
+    samples = args.cycles_samples if engine == "cycles" else args.eevee_samples
+    scene, cones = _lod_scene(args.jar_spacing, not args.no_polycandela, args.section)
+    near, far = args.near, args.far
+    print(f"# {args.section} section, {cones} cones (jar lamps every {args.jar_spacing} m in the lateral bays"
+          f"{'' if args.no_polycandela else ' + polycandela in the axial nave'}), default camera; {engine} {samples} spp,"
+          f" {RES[0]}x{RES[1]} px; error = relative L2 of {args.block}x{args.block}-pixel block means;"
+          f" load average {os.getloadavg()[0]:.1f}")
+    _settings(scene, engine, samples, res=(16, 9))
+    _render(scene)     # warm-up at a tiny size (shader compilation)
+    _settings(scene, engine, samples)
+    reference, ref_seconds = _render(scene)
+    ref_cpu = _LAST_CPU[0]
+    variants = [("full detail (reference)", {})]
+    if engine == "cycles":
+        variants.append(("full detail, another seed (noise floor)", {"seed": 1}))
+    variants += [
+        (f"merge bays beyond {far:g} m", {"merge_beyond": far}),
+        (f"merge bays beyond {near:g} m", {"merge_beyond": near}),
+        ("glass only in view", {"cull_glass": True}),
+        (f"glass only in view and within {far:g} m", {"cull_glass": True, "glass_beyond": far}),
+    ]
+    if args.quick:
+        variants = [v for v in variants if v[0].startswith(("full detail (", f"merge bays beyond {far:g}"))]
+    if engine == "eevee":
+        variants += [(f"coarse bundles (15 %, <= 3 spots) beyond {near:g} m", {"coarse_beyond": near}),
+                     (f"all: merge > {far:g} m, coarse > {near:g} m, glass in view",
+                      {"merge_beyond": far, "coarse_beyond": near, "cull_glass": True})]
+    else:
+        variants.append((f"all: merge > {far:g} m, glass in view", {"merge_beyond": far, "cull_glass": True}))
+    print("| variant | light objects rendered | render s (CPU s) | speed-up (wall) | rel. L2 error |")
+    print("|---|---:|---:|---:|---:|")
+    for label, options in variants:
+        options = dict(options)
+        seed = options.pop("seed", 0)
+        clear_lod(scene)
+        if options:
+            apply_lod(scene, **options)
+        scene.cycles.seed = seed
+        if label.startswith("full detail (reference)"):
+            image, seconds, cpu = reference, ref_seconds, ref_cpu
+        else:
+            image, seconds = _render(scene)
+            cpu = _LAST_CPU[0]
+        ref_blocks = _blocks(reference, args.block)
+        error = float(np.linalg.norm(_blocks(image, args.block) - ref_blocks) / np.linalg.norm(ref_blocks))
+        print(f"| {label} | {_count_lights(scene)} | {seconds:.1f} ({cpu:.1f}) | {ref_seconds / seconds:.2f}x |"
+              f" {error:.4f} |", flush=True)
+    clear_lod(scene)
+    scene.cycles.seed = 0
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m caustic_cones.blender.bench.hall", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="what", required=True)
+    sub.add_parser("build")
+    lamps = sub.add_parser("lamps")
+    lamps.add_argument("--counts", default="1,10,100,300,1000")
+    lamps.add_argument("--engines", default="cycles,eevee")
+    lamps.add_argument("--eevee-threshold", default="default",
+                       help="lx: EEVEE influence distance threshold of the placed lamps, 'default' (the placement"
+                            " default) or 'none' (the light's 100 m)")
+    lamps.add_argument("--no-bundle-shadows", action="store_true",
+                       help="EEVEE bundle lights cast no shadows (their shadow maps are most of EEVEE's time)")
+    cutoff = sub.add_parser("cutoff")
+    cutoff.add_argument("--lamps", type=int, default=100)
+    cutoff.add_argument("--thresholds", default="none,0.003,0.01,0.03")
+    cutoff.add_argument("--block", type=int, default=8)
+    shadows = sub.add_parser("shadows")
+    shadows.add_argument("--lamps", type=int, default=100)
+    shadows.add_argument("--block", type=int, default=8)
+    lod = sub.add_parser("lod")
+    lod.add_argument("--engine", default="cycles", choices=("cycles", "eevee"))
+    lod.add_argument("--jar-spacing", type=float, default=3.1)
+    lod.add_argument("--no-polycandela", action="store_true")
+    lod.add_argument("--block", type=int, default=8)
+    lod.add_argument("--quick", action="store_true", help="reference, merge > FAR and the engine's combined variants")
+    lod.add_argument("--section", default="full", choices=("full", "maqsura", "test"))
+    lod.add_argument("--near", type=float, default=8.0, help="m: coarse bundles / the nearer merge distance")
+    lod.add_argument("--far", type=float, default=15.0, help="m: merge distance")
+    for p in (lamps, lod, cutoff, shadows):
+        p.add_argument("--cycles-samples", type=int, default=8)
+        p.add_argument("--eevee-samples", type=int, default=4)
+    args = parser.parse_args(argv)
+    {"build": bench_build, "lamps": bench_lamps, "lod": bench_lod, "cutoff": bench_cutoff,
+     "shadows": bench_shadows}[args.what](args)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""Build/Clear Flicker and the drawn flame."""

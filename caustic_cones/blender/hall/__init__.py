@@ -1,0 +1,1 @@
+"""The Córdoba hall: build it, its operators and panel, the lux-map render."""

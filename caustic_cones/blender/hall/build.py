@@ -1,0 +1,385 @@
+"""Build the prayer hall of the Great Mosque of Córdoba in Blender, procedurally.
+
+The dimensions and their sources are in :mod:`.mosque_plan` (hall-local metres).
+The hall repeats one "arcade unit" — column with base, capital and impost, upper
+pier, lower horseshoe arch, upper round arch and the wall above it up to the
+roof — along every arcade, so the build makes a handful of meshes once
+(``from_pydata``) and places them as linked duplicates (objects sharing one mesh;
+Cycles and EEVEE instance them). The maqsura's polylobed, interlacing arches, the
+qibla wall with the mihrab, the outer walls, floor and roof are single meshes.
+
+Every object the builder makes carries ``obj["cc_role"] == "mosque"`` and lives in
+the "Cordoba Architecture" collection; a rebuild removes exactly those (and the
+meshes only they used), never lamps or the user's objects. The plan is stored on
+the scene as JSON (``scene["cc_mosque_plan"]``) for the lamp operators and the lux map.
+"""
+import json
+import math
+import time
+
+import bmesh
+import bpy
+
+from ...core.errors import InputError
+from ...scene.geometry import MeshParts, add_arch
+from ...scene.plan import SECTIONS, plan_for_section
+from ..tags import HALL_ROLE, PLAN_KEY, ROLE_KEY, ROOT_NAME, role_collection
+
+COLLECTION = "Cordoba Architecture"
+
+# name -> (base colour (linear RGB), roughness, metallic); plain colours we can license
+MATERIALS = {
+    "brick": ((0.42, 0.10, 0.05), 0.85, 0.0),      # red brick voussoirs
+    "stone": ((0.78, 0.72, 0.60), 0.8, 0.0),        # white calcarenite voussoirs and walls
+    "plaster": ((0.70, 0.66, 0.58), 0.9, 0.0),      # wall above the arches
+    "marble_grey": ((0.40, 0.42, 0.45), 0.35, 0.0),  # al-Hakam II alternated blue-grey ...
+    "marble_pink": ((0.62, 0.42, 0.38), 0.35, 0.0),  # ... and pink marble shafts
+    "capital": ((0.75, 0.73, 0.68), 0.5, 0.0),
+    "wood": ((0.22, 0.12, 0.06), 0.7, 0.0),         # flat timber ceiling
+    "floor": ((0.45, 0.40, 0.34), 0.8, 0.0),
+    "gold": ((0.80, 0.60, 0.25), 0.35, 1.0),        # mihrab mosaics (gold tesserae)
+}
+MATERIAL_PREFIX = "Cordoba "
+
+IMPOST_HALF_U = 0.5      # impost block half-length along the arcade (m, estimate)
+IMPOST_HALF_T = 0.35     # ... half-width across it
+PIER_HALF = 0.3          # upper pier half-size (m, estimate)
+WALL_T = 0.6             # thickness of the arcade wall and upper arches (m, estimate)
+LOWER_T = 0.5            # thickness of the lower horseshoe arches (m, estimate)
+HORSESHOE_DEG = 20.0
+
+
+def material(name):
+    full = MATERIAL_PREFIX + name
+    mat = bpy.data.materials.get(full)
+    if mat is None:
+        colour, roughness, metallic = MATERIALS[name]
+        mat = bpy.data.materials.new(full)
+        mat[ROLE_KEY] = HALL_ROLE
+        bsdf = mat.node_tree.nodes.get("Principled BSDF")
+        bsdf.inputs["Base Color"].default_value = (*colour, 1.0)
+        bsdf.inputs["Roughness"].default_value = roughness
+        bsdf.inputs["Metallic"].default_value = metallic
+        mat.diffuse_color = (*colour, 1.0)
+    return mat
+
+
+def mesh_from_parts(name, parts, material_names):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(parts.verts, [], parts.faces)
+    for slot in material_names:
+        mesh.materials.append(material(slot))
+    mesh.polygons.foreach_set("material_index", parts.mats)
+    bm = bmesh.new()
+    bm.from_mesh(mesh)
+    bmesh.ops.recalc_face_normals(bm, faces=bm.faces)
+    bm.to_mesh(mesh)
+    bm.free()
+    mesh.update()
+    mesh[ROLE_KEY] = HALL_ROLE
+    return mesh
+
+
+# material slot indices shared by every mesh of the builder
+SLOTS = ["brick", "stone", "plaster", "marble_grey", "marble_pink", "capital", "wood", "floor", "gold"]
+S = {name: i for i, name in enumerate(SLOTS)}
+
+
+def _column(parts, plan, shaft_mat, impost_along="y"):
+    """Column with base, shaft, capital, impost block and upper pier, at the origin."""
+    base_h, capital_h, impost_h = 0.25, 0.35, 0.25
+    shaft_top = plan.column_height - capital_h - impost_h
+    parts.add_cylinder(0, 0, 0.0, base_h, 0.28, 0.24, S["capital"])
+    parts.add_cylinder(0, 0, base_h, shaft_top, 0.20, 0.18, S[shaft_mat])
+    parts.add_cylinder(0, 0, shaft_top, shaft_top + capital_h, 0.20, 0.34, S["capital"], segments=8)
+    hu, ht = (IMPOST_HALF_T, IMPOST_HALF_U) if impost_along == "y" else (IMPOST_HALF_U, IMPOST_HALF_T)
+    parts.add_box(-hu, hu, -ht, ht, plan.column_height - impost_h, plan.column_height, S["capital"])
+    parts.add_box(-PIER_HALF, PIER_HALF, -PIER_HALF, PIER_HALF, plan.column_height, plan.arcade_top, S["stone"])
+
+
+def _lower_arch(parts, plan, axis, u_center, span_between_columns, lobes=0):
+    add_arch(parts, axis, 0.0, u_center, span_between_columns - 2 * IMPOST_HALF_U, plan.column_height, LOWER_T,
+             [S["stone"], S["brick"]], voussoirs=15 if not lobes else 10,
+             excess_deg=HORSESHOE_DEG if not lobes else 12.0, lobes=lobes, lobe_depth=0.12 if lobes else 0.0,
+             ring=0.4)
+
+
+def _interlacing_rise(plan, span):
+    """Vertical scale of a two-bay interlacing arch so its extrados stays 0.3 m under the roof."""
+    radius = span / 2.0
+    room = plan.roof_height - 0.3 - plan.arcade_top - 0.3
+    return min(1.0, room / radius)
+
+
+def arcade_unit_parts(plan, shaft_mat, kind="standard"):
+    """One arcade unit at u = 0 (a column) spanning to the next column at u = d.
+
+    kind: "standard" (horseshoe + round arch + wall to the roof), "terminal" (column only),
+    "maqsura_interlace" (lobed lower arch, a two-bay interlacing lobed upper arch),
+    "maqsura_plain" (lobed lower arch, wall strip above the interlacing crowns).
+    """
+    parts = MeshParts()
+    d = plan.bay_depth
+    _column(parts, plan, shaft_mat)
+    if kind == "terminal":
+        return parts
+    if kind == "standard":
+        _lower_arch(parts, plan, "y", d / 2, d)
+        add_arch(parts, "y", 0.0, d / 2, d - 2 * PIER_HALF, plan.arcade_top, WALL_T, [S["brick"], S["stone"]],
+                 voussoirs=13, ring=PIER_HALF, spandrel_top=plan.roof_height, spandrel_mat=S["plaster"],
+                 spandrel_half_width=d / 2)
+        return parts
+    _lower_arch(parts, plan, "y", d / 2, d, lobes=5)
+    span = 2 * d - 2 * PIER_HALF
+    rise = _interlacing_rise(plan, span)
+    crown_top = plan.arcade_top + rise * (span / 2 + 0.3)
+    if kind == "maqsura_interlace":
+        add_arch(parts, "y", 0.0, d, span, plan.arcade_top, WALL_T * 0.8, [S["brick"], S["stone"]],
+                 voussoirs=14, rise=rise, lobes=7, lobe_depth=0.08, ring=0.3)
+    parts.add_box(-WALL_T / 2, WALL_T / 2, 0.0, d, crown_top, plan.roof_height, S["plaster"])
+    return parts
+
+
+def maqsura_front_parts(plan):
+    """The transverse screen closing the maqsura: intermediate columns, lobed and interlacing arches."""
+    first, last, depth = plan.maqsura_range()
+    bounds = plan.nave_bounds()
+    y = depth * plan.bay_depth
+    # side naves split in two, the axial nave in three so its middle stays open towards the mihrab
+    stations, boundaries = [], set()
+    for nave in range(first, last + 1):
+        parts_count = 3 if nave == plan.axial_nave else 2
+        width = bounds[nave + 1] - bounds[nave]
+        boundaries.add(len(stations))
+        stations += [bounds[nave] + width * j / parts_count for j in range(parts_count)]
+    boundaries.add(len(stations))
+    stations.append(bounds[last + 1])
+    parts = MeshParts()
+    for i, x in enumerate(stations):
+        if i not in boundaries:   # the nave boundaries already have their arcade columns
+            column = MeshParts()
+            _column(column, plan, "marble_pink", impost_along="x")
+            parts.extend(column.translated(x, y, 0.0))
+    for x0, x1 in zip(stations[:-1], stations[1:]):
+        add_arch(parts, "x", y, 0.5 * (x0 + x1), x1 - x0 - 2 * IMPOST_HALF_U, plan.column_height, LOWER_T,
+                 [S["stone"], S["brick"]], voussoirs=10, excess_deg=12.0, lobes=5, lobe_depth=0.12, ring=0.4)
+    tops = []
+    for x0, x2 in zip(stations[:-2], stations[2:]):
+        span = x2 - x0 - 2 * PIER_HALF
+        rise = _interlacing_rise(plan, span)
+        tops.append(plan.arcade_top + rise * (span / 2 + 0.3))
+        add_arch(parts, "x", y, 0.5 * (x0 + x2), span, plan.arcade_top, WALL_T * 0.8, [S["brick"], S["stone"]],
+                 voussoirs=14, rise=rise, lobes=7, lobe_depth=0.08, ring=0.3)
+    parts.add_box(stations[0], stations[-1], y - WALL_T / 2, y + WALL_T / 2, max(tops), plan.roof_height, S["plaster"])
+    return parts
+
+
+def qibla_wall_parts(plan, x0, x1):
+    """The qibla wall across x0..x1 (y in [-T, 0]) with the mihrab's opening and chamber if in range."""
+    parts = MeshParts()
+    t = plan.wall_thickness
+    if not (x0 < 0.0 < x1):
+        parts.add_box(x0, x1, -t, 0.0, 0.0, plan.roof_height, S["stone"])
+        return parts
+    opening, springing = 2.0, 3.2
+    alfiz_half, alfiz_top = 1.5, plan.mihrab_height
+    parts.add_box(x0, -alfiz_half, -t, 0.0, 0.0, plan.roof_height, S["stone"])
+    parts.add_box(alfiz_half, x1, -t, 0.0, 0.0, plan.roof_height, S["stone"])
+    parts.add_box(-alfiz_half, -opening / 2, -t, 0.0, 0.0, springing, S["stone"])
+    parts.add_box(opening / 2, alfiz_half, -t, 0.0, 0.0, springing, S["stone"])
+    add_arch(parts, "x", -t / 2, 0.0, opening, springing, t, [S["gold"], S["brick"]], voussoirs=19,
+             excess_deg=HORSESHOE_DEG, ring=0.35, spandrel_top=alfiz_top, spandrel_mat=S["gold"],
+             spandrel_half_width=alfiz_half)
+    parts.add_box(-alfiz_half, alfiz_half, -t, 0.0, alfiz_top, plan.roof_height, S["stone"])
+    # the octagonal chamber behind: width W across x, from the wall's back face to depth D
+    w, back, front = plan.mihrab_width, -plan.mihrab_depth, -t
+    cx, cy = 0.2 * w, 0.29 * (front - back)
+    octagon = [(-w / 2 + cx, front), (-w / 2, front - cy), (-w / 2, back + cy), (-w / 2 + cx, back),
+               (w / 2 - cx, back), (w / 2, back + cy), (w / 2, front - cy), (w / 2 - cx, front)]
+    wall = 0.4
+    for (ax, ay), (bx, by) in zip(octagon[:-1], octagon[1:]):
+        length = math.hypot(bx - ax, by - ay)
+        nx, ny = (by - ay) / length, -(bx - ax) / length
+        centre_y = 0.5 * (front + back)
+        if nx * 0.5 * (ax + bx) + ny * (0.5 * (ay + by) - centre_y) < 0:   # make the normal point outwards
+            nx, ny = -nx, -ny
+        verts = [(ax, ay, 0.0), (bx, by, 0.0), (bx + wall * nx, by + wall * ny, 0.0), (ax + wall * nx, ay + wall * ny, 0.0)]
+        verts += [(vx, vy, plan.mihrab_height) for vx, vy, _ in verts]
+        parts.add_solid(verts, [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)], S["gold"])
+    n = len(octagon)
+    for z0, z1, mat in ((plan.mihrab_height, plan.mihrab_height + 0.3, S["gold"]), (-0.1, 0.0, S["floor"])):
+        verts = [(x, y, z0) for x, y in octagon] + [(x, y, z1) for x, y in octagon]
+        faces = [tuple(range(n - 1, -1, -1)), tuple(range(n, 2 * n))]
+        faces += [(i, (i + 1) % n, n + (i + 1) % n, n + i) for i in range(n)]
+        parts.add_solid(verts, faces, mat)
+    return parts
+
+
+def remove_mosque(scene):
+    """Remove every object, mesh and camera the builder made (tagged); lamps and user data stay."""
+    meshes = set()
+    for obj in list(bpy.data.objects):
+        if obj.get(ROLE_KEY) == HALL_ROLE:
+            if obj.data is not None:
+                meshes.add(obj.data)
+            bpy.data.objects.remove(obj, do_unlink=True)
+    for data in meshes:
+        if data.users == 0:
+            if isinstance(data, bpy.types.Mesh):
+                bpy.data.meshes.remove(data)
+            elif isinstance(data, bpy.types.Camera):
+                bpy.data.cameras.remove(data)
+    for mesh in list(bpy.data.meshes):
+        if mesh.get(ROLE_KEY) == HALL_ROLE and mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+
+
+def _place(coll, root, name, data, location=(0.0, 0.0, 0.0), rotation_z=0.0):
+    obj = bpy.data.objects.new(name, data)
+    obj[ROLE_KEY] = HALL_ROLE
+    obj.location = location
+    obj.rotation_euler = (0.0, 0.0, rotation_z)
+    obj.parent = root
+    coll.objects.link(obj)
+    return obj
+
+
+def build_mosque(scene, plan, progress=None):
+    """Build (or rebuild) the hall section of ``plan`` in ``scene``. Returns a stats dict."""
+    plan.validate()
+    started = time.perf_counter()
+    remove_mosque(scene)
+    coll = role_collection(scene, COLLECTION, HALL_ROLE)
+    root = bpy.data.objects.new(ROOT_NAME, None)
+    root[ROLE_KEY] = HALL_ROLE
+    root.empty_display_type = "ARROWS"
+    root.rotation_euler = (0.0, 0.0, math.radians(180.0 - plan.qibla_azimuth_deg))
+    coll.objects.link(root)
+
+    unit_meshes = {
+        (kind, shaft): mesh_from_parts(f"Cordoba unit {kind} {shaft}", arcade_unit_parts(plan, shaft, kind), SLOTS)
+        for kind in ("standard", "terminal", "maqsura_interlace", "maqsura_plain")
+        for shaft in ("marble_grey", "marble_pink")
+    }
+    bounds = plan.nave_bounds()
+    d = plan.bay_depth
+    x0, x1, y0, y1 = plan.section_extent()
+    m_first, m_last, m_depth = plan.maqsura_range()
+    rows = [r for r in range(plan.first_nave, plan.last_nave + 2) if 0 < r < plan.naves]
+    north_end = plan.first_bay + plan.bays == plan.total_bays
+    placed = 0
+    total = len(rows) * (plan.bays + 1)
+    for r in rows:
+        for k in range(plan.first_bay, plan.first_bay + plan.bays + 1):
+            shaft = "marble_grey" if (r + k) % 2 == 0 else "marble_pink"
+            if k == plan.first_bay + plan.bays:
+                if north_end:
+                    continue
+                kind = "terminal"
+            elif m_first <= r <= m_last + 1 and k < m_depth:
+                kind = "maqsura_interlace" if k < m_depth - 1 else "maqsura_plain"
+            else:
+                kind = "standard"
+            _place(coll, root, f"Cordoba arcade {r}.{k}", unit_meshes[(kind, shaft)], (bounds[r], k * d, 0.0))
+            placed += 1
+            if progress is not None:
+                progress(placed, total)
+
+    t = plan.wall_thickness
+    shell = MeshParts()
+    wx0 = x0 - (t if plan.first_nave == 0 else 0.0)
+    wx1 = x1 + (t if plan.last_nave == plan.naves - 1 else 0.0)
+    wy0 = y0 - (t if plan.first_bay == 0 else 0.0)
+    wy1 = y1 + (t if north_end else 0.0)
+    shell.add_box(wx0, wx1, wy0, wy1, -0.1, 0.0, S["floor"])
+    shell.add_box(wx0, wx1, wy0, wy1, plan.roof_height, plan.roof_height + 0.25, S["wood"])
+    # timber beams across every nave at each column line, under the ceiling (estimate: 0.3 × 0.25 m)
+    for k in range(plan.first_bay, plan.first_bay + plan.bays + 1):
+        shell.add_box(x0, x1, k * d - 0.15, k * d + 0.15, plan.roof_height - 0.25, plan.roof_height, S["wood"])
+    if plan.first_nave == 0:
+        shell.add_box(x0 - t, x0, wy0, wy1, 0.0, plan.roof_height, S["stone"])
+    if plan.last_nave == plan.naves - 1:
+        shell.add_box(x1, x1 + t, wy0, wy1, 0.0, plan.roof_height, S["stone"])
+    if north_end:
+        shell.add_box(wx0, wx1, y1, y1 + t, 0.0, plan.roof_height, S["stone"])
+    if plan.first_bay == 0:
+        shell.extend(qibla_wall_parts(plan, wx0, wx1))
+    if plan.first_bay < m_depth <= plan.first_bay + plan.bays and plan.first_nave <= m_first and m_last <= plan.last_nave:
+        shell.extend(maqsura_front_parts(plan))
+    _place(coll, root, "Cordoba shell", mesh_from_parts("Cordoba shell", shell, SLOTS))
+
+    camera_data = bpy.data.cameras.new("Cordoba camera")
+    camera_data[ROLE_KEY] = HALL_ROLE
+    camera_data.lens = 18.0
+    camera_data.clip_end = 500.0
+    eye_y = min(y1 - 0.5, y0 + 10.0 * d)      # up to ten bays from the qibla, looking at the mihrab
+    camera_x = 0.0 if bounds[plan.first_nave] < 0.0 < bounds[plan.last_nave + 1] else 0.5 * (x0 + x1)
+    camera = _place(coll, root, "Cordoba camera", camera_data, (camera_x, eye_y, 1.7))
+    camera.rotation_euler = (math.radians(94.0), 0.0, math.radians(180.0))   # along -y to the qibla, a little up
+    scene.camera = camera
+    world = scene.world or bpy.data.worlds.new("Cordoba night")
+    scene.world = world
+    background = world.node_tree.nodes.get("Background") if world.node_tree else None
+    if background is not None:
+        background.inputs["Strength"].default_value = 0.0     # a night: the lamps are the only light
+    world.color = (0.0, 0.0, 0.0)
+    # display only: lamplight of a few lux needs about +9 EV to look as a night-adapted eye sees it
+    scene.view_settings.exposure = 9.0
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 64
+    scene.render.resolution_x, scene.render.resolution_y = 1280, 720
+    scene[PLAN_KEY] = json.dumps(plan.to_dict())
+    scene.unit_settings.system = "METRIC"
+    return {"objects": sum(1 for o in coll.objects), "arcade_units": placed,
+            "unique_meshes": len(unit_meshes) + 1, "seconds": time.perf_counter() - started,
+            "faces": sum(len(o.data.polygons) for o in coll.objects if o.type == "MESH")}
+
+
+class CC_OT_build_mosque(bpy.types.Operator):
+    """Build (or rebuild) the prayer hall of the Great Mosque of Córdoba; lamps and other objects are kept"""
+
+    bl_idname = "caustic_cones.build_mosque"
+    bl_label = "Build Córdoba Prayer Hall"
+    bl_options = {"REGISTER", "UNDO"}
+
+    section: bpy.props.EnumProperty(
+        name="Section",
+        items=[("full", "Full hall", "every nave and bay of al-Hakam II's hall"),
+               ("maqsura", "Maqsura", "the three naves in front of the mihrab, the maqsura's bays and one more"),
+               ("test", "Test", "two naves by two bays at the mihrab (fast)")],
+        default="maqsura")
+    total_bays: bpy.props.IntProperty(name="Hall Bays", default=12, min=1, max=40,
+                                      description="bays of the whole hall (12: al-Hakam II's extension)")
+    bays: bpy.props.IntProperty(name="Bays", default=0, min=0, max=40, description="bays to build (0: the section's default)")
+    first_bay: bpy.props.IntProperty(name="First Bay", default=0, min=0, max=39, description="0 = the bay at the qibla wall")
+    naves: bpy.props.StringProperty(name="Naves", default="", description="'A-B' (0-based; the axial nave is 5), empty: the section's")
+    roof_height: bpy.props.FloatProperty(name="Roof Height", default=10.0, min=9.0, max=12.0, unit="LENGTH")
+    qibla_azimuth: bpy.props.FloatProperty(name="Qibla Azimuth", default=150.0, min=0.0, max=360.0,
+                                           description="degrees clockwise from north (world +y)")
+
+    def execute(self, context):
+        try:
+            plan = plan_for_section(self.section, naves=self.naves or None, bays=self.bays or None,
+                                    first_bay=self.first_bay, total_bays=self.total_bays,
+                                    roof_height=self.roof_height, qibla_azimuth_deg=self.qibla_azimuth)
+        except InputError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        wm = context.window_manager
+        wm.progress_begin(0, 1)
+        try:
+            stats = build_mosque(context.scene, plan, progress=lambda i, n: wm.progress_update(i / max(n, 1)))
+        finally:
+            wm.progress_end()
+        self.report({"INFO"}, f"Córdoba hall: {stats['arcade_units']} arcade units, {stats['faces']} faces, {stats['seconds']:.2f} s")
+        return {"FINISHED"}
+
+
+classes = (CC_OT_build_mosque,)
+
+
+# Registers in order, unregisters in reverse.
+register, unregister = bpy.utils.register_classes_factory(classes)
+
+
+__all__ = ["build_mosque", "remove_mosque", "SECTIONS", "CC_OT_build_mosque"]

@@ -1,0 +1,148 @@
+"""Level of detail for scenes with many lamps: model only what the camera needs.
+
+Three reductions, each reversible (``clear_lod``) and measured by
+``python -m caustic_cones.blender.bench.hall lod``:
+
+1. merge: the cone lights of one bay farther than ``merge_beyond`` metres from the
+   camera become one Caustic Cone at their centroid with their summed power (same
+   profile). Far away the lamps of a bay subtend a small angle, so the light they
+   send to what the camera sees there changes little; near walls it does change.
+2. coarse EEVEE bundles: cones farther than ``coarse_beyond`` get a spot bundle
+   fitted with a looser tolerance (``coarse_tolerance``, at most
+   ``coarse_max_spots`` spots) — fewer lights for EEVEE; Cycles' node tree is exact
+   regardless, so this only changes EEVEE.
+3. glass culling: lamp models (glass, water, flame) outside the camera's view
+   (with a margin) or beyond ``glass_beyond`` are not rendered; they are only
+   seen, never lighting, so only the pixels where they would be change.
+
+Hidden originals carry ``obj["cc_lod_hidden"]``; objects made by the LOD carry
+``obj["cc_role"] == "lod"``.
+"""
+import time
+
+import bpy
+from bpy_extras.object_utils import world_to_camera_view
+
+from ...core.errors import InputError
+from ..light import eevee, lights
+from .cones import ConeFactory
+from ..tags import JAR_ROLE, POLY_ROLE, ROLE_KEY, hall_root
+
+LOD_ROLE = "lod"
+HIDDEN_KEY = "cc_lod_hidden"
+LAMP_ROLES = (JAR_ROLE, POLY_ROLE)
+
+
+def _hide(obj):
+    if not obj.hide_render:
+        obj.hide_render = True
+        obj[HIDDEN_KEY] = True
+
+
+def clear_lod(scene):
+    """Undo ``apply_lod``: remove the LOD's objects, show the originals again."""
+    # by name: removing a cone also removes its bundle children, which may be in the list
+    for name in [o.name for o in bpy.data.objects if o.get(ROLE_KEY) == LOD_ROLE]:
+        obj = bpy.data.objects.get(name)
+        if obj is None:
+            continue
+        if lights.is_caustic_cone(obj):
+            lights.remove_caustic_cone(obj)
+        else:
+            data = obj.data
+            bpy.data.objects.remove(obj, do_unlink=True)
+            if isinstance(data, bpy.types.Light) and data.users == 0:
+                bpy.data.lights.remove(data)
+    for obj in bpy.data.objects:
+        if obj.get(HIDDEN_KEY):
+            obj.hide_render = False
+            del obj[HIDDEN_KEY]
+
+
+def _in_view(scene, camera, point, margin):
+    co = world_to_camera_view(scene, camera, point)
+    return co.z > 0 and -margin <= co.x <= 1 + margin and -margin <= co.y <= 1 + margin
+
+
+def apply_lod(scene, camera=None, merge_beyond=None, coarse_beyond=None, coarse_tolerance=0.15, coarse_max_spots=3,
+              cull_glass=False, glass_beyond=None, view_margin=0.1):
+    """Apply the chosen reductions for ``camera`` (default the scene's). Returns counts and seconds."""
+    started = time.perf_counter()
+    camera = camera or scene.camera
+    if camera is None:
+        raise InputError("level of detail needs a camera (the scene has none)")
+    for name, value in (("merge_beyond", merge_beyond), ("coarse_beyond", coarse_beyond), ("glass_beyond", glass_beyond)):
+        if value is not None and not value >= 0:
+            raise InputError(f"{name} must be >= 0 m, got {value}")
+    clear_lod(scene)
+    root = hall_root(scene)
+    eye = camera.matrix_world.translation
+    cones = [o for o in scene.objects if o.get(ROLE_KEY) in LAMP_ROLES and lights.is_caustic_cone(o)]
+    stats = {"cones": len(cones), "merged_from": 0, "merged_into": 0, "coarse": 0, "glass_hidden": 0}
+    coll = bpy.data.collections.get("Cordoba LOD") or bpy.data.collections.new("Cordoba LOD")
+    if coll.name not in scene.collection.children:
+        scene.collection.children.link(coll)
+    kept = cones
+    if merge_beyond is not None:
+        groups, kept = {}, []
+        for obj in cones:
+            if (obj.matrix_world.translation - eye).length > merge_beyond and "cc_bay" in obj.keys():
+                groups.setdefault((tuple(obj["cc_bay"]), obj.data.name), []).append(obj)
+            else:
+                kept.append(obj)
+        factory = ConeFactory(scene, coll, root, LOD_ROLE)
+        for (bay, data_name), members in groups.items():
+            if len(members) == 1:
+                kept.append(members[0])
+                continue
+            light = bpy.data.lights[data_name]
+            profile = lights.get_profile(light)
+            power = light.caustic_cone.power * len(members)
+            centre = sum((m.location for m in members), members[0].location * 0) / len(members)
+            merged = factory.make((data_name, len(members)), profile, power, tuple(centre),
+                                  f"LOD bay {bay[0]}.{bay[1]} x{len(members)}")
+            merged["cc_bay"] = bay
+            for member in members:
+                _hide(member)
+                for child in eevee.bundle_children(member):
+                    _hide(child)
+            stats["merged_from"] += len(members)
+            stats["merged_into"] += 1
+    if coarse_beyond is not None:
+        templates = {}
+        for obj in kept:
+            if (obj.matrix_world.translation - eye).length <= coarse_beyond:
+                continue
+            template = templates.get(obj.data.name)
+            if template is None:
+                settings = obj.data.caustic_cone
+                template = lights.add_caustic_cone(scene, lights.get_profile(obj.data), power=settings.power,
+                                                   name=f"LOD coarse {obj.data.name}", collection=coll,
+                                                   eevee_tolerance=coarse_tolerance, eevee_max_spots=coarse_max_spots)
+                template[ROLE_KEY] = LOD_ROLE
+                template.hide_render = True
+                for child in eevee.bundle_children(template):
+                    child[ROLE_KEY] = LOD_ROLE
+                    child.hide_render = True
+                templates[obj.data.name] = template
+            for child in eevee.bundle_children(obj):
+                _hide(child)
+            for child in eevee.bundle_children(template):
+                twin = bpy.data.objects.new(child.name + " twin", child.data)
+                twin[ROLE_KEY] = LOD_ROLE
+                coll.objects.link(twin)
+                twin.parent = obj
+                twin.matrix_parent_inverse.identity()
+                twin.rotation_euler = child.rotation_euler
+            stats["coarse"] += 1
+    if cull_glass or glass_beyond is not None:
+        for obj in scene.objects:
+            if obj.get(ROLE_KEY) not in LAMP_ROLES or obj.type != "MESH":
+                continue
+            point = obj.matrix_world.translation
+            far = glass_beyond is not None and (point - eye).length > glass_beyond
+            if far or (cull_glass and not _in_view(scene, camera, point, view_margin)):
+                _hide(obj)
+                stats["glass_hidden"] += 1
+    stats["seconds"] = time.perf_counter() - started
+    return stats

@@ -1,0 +1,331 @@
+"""Hang jar lamps and polycandela in the Córdoba hall, each cup a Caustic Cone light.
+
+Lamp light: each lamp is a Caustic Cone light (``lights.add_caustic_cone``) at the
+profile's apex. Lamps with the same profile share one Light datablock (one
+Cycles node tree, one EEVEE bundle fit) and one set of bundle light datablocks;
+only the objects differ, so a thousand lamps cost a thousand small objects, not a
+thousand fits. (Sharing means lamps of one profile flicker together; pass
+``share=False`` for independent lights.)
+
+Flame power. A small oil-lamp flame gives about 5–13 lm (issue 6 brief; for
+scale, a standard candle is 1 cd, about 4 pi = 12.6 lm); the default is 10 lm,
+i.e. 10 / 683 W with Blender's 683 lm/W (``core.units``).
+
+Lamp models: the glass, water, oil, wick holder and flame of the apparatus
+(``core.apparatus``) are drawn for the camera only: every ray-visibility flag but
+camera is off (no shadows, not seen by diffuse/glossy/transmission rays) and the
+flame's emission is not sampled as a light, because the Caustic Cone already is
+the light that leaves the lamp. Polycandelon trays are drawn the same way; the
+light they block is in the cups' profiles (:mod:`caustic_cones.scene.tray_occlusion`).
+
+EEVEE influence distance: each lamp's bundle lights share the distance R at
+which EEVEE's fade-out window removes at most ``eevee_threshold_lux`` from any
+surface (``core.spot_bundle.influence_distance``: R = sqrt(1.0887 I_peak P / E_t)).
+Beyond R EEVEE neither shades nor shadows the lamp; with the default influence
+distance of 100 m every lamp in the hall touches every pixel, and EEVEE's shadow
+update (tile-map passes repeated for each batch of 64 shadow views, each pass over
+all lights' tile-maps) grows with the square of the lamp count (reports/mosque).
+Cycles ignores the influence distance.
+
+Every object carries ``obj["cc_role"]`` = "jar_lamp" or "polycandelon" and lives in
+its own collection; re-running an operator removes exactly its own role's
+objects (cone lights with their bundles, models, trays, rods) and nothing else.
+"""
+import math
+import time
+
+import bpy
+
+from ...core.apparatus import load_apparatus, revolve
+from ...core.errors import InputError
+from ...core.units import lumens_to_watts
+from ...data import APPARATUS
+from ...lamp_profiles.lamp import predicted_profile
+from ...scene.layout import CUP_IN_TRAY, CUP_SPACING, TRAY_TYPES, jar_lamp_positions, polycandelon_stations, tray_profiles
+from ..light import lights
+from ..materials import shader_material
+from ..tags import JAR_ROLE, POLY_ROLE, ROLE_KEY, hall_root, role_collection, stored_plan
+from .cones import DEFAULT_EEVEE_THRESHOLD_LUX, ConeFactory
+from .lod import clear_lod
+
+COLLECTIONS = {JAR_ROLE: "Cordoba Jar Lamps", POLY_ROLE: "Cordoba Polycandela"}
+DEFAULT_LUMENS = 10.0
+FIXTURES = ("round", "cone", "flat")
+
+
+def remove_lamps(scene, role):
+    """Delete every object of ``role`` (cone lights with their bundles, models, trays, rods); returns the count."""
+    clear_lod(scene)          # the level of detail refers to the lamps; drop it before they go
+    # collect first: removing a cone also removes its (untagged) bundle children
+    targets = [obj for obj in bpy.data.objects if obj.get(ROLE_KEY) == role]
+    for obj in targets:
+        if obj.type == "LIGHT" and lights.is_caustic_cone(obj):
+            lights.remove_caustic_cone(obj)
+        else:
+            bpy.data.objects.remove(obj, do_unlink=True)
+    removed = len(targets)
+    for mesh in list(bpy.data.meshes):
+        if mesh.get(ROLE_KEY) == role and mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+    return removed
+
+
+def _material(name, kind, colour, value):
+    mat = bpy.data.materials.get(name)
+    if mat is not None:
+        return mat
+    if kind == "glass":
+        mat, _ = shader_material(name, "ShaderNodeBsdfGlass",
+                                 {"IOR": value, "Roughness": 0.0, "Color": (*colour, 1.0)})
+    elif kind == "emission":
+        mat, _ = shader_material(name, "ShaderNodeEmission", {"Color": (*colour, 1.0), "Strength": value})
+        mat.cycles.emission_sampling = "NONE"    # the Caustic Cone is the light; the flame is only seen
+    else:
+        mat, _ = shader_material(name, "ShaderNodeBsdfPrincipled",
+                                 {"Base Color": (*colour, 1.0), "Metallic": value, "Roughness": 0.45})
+    mat.diffuse_color = (*colour, 1.0)
+    return mat
+
+
+def _flame_strength(power, radius):
+    """Emission strength of the visible flame sphere: radiance Phi / (pi * 4 pi r^2) (physical_lamp's calibration)."""
+    return power / (math.pi * 4.0 * math.pi * radius ** 2)
+
+
+def _sphere(center, radius, rings=6, segments=12):
+    verts = [(center[0], center[1], center[2] - radius)]
+    for i in range(1, rings):
+        a = -math.pi / 2 + math.pi * i / rings
+        for j in range(segments):
+            b = 2 * math.pi * j / segments
+            verts.append((center[0] + radius * math.cos(a) * math.cos(b), center[1] + radius * math.cos(a) * math.sin(b),
+                          center[2] + radius * math.sin(a)))
+    verts.append((center[0], center[1], center[2] + radius))
+    faces = [(0, 1 + (j + 1) % segments, 1 + j) for j in range(segments)]
+    for i in range(rings - 2):
+        for j in range(segments):
+            a, b = 1 + i * segments + j, 1 + i * segments + (j + 1) % segments
+            faces.append((a, b, b + segments, a + segments))
+    top = len(verts) - 1
+    faces += [(top, 1 + (rings - 2) * segments + j, 1 + (rings - 2) * segments + (j + 1) % segments) for j in range(segments)]
+    return verts, faces
+
+
+def lamp_model_mesh(role, fixture, fill, power, segments=24):
+    """Mesh of one lamp (fixture-local z, lowest outer point at 0) from the apparatus, shared by every lamp like it."""
+    name = f"Cordoba lamp {fixture} fill {fill:.2f} {power * 1000:.2f} mW"
+    mesh = bpy.data.meshes.get(name)
+    if mesh is not None and mesh.get(ROLE_KEY) == role:
+        return mesh
+    config = load_apparatus(APPARATUS).configuration(fixture, fill, 0.0)
+    slots = {"glass": 0, "water": 1, "oil": 2, "holder": 3, "flame": 4}
+    verts, faces, mats = [], [], []
+
+    def add(v, f, slot):
+        base = len(verts)
+        verts.extend(tuple(map(float, p)) for p in v)
+        faces.extend(tuple(int(base + i) for i in face) for face in f)
+        mats.extend([slots[slot]] * len(f))
+
+    for interface in config.interfaces:
+        v, f, _ = revolve(interface.r, interface.z, interface.normal_r, interface.normal_z, segments)
+        slot = "water" if interface.name == "water_surface" else "oil" if interface.name == "oil_surface" else "glass"
+        add(v, f, slot)
+    hz = config.holder_center[2]
+    v, f, _ = revolve([config.holder_radius, 0.0], [hz, hz], [0.0, 0.0], [1.0, 1.0], 12)
+    add(v, f, "holder")
+    v, f = _sphere(config.flame_center, config.flame_radius)
+    add(v, f, "flame")
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    mesh.polygons.foreach_set("material_index", mats)
+    mesh.polygons.foreach_set("use_smooth", [True] * len(faces))
+    mesh.materials.append(_material("Cordoba lamp glass", "glass", (1.0, 1.0, 1.0), 1.52))
+    mesh.materials.append(_material("Cordoba lamp water", "glass", (0.95, 0.98, 1.0), 1.333))
+    mesh.materials.append(_material("Cordoba lamp oil", "glass", (1.0, 0.85, 0.45), 1.47))
+    mesh.materials.append(_material("Cordoba wick holder", "metal", (0.02, 0.02, 0.02), 1.0))
+    mesh.materials.append(_material(f"Cordoba flame {power * 1000:.2f} mW", "emission", (1.0, 0.55, 0.2),
+                                    _flame_strength(power, config.flame_radius)))
+    mesh.update()
+    mesh[ROLE_KEY] = role
+    return mesh
+
+
+def _camera_only(obj):
+    """Seen by the camera, invisible to every light path (the cone already carries the lamp's light)."""
+    obj.visible_diffuse = False
+    obj.visible_glossy = False
+    obj.visible_transmission = False
+    obj.visible_volume_scatter = False
+    obj.visible_shadow = False
+
+
+def _rod_mesh(role):
+    name = "Cordoba suspension rod"
+    mesh = bpy.data.meshes.get(name)
+    if mesh is not None:
+        return mesh
+    r, n = 0.006, 6
+    verts = [(r * math.cos(2 * math.pi * i / n), r * math.sin(2 * math.pi * i / n), z) for z in (0.0, 1.0) for i in range(n)]
+    faces = [(i, (i + 1) % n, n + (i + 1) % n, n + i) for i in range(n)]
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    mesh.materials.append(_material("Cordoba bronze", "metal", (0.45, 0.28, 0.12), 1.0))
+    mesh[ROLE_KEY] = role
+    return mesh
+
+
+def _tray_mesh(role, radius):
+    name = f"Cordoba polycandelon tray {radius:.2f} m"
+    mesh = bpy.data.meshes.get(name)
+    if mesh is not None:
+        return mesh
+    n, t = 48, 0.006
+    ring = [(radius * math.cos(2 * math.pi * i / n), radius * math.sin(2 * math.pi * i / n)) for i in range(n)]
+    verts = [(x, y, 0.0) for x, y in ring] + [(x, y, t) for x, y in ring]
+    faces = [tuple(range(n - 1, -1, -1)), tuple(range(n, 2 * n))] + [(i, (i + 1) % n, n + (i + 1) % n, n + i) for i in range(n)]
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    mesh.materials.append(_material("Cordoba bronze", "metal", (0.45, 0.28, 0.12), 1.0))
+    mesh[ROLE_KEY] = role
+    return mesh
+
+
+def _link(coll, root, role, name, data, location, scale=(1.0, 1.0, 1.0)):
+    obj = bpy.data.objects.new(name, data)
+    obj[ROLE_KEY] = role
+    obj.parent = root
+    obj.location = location
+    obj.scale = scale
+    coll.objects.link(obj)
+    return obj
+
+
+def _require_hall(scene):
+    plan = stored_plan(scene)
+    root = hall_root(scene)
+    if root is None:
+        raise InputError("the Córdoba hall's root object 'Cordoba' is missing; rebuild the hall")
+    return plan, root
+
+
+def _check(name, value, low, high):
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+        raise InputError(f"{name} must be in [{low}, {high}], got {value!r}")
+    return float(value)
+
+
+def _check_threshold(lux):
+    if lux is not None:
+        _check("EEVEE threshold (lx)", lux, 1e-6, 100.0)
+
+
+def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", lumens=DEFAULT_LUMENS,
+                    naves=None, models=True, share=True, eevee_tolerance=0.02, count=None, progress=None,
+                    eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX, eevee_shadows=True):
+    """Hang jar lamps in the lateral bays (replacing the previous jar lamps). Returns stats.
+
+    ``count``: keep only this many grid positions, evenly spread over the grid (benchmarks).
+    ``eevee_threshold_lux``: the EEVEE influence distance's irradiance threshold (module
+    docstring); None keeps the light's default distance. ``eevee_shadows`` False: the lamps'
+    EEVEE bundles cast no shadows (fast with hundreds of lamps).
+    """
+    started = time.perf_counter()
+    if fixture not in FIXTURES:
+        raise InputError(f"fixture must be one of {', '.join(FIXTURES)}, got {fixture!r}")
+    spacing = _check("spacing (m)", spacing, 0.5, 50.0)
+    height = _check("hanging height (m)", height, 2.0, 4.0)
+    fill = _check("fill", fill, 0.0, 1.0)
+    lumens = _check("flame lumens", lumens, 0.1, 1000.0)
+    _check_threshold(eevee_threshold_lux)
+    plan, root = _require_hall(scene)
+    if naves is not None:
+        bad = [n for n in naves if not plan.first_nave <= n <= plan.last_nave]
+        if bad:
+            raise InputError(f"naves {bad} are outside the built section {plan.first_nave}-{plan.last_nave}")
+    positions = jar_lamp_positions(plan, spacing, naves)
+    if not positions:
+        raise InputError("no lateral bay in the built section (it holds only the axial nave); use polycandela there")
+    if count is not None:
+        if not (isinstance(count, int) and 1 <= count <= len(positions)):
+            raise InputError(f"count must be a whole number in 1..{len(positions)} (grid positions at this spacing), got {count!r}")
+        step = len(positions) / count
+        positions = [positions[int(i * step)] for i in range(count)]
+    power = lumens_to_watts(lumens)
+    profile = predicted_profile(fixture, fill, height)
+    config = load_apparatus(APPARATUS).configuration(fixture, fill, 0.0)
+    remove_lamps(scene, JAR_ROLE)
+    coll = role_collection(scene, COLLECTIONS[JAR_ROLE], JAR_ROLE)
+    factory = ConeFactory(scene, coll, root, JAR_ROLE, share=share, eevee_tolerance=eevee_tolerance,
+                           eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows)
+    mesh = lamp_model_mesh(JAR_ROLE, fixture, fill, power) if models else None
+    rod = _rod_mesh(JAR_ROLE) if models else None
+    apex_z = height + config.flame_center[2] - profile.apex_offset
+    top = height + config.fixture.rim_z
+    for index, (nave, bay, x, y) in enumerate(positions):
+        cone = factory.make(("jar", fixture, fill, height), profile, power, (x, y, apex_z), f"Jar lamp {nave}.{bay}.{index}")
+        cone["cc_bay"] = (nave, bay)
+        if models:
+            _camera_only(_link(coll, root, JAR_ROLE, f"Jar lamp glass {nave}.{bay}.{index}", mesh, (x, y, height)))
+            _camera_only(_link(coll, root, JAR_ROLE, f"Jar lamp rod {nave}.{bay}.{index}", rod, (x, y, top),
+                               (1.0, 1.0, max(plan.roof_height - top, 0.01))))
+        if progress is not None:
+            progress(index + 1, len(positions))
+    return {"lamps": len(positions), "lumens_per_lamp": lumens, "power_w_per_lamp": power,
+            "profile": profile.provenance.get("stand_in") or profile.provenance.get("predicted_by", "?"),
+            "seconds": time.perf_counter() - started}
+
+
+def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=4, models=True, share=True,
+                      eevee_tolerance=0.02, progress=None, eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX,
+                      eevee_shadows=True):
+    """Hang bronze polycandela with cone cups along the axial nave (replacing the previous ones). Returns stats."""
+    started = time.perf_counter()
+    height = _check("tray height (m)", height, 2.0, 6.0)
+    fill = _check("fill", fill, 0.0, 1.0)
+    lumens = _check("flame lumens", lumens, 0.1, 1000.0)
+    _check_threshold(eevee_threshold_lux)
+    if not (isinstance(large, int) and large >= 0):
+        raise InputError(f"large must be a whole number >= 0, got {large!r}")
+    plan, root = _require_hall(scene)
+    stations = polycandelon_stations(plan, large)
+    if not stations:
+        raise InputError("the built section has no axial-nave bay to hang polycandela in")
+    power = lumens_to_watts(lumens)
+    config = load_apparatus(APPARATUS).configuration("cone", fill, 0.0)
+    cup_bottom = height - CUP_IN_TRAY
+    base = predicted_profile("cone", fill, cup_bottom)
+    apex_local = config.flame_center[2] - base.apex_offset          # cup-local z of the apex
+    hole_radius = config.fixture.outer_radius(CUP_IN_TRAY)
+    remove_lamps(scene, POLY_ROLE)
+    coll = role_collection(scene, COLLECTIONS[POLY_ROLE], POLY_ROLE)
+    factory = ConeFactory(scene, coll, root, POLY_ROLE, share=share, eevee_tolerance=eevee_tolerance,
+                           eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows)
+    mesh = lamp_model_mesh(POLY_ROLE, "cone", fill, power) if models else None
+    rod = _rod_mesh(POLY_ROLE) if models else None
+    per_type = {}
+    for kind, radii in TRAY_TYPES.items():
+        tray_radius = radii[-1] + CUP_SPACING * 0.6
+        per_type[kind] = (tray_radius, tray_profiles(base, radii, tray_radius, apex_local - CUP_IN_TRAY, hole_radius))
+    total = sum(len(ring) for _, kind in stations for ring, _ in per_type[kind][1])
+    done = 0
+    for bay, kind in stations:
+        x, y = 0.0, (bay + 0.5) * plan.bay_depth
+        tray_radius, rings = per_type[kind]
+        if models:
+            _camera_only(_link(coll, root, POLY_ROLE, f"Polycandelon tray {bay}", _tray_mesh(POLY_ROLE, tray_radius),
+                               (x, y, height)))
+            _camera_only(_link(coll, root, POLY_ROLE, f"Polycandelon rod {bay}", rod, (x, y, height),
+                               (1.0, 1.0, plan.roof_height - height)))
+        for ring_index, (ring, profile) in enumerate(rings):
+            for cup_index, (cx, cy) in enumerate(ring):
+                name = f"Polycandelon {bay} cup {ring_index}.{cup_index}"
+                cone = factory.make(("poly", kind, ring_index, fill), profile, power,
+                                    (x + cx, y + cy, cup_bottom + apex_local), name)
+                cone["cc_bay"] = (plan.axial_nave, bay)
+                if models:
+                    _camera_only(_link(coll, root, POLY_ROLE, name + " glass", mesh, (x + cx, y + cy, cup_bottom)))
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+    return {"trays": len(stations), "cones": total, "lumens_per_cup": lumens, "seconds": time.perf_counter() - started}

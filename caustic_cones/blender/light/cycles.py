@@ -1,0 +1,242 @@
+"""Cycles representation: a point light whose node tree looks I(theta) up in a Float Curve.
+
+Node tree: Texture Coordinate (Normal) -> Separate XYZ (Z) -> Math arccos ->
+Float Curve (the profile) -> Math multiply (the flame power) -> Emission Strength.
+
+Convention (measured by renders in tests/blender/light/test_cycles_convention.py and
+test_render_correctness.py; source: Cycles ``kernel/svm/tex_coord.h``,
+``kernel/svm/ramp.h``, ``blender/shader.cpp``, ``kernel/light/point.h``):
+
+* A Blender point or spot light of power P (``normalize`` on, radius 0) has the
+  radiant intensity P / (4 pi) W/sr; on a level floor h below it that is
+  E = P / (4 pi) cos^3(theta) / h^2 exactly. The Emission strength s of its node
+  tree multiplies it: I(theta) = P / (4 pi) * s(theta).
+* In a light's shader the Texture Coordinate Normal (object space) is the unit
+  direction from the light to the shaded point in the light's coordinates, so
+  z = -cos(theta) with theta from the light's -Z axis, and arccos(z) = pi - theta.
+  It is exact only for radius 0 (``shadow_soft_size = 0``): with a radius the
+  normal is a point on the light's sphere, not the direction to the receiver.
+* Cycles bakes a Float Curve into RAMP_TABLE_SIZE + 1 = 257 values at uniform x
+  between its first and last points and interpolates them linearly
+  (``curvemapping_float_to_array``, ``float_ramp_lookup``). So the curve has
+  exactly those 257 points over [0, pi], with vector (straight) handles: Blender's
+  own table and Cycles' then hold the profile's values at the nodes unchanged, and
+  the light is the piecewise-linear profile on a 0.70 degree grid.
+* World light adds to the floor: the factory world (grey 0.05) adds
+  pi * 0.05 W/m^2 everywhere, a few per cent under a 1 W/sr lamp and, since the
+  lamp's share falls as cos^3, tens of per cent at 60 degrees - an error of the
+  measuring scene, not of the light (floor renders therefore have no world).
+
+So the light gets P = 4 pi * I_peak, the curve holds I(theta) / I_peak and the
+multiply node's second input is the flame power (a driver on
+``caustic_cone.power``), giving I(theta) = power * I_profile(theta). A point light
+(not a spot) because the profile covers theta up to 180 degrees (light sent up to
+the ceiling).
+
+Why not the IES Texture node (the first version): Cycles finds an IES row by a
+linear search over the vertical angles and interpolates bicubically
+(``kernel/svm/ies.h``); that lookup made a Caustic Cone cost 1.11-1.17x a plain
+spot at equal samples, the Float Curve's O(1) lookup costs about what any
+non-constant light shader costs (``python -m caustic_cones.blender.bench.light``).
+IES files are still read and written (:mod:`caustic_cones.core.ies`): a profile
+loaded from one becomes this curve.
+
+The light's EEVEE influence factors are 0: EEVEE ignores light node trees, so
+EEVEE renders the spot bundle (:mod:`.eevee`) instead, and Cycles ignores those
+factors.
+"""
+import json
+import math
+
+import numpy as np
+
+from . import drivers
+
+TABLE_NODES = 257                      # Cycles RAMP_TABLE_SIZE + 1: the values a Float Curve becomes
+TABLE_STEP_DEG = 180.0 / (TABLE_NODES - 1)
+_EEVEE_FACTORS = ("diffuse_factor", "specular_factor", "volume_factor", "transmission_factor")
+# (node name, bl_idname, {attribute: value}, (input socket, from node, its output socket)), in tree order.
+_NODES = (
+    ("Caustic Cone Direction", "ShaderNodeTexCoord", {}, None),
+    ("Caustic Cone Z", "ShaderNodeSeparateXYZ", {}, ("Vector", "Caustic Cone Direction", "Normal")),
+    ("Caustic Cone Angle", "ShaderNodeMath", {"operation": "ARCCOSINE", "use_clamp": False},
+     ("Value", "Caustic Cone Z", "Z")),
+    ("Caustic Cone Profile", "ShaderNodeFloatCurve", {}, ("Value", "Caustic Cone Angle", "Value")),
+    ("Caustic Cone Power", "ShaderNodeMath", {"operation": "MULTIPLY", "use_clamp": False},
+     (0, "Caustic Cone Profile", "Value")),
+    ("Caustic Cone Emission", "ShaderNodeEmission", {}, ("Strength", "Caustic Cone Power", "Value")),
+    ("Caustic Cone Output", "ShaderNodeOutputLight", {}, ("Surface", "Caustic Cone Emission", "Emission")),
+)
+POWER_PATH = 'nodes["Caustic Cone Power"].inputs[1].default_value'
+
+
+def table(profile, count=TABLE_NODES):
+    """(theta, intensity / peak, peak): the profile on ``count`` uniform nodes over [0, pi], flux-conserving.
+
+    Each node holds the profile's mean intensity over its cell (the angles nearer
+    to it than to its neighbours), weighted by solid angle:
+    I_k = integral_cell I sin(theta) dtheta / integral_cell sin(theta) dtheta.
+    Point samples would drop (or multiply) a fold caustic narrower than a step;
+    cell means keep every cell's flux, and differ from point samples of a smooth
+    profile only by O(step^2 I'').
+    """
+    theta = np.linspace(0.0, math.pi, count)
+    edges = np.concatenate([[0.0], (theta[:-1] + theta[1:]) / 2, [math.pi]])
+    # Every profile sample and 32 points per cell, so the trapezoid rule follows the profile's own kinks.
+    fine = np.union1d(np.linspace(0.0, math.pi, 32 * (count - 1) + 1), profile.theta)
+    weighted = profile.evaluate(fine) * np.sin(fine)
+    cumulative = np.concatenate([[0.0], np.cumsum(np.diff(fine) * (weighted[1:] + weighted[:-1]) / 2)])
+    cell_flux = np.diff(np.interp(edges, fine, cumulative))
+    cell_solid_angle = np.cos(edges[:-1]) - np.cos(edges[1:])
+    intensity = np.maximum(cell_flux, 0.0) / cell_solid_angle
+    peak = float(intensity.max())
+    relative = intensity / peak if peak > 0 else np.zeros_like(intensity)
+    return theta, relative, peak
+
+
+# Name of the last light this module gave a complete node tree. New Caustic Cone lights are
+# copies of it: naming a node and adding a driver each scan every ID's animation data in
+# the file (Blender's RNA fixes animation paths), so building each tree from scratch made
+# adding N lamps O(N^2), while copying a light (with its tree and driver) does not.
+_template = {"name": ""}
+_curve_cache = {}
+_CURVE_CACHE_SIZE = 64
+
+
+def _tree_parts(light):
+    """{name: node} of the light's Caustic Cone tree if it is complete and wired as :data:`_NODES`, else None."""
+    tree = light.node_tree if light.use_nodes else None
+    if tree is None or len(tree.nodes) != len(_NODES) or len(tree.links) != len(_NODES) - 1:
+        return None
+    nodes = {}
+    for name, idname, _, link in _NODES:
+        node = tree.nodes.get(name)
+        if node is None or node.bl_idname != idname:
+            return None
+        nodes[name] = node
+        if link is not None:
+            socket = node.inputs[link[0]]
+            if not socket.is_linked or socket.links[0].from_node != nodes[link[1]] \
+                    or socket.links[0].from_socket != nodes[link[1]].outputs[link[2]]:
+                return None
+    if len(nodes["Caustic Cone Profile"].mapping.curves[0].points) != TABLE_NODES:
+        return None
+    return nodes
+
+
+# Light settings build() writes itself; a template may differ from a new light only in these.
+_SET_BY_BUILD = frozenset(("name", "type", "energy", "shadow_soft_size", "normalize", "exposure", "color",
+                           "use_nodes") + _EEVEE_FACTORS)
+_defaults = {}
+
+
+def _settings(light):
+    """{name: value} of the light's plain settings and its Cycles settings (what ``copy()`` carries over)."""
+    values = {}
+    for owner, prefix in ((light, ""), (getattr(light, "cycles", None), "cycles.")):
+        if owner is None:
+            continue
+        for prop in owner.bl_rna.properties:
+            if prop.is_readonly or prop.type in ("POINTER", "COLLECTION"):
+                continue
+            value = getattr(owner, prop.identifier)
+            values[prefix + prop.identifier] = tuple(value) if hasattr(value, "__len__") and \
+                not isinstance(value, str) else value
+    return values
+
+
+def is_pristine(light, set_by_caller):
+    """True if ``light`` has a new light's settings, except ``set_by_caller`` (so a copy of it is like a new one)."""
+    if light.type not in _defaults:       # once per light type and session
+        import bpy
+        fresh = bpy.data.lights.new("Caustic Cones defaults", light.type)
+        _defaults[light.type] = _settings(fresh)
+        bpy.data.lights.remove(fresh)
+    defaults = _defaults[light.type]
+    return all(value == defaults.get(key) for key, value in _settings(light).items() if key not in set_by_caller)
+
+
+def new_light(name):
+    """A new POINT light for a Caustic Cone, settings at defaults.
+
+    A copy of the last one built (so its node tree is reused) if that still has a new
+    light's settings apart from those build() writes; otherwise a new light.
+    """
+    import bpy
+    template = bpy.data.lights.get(_template["name"]) if _template["name"] else None
+    animation = template.node_tree.animation_data if template is not None and template.node_tree else None
+    if template is None or template.type != "POINT" or _tree_parts(template) is None \
+            or animation is None or animation.action is not None or len(animation.drivers) != 1 \
+            or not is_pristine(template, _SET_BY_BUILD):
+        return bpy.data.lights.new(name, "POINT")
+    light = template.copy()
+    light.name = name
+    light.property_unset("caustic_cone")          # the copy's own settings start from the defaults
+    light.animation_data_clear()                  # e.g. a keyframed (flickering) power of the template
+    return light
+
+
+def _curve(profile):
+    """(flat (x, y) point locations of the Float Curve, peak W/sr per W), cached: many lamps share a few profiles.
+
+    x = pi - theta ascending (the tree feeds the curve arccos(z) = pi - theta).
+    """
+    key = json.dumps(profile.to_dict(), sort_keys=True)
+    if key not in _curve_cache:
+        if len(_curve_cache) >= _CURVE_CACHE_SIZE:
+            _curve_cache.pop(next(iter(_curve_cache)))
+        theta, relative, peak = table(profile)
+        locations = np.c_[math.pi - theta[::-1], relative[::-1]].astype(np.float32).ravel()
+        _curve_cache[key] = locations, peak
+    return _curve_cache[key]
+
+
+def build(light, profile):
+    """Make ``light`` (bpy.types.Light, POINT) reproduce ``profile`` in Cycles; returns the peak W/sr per W."""
+    locations, peak = _curve(profile)
+    light.shadow_soft_size = 0.0
+    light.normalize = True
+    light.exposure = 0.0
+    light.color = (1.0, 1.0, 1.0)
+    for name in _EEVEE_FACTORS:
+        setattr(light, name, 0.0)
+    nodes = _tree_parts(light)
+    if nodes is None:
+        nodes = _build_tree(light)
+    mapping = nodes["Caustic Cone Profile"].mapping
+    mapping.curves[0].points.foreach_set("location", locations)
+    mapping.update()
+    # The flame power drives the multiply node (the node tree is its own ID, so no dependency
+    # cycle); the light's energy is the constant per-watt part.
+    light.energy = 4.0 * math.pi * peak
+    drivers.drive(light.node_tree, POWER_PATH, light, 1.0)
+    _template["name"] = light.name
+    return peak
+
+
+def _build_tree(light):
+    """Give ``light`` the node tree of :data:`_NODES` with a 257-point straight-segment curve; returns its nodes."""
+    light.use_nodes = True
+    tree = light.node_tree
+    tree.nodes.clear()
+    nodes = {}
+    for index, (name, idname, attributes, link) in enumerate(_NODES):
+        node = tree.nodes.new(idname)
+        node.name = node.label = name
+        node.location = (-1200 + 200 * index, 0)
+        for attribute, value in attributes.items():
+            setattr(node, attribute, value)
+        if link is not None:
+            tree.links.new(nodes[link[1]].outputs[link[2]], node.inputs[link[0]])
+        nodes[name] = node
+    nodes["Caustic Cone Emission"].inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    mapping = nodes["Caustic Cone Profile"].mapping
+    mapping.use_clip = False
+    mapping.clip_min_x, mapping.clip_max_x = 0.0, math.pi
+    mapping.extend = "HORIZONTAL"
+    points = mapping.curves[0].points
+    for _ in range(TABLE_NODES - len(points)):
+        points.new(0.5, 0.0)
+    for point in points:
+        point.handle_type = "VECTOR"        # straight segments: the curve is the table, not a spline through it
+    return nodes

@@ -1,0 +1,137 @@
+"""EEVEE representation: a bundle of coaxial point/spot lights, children of the Caustic Cone object.
+
+EEVEE has no light node trees, so the profile is approximated by
+:func:`caustic_cones.core.spot_bundle.fit_spot_bundle` (fewest lights within the
+light's ``eevee_tolerance``). Each bundle light is a child object at the cone's
+origin: 'DOWN' spots point along the parent's -Z (straight down), 'UP' spots
+along +Z, the 'POINT' light is isotropic. Light power P_k = 4 pi I_k * flame power
+(W; I_k may be negative), driven by the cone's ``caustic_cone.power``.
+
+The children must not add light in Cycles: each has a node tree whose Emission
+strength is 0 (Cycles then drops the light; EEVEE ignores node trees). Every
+child shares one custom influence distance so positive and negative spots cut
+off together.
+
+Shadows: the weakest lights, together at most ``SHADOW_LEAK_FRACTION`` of the
+bundle's peak intensity, cast none (``core.spot_bundle.shadowless_lights``): all
+spots share one position and so one visibility, and the shadow maps of lights
+that carry ~1 % of the light cost as much as those of the strong ones (with many
+lamps EEVEE's shadow update is most of its render time, reports/mosque).
+"""
+import math
+
+from ...core.spot_bundle import shadowless_lights
+from . import cycles, drivers
+
+BUNDLE_KEY = "caustic_cone_bundle_index"   # custom property marking a bundle child, value = index
+_MIN_SPOT_SIZE = math.radians(1.0)
+SHADOW_LEAK_FRACTION = 0.02    # light that may reach a shadowed point, fraction of the bundle's peak intensity
+
+
+def bundle_children(obj):
+    """``obj``'s bundle lights. Blender's ``obj.children`` scans every object in the file."""
+    return [child for child in obj.children if BUNDLE_KEY in child.keys()]
+
+
+def remove_bundle(obj, children=None):
+    """Delete ``obj``'s bundle children (or the given ones) and their light datablocks (no orphans)."""
+    import bpy
+    for child in bundle_children(obj) if children is None else children:
+        data = child.data
+        bpy.data.objects.remove(child, do_unlink=True)
+        if data is not None and data.users == 0:
+            bpy.data.lights.remove(data)
+
+
+# Name of the last bundle light made of each kind; new ones are copies of it (see cycles._template: making
+# the silencing node tree from scratch scans the whole file, copying a light does not).
+_template = {"POINT": "", "SPOT": ""}
+# Light settings build_bundle() writes itself (a template may differ from a new light only in these).
+_SET_BY_BUILD = frozenset(("name", "type", "energy", "spot_size", "spot_blend", "show_cone", "shadow_soft_size",
+                           "normalize", "color", "use_custom_distance", "cutoff_distance", "use_nodes",
+                           "use_shadow"))
+
+
+def _silenced(light):
+    """True if ``light``'s node tree is just Emission (strength 0) -> Light Output."""
+    tree = light.node_tree if light.use_nodes else None
+    if tree is None or len(tree.nodes) != 2 or len(tree.links) != 1 or tree.animation_data is not None:
+        return False
+    emission = tree.nodes.get("Emission")
+    return (emission is not None and emission.bl_idname == "ShaderNodeEmission"
+            and not emission.inputs["Strength"].is_linked and emission.inputs["Strength"].default_value == 0.0
+            and emission.outputs["Emission"].is_linked
+            and emission.outputs["Emission"].links[0].to_node.bl_idname == "ShaderNodeOutputLight")
+
+
+def _silence_in_cycles(light):
+    light.use_nodes = True
+    tree = light.node_tree
+    tree.nodes.clear()
+    emission = tree.nodes.new("ShaderNodeEmission")
+    emission.inputs["Strength"].default_value = 0.0
+    output = tree.nodes.new("ShaderNodeOutputLight")
+    tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
+
+
+def _new_bundle_light(name, kind, template=None):
+    """A new light of ``kind`` ('POINT'/'SPOT') whose node tree silences it in Cycles (named ``name`` if new).
+
+    ``template``: a light of that kind just made by this function (else the last one is looked up by name).
+    """
+    import bpy
+    if template is None and _template[kind]:
+        template = bpy.data.lights.get(_template[kind])
+    if template is not None and template.type == kind and _silenced(template) \
+            and cycles.is_pristine(template, _SET_BY_BUILD):
+        # The copy keeps Blender's copy name (template name + number): renaming an ID re-sorts
+        # bpy.data by name and costs O(all IDs); the bundle's objects carry the readable names.
+        data = template.copy()
+        data.animation_data_clear()      # the template's energy driver points at another cone
+    else:
+        data = bpy.data.lights.new(name, kind)
+        _silence_in_cycles(data)
+    _template[kind] = data.name
+    return data
+
+
+def build_bundle(obj, bundle, collections=None, children=None):
+    """Replace ``obj``'s bundle children by lights for ``bundle`` (a SpotBundle); returns the new children.
+
+    ``collections`` (where ``obj`` is linked) and ``children`` (its current bundle
+    children) skip ``obj.users_collection`` and ``obj.children``, which both scan the
+    whole file; a caller that has just created ``obj`` knows them.
+    """
+    import bpy
+    cone_light = obj.data
+    settings = cone_light.caustic_cone
+    remove_bundle(obj, children)
+    if collections is None:
+        collections = list(obj.users_collection) or [bpy.context.scene.collection]
+    created = []
+    made = {}      # kind -> the last light made here (a template without a name lookup)
+    shadowless = set(shadowless_lights(bundle, SHADOW_LEAK_FRACTION))
+    for index, part in enumerate(bundle.lights):
+        kind = "POINT" if part.kind == "POINT" else "SPOT"
+        data = made[kind] = _new_bundle_light(f"{obj.name} EEVEE {index}", kind, made.get(kind))
+        if kind == "SPOT":
+            data.spot_size = min(max(2.0 * part.half_angle, _MIN_SPOT_SIZE), math.pi)
+            data.spot_blend = min(max(part.blend, 0.0), 1.0)
+            data.show_cone = False
+        data.shadow_soft_size = 0.0
+        data.normalize = True
+        data.color = (1.0, 1.0, 1.0)
+        data.use_custom_distance = True
+        data.cutoff_distance = settings.eevee_cutoff_distance
+        data.use_shadow = settings.eevee_shadows and index not in shadowless
+        drivers.drive_energy(data, cone_light, 4.0 * math.pi * part.intensity)
+        child = bpy.data.objects.new(f"{obj.name} EEVEE {index}", data)
+        child[BUNDLE_KEY] = index
+        for collection in collections:
+            collection.objects.link(child)
+        child.parent = obj
+        child.matrix_parent_inverse.identity()
+        child.rotation_euler = (math.pi, 0.0, 0.0) if part.kind == "UP" else (0.0, 0.0, 0.0)
+        child.hide_select = True
+        created.append(child)
+    return created

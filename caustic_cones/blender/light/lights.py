@@ -1,0 +1,294 @@
+"""Python API of the Caustic Cone light (stable; the mosque and flicker builders call it).
+
+    from caustic_cones.blender.light import lights
+    obj = lights.add_caustic_cone(bpy.context.scene, "test_ring", power=1.0, location=(0, 0, 2.5))
+    obj.data.caustic_cone.power = 0.8      # drivers update every light's energy (keyframe it to flicker)
+    lights.set_profile(obj.data, other_profile)   # re-reads and rebuilds both representations
+    lights.sync(obj.data)                         # rebuild after changing settings by hand
+
+The object sits at the profile's apex (the point the cone radiates from):
+``apex_location(flame_centre, profile)`` converts a flame centre. Its -Z axis is
+the lamp axis (theta = 0, straight down for an unrotated object).
+
+Representations (both always present, so the same scene renders in either engine):
+Cycles uses the light's own node tree (:mod:`.cycles`); EEVEE uses child
+spot lights (:mod:`.eevee`), which Cycles ignores.
+
+Bad input raises :class:`caustic_cones.core.errors.InputError` before anything is
+created; if building fails halfway, everything created is removed again.
+"""
+import math
+import os
+
+from ...lamp_profiles import builtins as profiles
+from ...core.errors import InputError
+from ...core.ies import read_ies
+from ...core.profile import CausticConeProfile
+from ...core.spot_bundle import fit_spot_bundle
+from . import cycles, eevee
+
+# Bundle fits by (profile JSON, tolerance, max spots): scenes with many lamps share a few profiles.
+_bundle_cache = {}
+_BUNDLE_CACHE_SIZE = 64
+
+# Set while the API itself writes settings, so the update callbacks do not rebuild mid-way.
+_updating = {"depth": 0}
+
+
+class _Quiet:
+    def __enter__(self):
+        _updating["depth"] += 1
+
+    def __exit__(self, *exc):
+        _updating["depth"] -= 1
+
+
+def load_profile(source, builtin="", filepath=""):
+    """The profile named by a source: 'BUILTIN' + name, 'JSON' or 'IES' + path. Raises InputError."""
+    if source == "BUILTIN":
+        return profiles.load_builtin(builtin)
+    if source in ("JSON", "IES"):
+        if not filepath:
+            raise InputError(f"{source} profile: no file path given")
+        import bpy
+        path = bpy.path.abspath(filepath)
+        if not os.path.isfile(path):
+            raise InputError(f"{path}: profile file does not exist")
+        if source == "JSON":
+            return CausticConeProfile.load_json(path)
+        return read_ies(path)
+    raise InputError(f"profile source {source!r} is not BUILTIN, JSON or IES")
+
+
+def resolve_profile(profile, source=None):
+    """(source, builtin, filepath, CausticConeProfile) for a profile, built-in name or file path.
+
+    ``source`` ('BUILTIN', 'JSON', 'IES') forces how a string is read; by default a
+    string ending in .json or .ies is a file and anything else a built-in name.
+    """
+    if source in ("BUILTIN", "JSON", "IES"):
+        if not isinstance(profile, str):
+            raise InputError(f"{source} profile: expected a name or path, got {profile!r}")
+        if source == "BUILTIN":
+            return source, profile, "", load_profile(source, builtin=profile)
+        return source, "", profile, load_profile(source, filepath=profile)
+    if isinstance(profile, CausticConeProfile):
+        profile.validate()
+        return "EMBEDDED", "", "", profile
+    if not isinstance(profile, str) or not profile:
+        raise InputError(f"profile must be a CausticConeProfile, a built-in name or a file path, got {profile!r}")
+    lower = profile.lower()
+    if lower.endswith(".json"):
+        return "JSON", "", profile, load_profile("JSON", filepath=profile)
+    if lower.endswith(".ies"):
+        return "IES", "", profile, load_profile("IES", filepath=profile)
+    return "BUILTIN", profile, "", load_profile("BUILTIN", builtin=profile)
+
+
+def _check_positive(name, value):
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {value!r}") from None
+    if not (math.isfinite(number) and number > 0):
+        raise InputError(f"{name} must be > 0, got {value!r}")
+    return number
+
+
+def apex_location(flame_centre, profile):
+    """World position of the apex for a flame centre: ``apex_offset`` metres below it."""
+    x, y, z = flame_centre
+    return (x, y, z - profile.apex_offset)
+
+
+def is_caustic_cone(obj):
+    return obj is not None and obj.type == "LIGHT" and obj.data.caustic_cone.is_caustic_cone
+
+
+def caustic_cone_lights(scene):
+    """Every Caustic Cone light object in ``scene``, sorted by name."""
+    return sorted((obj for obj in scene.objects if is_caustic_cone(obj)), key=lambda obj: obj.name)
+
+
+def get_profile(light):
+    """The CausticConeProfile stored on a light (bpy.types.Light)."""
+    text = light.caustic_cone.profile_json
+    if not text:
+        raise InputError(f"light {light.name!r} has no Caustic Cone profile")
+    import json
+    return CausticConeProfile.from_dict(json.loads(text))
+
+
+def _store_profile(light, profile, source, builtin, filepath):
+    import json
+    settings = light.caustic_cone
+    with _Quiet():
+        settings.source = source
+        if builtin:
+            settings.builtin = builtin
+        settings.filepath = filepath
+        settings.profile_json = json.dumps(profile.to_dict())
+        if profile.fixture:
+            settings.fixture = profile.fixture
+        if profile.fill is not None:
+            settings.fill = profile.fill
+        if profile.height is not None and profile.height > 0:
+            settings.height = profile.height
+
+
+def set_profile(light, profile):
+    """Give ``light`` a new profile (CausticConeProfile, built-in name or path) and rebuild it."""
+    source, builtin, filepath, resolved = resolve_profile(profile)
+    _store_profile(light, resolved, source, builtin, filepath)
+    sync(light)
+    return resolved
+
+
+def _objects_of(light):
+    """Every object (not a bundle child) using ``light``: a scan of bpy.data.objects, O(objects)."""
+    import bpy
+    return [obj for obj in bpy.data.objects if obj.data == light and eevee.BUNDLE_KEY not in obj.keys()]
+
+
+def sync(light, *, _profile=None, _new_object=None, _collection=None):
+    """Rebuild the Cycles node tree and every object's EEVEE bundle from the light's settings.
+
+    ``light`` is a Caustic Cone bpy.types.Light, or an object using one: then, if that
+    object is the light's only user, only it is rebuilt, without scanning every object
+    in the file (which made creating many lamps quadratic). Returns the SpotBundle.
+    """
+    objects = None
+    if hasattr(light, "data") and hasattr(light, "type"):
+        objects = [light]
+        light = light.data
+    if _new_object is not None:
+        objects = [_new_object]
+    if objects is None or light.users != len(objects):
+        objects = _objects_of(light)
+    settings = light.caustic_cone
+    profile = _profile if _profile is not None else get_profile(light)
+    with _Quiet():
+        cycles.build(light, profile)
+        bundle = _fitted_bundle(settings.profile_json, profile, settings.eevee_tolerance, settings.eevee_max_spots)
+        for obj in objects:
+            if obj is _new_object:     # just created: no children yet, and we know where it was linked
+                eevee.build_bundle(obj, bundle, collections=[_collection], children=[])
+            else:
+                eevee.build_bundle(obj, bundle)
+        settings.bundle_size = len(bundle.lights)
+        settings.bundle_error = bundle.error
+        settings.status = ""
+    return bundle
+
+
+def _fitted_bundle(key_text, profile, tolerance, max_spots):
+    key = (key_text, round(float(tolerance), 9), int(max_spots))
+    if key not in _bundle_cache:
+        if len(_bundle_cache) >= _BUNDLE_CACHE_SIZE:
+            _bundle_cache.pop(next(iter(_bundle_cache)))
+        _bundle_cache[key] = fit_spot_bundle(profile, tolerance, max_spots)
+    return _bundle_cache[key]
+
+
+def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, source=None, name="Caustic Cone",
+                     height=None, fill=None, fixture=None, collection=None, eevee_tolerance=0.02,
+                     eevee_max_spots=12):
+    """Create a Caustic Cone light object in ``scene`` (or a context: its scene) and return it.
+
+    ``profile``: a CausticConeProfile, a built-in name (``caustic_cones.lamp_profiles.builtins.builtin_names()``)
+    or a .json/.ies path (``source`` = 'BUILTIN'/'JSON'/'IES' forces the reading). ``power``: flame power in W (> 0). ``location``: the apex, world m.
+    ``height``/``fill``/``fixture`` override the profile's metadata (height in m, > 0).
+    ``collection``: where to link it (default the scene's master collection).
+    Raises InputError for bad input; nothing is left behind then.
+    """
+    import bpy
+    scene = getattr(scene, "scene", scene)
+    source, builtin, filepath, resolved = resolve_profile(profile, source)
+    power = _check_positive("flame power", power)
+    if height is not None:
+        height = _check_positive("height", height)
+    if fill is not None and not (0.0 <= float(fill) <= 1.0):
+        raise InputError(f"fill must be in [0, 1], got {fill!r}")
+    _check_positive("EEVEE tolerance", eevee_tolerance)
+    if int(eevee_max_spots) < 1:
+        raise InputError(f"EEVEE max spots must be >= 1, got {eevee_max_spots!r}")
+    if len(location) != 3 or not all(math.isfinite(float(v)) for v in location):
+        raise InputError(f"location must be three finite numbers, got {location!r}")
+
+    light = cycles.new_light(name)
+    obj = None
+    try:
+        obj = bpy.data.objects.new(name, light)
+        collection = collection or scene.collection
+        collection.objects.link(obj)
+        obj.location = location
+        settings = light.caustic_cone
+        with _Quiet():
+            settings.is_caustic_cone = True
+            settings.power = power
+            settings.eevee_tolerance = eevee_tolerance
+            settings.eevee_max_spots = int(eevee_max_spots)
+        _store_profile(light, resolved, source, builtin, filepath)
+        with _Quiet():
+            if height is not None:
+                settings.height = height
+            if fill is not None:
+                settings.fill = float(fill)
+            if fixture is not None:
+                settings.fixture = str(fixture)
+        sync(light, _profile=resolved, _new_object=obj, _collection=collection)
+    except BaseException:
+        remove_caustic_cone(obj, light)
+        raise
+    return obj
+
+
+def remove_caustic_cone(obj, light=None):
+    """Delete a Caustic Cone object, its bundle, and its light data if unused."""
+    import bpy
+    light = light if light is not None else (obj.data if obj is not None else None)
+    if obj is not None:
+        eevee.remove_bundle(obj)
+        bpy.data.objects.remove(obj, do_unlink=True)
+    if light is not None and light.users == 0:
+        bpy.data.lights.remove(light)
+
+
+def reload(light):
+    """Re-read the light's profile from its source (file or built-in) and rebuild; raises InputError."""
+    settings = light.caustic_cone
+    if settings.source == "EMBEDDED":
+        return sync(light)
+    profile = load_profile(settings.source, settings.builtin, settings.filepath)
+    _store_profile(light, profile, settings.source, settings.builtin if settings.source == "BUILTIN" else "",
+                   settings.filepath)
+    return sync(light)
+
+
+def on_source_changed(light):
+    """Update callback of source/builtin/filepath: re-read the profile, rebuild; errors go to ``status``."""
+    if _updating["depth"] or not light.caustic_cone.is_caustic_cone:
+        return
+    settings = light.caustic_cone
+    if settings.source == "EMBEDDED":
+        return on_representation_changed(light)
+    try:
+        profile = load_profile(settings.source, settings.builtin, settings.filepath)
+    except ValueError as error:
+        with _Quiet():
+            settings.status = str(error)
+        return
+    _store_profile(light, profile, settings.source, settings.builtin if settings.source == "BUILTIN" else "",
+                   settings.filepath)
+    on_representation_changed(light)
+
+
+def on_representation_changed(light):
+    """Update callback of the accuracy settings: rebuild both representations."""
+    if _updating["depth"] or not light.caustic_cone.is_caustic_cone:
+        return
+    try:
+        sync(light)
+    except ValueError as error:
+        with _Quiet():
+            light.caustic_cone.status = str(error)

@@ -1,0 +1,15 @@
+"""Everything the add-on reads at run time, shipped inside the extension (it never reads outside its folder).
+
+- ``apparatus.toml``: the apparatus description the lamp models and the profile prediction use; a copy of
+  the project's ``captures/apparatus.toml`` (the rig's and the fit's copy; a test keeps the two identical).
+- ``profiles/*.json``: the built-in profiles: the fitted cone of every fixture and captured fill
+  (``python -m caustic_cones fit --export-builtins`` writes them from ``captures/fits``), which lamp
+  placement predicts any fill and height from, and the analytic test profiles (``test_*.json``).
+- ``flicker/candle.json``: the default flicker model (``python -m caustic_cones.flicker.make_default_model``).
+"""
+import os
+
+FOLDER = os.path.dirname(os.path.abspath(__file__))
+APPARATUS = os.path.join(FOLDER, "apparatus.toml")
+PROFILES = os.path.join(FOLDER, "profiles")
+FLICKER_MODEL = os.path.join(FOLDER, "flicker", "candle.json")

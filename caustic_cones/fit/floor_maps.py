@@ -1,0 +1,66 @@
+"""Floor irradiance maps of the fitted cones: the `floor-map --engine model` answer, what validate and the bench compare.
+
+A profile of :class:`caustic_cones.lamp_profiles.predict.ProfileSet` (any fixture, fill and
+height) is placed with its apex at H = F - a above the floor (``ProfileSet.apex_height``) and
+
+    E(P) = I(theta) cos(incidence) / d^2      (``core.planes``; cos^3/H^2 on level floors)
+
+blurred by the source: a Gaussian of sigma = s/2 in the floor plane (computed on a grid padded
+by 3 sigma so light from outside the map blurs in); a crossing cone (apex depth a(theta)) on a
+level floor takes its radial model (``lamp_profiles.cone_model``) instead. W/m^2 per W, metres.
+"""
+import math
+
+import numpy as np
+
+from ..core import planes
+from ..lamp_profiles.cone_model import predict_radial
+from ..lamp_profiles.predict import DEFAULT_INTERPOLATION, profile_depth
+
+
+def crossing_map(profile, flame_z, extent, res, supersample=2):
+    """Level-floor map of a crossing cone: its radial model (fine bins) sampled at the pixels."""
+    pixel = extent / res
+    step = pixel / 4
+    radius = (np.arange(int(math.ceil(0.75 * extent / step)) + 1) + 0.5) * step
+    values = predict_radial(profile, radius, flame_z, profile_depth(profile))
+    sub = (np.arange(supersample) + 0.5) / supersample
+    centres = -extent / 2 + (np.arange(res)[:, None] + sub[None, :]) * pixel
+    x = centres[None, :, None, :]
+    y = centres[:, None, :, None]
+    r = np.sqrt(x ** 2 + y ** 2)
+    image = np.interp(r, radius, values, left=values[0], right=0.0)
+    return image.mean(axis=(2, 3))
+
+
+def near_field_map(profile, apex_height, extent, res, tilt=0.0, supersample=2, flame_z=None):
+    """Near-field map: the crossing cone's radial model on level floors (when the profile has an
+    apex depth a(theta) and ``flame_z`` is given), else the point apex at ``apex_height`` blurred by
+    the source (Gaussian sigma = s/2 in the floor plane; tilted floors always take this form)."""
+    from scipy.ndimage import gaussian_filter
+
+    if flame_z is not None and abs(tilt) < 1e-12 and profile_depth(profile) is not None:
+        return crossing_map(profile, flame_z, extent, res, supersample)
+
+    pixel = extent / res
+    sigma_px = profile.source_radius / 2 / pixel
+    if sigma_px < 0.3:
+        return planes.floor_map(profile, apex_height, extent, res, tilt, supersample=supersample)
+    pad = int(math.ceil(3 * sigma_px)) + 1
+    padded = planes.floor_map(profile, apex_height, extent + 2 * pad * pixel, res + 2 * pad, tilt,
+                              supersample=supersample)
+    blurred = gaussian_filter(padded, sigma_px, mode="constant", cval=0.0)
+    return blurred[pad:pad + res, pad:pad + res]
+
+
+def floor_map(profile_set, fixture, fill, height, tilt=0.0, extent=1.2, res=256, interpolation=DEFAULT_INTERPOLATION,
+              supersample=2):
+    """(irradiance (res, res), extrapolated, details) for one configuration; tilt in radians."""
+    profile, fill_outside = profile_set.profile(fixture, fill, interpolation)
+    apex, flame_z = profile_set.apex_height(profile, fixture, fill, height)
+    low, high = profile_set.captured_heights(fixture)
+    height_outside = not (low - 1e-9 <= height <= high + 1e-9)
+    image = near_field_map(profile, apex, extent, res, tilt, supersample, flame_z=flame_z)
+    details = {"apex_height": apex, "flame_z": flame_z, "fill_outside": fill_outside,
+               "height_outside": height_outside, "tilted": abs(tilt) > 1e-12}
+    return image, bool(fill_outside or height_outside or abs(tilt) > 1e-12), details

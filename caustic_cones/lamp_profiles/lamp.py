@@ -1,0 +1,44 @@
+"""The profile a lamp light asks for: fixture, fill and mounting height -> Caustic Cone (numpy only; it ships).
+
+Lamp placement asks for one profile per fixture, fill and height; it is predicted from
+the fitted cones the add-on ships (``data/profiles``) and the apparatus description it
+ships (``data/apparatus.toml``) by :class:`.predict.ProfileSet`.
+"""
+from ..core.errors import InputError
+from ..core.profile import CausticConeProfile
+from . import builtins
+from .predict import ProfileSet, light_profile
+
+STAND_IN_PROFILE = "test_ring"
+_PROFILE_SETS = {}
+
+
+def predicted_profile(fixture, fill, height):
+    """The profile for a lamp of ``fixture`` filled to ``fill`` hung ``height`` m above the floor.
+
+    The fitting issue's prediction (``lamp_profiles.predict.ProfileSet``: the fitted profiles the
+    add-on ships, ``data/profiles``, predicted over fill from the ray optics of the apparatus;
+    a Blender light has one apex, so the crossing cone becomes the single-apex profile
+    at the flame that reproduces its floor at this height, ``lamp_profiles.predict.light_profile``). Where no
+    fixture of that kind has been fitted, the extension's built-in TEST ring
+    ``test_ring`` stands in — not a lamp measurement; the provenance says so.
+    """
+    if "set" not in _PROFILE_SETS:
+        try:
+            _PROFILE_SETS["set"] = ProfileSet.load()
+        except InputError:
+            _PROFILE_SETS["set"] = None
+    profiles = _PROFILE_SETS["set"]
+    if profiles is not None and fixture in profiles.profiles:
+        profile, extrapolated = profiles.profile(fixture, fill)
+        flame_z = profiles.apex_height(profile, fixture, fill, height)[1]
+        profile = CausticConeProfile.from_dict(light_profile(profile, flame_z).to_dict())   # a copy we may annotate
+        profile.height = float(height)
+        profile.provenance = dict(profile.provenance, predicted_by="lamp_profiles.predict.ProfileSet",
+                                  fill_extrapolated=bool(extrapolated))
+        return profile
+    profile = builtins.load_builtin(STAND_IN_PROFILE)
+    profile.fixture, profile.fill, profile.height = fixture, float(fill), float(height)
+    profile.provenance = dict(profile.provenance,
+                              stand_in=f"built-in {STAND_IN_PROFILE}: no fitted {fixture} profile in the project")
+    return profile

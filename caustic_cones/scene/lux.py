@@ -1,0 +1,101 @@
+"""Reading-light tables of a lux map (bpy-free): smoothing, per-bay min/mean/max, isolux false colour, files.
+
+The lux map itself (horizontal illuminance in lx on a plane, rendered by Cycles) is made
+by ``blender.hall.lux_map``; everything here works on its numpy arrays: the Gaussian
+smoothing of Monte Carlo noise (numpy only: it also runs inside Blender), the per-bay
+table against the reading thresholds, the banded false-colour PNG with isolux lines,
+and the EXR/PNG/CSV outputs (the `lux-map` verb adds a matplotlib figure).
+Hall-local metres; row 0 at +y.
+"""
+import numpy as np
+
+from ..core.atomic import replacing_file, write_text
+from ..core.exr import _oiio, write_exr
+
+ISOLUX = (1.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+# colours of the bands below 1, 1-5, 5-10, 10-20, 20-50, 50-100, above 100 lx (sRGB 0-255)
+BAND_COLOURS = np.array([(20, 20, 40), (60, 40, 110), (120, 50, 140), (200, 70, 90), (235, 140, 40),
+                         (250, 210, 60), (255, 255, 220)], dtype=np.uint8)
+THRESHOLDS = {"reading_min_lx": (10.0, 20.0), "comfortable_lx": (50.0, 100.0), "modern_office_lx": (300.0, 500.0)}
+
+
+def gaussian_blur(image, sigma_px):
+    """Separable Gaussian with edge renormalisation (numpy only: this also runs inside Blender)."""
+    if sigma_px <= 0:
+        return image.copy()
+    radius = max(1, int(3 * sigma_px))
+    x = np.arange(-radius, radius + 1)
+    kernel = np.exp(-0.5 * (x / sigma_px) ** 2)
+    kernel /= kernel.sum()
+
+    def along(axis, data):
+        return np.apply_along_axis(lambda v: np.convolve(v, kernel, mode="same"), axis, data)
+    weights = along(1, along(0, np.ones_like(image)))
+    return along(1, along(0, image)) / weights
+
+
+def pixel_centres(shape, extent):
+    """Hall-local x of every column and y of every row (row 0 at +y)."""
+    rows, cols = shape
+    x0, x1, y0, y1 = extent
+    xs = x0 + (np.arange(cols) + 0.5) * (x1 - x0) / cols
+    ys = y1 - (np.arange(rows) + 0.5) * (y1 - y0) / rows
+    return xs, ys
+
+
+def bay_table(lux, smoothed, extent, plan):
+    """min/mean/max lux per (nave, bay) cell: mean of the raw map, min/max of the smoothed one."""
+    xs, ys = pixel_centres(lux.shape, extent)
+    table = []
+    for nave, bay, (cx0, cx1, cy0, cy1) in plan.bay_cells():
+        cols = (xs >= cx0) & (xs < cx1)
+        rows = (ys >= cy0) & (ys < cy1)
+        if not cols.any() or not rows.any():
+            continue
+        raw = lux[np.ix_(rows, cols)]
+        smooth = smoothed[np.ix_(rows, cols)]
+        table.append({"nave": nave, "bay": bay, "min_lx": float(smooth.min()), "mean_lx": float(raw.mean()),
+                      "max_lx": float(smooth.max()),
+                      "readable_area": float(np.mean(smooth >= THRESHOLDS["reading_min_lx"][0]))})
+    return table
+
+
+def false_colour(lux_smoothed, scale=1):
+    """RGB uint8 image: one colour per isolux band, black isolux lines, a legend strip on the right."""
+    bands = np.digitize(lux_smoothed, ISOLUX)
+    image = BAND_COLOURS[bands]
+    edge = np.zeros(bands.shape, dtype=bool)
+    edge[:-1, :] |= bands[:-1, :] != bands[1:, :]
+    edge[:, :-1] |= bands[:, :-1] != bands[:, 1:]
+    image[edge] = (0, 0, 0)
+    if scale > 1:
+        image = np.repeat(np.repeat(image, scale, axis=0), scale, axis=1)
+    height = image.shape[0]
+    legend = np.full((height, max(12, height // 12), 3), 255, dtype=np.uint8)
+    for band in range(len(BAND_COLOURS)):
+        r0, r1 = height - (band + 1) * height // len(BAND_COLOURS), height - band * height // len(BAND_COLOURS)
+        legend[r0:r1, 2:-2] = BAND_COLOURS[band]
+        legend[r0, :] = 0
+    return np.concatenate([image, np.full((height, 4, 3), 255, np.uint8), legend], axis=1)
+
+
+def write_png(path, rgb):
+    oiio = _oiio()
+    with replacing_file(path) as tmp:
+        out = oiio.ImageOutput.create(tmp)
+        spec = oiio.ImageSpec(rgb.shape[1], rgb.shape[0], 3, oiio.UINT8)
+        if out is None or not out.open(tmp, spec) or not out.write_image(np.ascontiguousarray(rgb)):
+            raise OSError(f"cannot write {path}: {oiio.geterror()}")
+        out.close()
+
+
+def write_outputs(result, prefix):
+    """PREFIX.exr (lux, float), PREFIX.png (bands + isolux lines), PREFIX_bays.csv; returns their paths."""
+    paths = {"exr": prefix + ".exr", "png": prefix + ".png", "csv": prefix + "_bays.csv"}
+    write_exr(paths["exr"], result["lux"])
+    write_png(paths["png"], false_colour(result["smoothed"], scale=2))
+    lines = ["nave,bay,min_lx,mean_lx,max_lx,readable_area"]
+    lines += [f"{row['nave']},{row['bay']},{row['min_lx']:.3f},{row['mean_lx']:.3f},{row['max_lx']:.3f},"
+              f"{row['readable_area']:.3f}" for row in result["bays"]]
+    write_text(paths["csv"], "\n".join(lines) + "\n")
+    return paths

@@ -1,0 +1,82 @@
+"""Level of detail: merging far lamps keeps the power, coarse bundles shrink, glass culling, full undo."""
+import pytest
+from numpy.testing import assert_allclose
+
+
+def _rendered_cones(bpy):
+    from caustic_cones.blender.light import lights
+    return [o for o in bpy.context.scene.objects if lights.is_caustic_cone(o) and not o.hide_render]
+
+
+def _visible_lights(bpy):
+    return sorted(o.name for o in bpy.context.scene.objects if o.type == "LIGHT" and not o.hide_render)
+
+
+@pytest.fixture
+def lit_hall(addon):
+    bpy = addon
+    from caustic_cones.blender.lamps import place as lamps_place
+
+    bpy.ops.caustic_cones.build_mosque(section="test")
+    scene = bpy.context.scene
+    lamps_place.place_jar_lamps(scene, spacing=3.1)
+    lamps_place.place_polycandela(scene, large=0)
+    return bpy
+
+
+def test_merging_far_bays_keeps_the_total_power(lit_hall):
+    bpy = lit_hall
+    from caustic_cones.blender.lamps.lod import apply_lod, clear_lod
+
+    scene = bpy.context.scene
+    before = _visible_lights(bpy)
+    power = sum(o.data.caustic_cone.power for o in _rendered_cones(bpy))
+    stats = apply_lod(scene, merge_beyond=0.0)
+    cones = _rendered_cones(bpy)
+    # jar lamps: 2 per bay in 2 bays; cups: 2 rings per tray in 2 bays -> one cone per (bay, profile)
+    assert stats["merged_into"] == 2 + 2 * 2 == len(cones)
+    assert_allclose(sum(o.data.caustic_cone.power for o in cones), power, rtol=1e-6)
+    clear_lod(scene)
+    assert _visible_lights(bpy) == before
+    assert not [o for o in bpy.data.objects if o.get("cc_role") == "lod"]
+
+
+def test_coarse_bundles_have_fewer_spots_and_only_far_away(lit_hall):
+    bpy = lit_hall
+    from caustic_cones.blender.light import eevee
+    from caustic_cones.blender.lamps.lod import apply_lod, clear_lod
+
+    scene = bpy.context.scene
+    cone = next(o for o in _rendered_cones(bpy) if o.get("cc_role") == "jar_lamp")
+    full = len(eevee.bundle_children(cone))
+    stats = apply_lod(scene, coarse_beyond=0.0, coarse_tolerance=0.3, coarse_max_spots=2)
+    assert stats["coarse"] == stats["cones"]
+    shown = [c for c in cone.children if not c.hide_render]
+    assert full > 2 and 1 <= len(shown) <= 2
+    clear_lod(scene)
+    assert len([c for c in cone.children if not c.hide_render]) == full
+    apply_lod(scene, coarse_beyond=1e6)
+    assert len([c for c in cone.children if not c.hide_render]) == full
+
+
+def test_glass_outside_the_view_is_not_rendered(lit_hall):
+    bpy = lit_hall
+    from caustic_cones.blender.lamps.lod import apply_lod, clear_lod
+
+    scene = bpy.context.scene
+    camera = scene.camera
+    camera.rotation_euler.z += 3.14159          # look away from the hall, at the section's open end
+    bpy.context.view_layer.update()
+    models = [o for o in scene.objects if o.get("cc_role") in ("jar_lamp", "polycandelon") and o.type == "MESH"]
+    stats = apply_lod(scene, cull_glass=True)
+    assert stats["glass_hidden"] == sum(1 for o in models if o.hide_render) > 0
+    clear_lod(scene)
+    assert not any(o.hide_render for o in models)
+
+
+def test_lod_refuses_negative_distances(lit_hall):
+    from caustic_cones.blender.lamps.lod import apply_lod
+    from caustic_cones.core.errors import InputError
+
+    with pytest.raises(InputError, match="merge_beyond"):
+        apply_lod(lit_hall.context.scene, merge_beyond=-1.0)

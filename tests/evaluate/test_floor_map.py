@@ -1,0 +1,55 @@
+"""The floor-map verb against the contract checker of ../shared, and its own argument checks."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+from caustic_cones import cli
+from caustic_cones.lamp_profiles import predict
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CHECKER = os.path.join(ROOT, "..", "shared", "tools", "check_floor_map.py")
+
+
+def _fitted_fixtures():
+    try:
+        return set(predict.ProfileSet.load().profiles)
+    except ValueError:
+        return set()
+
+
+@pytest.mark.skipif(not os.path.exists(CHECKER), reason="../shared is absent (a user's clone)")
+@pytest.mark.skipif(not {"round", "cone"} <= _fitted_fixtures(),
+                    reason="the checker asks for round and cone lamps: fit them first (make fit)")
+def test_model_engine_passes_the_contract_checker():
+    p = subprocess.run([sys.executable, CHECKER, "--engine", "model", "--python", sys.executable],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "all checks pass" in p.stdout
+
+
+@pytest.mark.parametrize("bad, message", [
+    (["--fill", "nan"], "--fill nan"), (["--fill", "1.5"], "--fill 1.5"), (["--height", "11"], "--height 11"),
+    (["--res", "0"], "--res 0"), (["--tilt", "95"], "--tilt 95"), (["--extent", "-1"], "--extent -1")])
+def test_bad_arguments_exit_2_and_write_nothing(bad, message, tmp_path, capsys):
+    out = tmp_path / "map.exr"
+    args = {"--fixture": "round", "--fill": "0.5", "--height": "0.3"}
+    args.update(dict(zip(bad[::2], bad[1::2])))
+    argv = ["floor-map", *sum(([k, v] for k, v in args.items()), []), "--out", str(out)]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+    assert not out.exists()
+
+
+def test_floor_map_defaults_to_the_profile_sets_fill_prediction():
+    import argparse
+
+    from caustic_cones.evaluate import floor_map
+
+    parser = argparse.ArgumentParser()
+    floor_map.add_arguments(parser)
+    args = parser.parse_args(["--fixture", "round", "--fill", "0.7", "--height", "1", "--out", "x.exr"])
+    assert args.interpolation == predict.DEFAULT_INTERPOLATION == "physical"
+    assert set(predict.INTERPOLATIONS) == set(parser._option_string_actions["--interpolation"].choices)

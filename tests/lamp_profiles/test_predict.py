@@ -1,0 +1,64 @@
+"""Prediction: displacement interpolation moves a caustic; the extrapolation flag."""
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from caustic_cones.core.profile import CausticConeProfile
+from caustic_cones.lamp_profiles import predict
+
+
+def _ring(peak_deg, fill, width_deg=2.0, flux=0.6):
+    theta = np.linspace(0, math.pi, 1441)
+    shape = np.exp(-0.5 * ((np.degrees(theta) - peak_deg) / width_deg) ** 2)
+    profile = CausticConeProfile(theta=theta, intensity=shape, fixture="round", fill=fill,
+                                 provenance={"kind": "fitted", "heights_m": [0.0001, 0.381]})
+    return profile.scaled(flux / profile.total_flux())
+
+
+def _peaks(profile):
+    theta = np.linspace(0, math.radians(90), 3601)
+    density = profile.evaluate(theta) * np.sin(theta)
+    inner = (density[1:-1] > density[:-2]) & (density[1:-1] >= density[2:]) & (density[1:-1] > 0.05 * density.max())
+    return np.degrees(theta[1:-1][inner])
+
+
+def test_displacement_interpolation_moves_the_ring_and_linear_blend_makes_two():
+    a, b = _ring(20.0, 0.0), _ring(40.0, 0.9)
+    moved = predict.displacement_interpolate(a, b, 0.5, fixture="round", fill=0.45)
+    assert_allclose(_peaks(moved), [30.0], atol=0.5)
+    assert_allclose(moved.total_flux(), 0.6, rtol=2e-3)
+    blended = predict.linear_blend(a, b, 0.5, fixture="round", fill=0.45)
+    assert len(_peaks(blended)) == 2
+
+
+def test_profile_set_interpolates_between_captured_fills_and_flags_extrapolation():
+    profiles = predict.ProfileSet([_ring(20.0, 0.0), _ring(30.0, 0.5), _ring(40.0, 0.9)])
+    mid, outside = profiles.profile("round", 0.25, "displacement")
+    assert not outside
+    assert_allclose(_peaks(mid), [25.0], atol=0.5)
+    captured, outside = profiles.profile("round", 0.5)
+    assert captured.fill == 0.5 and not outside
+    _, outside = profiles.profile("round", 1.0, "displacement")
+    assert outside
+
+
+def test_unknown_fixture_is_an_input_error():
+    profiles = predict.ProfileSet([_ring(20.0, 0.0)])
+    with pytest.raises(ValueError, match="no fitted profile for fixture 'cone'"):
+        profiles.profile("cone", 0.5)
+
+
+def test_guided_interpolation_follows_the_ray_model_shift(monkeypatch):
+    # with a guide that moves every quantile by +5 degrees from either captured fill, the result moves too
+    a, b = _ring(20.0, 0.0), _ring(40.0, 0.9)
+    u = np.linspace(0.0, 1.0, predict.QUANTILES)
+    qa, _ = predict.quantile_function(a, u)
+    qb, _ = predict.quantile_function(b, u)
+    shift = math.radians(5.0)
+    guide = (((1 - 0.5) * qa + 0.5 * qb + shift, 0.5), (qa, 0.5), (qb, 0.5))
+    guided = predict.displacement_interpolate(a, b, 0.5, guide=guide, fixture="round", fill=0.45)
+    plain = predict.displacement_interpolate(a, b, 0.5, fixture="round", fill=0.45)
+    assert_allclose(_peaks(plain), [30.0], atol=0.5)
+    assert_allclose(_peaks(guided), [35.0], atol=0.7)
