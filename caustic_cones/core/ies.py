@@ -19,12 +19,11 @@ hemisphere; several horizontal angles are averaged over azimuth (the profile is
 radially symmetric). Malformed files raise :class:`InputError` naming the problem.
 """
 import math
-import os
 import re
-import tempfile
 
 import numpy as np
 
+from .atomic import write_text
 from .errors import InputError
 from .profile import CausticConeProfile
 from .units import LUMENS_PER_WATT
@@ -76,17 +75,7 @@ def ies_text(profile, flame_power_w=1.0):
 
 def write_ies(profile, path, flame_power_w=1.0):
     """Write ``profile`` as an IES file, atomically."""
-    text = ies_text(profile, flame_power_w)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    handle, tmp = tempfile.mkstemp(suffix=".ies", dir=folder, prefix=".tmp-")
-    try:
-        with os.fdopen(handle, "w", encoding="ascii", newline="") as stream:
-            stream.write(text)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    write_text(path, ies_text(profile, flame_power_w), encoding="ascii", newline="")
 
 
 def read_ies(path, flame_power_w=1.0):
