@@ -5,7 +5,8 @@ Two ways to run it (same arguments):
     blender -b scenes/cordoba.blend -P scenes/render.py -- --engine cycles --samples 64 --frames 1-10 --out renders/
     python scenes/render.py scenes/cordoba.blend --engine cycles --samples 64 --frames 1-10 --out renders/
 
-(the second with the ``bpy`` module installed, e.g. this project's .venv).
+(the second with the ``bpy`` module installed, e.g. this project's .venv; it also takes
+Blender's own form, ``python scenes/render.py scenes/cordoba.blend -- --engine cycles ...``).
 
 ``--frames`` takes a farm chunk: "5", "1-10", "1-10,20,30-32". One progress line per
 frame goes to stdout, ``frame F (i/n) S s -> PATH``, flushed at once so a farm
@@ -160,13 +161,24 @@ def render_frames(scene, args, prefix):
     return 0
 
 
+def script_arguments(argv):
+    """(the script's arguments, run inside the Blender binary?) from ``sys.argv``.
+
+    Inside Blender (``blender -b FILE -P render.py -- ARGS``) argv[0] is Blender and the
+    script's arguments follow ``--``; through the bpy module (``python render.py FILE ARGS``
+    or ``python render.py FILE -- ARGS``) argv[0] is this script and a ``--`` is dropped."""
+    as_script = bool(argv) and os.path.realpath(argv[0]) == os.path.realpath(__file__)
+    if not as_script and "--" in argv:
+        return argv[argv.index("--") + 1:], True
+    rest = list(argv[1:])
+    if "--" in rest:
+        del rest[rest.index("--")]
+    return rest, False
+
+
 def main(argv=None):
     argv = sys.argv if argv is None else argv
-    inside_blender = "--" in argv
-    if inside_blender:                       # blender -b file.blend -P render.py -- ARGS
-        script_args = argv[argv.index("--") + 1:]
-    else:                                    # python render.py file.blend ARGS
-        script_args = argv[1:]
+    script_args, inside_blender = script_arguments(argv)
     try:
         args = parse(script_args, need_blend=not inside_blender)
     except ArgumentError as error:

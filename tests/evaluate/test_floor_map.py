@@ -1,4 +1,8 @@
-"""The floor-map verb against the contract checker of ../shared, and its own argument checks."""
+"""The floor-map verb against the contract checker of ../shared, and its own argument checks.
+
+The checker runs from the repository's copy (``check_floor_map.py`` beside this file), so a
+user's clone runs it too; where ../shared exists, the copy must be the current one.
+"""
 import os
 import subprocess
 import sys
@@ -9,7 +13,8 @@ from caustic_cones import cli
 from caustic_cones.lamp_profiles import predict
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-CHECKER = os.path.join(ROOT, "..", "shared", "tools", "check_floor_map.py")
+CHECKER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "check_floor_map.py")
+SHARED_CHECKER = os.path.join(ROOT, "..", "shared", "tools", "check_floor_map.py")
 
 
 def _fitted_fixtures():
@@ -19,7 +24,6 @@ def _fitted_fixtures():
         return set()
 
 
-@pytest.mark.skipif(not os.path.exists(CHECKER), reason="../shared is absent (a user's clone)")
 @pytest.mark.skipif(not {"round", "cone"} <= _fitted_fixtures(),
                     reason="the checker asks for round and cone lamps: fit them first (make fit)")
 def test_model_engine_passes_the_contract_checker():
@@ -27,6 +31,12 @@ def test_model_engine_passes_the_contract_checker():
                        cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stdout + p.stderr
     assert "all checks pass" in p.stdout
+
+
+@pytest.mark.skipif(not os.path.exists(SHARED_CHECKER), reason="../shared is absent (a user's clone)")
+def test_the_repositorys_checker_is_the_shared_one():
+    with open(CHECKER, "rb") as copy, open(SHARED_CHECKER, "rb") as shared:
+        assert copy.read() == shared.read(), "copy ../shared/tools/check_floor_map.py to tests/evaluate/"
 
 
 @pytest.mark.parametrize("bad, message", [

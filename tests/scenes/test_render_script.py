@@ -118,6 +118,26 @@ def test_baked_file_renders_without_the_addon_like_with_it(small_hall, tmp_path,
     assert np.abs(image - ref).mean() <= tolerance * ref.mean() + 1e-12
 
 
+def test_the_module_form_takes_blenders_double_dash_too(small_hall, tmp_path):
+    """``python render.py FILE -- ARGS`` is ``python render.py FILE ARGS``."""
+    baked, _, reference = small_hall
+    result = _run(baked, "--", "--engine", "cycles", "--samples", "4", "--frames", "1", "--resolution", "48x32",
+                  "--format", "exr", "--out", str(tmp_path), "--prefix", "dashed")
+    assert result.returncode == 0, result.stderr
+    image = read_exr(str(tmp_path / "dashed_0001.exr"))[..., 0].astype(np.float64)
+    assert_allclose(image.mean(), reference["cycles"].mean(), rtol=1e-5)
+    result = _run(baked, "--", "--engine", "foo")
+    assert result.returncode == 2 and "--engine" in result.stderr.strip().splitlines()[-1]
+
+
+def test_arguments_of_each_form():
+    render = _script_module()
+    assert render.script_arguments([SCRIPT, "a.blend", "--samples", "4"]) == (["a.blend", "--samples", "4"], False)
+    assert render.script_arguments([SCRIPT, "a.blend", "--", "--samples", "4"]) == (["a.blend", "--samples", "4"], False)
+    assert render.script_arguments(["blender", "-b", "a.blend", "-P", SCRIPT, "--", "--samples", "4"]) == \
+        (["--samples", "4"], True)
+
+
 def test_unbaked_file_differs_without_the_addon(small_hall, tmp_path):
     _, unbaked, reference = small_hall
     result = _run(unbaked, "--engine", "cycles", "--samples", "4", "--resolution", "48x32", "--format", "exr",
