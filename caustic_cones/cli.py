@@ -10,7 +10,7 @@ malformed arguments, and :class:`caustic_cones.core.errors.InputError` (or a
 
 An interrupt (SIGINT, as Ctrl-C sends, or SIGTERM) ends every verb the same way: it is
 raised as :class:`Interrupted` wherever the verb is, so each output written through
-:mod:`caustic_cones.core.folders` is left as it was before, and the command prints one
+:mod:`caustic_cones.core.atomic` is left as it was before, and the command prints one
 line and exits with the shell's status for that signal (130, 143). SIGINT is handled even
 when the process was started with it ignored (a background job of a non-interactive
 shell inherits SIG_IGN), because Mitsuba's renderer catches it during a render anyway and

@@ -4,7 +4,7 @@
 
 For every fixture (round, cone, flat), fill (none 0.0, medium 0.5, high 0.9) and height
 (the capture heights ground, 6 in, 15 in, and the hanging heights 2, 3, 4 m) the fitted
-Caustic Cone (:class:`caustic_cones.fit.predict.ProfileSet`, the photographs' fit; its
+Caustic Cone (:class:`caustic_cones.lamp_profiles.predict.ProfileSet`, the photographs' fit; its
 accuracy is in reports/validation) gives:
 
 * the flux sent downward, Phi_down = 2 pi int_0^{pi/2} I sin(theta) dtheta, and within
@@ -33,7 +33,7 @@ import time
 import numpy as np
 
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES
-from ..core.folders import replacing_folder
+from ..core.atomic import replacing_folder
 from . import metrics
 
 READING_PLANE_M = 0.8          # a desk or a book held in the lap of a seated reader
@@ -60,7 +60,7 @@ def map_extent(height_above_plane):
 
 def directional_flux(profile, theta_max):
     """2 pi int_0^theta_max I sin(theta) dtheta (W per W of flame), exact for the piecewise-linear I."""
-    from ..fit.predict import cdf
+    from ..lamp_profiles.predict import cdf
     fraction, total = cdf(profile, np.array([theta_max]))
     return float(fraction[0] * total)
 
@@ -226,7 +226,7 @@ def write_report(folder, rows, lumens, seconds):
 
 def main(argv=None):
     from ..core.errors import InputError
-    from ..fit.predict import ProfileSet
+    from ..lamp_profiles.predict import ProfileSet
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=DEFAULT_OUT, help="report folder (default reports/fixtures)")
