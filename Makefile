@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test demo package ies-check rig rig-quick references fit validate validate-far-field bench clean-venv
+.PHONY: venv test demo package ies-check rig rig-quick references fit validate validate-far-field fixtures bench clean-venv
 
 venv: $(VENV)/.installed
 
@@ -29,7 +29,8 @@ demo: venv
 
 # The extension zip. Blender wants the manifest beside the package's __init__.py, so the
 # package's files and the top-level manifest are staged together, then built and validated
-# with Blender's own tool (it ships inside the bpy wheel).
+# with Blender's own tool (it ships inside the bpy wheel). What the zip leaves out (the CLI,
+# rig, fit, evaluate, benches) is the manifest's [build] paths_exclude_pattern.
 PACKAGE_STAGE := dist/stage/caustic_cones
 package: venv
 	rm -rf dist/stage && mkdir -p $(PACKAGE_STAGE)
@@ -48,7 +49,8 @@ rig-quick: venv
 	$(PY) -m caustic_cones rig --quick
 
 # Photographs -> fitted profiles (captures/fits, JSON + IES) and the add-on's built-ins
-# (caustic_cones/profiles/<fixture>-<fill>.json); then the validation report (reports/validation).
+# (caustic_cones/data/profiles/<fixture>-<fill>.json, which lamp placement predicts from); then
+# `make validate` writes the validation report (reports/validation).
 fit: venv
 	nice -n 10 $(PY) -m caustic_cones fit --export-builtins
 
@@ -63,6 +65,10 @@ references: venv
 validate-far-field: venv
 	$(PY) -m caustic_cones validate --far-field-only
 
+# The seed paper's comparison, fixture x fill x height, from the fitted cones (reports/fixtures; ~20 s).
+fixtures: venv
+	$(PY) -m caustic_cones.evaluate.fixtures
+
 # Speed against error of every method (reports/bench: CSV, Markdown table, plots, machine);
 # about 30 min on 2 cores. `bench --quick` (< 2 min) runs inside `make test`.
 bench: venv
@@ -74,7 +80,7 @@ flicker-table: venv
 	$(PY) -m caustic_cones.flicker.truth_table
 
 flicker-bench: venv
-	nice -n 10 $(PY) -m caustic_cones.flicker.bench_blender --lamps 1000 --frames 1000
+	nice -n 10 $(PY) -m caustic_cones.blender.bench.flicker --lamps 1000 --frames 1000
 
 # The Córdoba prayer hall with 240 jar lamps and 304 polycandelon cups, baked for add-on-free renders.
 mosque: venv
@@ -83,7 +89,7 @@ mosque: venv
 # Caustic Cones read from the real IES files of tests/core/ies_corpus against Cycles' own IES
 # Texture node on a floor: flux ratio and shape error per file (about 1 min).
 ies-check: venv
-	nice -n 10 $(PY) -m caustic_cones.blender.ies_check tests/core/ies_corpus tests/core/ies_corpus/derived
+	nice -n 10 $(PY) -m caustic_cones.blender.measure.ies_check tests/core/ies_corpus tests/core/ies_corpus/derived
 
 clean-venv:
 	rm -rf $(VENV)

@@ -7,15 +7,15 @@ append their module names here.
 import importlib
 
 modules = [
-    "properties",
-    "operators",
-    "convert",
-    "overlay",
-    "panels",
-    "handlers",
-    "flicker_ops",
-    "mosque",
-    "mosque_ops",
+    "light.properties",
+    "light.operators",
+    "light.convert",
+    "light.overlay",
+    "light.panels",
+    "light.handlers",
+    "flicker.build",
+    "hall.build",
+    "hall.operators",
 ]
 
 

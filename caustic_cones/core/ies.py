@@ -54,7 +54,7 @@ and takes everything before it as header:
   Catmull-Rom cubic through the values (:func:`cycles_vertical_curve`), sampled every
   ``CUBIC_STEP_DEG`` degrees. Coarse files differ a lot between the two readings (the
   LM-63-2002 example, 22.5 deg steps: 9 % on a floor read linearly, measured by
-  ``python -m caustic_cones.blender.ies_check``), and a Caustic Cone from a file
+  ``python -m caustic_cones.blender.measure.ies_check``), and a Caustic Cone from a file
   should light a scene as Blender's own IES light of that file does.
 * The numbers after the header are parted by spaces, line breaks or commas. Text
   after the last candela value (some generators end with ``END``) is ignored, as
@@ -63,12 +63,11 @@ and takes everything before it as header:
 Malformed files raise :class:`InputError` naming the problem.
 """
 import math
-import os
 import re
-import tempfile
 
 import numpy as np
 
+from .atomic import write_text
 from .errors import InputError
 from .profile import CausticConeProfile
 from .units import LUMENS_PER_WATT
@@ -79,7 +78,7 @@ HEADER = "IESNA:LM-63-2002"
 # Texture node has the radiant intensity P / (4 pi) * candela * 4 pi / 177.83 = P * candela / 177.83
 # W/sr. A Caustic Cone read from the same file has candela / 683 W/sr per W of flame flux, so the
 # plain light matches it at P = 177.83 / 683 = 0.2604 W per W of flame (measured on real files:
-# tests/blender/test_ies_cycles.py).
+# tests/blender/light/test_ies_cycles.py).
 CYCLES_IES_CANDELA_FACTOR = 0.0706650768394
 CYCLES_IES_WATTS_PER_FLAME_WATT = 4.0 * math.pi / (LUMENS_PER_WATT * CYCLES_IES_CANDELA_FACTOR)
 _NEWLINE = "\r\n"
@@ -135,17 +134,7 @@ def ies_text(profile, flame_power_w=1.0):
 
 def write_ies(profile, path, flame_power_w=1.0):
     """Write ``profile`` as an IES file, atomically."""
-    text = ies_text(profile, flame_power_w)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    handle, tmp = tempfile.mkstemp(suffix=".ies", dir=folder, prefix=".tmp-")
-    try:
-        with os.fdopen(handle, "w", encoding="ascii", newline="") as stream:
-            stream.write(text)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    write_text(path, ies_text(profile, flame_power_w), encoding="ascii", newline="")
 
 
 def read_ies(path, flame_power_w=1.0):

@@ -47,3 +47,15 @@ def test_labels_are_not_built_with_f_strings():
             if re.search(r"\btext=f[\"']", line):
                 offenders.append(f"{path.relative_to(PACKAGE)}:{number}")
     assert not offenders
+
+
+def test_modules_inside_the_package_import_it_relatively():
+    import ast
+    offenders = []
+    for path in PACKAGE.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = [alias.name for alias in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else []
+            if any(name == "caustic_cones" or name.startswith("caustic_cones.") for name in names):
+                offenders.append(f"{path.relative_to(PACKAGE)}:{node.lineno}")
+    assert not offenders
