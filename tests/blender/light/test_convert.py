@@ -8,7 +8,7 @@ from numpy.testing import assert_allclose
 
 from caustic_cones.core.ies import CYCLES_IES_WATTS_PER_FLAME_WATT
 
-CORPUS = Path(__file__).parents[1] / "core" / "ies_corpus"
+CORPUS = Path(__file__).parents[2] / "core" / "ies_corpus"
 RES, HEIGHT = 48, 1.0
 EXTENT = 2.0 * HEIGHT * math.tan(math.radians(70.0))
 

@@ -13,7 +13,7 @@ import pytest
 from caustic_cones.core.errors import InputError
 from caustic_cones.core.ies import read_ies
 
-CORPUS = Path(__file__).parents[1] / "core" / "ies_corpus"
+CORPUS = Path(__file__).parents[2] / "core" / "ies_corpus"
 RES = 64
 
 
@@ -26,6 +26,10 @@ def accepted_files():
             continue
         files.append(path)
     return files
+
+
+def test_the_corpus_is_found():
+    assert len(accepted_files()) >= 10        # else the parametrized check below would check nothing
 
 
 @pytest.mark.parametrize("path", accepted_files(), ids=lambda path: path.name)
