@@ -1,14 +1,14 @@
 # Two commands do everything on a fresh machine:
 #   make demo   creates .venv (pinned, requirements.txt) if missing and renders the demo picture
 #   make test   creates .venv if missing and runs the whole test suite
-# Other targets: package, rig, fit, validate, bench.
+# Other targets: check (the fast subset of the tests), package, rig, fit, validate, bench.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 BPY_SITE = $(VENV)/lib/python3.11/site-packages/bpy/5.0/python/lib/python3.11/site-packages
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test demo package rig rig-quick references fit validate validate-far-field bench clean-venv
+.PHONY: venv test check demo package rig rig-quick references fit validate validate-far-field bench clean-venv
 
 venv: $(VENV)/.installed
 
@@ -22,6 +22,10 @@ $(VENV)/.installed: requirements.txt
 
 test: venv
 	$(PY) -m pytest -q tests
+
+# The fast subset (< 3 min): every test not marked slow (renders, light tracing, fits).
+check: venv
+	$(PY) -m pytest -q -m "not slow" tests
 
 # The demo: the maqsura of the Córdoba hall with its jar lamps and a polycandelon (67 Caustic
 # Cones, baked so the file renders without the add-on), one Cycles frame -> renders/demo_0001.png.

@@ -1,7 +1,13 @@
-"""`make package` builds a valid extension zip that installs into Blender, works, and uninstalls.
+"""The user's walk: `make package` builds a valid zip; installed from it alone, every operator runs and every panel draws.
 
-The install runs in a subprocess whose BLENDER_USER_* folders are temporary, so the
-user's own Blender folders are left as found (checked).
+The install runs in a subprocess whose BLENDER_USER_* folders are temporary (so the user's
+own Blender folders are left as found, checked), with the checkout off sys.path, the working
+folder elsewhere, and the modules Blender's Python lacks (scipy, OpenCV, matplotlib, Mitsuba)
+blocked. It adds a Caustic Cone from each source (built-in, JSON, IES), builds the hall's test
+section, places jar lamps (at a fill between the captured ones) and polycandela, builds and
+clears flicker, bakes, renders the lux map and one tiny Cycles and one EEVEE frame, then
+disables and uninstalls the add-on and checks nothing of it is left. A new operator or panel
+the walk does not reach fails it.
 """
 import os
 import subprocess
@@ -14,41 +20,134 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
-INSTALL_SCRIPT = r"""
+WALK_SCRIPT = r"""
+import importlib
+import importlib.util
+import os
 import sys
-for missing in ("scipy", "cv2", "matplotlib", "mitsuba", "skimage"):   # Blender's own Python has none of them
+import types
+
+# Blender's own Python has none of these: the add-on must not need them
+for missing in ("scipy", "cv2", "matplotlib", "mitsuba", "skimage"):
     sys.modules[missing] = None
+zip_path, work, helpers = sys.argv[-3:]
+sys.path.insert(0, helpers)                # the recording layout only: it imports nothing of the project
+from recording_layout import WORKSPACE, RecordingLayout, draw_panel
+
 import bpy
-try:
-    import caustic_cones
-except ImportError:
-    pass
-else:
-    raise AssertionError(f"the checkout is on sys.path: {caustic_cones.__file__}")
-zip_path = sys.argv[-1]
+
+assert importlib.util.find_spec("caustic_cones") is None, "the checkout is on sys.path"
+PACKAGE = "bl_ext.user_default.caustic_cones"
 repos = bpy.context.preferences.extensions.repos
 index = next(i for i, repo in enumerate(repos) if repo.module == "user_default")
 assert not hasattr(bpy.types, "OBJECT_OT_caustic_cone_add")
 assert bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default",
                                                 enable_on_install=True) == {"FINISHED"}
-assert "bl_ext.user_default.caustic_cones" in bpy.context.preferences.addons
-assert hasattr(bpy.types.Light, "caustic_cone")
-draw_functions = bpy.types.VIEW3D_MT_light_add._dyn_ui_initialize()
-assert any(f.__module__.endswith("caustic_cones.blender.light.operators") for f in draw_functions)
-assert bpy.ops.object.caustic_cone_add(builtin="test_ring") == {"FINISHED"}
-cone = bpy.context.view_layer.objects.active
-assert cone.data.caustic_cone.is_caustic_cone and cone.data.node_tree.nodes["Caustic Cone Profile"]
-assert bpy.ops.caustic_cones.build_mosque(section="test") == {"FINISHED"}
-assert bpy.ops.caustic_cones.place_jar_lamps(fill=0.7) == {"FINISHED"}     # between captured fills: ray optics
-assert bpy.ops.caustic_cones.place_polycandela() == {"FINISHED"}
-placed = [o for o in bpy.data.objects if o.get("cc_role") in ("jar_lamp", "polycandelon") and o.type == "LIGHT"]
-assert placed and all(o.data.caustic_cone.is_caustic_cone for o in placed)
-modules = [m for m in sys.modules if "caustic_cones" in m]
-assert all(m.startswith("bl_ext.user_default.caustic_cones") for m in modules), modules
-assert bpy.ops.extensions.package_uninstall(repo_index=index, pkg_id="caustic_cones") == {"FINISHED"}
-assert not hasattr(bpy.types, "OBJECT_OT_caustic_cone_add")
+assert PACKAGE in bpy.context.preferences.addons
+installed = os.path.join(repos[index].directory, "caustic_cones")
+assert os.path.isfile(os.path.join(installed, "blender_manifest.toml"))
+
+
+def ours(cls):
+    return cls.__module__.startswith(PACKAGE + ".")
+
+
+def subclasses(base):
+    found, stack = [], list(base.__subclasses__())
+    while stack:
+        cls = stack.pop()
+        found.append(cls)
+        stack.extend(cls.__subclasses__())
+    return [cls for cls in found if ours(cls)]
+
+
+operators = {cls.bl_idname: cls for cls in subclasses(bpy.types.Operator)}
+panels = subclasses(bpy.types.Panel)
+# (the scan must find them: the walk then has to run every one it finds)
+assert {"object.caustic_cone_add", "caustic_cones.place_jar_lamps"} <= set(operators) and len(panels) >= 3, \
+    (sorted(operators), panels)
+ran, drawn = set(), {}
+
+
+def run(idname, **settings):
+    category, name = idname.split(".")
+    result = getattr(getattr(bpy.ops, category), name)(**settings)
+    assert result == {"FINISHED"}, (idname, result)
+    ran.add(idname)
+
+
+def draw_all(context):
+    for panel in panels:
+        if hasattr(panel, "poll") and not panel.poll(context):
+            continue
+        layout = RecordingLayout()
+        draw_panel(panel, layout, context)
+        assert layout.calls, panel
+        drawn[panel.__name__] = layout
+
+
+# the add-on's own modules write the test's input files: the checkout is not importable
+core_ies = importlib.import_module(PACKAGE + ".core.ies")
+builtins = importlib.import_module(PACKAGE + ".lamp_profiles.builtins")
+fitted = builtins.load_builtin("round-high")
+json_path, ies_path = os.path.join(work, "lamp.json"), os.path.join(work, "lamp.ies")
+fitted.save_json(json_path)
+core_ies.write_ies(fitted, ies_path)
+
+scene = bpy.context.scene
+scene.frame_start, scene.frame_end = 1, 12
+menu = bpy.types.VIEW3D_MT_light_add._dyn_ui_initialize()
+assert any(f.__module__.startswith(PACKAGE) for f in menu)
+# a Caustic Cone from each source
+run("object.caustic_cone_add", source="BUILTIN", builtin="test_ring", location=(0.0, 0.0, 2.5))
+run("object.caustic_cone_add", source="JSON", filepath=json_path, location=(1.0, 0.0, 2.5))
+run("object.caustic_cone_add", source="IES", filepath=ies_path, location=(2.0, 0.0, 2.5))
+cones = [obj for obj in scene.objects if obj.type == "LIGHT" and obj.data.caustic_cone.is_caustic_cone]
+assert sorted(obj.data.caustic_cone.source for obj in cones) == ["BUILTIN", "IES", "JSON"]
+run("light.caustic_cone_sync")
+draw_all(types.SimpleNamespace(scene=scene, light=cones[-1].data, workspace=WORKSPACE, mode="OBJECT"))
+# the hall (its test section), lamps in it, flicker built and cleared
+run("caustic_cones.build_mosque", section="test")
+# (bundles without shadows: EEVEE renders the hall's lamps in seconds instead of minutes)
+run("caustic_cones.place_jar_lamps", eevee_shadows=False)
+run("caustic_cones.place_polycandela", eevee_shadows=False)
+placed = [obj for obj in scene.objects if obj.get("cc_role") in ("jar_lamp", "polycandelon") and obj.type == "LIGHT"]
+assert placed and all(obj.data.caustic_cone.is_caustic_cone for obj in placed)
+run("object.caustic_cone_flicker_build", scope="ALL")
+assert any(obj.data.animation_data for obj in placed)
+draw_all(types.SimpleNamespace(scene=scene, light=placed[0].data, workspace=WORKSPACE, mode="OBJECT"))
+run("object.caustic_cone_flicker_clear", scope="ALL")
+run("object.caustic_cone_flicker_build", scope="ALL")
+# bake, the lux map, one Cycles and one EEVEE frame
+run("caustic_cones.bake_lights")
+run("caustic_cones.lux_map", samples=1, pixel_size=1.0, plane_height=0.8, out=os.path.join(work, "lux"))
+assert all(os.path.isfile(os.path.join(work, "lux" + end)) for end in (".exr", ".png", "_bays.csv"))
+oiio = importlib.import_module("OpenImageIO")
+for engine in ("CYCLES", "BLENDER_EEVEE"):
+    scene.render.engine = engine
+    scene.cycles.samples = 1
+    scene.eevee.taa_render_samples = 1
+    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 32, 18, 100
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.filepath = os.path.join(work, engine.lower() + ".exr")
+    assert bpy.ops.render.render(write_still=True) == {"FINISHED"}
+    image = oiio.ImageBuf(scene.render.filepath)
+    assert not image.has_error and oiio.ImageBufAlgo.computePixelStats(image).max[0] > 0, engine
+assert set(operators) <= ran, f"operators the walk does not run: {sorted(set(operators) - ran)}"
+assert {panel.__name__ for panel in panels} <= set(drawn), f"panels not drawn: {panels}"
+
+# disable, then uninstall: nothing of the add-on is left
+assert bpy.ops.preferences.addon_disable(module=PACKAGE) == {"FINISHED"}
+names = [cls.__name__ for cls in list(operators.values()) + panels] + ["CausticConeSettings"]
+assert not [name for name in names if hasattr(bpy.types, name)]
 assert not hasattr(bpy.types.Light, "caustic_cone")
-print("INSTALL-CHECK-OK", repos[index].directory)
+assert not any(f.__module__.startswith(PACKAGE) for f in bpy.types.VIEW3D_MT_light_add._dyn_ui_initialize())
+handlers = [f for kind in dir(bpy.app.handlers) if isinstance(getattr(bpy.app.handlers, kind), list)
+            for f in getattr(bpy.app.handlers, kind) if getattr(f, "__module__", "").startswith(PACKAGE)]
+assert not handlers, handlers
+assert bpy.ops.extensions.package_uninstall(repo_index=index, pkg_id="caustic_cones") == {"FINISHED"}
+assert not os.path.exists(installed) and PACKAGE not in bpy.context.preferences.addons
+print("WALK-OK", repos[index].directory, len(ran), "operators", len(drawn), "panels", len(placed), "lamps", flush=True)
 """
 
 
@@ -68,7 +167,8 @@ def _user_folders():
     return out.stdout.strip().splitlines()[-3:]
 
 
-def test_make_package_builds_validates_installs_and_uninstalls(tmp_path):
+@pytest.mark.slow
+def test_the_installed_zip_runs_every_operator_and_draws_every_panel(tmp_path):
     pytest.importorskip("bpy")
     manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
     assert manifest["id"] == "caustic_cones" and manifest["type"] == "add-on"
@@ -94,9 +194,24 @@ def test_make_package_builds_validates_installs_and_uninstalls(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     for key in ("CONFIG", "SCRIPTS", "EXTENSIONS", "DATAFILES"):
         env[f"BLENDER_USER_{key}"] = str(tmp_path / key.lower())
-    installed = subprocess.run([sys.executable, "-c", INSTALL_SCRIPT, str(zip_path)], capture_output=True,
-                               text=True, env=env, cwd=tmp_path, timeout=300)
-    assert "INSTALL-CHECK-OK" in installed.stdout, installed.stdout[-2000:] + installed.stderr[-3000:]
-    repo_folder = Path(installed.stdout.split("INSTALL-CHECK-OK", 1)[1].split()[0])
+    work = tmp_path / "work"
+    work.mkdir()
+    walked = subprocess.run([sys.executable, "-c", WALK_SCRIPT, str(zip_path), str(work), str(ROOT / "tests")],
+                            capture_output=True, text=True, env=env, cwd=work, timeout=1200)
+    assert "WALK-OK" in walked.stdout, walked.stdout[-3000:] + walked.stderr[-3000:]
+    repo_folder = Path(walked.stdout.split("WALK-OK", 1)[1].split()[0])
     assert str(repo_folder).startswith(str(tmp_path)) and not (repo_folder / "caustic_cones").exists()
     assert {folder: _listing(folder) for folder in user_folders} == before
+
+
+def test_pyproject_declares_the_package_the_manifests_version_and_the_test_markers():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
+    assert project["project"]["version"] == manifest["version"]
+    assert project["tool"]["setuptools"]["packages"]["find"]["include"] == ["caustic_cones*"]
+    data = project["tool"]["setuptools"]["package-data"]["caustic_cones.data"]
+    shipped = {path.relative_to(ROOT / "caustic_cones" / "data").as_posix()
+               for path in (ROOT / "caustic_cones" / "data").rglob("*") if path.is_file() and path.suffix != ".py"
+               and "__pycache__" not in path.parts}
+    assert shipped and all(any(Path(name).match(pattern) for pattern in data) for name in shipped), shipped
+    assert any(marker.startswith("slow:") for marker in project["tool"]["pytest"]["ini_options"]["markers"])

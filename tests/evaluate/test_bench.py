@@ -17,6 +17,8 @@ from numpy.testing import assert_allclose
 
 from caustic_cones.evaluate import bench
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TRUTH = os.path.join(ROOT, "captures", bench.DEFAULT_CONFIG, "floor.exr")
 

@@ -26,6 +26,7 @@ def _fitted_fixtures():
 
 @pytest.mark.skipif(not {"round", "cone"} <= _fitted_fixtures(),
                     reason="the checker asks for round and cone lamps: fit them first (make fit)")
+@pytest.mark.slow
 def test_model_engine_passes_the_contract_checker():
     p = subprocess.run([sys.executable, CHECKER, "--engine", "model", "--python", sys.executable],
                        cwd=ROOT, capture_output=True, text=True, timeout=600)

@@ -26,6 +26,7 @@ def _profile(fill, peak_deg):
                                           "residual_rel_l2": {c: 0.0 for c in captures}})
 
 
+@pytest.mark.slow
 def test_report_scores_a_perfect_prediction_and_the_fill_leave_one_out(tmp_path, monkeypatch):
     monkeypatch.setattr(predict, "RAY_COUNT", 400)   # the guided column only needs to run here
     apparatus = load_apparatus()
@@ -71,6 +72,7 @@ FAR_FIELD_FLUX_TOLERANCE = 0.10
 REFERENCE_COUNT = 12
 
 
+@pytest.mark.slow
 def test_far_field_references_load_and_predictions_keep_their_flux(monkeypatch):
     from caustic_cones.rig.references import DEFAULT_FOLDER, all_references, load_reference
 

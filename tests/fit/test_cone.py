@@ -9,6 +9,8 @@ import synthetic
 from caustic_cones.fit import cone
 from caustic_cones.lamp_profiles import cone_model
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 
 class _Truth:
     theta = np.linspace(0, math.radians(89), 900)

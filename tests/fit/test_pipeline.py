@@ -16,6 +16,8 @@ from caustic_cones.core.profile import CausticConeProfile
 from caustic_cones.fit import cone, floor_maps, pipeline
 from caustic_cones.lamp_profiles import predict, raytrace
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 APEX_OFFSET = -0.0275   # the synthetic apex sits 27.5 mm above the flame at both heights
 
 

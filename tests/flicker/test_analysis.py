@@ -23,6 +23,8 @@ from caustic_cones.flicker import spectrum
 from caustic_cones.flicker.analyze import FlickerAnalysis, analyze_video, measure_frame
 from caustic_cones.rig import flame_video
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 CAPTURES = Path(__file__).resolve().parents[2] / "captures"
 # The AR(16) dominant frequency of a 10 s, 120 fps sample of flame_video's process
 # scatters around the analytic peak with sd 0.21 Hz (max 0.58 Hz over seeds 0..99,

@@ -8,6 +8,7 @@ from caustic_cones.cli import main
 from caustic_cones.flicker.analyze import FlickerAnalysis
 
 
+@pytest.mark.slow
 def test_analyze_then_synthesize(flame_clip, tmp_path, capsys):
     video, truth = flame_clip
     assert main(["flicker", "analyze", str(video), "--out", str(tmp_path / "series.json")]) == 0

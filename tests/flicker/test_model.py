@@ -26,6 +26,7 @@ def test_model_keeps_the_analysis_spectrum_and_statistics(model, flame_analysis)
     assert_allclose(correlation, np.corrcoef(flame_analysis.brightness, flame_analysis.height_px)[0, 1], atol=0.03)
 
 
+@pytest.mark.slow
 def test_long_synthesized_series_has_the_model_spectrum(model):
     frames = 100_000
     series = model.synthesize(frames, [123])

@@ -28,6 +28,8 @@ from caustic_cones.core.ies import parse_ies, read_ies, write_ies
 from caustic_cones.core.profile import CausticConeProfile
 from caustic_cones.core.spot_bundle import fit_spot_bundle
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 CAPTURE = os.path.join(ROOT, "captures", "round-high-fifteen_inch")

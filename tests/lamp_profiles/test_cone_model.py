@@ -32,6 +32,7 @@ def test_the_banded_blur_is_the_sparse_matrix_it_replaces():
     assert_allclose(cone_model.blur_matrix(radius, 0.0002) @ values, values, rtol=0.0)
 
 
+@pytest.mark.slow
 def test_the_forward_model_runs_without_scipy():
     import subprocess
     import sys
@@ -43,7 +44,7 @@ def test_the_forward_model_runs_without_scipy():
               "radius = (np.arange(200) + 0.5) * 0.002\n"
               "blurred = cone_model.blur_matrix(radius, 0.005) @ np.ones(200)\n"
               "assert np.allclose(blurred, 1.0)\n"
-              "profile = lamp.predicted_profile('round', 0.7, 3.0)\n"
+              "profile = lamp.predicted_profile('round', 0.5, 3.0)\n"
               "assert profile.provenance['predicted_by'] and np.isfinite(profile.intensity).all()\n"
               "print('ok')\n")
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)

@@ -9,6 +9,8 @@ from caustic_cones.core.profile import CausticConeProfile
 from caustic_cones.fit import floor_maps
 from caustic_cones.lamp_profiles import predict
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 
 @pytest.fixture(scope="module")
 def profile_set():

@@ -3,6 +3,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose
 
 from caustic_cones.core.apparatus import Interface, load_apparatus
@@ -43,6 +44,7 @@ def test_a_bare_lambertian_sphere_is_isotropic_and_lands_as_the_inverse_square_l
     assert_allclose(offsets.mean(axis=1), 0.0, atol=5e-4)
 
 
+@pytest.mark.slow
 def test_a_glass_slab_transmits_its_multiple_reflection_fraction_at_normal_incidence():
     flame_z = _bare().flame_center[2]
     configuration = _bare(_slab(flame_z - 0.02, flame_z - 0.03))

@@ -17,6 +17,8 @@ from numpy.testing import assert_allclose
 from caustic_cones.core.apparatus import DEFAULT_PATH, load_apparatus
 from caustic_cones.core.exr import read_exr
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 ROOT = os.path.dirname(os.path.dirname(DEFAULT_PATH))
 CAPTURES = os.path.join(ROOT, "captures")
 CONFIGS = sorted(d for d in glob.glob(os.path.join(CAPTURES, "*-*-*")) if os.path.isfile(os.path.join(d, "truth.toml")))

@@ -20,6 +20,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 mi = pytest.importorskip("mitsuba")
 
 from caustic_cones.core.apparatus import load_apparatus  # noqa: E402

@@ -11,6 +11,8 @@ from numpy.testing import assert_allclose
 
 from caustic_cones.core.exr import read_exr
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 

@@ -12,6 +12,8 @@ from caustic_cones.scene.tray_occlusion import blocked_fraction, ring_layout
 from caustic_cones.scene.plan import HallPlan, plan_for_section
 from caustic_cones.core.errors import InputError
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 
@@ -277,7 +279,7 @@ def test_lamp_operators_report_errors_and_cancel(addon):
 def test_cordoba_panel_offers_every_step_and_counts_the_lamps(addon):
     import types
 
-    from test_panels import RecordingLayout
+    from recording_layout import RecordingLayout
 
     bpy = addon
     from caustic_cones.blender.lamps import place as lamps_place

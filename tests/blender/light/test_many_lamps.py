@@ -16,6 +16,7 @@ def _evaluated_energy(bpy, obj):
     return obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data.energy
 
 
+@pytest.mark.slow
 def test_two_hundred_lamps_get_their_own_bundles_tables_and_drivers(addon):
     bpy = addon
     from caustic_cones.blender.light import cycles, eevee, handlers, lights

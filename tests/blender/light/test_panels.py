@@ -3,65 +3,7 @@ import types
 
 import pytest
 
-
-class RecordingLayout:
-    """Stands in for bpy.types.UILayout: records prop/label/operator calls, nested boxes and columns.
-
-    Other parts of the extension append their own draw functions to these panels
-    (Blender's draw wrapper reads ``operator_context``); any other layout method is
-    recorded by name and returns a nested layout.
-    """
-
-    operator_context = "INVOKE_DEFAULT"
-
-    def __init__(self, calls=None):
-        self.calls = [] if calls is None else calls
-
-    def __getattr__(self, name):
-        if name.startswith("_"):
-            raise AttributeError(name)
-        return lambda *args, **kwargs: self._child(name, args=args, **kwargs)
-
-    def _child(self, kind, **kwargs):
-        self.calls.append((kind, kwargs))
-        return RecordingLayout(self.calls)
-
-    def box(self):
-        return self._child("box")
-
-    def column(self, **kwargs):
-        return self._child("column", **kwargs)
-
-    def row(self, **kwargs):
-        return self._child("row", **kwargs)
-
-    def prop(self, data, name, **kwargs):
-        assert hasattr(data, name), f"prop {name!r} does not exist on {data!r}"
-        self.calls.append(("prop", {"data": data, "name": name, **kwargs}))
-
-    def label(self, text="", **kwargs):
-        self.calls.append(("label", {"text": text, **kwargs}))
-
-    def operator(self, idname, **kwargs):
-        self.calls.append(("operator", {"idname": idname, **kwargs}))
-
-    def props(self):
-        return [c[1]["name"] for c in self.calls if c[0] == "prop"]
-
-    def labels(self):
-        return [c[1]["text"] for c in self.calls if c[0] == "label"]
-
-    def operators(self):
-        return [c[1]["idname"] for c in self.calls if c[0] == "operator"]
-
-
-# What Blender's draw wrapper for appended draw functions reads from the context.
-WORKSPACE = types.SimpleNamespace(use_filter_by_owner=False)
-
-
-def _draw(cls, layout, context):
-    """Call the panel's draw() with a stand-in ``self`` whose layout records."""
-    cls.draw(types.SimpleNamespace(layout=layout), context)
+from recording_layout import WORKSPACE, RecordingLayout, draw_panel
 
 
 def test_light_properties_section(addon):
@@ -72,7 +14,7 @@ def test_light_properties_section(addon):
     assert panels.DATA_PT_caustic_cone.poll(context)
     assert not panels.DATA_PT_caustic_cone.poll(types.SimpleNamespace(light=None))
     layout = RecordingLayout()
-    _draw(panels.DATA_PT_caustic_cone, layout, context)
+    draw_panel(panels.DATA_PT_caustic_cone, layout, context)
     ours = ["source", "builtin", "power", "fixture", "fill", "height", "eevee_tolerance",
             "eevee_max_spots", "eevee_cutoff_distance"]
     assert layout.props()[:len(ours)] == ours
@@ -82,7 +24,7 @@ def test_light_properties_section(addon):
     assert layout.operators()[0] == "light.caustic_cone_sync"
     settings.source = "JSON"        # a file source without a path: the panel shows the problem
     layout = RecordingLayout()
-    _draw(panels.DATA_PT_caustic_cone, layout, context)
+    draw_panel(panels.DATA_PT_caustic_cone, layout, context)
     assert "filepath" in layout.props() and "builtin" not in layout.props()
     assert any("no file path" in text for text in layout.labels())
 
@@ -92,7 +34,7 @@ def test_sidebar_lists_every_caustic_cone(addon):
     from caustic_cones.blender.light import lights, panels
     scene = bpy.context.scene
     layout = RecordingLayout()
-    _draw(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
+    draw_panel(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
     assert layout.labels()[0] == "No Caustic Cone lights in this scene"
     assert layout.operators()[0] == "object.caustic_cone_add"
     lights.add_caustic_cone(scene, "test_ring", power=0.5, name="B lamp", height=0.1524, fill=0.9, fixture="round")
@@ -100,7 +42,7 @@ def test_sidebar_lists_every_caustic_cone(addon):
     plain = bpy.data.objects.new("plain", bpy.data.lights.new("plain", "POINT"))
     scene.collection.objects.link(plain)
     layout = RecordingLayout()
-    _draw(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
+    draw_panel(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
     labels = layout.labels()
     assert labels[0] == "A lamp" and labels[2] == "B lamp" and "plain" not in labels
     assert labels[3] == "round, fill 0.90, height 0.152 m"

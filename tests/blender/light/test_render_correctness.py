@@ -15,6 +15,8 @@ import pytest
 from caustic_cones.core.planes import floor_map
 from caustic_cones.lamp_profiles import analytic
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 RES, EXTENT, HEIGHT = 48, 1.2, 0.381
 PROFILES = ("test_flat", "test_ring", "test_peak20")
 
