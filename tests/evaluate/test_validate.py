@@ -4,13 +4,14 @@ import math
 import os
 
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose
 
 from caustic_cones import cli
 from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.exr import write_exr
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.evaluate import validate
+from caustic_cones.evaluate import validate, validate_compute, validate_report
 from caustic_cones.fit import floor_maps
 from caustic_cones.lamp_profiles import predict
 
@@ -86,7 +87,7 @@ def test_far_field_references_load_and_predictions_keep_their_flux(monkeypatch):
         assert settings["render"]["noise_reached"] <= 0.03
         assert_allclose(truth.sum() * (settings["extent_m"] / truth.shape[0]) ** 2,
                         settings["floor"]["flux_on_map_w"], rtol=1e-3)
-    rows = validate.far_field_results(DEFAULT_FOLDER, predict.ProfileSet.load(), progress=lambda *_: None)
+    rows = validate_compute.far_field_results(DEFAULT_FOLDER, predict.ProfileSet.load(), progress=lambda *_: None)
     assert sorted(rows) == sorted(ids)
     for ident, row in rows.items():
         assert row["finite"], ident
@@ -98,10 +99,10 @@ def test_far_field_section_is_spliced_before_the_known_limits():
            "ring_width_error": -0.02, "ssim": 0.9, "reference_noise": 0.012, "fixture": "round", "fill": 0.9,
            "height_m": 1.0}
     readme = "# R\n\n## 5. x\n\nrow\n\n## Known limits\n\n- y\n"
-    once = validate.splice_far_field(readme, {"round-0.9-1": row})
-    assert once.index(validate.FAR_FIELD_TITLE) < once.index("## Known limits") and "| round-0.9-1 | 25.0 % |" in once
-    twice = validate.splice_far_field(once, {"round-0.9-1": dict(row, rel_l2=0.5)})
-    assert twice.count(validate.FAR_FIELD_TITLE) == 1 and "| round-0.9-1 | 50.0 % |" in twice
+    once = validate_report.splice_far_field(readme, {"round-0.9-1": row})
+    assert once.index(validate_report.FAR_FIELD_TITLE) < once.index("## Known limits") and "| round-0.9-1 | 25.0 % |" in once
+    twice = validate_report.splice_far_field(once, {"round-0.9-1": dict(row, rel_l2=0.5)})
+    assert twice.count(validate_report.FAR_FIELD_TITLE) == 1 and "| round-0.9-1 | 50.0 % |" in twice
     assert "| round-0.9-1 | 25.0 % |" not in twice
 
 
