@@ -7,7 +7,7 @@ Writes a single-channel float EXR (W/m^2 per W of flame flux; row 0 at +y, colum
 at -x seen from above, pixel centres; on a tilted floor u = (cos t, 0, -sin t),
 v = y) and prints one JSON line {"engine", "seconds", "fixture", "fill", "height",
 "extrapolated", ...}. ``model`` evaluates the fitted near-field cone analytically
-(:mod:`.predict`); ``cycles``/``eevee`` render the same profile as a Caustic Cone
+(:mod:`caustic_cones.fit.floor_maps`); ``cycles``/``eevee`` render the same profile as a Caustic Cone
 light at the same apex over a diffuse floor (``caustic_cones.blender.measure.floor_render``,
 bpy imported only then). The source blur of the near-field model is applied to the
 rendered map too, so all engines answer for the same light.

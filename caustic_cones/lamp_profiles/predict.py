@@ -37,7 +37,7 @@ on common knots) are interpolated linearly in fill.
 
 Crossing cones (a profile whose provenance holds ``apex_depth``, a(theta)) are
 evaluated on level floors by their radial model (flux binning of the rays
-r = |F - a(theta)| tan(theta), see ``cone.design_matrix``); tilted floors use the
+r = |F - a(theta)| tan(theta), see ``cone_model.design_matrix``); tilted floors use the
 single apex at the flux-weighted mean depth (``apex_offset``), the form the
 Blender light has.
 
@@ -329,7 +329,7 @@ def profile_depth(profile):
         inside = depth_function(theta_knots, knots["depth_m"])
     last = float(theta_knots[-1])
     # past the measured angles the light leaves the flame straight through the glass wall
-    # (cone.extend_profile): its apex is the flame itself, depth 0
+    # (fit.cone.extend_profile): its apex is the flame itself, depth 0
     def depth(theta):
         values = inside(theta)
         measured = np.asarray(theta) <= last + 1e-9

@@ -14,7 +14,7 @@ splits it into a transmitted ray (Snell, weight 1 - R) and a reflected one (weig
 total internal reflection: R = 1); branches below ``MIN_WEIGHT`` are dropped. The
 wick holder absorbs. A ray that leaves the lamp is recorded with its direction
 theta_out and where its line crosses the axis, as a depth below the flame: the
-crossing cone's a(theta) (:mod:`.cone`).
+crossing cone's a(theta) (:mod:`caustic_cones.fit.cone`).
 
 Limits: a point flame (the sphere's size is the fit's source radius), no
 absorption in the liquids, rays that would graze a segment end may slip through.

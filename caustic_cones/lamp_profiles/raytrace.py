@@ -28,7 +28,7 @@ direction: from these follow, with no photograph involved,
   W/sr per W, theta from straight down;
 * the floor irradiance at any mounting height h (the lamp moved up by h, the ray lines
   cut with z = 0), as an azimuthal radial profile E(r) = flux in the annulus / its area;
-* the crossing cone's apexes (:mod:`.cone`): per direction cell, equal-flux quantiles
+* the crossing cone's apexes (:mod:`caustic_cones.fit.cone`): per direction cell, equal-flux quantiles
   of the signed offset x0 at which the rays' lines cross the flame's plane (along their
   horizontal direction), each an apex a = -x0/tan(theta) below the flame: on a floor F
   below the flame such a ray lands at x0 + F tan(theta).
@@ -297,7 +297,7 @@ def offset_depth_function(knots, offsets, skew=None):
 
     With ``skew`` (K, B), equal-flux quantiles of the distance b at which the lines pass the axis (taken
     as independent of x0), the function returns (a, b), both (n, Q B) (every pair of quantiles), and a ray
-    lands at sqrt(b^2 + ((F - a) tan(theta))^2) (``cone.design_matrix``)."""
+    lands at sqrt(b^2 + ((F - a) tan(theta))^2) (``cone_model.design_matrix``)."""
     knots = np.asarray(knots, dtype=np.float64)
     offsets = np.asarray(offsets, dtype=np.float64)
 

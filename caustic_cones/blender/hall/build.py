@@ -1,6 +1,6 @@
 """Build the prayer hall of the Great Mosque of Córdoba in Blender, procedurally.
 
-The dimensions and their sources are in :mod:`.mosque_plan` (hall-local metres).
+The dimensions and their sources are in :mod:`caustic_cones.scene.plan` (hall-local metres).
 The hall repeats one "arcade unit" — column with base, capital and impost, upper
 pier, lower horseshoe arch, upper round arch and the wall above it up to the
 roof — along every arcade, so the build makes a handful of meshes once

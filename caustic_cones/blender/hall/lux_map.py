@@ -3,7 +3,7 @@
 Measurement. A white Lambertian plane (albedo 1) at the reading height (0.45 m
 seated, 0.8 m standing) over the built section is rendered by Cycles with an
 orthographic camera looking straight down, the calibration of
-:mod:`.floor_render` (linear 'Standard' view, no filter, its ``configure_render``
+:mod:`caustic_cones.blender.measure.floor_render` (linear 'Standard' view, no filter, its ``configure_render``
 and ``render_to_array``): radiance L = E / pi, so
 
     E = pi * pixel  [W/m^2],   illuminance = 683 lm/W * E  [lx]  (core.units)

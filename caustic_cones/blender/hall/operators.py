@@ -1,7 +1,7 @@
 """Operators and the sidebar panel of the Córdoba scene: place lamps, bake, lux map.
 
 Each operator only gathers its settings and calls the Python API
-(:mod:`.lamps_place`, :mod:`.lamps_bake`, :mod:`.mosque_lux`); bad input becomes
+(:mod:`..lamps.place`, :mod:`..light.bake`, :mod:`.lux_map`); bad input becomes
 one ``self.report({'ERROR'}, ...)`` and ``{'CANCELLED'}``.
 """
 import bpy

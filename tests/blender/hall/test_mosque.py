@@ -8,91 +8,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from caustic_cones.scene.tray_occlusion import blocked_fraction, ring_layout
-from caustic_cones.scene.plan import HallPlan, plan_for_section
+from caustic_cones.scene.plan import plan_for_section
+from caustic_cones.scene.tray_occlusion import ring_layout
 from caustic_cones.core.errors import InputError
 
 pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
-
-
-# --- the plan (bpy-free) -------------------------------------------------------------------------
-
-def test_nave_bounds_put_the_wide_axial_nave_in_the_middle():
-    plan = HallPlan()
-    bounds = np.array(plan.nave_bounds())
-    widths = np.diff(bounds)
-    assert len(widths) == 11
-    assert_allclose(widths[5], 8.2)
-    assert_allclose(np.delete(widths, 5), 6.7)
-    assert_allclose(bounds[5] + bounds[6], 0.0, atol=1e-12)     # axial nave centred on x = 0
-    assert_allclose(bounds[-1] - bounds[0], 10 * 6.7 + 8.2)
-
-
-def test_sections_select_naves_and_bays():
-    full = plan_for_section("full")
-    assert (full.first_nave, full.last_nave, full.first_bay, full.bays) == (0, 10, 0, 12)
-    assert len(full.bay_cells()) == 11 * 12
-    test = plan_for_section("test")
-    assert (test.first_nave, test.last_nave, test.bays) == (5, 6, 2)
-    x0, x1, y0, y1 = test.section_extent()
-    assert_allclose((x0, x1, y0, y1), (-4.1, 4.1 + 6.7, 0.0, 6.2))
-    deep = plan_for_section("full", total_bays=36)
-    assert deep.bays == 36
-
-
-@pytest.mark.parametrize("kwargs, word", [
-    ({"naves": "9-3"}, "naves"), ({"naves": "x"}, "naves"), ({"naves": "0-11"}, "naves"),
-    ({"bays": 20}, "bays"), ({"roof_height": 14.0}, "roof_height"), ({"first_bay": 11, "bays": 3}, "bays"),
-])
-def test_bad_sections_are_refused_by_name(kwargs, word):
-    with pytest.raises(InputError, match=word):
-        plan_for_section("full", **kwargs)
-
-
-def test_plan_round_trips_through_a_dict():
-    plan = plan_for_section("maqsura", roof_height=11.0)
-    assert HallPlan.from_dict(plan.to_dict()) == plan
-    with pytest.raises(InputError, match="unknown keys"):
-        HallPlan.from_dict({**plan.to_dict(), "spire": 1})
-
-
-# --- tray occlusion (bpy-free) -------------------------------------------------------------------
-
-def test_centred_cup_is_blocked_between_its_hole_and_the_tray_rim():
-    dz, hole, tray = 0.05, 0.04, 0.5
-    theta = np.radians([5.0, 30.0, 60.0, 80.0, 89.0, 120.0])
-    rho = dz * np.tan(theta)
-    expected = ((rho > hole) & (rho <= tray) & (np.cos(theta) > 0)).astype(float)
-    got = blocked_fraction(theta, (0.0, 0.0), dz, 0.0, tray, [(0.0, 0.0)], hole)
-    assert_allclose(got, expected)
-
-
-def test_off_centre_cup_sees_the_tray_rim_as_a_circle_arc():
-    # cup at distance c from the tray centre: the ray ring of radius rho lies on the tray where
-    # |c + rho e| <= R, i.e. cos(phi) <= k = (R^2 - c^2 - rho^2) / (2 c rho): fraction 1 - acos(k)/pi
-    c, radius, dz, hole = 0.4, 0.5, 0.06, 0.01
-    theta = np.radians(np.linspace(20.0, 85.0, 14))
-    rho = dz * np.tan(theta)
-    expected = 1.0 - np.arccos(np.clip((radius ** 2 - c ** 2 - rho ** 2) / (2 * c * rho), -1, 1)) / math.pi
-    got = blocked_fraction(theta, (c, 0.0), dz, 0.0, radius, [(c, 0.0)], hole, azimuths=4096)
-    assert_allclose(got, expected, atol=2e-3)
-
-
-def test_apex_below_the_tray_blocks_only_upward_light():
-    theta = np.radians([10.0, 60.0, 120.0, 170.0])
-    got = blocked_fraction(theta, (0.0, 0.0), -0.05, 0.0, 0.5, [(0.0, 0.0)], 0.005)
-    assert_allclose(got, [0.0, 0.0, 1.0, 1.0])
-
-
-def test_ring_layout_spaces_cups():
-    rings = ring_layout((0.25, 0.45), 0.16)
-    assert [len(r) for r in rings] == [int(2 * math.pi * 0.25 / 0.16), int(2 * math.pi * 0.45 / 0.16)]
-    for ring in rings:
-        xy = np.array(ring)
-        gaps = np.hypot(*(xy - np.roll(xy, 1, axis=0)).T)
-        assert gaps.min() >= 0.16 - 1e-9
 
 
 # --- the builder in Blender ----------------------------------------------------------------------
