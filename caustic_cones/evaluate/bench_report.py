@@ -120,7 +120,7 @@ def write_markdown(path, rows, scaling_rows, fits, headline, machine):
               f"({_num(machine.get('spot_half_angle_deg'))}°) and the power giving the true floor flux "
               f"({_num(machine.get('spot_power_w'))} W); the projector projects {machine.get('projector_photo')} "
               "from the flame centre with the strength giving the true floor flux. Brute force = the physical "
-              "lamp of `core/apparatus.py` (Cycles: `blender/physical_lamp.py`; Mitsuba: `rig/tracer.py`).", ""]
+              "lamp of `core/apparatus.py` (Cycles: `blender/bench/physical_lamp.py`; Mitsuba: `rig/tracer.py`).", ""]
     write_text(path, "\n".join(lines))
 
 
