@@ -35,6 +35,7 @@ def test_the_factor_is_177_83_over_683():
     assert CYCLES_IES_WATTS_PER_FLAME_WATT == pytest.approx(0.2604, abs=1e-4)
 
 
+@pytest.mark.slow
 def test_caustic_cone_to_ies_light_renders_the_same_in_cycles(addon):
     bpy = addon
     from caustic_cones.blender.light import convert, eevee, lights
@@ -57,6 +58,7 @@ def test_caustic_cone_to_ies_light_renders_the_same_in_cycles(addon):
     assert abs(ratio - 1.0) <= 0.01 and shape <= 0.03
 
 
+@pytest.mark.slow
 def test_ies_light_to_caustic_cone_renders_the_same_in_cycles(addon):
     bpy = addon
     from caustic_cones.blender.light import convert, lights

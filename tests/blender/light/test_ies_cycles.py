@@ -13,6 +13,8 @@ import pytest
 from caustic_cones.core.errors import InputError
 from caustic_cones.core.ies import read_ies
 
+pytestmark = pytest.mark.slow    # (renders: `make check` leaves it out)
+
 CORPUS = Path(__file__).parents[2] / "core" / "ies_corpus"
 RES = 64
 

@@ -3,6 +3,8 @@ Rebuild on a lamp linked from a library is an ERROR report, not a traceback."""
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow    # (renders: `make check` leaves it out)
+
 RES, EXTENT, HEIGHT = 32, 2.0, 1.0
 
 
