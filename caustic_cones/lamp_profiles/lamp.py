@@ -3,7 +3,14 @@
 Lamp placement asks for one profile per fixture, fill and height; it is predicted from
 the fitted cones the add-on ships (``data/profiles``) and the apparatus description it
 ships (``data/apparatus.toml``) by :class:`.predict.ProfileSet`.
+
+The fitted profiles' uncertainty band (``intensity_low/high``) is carried over to the
+predicted light profile as a relative band: at each angle the relative half-width of the
+fitted neighbours' bands, blended in fill like the prediction (held at the nearer one past
+the captured fills), so a better band from the fit flows into every lamp and lux figure.
 """
+import numpy as np
+
 from ..core.errors import InputError
 from ..core.profile import CausticConeProfile
 from . import builtins
@@ -36,9 +43,45 @@ def predicted_profile(fixture, fill, height):
         profile.height = float(height)
         profile.provenance = dict(profile.provenance, predicted_by="lamp_profiles.predict.ProfileSet",
                                   fill_extrapolated=bool(extrapolated))
+        band = relative_band(profiles, fixture, fill, profile.theta)
+        if band is not None:
+            relative, sources = band
+            profile.intensity_low = np.maximum(profile.intensity * (1.0 - relative), 0.0)
+            profile.intensity_high = profile.intensity * (1.0 + relative)
+            profile.provenance["band"] = {"from_fills": sources, "band_sigmas": 2.0,
+                                          "meaning": "relative half-width of the fitted neighbours' bands, "
+                                                     "blended in fill"}
+            profile.provenance["band_sigmas"] = 2.0
         return profile
     profile = builtins.load_builtin(STAND_IN_PROFILE)
     profile.fixture, profile.fill, profile.height = fixture, float(fill), float(height)
     profile.provenance = dict(profile.provenance,
                               stand_in=f"built-in {STAND_IN_PROFILE}: no fitted {fixture} profile in the project")
     return profile
+
+
+def relative_band(profiles, fixture, fill, theta):
+    """(relative half-width of the band at ``theta``, the fills it came from) or None when no neighbour has one."""
+    by_fill = profiles.profiles.get(fixture, {})
+    fills = sorted(f for f, p in by_fill.items() if p.intensity_low is not None and p.intensity_high is not None)
+    if not fills:
+        return None
+
+    def relative(captured):
+        p = by_fill[captured]
+        half = 0.5 * (p.intensity_high - p.intensity_low)
+        ratio = np.divide(half, p.intensity, out=np.zeros_like(half), where=p.intensity > 0)
+        return np.interp(theta, p.theta, ratio)
+
+    fill = float(fill)
+    for captured in fills:
+        if abs(captured - fill) < 1e-9:
+            return relative(captured), [captured]
+    if fill <= fills[0] or len(fills) == 1:
+        return relative(fills[0]), [fills[0]]
+    if fill >= fills[-1]:
+        return relative(fills[-1]), [fills[-1]]
+    upper = int(np.searchsorted(fills, fill))
+    lo, hi = fills[upper - 1], fills[upper]
+    w = (fill - lo) / (hi - lo)
+    return (1.0 - w) * relative(lo) + w * relative(hi), [lo, hi]

@@ -52,10 +52,13 @@ def occluded_profile(profile, fraction_of_theta, note):
     fraction = np.clip(fraction_of_theta(theta), 0.0, 1.0)
     provenance = dict(profile.provenance)
     provenance["tray_occlusion"] = note
+    bands = {name: None if getattr(profile, name) is None
+             else np.interp(theta, profile.theta, getattr(profile, name)) * (1.0 - fraction)
+             for name in ("intensity_low", "intensity_high")}     # the tray blocks the band's light alike
     return CausticConeProfile(theta=theta, intensity=profile.evaluate(theta) * (1.0 - fraction),
                               apex_offset=profile.apex_offset, source_radius=profile.source_radius,
                               fixture=profile.fixture, fill=profile.fill, height=profile.height,
-                              provenance=provenance)
+                              provenance=provenance, **bands)
 
 
 def ring_layout(ring_radii, cup_spacing):

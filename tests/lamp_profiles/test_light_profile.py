@@ -35,3 +35,30 @@ def test_light_profile_reproduces_the_crossing_cone(profile_set, fixture, fill, 
 def test_a_single_apex_profile_is_its_own_light_profile():
     profile = CausticConeProfile(theta=[0, math.pi], intensity=[0.1, 0.0], apex_offset=0.01)
     assert predict.light_profile(profile, 0.5) is profile
+
+
+def test_predicted_lamp_profile_carries_its_fits_band():
+    """The fitted band (intensity_low/high) reaches the light: at a captured fill its relative width is the fit's,
+    between fills the neighbours' blend; a tray's occlusion removes band and light alike."""
+    import math
+
+    import numpy as np
+
+    from caustic_cones.lamp_profiles.lamp import _PROFILE_SETS, predicted_profile
+    from caustic_cones.scene.tray_occlusion import occluded_profile
+
+    profile = predicted_profile("round", 0.5, 3.0)
+    fitted = _PROFILE_SETS["set"].profiles["round"][0.5]
+    assert profile.provenance["band"]["from_fills"] == [0.5]
+    down = (profile.theta < math.radians(80)) & (profile.intensity > 0)
+    half = 0.5 * (profile.intensity_high - profile.intensity_low)[down] / profile.intensity[down]
+    fit_half = 0.5 * (fitted.intensity_high - fitted.intensity_low) / np.maximum(fitted.intensity, 1e-300)
+    expected = np.interp(profile.theta[down], fitted.theta, np.where(fitted.intensity > 0, fit_half, 0.0))
+    np.testing.assert_allclose(half, expected, rtol=1e-9, atol=1e-12)
+    between = predicted_profile("cone", 0.7, 3.0)
+    assert between.provenance["band"]["from_fills"] == [0.5, 0.9]
+    tray = occluded_profile(profile, lambda theta: np.where(theta < 0.3, 0.5, 0.0), "test")
+    np.testing.assert_allclose(tray.intensity_high - tray.intensity,
+                               np.interp(tray.theta, profile.theta,
+                                         profile.intensity_high - profile.intensity) * np.where(tray.theta < 0.3, 0.5, 1.0),
+                               rtol=1e-9, atol=1e-15)
