@@ -32,6 +32,7 @@ VERBS = {
     "flicker": ("caustic_cones.flicker.cli", "analyse flame videos and synthesize flicker"),
     "mosque": ("caustic_cones.blender.verbs.mosque", "build the Mosque of Cordoba scene"),
     "lux-map": ("caustic_cones.blender.verbs.lux_map", "reading-light illuminance map of a scene"),
+    "compare": ("caustic_cones.blender.verbs.compare", "two lamp set-ups of the hall compared, with uncertainty"),
     "bench": ("caustic_cones.evaluate.bench", "speed against error of every method"),
 }
 

@@ -183,7 +183,7 @@ class LuxEnsemble:
         return np.concatenate(means), np.concatenate(shares)
 
 
-def summarise(nominal, term_draws, joint):
+def summarise(nominal, term_draws, joint, given_flame=None):
     """Figures with uncertainty from draws: dict of arrays 'value', 'u_<term>', 'u', 'low', 'high', and 'dominant'.
 
     ``nominal``: the figures of the render; ``term_draws``: {term: draws with only that term};
@@ -194,6 +194,9 @@ def summarise(nominal, term_draws, joint):
         out[f"u_{term}"] = draws.std(axis=0)
     out["u"] = np.sqrt(sum(out[f"u_{term}"] ** 2 for term in term_draws))
     out["low"], out["high"] = np.percentile(joint, 2.5, axis=0), np.percentile(joint, 97.5, axis=0)
+    if given_flame is not None:         # the interval if the flame gave exactly the nominal lumens
+        out["low_at_flame"] = np.percentile(given_flame, 2.5, axis=0)
+        out["high_at_flame"] = np.percentile(given_flame, 97.5, axis=0)
     out["dominant"] = max(term_draws, key=lambda term: float(np.median(out[f"u_{term}"])))
     return out
 
@@ -216,20 +219,23 @@ def figures(ensembles, rng, count=400, flame_range=None):
         nominal = ensemble.nominal()
         terms = {term: ensemble.draws(factors, rng, terms=(term,)) for term in TERMS}
         joint = ensemble.draws(factors, rng)
-        per.append((nominal, terms, joint))
+        fixed = ensemble.draws(factors, rng, terms=("profile", "noise"))
+        per.append((nominal, terms, joint, fixed))
     labels = ["a", "b"][:len(ensembles)]
     result = {}
-    for label, (nominal, terms, joint) in zip(labels, per):
-        result[label] = _kinds(nominal, terms, joint)
+    for label, (nominal, terms, joint, fixed) in zip(labels, per):
+        result[label] = _kinds(nominal, terms, joint, fixed)
     if len(per) == 2:
-        (na, ta, ja), (nb, tb, jb) = per
-        difference = tuple(b - a for a, b in zip(na, nb))
-        dterms = {term: tuple(b - a for a, b in zip(ta[term], tb[term])) for term in TERMS}
-        djoint = tuple(b - a for a, b in zip(ja, jb))
-        result["difference"] = _kinds(difference, dterms, djoint)
+        (na, ta, ja, fa), (nb, tb, jb, fb) = per
+
+        def minus(first, second):
+            return tuple(b - a for a, b in zip(first, second))
+        result["difference"] = _kinds(minus(na, nb), {term: minus(ta[term], tb[term]) for term in TERMS},
+                                      minus(ja, jb), minus(fa, fb))
     return result
 
 
-def _kinds(nominal, terms, joint):
-    return {kind: summarise(nominal[index], {term: draws[index] for term, draws in terms.items()}, joint[index])
+def _kinds(nominal, terms, joint, fixed):
+    return {kind: summarise(nominal[index], {term: draws[index] for term, draws in terms.items()}, joint[index],
+                            fixed[index])
             for index, kind in enumerate(("mean", "share"))}

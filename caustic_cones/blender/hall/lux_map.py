@@ -19,18 +19,33 @@ Noise. Monte Carlo noise makes per-pixel minima too low and maxima too high;
 isolux lines and the table's min/max use the map blurred by a Gaussian of
 ``smooth_m`` (default 0.25 m, a page's size); the mean is that of the raw map.
 
+Uncertainty (``scene.uncertainty``). The lamps are rendered in light groups, one per
+fitted profile (jar lamps of one fixture and fill; polycandelon cups of one fixture and
+fill; any other light in one more group), so that each group's share of the map is known
+(lux is linear in each lamp's intensity); and the samples are split over two renders with
+different seeds, whose difference estimates the Monte Carlo noise. ``result['halves']``
+holds the (groups, 2, H, W) maps and ``result['groups']`` each group's profile band
+(relative sigma from ``intensity_low/high``); ``lux`` is their sum, the map of all samples.
+
 The render happens in a temporary scene that links the scene's collections, so
-the user's render settings are untouched; the objects' camera visibility is
-restored afterwards.
+the user's render settings are untouched; the objects' camera visibility and light
+groups are restored afterwards.
 """
 import math
+import os
+import tempfile
+import time
 
 import numpy as np
 
 from ...core.errors import InputError
 from ...core.units import LUMENS_PER_WATT
+from ...core.exr import _oiio
 from ...scene.lux import bay_table, gaussian_blur
+from ...scene.uncertainty import profile_sigma
 from ..tags import LUX_ROLE, ROLE_KEY, hall_root, stored_plan
+
+SEEDS = (1, 2)      # the two half-sample renders
 
 
 def _temporary_scene(scene):
@@ -44,11 +59,92 @@ def _temporary_scene(scene):
     return temp
 
 
-def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smooth_m=0.25):
-    """Render the lux map of the built section. Returns a dict with 'lux' (H, W), 'smoothed', 'extent', 'bays', ..."""
+def light_groups(scene):
+    """[(group dict, [light objects])]: the lamps by fitted profile, everything else that emits in 'other'."""
+    from ..light import eevee, lights
+
+    groups = {}
+    for obj in scene.objects:
+        if obj.type != "LIGHT" or eevee.BUNDLE_KEY in obj.keys():
+            continue                      # bundle children: EEVEE's representation, dark in Cycles
+        if lights.is_caustic_cone(obj):
+            settings = obj.data.caustic_cone
+            role = obj.get(ROLE_KEY) or "caustic_cone"
+            fixture = settings.fixture or "?"
+            key = (role, fixture, round(float(settings.fill), 4))
+            band_key = f"{fixture} fill {settings.fill:.3f}"
+            if key not in groups:
+                profile = lights.get_profile(obj.data)
+                groups[key] = ({"key": list(key), "band_key": band_key, "sigma": profile_sigma(profile),
+                                "label": f"{role.replace('_', ' ')}: {fixture}, fill {settings.fill:g}",
+                                "lights": 0, "lumens": 683.0 * settings.power}, [])
+        else:
+            key = ("other",)
+            if key not in groups:
+                groups[key] = ({"key": ["other"], "band_key": "other", "sigma": None, "label": "other lights",
+                                "lights": 0, "lumens": None}, [])
+        groups[key][0]["lights"] += 1
+        groups[key][1].append(obj)
+        for child in eevee.bundle_children(obj) if obj.type == "LIGHT" else ():
+            groups[key][1].append(child)
+    return [groups[key] for key in sorted(groups, key=str)]
+
+
+def _set_image_format(settings, multilayer):
+    if hasattr(settings, "media_type"):           # Blender 5: the multilayer EXR is a media type
+        settings.media_type = "MULTI_LAYER_IMAGE" if multilayer else "IMAGE"
+    else:
+        settings.file_format = "OPEN_EXR_MULTILAYER" if multilayer else "OPEN_EXR"
+    settings.color_depth = "32"
+    settings.exr_codec = "ZIP"
+
+
+def _render_groups(scene, names):
+    """Render ``scene`` to a multilayer EXR; ({light group: first channel (H, W) float64}, seconds)."""
     import bpy
 
-    from ..measure.floor_render import _diffuse_white, configure_render, render_to_array
+    oiio = _oiio()
+    folder = tempfile.mkdtemp(prefix="caustic-cones-lux-")
+    path = os.path.join(folder, "lux.exr")
+    scene.render.filepath = path
+    started = time.perf_counter()
+    bpy.ops.render.render(write_still=True, scene=scene.name)
+    seconds = time.perf_counter() - started
+    layer = scene.view_layers[0].name
+    wanted = {f"{layer}.Combined_{name}.R": name for name in names}
+    found = {}
+    try:
+        image = oiio.ImageInput.open(path)
+        if image is None:
+            raise OSError(f"lux map: cannot read the render ({oiio.geterror().strip()})")
+        subimage = 0
+        while image.seek_subimage(subimage, 0):
+            spec = image.spec()
+            pixels = None
+            for index, channel in enumerate(spec.channelnames):
+                if channel in wanted:
+                    if pixels is None:
+                        pixels = np.asarray(image.read_image(format=oiio.FLOAT)).reshape(
+                            spec.height, spec.width, spec.nchannels)
+                    found[wanted[channel]] = pixels[:, :, index].astype(np.float64)
+            subimage += 1
+        image.close()
+    finally:
+        if os.path.exists(path):
+            os.remove(path)
+        os.rmdir(folder)
+    missing = sorted(set(names) - set(found))
+    if missing:
+        raise OSError(f"lux map: the render has no light group pass for {missing}")
+    return found, seconds
+
+
+def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smooth_m=0.25):
+    """Render the lux map of the built section. Returns a dict with 'lux' (H, W), 'smoothed', 'extent', 'bays',
+    'halves' (groups, 2, H, W), 'groups', ... (``samples`` >= 2: half of them in each of two renders)."""
+    import bpy
+
+    from ..measure.floor_render import _diffuse_white, configure_render
 
     plan = stored_plan(scene)
     root = hall_root(scene)
@@ -58,8 +154,8 @@ def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smoo
         raise InputError(f"plane height must be in (0, {plan.column_height}) m, got {plane_height}")
     if not (math.isfinite(pixel_size) and 0.005 <= pixel_size <= 5.0):
         raise InputError(f"pixel size must be in [0.005, 5] m, got {pixel_size}")
-    if int(samples) < 1:
-        raise InputError(f"samples must be >= 1, got {samples}")
+    if int(samples) < 2:
+        raise InputError(f"samples must be >= 2 (two half-sample renders estimate the noise), got {samples}")
     if int(bounces) < 0:
         raise InputError(f"bounces must be >= 0, got {bounces}")
     x0, x1, y0, y1 = plan.section_extent()
@@ -69,8 +165,16 @@ def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smoo
 
     temp = _temporary_scene(scene)
     hidden = {obj.name: obj.visible_camera for obj in temp.objects}
+    groups = light_groups(temp)
+    lightgroups = {obj.name: obj.lightgroup for obj in temp.objects}
+    names = [f"cc_lux_{index}" for index in range(len(groups))]
     made = []
     try:
+        layer = temp.view_layers[0]
+        for name, (_, members) in zip(names, groups):
+            layer.lightgroups.add(name=name)
+            for obj in members:
+                obj.lightgroup = name
         for obj in temp.objects:
             obj.visible_camera = False
         mesh = bpy.data.meshes.new("Cordoba lux plane")
@@ -104,11 +208,22 @@ def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smoo
         cycles.glossy_bounces = int(bounces)
         cycles.transmission_bounces = int(bounces)
         cycles.transparent_max_bounces = 8
-        pixels, seconds = render_to_array(temp)
+        _set_image_format(temp.render.image_settings, multilayer=True)
+        half_samples = (int(samples) + 1) // 2
+        cycles.samples = half_samples
+        halves, seconds = np.zeros((len(groups), 2, ny, nx)), 0.0
+        for half, seed in enumerate(SEEDS):
+            cycles.seed = seed
+            passes, spent = _render_groups(temp, names) if groups else ({}, 0.0)
+            seconds += spent
+            for index, name in enumerate(names):
+                halves[index, half] = passes[name]
     finally:
         for obj in list(temp.objects):
             if obj.name in hidden:
                 obj.visible_camera = hidden[obj.name]
+            if obj.name in lightgroups:
+                obj.lightgroup = lightgroups[obj.name]
         for obj, data, material in made:
             bpy.data.objects.remove(obj, do_unlink=True)
             if isinstance(data, bpy.types.Mesh):
@@ -118,10 +233,12 @@ def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smoo
             if material is not None and material.users == 0:
                 bpy.data.materials.remove(material)
         bpy.data.scenes.remove(temp)
-    irradiance = math.pi * pixels                     # floor_render's calibration: E = pi * pixel
-    lux = LUMENS_PER_WATT * irradiance
+    halves = LUMENS_PER_WATT * math.pi * halves       # floor_render's calibration: E = pi * pixel, in lx
+    lux = halves.mean(axis=1).sum(axis=0) if groups else np.zeros((ny, nx))
     smoothed = gaussian_blur(lux, smooth_m / pixel_size)
+    extent = (x0, x0 + width, y0, y0 + depth)
     return {"lux": lux.astype(np.float32), "smoothed": smoothed.astype(np.float32),
-            "extent": (x0, x0 + width, y0, y0 + depth), "pixel_size": pixel_size, "plane_height": plane_height,
-            "samples": int(samples), "bounces": int(bounces), "seconds": seconds,
-            "bays": bay_table(lux, smoothed, (x0, x0 + width, y0, y0 + depth), plan)}
+            "extent": extent, "pixel_size": pixel_size, "plane_height": plane_height,
+            "samples": 2 * half_samples, "bounces": int(bounces), "seconds": seconds, "smooth_m": smooth_m,
+            "halves": halves.astype(np.float32), "groups": [group for group, _ in groups], "plan": plan,
+            "bays": bay_table(lux, smoothed, extent, plan)}

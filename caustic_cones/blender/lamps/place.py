@@ -222,13 +222,15 @@ def _check_threshold(lux):
 
 def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", lumens=DEFAULT_LUMENS,
                     naves=None, models=True, share=True, eevee_tolerance=0.02, count=None, progress=None,
-                    eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX, eevee_shadows=True):
+                    eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX, eevee_shadows=True, eevee_max_spots=12):
     """Hang jar lamps in the lateral bays (replacing the previous jar lamps). Returns stats.
 
     ``count``: keep only this many grid positions, evenly spread over the grid (benchmarks).
     ``eevee_threshold_lux``: the EEVEE influence distance's irradiance threshold (module
     docstring); None keeps the light's default distance. ``eevee_shadows`` False: the lamps'
-    EEVEE bundles cast no shadows (fast with hundreds of lamps).
+    EEVEE bundles cast no shadows (fast with hundreds of lamps). ``eevee_max_spots``: the most
+    spots of a lamp's EEVEE bundle (1 skips the bundle fit, most of the placing time, for scenes
+    only Cycles renders, such as the lux maps of `compare`).
     """
     started = time.perf_counter()
     if fixture not in FIXTURES:
@@ -257,7 +259,8 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
     remove_lamps(scene, JAR_ROLE)
     coll = role_collection(scene, COLLECTIONS[JAR_ROLE], JAR_ROLE)
     factory = ConeFactory(scene, coll, root, JAR_ROLE, share=share, eevee_tolerance=eevee_tolerance,
-                           eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows)
+                           eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows,
+                           eevee_max_spots=eevee_max_spots)
     mesh = lamp_model_mesh(JAR_ROLE, fixture, fill, power) if models else None
     rod = _rod_mesh(JAR_ROLE) if models else None
     apex_z = height + config.flame_center[2] - profile.apex_offset
@@ -278,9 +281,12 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
 
 def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=4, models=True, share=True,
                       eevee_tolerance=0.02, progress=None, eevee_threshold_lux=DEFAULT_EEVEE_THRESHOLD_LUX,
-                      eevee_shadows=True):
-    """Hang bronze polycandela with cone cups along the axial nave (replacing the previous ones). Returns stats."""
+                      eevee_shadows=True, fixture="cone", eevee_max_spots=12):
+    """Hang bronze polycandela with glass cups (``fixture``, default cone) along the axial nave (replacing the
+    previous ones). Returns stats."""
     started = time.perf_counter()
+    if fixture not in FIXTURES:
+        raise InputError(f"fixture must be one of {', '.join(FIXTURES)}, got {fixture!r}")
     height = _check("tray height (m)", height, 2.0, 6.0)
     fill = _check("fill", fill, 0.0, 1.0)
     lumens = _check("flame lumens", lumens, 0.1, 1000.0)
@@ -292,16 +298,17 @@ def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=
     if not stations:
         raise InputError("the built section has no axial-nave bay to hang polycandela in")
     power = lumens_to_watts(lumens)
-    config = load_apparatus(APPARATUS).configuration("cone", fill, 0.0)
+    config = load_apparatus(APPARATUS).configuration(fixture, fill, 0.0)
     cup_bottom = height - CUP_IN_TRAY
-    base = predicted_profile("cone", fill, cup_bottom)
+    base = predicted_profile(fixture, fill, cup_bottom)
     apex_local = config.flame_center[2] - base.apex_offset          # cup-local z of the apex
     hole_radius = config.fixture.outer_radius(CUP_IN_TRAY)
     remove_lamps(scene, POLY_ROLE)
     coll = role_collection(scene, COLLECTIONS[POLY_ROLE], POLY_ROLE)
     factory = ConeFactory(scene, coll, root, POLY_ROLE, share=share, eevee_tolerance=eevee_tolerance,
-                           eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows)
-    mesh = lamp_model_mesh(POLY_ROLE, "cone", fill, power) if models else None
+                           eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows,
+                           eevee_max_spots=eevee_max_spots)
+    mesh = lamp_model_mesh(POLY_ROLE, fixture, fill, power) if models else None
     rod = _rod_mesh(POLY_ROLE) if models else None
     per_type = {}
     for kind, radii in TRAY_TYPES.items():
@@ -320,7 +327,7 @@ def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=
         for ring_index, (ring, profile) in enumerate(rings):
             for cup_index, (cx, cy) in enumerate(ring):
                 name = f"Polycandelon {bay} cup {ring_index}.{cup_index}"
-                cone = factory.make(("poly", kind, ring_index, fill), profile, power,
+                cone = factory.make(("poly", kind, ring_index, fixture, fill), profile, power,
                                     (x + cx, y + cy, cup_bottom + apex_local), name)
                 cone["cc_bay"] = (plan.axial_nave, bay)
                 if models:

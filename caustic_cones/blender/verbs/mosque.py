@@ -22,7 +22,24 @@ def add_arguments(parser):
     parser.add_argument("--jar-lamps", action="store_true", help="hang jar lamps in the lateral bays (operator defaults)")
     parser.add_argument("--polycandela", action="store_true", help="hang polycandela along the axial nave (operator defaults)")
     parser.add_argument("--lamp-spacing", type=float, default=None, help="jar lamp grid spacing, m")
+    for kind, what in (("jar", "jar lamps"), ("poly", "polycandelon cups")):
+        parser.add_argument(f"--{kind}-fixture", choices=("round", "cone", "flat"), default=None,
+                            help=f"glass of the {what} (default {'round' if kind == 'jar' else 'cone'})")
+        parser.add_argument(f"--{kind}-fill", type=float, default=None,
+                            help=f"water fill of the {what}, 0 (none) to 1 (default 0.5)")
+        parser.add_argument(f"--{kind}-lumens", type=float, default=None,
+                            help=f"flame of each of the {what}, lm (default 10)")
+        parser.add_argument(f"--{kind}-height", type=float, default=None,
+                            help="hanging height of the jar lamps' lowest point, m (default 3)" if kind == "jar"
+                            else "height of the polycandelon trays, m (default 3.5)")
     parser.add_argument("--bake", action="store_true", help="bake lights to plain Blender data (render without the add-on)")
+
+
+def _given(args, kind, **extra):
+    """The placement settings given on the command line for ``kind`` (the function's defaults for the rest)."""
+    given = {name: getattr(args, f"{kind}_{name}") for name in ("fixture", "fill", "lumens", "height")}
+    given.update(extra)
+    return {name: value for name, value in given.items() if value is not None}
 
 
 def run(args):
@@ -46,10 +63,10 @@ def run(args):
         from ..lamps import place as lamps_place
 
         if args.jar_lamps:
-            kwargs = {} if args.lamp_spacing is None else {"spacing": args.lamp_spacing}
+            kwargs = _given(args, "jar", spacing=args.lamp_spacing)
             report["jar_lamps"] = lamps_place.place_jar_lamps(scene, **kwargs)["lamps"]
         if args.polycandela:
-            report["polycandela_cones"] = lamps_place.place_polycandela(scene)["cones"]
+            report["polycandela_cones"] = lamps_place.place_polycandela(scene, **_given(args, "poly"))["cones"]
     if args.bake:
         from ..light import bake as lamps_bake
 

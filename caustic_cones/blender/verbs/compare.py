@@ -1,0 +1,143 @@
+"""`python -m caustic_cones compare --a SETUP --b SETUP --out DIR`: two lamp set-ups of one hall, with uncertainty.
+
+The hall is built from ``--section`` (as `mosque` does) or read from ``--blend`` (a file built
+by `mosque`; its lamps are replaced). Each set-up (``scene.setup.LampSetup`` text form, e.g.
+``jar_fill=0,poly_fill=0``) is placed with the placement functions (no glass models, a
+one-spot EEVEE bundle: only Cycles renders the lux map) and its lux map rendered in light
+groups and two half-sample renders (``blender.hall.lux_map``); ``scene.compare`` turns the two
+into the per-bay table with uncertainties, the difference map and the summary, written into
+DIR at once. The water question:
+
+    python -m caustic_cones compare --a jar_fill=0.5,poly_fill=0.5 --b jar_fill=0,poly_fill=0 \\
+        --label-a "water (fill 0.5)" --label-b "no water" --out reports/compare/water
+"""
+import json
+import os
+import shlex
+import sys
+import time
+
+from ...core.errors import InputError
+
+
+def add_arguments(parser):
+    parser.add_argument("--out", required=True, help="folder to write (replaced at once when the comparison is done)")
+    parser.add_argument("--a", default="", help="set-up A as key=value,... over the placement defaults "
+                                                "(keys: see caustic_cones.scene.setup; e.g. jar_fill=0.5)")
+    parser.add_argument("--b", default="", help="set-up B, the same form (e.g. jar_fill=0,poly_fill=0)")
+    parser.add_argument("--label-a", default="A", help="a name for set-up A in the summary")
+    parser.add_argument("--label-b", default="B", help="a name for set-up B in the summary")
+    parser.add_argument("--blend", default=None, help="a hall built by `mosque` (default: build --section)")
+    parser.add_argument("--section", default="full", help="full | maqsura | test (default full)")
+    parser.add_argument("--naves", default=None, help="A-B, 0-based inclusive (axial nave = 5)")
+    parser.add_argument("--bays", type=int, default=None, help="number of bays to build")
+    parser.add_argument("--first-bay", type=int, default=None, help="first bay, 0 = at the qibla wall")
+    parser.add_argument("--plane-height", type=float, default=0.8, help="m; 0.45 seated, 0.8 standing (default)")
+    parser.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel, split over two renders")
+    parser.add_argument("--pixel-size", type=float, default=0.25, help="m per pixel (default 0.25)")
+    parser.add_argument("--bounces", type=int, default=4, help="light bounces counted (0 = direct light only)")
+    parser.add_argument("--draws", type=int, default=400, help="Monte Carlo draws of the uncertainties")
+    parser.add_argument("--flame-range", default="5,13",
+                        help="LOW,HIGH lm a 10 lm olive-oil wick flame may really give (default 5,13; sources in "
+                             "caustic_cones.scene.uncertainty); scaled to each set-up's own lumens")
+
+
+def _flame_range(text):
+    try:
+        low, high = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"--flame-range: expected LOW,HIGH in lm, got {text!r}") from None
+    if not (0 < low <= high < 1e4):
+        raise InputError(f"--flame-range: expected 0 < LOW <= HIGH, got {text!r}")
+    from ...scene.uncertainty import FLAME_NOMINAL_LUMENS
+
+    return low / FLAME_NOMINAL_LUMENS, high / FLAME_NOMINAL_LUMENS
+
+
+def place_setup(scene, setup, lean=True, progress=None):
+    """Replace the hall's lamps by ``setup``'s; ``lean``: no glass models, one-spot EEVEE bundles (lux maps only)."""
+    from ..lamps import place as lamps_place
+    from ..tags import JAR_ROLE, POLY_ROLE
+
+    lean_kwargs = {"models": False, "eevee_max_spots": 1} if lean else {}
+    placed = {}
+    if setup.jar:
+        placed["jar_lamps"] = lamps_place.place_jar_lamps(scene, progress=progress, **setup.jar_kwargs(),
+                                                          **lean_kwargs)["lamps"]
+    else:
+        lamps_place.remove_lamps(scene, JAR_ROLE)
+    if setup.poly:
+        placed["polycandela_cones"] = lamps_place.place_polycandela(scene, progress=progress, **setup.poly_kwargs(),
+                                                                    **lean_kwargs)["cones"]
+    else:
+        lamps_place.remove_lamps(scene, POLY_ROLE)
+    return placed
+
+
+def compare_scene(scene, setups, *, plane_height, samples, pixel_size, bounces, draws=400, flame_range=None,
+                  lean=True, progress=None):
+    """Place each set-up in turn, render its lux map; returns (result A, result B, comparison, placed counts)."""
+    from ...scene.compare import compare
+    from ..hall.lux_map import lux_map
+
+    results, placed = [], []
+    for setup in setups:
+        placed.append(place_setup(scene, setup, lean=lean, progress=progress))
+        results.append(lux_map(scene, plane_height=plane_height, samples=samples, pixel_size=pixel_size,
+                               bounces=bounces))
+    return results[0], results[1], compare(results[0], results[1], draws=draws, flame_range=flame_range), placed
+
+
+def run(args):
+    started, cpu_started = time.perf_counter(), time.process_time()
+    from ...scene.setup import LampSetup
+
+    try:
+        setups = (LampSetup.parse(args.a), LampSetup.parse(args.b))
+    except ValueError as error:
+        raise InputError(str(error)) from None
+    flame_range = _flame_range(args.flame_range)
+    if args.draws < 20:
+        raise InputError(f"--draws must be >= 20, got {args.draws}")
+    if args.blend is not None and not (args.blend.endswith(".blend") and os.path.isfile(args.blend)):
+        raise InputError(f"--blend: no such .blend file {args.blend!r}")
+    if os.path.isfile(args.out):
+        raise InputError(f"--out: {args.out!r} is a file; give a folder")
+    import bpy
+
+    from ..headless import ensure_registered, fresh_file
+
+    if args.blend is not None:
+        ensure_registered()
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+        scene = bpy.context.scene
+    else:
+        from ...scene.plan import plan_for_section
+        from ..hall.build import build_mosque
+
+        plan = plan_for_section(args.section, naves=args.naves, bays=args.bays, first_bay=args.first_bay)
+        scene = fresh_file(register=True)
+        build_mosque(scene, plan)
+    result_a, result_b, comparison, placed = compare_scene(
+        scene, setups, plane_height=args.plane_height, samples=args.samples, pixel_size=args.pixel_size,
+        bounces=args.bounces, draws=args.draws, flame_range=flame_range)
+    from ...scene.compare import write_comparison
+
+    seconds, cpu = time.perf_counter() - started, time.process_time() - cpu_started
+    settings = {"plane_height": args.plane_height, "pixel_size": args.pixel_size, "samples": result_a["samples"],
+                "bounces": args.bounces, "smooth_m": result_a["smooth_m"], "draws": args.draws,
+                "flame_range_lm": [10 * v for v in flame_range], "placed": placed,
+                "render_seconds": [result_a["seconds"], result_b["seconds"]], "cpu_seconds": cpu}
+    command = "python -m caustic_cones compare " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
+        if sys.argv[1:2] == ["compare"] else None
+    paths, table = write_comparison(args.out, result_a, result_b, comparison, setups, (args.label_a, args.label_b),
+                                    settings, command=command, seconds=seconds)
+    floor = table[-1]
+    print(f"whole floor: A {floor['a_mean_value']:.3f} lx, B {floor['b_mean_value']:.3f} lx, "
+          f"B - A {floor['difference_mean_value']:+.3f} lx ({floor['difference_mean_low']:+.3f} to "
+          f"{floor['difference_mean_high']:+.3f}); >= 10 lx: A {100 * floor['a_share10_value']:.2f} %, "
+          f"B {100 * floor['b_share10_value']:.2f} %")
+    print(json.dumps({"out": args.out, "paths": paths, "seconds": round(seconds, 2), "cpu_seconds": round(cpu, 2),
+                      "render_seconds": [round(result_a["seconds"], 2), round(result_b["seconds"], 2)],
+                      "placed": placed}))
+    return 0
