@@ -14,6 +14,7 @@ modules = [
     "flicker.build",
     "hall.build",
     "hall.operators",
+    "hall.lux_view",
 ]
 
 

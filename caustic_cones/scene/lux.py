@@ -89,13 +89,26 @@ def write_png(path, rgb):
         out.close()
 
 
-def write_outputs(result, prefix):
-    """PREFIX.exr (lux, float), PREFIX.png (bands + isolux lines), PREFIX_bays.csv; returns their paths."""
+UNCERTAIN_COLUMNS = ("a_mean_u", "a_mean_low", "a_mean_high", "a_mean_u_flame", "a_mean_u_profile", "a_mean_u_noise",
+                     "a_share10_low", "a_share10_high")
+
+
+def write_outputs(result, prefix, uncertain=None):
+    """PREFIX.exr (lux, float), PREFIX.png (bands + isolux lines), PREFIX_bays.csv; returns their paths.
+
+    ``uncertain``: rows of ``scene.compare.rows`` for this map (one per bay): the CSV then also
+    holds each bay mean's standard uncertainty, 95 % interval and terms (lx) and the readable
+    share's interval (columns named as there, without the ``a_`` prefix)."""
     paths = {"exr": prefix + ".exr", "png": prefix + ".png", "csv": prefix + "_bays.csv"}
     write_exr(paths["exr"], result["lux"])
     write_png(paths["png"], false_colour(result["smoothed"], scale=2))
-    lines = ["nave,bay,min_lx,mean_lx,max_lx,readable_area"]
-    lines += [f"{row['nave']},{row['bay']},{row['min_lx']:.3f},{row['mean_lx']:.3f},{row['max_lx']:.3f},"
-              f"{row['readable_area']:.3f}" for row in result["bays"]]
+    by_bay = {(row["nave"], row["bay"]): row for row in uncertain or ()}
+    extra = UNCERTAIN_COLUMNS if by_bay else ()
+    lines = [",".join(("nave", "bay", "min_lx", "mean_lx", "max_lx", "readable_area") + tuple(c[2:] for c in extra))]
+    for row in result["bays"]:
+        values = [f"{row['nave']},{row['bay']},{row['min_lx']:.3f},{row['mean_lx']:.3f},{row['max_lx']:.3f},"
+                  f"{row['readable_area']:.3f}"]
+        values += [f"{by_bay[(row['nave'], row['bay'])][c]:.4f}" for c in extra]
+        lines.append(",".join(values))
     write_text(paths["csv"], "\n".join(lines) + "\n")
     return paths

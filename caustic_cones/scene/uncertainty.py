@@ -135,6 +135,9 @@ class LuxEnsemble:
         self.counts = self.masks.reshape(len(self.names), -1).sum(axis=1)
         if (self.counts == 0).any():
             raise ValueError(f"lux ensemble: region {self.names[int(np.argmin(self.counts))]!r} holds no pixel")
+        # every region's pixel indices one after the other: sums per region by np.add.reduceat, O(pixels)
+        self._pixels = np.concatenate([np.flatnonzero(mask) for mask in self.masks])
+        self._starts = np.r_[0, np.cumsum(self.counts)[:-1]]
         self.smooth_px = float(smooth_px)
         self.thresholds = tuple(thresholds)
         self.group_maps = self.halves.mean(axis=1)                       # (G, H, W)
@@ -149,11 +152,13 @@ class LuxEnsemble:
 
     def _statistics(self, raw, smooth):
         """(n, regions) means of ``raw`` and (n, regions, thresholds) shares of ``smooth`` at or above each level."""
-        flat = self.masks.reshape(len(self.names), -1).astype(np.float64)
-        means = raw.reshape(raw.shape[0], -1) @ flat.T / self.counts
-        shares = np.stack([(smooth.reshape(smooth.shape[0], -1) >= level).astype(np.float64) @ flat.T / self.counts
+        def per_region(values):
+            return np.add.reduceat(values.reshape(values.shape[0], -1)[:, self._pixels], self._starts, axis=1) \
+                / self.counts
+        smooth = smooth.reshape(smooth.shape[0], -1)[:, self._pixels]
+        shares = np.stack([np.add.reduceat((smooth >= level).astype(np.float64), self._starts, axis=1) / self.counts
                            for level in self.thresholds], axis=-1)
-        return means, shares
+        return per_region(raw), shares
 
     def nominal(self):
         means, shares = self._statistics(self.lux[None], self.smoothed[None])

@@ -127,7 +127,9 @@ class CC_OT_lux_map(bpy.types.Operator):
 
     plane_height: bpy.props.FloatProperty(name="Plane Height", default=0.8, min=0.01, max=8.0, unit="LENGTH",
                                           description="0.45 m seated reading, 0.8 m standing")
-    samples: bpy.props.IntProperty(name="Samples", default=64, min=1, max=100000)
+    samples: bpy.props.IntProperty(name="Samples", default=64, min=2, max=100000,
+                                   description="Cycles samples per pixel, split over two renders (their difference "
+                                               "estimates the noise)")
     pixel_size: bpy.props.FloatProperty(name="Pixel Size", default=0.1, min=0.01, max=5.0, unit="LENGTH")
     out: bpy.props.StringProperty(name="Output", default="//lux_map", subtype="FILE_PATH",
                                   description="path prefix: writes PREFIX.exr, PREFIX.png, PREFIX_bays.csv")
@@ -137,15 +139,20 @@ class CC_OT_lux_map(bpy.types.Operator):
         return _has_hall(cls, context)
 
     def execute(self, context):
+        from ...scene.compare import rows, single
         from ...scene.lux import write_outputs
         from .lux_map import lux_map
+        from .lux_view import show_lux
         try:
             result = lux_map(context.scene, plane_height=self.plane_height, samples=self.samples,
                              pixel_size=self.pixel_size)
-            paths = write_outputs(result, bpy.path.abspath(self.out))
-        except InputError as error:
+            figures = single(result)
+            table = rows(figures["figures"], figures["regions"], labels=("a",))
+            paths = write_outputs(result, bpy.path.abspath(self.out), table)
+        except (InputError, ValueError, OSError) as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
+        show_lux(context, [result], table, compared=False)     # Image editor, floor overlay, panel rows
         self.report({"INFO"}, f"lux map: mean {result['lux'].mean():.2f} lx -> {paths['png']}")
         return {"FINISHED"}
 

@@ -3,8 +3,10 @@
 Writes OUT.exr (lux, float32, row 0 at +y of the hall), OUT.png (one colour per
 isolux band 1/5/10/20/50/100 lx, black isolux lines, legend strip),
 OUT_annotated.png (labelled isolux lines, bay grid, reading thresholds; when matplotlib exists) and
-OUT_bays.csv (min/mean/max per bay), and prints the per-bay table and one JSON
-line. Method and calibration: :mod:`caustic_cones.blender.hall.lux_map`.
+OUT_bays.csv (min/mean/max per bay, and each bay mean's uncertainty: flame, fitted profile,
+render noise, their combination and a 95 % interval; the readable share's interval), and
+prints the per-bay table and one JSON line. Method and calibration:
+:mod:`caustic_cones.blender.hall.lux_map`; uncertainty: :mod:`caustic_cones.scene.uncertainty`.
 """
 import json
 import os
@@ -22,12 +24,20 @@ def add_arguments(parser):
     parser.add_argument("--out", default=None, help="output prefix (default: BLEND without .blend + _lux)")
 
 
-def format_table(rows):
-    lines = [f"{'nave':>4} {'bay':>4} {'min lx':>8} {'mean lx':>8} {'max lx':>8}  readable"]
+def format_table(rows, uncertain=None):
+    by_bay = {(row["nave"], row["bay"]): row for row in uncertain or ()}
+    lines = [f"{'nave':>4} {'bay':>4} {'min lx':>8} {'mean lx':>8} {'max lx':>8}  readable"
+             + ("   mean ± u lx (95 %)" if by_bay else "")]
     for row in rows:
-        lines.append(f"{row['nave']:>4} {row['bay']:>4} {row['min_lx']:8.2f} {row['mean_lx']:8.2f} {row['max_lx']:8.2f}"
-                     f"  {100 * row['readable_area']:5.1f} %")
-    lines.append("readable = share of the bay with >= 10 lx (reading needs ~10-20 lx; 50-100 lx is comfortable)")
+        line = (f"{row['nave']:>4} {row['bay']:>4} {row['min_lx']:8.2f} {row['mean_lx']:8.2f} {row['max_lx']:8.2f}"
+                f"  {100 * row['readable_area']:5.1f} %")
+        figure = by_bay.get((row["nave"], row["bay"]))
+        if figure is not None:
+            line += (f"   {figure['a_mean_value']:.2f} ± {figure['a_mean_u']:.2f} "
+                     f"({figure['a_mean_low']:.2f}-{figure['a_mean_high']:.2f})")
+        lines.append(line)
+    lines.append("readable = share of the bay with >= 10 lx (reading needs ~10-20 lx; 50-100 lx is comfortable); "
+                 "u: flame 5-13 lm, fitted profile band, render noise")
     return "\n".join(lines)
 
 
@@ -45,7 +55,11 @@ def run(args):
     bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
     result = lux_map(bpy.context.scene, plane_height=args.plane_height, samples=args.samples,
                      pixel_size=args.pixel_size, bounces=args.bounces)
-    paths = write_outputs(result, prefix)
+    from ...scene.compare import rows, single
+
+    figures = single(result)
+    table = rows(figures["figures"], figures["regions"], labels=("a",))
+    paths = write_outputs(result, prefix, table[:-1])
     try:
         import matplotlib
     except ImportError:
@@ -54,9 +68,12 @@ def run(args):
         matplotlib.use("Agg")
         paths["annotated"] = prefix + "_annotated.png"
         annotated_figure(result, paths["annotated"])
-    print(format_table(result["bays"]))
+    print(format_table(result["bays"], table[:-1]))
     lux = result["lux"]
+    floor = table[-1]
     print(json.dumps({"paths": paths, "plane_height": args.plane_height, "mean_lx": float(lux.mean()),
+                      "floor_mean_lx": [floor["a_mean_value"], floor["a_mean_low"], floor["a_mean_high"]],
+                      "floor_readable": [floor["a_share10_value"], floor["a_share10_low"], floor["a_share10_high"]],
                       "max_lx": float(result["smoothed"].max()), "seconds": round(result["seconds"], 2),
                       "shape": list(lux.shape)}))
     return 0
