@@ -21,9 +21,14 @@ uncertain:
   are partly shared (the calibration). Groups with the same ``band_key`` (the same fitted
   profile) share k_g, also across the two set-ups of a comparison.
 * **Monte Carlo noise** N(x): two renders with half the samples each and different seeds,
-  E = (A + B) / 2; D = (A - B) / 2 has the noise's variance at each pixel (independent pixels)
-  and is independent of E, so D with a random sign per pixel (a wild bootstrap) is a new
-  draw of the noise field, spatial smoothing included.
+  E = (A + B) / 2; D = (A - B) / 2 has the noise's variance at each pixel and is independent
+  of E. One pixel's D^2 is a one-sample estimate of a heavy-tailed noise (too few degrees of
+  freedom: intervals of small regions covered 35-60 % against a render of 256 samples), so
+  the local variance is pooled, V = blur(D^2) over a Gaussian of ``NOISE_POOL_PX`` pixels
+  (about 50 pixels' worth), and noise fields are drawn as sqrt(V) times independent normal
+  pixels (then smoothed like the map for the shares). Cycles' pixels are slightly
+  anti-correlated (blue-noise sampling; neighbour correlation -0.1 to -0.2 measured), so
+  region means vary less than independent pixels say: conservative for large regions.
 
 Draws of all three give each figure's distribution, centred on the render's figure (the
 plug-in bootstrap: the truth is to the render as the render is to a draw). A bay mean is linear
@@ -60,6 +65,7 @@ FLAME_LUMENS = (5.0, 13.0)          # lm, range of one olive-oil wick flame (mod
 FLAME_NOMINAL_LUMENS = 10.0         # lm, the placement default the range is given around
 THRESHOLDS_LX = (5.0, 10.0, 20.0)   # readable share at these levels; 10 lx is "readable"
 TERMS = ("flame", "profile", "noise")
+NOISE_POOL_PX = 2.0                 # Gaussian (pixels) pooling the half-sample variance estimate D^2
 
 
 def profile_sigma(profile):
@@ -142,7 +148,8 @@ class LuxEnsemble:
         self.thresholds = tuple(thresholds)
         self.group_maps = self.halves.mean(axis=1)                       # (G, H, W)
         self.group_smoothed = blur_stack(self.group_maps, self.smooth_px)
-        self.noise = 0.5 * (self.halves[:, 0] - self.halves[:, 1]).sum(axis=0)
+        difference = 0.5 * (self.halves[:, 0] - self.halves[:, 1]).sum(axis=0)
+        self.noise_sd = np.sqrt(blur_stack(difference ** 2, NOISE_POOL_PX))
         self.lux = self.group_maps.sum(axis=0)
         self.smoothed = self.group_smoothed.sum(axis=0)
 
@@ -179,7 +186,7 @@ class LuxEnsemble:
             raw = np.einsum("ng,ghw->nhw", scale, self.group_maps)
             smooth = np.einsum("ng,ghw->nhw", scale, self.group_smoothed)
             if "noise" in terms:
-                field = self.noise[None] * rng.choice((-1.0, 1.0), size=(n,) + self.noise.shape)
+                field = self.noise_sd[None] * rng.standard_normal((n,) + self.noise_sd.shape)
                 raw += field
                 smooth += blur_stack(field, self.smooth_px)
             m, s = self._statistics(raw, smooth)

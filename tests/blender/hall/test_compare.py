@@ -18,8 +18,9 @@ def _cli(*args):
 
 
 def test_noise_intervals_cover_a_reference_render_at_their_claimed_rate(addon):
-    """Two jar lamps in the test section: the 95 % intervals of 2 x 2 pixel block means claimed from an 8-sample
-    map (two renders of 4) hold the 256-sample reference (its own noise is 1/32 of the claim's variance)."""
+    """Two 100 lm jar lamps in the test section (bright enough to cross 5-20 lx): the 95 % intervals of 2 x 2 pixel
+    block means and readable shares claimed from an 8-sample map (two renders of 4) hold the 256-sample
+    reference (whose own noise variance is 1/32 of the claim's) at about the claimed rate."""
     bpy = addon
     from caustic_cones.blender.hall.build import build_mosque
     from caustic_cones.blender.hall.lux_map import lux_map
@@ -29,7 +30,7 @@ def test_noise_intervals_cover_a_reference_render_at_their_claimed_rate(addon):
 
     scene = bpy.context.scene
     build_mosque(scene, plan_for_section("test"))
-    lamps_place.place_jar_lamps(scene, spacing=6.0, models=False, eevee_max_spots=1)
+    lamps_place.place_jar_lamps(scene, spacing=6.0, models=False, eevee_max_spots=1, lumens=100.0)
     low = lux_map(scene, samples=8, pixel_size=0.25, bounces=1)
     reference = lux_map(scene, samples=256, pixel_size=0.25, bounces=1)
     shape = low["lux"].shape
@@ -41,12 +42,18 @@ def test_noise_intervals_cover_a_reference_render_at_their_claimed_rate(addon):
             cells[f"{i},{j}"] = mask
     groups = [dict(group, sigma=None) for group in low["groups"]]     # the reference has the same profiles
     claimed = figures([LuxEnsemble(low["halves"], groups, cells, smooth_px=1.0)], np.random.default_rng(5),
-                      count=400, flame_range=(1.0, 1.0))["a"]["mean"]
-    truth = LuxEnsemble(reference["halves"], groups, cells, smooth_px=1.0).nominal()[0]
-    covered = (claimed["low"] <= truth) & (truth <= claimed["high"])
+                      count=400, flame_range=(1.0, 1.0))["a"]
+    truth, true_shares = LuxEnsemble(reference["halves"], groups, cells, smooth_px=1.0).nominal()
+    mean = claimed["mean"]
+    covered = (mean["low"] <= truth) & (truth <= mean["high"])
     assert len(truth) > 300
     assert 0.90 <= covered.mean() <= 0.99, covered.mean()
-    assert claimed["dominant"] == "noise"
+    assert mean["dominant"] == "noise"
+    share = claimed["share"]
+    moving = (true_shares > 0) & (true_shares < 1)          # blocks the thresholds cross
+    inside = (share["low"] <= true_shares + 1e-12) & (true_shares - 1e-12 <= share["high"])
+    assert moving.sum() >= 20
+    assert inside[moving].mean() >= 0.85, (inside[moving].mean(), moving.sum())
 
 
 def test_compare_verb_writes_maps_table_and_summary(tmp_path):
