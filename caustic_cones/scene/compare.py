@@ -53,7 +53,10 @@ def _check_same_grid(a, b):
 
 
 def compare(result_a, result_b, draws=400, seed=0, flame_range=None):
-    """The comparison: {'regions', 'figures' (scene.uncertainty.figures), 'difference' map, 'smoothed'}."""
+    """The comparison: {'regions', 'figures' (scene.uncertainty.figures), 'difference' map, 'smoothed', 'seconds'}."""
+    import time
+
+    started = time.perf_counter()
     _check_same_grid(result_a, result_b)
     cells = regions(result_a["lux"].shape, result_a["extent"], result_a["plan"])
     ensembles = [ensemble(result_a, cells), ensemble(result_b, cells)]
@@ -63,7 +66,7 @@ def compare(result_a, result_b, draws=400, seed=0, flame_range=None):
     return {"regions": [(name, nave, bay) for name, nave, bay, _ in cells], "figures": numbers,
             "difference": difference.astype(np.float32),
             "difference_smoothed": gaussian_blur(difference, result_a["smooth_m"] / result_a["pixel_size"]),
-            "groups": {"a": result_a["groups"], "b": result_b["groups"]}}
+            "groups": {"a": result_a["groups"], "b": result_b["groups"]}, "seconds": time.perf_counter() - started}
 
 
 def single(result, draws=400, seed=0, flame_range=None):
@@ -151,8 +154,11 @@ def summary_markdown(comparison, setups, labels, settings, table, command=None, 
     if command:
         lines += ["    " + command, ""]
     if seconds is not None:
-        lines += [f"The comparison took {seconds:.1f} s wall ({settings.get('cpu_seconds', float('nan')):.1f} s CPU) "
-                  f"on this machine.", ""]
+        stages = settings.get("stage_seconds") or {}
+        detail = "; ".join(f"{name} {value:.1f} s" for name, value in stages.items())
+        lines += [f"The comparison took {seconds:.1f} s wall ({settings.get('cpu_seconds', float('nan')):.1f} s CPU "
+                  f"of this process and its render threads) on this machine" + (f" ({detail})" if detail else "")
+                  + ".", ""]
     lines += ["## The whole floor", "",
               "Value ± combined standard uncertainty (95 % interval). The flame's output (5–13 lm for a 10 lm "
               "flame, a rectangular range, the same for every flame) is in every interval; the last column "
@@ -169,13 +175,15 @@ def summary_markdown(comparison, setups, labels, settings, table, command=None, 
                      f"{100 * floor['difference_' + p + '_high_at_flame']:.1f} % |")
     lines += ["", "## Which uncertainty dominates", "",
               "Standard uncertainty of each term on the whole floor (one term at a time):", "",
-              "| figure | flame | fitted profile | render noise | dominant (median over bays) |", "|---|---|---|---|---|"]
+              "| figure | flame | fitted profile | render noise | dominant on the floor | dominant in the median bay |",
+              "|---|---|---|---|---|---|"]
     for label, name in (("a", "A"), ("b", "B"), ("difference", "B − A")):
         for kind, prefix, scale, unit in (("mean", f"{label}_mean", 1.0, " lx"),
                                           ("share", f"{label}_share10", 100.0, " %")):
             what = f"{name} mean lx" if kind == "mean" else f"{name} floor ≥ 10 lx"
+            on_floor = max(TERMS, key=lambda t: floor[f"{prefix}_u_{t}"])
             lines.append(f"| {what} | " + " | ".join(f"{scale * floor[f'{prefix}_u_{t}']:.3g}{unit}" for t in TERMS)
-                         + f" | {numbers[label][kind]['dominant']} |")
+                         + f" | {on_floor} | {numbers[label][kind]['dominant']} |")
     lines += ["", "Profile bands of the lamp groups (relative standard uncertainty of the downward flux):", ""]
     for key, label in (("a", "A"), ("b", "B")):
         for group in comparison["groups"][key]:

@@ -238,7 +238,7 @@ class CC_OT_compare_setups(bpy.types.Operator):
 
     def execute(self, context):
         from ...scene.compare import write_comparison
-        from ..verbs.compare import compare_scene, place_setup
+        from .compare import compare_scene, place_setup
 
         scene = context.scene
         settings = scene.caustic_cones_lux

@@ -54,40 +54,6 @@ def _flame_range(text):
     return low / FLAME_NOMINAL_LUMENS, high / FLAME_NOMINAL_LUMENS
 
 
-def place_setup(scene, setup, lean=True, progress=None):
-    """Replace the hall's lamps by ``setup``'s; ``lean``: no glass models, one-spot EEVEE bundles (lux maps only)."""
-    from ..lamps import place as lamps_place
-    from ..tags import JAR_ROLE, POLY_ROLE
-
-    lean_kwargs = {"models": False, "eevee_max_spots": 1} if lean else {}
-    placed = {}
-    if setup.jar:
-        placed["jar_lamps"] = lamps_place.place_jar_lamps(scene, progress=progress, **setup.jar_kwargs(),
-                                                          **lean_kwargs)["lamps"]
-    else:
-        lamps_place.remove_lamps(scene, JAR_ROLE)
-    if setup.poly:
-        placed["polycandela_cones"] = lamps_place.place_polycandela(scene, progress=progress, **setup.poly_kwargs(),
-                                                                    **lean_kwargs)["cones"]
-    else:
-        lamps_place.remove_lamps(scene, POLY_ROLE)
-    return placed
-
-
-def compare_scene(scene, setups, *, plane_height, samples, pixel_size, bounces, draws=400, flame_range=None,
-                  lean=True, progress=None):
-    """Place each set-up in turn, render its lux map; returns (result A, result B, comparison, placed counts)."""
-    from ...scene.compare import compare
-    from ..hall.lux_map import lux_map
-
-    results, placed = [], []
-    for setup in setups:
-        placed.append(place_setup(scene, setup, lean=lean, progress=progress))
-        results.append(lux_map(scene, plane_height=plane_height, samples=samples, pixel_size=pixel_size,
-                               bounces=bounces))
-    return results[0], results[1], compare(results[0], results[1], draws=draws, flame_range=flame_range), placed
-
-
 def run(args):
     started, cpu_started = time.perf_counter(), time.process_time()
     from ...scene.setup import LampSetup
@@ -118,6 +84,8 @@ def run(args):
         plan = plan_for_section(args.section, naves=args.naves, bays=args.bays, first_bay=args.first_bay)
         scene = fresh_file(register=True)
         build_mosque(scene, plan)
+    from ..hall.compare import compare_scene
+
     result_a, result_b, comparison, placed = compare_scene(
         scene, setups, plane_height=args.plane_height, samples=args.samples, pixel_size=args.pixel_size,
         bounces=args.bounces, draws=args.draws, flame_range=flame_range)
@@ -127,7 +95,8 @@ def run(args):
     settings = {"plane_height": args.plane_height, "pixel_size": args.pixel_size, "samples": result_a["samples"],
                 "bounces": args.bounces, "smooth_m": result_a["smooth_m"], "draws": args.draws,
                 "flame_range_lm": [10 * v for v in flame_range], "placed": placed,
-                "render_seconds": [result_a["seconds"], result_b["seconds"]], "cpu_seconds": cpu}
+                "render_seconds": [result_a["seconds"], result_b["seconds"]], "cpu_seconds": cpu,
+                "stage_seconds": comparison["stage_seconds"]}
     command = "python -m caustic_cones compare " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
         if sys.argv[1:2] == ["compare"] else None
     paths, table = write_comparison(args.out, result_a, result_b, comparison, setups, (args.label_a, args.label_b),

@@ -18,7 +18,7 @@ def _cli(*args):
 
 
 def test_noise_intervals_cover_a_reference_render_at_their_claimed_rate(addon):
-    """Two 100 lm jar lamps in the test section (bright enough to cross 5-20 lx): the 95 % intervals of 2 x 2 pixel
+    """Two 400 lm jar lamps in the test section (bright enough to cross 5-20 lx): the 95 % intervals of 2 x 2 pixel
     block means and readable shares claimed from an 8-sample map (two renders of 4) hold the 256-sample
     reference (whose own noise variance is 1/32 of the claim's) at about the claimed rate."""
     bpy = addon
@@ -30,7 +30,7 @@ def test_noise_intervals_cover_a_reference_render_at_their_claimed_rate(addon):
 
     scene = bpy.context.scene
     build_mosque(scene, plan_for_section("test"))
-    lamps_place.place_jar_lamps(scene, spacing=6.0, models=False, eevee_max_spots=1, lumens=100.0)
+    lamps_place.place_jar_lamps(scene, spacing=6.0, models=False, eevee_max_spots=1, lumens=400.0)
     low = lux_map(scene, samples=8, pixel_size=0.25, bounces=1)
     reference = lux_map(scene, samples=256, pixel_size=0.25, bounces=1)
     shape = low["lux"].shape
@@ -50,7 +50,7 @@ def test_noise_intervals_cover_a_reference_render_at_their_claimed_rate(addon):
     assert 0.90 <= covered.mean() <= 0.99, covered.mean()
     assert mean["dominant"] == "noise"
     share = claimed["share"]
-    moving = (true_shares > 0) & (true_shares < 1)          # blocks the thresholds cross
+    moving = (true_shares > 0) & (true_shares < 1)          # blocks (and levels) the thresholds cross
     inside = (share["low"] <= true_shares + 1e-12) & (true_shares - 1e-12 <= share["high"])
     assert moving.sum() >= 20
     assert inside[moving].mean() >= 0.85, (inside[moving].mean(), moving.sum())
