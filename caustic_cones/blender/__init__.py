@@ -16,6 +16,7 @@ modules = [
     "flicker.build",
     "hall.build",
     "hall.operators",
+    "hall.lux_view",
 ]
 
 
