@@ -15,26 +15,61 @@ a floor tilted by ``tilt`` radians about world y passes through the origin with
 normal (sin t, 0, cos t), u = (cos t, 0, -sin t), v = (0, 1, 0).
 ``supersample`` k averages k x k points per pixel (the map is then a pixel
 average, as a renderer's is, instead of a point sample at the pixel centre).
+
+Every public function checks its numbers as the CLI does (InputError naming the argument):
+power finite and > 0 (W of flame flux), distances finite, the tilt finite and within 89 degrees.
 """
 import math
+import numbers
 
 import numpy as np
 
+from .errors import InputError
+
 _MIN_DISTANCE = 1e-12  # metres; a point on the apex itself receives nothing rather than inf
+MAX_TILT = math.radians(89.0)
+MAX_SAMPLES = 1 << 26   # res^2 * supersample^2 points at once: 64 Mi points are ~1.5 GB of float64 vectors
+
+
+def _finite(name, value):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} {value!r} must be a number") from None
+    if not math.isfinite(value):
+        raise InputError(f"{name} {value} must be a finite number")
+    return value
+
+
+def _positive(name, value):
+    value = _finite(name, value)
+    if not value > 0:
+        raise InputError(f"{name} {value:g} must be > 0")
+    return value
+
+
+def _count(name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+        raise InputError(f"{name} {value!r} must be an integer >= 1")
+    return int(value)
 
 
 def floor_frame(tilt):
     """(normal, u, v) unit vectors of a floor tilted by ``tilt`` radians about world y."""
+    tilt = _finite("floor tilt", tilt)
+    if abs(tilt) > MAX_TILT + 1e-12:
+        raise InputError(f"floor tilt {math.degrees(tilt):g} degrees must be within +-89")
     s, c = math.sin(tilt), math.cos(tilt)
     return np.array([s, 0.0, c]), np.array([c, 0.0, -s]), np.array([0.0, 1.0, 0.0])
 
 
 def floor_points(extent, res, tilt=0.0, supersample=1):
     """World points of the floor map's sample positions, shape (res, res, k*k, 3)."""
-    if res < 1 or supersample < 1:
-        raise ValueError(f"floor map: res ({res}) and supersample ({supersample}) must be >= 1")
-    if not (math.isfinite(extent) and extent > 0):
-        raise ValueError(f"floor map: extent {extent} must be a positive number")
+    res, supersample = _count("floor map: res", res), _count("floor map: supersample", supersample)
+    extent = _positive("floor map: extent", extent)
+    if res * res * supersample * supersample > MAX_SAMPLES:
+        raise InputError(f"floor map: res {res} with supersample {supersample} is {(res * supersample) ** 2} points "
+                         f"at once (at most {MAX_SAMPLES})")
     _, u_axis, v_axis = floor_frame(tilt)
     pixel = extent / res
     sub = (np.arange(supersample) + 0.5) / supersample
@@ -48,6 +83,12 @@ def floor_points(extent, res, tilt=0.0, supersample=1):
 
 def irradiance_at(profile, apex, points, normal, power=1.0):
     """E (W/m^2) at ``points`` (..., 3) on faces with unit ``normal`` (3,) from a profile at ``apex``."""
+    power = _positive("power", power)
+    apex, normal = np.asarray(apex, dtype=np.float64), np.asarray(normal, dtype=np.float64)
+    if apex.shape != (3,) or not np.isfinite(apex).all():
+        raise InputError(f"apex {apex.tolist()} must be 3 finite coordinates in metres")
+    if normal.shape != (3,) or not np.isfinite(normal).all() or not abs(np.linalg.norm(normal) - 1) < 1e-6:
+        raise InputError(f"normal {normal.tolist()} must be a unit vector")
     to_point = np.asarray(points, dtype=np.float64) - np.asarray(apex, dtype=np.float64)
     distance = np.linalg.norm(to_point, axis=-1)
     safe = np.maximum(distance, _MIN_DISTANCE)
@@ -60,6 +101,7 @@ def irradiance_at(profile, apex, points, normal, power=1.0):
 
 def floor_map(profile, apex_height, extent=1.2, res=256, tilt=0.0, power=1.0, supersample=1):
     """Irradiance map (res, res) of a profile whose apex is on the z axis at ``apex_height`` metres."""
+    power, apex_height = _positive("power", power), _finite("apex height", apex_height)
     normal, _, _ = floor_frame(tilt)
     points = floor_points(extent, res, tilt, supersample)
     apex = np.array([0.0, 0.0, apex_height])
@@ -68,7 +110,6 @@ def floor_map(profile, apex_height, extent=1.2, res=256, tilt=0.0, power=1.0, su
 
 def level_floor_irradiance(profile, radius, depth, power=1.0):
     """E(r) = power * I(theta) cos^3(theta) / depth^2 on a level floor ``depth`` m below the apex."""
-    if not depth > 0:
-        raise ValueError(f"level floor: depth {depth} must be > 0")
+    power, depth = _positive("power", power), _positive("level floor: depth", depth)
     theta = np.arctan2(np.asarray(radius, dtype=np.float64), depth)
     return power * profile.evaluate(theta) * np.cos(theta) ** 3 / depth ** 2

@@ -32,6 +32,9 @@ from .errors import InputError
 
 _REQUIRED_KEYS = ("theta_deg", "intensity")
 _ANGLE_TOLERANCE = 1e-9
+# W/sr per W of flame flux. A passive lamp sending all of its 1 W into 1e-9 sr (a cone of 0.001 degrees)
+# stays below it; larger values come from a broken file and overflow the spot-bundle fit and float32 renderers.
+MAX_INTENSITY = 1e9
 
 
 @dataclass
@@ -72,6 +75,10 @@ class CausticConeProfile:
         if (intensity < 0).any():
             bad = int(np.flatnonzero(intensity < 0)[0])
             raise ValueError(f"profile: intensity[{bad}] = {intensity[bad]:g} is negative")
+        if (intensity > MAX_INTENSITY).any():
+            bad = int(np.flatnonzero(intensity > MAX_INTENSITY)[0])
+            raise ValueError(f"profile: intensity[{bad}] = {intensity[bad]:g} W/sr per W is absurd "
+                             f"(more than {MAX_INTENSITY:g}, all of a 1 W flame in 1e-9 sr)")
         if (np.diff(theta) <= 0).any():
             bad = int(np.flatnonzero(np.diff(theta) <= 0)[0])
             raise ValueError(f"profile: theta must increase strictly (theta[{bad}] >= theta[{bad + 1}])")
@@ -149,6 +156,10 @@ class CausticConeProfile:
         missing = [key for key in _REQUIRED_KEYS if key not in data]
         if missing:
             raise ValueError(f"profile: missing keys {missing}")
+        if not isinstance(data.get("provenance") or {}, dict):
+            raise ValueError(f"profile: provenance must be an object, got {type(data['provenance']).__name__}")
+        if not isinstance(data.get("fixture", ""), str):
+            raise ValueError(f"profile: fixture must be a string, got {type(data['fixture']).__name__}")
         try:
             theta = np.radians(np.array(data["theta_deg"], dtype=np.float64))
             intensity = np.array(data["intensity"], dtype=np.float64)
@@ -177,15 +188,25 @@ class CausticConeProfile:
 
     @classmethod
     def load_json(cls, path):
-        """Read a profile JSON; any problem is an InputError naming the file."""
+        """Read a profile JSON; any problem is an InputError naming the file.
+
+        A file is a lamp to light a scene with, so one that emits nothing (every intensity 0) is refused
+        too; a profile built in memory may be dark (``scaled(0)``)."""
         try:
             with open(path, encoding="utf-8") as stream:
                 data = json.load(stream)
         except OSError as error:
             raise InputError(f"{path}: cannot read profile ({error.strerror or error})") from None
+        except UnicodeDecodeError as error:
+            raise InputError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
         except json.JSONDecodeError as error:
             raise InputError(f"{path}: not valid JSON ({error.msg} at line {error.lineno})") from None
+        except RecursionError:
+            raise InputError(f"{path}: not valid JSON (nested too deeply)") from None
         try:
-            return cls.from_dict(data)
+            profile = cls.from_dict(data)
         except ValueError as error:
             raise InputError(f"{path}: {error}") from None
+        if not profile.total_flux() > 0:
+            raise InputError(f"{path}: profile emits no light (every intensity is 0)")
+        return profile

@@ -14,8 +14,12 @@ rendered map too, so all engines answer for the same light.
 
 Bad arguments: exit status 2, one line, nothing written.
 """
+import contextlib
+import ctypes
 import json
 import math
+import os
+import sys
 import time
 
 from ..core.errors import InputError
@@ -97,13 +101,36 @@ def render(args):
     return image, seconds, extrapolated
 
 
+@contextlib.contextmanager
+def _stdout_to_stderr():
+    """Send what Blender prints on file descriptor 1 (e.g. ``Saved: '...'``) to stderr.
+
+    The contract allows exactly one JSON line on stdout; Blender's C code writes there
+    directly, so Python's ``sys.stdout`` cannot hold it back. C stdio buffers are flushed
+    before the descriptor is restored, or Blender's lines would follow the JSON at exit."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        ctypes.CDLL(None).fflush(None)
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def run(args):
     import numpy as np
 
     from ..core.exr import write_exr
 
     check_arguments(args)
-    image, seconds, extrapolated = render(args)
+    if args.engine == "model":
+        image, seconds, extrapolated = render(args)
+    else:
+        with _stdout_to_stderr():
+            image, seconds, extrapolated = render(args)
     image = np.asarray(image, dtype=np.float32)
     if image.shape != (args.res, args.res) or not np.isfinite(image).all():
         raise InputError(f"{args.engine}: produced a {image.shape} map with non-finite values" if image.ndim == 2

@@ -50,7 +50,6 @@ Blender light has.
 the floor is tilted (no capture saw a tilted floor).
 """
 import glob
-import json
 import math
 import os
 
@@ -156,10 +155,12 @@ class ProfileSet:
             paths = sorted(glob.glob(os.path.join(candidate, "*.json")))
             profiles = []
             for path in paths:
-                with open(path, encoding="utf-8") as handle:
-                    data = json.load(handle)
-                if data.get("provenance", {}).get("kind") == "fitted":
-                    profiles.append(CausticConeProfile.from_dict(data))
+                # any file that is not a valid profile is an error naming it, not a fit to skip
+                profile = CausticConeProfile.load_json(path)
+                if profile.provenance.get("kind") == "fitted":
+                    if profile.fill is None:
+                        raise InputError(f"{path}: fitted profile has no fill")
+                    profiles.append(profile)
             if profiles:
                 return cls(profiles, apparatus)
         raise InputError(f"no fitted profiles found in {' or '.join(folders)} (run `python -m caustic_cones fit`)")
@@ -370,7 +371,9 @@ def crossing_map(profile, flame_z, extent, res, supersample=2):
     from .cone import predict_radial
 
     pixel = extent / res
-    step = pixel / 4
+    # the source blur (sigma = s/2) leaves no detail finer than sigma/16 to resolve: a map of pixels far
+    # below the flame's size bins at that scale instead of the pixel's (whose blur band would be millions of bins)
+    step = max(pixel / 4, profile.source_radius / 32)
     radius = (np.arange(int(math.ceil(0.75 * extent / step)) + 1) + 0.5) * step
     values = predict_radial(profile, radius, flame_z, profile_depth(profile))
     sub = (np.arange(supersample) + 0.5) / supersample
@@ -392,7 +395,10 @@ def near_field_map(profile, apex_height, extent, res, tilt=0.0, supersample=2, f
         return crossing_map(profile, flame_z, extent, res, supersample)
 
     pixel = extent / res
-    sigma_px = profile.source_radius / 2 / pixel
+    sigma = profile.source_radius / 2
+    if pixel < sigma / 2:
+        return _blurred_at_source_scale(profile, apex_height, extent, res, tilt, supersample)
+    sigma_px = sigma / pixel
     if sigma_px < 0.3:
         return planes.floor_map(profile, apex_height, extent, res, tilt, supersample=supersample)
     pad = int(math.ceil(3 * sigma_px)) + 1
@@ -400,3 +406,22 @@ def near_field_map(profile, apex_height, extent, res, tilt=0.0, supersample=2, f
                               supersample=supersample)
     blurred = gaussian_filter(padded, sigma_px, mode="constant", cval=0.0)
     return blurred[pad:pad + res, pad:pad + res]
+
+
+def _blurred_at_source_scale(profile, apex_height, extent, res, tilt, supersample):
+    """The blurred point-apex map for pixels finer than half the blur's sigma (s/2).
+
+    The blur leaves nothing finer than sigma to show, so the map is computed on pixels of sigma/2
+    (the work no longer grows as (3 sigma / pixel)^2: 38 TiB at a 1 um map) and read at the requested
+    pixel centres by bilinear interpolation. The coarse pixels' box average adds sigma/sqrt(48) to
+    the blur in quadrature (1 % of sigma)."""
+    from scipy.ndimage import map_coordinates
+
+    pitch = profile.source_radius / 4
+    coarse_res = max(1, int(math.ceil(extent / pitch)))
+    coarse = near_field_map(profile, apex_height, coarse_res * pitch, coarse_res, tilt, supersample)
+    # pixel centres of the requested map, in the coarse map's index space (both centred, row 0 at +v)
+    centres = -extent / 2 + (np.arange(res) + 0.5) * (extent / res)
+    index = (centres + coarse_res * pitch / 2) / pitch - 0.5
+    rows, columns = np.meshgrid(index[::-1], index, indexing="ij")
+    return map_coordinates(coarse, [rows, columns], order=1, mode="nearest")
