@@ -553,15 +553,18 @@ def parse_apparatus(data, name="apparatus.toml"):
 def load_apparatus(path=None):
     """Read and validate ``captures/apparatus.toml`` (or ``path``)."""
     path = DEFAULT_PATH if path is None else os.fspath(path)
-    name = os.path.basename(path)
     try:
         with open(path, "rb") as handle:
             data = tomllib.load(handle)
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
+    except OSError as error:
+        raise InputError(f"{path}: cannot read the apparatus description ({error.strerror or error})") from None
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
     except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{name}: not valid TOML ({error})") from None
-    apparatus = parse_apparatus(data, name)
+        raise InputError(f"{path}: not valid TOML ({error})") from None
+    apparatus = parse_apparatus(data, path)
     return Apparatus(**{**apparatus.__dict__, "source": os.path.abspath(path)})
 
 

@@ -1,7 +1,7 @@
 """`python -m caustic_cones floor-map`: the floor-map contract of APPARATUS.md.
 
     floor-map --fixture {round,cone,flat} --fill W --height H [--tilt DEG] [--extent E]
-              [--res N] [--engine model|cycles|eevee] [--samples S] --out map.exr
+              [--res N] [--apparatus FILE] [--engine model|cycles|eevee] [--samples S] --out map.exr
 
 Writes a single-channel float EXR (W/m^2 per W of flame flux; row 0 at +y, column 0
 at -x seen from above, pixel centres; on a tilted floor u = (cos t, 0, -sin t),
@@ -47,6 +47,8 @@ def add_arguments(parser):
                         "at that fill times the neighbouring fits' photo corrections (default; quantile displacement "
                         "for profiles without ray optics), quantile displacement guided by the point-flame ray "
                         "optics, plain quantile displacement, or a linear blend of I")
+    parser.add_argument("--apparatus", default=None, help="apparatus description TOML (default: the project's own, "
+                        "captures/apparatus.toml)")
     parser.add_argument("--out", required=True, help="output EXR path")
 
 
@@ -72,7 +74,9 @@ def render(args):
     """(irradiance, seconds, extrapolated) for parsed arguments."""
     from . import predict
 
-    profiles = predict.ProfileSet.load(args.profiles)
+    from ..core.apparatus import load_apparatus
+
+    profiles = predict.ProfileSet.load(args.profiles, load_apparatus(getattr(args, "apparatus", None)))
     tilt = math.radians(args.tilt)
     start = time.perf_counter()
     if args.engine == "model":

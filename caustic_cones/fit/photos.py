@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.images import read_image
 
 FRAMES = ("lamp_on", "lamp_off")
 SATURATED_FRACTION = 0.995   # a frame this much clipped holds no information
@@ -50,26 +51,28 @@ def _meta_value(meta, name, keys, capture):
         for table in meta.values():
             if isinstance(table, dict) and key in table:
                 return table[key]
-    raise InputError(f"{capture}: meta.toml has no {keys[0]!r}")
+    raise InputError(f"{capture}: has no {keys[0]!r}")
 
 
 def read_meta(folder):
     name = os.path.basename(os.path.normpath(folder))
     path = os.path.join(folder, "meta.toml")
     if not os.path.isfile(path):
-        raise InputError(f"{name}: meta.toml is missing")
+        raise InputError(f"{path}: meta.toml is missing")
     try:
         with open(path, "rb") as handle:
             raw = tomllib.load(handle)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-        raise InputError(f"{name}: meta.toml is not valid TOML ({error})") from None
+        raise InputError(f"{path}: not valid TOML ({error})") from None
+    except OSError as error:
+        raise InputError(f"{path}: cannot read meta.toml ({error.strerror or error})") from None
     meta = {
-        "fixture": _meta_value(raw, "fixture", ("fixture",), name),
-        "fill": _meta_value(raw, "fill", ("fill", "fill_level"), name),
-        "height": _meta_value(raw, "height", ("height", "height_name", "mount_height"), name),
-        "exposures_s": _meta_value(raw, "exposures", ("exposures_s", "exposures"), name),
-        "sheet_transmittance": _meta_value(raw, "transmittance", ("sheet_transmittance", "transmittance"), name),
-        "gain": _meta_value(raw, "gain", ("gain",), name),
+        "fixture": _meta_value(raw, "fixture", ("fixture",), path),
+        "fill": _meta_value(raw, "fill", ("fill", "fill_level"), path),
+        "height": _meta_value(raw, "height", ("height", "height_name", "mount_height"), path),
+        "exposures_s": _meta_value(raw, "exposures", ("exposures_s", "exposures"), path),
+        "sheet_transmittance": _meta_value(raw, "transmittance", ("sheet_transmittance", "transmittance"), path),
+        "gain": _meta_value(raw, "gain", ("gain",), path),
     }
     for optional, keys in (("focal_px", ("focal_px", "focal")), ("shot", ("noise_shot", "shot")),
                            ("read", ("noise_read", "read")), ("fill_value", ("fill_value",)),
@@ -84,11 +87,11 @@ def read_meta(folder):
     for key in ("sheet_transmittance", "gain"):
         value = meta[key]
         if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-            raise InputError(f"{name}: meta.toml {key} = {value!r} must be a positive number")
+            raise InputError(f"{path}: {key} = {value!r} must be a positive number")
     exposures = meta["exposures_s"]
     if not isinstance(exposures, list) or len(exposures) < 2 or not all(
             isinstance(t, (int, float)) and t > 0 for t in exposures):
-        raise InputError(f"{name}: meta.toml exposures must list at least two positive exposure times")
+        raise InputError(f"{path}: exposures must list at least two positive exposure times")
     return name, meta
 
 
@@ -99,8 +102,6 @@ def _exposure_of(path, frame):
 
 def load_capture(folder):
     """Read and check one capture folder; returns a :class:`Capture`."""
-    import cv2
-
     name, meta = read_meta(folder)
     exposures = sorted(float(t) for t in meta["exposures_s"])
     capture = Capture(name, os.path.abspath(folder), meta, exposures)
@@ -115,18 +116,16 @@ def load_capture(folder):
         for t in exposures:
             match = [p for tt, p in by_exposure.items() if math.isclose(tt, t, rel_tol=1e-3)]
             if not match:
-                raise InputError(f"{name}: photo {frame} at exposure {t:g} s is missing")
-            image = cv2.imread(match[0], cv2.IMREAD_COLOR)
-            if image is None:
-                raise InputError(f"{name}: photo {os.path.basename(match[0])} is not a readable JPEG")
+                raise InputError(f"{os.path.join(folder, 'photos')}: photo {frame} at exposure {t:g} s is missing")
+            image = read_image(match[0], "photograph")
             if shape is None:
                 shape = image.shape
             elif image.shape != shape:
-                raise InputError(f"{name}: photo {os.path.basename(match[0])} is {image.shape[1]}x{image.shape[0]}, "
+                raise InputError(f"{match[0]}: photo is {image.shape[1]}x{image.shape[0]}, "
                                  f"the others {shape[1]}x{shape[0]}")
             images.append(image)
             capture.files.append(os.path.relpath(match[0], folder))
-        check_bracket(name, frame, images, exposures)
+        check_bracket(os.path.join(folder, "photos"), frame, images, exposures)
         capture.frames[frame] = images
     return capture
 

@@ -91,7 +91,11 @@ def measure_capture(folder, apparatus, hdr_method="srgb"):
                                      exclude=exclude | (sector_index != k)) for k in range(SECTORS)]
     fill = meta.get("fill_value", meta["fill"])
     height = meta.get("height_m", meta["height"])
-    configuration = apparatus.configuration(meta["fixture"], fill, height)
+    try:
+        configuration = apparatus.configuration(meta["fixture"], fill, height)
+    except (ValueError, KeyError, TypeError) as error:
+        # the apparatus names the bad fixture, fill or height; the user must learn which file says it
+        raise InputError(f"{os.path.join(folder, 'meta.toml')}: {error}") from None
     return {"name": capture.name, "capture": capture, "measurement": measurement, "centre": centre,
             "profile": profile, "sectors": sectors, "configuration": configuration,
             "fixture": str(meta["fixture"]), "fill_name": str(meta["fill"]), "height_name": str(meta["height"]),

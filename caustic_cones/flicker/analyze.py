@@ -113,8 +113,7 @@ class FlickerAnalysis:
         lengths = {len(getattr(self, name)) for name in CHANNELS}
         if len(lengths) != 1:
             raise InputError(f"flicker analysis: channels {CHANNELS} have different lengths {sorted(lengths)}")
-        if not self.fps > 0:
-            raise InputError(f"flicker analysis: fps must be > 0 (got {self.fps})")
+        self.fps = spectrum.check_fps(self.fps, "flicker analysis: fps")
         if not self.spectra:
             self.spectra = self._spectra()
 

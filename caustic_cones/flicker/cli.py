@@ -20,6 +20,7 @@ import tempfile
 import numpy as np
 
 from ..core.errors import InputError
+from .spectrum import check_fps
 
 
 def add_arguments(parser):
@@ -70,8 +71,8 @@ def run(args):
     from .analyze import analyze_video, write_json_atomic
 
     if args.flicker_verb == "analyze":
-        if args.fps is not None and not args.fps > 0:
-            raise InputError(f"--fps must be > 0 (got {args.fps})")
+        if args.fps is not None:
+            check_fps(args.fps, "--fps")
         analysis = analyze_video(args.video, fps=args.fps)
         if args.out:
             analysis.save_json(args.out)
@@ -85,6 +86,8 @@ def run(args):
         raise InputError(f"--count must be >= 1 (got {args.count})")
     if args.frames < 1:
         raise InputError(f"--frames must be >= 1 (got {args.frames})")
+    if args.fps is not None:
+        check_fps(args.fps, "--fps")
     model = load_model(args.analysis)
     seeds = list(range(args.seed, args.seed + args.count))
     series = model.synthesize(args.frames, seeds, fps=args.fps)

@@ -47,6 +47,7 @@ MODEL_CHANNELS = ("brightness", "height", "width", "lean_px")
 MAX_ORDER = 30
 MIN_LENGTH = 4096
 SYNTHESIS_CHUNK = 64        # series per FFT batch (bounds memory for thousands of lamps)
+MAX_SYNTHESIS_SAMPLES = 1 << 25   # series x frames at once: 32 Mi frames of 4 channels are 1 GB of float64
 
 
 def fit_var(x, max_order=MAX_ORDER):
@@ -92,8 +93,7 @@ class FlickerModel:
         self.height_mean_px = float(height_mean_px)
         self.width_mean_px = float(width_mean_px)
         self.provenance = dict(provenance or {})
-        if not self.fps > 0:
-            raise InputError(f"flicker model: key 'fps' must be > 0 (got {fps})")
+        self.fps = spectrum.check_fps(self.fps, "flicker model: key 'fps'")
         if self.coefficients.ndim != 3 or self.coefficients.shape[1:] != (k, k) or len(self.coefficients) < 1:
             raise InputError(f"flicker model: key 'coefficients' must have shape (p, {k}, {k}), p >= 1")
         if self.innovation_covariance.shape != (k, k):
@@ -186,14 +186,16 @@ class FlickerModel:
             raise InputError(f"flicker synthesis: frames must be >= 1 (got {frames})")
         if not seeds:
             raise InputError("flicker synthesis: need at least one seed")
-        if not target > 0:
-            raise InputError(f"flicker synthesis: fps must be > 0 (got {fps})")
+        target = spectrum.check_fps(target, "flicker synthesis: fps")
         if target > self.fps * (1 + 1e-9):
             raise InputError(f"flicker synthesis: target {target:g} fps is faster than the flame video's "
                              f"{self.fps:g} fps (nothing is known above its Nyquist rate)")
         needed = frames if target == self.fps else int(math.ceil(frames * self.fps / target)) + 1
         length = max(needed, MIN_LENGTH)
         length += length % 2
+        if len(seeds) * length > MAX_SYNTHESIS_SAMPLES:
+            raise InputError(f"flicker synthesis: {len(seeds)} series of {length} model frames is more than "
+                             f"{MAX_SYNTHESIS_SAMPLES} at once (fewer --frames or --count)")
         k = len(MODEL_CHANNELS)
         bins = length // 2 + 1
         # E[X X^H] = M * (two-sided spectrum per radian-sample) = M * shaping shaping^H

@@ -23,6 +23,21 @@ import numpy as np
 from ..core.errors import InputError
 
 MIN_DOMINANT_HZ = 1.0
+# The dominant-frequency search runs from MIN_DOMINANT_HZ to the Nyquist rate on a 0.01 Hz grid, so a
+# frame rate needs a Nyquist rate above 1 Hz, and above 10 000 fps the grid alone is 500 000 points.
+MIN_FPS, MAX_FPS = 3.0, 10000.0
+
+
+def check_fps(fps, what):
+    """``fps`` as a float, or InputError naming ``what`` (e.g. '--fps', 'video.mp4: frame rate')."""
+    try:
+        value = float(fps)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} {fps!r} must be a number of frames per second") from None
+    if not MIN_FPS <= value <= MAX_FPS:
+        raise InputError(f"{what} {value:g} must be in [{MIN_FPS:g}, {MAX_FPS:g}] frames per second "
+                         f"(the flicker search runs from {MIN_DOMINANT_HZ:g} Hz to the Nyquist rate)")
+    return value
 
 
 def default_nperseg(n):

@@ -7,6 +7,8 @@ frame rate; a folder does not, so its rate must be given.
 import os
 
 from ..core.errors import InputError
+from ..core.images import read_image
+from .spectrum import check_fps
 
 FRAME_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
 
@@ -34,13 +36,17 @@ def open_video(path, fps=None):
             raise InputError(f"{path}: a frame folder has no frame rate; give --fps")
 
         def frames():
+            first = None
             for file in files:
-                image = cv2.imread(file, cv2.IMREAD_COLOR)
-                if image is None:
-                    raise InputError(f"{file}: not a readable image")
+                image = read_image(file, "frame")
+                if first is None:
+                    first = image.shape
+                elif image.shape != first:
+                    raise InputError(f"{file}: frame is {image.shape[1]}x{image.shape[0]} px, the folder's first "
+                                     f"frame {os.path.basename(files[0])} is {first[1]}x{first[0]}")
                 yield image
 
-        return float(fps), frames(), len(files)
+        return check_fps(fps, f"{path}: frame rate"), frames(), len(files)
     if not os.path.isfile(path):
         raise InputError(f"{path}: no such video file or frame folder")
     capture = cv2.VideoCapture(path)
@@ -50,6 +56,11 @@ def open_video(path, fps=None):
     if not rate > 0:
         capture.release()
         raise InputError(f"{path}: video has no frame rate; give --fps")
+    try:
+        rate = check_fps(rate, f"{path}: frame rate")
+    except InputError:
+        capture.release()
+        raise
     count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT) or 0) or None
 
     def frames():

@@ -89,7 +89,7 @@ def _swap(photos):
 BAD = {
     "missing photo": (lambda p: os.remove(os.path.join(p, "lamp_on_1.jpg")), "lamp_on at exposure 1 s is missing"),
     "unreadable photo": (lambda p: open(os.path.join(p, "lamp_on_1.jpg"), "wb").write(b"not a jpeg"),
-                         "not a readable JPEG"),
+                         "not a JPEG file"),
     "marker hidden": (lambda p: [_rewrite(p, f, _hide_marker) for f in ("lamp_on", "lamp_off")],
                       "marker(s) [0] not found"),
     "saturated bracket": (lambda p: _rewrite(p, "lamp_on", lambda im, _: np.full_like(im, 255)), "saturated"),
