@@ -1,7 +1,8 @@
-"""Write a folder of results all at once: readers see the old folder or the complete new one."""
+"""Write results all at once: readers see the old outputs or the complete new ones, never a mix."""
 import contextlib
 import os
 import shutil
+import signal
 
 
 @contextlib.contextmanager
@@ -22,3 +23,43 @@ def replacing_folder(final):
     except BaseException:
         shutil.rmtree(temporary, ignore_errors=True)
         raise
+
+
+@contextlib.contextmanager
+def staged_files(*finals):
+    """Yield a list of empty staging folders, one per folder in ``finals``; on success move every file staged there into
+    its final folder, with the same relative path, all or none.
+
+    For outputs that share their folder with files the run does not own (``captures/fits`` holds other
+    groups' fits, ``reports/bench`` the hand-written notes): files the run did not write are kept. A signal
+    (SIGINT, SIGTERM) arriving while the files are moved is held until the last one is in place, so an
+    interrupt leaves either the previous outputs or the complete new set, never a mix; if the block raises
+    or is interrupted, nothing is moved and the staging folders are removed.
+    """
+    stages = []
+    try:
+        for final in finals:
+            parent, name = os.path.split(os.path.abspath(final))
+            os.makedirs(parent, exist_ok=True)
+            stage = os.path.join(parent, f".tmp-{name}")
+            shutil.rmtree(stage, ignore_errors=True)
+            os.makedirs(stage)
+            stages.append(stage)
+        yield stages
+        moves = []
+        for stage, final in zip(stages, finals):
+            for folder, _, files in os.walk(stage):
+                for file in files:
+                    source = os.path.join(folder, file)
+                    moves.append((source, os.path.join(final, os.path.relpath(source, stage))))
+        held = {signal.SIGINT, signal.SIGTERM}
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+        try:
+            for source, target in moves:
+                os.makedirs(os.path.dirname(target), exist_ok=True)
+                os.replace(source, target)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+    finally:
+        for stage in stages:
+            shutil.rmtree(stage, ignore_errors=True)

@@ -69,6 +69,7 @@ import time
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.folders import staged_files
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DEFAULT_CONFIG = "round-high-fifteen_inch"
@@ -338,6 +339,14 @@ def _fmt(value):
 
 
 def run(args):
+    work = tempfile.mkdtemp(prefix="bench-work-")
+    try:
+        return _run(args, work)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _run(args, work):
     start_all = time.perf_counter()
     from ..core.apparatus import load_apparatus
     from ..rig.captures import parse_config_id
@@ -347,15 +356,13 @@ def run(args):
     if repeats < 1:
         raise InputError(f"--repeats must be >= 1, got {repeats}")
     res = sweep["res"]
-    out = args.out or (tempfile.mkdtemp(prefix="bench-quick-") if args.quick else os.path.join(ROOT, "reports", "bench"))
-    os.makedirs(out, exist_ok=True)
+    out = args.out or (None if args.quick else os.path.join(ROOT, "reports", "bench"))
     families = set(args.only or ["mitsuba", "physical", "cone", "eevee", "model", "spot", "projector", "scaling"])
     machine = machine_info()
     app = load_apparatus()
     configuration = app.configuration(fixture, fill_name, height_name)
     flame_height = configuration.flame_center[2]
     truth, truth_path = load_truth(args.captures, args.config, res)
-    work = tempfile.mkdtemp(prefix="bench-work-")
     fill_value, height_value = app.liquid.fill(fill_name), app.height(height_name)
     profile_set, no_fit = (None, "--profile given") if args.profile else fitted_profiles()
     if args.profile:
@@ -517,17 +524,20 @@ def run(args):
                    projector_photo=photo_note, spot_half_angle_deg=math.degrees(alpha), spot_power_w=spot_power,
                    projector_strength=strength, res=res, repeats=repeats, quick=bool(args.quick),
                    command="python -m caustic_cones bench" + (" --quick" if args.quick else ""))
-    _write_csv(os.path.join(out, "bench.csv"), CSV_FIELDS, rows)
-    _write_csv(os.path.join(out, "scaling.csv"), SCALING_FIELDS, scaling_rows)
-    _write_csv(os.path.join(out, "fits.csv"), FIT_FIELDS, fits)
-    with open(os.path.join(out, "machine.json"), "w", encoding="utf-8") as stream:
-        json.dump(_json_safe({**machine, "headline": headline}), stream, indent=1, default=str)
-        stream.write("\n")
     from . import bench_report
-    bench_report.write_markdown(os.path.join(out, "bench.md"), rows, scaling_rows, fits, headline, machine)
-    bench_report.plot_error_vs_time(os.path.join(out, "error_vs_time.png"), rows, fits, headline)
-    bench_report.plot_scaling(os.path.join(out, "scaling.png"), scaling_rows)
-    shutil.rmtree(work, ignore_errors=True)
+    out = out or tempfile.mkdtemp(prefix="bench-quick-")
+    # the tables, machine.json, bench.md and the plots replace the previous ones together; the folder's other
+    # files (hard_cases.md) stay
+    with staged_files(out) as (stage,):
+        _write_csv(os.path.join(stage, "bench.csv"), CSV_FIELDS, rows)
+        _write_csv(os.path.join(stage, "scaling.csv"), SCALING_FIELDS, scaling_rows)
+        _write_csv(os.path.join(stage, "fits.csv"), FIT_FIELDS, fits)
+        with open(os.path.join(stage, "machine.json"), "w", encoding="utf-8") as stream:
+            json.dump(_json_safe({**machine, "headline": headline}), stream, indent=1, default=str)
+            stream.write("\n")
+        bench_report.write_markdown(os.path.join(stage, "bench.md"), rows, scaling_rows, fits, headline, machine)
+        bench_report.plot_error_vs_time(os.path.join(stage, "error_vs_time.png"), rows, fits, headline)
+        bench_report.plot_scaling(os.path.join(stage, "scaling.png"), scaling_rows)
     print(json.dumps(_json_safe({"out": out, "rows": len(rows), "scaling_rows": len(scaling_rows),
                                  "seconds": round(machine["bench_seconds"], 1),
                                  **{k: v for k, v in headline.items() if not isinstance(v, dict)}})))

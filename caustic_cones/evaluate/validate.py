@@ -39,6 +39,7 @@ import tempfile
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.folders import staged_files
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 EXTENT = 1.2
@@ -72,6 +73,11 @@ def _load_inputs(captures, fits):
     for path in sorted(glob.glob(os.path.join(fits, "*.json"))):
         profile = CausticConeProfile.load_json(path)
         if profile.provenance.get("kind") == "fitted":
+            captured = profile.provenance.get("captures")
+            if not (isinstance(captured, list) and captured and all(isinstance(c, str) for c in captured)):
+                raise InputError(f"{path}: provenance.captures must list the capture names the profile was fitted to")
+            if profile.fill is None:
+                raise InputError(f"{path}: fitted profile has no fill")
             profiles[os.path.basename(path)[:-5]] = profile
     if not profiles:
         raise InputError(f"{fits}: no fitted profiles (run `python -m caustic_cones fit` first)")
@@ -233,8 +239,10 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
     if not skip_hdr:
         results["hdr"] = hdr_comparison(captures, apparatus, truth, progress)
 
-    figures = make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles, results, apparatus)
-    write_report(out, results, figures)
+    # the figures, README and results.json replace the previous report together (an interrupt keeps it whole)
+    with staged_files(out) as (staging,):
+        figures = make_figures(staging, profiles, truth, measured, predictions, loo_fill_profiles, results, apparatus)
+        write_report(staging, results, figures)
     return results
 
 
@@ -736,13 +744,19 @@ def update_far_field(references, fits, out, captures=None, progress=print):
         raise InputError(f"--far-field-only: no references in {references} (run `make references`)")
     with open(readme_path, encoding="utf-8") as handle:
         readme = handle.read()
-    with open(json_path, encoding="utf-8") as handle:
-        results = json.load(handle)
+    try:
+        with open(json_path, encoding="utf-8") as handle:
+            results = json.load(handle)
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise InputError(f"{json_path}: not valid JSON ({error}); run the full validation") from None
+    if not isinstance(results, dict):
+        raise InputError(f"{json_path}: expected a JSON object, got {type(results).__name__}; run the full validation")
     alternatives = far_field_alternatives(references, captures, fits, progress) if captures else {}
     results["far_field"] = rows
     results["far_field_cause"] = alternatives
-    _atomic_write(readme_path, splice_far_field(readme, rows, alternatives))
-    _atomic_write(json_path, json.dumps(results, indent=1, default=float) + "\n")
+    with staged_files(out) as (staging,):
+        _atomic_write(os.path.join(staging, "README.md"), splice_far_field(readme, rows, alternatives))
+        _atomic_write(os.path.join(staging, "results.json"), json.dumps(results, indent=1, default=float) + "\n")
     return rows
 
 

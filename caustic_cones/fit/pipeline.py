@@ -30,6 +30,7 @@ import numpy as np
 
 from ..core.apparatus import load_apparatus
 from ..core.errors import InputError
+from ..core.folders import staged_files
 from ..core.ies import write_ies
 from . import calibrate, cone, photos, radial, raytrace
 
@@ -204,8 +205,6 @@ def _groups(measured):
 
 
 def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=False, progress=print):
-    from ..core.exr import write_exr
-
     apparatus = load_apparatus()
     folders = capture_folders(captures)
     if configs:
@@ -245,8 +244,20 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
             entry["ideal"][m["name"]] = ideal
         results[key] = entry
 
-    # everything computed: now write
-    os.makedirs(out, exist_ok=True)
+    # everything computed: now write, all files at once (an interrupt leaves the previous fits)
+    finals = [out] + ([os.path.join(ROOT, "caustic_cones", "profiles")] if export_builtins else [])
+    with staged_files(*finals) as stages:
+        _write_results(stages[0], stages[1] if export_builtins else None, measured, results)
+    for key, entry in results.items():
+        fit = entry["fit"]
+        progress(f"{key}: apex {fit.apex_offset * 1000:.1f} mm below flame, source {fit.source_radius * 1000:.1f} mm, "
+                 "residual " + ", ".join(f"{n} {v:.3f}" for n, v in fit.residuals.items()))
+    return results
+
+
+def _write_results(out, builtins, measured, results):
+    from ..core.exr import write_exr
+
     for m in measured:
         write_exr(os.path.join(out, "measured", m["name"] + ".exr"), np.nan_to_num(m["map"], nan=-1.0), half=True)
         _atomic_json(os.path.join(out, "measured", m["name"] + ".json"),
@@ -263,12 +274,8 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
             entry["loo_height"].save_json(os.path.join(out, "loo_height", key + ".json"))
         for name, ideal in entry["ideal"].items():
             ideal.save_json(os.path.join(out, "ideal", name + ".json"))
-        if export_builtins:
-            entry["profile"].save_json(os.path.join(ROOT, "caustic_cones", "profiles", key + ".json"))
-        fit = entry["fit"]
-        progress(f"{key}: apex {fit.apex_offset * 1000:.1f} mm below flame, source {fit.source_radius * 1000:.1f} mm, "
-                 "residual " + ", ".join(f"{n} {v:.3f}" for n, v in fit.residuals.items()))
-    return results
+        if builtins:
+            entry["profile"].save_json(os.path.join(builtins, key + ".json"))
 
 
 def run(args):
