@@ -9,7 +9,8 @@ malformed arguments, and :class:`caustic_cones.core.errors.InputError` (or a
 ``ValueError``/``OSError`` raised while reading user data) does it for the rest.
 
 An interrupt (SIGINT, as Ctrl-C sends, or SIGTERM) ends every verb the same way: it is
-raised as :class:`Interrupted` wherever the verb is, so each output written through
+raised as :class:`Interrupted` wherever the verb is (except inside an import or while finished
+outputs are moved into place: :mod:`caustic_cones.core.interrupts`), so each output written through
 :mod:`caustic_cones.core.folders` is left as it was before, and the command prints one
 line and exits with the shell's status for that signal (130, 143). SIGINT is handled even
 when the process was started with it ignored (a background job of a non-interactive
@@ -21,7 +22,9 @@ import importlib
 import signal
 import sys
 
+from .core import interrupts
 from .core.errors import InputError
+from .core.interrupts import Interrupted  # noqa: F401  (what a verb's interrupt is raised as)
 
 # verb -> (module, one-line help)
 VERBS = {
@@ -36,22 +39,6 @@ VERBS = {
 }
 
 
-class Interrupted(KeyboardInterrupt):
-    """The command received ``signum``; raised from the signal handler."""
-
-    def __init__(self, signum):
-        super().__init__(signum)
-        self.signum = signum
-
-
-_signals_received = []
-
-
-def _raise_interrupted(signum, frame):
-    _signals_received.append(signum)
-    raise Interrupted(signum)
-
-
 def _signal_behind(error):
     """The signal that caused ``error``, or None. Once a signal has arrived, whatever the verb
     raises is its consequence: a library may re-raise the interrupt as another exception (Dr.Jit
@@ -59,7 +46,7 @@ def _signal_behind(error):
     if isinstance(error, KeyboardInterrupt):
         # a Mitsuba pass cancelled by SIGINT arrives as the tracer's RenderInterrupted, without a signum
         return getattr(error, "signum", signal.SIGINT)
-    return _signals_received[-1] if _signals_received else None
+    return interrupts.received[-1] if interrupts.received else None
 
 
 def main(argv=None):
@@ -79,8 +66,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog=f"python -m caustic_cones {ns.verb}", description=VERBS[ns.verb][1])
     module.add_arguments(parser)
     args = parser.parse_args(argv[1:])
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, _raise_interrupted)
+    previous = interrupts.install()
     try:
         return int(module.run(args) or 0)
     except BaseException as error:
@@ -93,3 +79,6 @@ def main(argv=None):
             print(f"error: {error}", file=sys.stderr)
             return 2
         raise
+    finally:
+        # a caller of main() in the same process (a test, a script) gets its own handlers back
+        interrupts.restore(previous)

@@ -2,7 +2,8 @@
 import contextlib
 import os
 import shutil
-import signal
+
+from . import interrupts
 
 
 @contextlib.contextmanager
@@ -52,14 +53,10 @@ def staged_files(*finals):
                 for file in files:
                     source = os.path.join(folder, file)
                     moves.append((source, os.path.join(final, os.path.relpath(source, stage))))
-        held = {signal.SIGINT, signal.SIGTERM}
-        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-        try:
+        with interrupts.held():
             for source, target in moves:
                 os.makedirs(os.path.dirname(target), exist_ok=True)
                 os.replace(source, target)
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
     finally:
         for stage in stages:
             shutil.rmtree(stage, ignore_errors=True)

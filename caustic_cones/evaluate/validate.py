@@ -92,6 +92,21 @@ def _load_inputs(captures, fits):
     return profiles, truth, measured
 
 
+def fit_summary(profile):
+    """The fitted parameters the report lists; a profile written by hand (not by `fit`) has only some of
+    them in its provenance: the apex and source come from the profile itself, the rest is left empty."""
+    provenance = profile.provenance
+    numbers = {k: v for k, v in provenance.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    residuals = provenance.get("residual_rel_l2")
+    choice = provenance.get("model_choice")
+    return {"apex_offset_m": numbers.get("apex_offset_m", profile.apex_offset),
+            "source_radius_m": numbers.get("source_radius_m", profile.source_radius),
+            "residual_rel_l2": {str(n): float(v) for n, v in residuals.items() if isinstance(v, (int, float))}
+            if isinstance(residuals, dict) else {},
+            "smoothness": numbers.get("smoothness"), "measured_theta_max_deg": numbers.get("measured_theta_max_deg"),
+            "model_choice": choice if isinstance(choice, dict) else None}
+
+
 def _summary(values):
     values = [v for v in values if v is not None and math.isfinite(v)]
     if not values:
@@ -139,9 +154,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
     truth_res = next(iter(truth.values())).shape[0]
     for key, profile in sorted(profiles.items()):
         fixture = profile.fixture
-        results["fits"][key] = {k: profile.provenance.get(k) for k in
-                                ("apex_offset_m", "source_radius_m", "residual_rel_l2", "smoothness",
-                                 "measured_theta_max_deg", "model_choice")}
+        results["fits"][key] = fit_summary(profile)
         results["fits"][key]["correction"] = (profile.provenance.get("ray_optics") or {}).get("correction")
         results["fits"][key]["total_flux"] = profile.total_flux()
         for name in profile.provenance["captures"]:

@@ -11,15 +11,14 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 from caustic_cones.core.apparatus import DEFAULT_PATH
 from caustic_cones.rig.captures import is_complete
+from interrupting import ROOT, error_lines, finish, start, wait_for
 
-ROOT = Path(__file__).resolve().parents[2]
 CONFIG = "round-high-fifteen_inch"
 SECOND = "cone-none-ground"
 
@@ -43,37 +42,10 @@ def _previous_folder(out):
 
 
 def _start(apparatus, out, *configs, budget, ignore_sigint=False):
-    args = [sys.executable, "-m", "caustic_cones", "rig", "--apparatus", str(apparatus), "--out", str(out),
-            "--budget", str(budget), "--target-noise", "1e-6"]
+    args = ["rig", "--apparatus", apparatus, "--out", out, "--budget", budget, "--target-noise", "1e-6"]
     for config in configs:
         args += ["--config", config]
-    # a background job of a non-interactive shell starts with SIGINT ignored
-    preexec = (lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if ignore_sigint else None
-    return subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=preexec)
-
-
-def _wait_for(process, pattern, timeout=120):
-    """Read the run's stderr (progress lines end in \\r) until ``pattern`` appears; return what was read."""
-    seen, deadline = b"", time.monotonic() + timeout
-    os.set_blocking(process.stderr.fileno(), False)
-    while not re.search(pattern, seen):
-        assert process.poll() is None, f"the run ended before {pattern!r}: {seen[-500:]!r}"
-        assert time.monotonic() < deadline, f"no {pattern!r} within {timeout} s: {seen[-500:]!r}"
-        chunk = process.stderr.read()
-        seen += chunk or b""
-        time.sleep(0.05)
-    return seen
-
-
-def _finish(process, seen):
-    os.set_blocking(process.stderr.fileno(), True)
-    _, rest = process.communicate(timeout=120)
-    return process.returncode, (seen + rest).decode()
-
-
-def _error_lines(stderr):
-    return [line for line in stderr.replace("\r", "\n").splitlines() if line.startswith("error:")]
+    return start(*args, ignore_sigint=ignore_sigint)
 
 
 @pytest.fixture
@@ -97,11 +69,11 @@ def test_an_interrupt_leaves_the_previous_folder_untouched_and_exits_non_zero(sm
     previous = _previous_folder(out)
     pattern, signum, status, budget = MOMENTS[moment]
     process = _start(apparatus, out, CONFIG, budget=budget)
-    seen = _wait_for(process, pattern)
+    seen = wait_for(process, pattern)
     process.send_signal(signum)
-    code, stderr = _finish(process, seen)
+    code, stderr = finish(process, seen)
     assert code == status, stderr[-800:]
-    assert len(_error_lines(stderr)) == 1 and "interrupted" in _error_lines(stderr)[0], stderr[-800:]
+    assert len(error_lines(stderr)) == 1 and "interrupted" in error_lines(stderr)[0], stderr[-800:]
     assert sorted(os.listdir(out)) == [CONFIG], "a temporary folder was left behind"
     assert sorted(os.listdir(previous)) == ["sentinel.txt"]
     assert (previous / "sentinel.txt").read_text() == "previous capture"
@@ -110,9 +82,9 @@ def test_an_interrupt_leaves_the_previous_folder_untouched_and_exits_non_zero(sm
 def test_sigint_stops_a_run_started_with_sigint_ignored(small):
     apparatus, out = small
     process = _start(apparatus, out, CONFIG, budget=600, ignore_sigint=True)
-    seen = _wait_for(process, rb"start")
+    seen = wait_for(process, rb"start")
     process.send_signal(signal.SIGINT)
-    code, stderr = _finish(process, seen)
+    code, stderr = finish(process, seen)
     assert code == 130, stderr[-800:]
     assert os.listdir(out) == []
 
@@ -120,9 +92,9 @@ def test_sigint_stops_a_run_started_with_sigint_ignored(small):
 def test_finished_configurations_are_kept_and_the_one_in_progress_is_not_written(small):
     apparatus, out = small
     process = _start(apparatus, out, CONFIG, SECOND, budget=1)
-    seen = _wait_for(process, rf"2/2 {SECOND} pass \d+".encode())
+    seen = wait_for(process, rf"2/2 {SECOND} pass \d+".encode())
     process.send_signal(signal.SIGINT)
-    code, stderr = _finish(process, seen)
+    code, stderr = finish(process, seen)
     assert code == 130, stderr[-800:]
     assert sorted(os.listdir(out)) == [CONFIG] and is_complete(str(out / CONFIG))
     # the next run skips the finished one and renders the other

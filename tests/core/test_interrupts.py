@@ -1,0 +1,113 @@
+"""core.interrupts and core.folders.staged_files: a signal never lands where it would half-write or crash.
+
+Each test installs the CLI's handlers in this process and sends itself the signal, so the moment
+is exact (the kill tests of the verbs, in tests/bad_input/test_kills.py, cannot choose it so finely).
+"""
+import os
+import signal
+import sys
+import time
+
+import pytest
+
+from caustic_cones.core import folders, interrupts
+
+
+@pytest.fixture
+def handlers():
+    previous = interrupts.install()
+    yield
+    interrupts.restore(previous)
+
+
+def test_a_signal_in_a_held_block_is_raised_when_the_block_has_run_to_its_end(handlers):
+    steps = []
+    with pytest.raises(interrupts.Interrupted) as caught:
+        with interrupts.held():
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.01)
+            steps.append("after the signal")
+    assert steps == ["after the signal"] and caught.value.signum == signal.SIGTERM
+
+
+def test_outside_a_held_block_the_signal_is_raised_at_once(handlers):
+    with pytest.raises(interrupts.Interrupted) as caught:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1)
+        pytest.fail("not interrupted")
+    assert caught.value.signum == signal.SIGINT
+
+
+def test_a_signal_during_an_import_is_delivered_again_once_the_import_is_done(handlers, tmp_path, monkeypatch):
+    (tmp_path / "slow_extension.py").write_text(
+        "import os, signal, time\nos.kill(os.getpid(), signal.SIGINT)\ntime.sleep(0.2)\nLOADED = True\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with pytest.raises(interrupts.Interrupted):
+        import slow_extension  # noqa: F401
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline:
+            time.sleep(0.01)
+        pytest.fail("the interrupt was lost")
+    assert sys.modules["slow_extension"].LOADED
+
+
+def _files(folder):
+    return {os.path.relpath(os.path.join(d, f), folder): open(os.path.join(d, f)).read()
+            for d, _, names in os.walk(folder) for f in names}
+
+
+def _previous(tmp_path):
+    final = tmp_path / "fits"
+    (final / "measured").mkdir(parents=True)
+    (final / "round-none.json").write_text("previous")
+    (final / "measured" / "a.exr").write_text("previous map")
+    (final / "other-group.json").write_text("not this run's")
+    return final
+
+
+def _stage(stage):
+    os.makedirs(os.path.join(stage, "measured"))
+    for name in ("round-none.json", "round-none.ies", os.path.join("measured", "a.exr")):
+        with open(os.path.join(stage, name), "w") as stream:
+            stream.write("new")
+
+
+def test_staged_files_replace_the_run_s_files_and_keep_the_others(tmp_path):
+    final = _previous(tmp_path)
+    with folders.staged_files(final) as (stage,):
+        _stage(stage)
+        assert _files(final)["round-none.json"] == "previous"
+    assert _files(final) == {"round-none.json": "new", "round-none.ies": "new", "measured/a.exr": "new",
+                             "other-group.json": "not this run's"}
+    assert sorted(os.listdir(tmp_path)) == ["fits"]
+
+
+def test_a_failure_before_the_move_leaves_the_previous_files(tmp_path):
+    final = _previous(tmp_path)
+    before = _files(final)
+    with pytest.raises(RuntimeError):
+        with folders.staged_files(final) as (stage,):
+            _stage(stage)
+            raise RuntimeError("the run failed")
+    assert _files(final) == before and sorted(os.listdir(tmp_path)) == ["fits"]
+
+
+def test_a_signal_while_the_files_are_moved_leaves_the_complete_new_set(handlers, tmp_path, monkeypatch):
+    final = _previous(tmp_path)
+    replace = os.replace
+    moved = []
+
+    def replace_then_signal(source, target):
+        if not moved:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.01)
+        moved.append(target)
+        replace(source, target)
+
+    monkeypatch.setattr(folders.os, "replace", replace_then_signal)
+    with pytest.raises(interrupts.Interrupted):
+        with folders.staged_files(final) as (stage,):
+            _stage(stage)
+    assert len(moved) == 3
+    assert _files(final)["round-none.json"] == _files(final)["measured/a.exr"] == "new"
+    assert sorted(os.listdir(tmp_path)) == ["fits"]
