@@ -226,5 +226,9 @@ def analyze_video(path, fps=None):
     if not series["brightness"].mean() > 0:
         raise InputError(f"{path}: the flame has no brightness above the background")
     series["brightness"] = series["brightness"] / series["brightness"].mean()
+    for name in CHANNELS:
+        if np.ptp(series[name]) == 0:
+            raise InputError(f"{path}: the flame's {name} is the same in all {len(measured)} frames "
+                             "(a still picture has no flicker spectrum)")
     return FlickerAnalysis(fps=rate, source=os.path.basename(os.fspath(path).rstrip("/")),
                            frames_without_flame=int(missing.sum()), **series)

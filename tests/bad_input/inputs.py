@@ -76,6 +76,9 @@ def flame_frames(folder, frames=80, size=(48, 32), fps=30.0, suffix=".png"):
     for k in range(frames):
         image = np.full((size[1], size[0], 3), 10, np.uint8)
         height = 8 + 2 * math.sin(2 * math.pi * 8.0 * k / fps) + rng.normal(0, 0.3)
-        cv2.ellipse(image, (size[0] // 2, size[1] // 2), (3, int(round(height))), 0, 0, 360, (200, 230, 255), -1)
+        width = 3 + int(rng.integers(0, 2))
+        lean = int(rng.integers(-1, 2))
+        cv2.ellipse(image, (size[0] // 2 + lean, size[1] // 2), (width, int(round(height))), lean * 5, 0, 360,
+                    (200, 230, 255), -1)
         cv2.imwrite(os.path.join(folder, f"frame_{k:04d}{suffix}"), image)
     return folder
