@@ -6,6 +6,7 @@ column 0 at -x, seen from above, values in W/m^2 per W of flame flux.
 Writes are atomic (a temporary file in the same folder, then ``os.replace``), so an
 interrupted run never leaves a half-written map.
 """
+import contextlib
 import importlib.util
 import os
 import sys
@@ -64,18 +65,42 @@ def write_exr(path, image, half=False):
             os.remove(tmp)
 
 
+@contextlib.contextmanager
+def _library_messages():
+    """Collect what the C++ libraries print on file descriptor 2 (OpenEXR reports a damaged chunk there
+    itself, before OpenImageIO returns the error): yields a list that holds the text afterwards."""
+    sys.stderr.flush()
+    collected = []
+    with tempfile.TemporaryFile() as sink:
+        saved = os.dup(2)
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield collected
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            collected.append(sink.read().decode(errors="replace").strip())
+
+
 def read_exr(path):
-    """Read an image as float32 (H, W) for one channel, else (H, W, C)."""
+    """Read an image as float32 (H, W) for one channel, else (H, W, C); InputError naming the file
+    and the cause (in one line: the libraries' own messages go into it, not onto stderr)."""
     oiio = _oiio()
     if not os.path.isfile(path):
         raise InputError(f"{path}: no such file")
-    inp = oiio.ImageInput.open(path)
+    with _library_messages() as printed:
+        inp = oiio.ImageInput.open(path)
+        spec = data = None
+        if inp is not None:
+            spec = inp.spec()
+            data = inp.read_image(format=oiio.FLOAT)
+            inp.close()
+        error = oiio.geterror().strip()
+    detail = " ".join((error or " ".join(printed)).split())
     if inp is None:
-        raise InputError(f"{path}: not a readable image ({oiio.geterror().strip()})")
-    spec = inp.spec()
-    data = inp.read_image(format=oiio.FLOAT)
-    inp.close()
+        raise InputError(f"{path}: not a readable image ({detail})")
     if data is None:
-        raise InputError(f"{path}: cannot read pixels")
+        raise InputError(f"{path}: cannot read pixels, the file is damaged or truncated ({detail[:300]})")
     array = np.asarray(data, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
     return array[:, :, 0] if spec.nchannels == 1 else array

@@ -158,6 +158,10 @@ class CausticConeProfile:
             raise ValueError(f"profile: missing keys {missing}")
         if not isinstance(data.get("provenance") or {}, dict):
             raise ValueError(f"profile: provenance must be an object, got {type(data['provenance']).__name__}")
+        for key in ("theta_deg", "intensity", "intensity_low", "intensity_high"):
+            value = data.get(key)
+            if not (isinstance(value, list) or (value is None and key.startswith("intensity_"))):
+                raise ValueError(f"profile: {key} must be a list of numbers (got {type(value).__name__})")
         if not isinstance(data.get("fixture", ""), str):
             raise ValueError(f"profile: fixture must be a string, got {type(data['fixture']).__name__}")
         try:

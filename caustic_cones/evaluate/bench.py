@@ -352,7 +352,7 @@ def _run(args, work):
     from ..rig.captures import parse_config_id
     fixture, fill_name, height_name = parse_config_id(args.config)
     sweep = plan(args.quick)
-    repeats = args.repeats or sweep["repeats"]
+    repeats = sweep["repeats"] if args.repeats is None else args.repeats
     if repeats < 1:
         raise InputError(f"--repeats must be >= 1, got {repeats}")
     res = sweep["res"]

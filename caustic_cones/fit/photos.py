@@ -62,7 +62,9 @@ def read_meta(folder):
     try:
         with open(path, "rb") as handle:
             raw = tomllib.load(handle)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
+    except tomllib.TOMLDecodeError as error:
         raise InputError(f"{path}: not valid TOML ({error})") from None
     except OSError as error:
         raise InputError(f"{path}: cannot read meta.toml ({error.strerror or error})") from None

@@ -72,10 +72,27 @@ def _downsample(image, factor):
     return np.where(valid == factor * factor, total / np.maximum(valid, 1), np.nan)
 
 
+def capture_configuration(folder, meta, apparatus):
+    """The apparatus configuration meta.toml describes; its fill and height must be the apparatus' level names
+    (the fits are named and grouped by them), the numbers (fill_value, height_m) within the apparatus' ranges."""
+    path = os.path.join(folder, "meta.toml")
+    for key in ("fixture", "fill", "height"):
+        if not isinstance(meta[key], str):
+            raise InputError(f"{path}: {key} = {meta[key]!r} must be a name (e.g. round, none, six_inch)")
+    try:
+        apparatus.configuration(meta["fixture"], meta["fill"], meta["height"])
+        return apparatus.configuration(meta["fixture"], meta.get("fill_value", meta["fill"]),
+                                       meta.get("height_m", meta["height"]))
+    except (ValueError, TypeError) as error:
+        # the apparatus names the bad fixture, fill or height; the user must learn which file says it
+        raise InputError(f"{path}: {error}") from None
+
+
 def measure_capture(folder, apparatus, hdr_method="srgb"):
     """One capture's measurement: floor maps, axis, radial profiles (whole and per sector)."""
     capture = photos.load_capture(folder)
     meta = capture.meta
+    configuration = capture_configuration(folder, meta, apparatus)
     measurement = calibrate.measure_floor(capture, apparatus.photo_rig, EXTENT, PROFILE_RES, hdr_method, OVERSAMPLE)
     image = measurement.irradiance
     if not np.isfinite(image).any() or np.nanmax(image) <= 0:
@@ -90,13 +107,6 @@ def measure_capture(folder, apparatus, hdr_method="srgb"):
     sector_index = np.floor((azimuth + math.pi) / (2 * math.pi) * SECTORS).astype(int) % SECTORS
     sectors = [radial.radial_profile(image, EXTENT, centre, variance=measurement.variance,
                                      exclude=exclude | (sector_index != k)) for k in range(SECTORS)]
-    fill = meta.get("fill_value", meta["fill"])
-    height = meta.get("height_m", meta["height"])
-    try:
-        configuration = apparatus.configuration(meta["fixture"], fill, height)
-    except (ValueError, KeyError, TypeError) as error:
-        # the apparatus names the bad fixture, fill or height; the user must learn which file says it
-        raise InputError(f"{os.path.join(folder, 'meta.toml')}: {error}") from None
     return {"name": capture.name, "capture": capture, "measurement": measurement, "centre": centre,
             "profile": profile, "sectors": sectors, "configuration": configuration,
             "fixture": str(meta["fixture"]), "fill_name": str(meta["fill"]), "height_name": str(meta["height"]),

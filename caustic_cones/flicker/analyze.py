@@ -169,9 +169,20 @@ class FlickerAnalysis:
         for key in ("fps", "series", "spectra"):
             if key not in data:
                 raise InputError(f"flicker analysis: missing key {key!r}")
+        for key in ("series", "spectra"):
+            if not isinstance(data[key], dict):
+                raise InputError(f"flicker analysis: key {key!r} must be an object, got {type(data[key]).__name__}")
         for name in CHANNELS:
             if name not in data["series"]:
                 raise InputError(f"flicker analysis: missing key 'series.{name}'")
+            values = data["series"][name]
+            if not (isinstance(values, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                     for v in values)):
+                raise InputError(f"flicker analysis: key 'series.{name}' must be a list of numbers")
+            if not np.isfinite(values).all():
+                raise InputError(f"flicker analysis: key 'series.{name}' holds NaN or infinite values")
+        if not isinstance(data["fps"], (int, float)) or isinstance(data["fps"], bool):
+            raise InputError(f"flicker analysis: key 'fps' must be a number, got {data['fps']!r}")
         return cls(fps=float(data["fps"]), source=str(data.get("source", "")),
                    frames_without_flame=int(data.get("frames_without_flame", 0)),
                    spectra=dict(data["spectra"]), **{name: data["series"][name] for name in CHANNELS})

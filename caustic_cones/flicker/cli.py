@@ -46,10 +46,13 @@ def load_model(path):
 
     data = read_json(path)
     kind = data.get("kind") if isinstance(data, dict) else None
-    if kind == "caustic_cones.flicker.model":
-        return FlickerModel.from_dict(data)
-    if kind == "caustic_cones.flicker.analysis":
-        return FlickerModel.from_analysis(FlickerAnalysis.from_dict(data))
+    try:
+        if kind == "caustic_cones.flicker.model":
+            return FlickerModel.from_dict(data)
+        if kind == "caustic_cones.flicker.analysis":
+            return FlickerModel.from_analysis(FlickerAnalysis.from_dict(data))
+    except ValueError as error:    # InputError too: the reader's message says what, this says which file
+        raise InputError(f"{path}: {error}") from None
     raise InputError(f"{path}: key 'kind' must be caustic_cones.flicker.analysis or caustic_cones.flicker.model")
 
 

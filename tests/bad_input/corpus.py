@@ -1,0 +1,824 @@
+"""The bad-input corpus: every verb, file reader and public function given corrupt, truncated,
+empty, binary, wrong-type, non-finite and absurd-size input.
+
+Each case is one row: its kind, what reads the input (a CLI verb, a reader, a function), a name,
+and ``build(tmp)``, which writes the case's inputs into the folder ``tmp`` and returns what to run.
+
+* :class:`Cli` — ``build`` returns (argv, fragments): ``python -m caustic_cones ARGV`` must exit
+  ``status`` (2) with one ``error:`` line on stderr holding every fragment (the file, the cause),
+  no traceback, and ``tmp`` exactly as it was before the run (nothing written).
+* :class:`Api` — ``build`` returns (call, fragments): ``call()`` must raise InputError, one line,
+  holding every fragment.
+* :class:`Answers` — ``build`` returns a callable that runs the case and asserts the right answer
+  (inputs that are odd but valid: a finite map in bounded time, not a refusal).
+
+``python tests/bad_input/corpus.py`` prints the corpus by kind and by target as a Markdown table
+(the section of reports/bench/hard_cases.md is that output). test_corpus.py runs every row; the
+Blender rows (`mosque`, `lux-map`, operators) are in tests/blender/test_bad_input.py.
+"""
+import json
+import math
+import os
+import shutil
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+if HERE not in sys.path:
+    sys.path.insert(0, HERE)
+import inputs  # noqa: E402
+
+KINDS = ("corrupt", "truncated", "empty", "binary", "wrong-type", "non-finite", "absurd-size", "missing",
+         "out-of-range", "odd-but-valid")
+
+
+@dataclass(frozen=True)
+class Cli:
+    kind: str
+    target: str
+    name: str
+    build: Callable
+    status: int = 2
+    needs: str = ""          # a file of the repository the case copies (skipped where it is absent)
+    argparse: bool = False   # argparse refuses it: its usage lines come before the one error line
+
+
+@dataclass(frozen=True)
+class Api:
+    kind: str
+    target: str
+    name: str
+    build: Callable
+    needs: str = ""
+
+
+@dataclass(frozen=True)
+class Answers:
+    kind: str
+    target: str
+    name: str
+    build: Callable
+    needs: str = ""
+
+
+CASES = []
+
+
+def case(row):
+    CASES.append(row)
+    return row
+
+
+# --- damaging a file -------------------------------------------------------------------------------------------
+
+def binary_bytes(n=512, seed=13):
+    return bytes(np.random.default_rng(seed).integers(0, 256, n, dtype=np.uint8))
+
+
+def truncate(path, fraction=0.5):
+    data = Path(path).read_bytes()
+    Path(path).write_bytes(data[:int(len(data) * fraction)])
+
+
+def good_profile_dict():
+    return inputs.ring_profile().to_dict()
+
+
+def nested(depth):
+    return "[" * depth + "]" * depth
+
+
+# name -> (kind, text of a damaged profile file as bytes, fragment the message must hold besides the file)
+def _profile_edit(**changes):
+    data = good_profile_dict()
+    for key, value in changes.items():
+        if value is _DELETE:
+            data.pop(key)
+        else:
+            data[key] = value
+    return json.dumps(data).encode()
+
+
+_DELETE = object()
+_GOOD = json.dumps(good_profile_dict()).encode()
+_N = len(good_profile_dict()["intensity"])
+
+PROFILE_DAMAGE = {
+    "truncated": ("truncated", _GOOD[:len(_GOOD) // 2], "not valid JSON"),
+    "empty": ("empty", b"", "not valid JSON"),
+    "binary": ("binary", binary_bytes(), "UTF-8"),
+    "latin-1 text": ("corrupt", _GOOD.replace(b'"round"', '"r\u00f6und"'.encode("latin-1")), "UTF-8"),
+    "a JSON list": ("wrong-type", b"[1, 2]", "expected a JSON object, got list"),
+    "a JSON string": ("wrong-type", b'"profile"', "expected a JSON object, got str"),
+    "null": ("wrong-type", b"null", "expected a JSON object, got NoneType"),
+    "provenance a list": ("wrong-type", _profile_edit(provenance=[1, 2]), "provenance must be an object"),
+    "provenance a string": ("wrong-type", _profile_edit(provenance="fitted"), "provenance must be an object"),
+    "fixture a number": ("wrong-type", _profile_edit(fixture=3), "fixture must be a string"),
+    "intensity strings": ("wrong-type", _profile_edit(intensity=["a"] * _N), "not a number"),
+    "intensity null": ("wrong-type", _profile_edit(intensity=None), "list of numbers"),
+    "intensity ragged": ("wrong-type", _profile_edit(intensity=[[1.0], [1.0, 2.0]] + [1.0] * (_N - 2)), "not a number"),
+    "intensity an object": ("wrong-type", _profile_edit(intensity={"a": 1}), "list of numbers"),
+    "intensity NaN": ("non-finite", _profile_edit(intensity=[0.1, math.nan] + [0.1] * (_N - 2)), "intensity[1] is nan"),
+    "intensity Infinity": ("non-finite", _profile_edit(intensity=[math.inf] + [0.1] * (_N - 1)), "intensity[0] is inf"),
+    "intensity -Infinity": ("non-finite", _profile_edit(intensity=[0.1, -math.inf] + [0.1] * (_N - 2)),
+                            "intensity[1] is -inf"),
+    "intensities 1e300": ("absurd-size", _profile_edit(intensity=[1e300] * _N, intensity_low=None, intensity_high=None),
+                          "absurd"),
+    "intensity 1e10 once": ("absurd-size", _profile_edit(intensity=[1e10] + [0.1] * (_N - 1), intensity_low=None,
+                                                         intensity_high=None), "absurd"),
+    "all intensities zero": ("out-of-range", _profile_edit(intensity=[0.0] * _N, intensity_low=None,
+                                                           intensity_high=None), "emits no light"),
+    "a negative intensity": ("out-of-range", _profile_edit(intensity=[0.1, -0.1] + [0.1] * (_N - 2),
+                                                           intensity_low=None, intensity_high=None), "negative"),
+    "lengths differ": ("corrupt", _profile_edit(intensity=[0.1] * (_N - 1), intensity_low=None, intensity_high=None),
+                       "samples"),
+    "theta decreasing": ("corrupt", _profile_edit(theta_deg=list(np.linspace(180, 0, _N))), "increase"),
+    "theta stops at 90 degrees": ("out-of-range", _profile_edit(theta_deg=list(np.linspace(0, 90, _N))), "span"),
+    "one sample": ("absurd-size", _profile_edit(theta_deg=[0.0], intensity=[0.1], intensity_low=None,
+                                                intensity_high=None), "at least 2"),
+    "no intensity key": ("missing", _profile_edit(intensity=_DELETE), "missing keys ['intensity']"),
+    "no theta key": ("missing", _profile_edit(theta_deg=_DELETE), "missing keys ['theta_deg']"),
+    "fill 1.5": ("out-of-range", _profile_edit(fill=1.5), "fill"),
+    "fill a word": ("wrong-type", _profile_edit(fill="high"), "not a number"),
+    "height -1": ("out-of-range", _profile_edit(height=-1.0), "height"),
+    "source radius -1": ("out-of-range", _profile_edit(source_radius=-1.0), "source_radius"),
+    "apex offset NaN": ("non-finite", _profile_edit(apex_offset=math.nan), "apex_offset"),
+    "band NaN": ("non-finite", _profile_edit(intensity_low=[math.nan] * _N), "intensity_low"),
+    "nested 100000 deep": ("absurd-size", nested(100000).encode(), "not valid JSON"),
+}
+assert b"NaN" in PROFILE_DAMAGE["intensity NaN"][1] and b"NaN" in PROFILE_DAMAGE["apex offset NaN"][1]
+
+
+def _profile_file(tmp, name):
+    path = tmp / "bad.json"
+    path.write_bytes(PROFILE_DAMAGE[name][1])
+    return path
+
+
+for _name, (_kind, _, _fragment) in PROFILE_DAMAGE.items():
+    def _load(tmp, name=_name, fragment=_fragment):
+        from caustic_cones.core.profile import CausticConeProfile
+
+        path = _profile_file(tmp, name)
+        return (lambda: CausticConeProfile.load_json(path)), [str(path), fragment]
+
+    case(Api(_kind, "CausticConeProfile.load_json", f"profile JSON: {_name}", _load))
+
+
+# the same damage where the verbs read profiles: among `floor-map --profiles`, `validate --fits`, `bench --profile`
+FLOOR_MAP_PROFILE_CASES = ("truncated", "binary", "latin-1 text", "a JSON list", "provenance a list",
+                           "intensity NaN", "intensities 1e300", "all intensities zero", "lengths differ", "empty")
+for _name in FLOOR_MAP_PROFILE_CASES:
+    def _floor_map(tmp, name=_name):
+        folder = Path(inputs.profile_folder(str(tmp / "profiles")))
+        bad = folder / "round-0.9.json"
+        bad.write_bytes(PROFILE_DAMAGE[name][1])
+        return (["floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.3", "--res", "8",
+                 "--profiles", folder, "--out", tmp / "map.exr"], [str(bad), PROFILE_DAMAGE[name][2]])
+
+    case(Cli(PROFILE_DAMAGE[_name][0], "floor-map --profiles", f"a profile in the folder: {_name}", _floor_map))
+
+for _name in ("truncated", "binary", "provenance a list", "intensity Infinity", "all intensities zero"):
+    def _validate(tmp, name=_name):
+        captures, fits = inputs.validation_inputs(str(tmp))
+        bad = Path(fits) / "round-medium.json"
+        bad.write_bytes(PROFILE_DAMAGE[name][1])
+        return (["validate", "--captures", captures, "--fits", fits, "--out", tmp / "report", "--skip-hdr",
+                 "--references", tmp / "none"], [str(bad), PROFILE_DAMAGE[name][2]])
+
+    case(Cli(PROFILE_DAMAGE[_name][0], "validate --fits", f"a fitted profile: {_name}", _validate))
+
+BENCH_TRUTH = os.path.join(inputs.ROOT, "captures", "round-high-fifteen_inch", "floor.exr")
+for _name in ("truncated", "binary", "a JSON list", "intensities 1e300", "all intensities zero"):
+    def _bench(tmp, name=_name):
+        path = _profile_file(tmp, name)
+        return (["bench", "--quick", "--profile", path, "--out", tmp / "bench"], [str(path), PROFILE_DAMAGE[name][2]])
+
+    case(Cli(PROFILE_DAMAGE[_name][0], "bench --profile", f"the bench's profile: {_name}", _bench, needs=BENCH_TRUTH))
+
+
+def _missing_profile(tmp):
+    path = tmp / "absent.json"
+    return ["bench", "--quick", "--profile", path, "--out", tmp / "bench"], [str(path), "cannot read"]
+
+
+case(Cli("missing", "bench --profile", "the bench's profile: no such file", _missing_profile, needs=BENCH_TRUTH))
+
+
+def _profile_directory(tmp):
+    from caustic_cones.core.profile import CausticConeProfile
+
+    (tmp / "a.json").mkdir()
+    return (lambda: CausticConeProfile.load_json(tmp / "a.json")), [str(tmp / "a.json"), "cannot read"]
+
+
+case(Api("wrong-type", "CausticConeProfile.load_json", "profile JSON: a directory", _profile_directory))
+
+
+# --- floor-map arguments ---------------------------------------------------------------------------------------
+
+FLOOR_MAP_ARGUMENTS = [
+    ("non-finite", "--fill", "nan"), ("non-finite", "--fill", "inf"), ("out-of-range", "--fill", "-0.1"),
+    ("out-of-range", "--fill", "1.1"), ("non-finite", "--height", "nan"), ("non-finite", "--height", "inf"),
+    ("out-of-range", "--height", "-1"), ("absurd-size", "--height", "1e300"), ("non-finite", "--tilt", "nan"),
+    ("out-of-range", "--tilt", "90"), ("out-of-range", "--extent", "0"),
+    ("out-of-range", "--extent", "-1"), ("non-finite", "--extent", "nan"), ("non-finite", "--extent", "inf"),
+    ("out-of-range", "--res", "0"), ("out-of-range", "--res", "-5"), ("absurd-size", "--res", "100000"),
+    ("out-of-range", "--samples", "0"), ("wrong-type", "--out", "map.png"),
+]
+for _kind, _option, _value in FLOOR_MAP_ARGUMENTS:
+    def _argument(tmp, option=_option, value=_value):
+        argv = {"--fixture": "round", "--fill": "0.5", "--height": "0.3", "--res": "8", "--out": str(tmp / "map.exr")}
+        argv[option] = str(tmp / value) if option == "--out" else value
+        return ["floor-map", *[x for pair in argv.items() for x in pair]], [option]
+
+    case(Cli(_kind, "floor-map", f"{_option} {_value}", _argument))
+
+for _kind, _option, _value in [("non-finite", "--tilt", "-inf"), ("wrong-type", "--res", "abc"), ("wrong-type", "--fill", "half"),
+                               ("wrong-type", "--fixture", "teapot"), ("wrong-type", "--engine", "povray"),
+                               ("wrong-type", "--res", "2.5")]:
+    def _parse(tmp, option=_option, value=_value):
+        argv = {"--fixture": "round", "--fill": "0.5", "--height": "0.3", "--res": "8", "--out": str(tmp / "map.exr")}
+        argv[option] = value
+        return ["floor-map", *[x for pair in argv.items() for x in pair]], [option.lstrip("-")]
+
+    case(Cli(_kind, "floor-map", f"{_option} {_value}", _parse, argparse=True))
+
+
+def _floor_map_answers(extent, tilt, seconds):
+    def build(tmp):
+        def check():
+            import time
+
+            from caustic_cones.cli import main
+            from caustic_cones.core.exr import read_exr
+
+            folder = inputs.profile_folder(str(tmp / "profiles"))
+            start = time.perf_counter()
+            status = main(["floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.3", "--res", "32",
+                           "--extent", str(extent), "--tilt", str(tilt), "--profiles", folder,
+                           "--out", str(tmp / "map.exr")])
+            assert status == 0
+            assert time.perf_counter() - start < seconds   # was 138 s (1e-4) and a 38.6 TiB allocation (1e-6)
+            image = read_exr(str(tmp / "map.exr"))
+            assert image.shape == (32, 32) and np.isfinite(image).all() and image.min() >= 0 and image.max() > 0
+        return check
+    return build
+
+
+for _extent in (1e-4, 1e-6, 1e-9):
+    for _tilt in (0, 30):
+        case(Answers("odd-but-valid", "floor-map", f"--extent {_extent:g} --tilt {_tilt}: a finite map of what the "
+                     "source blur leaves", _floor_map_answers(_extent, _tilt, 60)))
+
+
+def _apparatus_via_floor_map(content, fragment):
+    def build(tmp):
+        path = tmp / "apparatus.toml"
+        path.write_bytes(content)
+        return (["floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.3", "--res", "8",
+                 "--apparatus", path, "--out", tmp / "map.exr"], [str(path), fragment])
+    return build
+
+
+# --- the apparatus description ---------------------------------------------------------------------------------
+
+def apparatus_text():
+    from caustic_cones.core.apparatus import DEFAULT_PATH
+
+    return Path(DEFAULT_PATH).read_text()
+
+
+def _apparatus_edit(old, new):
+    def content():
+        text = apparatus_text()
+        assert old in text, f"captures/apparatus.toml changed: {old!r} not found"
+        return text.replace(old, new, 1).encode()
+    return content
+
+
+APPARATUS_DAMAGE = {
+    "binary": ("binary", lambda: binary_bytes(), "UTF-8"),
+    "empty": ("empty", lambda: b"", "materials"),
+    "truncated": ("truncated", lambda: apparatus_text().encode()[:len(apparatus_text()) // 3], ""),
+    "not TOML": ("corrupt", lambda: b"[materials\nglass_ior = 1.5\n", "not valid TOML"),
+    "glass_ior a string": ("wrong-type", _apparatus_edit("glass_ior = ", 'glass_ior = "crown" #'), "glass_ior"),
+    "glass_ior nan": ("non-finite", _apparatus_edit("glass_ior = ", "glass_ior = nan #"), "glass_ior"),
+    "glass_ior inf": ("non-finite", _apparatus_edit("glass_ior = ", "glass_ior = inf #"), "glass_ior"),
+    "glass_ior 0.5": ("out-of-range", _apparatus_edit("glass_ior = ", "glass_ior = 0.5 #"), "glass_ior"),
+    "flame radius -1": ("out-of-range", _apparatus_edit("radius = 0.005", "radius = -1"), "flame.radius"),
+}
+
+
+for _name, (_kind, _content, _fragment) in APPARATUS_DAMAGE.items():
+    def _load_apparatus(tmp, content=_content, fragment=_fragment):
+        from caustic_cones.core.apparatus import load_apparatus
+
+        path = tmp / "apparatus.toml"
+        path.write_bytes(content())
+        return (lambda: load_apparatus(path)), [str(path), fragment]
+
+    case(Api(_kind, "load_apparatus", f"apparatus TOML: {_name}", _load_apparatus))
+
+for _name in ("binary", "not TOML", "glass_ior nan", "empty"):
+    def _rig(tmp, name=_name):
+        kind, content, fragment = APPARATUS_DAMAGE[name]
+        path = tmp / "apparatus.toml"
+        path.write_bytes(content())
+        return ["rig", "--apparatus", path, "--out", tmp / "captures"], [str(path), fragment]
+
+    case(Cli(APPARATUS_DAMAGE[_name][0], "rig --apparatus", f"apparatus TOML: {_name}", _rig))
+
+for _name in ("binary", "glass_ior a string", "truncated"):
+    def _fm(tmp, name=_name):
+        kind, content, fragment = APPARATUS_DAMAGE[name]
+        return _apparatus_via_floor_map(content(), fragment)(tmp)
+
+    case(Cli(APPARATUS_DAMAGE[_name][0], "floor-map --apparatus", f"apparatus TOML: {_name}", _fm))
+
+
+def _apparatus_missing(tmp):
+    from caustic_cones.core.apparatus import load_apparatus
+
+    return (lambda: load_apparatus(tmp / "absent.toml")), [str(tmp / "absent.toml"), "no such file"]
+
+
+def _apparatus_directory(tmp):
+    from caustic_cones.core.apparatus import load_apparatus
+
+    (tmp / "dir.toml").mkdir()
+    return (lambda: load_apparatus(tmp / "dir.toml")), [str(tmp / "dir.toml"), "cannot read"]
+
+
+case(Api("missing", "load_apparatus", "apparatus TOML: no such file", _apparatus_missing))
+case(Api("wrong-type", "load_apparatus", "apparatus TOML: a directory", _apparatus_directory))
+
+
+# --- rig arguments ---------------------------------------------------------------------------------------------
+
+for _kind, _args, _fragment in [
+        ("non-finite", ["--budget", "nan"], "--budget"), ("non-finite", ["--budget", "inf"], "--budget"),
+        ("out-of-range", ["--budget", "0"], "--budget"), ("out-of-range", ["--budget", "-5"], "--budget"),
+        ("non-finite", ["--target-noise", "nan"], "--target-noise"),
+        ("out-of-range", ["--target-noise", "0"], "--target-noise"),
+        ("out-of-range", ["--target-noise", "1.5"], "--target-noise"),
+        ("wrong-type", ["--config", "round-high"], "--config"), ("wrong-type", ["--config", "teapot-high-ground"], "--config"),
+        ("missing", ["--apparatus", "absent.toml"], "absent.toml")]:
+    def _rig_args(tmp, args=_args, fragment=_fragment):
+        args = [str(tmp / a) if a.endswith(".toml") else a for a in args]
+        return ["rig", "--out", tmp / "captures", *args], [fragment]
+
+    case(Cli(_kind, "rig", " ".join(_args), _rig_args))
+
+
+# --- fit: meta.toml and the photographs ------------------------------------------------------------------------
+
+def _fit_case(damage, fragments):
+    def build(tmp):
+        captures = inputs.capture_copy(str(tmp))
+        folder = Path(captures) / os.path.basename(inputs.CAPTURE)
+        extra = damage(folder)
+        return (["fit", "--captures", captures, "--out", tmp / "fits"],
+                [f(folder) if callable(f) else f for f in fragments] + list(extra or []))
+    return build
+
+
+def _meta_edit(pattern, replacement):
+    def damage(folder):
+        import re
+
+        meta = folder / "meta.toml"
+        text, count = re.subn(pattern, replacement, meta.read_text(), count=1, flags=re.M)
+        assert count == 1, f"{meta}: {pattern!r} not found (the capture's notes changed)"
+        meta.write_text(text)
+    return damage
+
+
+def _meta_bytes(content):
+    def damage(folder):
+        (folder / "meta.toml").write_bytes(content)
+    return damage
+
+
+def meta_path(folder):
+    return str(folder / "meta.toml")
+
+
+META_DAMAGE = {
+    "binary": ("binary", _meta_bytes(binary_bytes()), "UTF-8"),
+    "empty": ("empty", _meta_bytes(b""), "has no 'fixture'"),
+    "not TOML": ("corrupt", _meta_bytes(b"fixture = \n"), "not valid TOML"),
+    "truncated": ("truncated", lambda folder: truncate(folder / "meta.toml", 0.2), ""),
+    "fixture teapot": ("wrong-type", _meta_edit(r'^fixture = .*$', 'fixture = "teapot"'), "teapot"),
+    "fill a made-up level": ("wrong-type", _meta_edit(r'^fill = .*$', 'fill = "brimming"'), "brimming"),
+    "height a made-up name": ("wrong-type", _meta_edit(r'^height = .*$', 'height = "attic"'), "attic"),
+    "fill a number for the level": ("wrong-type", _meta_edit(r'^fill = .*$', 'fill = 0.5'), "fill"),
+    "fill 7": ("out-of-range", _meta_edit(r'^fill_value = .*$', "fill_value = 7.0"), "fill"),
+    "fill nan": ("non-finite", _meta_edit(r'^fill_value = .*$', "fill_value = nan"), "fill"),
+    "gain a word": ("wrong-type", _meta_edit(r'^gain = .*$', 'gain = "high"'), "gain"),
+    "gain -1": ("out-of-range", _meta_edit(r'^gain = .*$', "gain = -1.0"), "gain"),
+    "gain inf": ("non-finite", _meta_edit(r'^gain = .*$', "gain = inf"), "gain"),
+    "one exposure": ("absurd-size", _meta_edit(r'^exposures_s = .*$', "exposures_s = [1.0]"), "exposures"),
+    "exposures words": ("wrong-type", _meta_edit(r'^exposures_s = .*$', 'exposures_s = ["1s", "8s"]'), "exposures"),
+    "no meta.toml": ("missing", lambda folder: os.remove(folder / "meta.toml"), "no capture folders"),
+}
+
+for _name, (_kind, _damage, _fragment) in META_DAMAGE.items():
+    _where = [] if _name == "no meta.toml" else [meta_path]
+    case(Cli(_kind, "fit (meta.toml)", f"meta.toml: {_name}", _fit_case(_damage, _where + [_fragment]),
+             needs=inputs.CAPTURE))
+
+
+def _photo(folder, exposure="1s", frame="lamp_on"):
+    return folder / "photos" / f"{frame}_{exposure}.jpg"
+
+
+def _photo_damage(change):
+    def damage(folder):
+        path = _photo(folder)
+        change(path)
+        return [str(path)]
+    return damage
+
+
+def _smaller(path):
+    import cv2
+
+    image = cv2.imread(str(path))
+    cv2.imwrite(str(path), image[::2, ::2])
+
+
+PHOTO_DAMAGE = {
+    "truncated JPEG": ("truncated", _photo_damage(lambda p: truncate(p, 0.6)), "truncated"),
+    "JPEG cut after its header": ("truncated", _photo_damage(lambda p: truncate(p, 0.02)), "truncated"),
+    "empty JPEG": ("empty", _photo_damage(lambda p: p.write_bytes(b"")), "empty"),
+    "binary in a .jpg": ("binary", _photo_damage(lambda p: p.write_bytes(binary_bytes())), "not a JPEG"),
+    "a PNG named .jpg": ("wrong-type", _photo_damage(lambda p: p.write_bytes(b"\x89PNG\r\n\x1a\n" + binary_bytes())),
+                         "not a JPEG"),
+    "a photo of half the size": ("wrong-type", _photo_damage(_smaller), "the others"),
+    "a photo missing": ("missing", lambda folder: os.remove(_photo(folder)) or [], "lamp_on at exposure 1 s is missing"),
+    "a directory for a photo": ("wrong-type", _photo_damage(lambda p: (os.remove(p), p.mkdir())), "cannot read"),
+}
+for _name, (_kind, _damage, _fragment) in PHOTO_DAMAGE.items():
+    case(Cli(_kind, "fit (photographs)", f"photograph: {_name}", _fit_case(_damage, [_fragment]), needs=inputs.CAPTURE))
+
+
+# --- validate: its other inputs --------------------------------------------------------------------------------
+
+def _validate_case(damage, fragments, extra_args=()):
+    def build(tmp):
+        captures, fits = inputs.validation_inputs(str(tmp))
+        more = damage(Path(captures), Path(fits)) or []
+        return (["validate", "--captures", captures, "--fits", fits, "--out", tmp / "report", "--skip-hdr",
+                 "--references", tmp / "none", *extra_args], list(fragments) + more)
+    return build
+
+
+def _damage_exr(which, change):
+    def damage(captures, fits):
+        path = (captures / "round-high-six_inch" / "floor.exr") if which == "truth" else (
+            fits / "measured" / "round-high-six_inch.exr")
+        change(path)
+        return [str(path)]
+    return damage
+
+
+def _no_captures(captures, fits):
+    path = fits / "round-high.json"
+    data = json.loads(path.read_text())
+    del data["provenance"]["captures"]
+    path.write_text(json.dumps(data))
+    return [str(path)]
+
+
+for _kind, _name, _damage, _fragment in [
+        ("truncated", "truth EXR truncated", _damage_exr("truth", lambda p: truncate(p, 0.5)), "truncated"),
+        ("binary", "truth EXR binary", _damage_exr("truth", lambda p: p.write_bytes(binary_bytes())), "not a readable image"),
+        ("empty", "measured EXR empty", _damage_exr("measured", lambda p: p.write_bytes(b"")), "not a readable image"),
+        ("missing", "truth EXR missing", _damage_exr("truth", os.remove), "no such file"),
+        ("missing", "fitted profile without its captures", _no_captures, "provenance.captures"),
+        ("missing", "no fitted profiles", lambda c, f: [os.remove(p) for p in f.glob("*.json")] and [str(f)],
+         "no fitted profiles")]:
+    case(Cli(_kind, "validate", _name, _validate_case(_damage, [_fragment])))
+
+
+# --- flicker analyze -------------------------------------------------------------------------------------------
+
+def _frames_case(damage, fragments, fps="30"):
+    def build(tmp):
+        folder = Path(inputs.flame_frames(str(tmp / "frames")))
+        more = damage(folder) or []
+        argv = ["flicker", "analyze", folder, "--out", tmp / "analysis.json"]
+        if fps is not None:
+            argv += ["--fps", fps]
+        return argv, list(fragments) + more
+    return build
+
+
+def _frame(folder, k=40):
+    return folder / f"frame_{k:04d}.png"
+
+
+def _other_size(folder):
+    import cv2
+
+    cv2.imwrite(str(_frame(folder)), np.zeros((40, 60, 3), np.uint8))
+    return [str(_frame(folder)), "60x40"]
+
+
+def _jpeg_frames_then_truncate(folder):
+    import cv2
+
+    for path in sorted(folder.glob("*.png")):
+        cv2.imwrite(str(path.with_suffix(".jpg")), cv2.imread(str(path)))
+        path.unlink()
+    bad = folder / "frame_0040.jpg"
+    truncate(bad, 0.5)
+    return [str(bad)]
+
+
+def _still(folder):
+    first = _frame(folder, 0).read_bytes()
+    for path in folder.glob("*.png"):
+        path.write_bytes(first)
+    return [str(folder)]
+
+
+for _kind, _name, _damage, _fragments, _fps in [
+        ("non-finite", "--fps inf", lambda f: None, ["--fps", "inf"], "inf"),
+        ("non-finite", "--fps nan", lambda f: None, ["--fps", "nan"], "nan"),
+        ("absurd-size", "--fps 1e-300", lambda f: None, ["--fps", "1e-300"], "1e-300"),
+        ("absurd-size", "--fps 1e300", lambda f: None, ["--fps"], "1e300"),
+        ("out-of-range", "--fps 0", lambda f: None, ["--fps"], "0"),
+        ("out-of-range", "--fps -30", lambda f: None, ["--fps"], "-30"),
+        ("out-of-range", "--fps 2 (Nyquist below the 1 Hz search)", lambda f: None, ["--fps"], "2"),
+        ("missing", "a frame folder without --fps", lambda f: None, ["--fps"], None),
+        ("wrong-type", "a frame of another size", _other_size, ["frame is"], "30"),
+        ("truncated", "a truncated JPEG frame", _jpeg_frames_then_truncate, ["truncated"], "30"),
+        ("binary", "a binary frame", lambda f: _write(_frame(f), binary_bytes()), ["not a readable frame"], "30"),
+        ("empty", "an empty frame", lambda f: _write(_frame(f), b""), ["empty"], "30"),
+        ("absurd-size", "ten frames", lambda f: [p.unlink() for p in sorted(f.glob("*.png"))[10:]] and [str(f)],
+         ["10 frames"], "30"),
+        ("empty", "a folder without frames", lambda f: [p.unlink() for p in f.glob("*.png")] and [str(f)],
+         ["no image frames"], "30"),
+        ("corrupt", "every frame black", lambda f: [p.write_bytes(_black_png()) for p in f.glob("*.png")] and [str(f)],
+         ["no flame"], "30"),
+        ("corrupt", "every frame the same", _still, ["same in all"], "30")]:
+    case(Cli(_kind, "flicker analyze", _name, _frames_case(_damage, _fragments, _fps)))
+
+
+def _write(path, content):
+    path.write_bytes(content)
+    return [str(path)]
+
+
+def _black_png():
+    import cv2
+
+    return cv2.imencode(".png", np.zeros((32, 48, 3), np.uint8))[1].tobytes()
+
+
+def _video_case(content, kind, fragment):
+    def build(tmp):
+        path = tmp / "flame.mp4"
+        if content is not None:
+            path.write_bytes(content() if callable(content) else content)
+        return ["flicker", "analyze", path, "--out", tmp / "analysis.json"], [str(path), fragment]
+    return build
+
+
+FLAME_VIDEO = os.path.join(inputs.ROOT, "captures", "round-high-fifteen_inch", "flame.mp4")
+for _kind, _name, _content, _fragment in [
+        ("binary", "a binary .mp4", binary_bytes(4096), "cannot open"),
+        ("empty", "an empty .mp4", b"", "cannot open"),
+        ("missing", "no such video", None, "no such video"),
+        ("truncated", "an .mp4 cut to its first 2 kB", lambda: Path(FLAME_VIDEO).read_bytes()[:2048], "cannot open")]:
+    case(Cli(_kind, "flicker analyze (video)", _name, _video_case(_content, _kind, _fragment),
+             needs=FLAME_VIDEO if callable(_content) else ""))
+
+
+# --- flicker synthesize ----------------------------------------------------------------------------------------
+
+def analysis_dict():
+    from caustic_cones.flicker.analyze import FlickerAnalysis
+
+    rng = np.random.default_rng(3)
+    n = 256
+    t = np.arange(n) / 30.0
+    brightness = 1 + 0.1 * np.sin(2 * np.pi * 8 * t) + 0.02 * rng.standard_normal(n)
+    return FlickerAnalysis(fps=30.0, brightness=brightness, height_px=20 + 2 * np.sin(2 * np.pi * 8 * t + 0.3)
+                           + 0.1 * rng.standard_normal(n), width_px=8 + 0.2 * rng.standard_normal(n),
+                           lean_px=0.3 * rng.standard_normal(n), source="synthetic").to_dict()
+
+
+def _synthesize(content, args, kind, fragments):
+    def build(tmp):
+        path = tmp / "analysis.json"
+        data = content() if callable(content) else content
+        path.write_bytes(data if isinstance(data, bytes) else json.dumps(data).encode())
+        return (["flicker", "synthesize", path, "--out", tmp / "series.json", *args],
+                [f.replace("{path}", str(path)) for f in fragments])
+    return build
+
+
+def _analysis_bytes():
+    return json.dumps(analysis_dict()).encode()
+
+
+def _analysis_with(**changes):
+    def content():
+        data = analysis_dict()
+        data.update(changes)
+        return data
+    return content
+
+
+for _kind, _name, _content, _args, _fragments in [
+        ("truncated", "analysis truncated", lambda: _analysis_bytes()[:1000], [], ["{path}", "not JSON"]),
+        ("empty", "analysis empty", b"", [], ["{path}", "not JSON"]),
+        ("binary", "analysis binary", binary_bytes(), [], ["{path}", "not JSON"]),
+        ("wrong-type", "analysis a list", b"[1, 2, 3]", [], ["{path}", "kind"]),
+        ("wrong-type", "analysis of another kind", _analysis_with(kind="caustic_cones.profile"), [], ["{path}", "kind"]),
+        ("non-finite", "analysis fps NaN", _analysis_with(fps=math.nan), [], ["{path}", "fps"]),
+        ("absurd-size", "analysis fps 1e300", _analysis_with(fps=1e300), [], ["{path}", "fps"]),
+        ("missing", "analysis without series", lambda: {k: v for k, v in analysis_dict().items() if k != "series"},
+         [], ["{path}", "series"]),
+        ("wrong-type", "analysis series a string", _analysis_with(series="brightness"), [], ["{path}", "series"]),
+        ("out-of-range", "--frames 0", _analysis_bytes, ["--frames", "0"], ["--frames"]),
+        ("out-of-range", "--count 0", _analysis_bytes, ["--count", "0"], ["--count"]),
+        ("absurd-size", "--frames 1e9", _analysis_bytes, ["--frames", "1000000000"], ["more than"]),
+        ("absurd-size", "--count 1e6 of 1000 frames", _analysis_bytes, ["--count", "1000000"], ["more than"]),
+        ("out-of-range", "--fps 0", _analysis_bytes, ["--fps", "0"], ["--fps"]),
+        ("non-finite", "--fps inf", _analysis_bytes, ["--fps", "inf"], ["--fps"]),
+        ("non-finite", "--fps nan", _analysis_bytes, ["--fps", "nan"], ["--fps"]),
+        ("out-of-range", "--fps above the video's", _analysis_bytes, ["--fps", "60"], ["faster"]),
+        ("absurd-size", "--fps 1e-300", _analysis_bytes, ["--fps", "1e-300"], ["--fps"])]:
+    case(Cli(_kind, "flicker synthesize", _name, _synthesize(_content, _args, _kind, _fragments)))
+
+
+# --- bench arguments -------------------------------------------------------------------------------------------
+
+for _kind, _args, _fragment in [("out-of-range", ["--repeats", "0"], "--repeats"),
+                                ("out-of-range", ["--repeats", "-3"], "--repeats"),
+                                ("wrong-type", ["--config", "teapot"], "--config"),
+                                ("wrong-type", ["--only", "raytracer"], "--only")]:
+    def _bench_args(tmp, args=_args, fragment=_fragment):
+        return ["bench", "--quick", "--out", tmp / "bench", *args], [fragment.lstrip("-")]
+
+    case(Cli(_kind, "bench", " ".join(_args), _bench_args, argparse=_args[0] == "--only"))
+
+
+# --- the Python API: irradiance on planes, profiles, EXR -------------------------------------------------------
+
+def _planes(call, fragment):
+    def build(tmp):
+        from caustic_cones.core import planes
+
+        profile = inputs.ring_profile()
+        return (lambda: call(planes, profile)), [fragment]
+    return build
+
+
+for _kind, _name, _call, _fragment in [
+        ("non-finite", "floor_map power=nan", lambda p, pr: p.floor_map(pr, 1.0, power=math.nan), "power"),
+        ("non-finite", "floor_map power=inf", lambda p, pr: p.floor_map(pr, 1.0, power=math.inf), "power"),
+        ("out-of-range", "floor_map power=-1", lambda p, pr: p.floor_map(pr, 1.0, power=-1.0), "power"),
+        ("out-of-range", "floor_map power=0", lambda p, pr: p.floor_map(pr, 1.0, power=0.0), "power"),
+        ("wrong-type", "floor_map power='1'", lambda p, pr: p.floor_map(pr, 1.0, power="one"), "power"),
+        ("non-finite", "floor_map apex_height=nan", lambda p, pr: p.floor_map(pr, math.nan), "apex height"),
+        ("non-finite", "floor_map apex_height=inf", lambda p, pr: p.floor_map(pr, math.inf), "apex height"),
+        ("out-of-range", "floor_map extent=0", lambda p, pr: p.floor_map(pr, 1.0, extent=0.0), "extent"),
+        ("non-finite", "floor_map extent=nan", lambda p, pr: p.floor_map(pr, 1.0, extent=math.nan), "extent"),
+        ("out-of-range", "floor_map res=0", lambda p, pr: p.floor_map(pr, 1.0, res=0), "res"),
+        ("wrong-type", "floor_map res=2.5", lambda p, pr: p.floor_map(pr, 1.0, res=2.5), "res"),
+        ("wrong-type", "floor_map res=True", lambda p, pr: p.floor_map(pr, 1.0, res=True), "res"),
+        ("absurd-size", "floor_map res=100000", lambda p, pr: p.floor_map(pr, 1.0, res=100000), "points at once"),
+        ("absurd-size", "floor_map supersample=1000", lambda p, pr: p.floor_map(pr, 1.0, res=64, supersample=1000),
+         "points at once"),
+        ("out-of-range", "floor_map supersample=0", lambda p, pr: p.floor_map(pr, 1.0, supersample=0), "supersample"),
+        ("non-finite", "floor_map tilt=nan", lambda p, pr: p.floor_map(pr, 1.0, tilt=math.nan), "tilt"),
+        ("out-of-range", "floor_map tilt=pi/2", lambda p, pr: p.floor_map(pr, 1.0, tilt=math.pi / 2), "tilt"),
+        ("non-finite", "irradiance_at power=nan", lambda p, pr: p.irradiance_at(pr, (0, 0, 1), np.zeros((2, 3)),
+                                                                                (0, 0, 1), math.nan), "power"),
+        ("non-finite", "irradiance_at apex nan", lambda p, pr: p.irradiance_at(pr, (0, math.nan, 1), np.zeros((2, 3)),
+                                                                               (0, 0, 1)), "apex"),
+        ("corrupt", "irradiance_at normal not unit", lambda p, pr: p.irradiance_at(pr, (0, 0, 1), np.zeros((2, 3)),
+                                                                                   (0, 0, 2)), "normal"),
+        ("wrong-type", "irradiance_at apex of 2 numbers", lambda p, pr: p.irradiance_at(pr, (0, 1), np.zeros((2, 3)),
+                                                                                        (0, 0, 1)), "apex"),
+        ("out-of-range", "level_floor_irradiance depth=0", lambda p, pr: p.level_floor_irradiance(pr, 0.1, 0.0),
+         "depth"),
+        ("non-finite", "level_floor_irradiance depth=nan", lambda p, pr: p.level_floor_irradiance(pr, 0.1, math.nan),
+         "depth"),
+        ("non-finite", "level_floor_irradiance power=inf", lambda p, pr: p.level_floor_irradiance(pr, 0.1, 1.0,
+                                                                                                  math.inf), "power")]:
+    case(Api(_kind, "core.planes", _name, _planes(_call, _fragment)))
+
+
+def _scaled(factor):
+    def build(tmp):
+        profile = inputs.ring_profile()
+        return (lambda: profile.scaled(factor)), ["scale factor"]
+    return build
+
+
+for _factor, _kind in ((math.nan, "non-finite"), (math.inf, "non-finite"), (-1.0, "out-of-range")):
+    case(Api(_kind, "CausticConeProfile.scaled", f"scaled({_factor})", _scaled(_factor)))
+
+
+def _exr(change, kind, fragment):
+    def build(tmp):
+        from caustic_cones.core.exr import read_exr, write_exr
+
+        path = tmp / "map.exr"
+        write_exr(str(path), np.ones((16, 16)))
+        change(path)
+        return (lambda: read_exr(str(path))), [str(path), fragment]
+    return build
+
+
+for _kind, _name, _change, _fragment in [
+        ("truncated", "truncated", lambda p: truncate(p, 0.5), ""),
+        ("empty", "empty", lambda p: p.write_bytes(b""), "not a readable image"),
+        ("binary", "binary", lambda p: p.write_bytes(binary_bytes()), "not a readable image"),
+        ("missing", "no such file", os.remove, "no such file")]:
+    case(Api(_kind, "read_exr", f"EXR: {_name}", _exr(_change, _kind, _fragment)))
+
+
+def _write_exr_nan(tmp):
+    from caustic_cones.core.exr import write_exr
+
+    return (lambda: write_exr(str(tmp / "out.exr"), np.full((4, 4), math.nan))), ["non-finite"]
+
+
+case(Api("non-finite", "write_exr", "a map with NaN", _write_exr_nan))
+
+
+def _images(content, kind, fragment, name="photo.jpg"):
+    def build(tmp):
+        from caustic_cones.core.images import read_image
+
+        path = tmp / name
+        if content is not None:
+            path.write_bytes(content)
+        return (lambda: read_image(path)), [str(path), fragment]
+    return build
+
+
+def _jpeg_bytes():
+    import cv2
+
+    return cv2.imencode(".jpg", np.full((64, 64, 3), 128, np.uint8))[1].tobytes()
+
+
+for _kind, _name, _content, _fragment in [
+        ("truncated", "JPEG truncated", _jpeg_bytes()[:300], "truncated"),
+        ("empty", "JPEG empty", b"", "empty"),
+        ("binary", "JPEG binary", binary_bytes(), "not a JPEG"),
+        ("missing", "no such photograph", None, "cannot read"),
+        ("binary", "PNG binary", binary_bytes(), "not a readable image")]:
+    case(Api(_kind, "core.images.read_image", _name,
+             _images(_content, _kind, _fragment, "frame.png" if _name.startswith("PNG") else "photo.jpg")))
+
+
+def _flicker_model(changes, fragment, kind):
+    def build(tmp):
+        from caustic_cones.flicker.model import FlickerModel
+        from caustic_cones.flicker.analyze import FlickerAnalysis
+
+        data = FlickerModel.from_analysis(FlickerAnalysis.from_dict(analysis_dict())).to_dict()
+        data.update(changes)
+        return (lambda: FlickerModel.from_dict(data)), [fragment]
+    return build
+
+
+for _kind, _name, _changes, _fragment in [("non-finite", "fps NaN", {"fps": math.nan}, "fps"),
+                                          ("non-finite", "fps inf", {"fps": math.inf}, "fps"),
+                                          ("out-of-range", "fps 0", {"fps": 0.0}, "fps")]:
+    case(Api(_kind, "FlickerModel.from_dict", _name, _flicker_model(_changes, _fragment, _kind)))
+
+
+def markdown():
+    """The corpus by kind and by target (what reports/bench/hard_cases.md lists), as Markdown."""
+    from collections import Counter
+
+    by_kind = Counter(c.kind for c in CASES)
+    by_target = Counter(c.target for c in CASES)
+    by_class = Counter(type(c).__name__ for c in CASES)
+    lines = [f"{len(CASES)} cases in `tests/bad_input/corpus.py` (counted by `python tests/bad_input/corpus.py`): "
+             f"{by_class['Cli']} through the command line (exit 2, one `error:` line naming the file and the cause, "
+             f"nothing written), {by_class['Api']} through the Python API (InputError, one line), "
+             f"{by_class['Answers']} odd but valid inputs that must give the right answer.", "",
+             "| kind | cases |", "|---|---|"]
+    lines += [f"| {kind} | {by_kind[kind]} |" for kind in KINDS if by_kind[kind]]
+    lines += ["", "| target | cases |", "|---|---|"]
+    lines += [f"| `{target}` | {count} |" for target, count in sorted(by_target.items())]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(markdown())
