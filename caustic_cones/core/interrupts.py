@@ -2,7 +2,7 @@
 
 The CLI installs :func:`handler` for both signals; a signal then raises :class:`Interrupted` in the
 main thread at the next Python instruction, so every output written through
-:mod:`caustic_cones.core.folders` is left as it was. Two places must not take it:
+:mod:`caustic_cones.core.atomic` is left as it was. Two places must not take it:
 
 * the initialisation of a binary extension (an import): nanobind, under Mitsuba and Dr.Jit, cannot
   pass a Python exception out of a module's initialisation and aborts the process (SIGABRT, no

@@ -41,7 +41,7 @@ def profile_folder(folder):
 
 def validation_inputs(root):
     """(captures, fits) where the truth is each profile's own map: what `validate --skip-hdr` reads."""
-    from caustic_cones.fit import predict
+    from caustic_cones.fit.floor_maps import near_field_map
 
     apparatus = load_apparatus()
     captures, fits = os.path.join(root, "captures"), os.path.join(root, "fits")
@@ -52,7 +52,7 @@ def validation_inputs(root):
         profile.save_json(os.path.join(fits, f"round-{name}.json"))
         for height, capture in zip(("six_inch", "fifteen_inch"), names):
             flame_z = apparatus.configuration("round", fill, height).flame_center[2]
-            image = predict.near_field_map(profile, flame_z, 1.2, 64)
+            image = near_field_map(profile, flame_z, 1.2, 64)
             write_exr(os.path.join(captures, capture, "floor.exr"), image)
             write_exr(os.path.join(fits, "measured", capture + ".exr"), image)
     return captures, fits

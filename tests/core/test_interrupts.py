@@ -1,4 +1,4 @@
-"""core.interrupts and core.folders.staged_files: a signal never lands where it would half-write or crash.
+"""core.interrupts and core.atomic.staged_files: a signal never lands where it would half-write or crash.
 
 Each test installs the CLI's handlers in this process and sends itself the signal, so the moment
 is exact (the kill tests of the verbs, in tests/bad_input/test_kills.py, cannot choose it so finely).
@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from caustic_cones.core import folders, interrupts
+from caustic_cones.core import atomic, interrupts
 
 
 @pytest.fixture
@@ -74,7 +74,7 @@ def _stage(stage):
 
 def test_staged_files_replace_the_run_s_files_and_keep_the_others(tmp_path):
     final = _previous(tmp_path)
-    with folders.staged_files(final) as (stage,):
+    with atomic.staged_files(final) as (stage,):
         _stage(stage)
         assert _files(final)["round-none.json"] == "previous"
     assert _files(final) == {"round-none.json": "new", "round-none.ies": "new", "measured/a.exr": "new",
@@ -86,7 +86,7 @@ def test_a_failure_before_the_move_leaves_the_previous_files(tmp_path):
     final = _previous(tmp_path)
     before = _files(final)
     with pytest.raises(RuntimeError):
-        with folders.staged_files(final) as (stage,):
+        with atomic.staged_files(final) as (stage,):
             _stage(stage)
             raise RuntimeError("the run failed")
     assert _files(final) == before and sorted(os.listdir(tmp_path)) == ["fits"]
@@ -104,9 +104,9 @@ def test_a_signal_while_the_files_are_moved_leaves_the_complete_new_set(handlers
         moved.append(target)
         replace(source, target)
 
-    monkeypatch.setattr(folders.os, "replace", replace_then_signal)
+    monkeypatch.setattr(atomic.os, "replace", replace_then_signal)
     with pytest.raises(interrupts.Interrupted):
-        with folders.staged_files(final) as (stage,):
+        with atomic.staged_files(final) as (stage,):
             _stage(stage)
     assert len(moved) == 3
     assert _files(final)["round-none.json"] == _files(final)["measured/a.exr"] == "new"
