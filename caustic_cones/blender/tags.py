@@ -42,4 +42,12 @@ def stored_plan(scene):
     text = scene.get(PLAN_KEY)
     if not text:
         raise InputError(f"scene {scene.name!r} has no Córdoba hall (build it with `mosque` first)")
-    return HallPlan.from_dict(json.loads(text))
+    where = f"scene {scene.name!r}: {PLAN_KEY}"
+    if not isinstance(text, str):
+        raise InputError(f"{where} must be the hall plan as JSON text, got {type(text).__name__}; rebuild the hall")
+    try:
+        return HallPlan.from_dict(json.loads(text))
+    except json.JSONDecodeError as error:
+        raise InputError(f"{where} is not valid JSON ({error.msg} at character {error.pos}); rebuild the hall") from None
+    except (InputError, TypeError) as error:
+        raise InputError(f"{where}: {error}; rebuild the hall") from None

@@ -6,7 +6,6 @@ column 0 at -x, seen from above, values in W/m^2 per W of flame flux.
 Writes are atomic (a temporary file in the same folder, then ``os.replace``), so an
 interrupted run never leaves a half-written map.
 """
-import contextlib
 import importlib.util
 import os
 import sys
@@ -15,6 +14,7 @@ import numpy as np
 
 from .atomic import replacing_file
 from .errors import InputError
+from .stdio import captured
 
 
 def _oiio():
@@ -57,31 +57,13 @@ def write_exr(path, image, half=False):
         out.close()
 
 
-@contextlib.contextmanager
-def _library_messages():
-    """Collect what the C++ libraries print on file descriptor 2 (OpenEXR reports a damaged chunk there
-    itself, before OpenImageIO returns the error): yields a list that holds the text afterwards."""
-    sys.stderr.flush()
-    collected = []
-    with tempfile.TemporaryFile() as sink:
-        saved = os.dup(2)
-        os.dup2(sink.fileno(), 2)
-        try:
-            yield collected
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            sink.seek(0)
-            collected.append(sink.read().decode(errors="replace").strip())
-
-
 def read_exr(path):
     """Read an image as float32 (H, W) for one channel, else (H, W, C); InputError naming the file
     and the cause (in one line: the libraries' own messages go into it, not onto stderr)."""
     oiio = _oiio()
     if not os.path.isfile(path):
         raise InputError(f"{path}: no such file")
-    with _library_messages() as printed:
+    with captured(2) as printed:
         inp = oiio.ImageInput.open(path)
         spec = data = None
         if inp is not None:
@@ -89,7 +71,7 @@ def read_exr(path):
             data = inp.read_image(format=oiio.FLOAT)
             inp.close()
         error = oiio.geterror().strip()
-    detail = " ".join((error or " ".join(printed)).split())
+    detail = " ".join((error or printed[0]).split())
     if inp is None:
         raise InputError(f"{path}: not a readable image ({detail})")
     if data is None:

@@ -14,15 +14,13 @@ rendered map too, so all engines answer for the same light.
 
 Bad arguments: exit status 2, one line, nothing written.
 """
-import contextlib
-import ctypes
 import json
 import math
 import os
-import sys
 import time
 
 from ..core.errors import InputError
+from ..core.stdio import stdout_to_stderr
 from ..data import PROFILES
 
 # the project's fits (``python -m caustic_cones fit``), else the add-on's built-ins
@@ -112,25 +110,6 @@ def render(args):
     return image, seconds, extrapolated
 
 
-@contextlib.contextmanager
-def _stdout_to_stderr():
-    """Send what Blender prints on file descriptor 1 (e.g. ``Saved: '...'``) to stderr.
-
-    The contract allows exactly one JSON line on stdout; Blender's C code writes there
-    directly, so Python's ``sys.stdout`` cannot hold it back. C stdio buffers are flushed
-    before the descriptor is restored, or Blender's lines would follow the JSON at exit."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    os.dup2(2, 1)
-    try:
-        yield
-    finally:
-        sys.stdout.flush()
-        ctypes.CDLL(None).fflush(None)
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
 def run(args):
     import numpy as np
 
@@ -140,7 +119,7 @@ def run(args):
     if args.engine == "model":
         image, seconds, extrapolated = render(args)
     else:
-        with _stdout_to_stderr():
+        with stdout_to_stderr():    # Blender prints "Saved: '...'"; the contract is one JSON line
             image, seconds, extrapolated = render(args)
     image = np.asarray(image, dtype=np.float32)
     if image.shape != (args.res, args.res) or not np.isfinite(image).all():

@@ -47,6 +47,7 @@ range the brief of issue 6 gives; S = stated by a source):
   with five-lobed lower arches and interlacing (two-bay) polylobed upper arches
   along the naves and across the front; the domes are not modelled (flat roof).
 """
+import math
 from dataclasses import asdict, dataclass
 
 from ..core.errors import InputError
@@ -118,6 +119,15 @@ class HallPlan:
         return cells
 
     def validate(self):
+        for name, spec in self.__dataclass_fields__.items():
+            value = getattr(self, name)
+            if spec.type in (int, "int"):
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise InputError(f"mosque plan: {name} must be an integer, got {value!r}")
+            elif isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                # a NaN azimuth rotated the hall's root by NaN; a NaN height passed every comparison
+                raise InputError(f"mosque plan: {name} must be a finite number, got {value!r}")
+
         def positive(name):
             value = getattr(self, name)
             if not (value > 0):
@@ -152,6 +162,8 @@ class HallPlan:
 
     @classmethod
     def from_dict(cls, data):
+        if not isinstance(data, dict):
+            raise InputError(f"mosque plan: expected a JSON object, got {type(data).__name__}")
         known = set(cls.__dataclass_fields__)
         unknown = set(data) - known
         if unknown:

@@ -95,6 +95,20 @@ def _check_positive(name, value):
     return number
 
 
+# W of flame flux. An oil lamp's flame radiates a few watts; a megawatt is already far past any lamp, and
+# much more overflows the float32 energies of the lights (Blender clamps an operator's inf to 3.4e38,
+# which rendered black).
+MAX_POWER = 1e6
+
+
+def check_power(value):
+    """The flame power as a float, or InputError: it must be a finite number in (0, MAX_POWER] W."""
+    power = _check_positive("flame power", value)
+    if power > MAX_POWER:
+        raise InputError(f"flame power must be at most {MAX_POWER:g} W, got {value!r}")
+    return power
+
+
 def apex_location(flame_centre, profile):
     """World position of the apex for a flame centre: ``apex_offset`` metres below it."""
     x, y, z = flame_centre
@@ -116,7 +130,11 @@ def get_profile(light):
     if not text:
         raise InputError(f"light {light.name!r} has no Caustic Cone profile")
     import json
-    return CausticConeProfile.from_dict(json.loads(text))
+    try:
+        return CausticConeProfile.from_dict(json.loads(text))
+    except (ValueError, TypeError) as error:      # JSONDecodeError is a ValueError
+        raise InputError(f"light {light.name!r}: its stored profile is unreadable ({error}); "
+                         "choose its profile again") from None
 
 
 def _store_profile(light, profile, source, builtin, filepath):
@@ -204,7 +222,7 @@ def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, sou
     import bpy
     scene = getattr(scene, "scene", scene)
     source, builtin, filepath, resolved = resolve_profile(profile, source)
-    power = _check_positive("flame power", power)
+    power = check_power(power)
     if height is not None:
         height = _check_positive("height", height)
     if fill is not None and not (0.0 <= float(fill) <= 1.0):
@@ -226,6 +244,7 @@ def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, sou
         with _Quiet():
             settings.is_caustic_cone = True
             settings.power = power
+            settings.power_valid = power
             settings.eevee_tolerance = eevee_tolerance
             settings.eevee_max_spots = int(eevee_max_spots)
         _store_profile(light, resolved, source, builtin, filepath)
@@ -281,6 +300,27 @@ def on_source_changed(light):
     _store_profile(light, profile, settings.source, settings.builtin if settings.source == "BUILTIN" else "",
                    settings.filepath)
     on_representation_changed(light)
+
+
+def on_power_changed(light):
+    """Update callback of ``power``: a value that is not a usable flame power (NaN, inf, 0, negative, above
+    MAX_POWER) is taken back to the last good one, and ``status`` says why; otherwise the drivers re-run."""
+    settings = light.caustic_cone
+    if not _updating["depth"] and settings.is_caustic_cone:
+        try:
+            check_power(settings.power)
+        except InputError as error:
+            with _Quiet():
+                settings.status = f"{error}; kept {settings.power_valid:g} W"
+                settings.power = settings.power_valid
+        else:
+            with _Quiet():
+                settings.power_valid = settings.power
+                if settings.status.startswith("flame power"):
+                    settings.status = ""
+    # The drivers read the power; tagging the light makes the depsgraph re-run them
+    # (without it a reopened file kept the old energies until something else changed).
+    light.update_tag()
 
 
 def on_representation_changed(light):

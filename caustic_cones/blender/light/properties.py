@@ -43,9 +43,8 @@ def _source_changed(self, context):
 
 
 def _power_changed(self, context):
-    # The drivers read this value; tagging the light makes the depsgraph re-run them
-    # (without it a reopened file kept the old energies until something else changed).
-    self.id_data.update_tag()
+    from . import lights
+    lights.on_power_changed(self.id_data)
 
 
 def _representation_changed(self, context):
@@ -65,6 +64,8 @@ class CausticConeSettings(bpy.types.PropertyGroup):
     power: FloatProperty(name="Flame Power", default=1.0, min=0.0, soft_max=100.0, unit="POWER",
                          update=_power_changed,
                          description="Radiant flux of the flame (W); the profile is W/sr per W of flame flux")
+    power_valid: FloatProperty(name="Last Valid Flame Power", default=1.0, options={"HIDDEN"}, unit="POWER",
+                               description="The power a NaN, infinite or non-positive entry is taken back to")
     fixture: StringProperty(name="Fixture", description="Glass fixture the profile was made for")
     fill: FloatProperty(name="Fill", default=0.0, min=0.0, max=1.0, subtype="FACTOR",
                         description="Water fill level the profile was made for (0 none, 0.5 medium, 0.9 high)")

@@ -7,9 +7,13 @@ OUT_bays.csv (min/mean/max per bay), and prints the per-bay table and one JSON
 line. Method and calibration: :mod:`caustic_cones.blender.hall.lux_map`.
 """
 import json
+import math
 import os
+import sys
 
+from ...core.atomic import staged_files
 from ...core.errors import InputError
+from ...core.stdio import captured
 from ...scene.lux import BAND_COLOURS, ISOLUX, THRESHOLDS, pixel_centres
 
 
@@ -31,9 +35,37 @@ def format_table(rows):
     return "\n".join(lines)
 
 
+# A .blend starts with "BLENDER" (uncompressed), or is a zstd (Blender 3.0+) or gzip (older) stream.
+BLEND_MAGIC = (b"BLENDER", b"\x28\xb5\x2f\xfd", b"\x1f\x8b")
+
+
+def check_blend(path):
+    """Refuse, naming the file, what Blender would fail to open (with a traceback) or open wrongly."""
+    if not path.endswith(".blend"):
+        raise InputError(f"{path}: not a .blend file name")
+    try:
+        with open(path, "rb") as stream:
+            head = stream.read(8)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such .blend file") from None
+    except OSError as error:
+        raise InputError(f"{path}: cannot read the .blend file ({error.strerror or error})") from None
+    if not head:
+        raise InputError(f"{path}: the .blend file is empty")
+    if not head.startswith(BLEND_MAGIC):
+        raise InputError(f"{path}: not a Blender file (it does not start with BLENDER or a compressed stream)")
+
+
 def run(args):
-    if not (args.blend.endswith(".blend") and os.path.isfile(args.blend)):
-        raise InputError(f"blend: no such .blend file {args.blend!r}")
+    check_blend(args.blend)
+    if not (math.isfinite(args.plane_height) and args.plane_height > 0):
+        raise InputError(f"--plane-height {args.plane_height} must be a positive number of metres")
+    if not (math.isfinite(args.pixel_size) and args.pixel_size > 0):
+        raise InputError(f"--pixel-size {args.pixel_size} must be a positive number of metres")
+    if args.samples < 1:
+        raise InputError(f"--samples {args.samples} must be >= 1")
+    if args.bounces < 0:
+        raise InputError(f"--bounces {args.bounces} must be >= 0")
     prefix = args.out or (args.blend[:-len(".blend")] + f"_lux_{args.plane_height:.2f}m")
     import bpy
 
@@ -42,18 +74,32 @@ def run(args):
     from ..headless import ensure_registered
 
     ensure_registered()          # an unbaked file needs the add-on's drivers; a baked one does not care
-    bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+    # Blender prints its own "Read blend" and "Error: Loading ... failed" lines: fold them into ours
+    with captured() as printed:
+        try:
+            bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+            opened = None
+        except RuntimeError as error:
+            opened = " ".join(str(error).split())
+    if opened is not None:
+        raise InputError(f"{args.blend}: Blender cannot open it ({opened})")
+    if printed[0]:
+        print(printed[0], file=sys.stderr)
     result = lux_map(bpy.context.scene, plane_height=args.plane_height, samples=args.samples,
                      pixel_size=args.pixel_size, bounces=args.bounces)
-    paths = write_outputs(result, prefix)
     try:
         import matplotlib
     except ImportError:
         matplotlib = None
-    if matplotlib is not None:
-        matplotlib.use("Agg")
-        paths["annotated"] = prefix + "_annotated.png"
-        annotated_figure(result, paths["annotated"])
+    # the EXR, the PNGs and the table replace the previous ones together (an interrupt keeps those)
+    folder, name = os.path.split(os.path.abspath(prefix))
+    with staged_files(folder) as (stage,):
+        paths = write_outputs(result, os.path.join(stage, name))
+        if matplotlib is not None:
+            matplotlib.use("Agg")
+            paths["annotated"] = os.path.join(stage, name + "_annotated.png")
+            annotated_figure(result, paths["annotated"])
+    paths = {kind: os.path.join(os.path.dirname(prefix), os.path.basename(path)) for kind, path in paths.items()}
     print(format_table(result["bays"]))
     lux = result["lux"]
     print(json.dumps({"paths": paths, "plane_height": args.plane_height, "mean_lx": float(lux.mean()),
