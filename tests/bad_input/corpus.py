@@ -802,17 +802,271 @@ for _kind, _name, _changes, _fragment in [("non-finite", "fps NaN", {"fps": math
     case(Api(_kind, "FlickerModel.from_dict", _name, _flicker_model(_changes, _fragment, _kind)))
 
 
+# --- the Blender verbs ------------------------------------------------------------------------------------------
+
+for _kind, _args, _fragment in [
+        ("non-finite", ["--qibla-azimuth", "nan"], "qibla_azimuth_deg"),
+        ("non-finite", ["--qibla-azimuth", "inf"], "qibla_azimuth_deg"),
+        ("non-finite", ["--roof-height", "nan"], "roof_height"),
+        ("out-of-range", ["--roof-height", "20"], "roof_height"),
+        ("out-of-range", ["--bays", "0"], "bays"),
+        ("out-of-range", ["--first-bay", "-1"], "bays"),
+        ("out-of-range", ["--total-bays", "0"], "total_bays"),
+        ("wrong-type", ["--naves", "7-2"], "naves"),
+        ("wrong-type", ["--naves", "a-b"], "naves"),
+        ("wrong-type", ["--section", "nowhere"], "section"),
+        ("wrong-type", ["--out", "hall.txt"], "--out")]:
+    def _mosque(tmp, args=_args, fragment=_fragment):
+        args = [str(tmp / a) if a.endswith(".txt") else a for a in args]
+        out = [] if "--out" in args else ["--out", tmp / "hall.blend"]
+        return ["mosque", *out, *args], [fragment]
+
+    case(Cli(_kind, "mosque", " ".join(_args), _mosque, needs="bpy"))
+
+
+def _blend_bytes(kind):
+    def build(tmp):
+        path = tmp / "scene.blend"
+        content = {"a text file": b"not a blend file\n", "empty": b"", "binary": binary_bytes(),
+                   "a zstd header then nothing": b"\x28\xb5\x2f\xfd" + bytes(64),
+                   "an uncompressed header then nothing": b"BLENDER-v405" + bytes(64)}[kind]
+        path.write_bytes(content)
+        return ["lux-map", path, "--out", tmp / "lux"], [str(path)]
+    return build
+
+
+for _kind, _name in [("corrupt", "a text file"), ("empty", "empty"), ("binary", "binary"),
+                     ("truncated", "a zstd header then nothing"), ("truncated", "an uncompressed header then nothing")]:
+    case(Cli(_kind, "lux-map", f"the .blend is {_name}", _blend_bytes(_name), needs="bpy"))
+
+
+def _lux_args(args, fragment):
+    def build(tmp):
+        path = tmp / "scene.blend"
+        path.write_bytes(b"BLENDER-v405" + bytes(64))     # never opened: the arguments are refused first
+        return ["lux-map", path, "--out", tmp / "lux", *args], [fragment]
+    return build
+
+
+for _kind, _args, _fragment in [("missing", ["--plane-height", "0.8"], "no such"),
+                                ("non-finite", ["--plane-height", "nan"], "--plane-height"),
+                                ("out-of-range", ["--plane-height", "-1"], "--plane-height"),
+                                ("non-finite", ["--pixel-size", "inf"], "--pixel-size"),
+                                ("out-of-range", ["--pixel-size", "0"], "--pixel-size"),
+                                ("out-of-range", ["--samples", "0"], "--samples"),
+                                ("out-of-range", ["--bounces", "-1"], "--bounces")]:
+    if _kind == "missing":
+        def _missing_blend(tmp, fragment=_fragment):
+            return ["lux-map", tmp / "absent.blend", "--out", tmp / "lux"], [str(tmp / "absent.blend"), fragment]
+        case(Cli(_kind, "lux-map", "no such .blend", _missing_blend, needs="bpy"))
+    else:
+        case(Cli(_kind, "lux-map", " ".join(_args), _lux_args(_args, _fragment), needs="bpy"))
+
+
+# --- operators, properties and update callbacks (run by test_blender.py, in a factory-fresh file) ---------------
+
+@dataclass(frozen=True)
+class InBlender:
+    """``build(bpy, tmp)`` sets the case up and returns (run, fragments, state): ``run()`` is the user's action;
+    an operator must report ERROR and cancel (bpy.ops raises RuntimeError with the report), a property or
+    update callback must leave its ``status`` saying why, ``run()`` returning that text. ``state()`` (or None)
+    snapshots what must not change; the file's datablock counts must not change either."""
+    kind: str
+    target: str
+    name: str
+    build: Callable
+    needs: str = ""
+
+
+BLENDER_CASES = []
+
+
+def _light_state(obj):
+    settings = obj.data.caustic_cone
+    return lambda: (settings.profile_json, settings.power, settings.source, settings.filepath,
+                    settings.bundle_size, tuple(obj.children))
+
+
+def _add(**settings):
+    def build(bpy, tmp):
+        def run():
+            bpy.ops.object.caustic_cone_add(**settings)
+        return run, [], None
+    return build
+
+
+OPERATOR_ARGUMENTS = [
+    ("absurd-size", "power inf (the operator stores 3.4e38)", dict(power=math.inf), "at most"),
+    ("non-finite", "power nan", dict(power=math.nan), "finite number > 0"),
+    ("out-of-range", "power 0", dict(power=0.0), "flame power"),
+    ("out-of-range", "power -1", dict(power=-1.0), "flame power"),
+    ("absurd-size", "power 1e7", dict(power=1e7), "at most"),
+    ("non-finite", "height nan", dict(height=math.nan), "height"),
+    ("out-of-range", "height 0", dict(height=0.0), "height"),
+    ("missing", "JSON source without a file", dict(source="JSON", filepath=""), "no file path"),
+]
+for _kind, _name, _settings, _fragment in OPERATOR_ARGUMENTS:
+    def _operator(bpy, tmp, settings=_settings, fragment=_fragment):
+        run, _, _ = _add(**settings)(bpy, tmp)
+        return run, [fragment], None
+
+    BLENDER_CASES.append(InBlender(_kind, "Add > Light > Caustic Cone", _name, _operator))
+
+BLENDER_PROFILE_CASES = ("truncated", "empty", "binary", "latin-1 text", "a JSON list", "provenance a list",
+                         "intensity NaN", "intensities 1e300", "all intensities zero", "lengths differ")
+for _name in BLENDER_PROFILE_CASES:
+    def _operator_file(bpy, tmp, name=_name):
+        path = _profile_file(tmp, name)
+        run, _, _ = _add(source="JSON", filepath=str(path))(bpy, tmp)
+        return run, [str(path), PROFILE_DAMAGE[name][2]], None
+
+    BLENDER_CASES.append(InBlender(PROFILE_DAMAGE[_name][0], "Add > Light > Caustic Cone (JSON file)", _name,
+                                   _operator_file))
+
+
+def _good_lamp(bpy, tmp):
+    good = tmp / "good.json"
+    inputs.ring_profile().save_json(str(good))
+    bpy.ops.object.caustic_cone_add(source="JSON", filepath=str(good), power=2.0)
+    return bpy.context.view_layer.objects.active, good
+
+
+for _name in ("truncated", "binary", "provenance a list", "intensities 1e300", "all intensities zero"):
+    def _sync(bpy, tmp, name=_name):
+        obj, good = _good_lamp(bpy, tmp)
+        good.write_bytes(PROFILE_DAMAGE[name][1])       # the file changed on disk since the lamp was made
+
+        def run():
+            with bpy.context.temp_override(object=obj, active_object=obj, light=obj.data):
+                bpy.ops.light.caustic_cone_sync()
+        return run, [str(good), PROFILE_DAMAGE[name][2]], _light_state(obj)
+
+    BLENDER_CASES.append(InBlender(PROFILE_DAMAGE[_name][0], "Rebuild Caustic Cone (sync operator)", _name, _sync))
+
+    def _callback(bpy, tmp, name=_name):
+        obj, _ = _good_lamp(bpy, tmp)
+        bad = _profile_file(tmp, name)
+        settings = obj.data.caustic_cone
+        state = _light_state(obj)
+
+        def run():
+            settings.filepath = str(bad)                 # the update callback re-reads the profile
+            return settings.status
+
+        def unchanged_but_the_path():
+            return state()[:3] + state()[4:]
+        return run, [str(bad), PROFILE_DAMAGE[name][2]], unchanged_but_the_path
+
+    BLENDER_CASES.append(InBlender(PROFILE_DAMAGE[_name][0], "profile file property (update callback)", _name,
+                                   _callback))
+
+for _kind, _value, _fragment in [("non-finite", math.nan, "finite number > 0"), ("non-finite", math.inf, "at most"),
+                                 ("out-of-range", -1.0, "flame power"), ("out-of-range", 0.0, "flame power"),
+                                 ("absurd-size", 1e7, "at most")]:
+    def _power(bpy, tmp, value=_value, fragment=_fragment):
+        bpy.ops.object.caustic_cone_add(power=2.0)
+        obj = bpy.context.view_layer.objects.active
+        settings = obj.data.caustic_cone
+
+        def run():
+            settings.power = value
+            return settings.status
+        return run, [fragment, "kept 2 W"], _light_state(obj)
+
+    BLENDER_CASES.append(InBlender(_kind, "the light's power property", f"power = {_value:g}", _power))
+
+
+def _ies_file(content, fragment, kind):
+    def build(bpy, tmp):
+        path = tmp / "lamp.ies"
+        path.write_bytes(content() if callable(content) else content)
+        run, _, _ = _add(source="IES", filepath=str(path))(bpy, tmp)
+        return run, [str(path), fragment], None
+    return build
+
+
+def _ies_text(edit):
+    def content():
+        from caustic_cones.core.ies import ies_text
+
+        text = ies_text(inputs.ring_profile())
+        return edit(text).encode()
+    return content
+
+
+def _ies_multiplier_zero(text):
+    lines = text.splitlines()
+    tilt = next(i for i, line in enumerate(lines) if line.startswith("TILT="))
+    numbers = lines[tilt + 1].split()
+    numbers[2] = "0"                        # the candela multiplier
+    lines[tilt + 1] = " ".join(numbers)
+    return "\n".join(lines) + "\n"
+
+
+for _kind, _name, _content, _fragment in [
+        ("empty", "empty", b"", "empty"), ("binary", "binary", binary_bytes(), ""),
+        ("truncated", "truncated", _ies_text(lambda t: t[:len(t) // 2]), ""),
+        ("out-of-range", "candela multiplier 0", _ies_text(_ies_multiplier_zero), "emits no light"),
+        ("non-finite", "[_FLAME_POWER_W] inf", _ies_text(lambda t: t.replace("[_FLAME_POWER_W] 1", "[_FLAME_POWER_W] inf")),
+         "")]:
+    BLENDER_CASES.append(InBlender(_kind, "Add > Light > Caustic Cone (IES file)", _name, _ies_file(_content, _fragment,
+                                                                                                    _kind)))
+
+
+def _hall(bpy):
+    bpy.ops.caustic_cones.build_mosque(section="test")
+
+
+PLAN_DAMAGE = {
+    "not JSON": ("corrupt", "{naves: 11", "not valid JSON"),
+    "truncated JSON": ("truncated", None, "not valid JSON"),
+    "a JSON list": ("wrong-type", "[1, 2]", "expected a JSON object"),
+    "a qibla azimuth of NaN": ("non-finite", '{"qibla_azimuth_deg": NaN}', "qibla_azimuth_deg"),
+    "a roof height in words": ("wrong-type", '{"roof_height": "high"}', "roof_height"),
+    "an unknown key": ("corrupt", '{"minaret": 1}', "unknown keys"),
+}
+for _operator_name, _call in (("Place Jar Lamps", "place_jar_lamps"), ("Place Polycandela", "place_polycandela"),
+                              ("Reading Light (Lux Map)", "lux_map")):
+    for _name, (_kind, _text, _fragment) in PLAN_DAMAGE.items():
+        def _plan(bpy, tmp, text=_text, fragment=_fragment, call=_call):
+            _hall(bpy)
+            scene = bpy.context.scene
+            scene["cc_mosque_plan"] = text if text is not None else scene["cc_mosque_plan"][:40]
+            bpy.context.scene.render.filepath = str(tmp / "render")
+
+            def run():
+                getattr(bpy.ops.caustic_cones, call)(**({"out": str(tmp / "lux")} if call == "lux_map" else {}))
+            return run, ["cc_mosque_plan", fragment], lambda: sorted(o.name for o in bpy.data.objects)
+
+        BLENDER_CASES.append(InBlender(_kind, f"{_operator_name} (scene's hall plan)", _name, _plan))
+
+
+def _build(**settings):
+    def build(bpy, tmp):
+        def run():
+            bpy.ops.caustic_cones.build_mosque(section="test", **settings)
+        return run, [next(iter(settings))], None
+    return build
+
+
+BLENDER_CASES.append(InBlender("non-finite", "Build Córdoba hall", "qibla azimuth NaN", _build(qibla_azimuth=math.nan)))
+BLENDER_CASES.append(InBlender("wrong-type", "Build Córdoba hall", "naves 7-2", _build(naves="7-2")))
+
+
 def markdown():
     """The corpus by kind and by target (what reports/bench/hard_cases.md lists), as Markdown."""
     from collections import Counter
 
-    by_kind = Counter(c.kind for c in CASES)
-    by_target = Counter(c.target for c in CASES)
-    by_class = Counter(type(c).__name__ for c in CASES)
-    lines = [f"{len(CASES)} cases in `tests/bad_input/corpus.py` (counted by `python tests/bad_input/corpus.py`): "
+    rows = CASES + BLENDER_CASES
+    by_kind = Counter(c.kind for c in rows)
+    by_target = Counter(c.target for c in rows)
+    by_class = Counter(type(c).__name__ for c in rows)
+    lines = [f"{len(rows)} cases in `tests/bad_input/corpus.py` (counted by `python tests/bad_input/corpus.py`): "
              f"{by_class['Cli']} through the command line (exit 2, one `error:` line naming the file and the cause, "
-             f"nothing written), {by_class['Api']} through the Python API (InputError, one line), "
-             f"{by_class['Answers']} odd but valid inputs that must give the right answer.", "",
+             f"nothing written), {by_class['Api']} through the Python API (InputError or the interface's ValueError, "
+             f"one line), {by_class['InBlender']} through operators, properties and update callbacks (ERROR + "
+             f"CANCELLED or the light's status, the file's datablocks unchanged), {by_class['Answers']} odd but "
+             "valid inputs that must give the right answer.", "",
              "| kind | cases |", "|---|---|"]
     lines += [f"| {kind} | {by_kind[kind]} |" for kind in KINDS if by_kind[kind]]
     lines += ["", "| target | cases |", "|---|---|"]

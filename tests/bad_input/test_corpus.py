@@ -21,7 +21,9 @@ def _id(row):
 
 @pytest.mark.parametrize("row", corpus.CASES, ids=[_id(row) for row in corpus.CASES])
 def test_row(row, tmp_path, capfd):
-    if row.needs and not os.path.exists(row.needs):
+    if row.needs == "bpy":
+        pytest.importorskip("bpy")
+    elif row.needs and not os.path.exists(row.needs):
         pytest.skip(f"{row.needs} not rendered")
     if isinstance(row, corpus.Answers):
         row.build(tmp_path)()

@@ -4,8 +4,11 @@ Each operator only gathers its settings and calls the Python API
 (:mod:`.lamps_place`, :mod:`.lamps_bake`, :mod:`.mosque_lux`); bad input becomes
 one ``self.report({'ERROR'}, ...)`` and ``{'CANCELLED'}``.
 """
+import os
+
 import bpy
 
+from ...core.atomic import staged_files
 from ...core.errors import InputError
 from ..light import bake as lamps_bake
 from ..lamps import place as lamps_place
@@ -139,13 +142,18 @@ class CC_OT_lux_map(bpy.types.Operator):
     def execute(self, context):
         from ...scene.lux import write_outputs
         from .lux_map import lux_map
+        prefix = bpy.path.abspath(self.out)
+        folder, name = os.path.split(os.path.abspath(prefix))
         try:
             result = lux_map(context.scene, plane_height=self.plane_height, samples=self.samples,
                              pixel_size=self.pixel_size)
-            paths = write_outputs(result, bpy.path.abspath(self.out))
-        except InputError as error:
+            # the three files replace the previous ones together, or not at all
+            with staged_files(folder) as (stage,):
+                paths = write_outputs(result, os.path.join(stage, name))
+        except (InputError, OSError) as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
+        paths = {kind: os.path.join(folder, os.path.basename(path)) for kind, path in paths.items()}
         self.report({"INFO"}, f"lux map: mean {result['lux'].mean():.2f} lx -> {paths['png']}")
         return {"FINISHED"}
 

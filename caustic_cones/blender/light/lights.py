@@ -56,8 +56,16 @@ def load_profile(source, builtin="", filepath=""):
             raise InputError(f"{path}: profile file does not exist")
         if source == "JSON":
             return CausticConeProfile.load_json(path)
-        return read_ies(path)
+        return _emits_light(read_ies(path), path)
     raise InputError(f"profile source {source!r} is not BUILTIN, JSON or IES")
+
+
+def _emits_light(profile, where):
+    """A light of zero flux renders black without a word (an IES file with a candela multiplier of 0, or
+    whose [_FLAME_POWER_W] is inf); refuse it, naming where it came from."""
+    if not profile.total_flux() > 0:
+        raise InputError(f"{where}: profile emits no light (its intensities are all 0)")
+    return profile
 
 
 def resolve_profile(profile, source=None):
@@ -74,7 +82,7 @@ def resolve_profile(profile, source=None):
         return source, "", profile, load_profile(source, filepath=profile)
     if isinstance(profile, CausticConeProfile):
         profile.validate()
-        return "EMBEDDED", "", "", profile
+        return "EMBEDDED", "", "", _emits_light(profile, "the given profile")
     if not isinstance(profile, str) or not profile:
         raise InputError(f"profile must be a CausticConeProfile, a built-in name or a file path, got {profile!r}")
     lower = profile.lower()
@@ -91,7 +99,7 @@ def _check_positive(name, value):
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a number, got {value!r}") from None
     if not (math.isfinite(number) and number > 0):
-        raise InputError(f"{name} must be > 0, got {value!r}")
+        raise InputError(f"{name} must be a finite number > 0, got {value!r}")
     return number
 
 
