@@ -26,14 +26,17 @@ def start(*args, ignore_sigint=False, env=None):
 
 
 def wait_for(process, pattern=None, timeout=180, path=None):
-    """Read the run's output until ``pattern`` (bytes regex) appears in it, or ``path`` exists; return what was read."""
+    """Read the run's output until ``pattern`` (bytes regex) appears in it, or ``path`` exists (or ``path()``
+    is true); return what was read."""
     seen, deadline = b"", time.monotonic() + timeout
     streams = (process.stdout, process.stderr)
     for stream in streams:
         os.set_blocking(stream.fileno(), False)
 
     def arrived():
-        return (pattern is not None and re.search(pattern, seen)) or (path is not None and os.path.exists(path))
+        if pattern is not None and re.search(pattern, seen):
+            return True
+        return path is not None and (path() if callable(path) else os.path.exists(path))
 
     while not arrived():
         assert process.poll() is None, f"the run ended before {pattern or path!r}: {seen[-500:]!r}"

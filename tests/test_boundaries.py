@@ -21,8 +21,10 @@ BLENDER_BUNDLES = BLENDER_ONLY | {"numpy", "OpenImageIO"}
 # Shipped modules that need more than Blender bundles, only on a path the add-on guards: Build Flicker
 # from a flame video (blender.flicker.build.load_flicker_model checks for OpenCV first and, without
 # it, says in one line to analyse the video outside Blender; the analysis takes scipy's Welch PSD too).
+# core.images (photographs and frames, refusing truncated JPEGs) is reached in the add-on only through
+# flicker.video, behind the same guard.
 GUARDED_ELSEWHERE = {"caustic_cones.flicker.video": {"cv2"}, "caustic_cones.flicker.analyze": {"cv2"},
-                     "caustic_cones.flicker.spectrum": {"scipy"}}
+                     "caustic_cones.flicker.spectrum": {"scipy"}, "caustic_cones.core.images": {"cv2"}}
 # Layers, bottom up: a module imports only its own layer and those below.
 LAYERS = {
     "core": 0, "data": 0,

@@ -24,6 +24,7 @@ import time
 
 import numpy as np
 
+from ...core import interrupts
 from ...core.exr import read_exr
 
 ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE"}
@@ -118,11 +119,15 @@ def render_to_array(scene):
     import bpy
     folder = tempfile.mkdtemp(prefix="caustic-cones-floor-")
     path = os.path.join(folder, "floor.exr")
-    scene.render.filepath = path
-    start = time.perf_counter()
-    bpy.ops.render.render(write_still=True, scene=scene.name)
-    seconds = time.perf_counter() - start
     try:
+        scene.render.filepath = path
+        start = time.perf_counter()
+        # An interrupt raised inside the render engine's Python callback is printed and swallowed by
+        # Blender, which then returns a finished render (lux-map wrote its maps and exited 0): the
+        # signal is held until the render returns and raised here instead.
+        with interrupts.held():
+            bpy.ops.render.render(write_still=True, scene=scene.name)
+        seconds = time.perf_counter() - start
         image = read_exr(path)
     finally:
         if os.path.exists(path):

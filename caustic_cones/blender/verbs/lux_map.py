@@ -85,6 +85,7 @@ def run(args):
         raise InputError(f"{args.blend}: Blender cannot open it ({opened})")
     if printed[0]:
         print(printed[0], file=sys.stderr)
+    print(f"lux-map: rendering the plane at {args.plane_height:g} m", file=sys.stderr, flush=True)
     result = lux_map(bpy.context.scene, plane_height=args.plane_height, samples=args.samples,
                      pixel_size=args.pixel_size, bounces=args.bounces)
     try:

@@ -5,9 +5,16 @@ polycandela with the same functions as the operators, and bakes the Caustic Cone
 lights to plain Blender data so the file renders without the add-on.
 """
 import json
+import sys
 
 from ...core.atomic import replacing_file
 from ...core.errors import InputError
+from ...core.stdio import stdout_to_stderr
+
+
+def step(what):
+    """A progress line on stderr (stdout holds only the JSON report)."""
+    print(f"mosque: {what}", file=sys.stderr, flush=True)
 
 
 def add_arguments(parser):
@@ -39,6 +46,7 @@ def run(args):
     from ..headless import fresh_file
 
     scene = fresh_file(register=True)
+    step("building the hall")
     stats = build_mosque(scene, plan)
     report = {"out": args.out, "build_seconds": round(stats["seconds"], 3), "arcade_units": stats["arcade_units"],
               "faces": stats["faces"], "objects": stats["objects"]}
@@ -46,15 +54,20 @@ def run(args):
         from ..lamps import place as lamps_place
 
         if args.jar_lamps:
+            step("placing jar lamps")
             kwargs = {} if args.lamp_spacing is None else {"spacing": args.lamp_spacing}
             report["jar_lamps"] = lamps_place.place_jar_lamps(scene, **kwargs)["lamps"]
         if args.polycandela:
+            step("placing polycandela")
             report["polycandela_cones"] = lamps_place.place_polycandela(scene)["cones"]
     if args.bake:
         from ..light import bake as lamps_bake
 
+        step("baking the lights")
         report["baked"] = lamps_bake.bake_scene(scene)
-    with replacing_file(args.out) as temporary:
+    step(f"saving {args.out}")
+    # Blender prints "Info: Saved as ..." on stdout, where the one JSON line goes
+    with replacing_file(args.out) as temporary, stdout_to_stderr():
         bpy.ops.wm.save_as_mainfile(filepath=temporary, compress=True)
     print(json.dumps(report))
     return 0
