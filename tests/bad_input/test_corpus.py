@@ -19,7 +19,12 @@ def _id(row):
     return f"{type(row).__name__}-{row.target}-{row.name}".replace(" ", "_")
 
 
-@pytest.mark.parametrize("row", corpus.CASES, ids=[_id(row) for row in corpus.CASES])
+def _param(row):
+    known = getattr(row, "known_failure", "")
+    return pytest.param(row, id=_id(row), marks=[pytest.mark.xfail(strict=True, reason=known)] if known else [])
+
+
+@pytest.mark.parametrize("row", [_param(row) for row in corpus.CASES])
 def test_row(row, tmp_path, capfd):
     if row.needs == "bpy":
         pytest.importorskip("bpy")
@@ -58,3 +63,11 @@ def test_row(row, tmp_path, capfd):
     for fragment in fragments:
         assert fragment in lines[-1], (fragment, lines[-1])
     assert tree(tmp_path) == before, "the command wrote or changed a file"
+
+
+def test_the_report_lists_the_corpus_as_it_is():
+    """reports/bench/hard_cases.md holds `python tests/bad_input/corpus.py --write`'s output, not a hand count."""
+    report = os.path.join(corpus.inputs.ROOT, "reports", "bench", "hard_cases.md")
+    with open(report, encoding="utf-8") as stream:
+        text = stream.read()
+    assert corpus.markdown() in text, "run `python tests/bad_input/corpus.py --write`"
