@@ -13,11 +13,12 @@ Bad input (unreadable or empty video, no flame, bad JSON) raises InputError: the
 prints one line and exits 2, and nothing is written.
 """
 import json
+import os
 import sys
 
 import numpy as np
 
-from ..core.atomic import replacing_file
+from ..core.atomic import replacing_file, staged_files
 from ..core.errors import InputError
 from .spectrum import check_fps
 
@@ -85,21 +86,31 @@ def run(args):
     seeds = list(range(args.seed, args.seed + args.count))
     series = model.synthesize(args.frames, seeds, fps=args.fps)
     fps = model.fps if args.fps is None else float(args.fps)
-    if args.model_out:
-        write_json_atomic(args.model_out, model.to_dict())
     summary = {"series": args.count, "frames": args.frames, "fps": fps, "seeds": [seeds[0], seeds[-1]],
                "model_dominant_frequency_hz": model.dominant_peak()[0],
                "brightness_variance": float(series["brightness"].var(axis=1).mean())}
-    if args.out and args.out.lower().endswith(".npz"):
-        _write_npz_atomic(args.out, dict(series, fps=np.array(fps), seeds=np.array(seeds)))
-        print(json.dumps(summary))
-        return 0
     document = {"kind": "caustic_cones.flicker.synthesis", "fps": fps, "seeds": seeds,
                 "series": {name: values.tolist() for name, values in series.items()}}
-    if args.out:
-        write_json_atomic(args.out, document)
-        print(json.dumps(summary))
-    else:
+    if not args.out:
+        if args.model_out:
+            write_json_atomic(args.model_out, model.to_dict())
         json.dump(document, sys.stdout)
         print()
+        return 0
+    # the series and the model replace the previous ones together (an interrupt leaves both as they were)
+    outputs = [args.out] + ([args.model_out] if args.model_out else [])
+    folders = sorted({os.path.dirname(os.path.abspath(path)) for path in outputs})
+    with staged_files(*folders) as stages:
+        staged = dict(zip(folders, stages))
+
+        def aside(path):
+            return os.path.join(staged[os.path.dirname(os.path.abspath(path))], os.path.basename(path))
+
+        if args.model_out:
+            write_json_atomic(aside(args.model_out), model.to_dict())
+        if args.out.lower().endswith(".npz"):
+            _write_npz_atomic(aside(args.out), dict(series, fps=np.array(fps), seeds=np.array(seeds)))
+        else:
+            write_json_atomic(aside(args.out), document)
+    print(json.dumps(summary))
     return 0
