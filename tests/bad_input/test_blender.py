@@ -4,7 +4,7 @@ the light's settings). Each row starts from a factory-fresh file with the extens
 import pytest
 
 import corpus
-from conftest import datablock_counts
+from tests.conftest import datablock_counts
 
 
 @pytest.mark.parametrize("row", corpus.BLENDER_CASES,
