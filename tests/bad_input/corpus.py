@@ -286,6 +286,44 @@ def _apparatus_via_floor_map(content, fragment):
     return build
 
 
+def _modes_follow_the_umask(argv_of):
+    """Outputs get the mode a plain open() gives (0666 less the umask), not mkstemp's 0600: render farms and
+    shared folders read them as another user."""
+    def build(tmp):
+        def check():
+            from caustic_cones.cli import main
+
+            argv, outputs = argv_of(tmp)
+            previous = os.umask(0o022)
+            try:
+                assert main([str(a) for a in argv]) == 0
+            finally:
+                os.umask(previous)
+            for path in outputs:
+                assert os.stat(path).st_mode & 0o777 == 0o644, (path, oct(os.stat(path).st_mode))
+        return check
+    return build
+
+
+def _floor_map_output(tmp):
+    folder = inputs.profile_folder(str(tmp / "profiles"))
+    return (["floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.3", "--res", "8", "--profiles", folder,
+             "--out", tmp / "map.exr"], [tmp / "map.exr"])
+
+
+def _synthesis_outputs(tmp):
+    path = tmp / "analysis.json"
+    path.write_text(json.dumps(analysis_dict()))
+    return (["flicker", "synthesize", path, "--frames", "64", "--out", tmp / "out" / "series.npz", "--model-out",
+             tmp / "model.json"], [tmp / "out" / "series.npz", tmp / "model.json"])
+
+
+case(Answers("odd-but-valid", "floor-map", "the map's mode follows the umask (0644 under 022)",
+             _modes_follow_the_umask(_floor_map_output)))
+case(Answers("odd-but-valid", "flicker synthesize", "the series' and the model's modes follow the umask, in two "
+             "folders", _modes_follow_the_umask(_synthesis_outputs)))
+
+
 # --- the apparatus description ---------------------------------------------------------------------------------
 
 def apparatus_text():
