@@ -19,7 +19,6 @@ Blender rows (`mosque`, `lux-map`, operators) are in tests/blender/test_bad_inpu
 import json
 import math
 import os
-import shutil
 import sys
 from dataclasses import dataclass
 from pathlib import Path
