@@ -12,6 +12,7 @@ import numpy as np
 
 from .atomic import replacing_file
 from .errors import InputError
+from .stdio import captured
 
 
 def _oiio():
@@ -47,18 +48,24 @@ def write_exr(path, image, half=False):
 
 
 def read_exr(path):
-    """Read an image as float32 (H, W) for one channel, else (H, W, C)."""
+    """Read an image as float32 (H, W) for one channel, else (H, W, C); InputError naming the file
+    and the cause (in one line: the libraries' own messages go into it, not onto stderr)."""
     oiio = _oiio()
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise InputError(f"{path}: no such file")
-    inp = oiio.ImageInput.open(path)
+    with captured(2) as printed:
+        inp = oiio.ImageInput.open(path)
+        spec = data = None
+        if inp is not None:
+            spec = inp.spec()
+            data = inp.read_image(format=oiio.FLOAT)
+            inp.close()
+        error = oiio.geterror().strip()
+    detail = " ".join((error or printed[0]).split())
     if inp is None:
-        raise InputError(f"{path}: not a readable image ({oiio.geterror().strip()})")
-    spec = inp.spec()
-    data = inp.read_image(format=oiio.FLOAT)
-    inp.close()
+        raise InputError(f"{path}: not a readable image ({detail})")
     if data is None:
-        raise InputError(f"{path}: cannot read pixels")
+        raise InputError(f"{path}: cannot read pixels, the file is damaged or truncated ({detail[:300]})")
     array = np.asarray(data, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
     return array[:, :, 0] if spec.nchannels == 1 else array

@@ -1,7 +1,7 @@
 """`python -m caustic_cones floor-map`: the floor-map contract of APPARATUS.md.
 
     floor-map --fixture {round,cone,flat} --fill W --height H [--tilt DEG] [--extent E]
-              [--res N] [--engine model|cycles|eevee] [--samples S] --out map.exr
+              [--res N] [--apparatus FILE] [--engine model|cycles|eevee] [--samples S] --out map.exr
 
 Writes a single-channel float EXR (W/m^2 per W of flame flux; row 0 at +y, column 0
 at -x seen from above, pixel centres; on a tilted floor u = (cos t, 0, -sin t),
@@ -20,6 +20,7 @@ import os
 import time
 
 from ..core.errors import InputError
+from ..core.stdio import stdout_to_stderr
 from ..data import PROFILES
 
 # the project's fits (``python -m caustic_cones fit``), else the add-on's built-ins
@@ -49,6 +50,8 @@ def add_arguments(parser):
                         "at that fill times the neighbouring fits' photo corrections (default; quantile displacement "
                         "for profiles without ray optics), quantile displacement guided by the point-flame ray "
                         "optics, plain quantile displacement, or a linear blend of I")
+    parser.add_argument("--apparatus", default=None, help="apparatus description TOML (default: the project's own, "
+                        "captures/apparatus.toml)")
     parser.add_argument("--out", required=True, help="output EXR path")
 
 
@@ -75,7 +78,10 @@ def render(args):
     from ..fit import floor_maps
     from ..lamp_profiles import predict
 
-    profiles = predict.ProfileSet.load(args.profiles or FITTED_FOLDERS)
+    from ..core.apparatus import load_apparatus
+
+    apparatus = load_apparatus(getattr(args, "apparatus", None))
+    profiles = predict.ProfileSet.load(args.profiles or FITTED_FOLDERS, apparatus)
     tilt = math.radians(args.tilt)
     start = time.perf_counter()
     if args.engine == "model":
@@ -110,7 +116,11 @@ def run(args):
     from ..core.exr import write_exr
 
     check_arguments(args)
-    image, seconds, extrapolated = render(args)
+    if args.engine == "model":
+        image, seconds, extrapolated = render(args)
+    else:
+        with stdout_to_stderr():    # Blender prints "Saved: '...'"; the contract is one JSON line
+            image, seconds, extrapolated = render(args)
     image = np.asarray(image, dtype=np.float32)
     if image.shape != (args.res, args.res) or not np.isfinite(image).all():
         raise InputError(f"{args.engine}: produced a {image.shape} map with non-finite values" if image.ndim == 2

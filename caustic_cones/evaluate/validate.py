@@ -37,9 +37,10 @@ import statistics
 
 import numpy as np
 
-from ..core.atomic import write_text
+from ..core.atomic import staged_files, write_text
 from ..core.errors import InputError
-from .validate_compute import EXTENT, _height_name, _load_inputs, far_field_alternatives, far_field_results, hdr_comparison
+from .validate_compute import (EXTENT, _height_name, _load_inputs, far_field_alternatives, far_field_results,
+                               fit_summary, hdr_comparison)
 from .validate_figures import make_figures
 from .validate_report import splice_far_field, write_report
 
@@ -78,9 +79,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
     truth_res = next(iter(truth.values())).shape[0]
     for key, profile in sorted(profiles.items()):
         fixture = profile.fixture
-        results["fits"][key] = {k: profile.provenance.get(k) for k in
-                                ("apex_offset_m", "source_radius_m", "residual_rel_l2", "smoothness",
-                                 "measured_theta_max_deg", "model_choice")}
+        results["fits"][key] = fit_summary(profile)
         results["fits"][key]["correction"] = (profile.provenance.get("ray_optics") or {}).get("correction")
         results["fits"][key]["total_flux"] = profile.total_flux()
         for name in profile.provenance["captures"]:
@@ -178,8 +177,10 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
     if not skip_hdr:
         results["hdr"] = hdr_comparison(captures, apparatus, truth, progress)
 
-    figures = make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles, results, apparatus)
-    write_report(out, results, figures)
+    # the figures, README and results.json replace the previous report together (an interrupt keeps it whole)
+    with staged_files(out) as (staging,):
+        figures = make_figures(staging, profiles, truth, measured, predictions, loo_fill_profiles, results, apparatus)
+        write_report(staging, results, figures)
     return results
 
 
@@ -213,11 +214,17 @@ def update_far_field(references, fits, out, captures=None, progress=print):
         raise InputError(f"--far-field-only: no references in {references} (run `make references`)")
     with open(readme_path, encoding="utf-8") as handle:
         readme = handle.read()
-    with open(json_path, encoding="utf-8") as handle:
-        results = json.load(handle)
+    try:
+        with open(json_path, encoding="utf-8") as handle:
+            results = json.load(handle)
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise InputError(f"{json_path}: not valid JSON ({error}); run the full validation") from None
+    if not isinstance(results, dict):
+        raise InputError(f"{json_path}: expected a JSON object, got {type(results).__name__}; run the full validation")
     alternatives = far_field_alternatives(references, captures, fits, progress) if captures else {}
     results["far_field"] = rows
     results["far_field_cause"] = alternatives
-    write_text(readme_path, splice_far_field(readme, rows, alternatives))
-    write_text(json_path, json.dumps(results, indent=1, default=float) + "\n")
+    with staged_files(out) as (staging,):
+        write_text(os.path.join(staging, "README.md"), splice_far_field(readme, rows, alternatives))
+        write_text(os.path.join(staging, "results.json"), json.dumps(results, indent=1, default=float) + "\n")
     return rows

@@ -21,6 +21,21 @@ def _height_name(name):
     raise InputError(f"{name}: capture name does not end in a height")
 
 
+def fit_summary(profile):
+    """The fitted parameters the report lists; a profile written by hand (not by `fit`) has only some of
+    them in its provenance: the apex and source come from the profile itself, the rest is left empty."""
+    provenance = profile.provenance
+    numbers = {k: v for k, v in provenance.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    residuals = provenance.get("residual_rel_l2")
+    choice = provenance.get("model_choice")
+    return {"apex_offset_m": numbers.get("apex_offset_m", profile.apex_offset),
+            "source_radius_m": numbers.get("source_radius_m", profile.source_radius),
+            "residual_rel_l2": {str(n): float(v) for n, v in residuals.items() if isinstance(v, (int, float))}
+            if isinstance(residuals, dict) else {},
+            "smoothness": numbers.get("smoothness"), "measured_theta_max_deg": numbers.get("measured_theta_max_deg"),
+            "model_choice": choice if isinstance(choice, dict) else None}
+
+
 def _load_inputs(captures, fits):
     from ..core.exr import read_exr
     from ..core.profile import CausticConeProfile
@@ -29,6 +44,11 @@ def _load_inputs(captures, fits):
     for path in sorted(glob.glob(os.path.join(fits, "*.json"))):
         profile = CausticConeProfile.load_json(path)
         if profile.provenance.get("kind") == "fitted":
+            captured = profile.provenance.get("captures")
+            if not (isinstance(captured, list) and captured and all(isinstance(c, str) for c in captured)):
+                raise InputError(f"{path}: provenance.captures must list the capture names the profile was fitted to")
+            if profile.fill is None:
+                raise InputError(f"{path}: fitted profile has no fill")
             profiles[os.path.basename(path)[:-5]] = profile
     if not profiles:
         raise InputError(f"{fits}: no fitted profiles (run `python -m caustic_cones fit` first)")

@@ -28,7 +28,7 @@ import os
 import numpy as np
 
 from ..core.apparatus import load_apparatus
-from ..core.atomic import write_text
+from ..core.atomic import staged_files, write_text
 from ..core.errors import InputError
 from ..core.ies import write_ies
 from ..data import PROFILES
@@ -74,10 +74,27 @@ def _downsample(image, factor):
     return np.where(valid == factor * factor, total / np.maximum(valid, 1), np.nan)
 
 
+def capture_configuration(folder, meta, apparatus):
+    """The apparatus configuration meta.toml describes; its fill and height must be the apparatus' level names
+    (the fits are named and grouped by them), the numbers (fill_value, height_m) within the apparatus' ranges."""
+    path = os.path.join(folder, "meta.toml")
+    for key in ("fixture", "fill", "height"):
+        if not isinstance(meta[key], str):
+            raise InputError(f"{path}: {key} = {meta[key]!r} must be a name (e.g. round, none, six_inch)")
+    try:
+        apparatus.configuration(meta["fixture"], meta["fill"], meta["height"])
+        return apparatus.configuration(meta["fixture"], meta.get("fill_value", meta["fill"]),
+                                       meta.get("height_m", meta["height"]))
+    except (ValueError, TypeError) as error:
+        # the apparatus names the bad fixture, fill or height; the user must learn which file says it
+        raise InputError(f"{path}: {error}") from None
+
+
 def measure_capture(folder, apparatus, hdr_method="srgb"):
     """One capture's measurement: floor maps, axis, radial profiles (whole and per sector)."""
     capture = photos.load_capture(folder)
     meta = capture.meta
+    configuration = capture_configuration(folder, meta, apparatus)
     measurement = calibrate.measure_floor(capture, apparatus.photo_rig, EXTENT, PROFILE_RES, hdr_method, OVERSAMPLE)
     image = measurement.irradiance
     if not np.isfinite(image).any() or np.nanmax(image) <= 0:
@@ -92,9 +109,6 @@ def measure_capture(folder, apparatus, hdr_method="srgb"):
     sector_index = np.floor((azimuth + math.pi) / (2 * math.pi) * SECTORS).astype(int) % SECTORS
     sectors = [radial.radial_profile(image, EXTENT, centre, variance=measurement.variance,
                                      exclude=exclude | (sector_index != k)) for k in range(SECTORS)]
-    fill = meta.get("fill_value", meta["fill"])
-    height = meta.get("height_m", meta["height"])
-    configuration = apparatus.configuration(meta["fixture"], fill, height)
     return {"name": capture.name, "capture": capture, "measurement": measurement, "centre": centre,
             "profile": profile, "sectors": sectors, "configuration": configuration,
             "fixture": str(meta["fixture"]), "fill_name": str(meta["fill"]), "height_name": str(meta["height"]),
@@ -193,8 +207,6 @@ def _groups(measured):
 
 
 def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=False, progress=print):
-    from ..core.exr import write_exr
-
     apparatus = load_apparatus()
     folders = capture_folders(captures)
     if configs:
@@ -234,8 +246,20 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
             entry["ideal"][m["name"]] = ideal
         results[key] = entry
 
-    # everything computed: now write
-    os.makedirs(out, exist_ok=True)
+    # everything computed: now write, all files at once (an interrupt leaves the previous fits)
+    finals = [out] + ([PROFILES] if export_builtins else [])
+    with staged_files(*finals) as stages:
+        _write_results(stages[0], stages[1] if export_builtins else None, measured, results)
+    for key, entry in results.items():
+        fit = entry["fit"]
+        progress(f"{key}: apex {fit.apex_offset * 1000:.1f} mm below flame, source {fit.source_radius * 1000:.1f} mm, "
+                 "residual " + ", ".join(f"{n} {v:.3f}" for n, v in fit.residuals.items()))
+    return results
+
+
+def _write_results(out, builtins, measured, results):
+    from ..core.exr import write_exr
+
     for m in measured:
         write_exr(os.path.join(out, "measured", m["name"] + ".exr"), np.nan_to_num(m["map"], nan=-1.0), half=True)
         _atomic_json(os.path.join(out, "measured", m["name"] + ".json"),
@@ -252,12 +276,8 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
             entry["loo_height"].save_json(os.path.join(out, "loo_height", key + ".json"))
         for name, ideal in entry["ideal"].items():
             ideal.save_json(os.path.join(out, "ideal", name + ".json"))
-        if export_builtins:
-            entry["profile"].save_json(os.path.join(PROFILES, key + ".json"))
-        fit = entry["fit"]
-        progress(f"{key}: apex {fit.apex_offset * 1000:.1f} mm below flame, source {fit.source_radius * 1000:.1f} mm, "
-                 "residual " + ", ".join(f"{n} {v:.3f}" for n, v in fit.residuals.items()))
-    return results
+        if builtins:
+            entry["profile"].save_json(os.path.join(builtins, key + ".json"))
 
 
 def run(args):

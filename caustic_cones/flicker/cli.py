@@ -13,12 +13,14 @@ Bad input (unreadable or empty video, no flame, bad JSON) raises InputError: the
 prints one line and exits 2, and nothing is written.
 """
 import json
+import os
 import sys
 
 import numpy as np
 
-from ..core.atomic import replacing_file
+from ..core.atomic import replacing_file, staged_files
 from ..core.errors import InputError
+from .spectrum import check_fps
 
 
 def add_arguments(parser):
@@ -44,10 +46,13 @@ def load_model(path):
 
     data = read_json(path)
     kind = data.get("kind") if isinstance(data, dict) else None
-    if kind == "caustic_cones.flicker.model":
-        return FlickerModel.from_dict(data)
-    if kind == "caustic_cones.flicker.analysis":
-        return FlickerModel.from_analysis(FlickerAnalysis.from_dict(data))
+    try:
+        if kind == "caustic_cones.flicker.model":
+            return FlickerModel.from_dict(data)
+        if kind == "caustic_cones.flicker.analysis":
+            return FlickerModel.from_analysis(FlickerAnalysis.from_dict(data))
+    except ValueError as error:    # InputError too: the reader's message says what, this says which file
+        raise InputError(f"{path}: {error}") from None
     raise InputError(f"{path}: key 'kind' must be caustic_cones.flicker.analysis or caustic_cones.flicker.model")
 
 
@@ -60,8 +65,8 @@ def run(args):
     from .analyze import analyze_video, write_json_atomic
 
     if args.flicker_verb == "analyze":
-        if args.fps is not None and not args.fps > 0:
-            raise InputError(f"--fps must be > 0 (got {args.fps})")
+        if args.fps is not None:
+            check_fps(args.fps, "--fps")
         analysis = analyze_video(args.video, fps=args.fps)
         if args.out:
             analysis.save_json(args.out)
@@ -75,25 +80,37 @@ def run(args):
         raise InputError(f"--count must be >= 1 (got {args.count})")
     if args.frames < 1:
         raise InputError(f"--frames must be >= 1 (got {args.frames})")
+    if args.fps is not None:
+        check_fps(args.fps, "--fps")
     model = load_model(args.analysis)
     seeds = list(range(args.seed, args.seed + args.count))
     series = model.synthesize(args.frames, seeds, fps=args.fps)
     fps = model.fps if args.fps is None else float(args.fps)
-    if args.model_out:
-        write_json_atomic(args.model_out, model.to_dict())
     summary = {"series": args.count, "frames": args.frames, "fps": fps, "seeds": [seeds[0], seeds[-1]],
                "model_dominant_frequency_hz": model.dominant_peak()[0],
                "brightness_variance": float(series["brightness"].var(axis=1).mean())}
-    if args.out and args.out.lower().endswith(".npz"):
-        _write_npz_atomic(args.out, dict(series, fps=np.array(fps), seeds=np.array(seeds)))
-        print(json.dumps(summary))
-        return 0
     document = {"kind": "caustic_cones.flicker.synthesis", "fps": fps, "seeds": seeds,
                 "series": {name: values.tolist() for name, values in series.items()}}
-    if args.out:
-        write_json_atomic(args.out, document)
-        print(json.dumps(summary))
-    else:
+    if not args.out:
+        if args.model_out:
+            write_json_atomic(args.model_out, model.to_dict())
         json.dump(document, sys.stdout)
         print()
+        return 0
+    # the series and the model replace the previous ones together (an interrupt leaves both as they were)
+    outputs = [args.out] + ([args.model_out] if args.model_out else [])
+    folders = sorted({os.path.dirname(os.path.abspath(path)) for path in outputs})
+    with staged_files(*folders) as stages:
+        staged = dict(zip(folders, stages))
+
+        def aside(path):
+            return os.path.join(staged[os.path.dirname(os.path.abspath(path))], os.path.basename(path))
+
+        if args.model_out:
+            write_json_atomic(aside(args.model_out), model.to_dict())
+        if args.out.lower().endswith(".npz"):
+            _write_npz_atomic(aside(args.out), dict(series, fps=np.array(fps), seeds=np.array(seeds)))
+        else:
+            write_json_atomic(aside(args.out), document)
+    print(json.dumps(summary))
     return 0

@@ -45,7 +45,6 @@ Blender light has.
 the floor is tilted (no capture saw a tilted floor).
 """
 import glob
-import json
 import math
 import os
 
@@ -149,10 +148,12 @@ class ProfileSet:
             paths = sorted(glob.glob(os.path.join(candidate, "*.json")))
             profiles = []
             for path in paths:
-                with open(path, encoding="utf-8") as handle:
-                    data = json.load(handle)
-                if data.get("provenance", {}).get("kind") == "fitted":
-                    profiles.append(CausticConeProfile.from_dict(data))
+                # any file that is not a valid profile is an error naming it, not a fit to skip
+                profile = CausticConeProfile.load_json(path)
+                if profile.provenance.get("kind") == "fitted":
+                    if profile.fill is None:
+                        raise InputError(f"{path}: fitted profile has no fill")
+                    profiles.append(profile)
             if profiles:
                 return cls(profiles, apparatus)
         raise InputError(f"no fitted profiles found in {' or '.join(folders)} (run `python -m caustic_cones fit`)")

@@ -4,9 +4,12 @@ Each operator only gathers its settings and calls the Python API
 (:mod:`..lamps.place`, :mod:`..light.bake`, :mod:`.lux_map`); bad input becomes
 one ``self.report({'ERROR'}, ...)`` and ``{'CANCELLED'}``.
 """
+import os
+
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
+from ...core.atomic import staged_files
 from ...core.errors import InputError
 from ..light import bake as lamps_bake
 from ..lamps import place as lamps_place
@@ -144,15 +147,20 @@ class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
         from ...scene.lux import write_outputs
         from .lux_map import lux_map
         from .lux_view import show_lux
+        prefix = bpy.path.abspath(self.out)
+        folder, name = os.path.split(os.path.abspath(prefix))
         try:
             result = lux_map(context.scene, plane_height=self.plane_height, samples=self.samples,
                              pixel_size=self.pixel_size)
             figures = single(result)
             table = rows(figures["figures"], figures["regions"], labels=("a",))
-            paths = write_outputs(result, bpy.path.abspath(self.out), table)
+            # the files replace the previous ones together, or not at all
+            with staged_files(folder) as (stage,):
+                paths = write_outputs(result, os.path.join(stage, name), table)
         except (InputError, ValueError, OSError) as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
+        paths = {kind: os.path.join(folder, os.path.basename(path)) for kind, path in paths.items()}
         show_lux(context, [result], table, compared=False)     # Image editor, floor overlay, panel rows
         self.report({"INFO"}, f"lux map: mean {result['lux'].mean():.2f} lx -> {paths['png']}")
         return {"FINISHED"}
