@@ -19,6 +19,13 @@ the other side is the *inside* medium (``ior_inside``) — the convention of Mit
 revolved triangle winding agrees with the normal: for a profile step (dr, dz) the
 normal is (dz, -dr)/|.|, i.e. n = t_phi x t_profile.
 
+Vessels (``[fixtures.NAME]``, any name): an outer and an inner glass half-profile of
+revolution (:mod:`.vessel`: drawn as ``outer``/``inner`` point lists, or the capture
+study's shorthand keys for a sphere, a truncated cone or a cylinder, which build exactly
+the polylines those fixtures always had), optionally the vessel's own ``glass_ior``.
+Every height between ``inner_bottom_z`` (the inner profile's first point) and ``rim_z``
+(its last) has one inner radius, so the liquid formulas above hold for any cavity.
+
 A flame of total flux Phi on a Lambertian sphere of radius r has radiance
 L = Phi / (4 pi^2 r^2) (Phi = pi L * 4 pi r^2).
 """
@@ -31,17 +38,17 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from . import vessel
 from .errors import InputError
 
 DEFAULT_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
                             "captures", "apparatus.toml")
+# the capture study's fixtures (the 27 captures, the fits, the built-in profiles); an apparatus file may
+# define any other vessel as well (``Apparatus.fixtures``)
 FIXTURE_NAMES = ("round", "cone", "flat")
 FILL_NAMES = ("none", "medium", "high")
 HEIGHT_NAMES = ("ground", "six_inch", "fifteen_inch")
 MEDIA = ("glass", "water", "oil", "air")
-
-# Number of profile points used to sample a curved (spherical) wall.
-ARC_POINTS = 96
 
 
 class _Reader:
@@ -206,106 +213,53 @@ class Interface:
                    d["inside"], d["outside"], float(d["ior_inside"]), float(d["ior_outside"]))
 
 
-def _segment(r0, z0, r1, z1, points=2):
-    """Straight profile piece from (r0, z0) to (r1, z1) with its constant normal (dz, -dr)."""
-    r = np.linspace(r0, r1, points)
-    z = np.linspace(z0, z1, points)
-    length = math.hypot(r1 - r0, z1 - z0)
-    return r, z, np.full(points, (z1 - z0) / length), np.full(points, -(r1 - r0) / length)
-
-
-def _arc(center_z, radius, z0, z1, points=ARC_POINTS):
-    """Sphere meridian (centre on the axis) from height z0 up to z1, outward normals.
-
-    Going up the meridian (angle from the bottom increasing) the rule n = (dz, -dr)
-    gives the outward radial direction, so the inside is the ball.
-    """
-    a0 = math.acos(np.clip((center_z - z0) / radius, -1, 1))
-    a1 = math.acos(np.clip((center_z - z1) / radius, -1, 1))
-    angle = np.linspace(a0, a1, points)
-    r = radius * np.sin(angle)
-    z = center_z - radius * np.cos(angle)
-    r[np.abs(r) < 1e-12] = 0.0
-    return r, z, np.sin(angle), -np.cos(angle)
-
-
-def _disk(z, radius, up):
-    """Horizontal disk; ``up`` = normal +z (profile goes from the rim to the axis)."""
-    if up:
-        return _segment(radius, z, 0.0, z, points=max(2, 12))
-    return _segment(0.0, z, radius, z, points=max(2, 12))
-
-
 @dataclass(frozen=True)
 class Fixture:
-    """One glass vessel, fixture-local z (0 = lowest outer point)."""
+    """One glass vessel, fixture-local z (0 = lowest outer point): outer and inner half-profiles
+    (:mod:`.vessel`), its glass index (None: ``materials.glass_ior``) and the TOML table it came from."""
     name: str
     description: str
     params: dict
+    outer: vessel.Profile = field(compare=False, repr=False, default=None)
+    inner: vessel.Profile = field(compare=False, repr=False, default=None)
+    glass_ior: float = None
 
     @property
     def rim_z(self):
-        return self.params["rim_z"]
+        return self.params["rim_z"] if "rim_z" in self.params else self.inner.z_high
 
     @property
     def inner_bottom_z(self):
-        return self.params["inner_bottom_z"]
+        return self.params["inner_bottom_z"] if "inner_bottom_z" in self.params else self.inner.z_low
 
     @property
     def inner_depth(self):
         return self.rim_z - self.inner_bottom_z
 
     def outer_radius(self, z):
-        p = self.params
-        if self.name == "round":
-            return math.sqrt(max(p["outer_sphere_radius"] ** 2 - (z - p["sphere_center_z"]) ** 2, 0.0))
-        if self.name == "cone":
-            return p["outer_bottom_radius"] + (p["outer_top_radius"] - p["outer_bottom_radius"]) * z / p["rim_z"]
-        return p["outer_radius"]
+        return self.outer.radius_at(z)
 
     def inner_radius(self, z):
-        p = self.params
-        if self.name == "round":
-            return math.sqrt(max(p["inner_sphere_radius"] ** 2 - (z - p["sphere_center_z"]) ** 2, 0.0))
-        if self.name == "cone":
-            return self.outer_radius(z) - p["wall"]
-        return p["inner_radius"]
-
-    @property
-    def max_radius(self):
-        if self.name == "round":
-            p = self.params
-            zc = min(max(p["sphere_center_z"], 0.0), p["rim_z"])
-            return self.outer_radius(zc)
-        return max(self.outer_radius(0.0), self.outer_radius(self.rim_z))
+        return self.inner.radius_at(z)
 
     def outer_pieces(self):
-        """Smooth pieces of the outer glass|air surface, bottom to top."""
-        p = self.params
-        if self.name == "round":
-            return [("outer_sphere", _arc(p["sphere_center_z"], p["outer_sphere_radius"], 0.0, p["rim_z"]))]
-        return [("outer_bottom", _disk(0.0, self.outer_radius(0.0), up=False)),
-                ("outer_wall", _segment(self.outer_radius(0.0), 0.0, self.outer_radius(self.rim_z), self.rim_z))]
+        """Smooth pieces of the outer glass|air surface, bottom to top: (name, profile)."""
+        return [(piece.name, piece.sample()) for piece in self.outer.pieces]
 
     def inner_pieces(self, z_cuts):
-        """Smooth pieces of the inner surface split at the heights ``z_cuts``.
+        """Smooth pieces of the inner surface, the sloping ones split at the heights ``z_cuts``.
 
         Returns (name, profile, z_low, z_high) with normals pointing into the glass.
         """
-        p = self.params
-        z0 = self.inner_bottom_z
-        bounds = [z0] + sorted(z for z in z_cuts if z0 < z < self.rim_z) + [self.rim_z]
         pieces = []
-        if self.name != "round":
-            # the flat inner bottom is its own piece (a corner separates it from the wall)
-            pieces.append(("inner_bottom", _disk(z0, self.inner_radius(z0), up=False), z0, z0))
-        for lo, hi in zip(bounds[:-1], bounds[1:]):
-            if self.name == "round":
-                profile = _arc(p["sphere_center_z"], p["inner_sphere_radius"], lo, hi,
-                               points=max(4, int(ARC_POINTS * (hi - lo) / self.inner_depth) + 2))
-            else:
-                profile = _segment(self.inner_radius(lo), lo, self.inner_radius(hi), hi)
-            pieces.append(("inner_wall", profile, lo, hi))
+        for piece in self.inner.pieces:
+            lo, hi = piece.z_range
+            if piece.horizontal:
+                pieces.append((piece.name, piece.sample(), lo, hi))
+                continue
+            bounds = [lo] + sorted(z for z in z_cuts if lo < z < hi) + [hi]
+            for a, b in zip(bounds[:-1], bounds[1:]):
+                pieces.append((piece.name, piece.between(a, b), a, b))
         return pieces
 
     def to_dict(self):
@@ -313,7 +267,7 @@ class Fixture:
 
     @classmethod
     def from_dict(cls, d):
-        return cls(d["name"], d["description"], dict(d["params"]))
+        return build_fixture(d["name"], {**d["params"], "description": d["description"]}, "fixture")
 
 
 @dataclass(frozen=True)
@@ -389,39 +343,58 @@ class Apparatus:
             raise InputError(f"height must be in [0, 10] m, got {value}")
         return value
 
+    @property
+    def label(self):
+        """The file name that error messages give."""
+        return os.path.basename(self.source) if self.source else "apparatus.toml"
+
     def configuration(self, fixture, fill, height, tilt=0.0):
-        """Geometry of one configuration; ``tilt`` in radians; fill/height by name or number."""
+        """Geometry of one configuration; ``tilt`` in radians; fill/height by name or number.
+
+        InputError (naming the file and the fixture) when the flame or the wick holder does not
+        fit inside the vessel at this fill."""
         fx = self.fixture(fixture)
         w = self.liquid.fill(fill)
         h = self.height(height)
         water_local = fx.inner_bottom_z + w * (fx.inner_depth - self.liquid.headroom)
         oil_local = water_local + self.liquid.oil_layer
         has_water = w > 0 and water_local > fx.inner_bottom_z
+        flame_local = oil_local + self.flame.center_above_oil
+        holder_local = oil_local + self.wick_holder.above_oil
+        check_flame_fits(fx, w, flame_local, self.flame.radius, (oil_local, holder_local), self.wick_holder.radius,
+                         f"{self.label}: fixtures.{fx.name}")
         m = self.materials
+
+        def ior(medium):
+            return fx.glass_ior if medium == "glass" and fx.glass_ior is not None else m.ior(medium)
+
+        def medium_at(z):
+            return "water" if has_water and z < water_local else ("oil" if z < oil_local else "air")
+
         interfaces = []
 
         def add(name, profile, inside, outside):
             r, z, nr, nz = profile
             interfaces.append(Interface(name, np.asarray(r, float), np.asarray(z, float) + h,
                                         np.asarray(nr, float), np.asarray(nz, float),
-                                        inside, outside, m.ior(inside), m.ior(outside)))
+                                        inside, outside, ior(inside), ior(outside)))
 
         for name, profile in fx.outer_pieces():
             add(name, profile, "glass", "air")
         cuts = [oil_local] + ([water_local] if has_water else [])
         for name, profile, lo, hi in fx.inner_pieces(cuts):
-            mid = 0.5 * (lo + hi)
-            medium = "water" if has_water and mid < water_local else ("oil" if mid < oil_local else "air")
-            if name == "inner_bottom":
-                medium = "water" if has_water else "oil"
+            if lo == hi:
+                # a flat step of the cavity: its medium is on the side its normal (into the glass) leaves
+                medium = medium_at(lo + 1e-9 if profile[3][0] < 0 else lo - 1e-9)
             else:
+                medium = medium_at(0.5 * (lo + hi))
                 name = f"inner_wall_{medium}"
             add(name, profile, medium, "glass")
-        rim_in, rim_out = fx.inner_radius(fx.rim_z), fx.outer_radius(fx.rim_z)
-        add("rim", _segment(rim_out, fx.rim_z, rim_in, fx.rim_z), "glass", "air")
+        add("rim", vessel.segment(fx.outer.top_radius, fx.outer.z_high, fx.inner.top_radius, fx.inner.z_high),
+            "glass", "air")
         if has_water:
-            add("water_surface", _disk(water_local, fx.inner_radius(water_local), up=True), "water", "oil")
-        add("oil_surface", _disk(oil_local, fx.inner_radius(oil_local), up=True), "oil", "air")
+            add("water_surface", vessel.disk(water_local, fx.inner_radius(water_local), up=True), "water", "oil")
+        add("oil_surface", vessel.disk(oil_local, fx.inner_radius(oil_local), up=True), "oil", "air")
         flame_z = h + oil_local + self.flame.center_above_oil
         holder_z = h + oil_local + self.wick_holder.above_oil
         return Configuration(fx, w, h, float(tilt), h + water_local, h + oil_local, (0.0, 0.0, flame_z),
@@ -443,42 +416,81 @@ class Apparatus:
                    dict(d["floor_map"]), dict(d["photo_rig"]), dict(d["flame_video"]), d.get("source", ""))
 
 
-_FIXTURE_KEYS = {
-    "round": ("outer_sphere_radius", "inner_sphere_radius", "sphere_center_z", "rim_z", "inner_bottom_z"),
-    "cone": ("outer_bottom_radius", "outer_top_radius", "rim_z", "wall", "inner_bottom_z"),
-    "flat": ("outer_radius", "inner_radius", "rim_z", "inner_bottom_z"),
-}
+# the study's fixtures keep their shorthand shape by name when a table gives no shape key
+_STUDY_SHAPES = {"round": "sphere", "cone": "cone", "flat": "cylinder"}
+_OPTIONAL_KEYS = ("description", "glass_ior", "corner_angle_deg")
 
 
 def _parse_fixture(rd, name):
+    """One ``[fixtures.NAME]`` table: drawn ``outer``/``inner`` profiles or a study shape's shorthand keys."""
     key = f"fixtures.{name}"
-    rd.table(key)
-    desc = rd.data["fixtures"][name].get("description", "")
+    table = rd.table(key)
+    desc = table.get("description", "")
     if not isinstance(desc, str):
         raise InputError(f"{rd.name}: {key}.description must be a string")
-    params = {k: rd.number(f"{key}.{k}", positive=True) for k in _FIXTURE_KEYS[name]}
-    p = params
-    if name == "round":
-        if not p["inner_sphere_radius"] < p["outer_sphere_radius"]:
-            raise InputError(f"{rd.name}: {key}.inner_sphere_radius must be < outer_sphere_radius")
-        if abs(p["sphere_center_z"] - p["outer_sphere_radius"]) > 1e-9:
-            raise InputError(f"{rd.name}: {key}.sphere_center_z must equal outer_sphere_radius "
-                             "(the lowest outer point is z = 0)")
-        if abs(p["sphere_center_z"] - p["inner_sphere_radius"] - p["inner_bottom_z"]) > 1e-9:
-            raise InputError(f"{rd.name}: {key}.inner_bottom_z must equal sphere_center_z - inner_sphere_radius")
-        if not p["inner_bottom_z"] < p["rim_z"] < p["sphere_center_z"] + p["inner_sphere_radius"]:
-            raise InputError(f"{rd.name}: {key}.rim_z must cut both spheres above inner_bottom_z")
-    elif name == "cone":
-        if not p["wall"] < p["outer_bottom_radius"]:
-            raise InputError(f"{rd.name}: {key}.wall must be < outer_bottom_radius")
-        if not p["inner_bottom_z"] < p["rim_z"]:
-            raise InputError(f"{rd.name}: {key}.inner_bottom_z must be < rim_z")
+    where = f"{rd.name}: {key}"
+    glass_ior = None
+    if "glass_ior" in table:
+        glass_ior = rd.number(f"{key}.glass_ior", positive=True)
+        if glass_ior < 1.0:
+            raise InputError(f"{where}.glass_ior must be >= 1, got {glass_ior}")
+    shape = vessel.shorthand_shape(table) or (None if "outer" in table or "inner" in table else _STUDY_SHAPES.get(name))
+    if shape is not None:
+        params = {k: rd.number(f"{key}.{k}", positive=True) for k in vessel.SHORTHAND_KEYS[shape]}
+        vessel.check_shorthand(shape, params, where)
+        outer, inner = vessel.shorthand_profiles(shape, params)
     else:
-        if not p["inner_radius"] < p["outer_radius"]:
-            raise InputError(f"{rd.name}: {key}.inner_radius must be < outer_radius")
-        if not p["inner_bottom_z"] < p["rim_z"]:
-            raise InputError(f"{rd.name}: {key}.inner_bottom_z must be < rim_z")
-    return Fixture(name, desc, params)
+        if "outer" not in table or "inner" not in table:
+            raise InputError(f"{where}: a vessel needs an outer and an inner profile (outer = [[r, z], ...], "
+                             "inner = [[r, z], ...], metres) or a study shape's keys (outer_sphere_radius, "
+                             "outer_bottom_radius or outer_radius)")
+        unknown = sorted(set(table) - {"outer", "inner", *_OPTIONAL_KEYS})
+        if unknown:
+            raise InputError(f"{where}: unknown key {unknown[0]!r} (a drawn vessel has outer, inner and optionally "
+                             f"{', '.join(_OPTIONAL_KEYS)})")
+        corner = vessel.DEFAULT_CORNER_ANGLE_DEG
+        if "corner_angle_deg" in table:
+            corner = rd.number(f"{key}.corner_angle_deg", low=1.0, high=179.0)
+        profiles = []
+        for side in ("outer", "inner"):
+            points = vessel.read_points(table[side], where, side)
+            vessel.check_points(points, where, side)
+            profiles.append(vessel.drawn_profile(points, side, corner))
+        outer, inner = profiles
+        vessel.check_vessel(outer, inner, where)
+        params = {"outer": [list(map(float, p)) for p in table["outer"]],
+                  "inner": [list(map(float, p)) for p in table["inner"]]}
+        if "corner_angle_deg" in table:
+            params["corner_angle_deg"] = corner
+    if glass_ior is not None:
+        params["glass_ior"] = glass_ior
+    return Fixture(name, desc, params, outer, inner, glass_ior)
+
+
+def build_fixture(name, table, label="apparatus.toml"):
+    """A :class:`Fixture` from one fixture table (as ``[fixtures.NAME]`` holds it); ``label`` names it in errors."""
+    return _parse_fixture(_Reader({"fixtures": {name: dict(table)}}, label), name)
+
+
+def check_flame_fits(fixture, fill, flame_z, flame_radius, holder_heights, holder_radius, where):
+    """InputError unless the flame sphere (centre on the axis at ``flame_z``, fixture-local) is inside the cavity,
+    clear of the inner wall and below the rim, and the wick holder fits at the oil surface and at its own height."""
+    if flame_z + flame_radius >= fixture.rim_z:
+        raise InputError(f"{where}: at fill {fill:g} the flame (top at z = {flame_z + flame_radius:.4g} m) is not "
+                         f"inside the vessel (rim at z = {fixture.rim_z:.4g} m)")
+    r, z = fixture.inner.polyline()
+    p0, p1 = np.c_[r[:-1], z[:-1]], np.c_[r[1:], z[1:]]
+    step = p1 - p0
+    t = np.clip(np.einsum("ij,ij->i", np.array([0.0, flame_z]) - p0, step)
+                / np.maximum(np.einsum("ij,ij->i", step, step), 1e-300), 0.0, 1.0)
+    gap = np.hypot(*(p0 + t[:, None] * step - np.array([0.0, flame_z])).T).min()
+    if gap <= flame_radius:
+        raise InputError(f"{where}: at fill {fill:g} the flame (radius {flame_radius:g} m at z = {flame_z:.4g} m) "
+                         f"touches the inner wall (nearest {gap:.4g} m)")
+    for height in holder_heights:
+        if not fixture.inner_radius(height) > holder_radius:
+            raise InputError(f"{where}: at fill {fill:g} the wick holder (radius {holder_radius:g} m) does not fit "
+                             f"inside the vessel at z = {height:.4g} m (inner radius {fixture.inner_radius(height):.4g} m)")
 
 
 def parse_apparatus(data, name="apparatus.toml"):
@@ -501,13 +513,19 @@ def parse_apparatus(data, name="apparatus.toml"):
                     {k: rd.number(f"liquid.levels.{k}", low=0.0, high=1.0) for k in levels})
     for level in FILL_NAMES:
         rd.number(f"liquid.levels.{level}", low=0.0, high=1.0)
-    rd.table("fixtures")
-    fixtures = {n: _parse_fixture(rd, n) for n in FIXTURE_NAMES}
+    fixtures = {n: _parse_fixture(rd, n) for n in rd.table("fixtures")}
+    if not fixtures:
+        raise InputError(f"{name}: [fixtures] defines no vessel")
     for n, fx in fixtures.items():
         if fx.inner_depth - liquid.headroom - liquid.oil_layer <= 0:
-            raise InputError(f"{name}: liquid.headroom + liquid.oil_layer must be < the inner depth of fixtures.{n}")
+            raise InputError(f"{name}: fixtures.{n} cannot hold the liquid: its inner depth {fx.inner_depth:.4g} m "
+                             f"must exceed liquid.headroom + liquid.oil_layer "
+                             f"({liquid.headroom + liquid.oil_layer:.4g} m)")
         if fx.inner_radius(fx.inner_bottom_z + liquid.oil_layer) <= holder.radius:
             raise InputError(f"{name}: wick_holder.radius must fit inside fixtures.{n} at the oil surface")
+        oil = fx.inner_bottom_z + liquid.oil_layer
+        check_flame_fits(fx, 0.0, oil + flame.center_above_oil, flame.radius, (oil, oil + holder.above_oil),
+                         holder.radius, f"{name}: fixtures.{n}")
     rd.table("heights")
     heights = {k: rd.number(f"heights.{k}", nonnegative=True) for k in rd.table("heights")}
     for level in HEIGHT_NAMES:

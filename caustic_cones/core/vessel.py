@@ -1,0 +1,388 @@
+"""A glass vessel of revolution as two half-profiles, the outer and the inner glass surface (bpy-free).
+
+Units: metres. A half-profile is a list of points (r_i, z_i) in the fixture's own frame
+(z = 0 its lowest outer point, r >= 0 the distance from the axis) that goes up from the
+axis at the bottom to the rim: the outer profile from (0, 0), the inner one from
+(0, inner_bottom_z). Along a profile z never decreases (a step may be horizontal: a flat
+bottom, a shoulder), so at every height the cavity has one radius and
+
+    inner_radius(z) = the inner profile's r at height z (linear along its steps),
+
+which is all the ``[liquid]`` formulas need (``inner_bottom_z`` = the inner profile's
+first z, ``rim_z`` = its last z). The rim is the straight piece from the last outer point
+to the last inner one.
+
+Smooth pieces and corners. Where the profile turns by more than ``corner_angle_deg``
+(default 45 degrees) it has a corner; between corners the glass is smooth. A smooth run of
+n >= 3 points is n - 1 straight steps with the profile normal at each interior point the
+bisector of its two steps' normals (dz, -dr)/|(dr, dz)| (smooth shading, which both the
+ray optics and the Mitsuba meshes interpolate linearly along a step), and each end step's
+own normal at the run's ends; a run of two points is a straight piece with its constant
+normal. The normal rule (dz, -dr) makes the outer profile's normals point into the air and
+the inner profile's into the glass (``core.apparatus`` orientation).
+
+Bad profiles raise :class:`InputError` naming the file, the fixture and the cause: fewer
+than two points, a first point off the axis, a step that goes down, a profile that crosses
+itself or touches the axis again, an inner wall outside the outer (or above the outer rim,
+or an inner bottom at or below the outer bottom).
+
+The three shapes of the capture study (sphere, truncated cone, cylinder) are built here from
+their shorthand keys as exactly the polylines they always had (a 96-point sphere meridian,
+12-point flat disks, 2-point straight walls).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import InputError
+
+# Number of profile points used to sample a curved (spherical) wall.
+ARC_POINTS = 96
+DISK_POINTS = 12
+DEFAULT_CORNER_ANGLE_DEG = 45.0
+# a profile that turns by more than this between two points is a fold, not a wall
+MAX_TURN_DEG = 179.0
+
+
+def segment(r0, z0, r1, z1, points=2):
+    """Straight profile piece from (r0, z0) to (r1, z1) with its constant normal (dz, -dr)/|.|."""
+    r = np.linspace(r0, r1, points)
+    z = np.linspace(z0, z1, points)
+    length = math.hypot(r1 - r0, z1 - z0)
+    return r, z, np.full(points, (z1 - z0) / length), np.full(points, -(r1 - r0) / length)
+
+
+def arc(center_z, radius, z0, z1, points=ARC_POINTS):
+    """Sphere meridian (centre on the axis) from height z0 up to z1, outward normals.
+
+    Going up the meridian (angle from the bottom increasing) the rule n = (dz, -dr)
+    gives the outward radial direction, so the inside is the ball.
+    """
+    a0 = math.acos(np.clip((center_z - z0) / radius, -1, 1))
+    a1 = math.acos(np.clip((center_z - z1) / radius, -1, 1))
+    angle = np.linspace(a0, a1, points)
+    r = radius * np.sin(angle)
+    z = center_z - radius * np.cos(angle)
+    r[np.abs(r) < 1e-12] = 0.0
+    return r, z, np.sin(angle), -np.cos(angle)
+
+
+def disk(z, radius, up):
+    """Horizontal disk; ``up`` = normal +z (profile goes from the rim to the axis)."""
+    if up:
+        return segment(radius, z, 0.0, z, points=DISK_POINTS)
+    return segment(0.0, z, radius, z, points=DISK_POINTS)
+
+
+class Line:
+    """A straight piece from (r0, z0) up to (r1, z1); ``points`` samples it when it is not cut."""
+
+    def __init__(self, name, r0, z0, r1, z1, points=2):
+        self.name, self.r0, self.z0, self.r1, self.z1, self.points = name, r0, z0, r1, z1, points
+
+    @property
+    def horizontal(self):
+        return abs(self.z1 - self.z0) < 1e-15
+
+    @property
+    def z_range(self):
+        return self.z0, self.z1
+
+    def radius_at(self, z):
+        if self.horizontal:
+            return max(self.r0, self.r1)
+        return self.r0 + (self.r1 - self.r0) * (z - self.z0) / (self.z1 - self.z0)
+
+    def sample(self):
+        return segment(self.r0, self.z0, self.r1, self.z1, self.points)
+
+    def between(self, low, high):
+        return segment(self.radius_at(low), low, self.radius_at(high), high)
+
+
+class Arc:
+    """A sphere meridian (centre on the axis) from z0 up to z1."""
+
+    def __init__(self, name, center_z, radius, z0, z1, points=ARC_POINTS):
+        self.name, self.center_z, self.radius, self.z0, self.z1, self.points = name, center_z, radius, z0, z1, points
+        self.horizontal = False
+
+    @property
+    def z_range(self):
+        return self.z0, self.z1
+
+    def radius_at(self, z):
+        return math.sqrt(max(self.radius ** 2 - (z - self.center_z) ** 2, 0.0))
+
+    def sample(self):
+        return arc(self.center_z, self.radius, self.z0, self.z1, self.points)
+
+    def between(self, low, high):
+        return arc(self.center_z, self.radius, low, high,
+                   points=max(4, int(self.points * (high - low) / (self.z1 - self.z0)) + 2))
+
+
+class Smooth:
+    """A smooth run of profile points (z non-decreasing) with bisector normals at its interior points."""
+
+    def __init__(self, name, r, z):
+        self.name = name
+        self.r, self.z = np.asarray(r, float), np.asarray(z, float)
+        dr, dz = np.diff(self.r), np.diff(self.z)
+        length = np.hypot(dr, dz)
+        step_r, step_z = dz / length, -dr / length
+        nr = np.r_[step_r[0], step_r[:-1] + step_r[1:], step_r[-1]]
+        nz = np.r_[step_z[0], step_z[:-1] + step_z[1:], step_z[-1]]
+        norm = np.hypot(nr, nz)
+        self.nr, self.nz = nr / norm, nz / norm
+        self.horizontal = False
+
+    @property
+    def z_range(self):
+        return float(self.z[0]), float(self.z[-1])
+
+    def radius_at(self, z):
+        return float(np.interp(z, self.z, self.r))
+
+    def sample(self):
+        return self.r.copy(), self.z.copy(), self.nr.copy(), self.nz.copy()
+
+    def between(self, low, high):
+        inside = (self.z > low) & (self.z < high)
+
+        def at(value):
+            nr, nz = np.interp(value, self.z, self.nr), np.interp(value, self.z, self.nz)
+            norm = math.hypot(nr, nz)
+            return self.radius_at(value), value, nr / norm, nz / norm
+
+        ends = [at(low), at(high)]
+        columns = [np.r_[ends[0][k], (self.r, self.z, self.nr, self.nz)[k][inside], ends[1][k]] for k in range(4)]
+        return tuple(columns)
+
+
+class Profile:
+    """The smooth pieces of one half-profile, bottom to top."""
+
+    def __init__(self, pieces):
+        self.pieces = list(pieces)
+
+    @property
+    def z_low(self):
+        return self.pieces[0].z_range[0]
+
+    @property
+    def z_high(self):
+        return self.pieces[-1].z_range[1]
+
+    @property
+    def top_radius(self):
+        last = self.pieces[-1]
+        return float(last.r[-1]) if isinstance(last, Smooth) else last.radius_at(last.z_range[1])
+
+    def radius_at(self, z):
+        """r of the profile at height z (the widest where a horizontal step sits at z; 0 outside its heights)."""
+        values = [p.radius_at(z) for p in self.pieces
+                  if p.z_range[0] - 1e-15 <= z <= p.z_range[1] + 1e-15 and not p.horizontal]
+        if not values:
+            values = [p.radius_at(z) for p in self.pieces if abs(p.z_range[0] - z) < 1e-15]
+        return max(values) if values else 0.0
+
+    def polyline(self):
+        """(r, z) of every sample point, bottom to top (joints once)."""
+        rs, zs = [], []
+        for piece in self.pieces:
+            r, z = piece.sample()[:2]
+            start = 1 if rs else 0
+            rs.extend(r[start:])
+            zs.extend(z[start:])
+        return np.asarray(rs), np.asarray(zs)
+
+
+# ---------------------------------------------------------------- the study's shorthand shapes
+SHORTHAND_KEYS = {
+    "sphere": ("outer_sphere_radius", "inner_sphere_radius", "sphere_center_z", "rim_z", "inner_bottom_z"),
+    "cone": ("outer_bottom_radius", "outer_top_radius", "rim_z", "wall", "inner_bottom_z"),
+    "cylinder": ("outer_radius", "inner_radius", "rim_z", "inner_bottom_z"),
+}
+# the key that tells a shorthand shape apart
+SHAPE_MARKERS = (("outer_sphere_radius", "sphere"), ("outer_bottom_radius", "cone"), ("outer_radius", "cylinder"))
+
+
+def shorthand_shape(table):
+    """The shorthand shape a fixture table uses, or None (it gives ``outer`` and ``inner`` profiles)."""
+    for key, shape in SHAPE_MARKERS:
+        if key in table:
+            return shape
+    return None
+
+
+def check_shorthand(shape, p, where):
+    """The study shapes' own consistency rules (``where`` = 'file: fixtures.name')."""
+    if shape == "sphere":
+        if not p["inner_sphere_radius"] < p["outer_sphere_radius"]:
+            raise InputError(f"{where}.inner_sphere_radius must be < outer_sphere_radius")
+        if abs(p["sphere_center_z"] - p["outer_sphere_radius"]) > 1e-9:
+            raise InputError(f"{where}.sphere_center_z must equal outer_sphere_radius "
+                             "(the lowest outer point is z = 0)")
+        if abs(p["sphere_center_z"] - p["inner_sphere_radius"] - p["inner_bottom_z"]) > 1e-9:
+            raise InputError(f"{where}.inner_bottom_z must equal sphere_center_z - inner_sphere_radius")
+        if not p["inner_bottom_z"] < p["rim_z"] < p["sphere_center_z"] + p["inner_sphere_radius"]:
+            raise InputError(f"{where}.rim_z must cut both spheres above inner_bottom_z")
+    elif shape == "cone":
+        if not p["wall"] < p["outer_bottom_radius"]:
+            raise InputError(f"{where}.wall must be < outer_bottom_radius")
+        if not p["inner_bottom_z"] < p["rim_z"]:
+            raise InputError(f"{where}.inner_bottom_z must be < rim_z")
+    else:
+        if not p["inner_radius"] < p["outer_radius"]:
+            raise InputError(f"{where}.inner_radius must be < outer_radius")
+        if not p["inner_bottom_z"] < p["rim_z"]:
+            raise InputError(f"{where}.inner_bottom_z must be < rim_z")
+
+
+def shorthand_profiles(shape, p):
+    """(outer, inner) profiles of a study shape: exactly the polylines the apparatus always traced."""
+    rim, z0 = p["rim_z"], p["inner_bottom_z"]
+    if shape == "sphere":
+        outer = [Arc("outer_sphere", p["sphere_center_z"], p["outer_sphere_radius"], 0.0, rim)]
+        inner = [Arc("inner_wall", p["sphere_center_z"], p["inner_sphere_radius"], z0, rim)]
+        return Profile(outer), Profile(inner)
+    if shape == "cone":
+        bottom, top = p["outer_bottom_radius"], p["outer_top_radius"]
+
+        def outer_radius(z):
+            return bottom + (top - bottom) * z / rim
+        inner_bottom, inner_top = outer_radius(z0) - p["wall"], outer_radius(rim) - p["wall"]
+    else:
+        def outer_radius(z):
+            return p["outer_radius"]
+        inner_bottom = inner_top = p["inner_radius"]
+    outer = [Line("outer_bottom", 0.0, 0.0, outer_radius(0.0), 0.0, DISK_POINTS),
+             Line("outer_wall", outer_radius(0.0), 0.0, outer_radius(rim), rim)]
+    inner = [Line("inner_bottom", 0.0, z0, inner_bottom, z0, DISK_POINTS),
+             Line("inner_wall", inner_bottom, z0, inner_top, rim)]
+    return Profile(outer), Profile(inner)
+
+
+# ---------------------------------------------------------------- drawn profiles
+def read_points(value, where, key):
+    """A profile's points from TOML: a list of [r, z] pairs of finite numbers, metres."""
+    if not isinstance(value, list) or len(value) < 2:
+        raise InputError(f"{where}.{key} must be a list of at least two [r, z] points (metres)")
+    points = []
+    for i, item in enumerate(value):
+        if (not isinstance(item, list) or len(item) != 2
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in item)):
+            raise InputError(f"{where}.{key}[{i}] must be an [r, z] pair of numbers (metres), got {item!r}")
+        points.append((float(item[0]), float(item[1])))
+    return np.asarray(points)
+
+
+def _segments_cross(a0, a1, b0, b1):
+    """Do the closed segments a0-a1 and b0-b1 (2-D points) intersect?"""
+    def orient(p, q, s):
+        return (q[0] - p[0]) * (s[1] - p[1]) - (q[1] - p[1]) * (s[0] - p[0])
+
+    def on(p, q, s):
+        return min(p[0], q[0]) - 1e-15 <= s[0] <= max(p[0], q[0]) + 1e-15 and \
+            min(p[1], q[1]) - 1e-15 <= s[1] <= max(p[1], q[1]) + 1e-15
+    d1, d2, d3, d4 = orient(b0, b1, a0), orient(b0, b1, a1), orient(a0, a1, b0), orient(a0, a1, b1)
+    scale = 1e-18
+    if ((d1 > scale and d2 < -scale) or (d1 < -scale and d2 > scale)) and \
+            ((d3 > scale and d4 < -scale) or (d3 < -scale and d4 > scale)):
+        return True
+    return any(abs(d) <= scale and on(p, q, s) for d, p, q, s in
+               ((d1, b0, b1, a0), (d2, b0, b1, a1), (d3, a0, a1, b0), (d4, a0, a1, b1)))
+
+
+def first_crossing(points, others=None):
+    """(r, z) where the polyline ``points`` crosses itself (non-neighbouring steps; or crosses the polyline
+    ``others``), or None. O(n m): profiles have tens to hundreds of points."""
+    a = np.asarray(points)
+    b = a if others is None else np.asarray(others)
+    for i in range(len(a) - 1):
+        lo_a, hi_a = np.minimum(a[i], a[i + 1]), np.maximum(a[i], a[i + 1])
+        start = i + 2 if others is None else 0
+        for j in range(start, len(b) - 1):
+            lo_b, hi_b = np.minimum(b[j], b[j + 1]), np.maximum(b[j], b[j + 1])
+            if (lo_a > hi_b + 1e-15).any() or (lo_b > hi_a + 1e-15).any():
+                continue
+            if _segments_cross(a[i], a[i + 1], b[j], b[j + 1]):
+                return tuple(0.5 * (a[i] + a[i + 1]))
+    return None
+
+
+def check_points(points, where, key):
+    """Raise InputError (naming ``where``.``key``) unless the points are a valid half-profile."""
+    r, z = points[:, 0], points[:, 1]
+    if abs(r[0]) > 1e-12:
+        raise InputError(f"{where}.{key} must start on the axis (r = 0), starts at r = {r[0]:g} m")
+    if (r < 0).any():
+        k = int(np.argmax(r < 0))
+        raise InputError(f"{where}.{key}[{k}] has r = {r[k]:g} m < 0")
+    if (r[1:] <= 1e-12).any():
+        k = 1 + int(np.argmax(r[1:] <= 1e-12))
+        raise InputError(f"{where}.{key}[{k}] touches the axis again (only the first point is on it)")
+    steps = np.hypot(np.diff(r), np.diff(z))
+    if (steps < 1e-9).any():
+        k = 1 + int(np.argmax(steps < 1e-9))
+        raise InputError(f"{where}.{key}[{k}] repeats the point before it")
+    if (np.diff(z) < 0).any():
+        k = 1 + int(np.argmax(np.diff(z) < 0))
+        raise InputError(f"{where}.{key} goes down at point {k} (z {z[k - 1]:g} -> {z[k]:g} m): a profile rises "
+                         "from the axis at the bottom to the rim")
+    crossing = first_crossing(points)
+    if crossing is not None:
+        raise InputError(f"{where}.{key} crosses itself near r = {crossing[0]:.4g} m, z = {crossing[1]:.4g} m")
+    turn = _turns(points)
+    if (np.abs(turn) > math.radians(MAX_TURN_DEG)).any():
+        k = 1 + int(np.argmax(np.abs(turn) > math.radians(MAX_TURN_DEG)))
+        raise InputError(f"{where}.{key} folds back on itself at point {k}")
+
+
+def _turns(points):
+    """Signed turning angle (radians) at each interior point."""
+    d = np.diff(points, axis=0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    dot = np.einsum("ij,ij->i", d[:-1], d[1:])
+    return np.arctan2(cross, dot)
+
+
+def drawn_profile(points, prefix, corner_angle_deg=DEFAULT_CORNER_ANGLE_DEG):
+    """Pieces of a checked half-profile: split at corners; straight runs of two points become lines,
+    longer runs smooth pieces; the first horizontal piece is the ``<prefix>_bottom``."""
+    corners = [0] + [k + 1 for k, t in enumerate(_turns(points)) if abs(t) > math.radians(corner_angle_deg)] \
+        + [len(points) - 1]
+    pieces = []
+    for start, end in zip(corners[:-1], corners[1:]):
+        run = points[start:end + 1]
+        horizontal = np.ptp(run[:, 1]) < 1e-15
+        name = f"{prefix}_bottom" if start == 0 and horizontal else f"{prefix}_wall"
+        if len(run) == 2 or horizontal or np.abs(_turns(run)).max() < 1e-12:
+            pieces.append(Line(name, run[0, 0], run[0, 1], run[-1, 0], run[-1, 1],
+                               DISK_POINTS if horizontal else 2))
+        else:
+            pieces.append(Smooth(name, run[:, 0], run[:, 1]))
+    return Profile(pieces)
+
+
+def check_vessel(outer, inner, where):
+    """The inner profile must lie inside the outer one, below its rim, above its bottom."""
+    r_out, z_out = outer.polyline()
+    r_in, z_in = inner.polyline()
+    if not z_in[0] > 1e-12:
+        raise InputError(f"{where}: the inner bottom (z = {z_in[0]:g} m) must be above the outer bottom (z = 0)")
+    if z_in[-1] > z_out[-1] + 1e-12:
+        raise InputError(f"{where}: the inner wall rises above the outer rim (inner rim z = {z_in[-1]:g} m, "
+                         f"outer rim z = {z_out[-1]:g} m)")
+    for r, z in zip(r_in, z_in):
+        outside = outer.radius_at(z)
+        if not r < outside:
+            raise InputError(f"{where}: the inner wall is outside the outer one at z = {z:.4g} m "
+                             f"(inner r {r:.4g} m >= outer r {outside:.4g} m)")
+    crossing = first_crossing(np.c_[r_in, z_in], np.c_[r_out, z_out])
+    if crossing is not None:
+        raise InputError(f"{where}: the inner wall crosses the outer one near r = {crossing[0]:.4g} m, "
+                         f"z = {crossing[1]:.4g} m")
