@@ -17,8 +17,8 @@ Smooth pieces and corners. Where the profile turns by more than ``corner_angle_d
 n >= 3 points is n - 1 straight steps with the profile normal at each interior point the
 bisector of its two steps' normals (dz, -dr)/|(dr, dz)| (smooth shading, which both the
 ray optics and the Mitsuba meshes interpolate linearly along a step), and each end step's
-own normal at the run's ends; a run of two points is a straight piece with its constant
-normal. The normal rule (dz, -dr) makes the outer profile's normals point into the air and
+own normal at the run's ends (the axis normal (0, -1) where a smooth run starts on the
+axis); a run of two points is a straight piece with its constant normal. The normal rule (dz, -dr) makes the outer profile's normals point into the air and
 the inner profile's into the glass (``core.apparatus`` orientation).
 
 Bad profiles raise :class:`InputError` naming the file, the fixture and the cause: fewer
@@ -42,6 +42,9 @@ from .errors import InputError
 ARC_POINTS = 96
 DISK_POINTS = 12
 DEFAULT_CORNER_ANGLE_DEG = 45.0
+# samples per span of a drawn smooth run: fine enough that each step's own normal and the smooth
+# (bisector) normals differ by a few degrees, which the Mitsuba rig's shading-normal light tracing needs
+SPLINE_STEPS = 6
 # a profile that turns by more than this between two points is a fold, not a wall
 MAX_TURN_DEG = 179.0
 
@@ -124,17 +127,51 @@ class Arc:
                    points=max(4, int(self.points * (high - low) / (self.z1 - self.z0)) + 2))
 
 
-class Smooth:
-    """A smooth run of profile points (z non-decreasing) with bisector normals at its interior points."""
+def spline(r, z, steps):
+    """Centripetal Catmull-Rom curve through the points (r_i, z_i), ``steps`` samples per span: (r, z).
 
-    def __init__(self, name, r, z):
+    The run's end tangents come from phantom end points: the mirror image of the second point across
+    the axis where the run starts on it (so the surface of revolution is smooth there), the straight
+    continuation of the end step elsewhere (the run ends at a corner). z is kept non-decreasing.
+    """
+    p = np.c_[np.asarray(r, float), np.asarray(z, float)]
+    first = np.array([-p[1, 0], p[1, 1]]) if p[0, 0] == 0.0 else 2 * p[0] - p[1]
+    q = np.vstack([first, p, 2 * p[-1] - p[-2]])
+    out = [p[:1]]
+    for k in range(1, len(q) - 2):
+        p0, p1, p2, p3 = q[k - 1], q[k], q[k + 1], q[k + 2]
+        t1 = math.sqrt(np.linalg.norm(p1 - p0))
+        t2 = t1 + math.sqrt(np.linalg.norm(p2 - p1))
+        t3 = t2 + math.sqrt(np.linalg.norm(p3 - p2))
+        t = np.linspace(t1, t2, steps + 1)[1:, None]
+        a1 = (t1 - t) / t1 * p0 + t / t1 * p1
+        a2 = (t2 - t) / (t2 - t1) * p1 + (t - t1) / (t2 - t1) * p2
+        a3 = (t3 - t) / (t3 - t2) * p2 + (t - t2) / (t3 - t2) * p3
+        b1 = (t2 - t) / t2 * a1 + t / t2 * a2
+        b2 = (t3 - t) / (t3 - t1) * a2 + (t - t1) / (t3 - t1) * a3
+        c = (t2 - t) / (t2 - t1) * b1 + (t - t1) / (t2 - t1) * b2
+        c[-1] = p2
+        out.append(c)
+    curve = np.vstack(out)
+    return np.maximum(curve[:, 0], 0.0), np.maximum.accumulate(curve[:, 1])
+
+
+class Smooth:
+    """A smooth run of profile points (z non-decreasing) with bisector normals at its interior points;
+    with ``steps`` the points are first joined by :func:`spline` (``steps`` samples per span)."""
+
+    def __init__(self, name, r, z, steps=None):
         self.name = name
-        self.r, self.z = np.asarray(r, float), np.asarray(z, float)
+        self.r, self.z = (np.asarray(r, float), np.asarray(z, float)) if steps is None else spline(r, z, steps)
         dr, dz = np.diff(self.r), np.diff(self.z)
         length = np.hypot(dr, dz)
         step_r, step_z = dz / length, -dr / length
         nr = np.r_[step_r[0], step_r[:-1] + step_r[1:], step_r[-1]]
         nz = np.r_[step_z[0], step_z[:-1] + step_z[1:], step_z[-1]]
+        if self.r[0] == 0.0:
+            # a smooth surface of revolution crosses its axis level: normal along the axis (down, into the air
+            # below the outer bottom or the glass below the inner one)
+            nr[0], nz[0] = 0.0, -1.0
         norm = np.hypot(nr, nz)
         self.nr, self.nz = nr / norm, nz / norm
         self.horizontal = False
@@ -361,10 +398,9 @@ def drawn_profile(points, prefix, corner_angle_deg=DEFAULT_CORNER_ANGLE_DEG):
         horizontal = np.ptp(run[:, 1]) < 1e-15
         name = f"{prefix}_bottom" if start == 0 and horizontal else f"{prefix}_wall"
         if len(run) == 2 or horizontal or np.abs(_turns(run)).max() < 1e-12:
-            pieces.append(Line(name, run[0, 0], run[0, 1], run[-1, 0], run[-1, 1],
-                               DISK_POINTS if horizontal else 2))
+            pieces.append(Line(name, run[0, 0], run[0, 1], run[-1, 0], run[-1, 1]))
         else:
-            pieces.append(Smooth(name, run[:, 0], run[:, 1]))
+            pieces.append(Smooth(name, run[:, 0], run[:, 1], SPLINE_STEPS))
     return Profile(pieces)
 
 

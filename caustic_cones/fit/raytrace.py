@@ -48,6 +48,7 @@ MAX_BOUNCES = 40
 CHUNK = 6000
 T_MIN = 1e-7          # m: ignore hits this close to the ray origin (the surface it starts on)
 NUDGE = 1e-8          # m: a new ray starts this far off the surface it leaves
+GROUP = 8             # profile steps per bounding box (rays are tested only against the boxes they can meet)
 
 
 @dataclass
@@ -90,12 +91,29 @@ class EscapedRays:
         return flux / (math.pi * (edges[1:] ** 2 - edges[:-1] ** 2))
 
 
+def _merged_steps(r, z, nr, nz):
+    """Indices of the profile points that remain when runs of steps on one straight line with one constant
+    normal (a flat disk sampled at 12 points) become a single step: the same surface and the same normals, so
+    the same hits, with fewer frustums to test every ray against."""
+    keep = [0]
+    for i in range(1, len(r) - 1):
+        a = (r[keep[-1]], z[keep[-1]])
+        collinear = abs((r[i] - a[0]) * (z[i + 1] - a[1]) - (z[i] - a[1]) * (r[i + 1] - a[0])) <= 1e-24
+        same_normal = nr[i] == nr[keep[-1]] == nr[i + 1] and nz[i] == nz[keep[-1]] == nz[i + 1]
+        if not (collinear and same_normal):
+            keep.append(i)
+    keep.append(len(r) - 1)
+    return np.asarray(keep)
+
+
 def _surfaces(configuration):
     """Per profile step: r0, z0, r1, z1, nr0, nz0, nr1, nz1, ior_inside, ior_outside (arrays of length S)."""
     cols = [[] for _ in range(10)]
     for interface in configuration.interfaces:
         r, z = np.asarray(interface.r, float), np.asarray(interface.z, float)
         nr, nz = np.asarray(interface.normal_r, float), np.asarray(interface.normal_z, float)
+        keep = _merged_steps(r, z, nr, nz)
+        r, z, nr, nz = r[keep], z[keep], nr[keep], nz[keep]
         count = len(r) - 1
         for column, values in zip(cols, (r[:-1], z[:-1], r[1:], z[1:], nr[:-1], nz[:-1], nr[1:], nz[1:],
                                          np.full(count, interface.ior_inside),
@@ -104,17 +122,13 @@ def _surfaces(configuration):
     return [np.concatenate(c) if c else np.zeros(0) for c in cols]
 
 
-def _hit_frustums(p, d, surf):
-    """Nearest hit of each ray with the revolved profile steps: (t (n,), segment index (n,), s along it (n,))."""
-    r0, z0, r1, z1 = surf[:4]
-    if r0.size == 0:
-        return np.full(p.shape[0], np.inf), np.zeros(p.shape[0], dtype=np.int64), np.zeros(p.shape[0])
+def _nearest_step(px, py, pz, dx, dy, dz, r0, z0, r1, z1):
+    """Nearest hit of rays (columns px .. dz, shape (m, 1)) with the steps in each row (r0 .. z1, shape (m, k) or
+    (k,)): (t (m,), index of the step in its row (m,), s along it (m,)); t = inf where none is hit."""
     flat = np.abs(z1 - z0) < 1e-12
     dz_seg = np.where(flat, 1.0, z1 - z0)
     k = np.where(flat, 0.0, (r1 - r0) / dz_seg)
     c = r0 - k * z0
-    px, py, pz = p[:, 0:1], p[:, 1:2], p[:, 2:3]
-    dx, dy, dz = d[:, 0:1], d[:, 1:2], d[:, 2:3]
     radius_at_p = c + k * pz
     qa = dx * dx + dy * dy - (k * dz) ** 2
     qb = 2 * (px * dx + py * dy - k * dz * radius_at_p)
@@ -126,9 +140,10 @@ def _hit_frustums(p, d, surf):
         t1 = np.where(np.abs(qa) > 1e-300, q / qa, np.inf)
         t2 = np.where(np.abs(q) > 1e-300, qc / q, np.inf)
     zlo, zhi = np.minimum(z0, z1), np.maximum(z0, z1)
-    best_t = np.full(p.shape[0], np.inf)
-    best_s = np.zeros(p.shape[0])
-    best_j = np.zeros(p.shape[0], dtype=np.int64)
+    rows = px.shape[0]
+    best_t = np.full(rows, np.inf)
+    best_s = np.zeros(rows)
+    best_j = np.zeros(rows, dtype=np.int64)
     candidates = []
     for t in (t1, t2):
         z = pz + t * dz
@@ -142,14 +157,103 @@ def _hit_frustums(p, d, surf):
     ok = flat & (tf > T_MIN) & np.isfinite(tf) & (rho >= rlo) & (rho <= rhi)
     span = np.where(np.abs(r1 - r0) > 1e-15, r1 - r0, 1.0)
     candidates.append((np.where(ok, tf, np.inf), (rho - r0) / span))
+    index = np.arange(rows)
     for t, s in candidates:
+        t, s = np.broadcast_to(t, (rows, t.shape[-1])), np.broadcast_to(s, (rows, t.shape[-1]))
         j = np.argmin(t, axis=1)
-        rows = np.arange(p.shape[0])
-        tj = t[rows, j]
+        tj = t[index, j]
         better = tj < best_t
         best_t = np.where(better, tj, best_t)
         best_j = np.where(better, j, best_j)
-        best_s = np.where(better, s[rows, j], best_s)
+        best_s = np.where(better, s[index, j], best_s)
+    return best_t, best_j, best_s
+
+
+def _boxes(surf):
+    """Bounding boxes (r_low, r_high, z_low, z_high) of consecutive groups of ``GROUP`` steps, (G,) each, and the
+    (G, GROUP) step indices of each group (-1 pads the last)."""
+    r0, z0, r1, z1 = surf[:4]
+    count = r0.size
+    groups = -(-count // GROUP)
+    index = np.arange(groups * GROUP).reshape(groups, GROUP)
+    index[index >= count] = -1
+    valid = index >= 0
+    take = np.where(valid, index, 0)
+
+    def reduce(values, function, fill):
+        return function(np.where(valid, values[take], fill), axis=1)
+    rlo = reduce(np.minimum(r0, r1), np.min, np.inf)
+    rhi = reduce(np.maximum(r0, r1), np.max, -np.inf)
+    zlo = reduce(np.minimum(z0, z1), np.min, np.inf)
+    zhi = reduce(np.maximum(z0, z1), np.max, -np.inf)
+    return (rlo, rhi, zlo, zhi), index
+
+
+def _box_candidates(p, d, boxes):
+    """(ray, group) pairs whose ray can meet the group's box (a conservative test): the ray's distance from the
+    axis, r^2(t) = |p_xy|^2 + 2 t p_xy.d_xy + t^2 |d_xy|^2 (convex), over the t where it is inside the box's z
+    slab must reach the box's radii."""
+    rlo, rhi, zlo, zhi = (b[None, :] for b in boxes)
+    margin = 1e-9
+    px, py, pz = p[:, 0:1], p[:, 1:2], p[:, 2:3]
+    dx, dy, dz = d[:, 0:1], d[:, 1:2], d[:, 2:3]
+    steep = np.abs(dz) > 1e-15
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ta = np.where(steep, (zlo - margin - pz) / dz, -np.inf)
+        tb = np.where(steep, (zhi + margin - pz) / dz, np.inf)
+    inside = (pz >= zlo - margin) & (pz <= zhi + margin)
+    enter = np.where(steep, np.minimum(ta, tb), np.where(inside, -np.inf, np.inf))
+    leave = np.where(steep, np.maximum(ta, tb), np.where(inside, np.inf, -np.inf))
+    enter = np.maximum(enter, 0.0)
+    a = dx * dx + dy * dy
+    b = px * dx + py * dy
+    c = px * px + py * py
+
+    def r2(t):
+        with np.errstate(invalid="ignore", over="ignore"):
+            return np.where(np.isinf(t), np.where(a > 0, np.inf, c), c + 2 * b * t + a * t * t)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        turn = np.where(a > 0, -b / a, 0.0)
+    nearest = np.clip(turn, enter, np.maximum(leave, enter))
+    low = r2(nearest)
+    high = np.maximum(r2(enter), r2(leave))
+    ok = (leave >= enter) & (low <= (rhi + margin) ** 2) & (high >= np.maximum(rlo - margin, 0.0) ** 2)
+    return np.nonzero(ok)
+
+
+def _hit_frustums(p, d, surf, grouping=None):
+    """Nearest hit of each ray with the revolved profile steps: (t (n,), segment index (n,), s along it (n,)).
+
+    With ``grouping`` (:func:`_boxes`) only the steps of the groups whose bounding box the ray can meet are
+    tested (the same arithmetic on fewer steps, so the same hits)."""
+    r0, z0, r1, z1 = surf[:4]
+    n = p.shape[0]
+    if r0.size == 0:
+        return np.full(n, np.inf), np.zeros(n, dtype=np.int64), np.zeros(n)
+    if grouping is None:
+        t, j, s = _nearest_step(p[:, 0:1], p[:, 1:2], p[:, 2:3], d[:, 0:1], d[:, 1:2], d[:, 2:3], r0, z0, r1, z1)
+        return t, j, np.clip(s, 0.0, 1.0)
+    boxes, index = grouping
+    ray, group = _box_candidates(p, d, boxes)
+    best_t = np.full(n, np.inf)
+    best_j = np.zeros(n, dtype=np.int64)
+    best_s = np.zeros(n)
+    if ray.size == 0:
+        return best_t, best_j, best_s
+    steps = index[group]
+    valid = steps >= 0
+    take = np.where(valid, steps, 0)
+    # padding steps: a degenerate step far below everything, never hit
+    far = np.where(valid, 0.0, -1e30)
+    t, j, s = _nearest_step(p[ray, 0:1], p[ray, 1:2], p[ray, 2:3], d[ray, 0:1], d[ray, 1:2], d[ray, 2:3],
+                            r0[take], z0[take] + far, r1[take], z1[take] + far)
+    order = np.lexsort((t, ray))
+    first = np.unique(ray[order], return_index=True)[1]
+    pick = order[first]
+    rays = ray[pick]
+    best_t[rays] = t[pick]
+    best_j[rays] = take[pick, j[pick]]
+    best_s[rays] = s[pick]
     return best_t, best_j, np.clip(best_s, 0.0, 1.0)
 
 
@@ -192,6 +296,7 @@ def trace(configuration, rays=200000, seed=2009):
     """Escaped rays of the finite Lambertian flame through one configuration (deterministic for a seed)."""
     rng = np.random.default_rng(seed)
     surf = _surfaces(configuration)
+    grouping = _boxes(surf) if surf[0].size > 2 * GROUP else None
     r0, z0, r1, z1, nr0, nz0, nr1, nz1, ior_in, ior_out = surf
     centre = np.asarray(configuration.flame_center, dtype=np.float64)
     holder = np.asarray(configuration.holder_center, dtype=np.float64)
@@ -203,7 +308,7 @@ def trace(configuration, rays=200000, seed=2009):
         for _ in range(MAX_BOUNCES):
             if p.shape[0] == 0:
                 break
-            t, j, s = _hit_frustums(p, d, surf)
+            t, j, s = _hit_frustums(p, d, surf, grouping)
             t_absorb = np.minimum(_hit_sphere(p, d, centre, configuration.flame_radius),
                                   _hit_disc(p, d, holder, configuration.holder_radius))
             escaped = ~np.isfinite(t) & ~np.isfinite(t_absorb)

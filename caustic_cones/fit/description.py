@@ -1,0 +1,109 @@
+"""The Caustic Cone of a vessel nobody photographed, from its description alone (bpy-free, numpy).
+
+No capture, no fit: the 3-D ray optics of the apparatus description (:mod:`.raytrace`: a
+finite Lambertian flame traced through the vessel's glass, water and oil, Fresnel-weighted)
+gives the rays that leave the lamp. The lamp hangs with its lowest outer point at ``height``,
+so the flame centre is h_f above the floor; each ray line is cut with the floor and
+
+    E(r) = (flux landing in the annulus r0..r1) / (pi (r1^2 - r0^2))        W/m^2 per W
+
+on annuli seen from the flame at equal angle steps (r = h_f tan(theta), ``STEP``). The profile
+is the single-apex Caustic Cone at the flame centre that reproduces E on the level floor (the
+paper's cone: one profile per vessel, fill and height),
+
+    I(theta) = E(h_f tan theta) h_f^2 / cos^3(theta),      theta <= THETA_FLOOR,
+
+and past THETA_FLOOR (far floor, walls, ceiling) the far-field intensity of the same rays,
+(flux into the cell) / (its solid angle). Its floor map is then E = I cos^3/h_f^2 at each pixel
+(:func:`caustic_cones.core.planes.floor_map`, any tilt) — the same light a Blender Caustic Cone
+made from this profile gives.
+
+Noise: Monte Carlo, of order 1/sqrt(rays per cell); ``RAYS`` is chosen so that a prediction
+takes <= 5 s on the project machine's 2 cores (``python -m caustic_cones.fit.description --bench``
+prints the time and the map noise, the relative L2 between two seeds, halved by sqrt 2).
+
+Uncertainty: how far a description alone is from a real lamp is what the fitting issue's
+departed-lamp study (issue 11) measures. Until it lands the prediction carries
+``PROVISIONAL_UNCERTAINTY``: the median relative L2 change of the predicted map when the
+description is off by the tolerances of a museum drawing (``caustic_cones.evaluate.vessels``
+measures it; reports/validation/vessels.md), labelled provisional.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..core.errors import InputError
+from ..core.profile import CausticConeProfile
+
+STEP = math.radians(0.5)                  # angle cells of the near-floor profile, from the flame
+THETA_FLOOR = math.radians(80.0)          # the floor-fitted part of the profile ends here
+FAR_STEP = math.radians(1.0)              # cells of the far-field part
+RAYS = 60000
+SEED = 2009
+# Filled in from reports/validation/vessels.json (``make vessels``); tests/fit/test_description.py
+# checks the two agree.
+PROVISIONAL_UNCERTAINTY = {
+    "relative_l2": None,
+    "meaning": "provisional: median relative L2 change of the predicted floor map when the description is off "
+               "by a museum drawing's tolerances (reports/validation/vessels.md); to be replaced by the "
+               "departed-lamp study of issue 11 (how far a description alone is from a real lamp)",
+}
+
+
+def described_profile(apparatus, fixture, fill, height, rays=RAYS, seed=SEED):
+    """(CausticConeProfile with its apex at the flame centre, configuration) from the description alone."""
+    from . import raytrace
+
+    configuration = apparatus.configuration(fixture, fill, height)
+    flame_height = float(configuration.flame_center[2])
+    if not flame_height > 0:
+        raise InputError(f"the flame must be above the floor, got {flame_height} m")
+    escaped = raytrace.trace(apparatus.configuration(fixture, fill, 0.0), int(rays), seed)
+    near_edges = np.arange(0.0, THETA_FLOOR + STEP / 2, STEP)
+    radius_edges = flame_height * np.tan(near_edges)
+    radius, weight = escaped.landing_radius(flame_height)
+    flux = np.histogram(radius, bins=radius_edges, weights=weight)[0]
+    irradiance = flux / (math.pi * np.diff(radius_edges ** 2))
+    near_theta = 0.5 * (near_edges[:-1] + near_edges[1:])
+    near = irradiance * flame_height ** 2 / np.cos(near_theta) ** 3
+    far_edges = np.r_[THETA_FLOOR, np.arange(THETA_FLOOR + FAR_STEP, math.pi - FAR_STEP / 2, FAR_STEP), math.pi]
+    far = escaped.intensity(far_edges)
+    far_theta = 0.5 * (far_edges[:-1] + far_edges[1:])
+    theta = np.r_[0.0, near_theta, far_theta, math.pi]
+    intensity = np.r_[near[0], near, far, far[-1]]
+    provenance = {
+        "kind": "description", "source": "description", "validated_by_photographs": False,
+        "apparatus": apparatus.label, "flame_height_m": flame_height,
+        "ray_optics": {"rays": int(rays), "seed": int(seed), "lost_flux": float(escaped.lost),
+                       "method": "caustic_cones.fit.description: E(r) of the traced rays on the floor, "
+                                 "I = E h^2 / cos^3 up to 80 deg, far-field cells beyond"},
+        "uncertainty": dict(PROVISIONAL_UNCERTAINTY),
+    }
+    profile = CausticConeProfile(theta=theta, intensity=np.maximum(intensity, 0.0), apex_offset=0.0,
+                                 source_radius=0.0, fixture=fixture, fill=float(configuration.fill),
+                                 height=float(configuration.height), provenance=provenance)
+    return profile, configuration
+
+
+def floor_map(apparatus, fixture, fill, height, tilt=0.0, extent=1.2, res=256, rays=RAYS, seed=SEED,
+              supersample=2):
+    """(irradiance (res, res), profile) of a described vessel; tilt in radians."""
+    from ..core import planes
+
+    profile, configuration = described_profile(apparatus, fixture, fill, height, rays, seed)
+    image = planes.floor_map(profile, configuration.flame_center[2], extent, res, tilt, supersample=supersample)
+    return image, profile
+
+
+def bench(apparatus, fixture, fill, height, extent, res, rays=RAYS):
+    """(seconds of one prediction, its map noise): the noise is the relative L2 between two seeds / sqrt 2."""
+    from ..evaluate.metrics import relative_l2
+
+    start = time.perf_counter()
+    a, _ = floor_map(apparatus, fixture, fill, height, extent=extent, res=res, rays=rays, seed=SEED)
+    seconds = time.perf_counter() - start
+    b, _ = floor_map(apparatus, fixture, fill, height, extent=extent, res=res, rays=rays, seed=SEED + 1)
+    return seconds, relative_l2(a, b) / math.sqrt(2)
