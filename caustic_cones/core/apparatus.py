@@ -329,7 +329,7 @@ class Apparatus:
 
     def fixture(self, name):
         if name not in self.fixtures:
-            raise InputError(f"unknown fixture {name!r}; choose from {', '.join(self.fixtures)}")
+            raise InputError(f"{self.label}: unknown fixture {name!r}; choose from {', '.join(self.fixtures)}")
         return self.fixtures[name]
 
     def height(self, level):

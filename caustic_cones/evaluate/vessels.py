@@ -70,17 +70,191 @@ def render(args):
     return 0
 
 
+# a museum drawing's tolerances: (label, dotted key in the fixture table or the apparatus, change)
+TOLERANCES = (
+    ("glass index +0.02", "glass_ior", 0.02),
+    ("vessel 2 % larger", "scale", 1.02),
+    ("flame radius +1 mm", "flame.radius", 0.001),
+    ("flame 2 mm higher", "flame.center_above_oil", 0.002),
+    ("water 2 mm lower", "liquid.headroom", 0.002 / 0.5),
+)
+TOLERANCE_FILL, TOLERANCE_HEIGHT, TOLERANCE_EXTENT = 0.5, 0.381, 1.2
+
+
+def _departed(app, fixture, key, change):
+    """A copy of the apparatus with one tolerance applied to ``fixture``."""
+    from ..core.apparatus import Apparatus, build_fixture
+
+    d = app.to_dict()
+    table = {**d["fixtures"][fixture]["params"], "description": d["fixtures"][fixture]["description"]}
+    if key == "glass_ior":
+        table["glass_ior"] = table.get("glass_ior", app.materials.glass_ior) + change
+    elif key == "scale":
+        table["outer"] = [[r * change, z * change] for r, z in table["outer"]]
+        table["inner"] = [[r * change, z * change] for r, z in table["inner"]]
+    else:
+        section, name = key.split(".")
+        d[section][name] += change
+    d["fixtures"][fixture] = build_fixture(fixture, table, "tolerance").to_dict()
+    return Apparatus.from_dict(d)
+
+
+def tolerance_study(app):
+    """[(fixture, tolerance label, rel L2 of the map change)] at fill 0.5, 0.381 m (same rays' seed)."""
+    from ..fit import description
+    from .metrics import relative_l2
+
+    rows = []
+    for fixture in SHAPES:
+        nominal, _ = description.floor_map(app, fixture, TOLERANCE_FILL, TOLERANCE_HEIGHT,
+                                           extent=TOLERANCE_EXTENT, res=RESOLUTION)
+        for label, key, change in TOLERANCES:
+            moved, _ = description.floor_map(_departed(app, fixture, key, change), fixture, TOLERANCE_FILL,
+                                             TOLERANCE_HEIGHT, extent=TOLERANCE_EXTENT, res=RESOLUTION)
+            rows.append((fixture, label, relative_l2(moved, nominal)))
+    return rows
+
+
+def timing(app, repeat=3):
+    """[(fixture, median wall s, median CPU s, map noise)] of one prediction (fill 0.5, 2 m, 256^2 map)."""
+    from ..fit import description
+    from .metrics import relative_l2
+
+    rows = []
+    for fixture in SHAPES:
+        wall, cpu, maps = [], [], []
+        for k in range(repeat):
+            w0, c0 = time.perf_counter(), time.process_time()
+            image, _ = description.floor_map(app, fixture, 0.5, 2.0, extent=1.2, res=256, seed=description.SEED + k)
+            wall.append(time.perf_counter() - w0)
+            cpu.append(time.process_time() - c0)
+            maps.append(image)
+        noise = float(np.median([relative_l2(maps[i], maps[j]) for i, j in ((0, 1), (0, 2), (1, 2))]) / np.sqrt(2))
+        rows.append((fixture, float(np.median(wall)), float(np.median(cpu)), noise))
+    return rows
+
+
+def evaluate(app, folder):
+    """[dict] per case: prediction against the cached truth."""
+    from ..fit import description
+    from ..rig.references import load_reference
+    from .metrics import flux_error, relative_l2
+
+    rows = []
+    for ident, fixture, fill, height, extent in all_cases():
+        path = os.path.join(folder, ident)
+        if not os.path.isfile(os.path.join(path, "reference.toml")):
+            rows.append({"id": ident, "fixture": fixture, "fill": fill, "height": height, "missing": True})
+            continue
+        truth, settings = load_reference(path)
+        image, _ = description.floor_map(app, fixture, fill, height, extent=extent, res=truth.shape[0])
+        rows.append({"id": ident, "fixture": fixture, "fill": fill, "height": height, "extent": extent,
+                     "rel_l2": relative_l2(image, truth), "flux_error": flux_error(image, truth),
+                     "truth_noise": float(settings["render"]["noise_reached"]),
+                     "truth_seconds": float(settings["render"]["seconds"])})
+    return rows
+
+
+def write_report(rows, tolerances, times, out):
+    """reports/validation/vessels.md and vessels.json."""
+    from ..fit import description
+
+    done = [r for r in rows if not r.get("missing")]
+    per_shape = {}
+    for fixture in SHAPES:
+        values = [r["rel_l2"] for r in done if r["fixture"] == fixture]
+        if values:
+            per_shape[fixture] = {"median": float(np.median(values)), "worst": float(np.max(values)),
+                                  "cases": len(values)}
+    overall = float(np.median([r["rel_l2"] for r in done])) if done else float("nan")
+    provisional = float(np.median([t[2] for t in tolerances])) if tolerances else None
+    summary = {"median_rel_l2": overall, "target": TARGET_REL_L2, "cases": len(done), "missing": len(rows) - len(done),
+               "per_shape": per_shape, "rays": description.RAYS,
+               "provisional_uncertainty_rel_l2": provisional,
+               "tolerances": [{"fixture": f, "tolerance": label, "rel_l2": v} for f, label, v in tolerances],
+               "timing": [{"fixture": f, "wall_s": w, "cpu_s": c, "map_noise": n} for f, w, c, n in times],
+               "cases_detail": rows}
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "vessels.json"), "w", encoding="utf-8") as handle:
+        json.dump(summary, handle, indent=1)
+    lines = [
+        "# Vessels nobody photographed: the description's ray optics against the rig's light tracing",
+        "",
+        "Regenerate: `make vessels` (`python -m caustic_cones.evaluate.vessels render`, then `... report`).",
+        "Five drawn vessels of `captures/vessels/vessels.toml` (a tulip, a bell jar, a globe with a neck, a 9 cm",
+        "beaker with its own glass index, a lamp with a solid stem) at fills 0, 0.5, 0.9 and mounting heights",
+        "0.1524 m, 0.381 m (1.2 m map) and 1 m (3 m map), 128² maps. Prediction: `floor-map --apparatus",
+        "captures/vessels/vessels.toml --fixture NAME --fill W --height H` (`caustic_cones.fit.description`, "
+        f"{description.RAYS} rays, numpy); truth: the rig's Mitsuba 3 light tracing of the same description",
+        "(`caustic_cones.rig.references.render_reference`, two independent halves at 4x resolution, azimuthally",
+        f"averaged, stopped at {100 * TARGET_NOISE:.0f} % relative noise or its time budget; cached in `captures/vessels/`).",
+        "Both tracers read the same description, so this checks the prediction's physics and noise, not how far",
+        "a description is from a real lamp (see *Uncertainty* below).",
+        "",
+        f"**Median relative L2 over {len(done)} cases: {100 * overall:.1f} %** (target ≤ {100 * TARGET_REL_L2:.0f} %: "
+        f"{'met' if overall <= TARGET_REL_L2 else '**not met**'}).",
+        "",
+        "| vessel | cases | median rel. L2 | worst |",
+        "|---|---|---|---|",
+    ]
+    for fixture, v in per_shape.items():
+        lines.append(f"| {fixture} | {v['cases']} | {100 * v['median']:.1f} % | {100 * v['worst']:.1f} % |")
+    lines += ["", "Every case (truth noise: the rig's relative RMS noise of its mean on pixels ≥ 5 % of the peak):", "",
+              "| case | rel. L2 | flux error | truth noise | truth trace s |", "|---|---|---|---|---|"]
+    for r in rows:
+        if r.get("missing"):
+            lines.append(f"| {r['id']} | not traced | | | |")
+        else:
+            lines.append(f"| {r['id']} | {100 * r['rel_l2']:.1f} % | {100 * r['flux_error']:+.1f} % | "
+                         f"{100 * r['truth_noise']:.1f} % | {r['truth_seconds']:.0f} |")
+    lines += ["", "## Time of one prediction", "",
+              "`floor-map --apparatus captures/vessels/vessels.toml --fixture NAME --fill 0.5 --height 2` (the map step,",
+              "256², median of 3 seeds; wall time on the shared 2-core machine while other jobs ran, CPU time of the",
+              "process beside it). Map noise: relative L2 between two seeds / √2.", "",
+              "| vessel | wall s | CPU s | map noise |", "|---|---|---|---|"]
+    for f, w, c, n in times:
+        lines.append(f"| {f} | {w:.2f} | {c:.2f} | {100 * n:.1f} % |")
+    lines += ["", "## Uncertainty (provisional)", "",
+              "How far a description alone is from a real lamp is what the departed-lamp study of issue 11 measures;",
+              "until it lands, a description's cone carries a **provisional** uncertainty: the median relative L2",
+              "change of the predicted map (fill 0.5, 0.381 m) when the description is off by a museum drawing's",
+              f"tolerances: **{100 * provisional:.1f} %**" if provisional is not None else "(not measured)", "",
+              "| vessel | tolerance | map change (rel. L2) |", "|---|---|---|"]
+    for f, label, v in tolerances:
+        lines.append(f"| {f} | {label} | {100 * v:.1f} % |")
+    lines.append("")
+    with open(os.path.join(out, "vessels.md"), "w", encoding="utf-8") as handle:
+        handle.write("\n".join(lines))
+    return summary
+
+
+def report(args):
+    from ..core.apparatus import load_apparatus
+
+    app = load_apparatus(args.apparatus)
+    rows = evaluate(app, args.out)
+    tolerances = tolerance_study(app)
+    times = timing(app)
+    summary = write_report(rows, tolerances, times, args.report)
+    print(f"median rel L2 {100 * summary['median_rel_l2']:.2f} % over {summary['cases']} cases "
+          f"({summary['missing']} not traced); provisional uncertainty "
+          f"{100 * summary['provisional_uncertainty_rel_l2']:.1f} %")
+    return 0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="Mitsuba traces of the vessels (cached in captures/vessels/)")
     r.add_argument("--budget", type=float, default=40.0, help="light-tracing seconds per case (default 40)")
     r.add_argument("--only", default=None, help="render only ids containing this text")
-    for p in (r,):
+    rep = sub.add_parser("report", help="reports/validation/vessels.md from the cached traces")
+    rep.add_argument("--report", default=REPORT_FOLDER)
+    for p in (r, rep):
         p.add_argument("--apparatus", default=VESSELS_FILE)
-        p.add_argument("--out", default=TRUTH_FOLDER)
+        p.add_argument("--out", default=TRUTH_FOLDER, help="folder of the cached traces")
     args = parser.parse_args(argv)
-    return render(args)
+    return render(args) if args.command == "render" else report(args)
 
 
 if __name__ == "__main__":

@@ -38,10 +38,12 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.profile import CausticConeProfile
 
-STEP = math.radians(0.5)                  # angle cells of the near-floor profile, from the flame
+STEP = math.radians(1.0)                  # angle cells of the near-floor profile, from the flame
 THETA_FLOOR = math.radians(80.0)          # the floor-fitted part of the profile ends here
 FAR_STEP = math.radians(1.0)              # cells of the far-field part
-RAYS = 60000
+RAYS = 120000
+QUASI = True
+WORKERS = 2                               # processes sharing the rays (the machine's 2 cores)
 SEED = 2009
 # Filled in from reports/validation/vessels.json (``make vessels``); tests/fit/test_description.py
 # checks the two agree.
@@ -53,15 +55,42 @@ PROVISIONAL_UNCERTAINTY = {
 }
 
 
-def described_profile(apparatus, fixture, fill, height, rays=RAYS, seed=SEED):
-    """(CausticConeProfile with its apex at the flame centre, configuration) from the description alone."""
+def _trace_part(job):
     from . import raytrace
 
+    configuration, rays, seed = job
+    return raytrace.trace(configuration, rays, seed, quasi=QUASI)
+
+
+def trace_rays(configuration, rays, seed=SEED, workers=WORKERS):
+    """:func:`raytrace.trace` of ``rays`` rays split over ``workers`` processes (seeds [seed, k]; the same rays
+    for the same seed and workers); ``workers`` 1 traces in this process (inside Blender)."""
+    from .raytrace import EscapedRays
+
+    workers = max(1, int(workers))
+    jobs = [(configuration, rays // workers + (k < rays % workers), [seed, k]) for k in range(workers)]
+    if workers == 1:
+        parts = [_trace_part(jobs[0])]
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+            parts = list(pool.map(_trace_part, jobs))
+    # each part carried flux/part_rays per ray; together every ray carries flux/rays
+    lost = sum(part.lost * job[1] for part, job in zip(parts, jobs)) / rays
+    return EscapedRays(np.concatenate([p.position for p in parts]), np.concatenate([p.direction for p in parts]),
+                       np.full(sum(p.weight.size for p in parts), configuration.flame_flux / rays),
+                       parts[0].flame_z, lost)
+
+
+def described_profile(apparatus, fixture, fill, height, rays=RAYS, seed=SEED, workers=WORKERS):
+    """(CausticConeProfile with its apex at the flame centre, configuration) from the description alone."""
     configuration = apparatus.configuration(fixture, fill, height)
     flame_height = float(configuration.flame_center[2])
     if not flame_height > 0:
         raise InputError(f"the flame must be above the floor, got {flame_height} m")
-    escaped = raytrace.trace(apparatus.configuration(fixture, fill, 0.0), int(rays), seed)
+    escaped = trace_rays(apparatus.configuration(fixture, fill, 0.0), int(rays), seed, workers)
     near_edges = np.arange(0.0, THETA_FLOOR + STEP / 2, STEP)
     radius_edges = flame_height * np.tan(near_edges)
     radius, weight = escaped.landing_radius(flame_height)
@@ -89,11 +118,11 @@ def described_profile(apparatus, fixture, fill, height, rays=RAYS, seed=SEED):
 
 
 def floor_map(apparatus, fixture, fill, height, tilt=0.0, extent=1.2, res=256, rays=RAYS, seed=SEED,
-              supersample=2):
+              supersample=2, workers=WORKERS):
     """(irradiance (res, res), profile) of a described vessel; tilt in radians."""
     from ..core import planes
 
-    profile, configuration = described_profile(apparatus, fixture, fill, height, rays, seed)
+    profile, configuration = described_profile(apparatus, fixture, fill, height, rays, seed, workers)
     image = planes.floor_map(profile, configuration.flame_center[2], extent, res, tilt, supersample=supersample)
     return image, profile
 

@@ -1,7 +1,16 @@
 """`python -m caustic_cones floor-map`: the floor-map contract of APPARATUS.md.
 
-    floor-map --fixture {round,cone,flat} --fill W --height H [--tilt DEG] [--extent E]
-              [--res N] [--engine model|cycles|eevee] [--samples S] --out map.exr
+    floor-map --fixture NAME --fill W --height H [--tilt DEG] [--extent E] [--res N]
+              [--apparatus FILE] [--source auto|photographs|description]
+              [--engine model|cycles|eevee] [--samples S] --out map.exr
+
+``NAME`` is any fixture the apparatus file (default captures/apparatus.toml) describes.
+Where the cone comes from (``source`` in the JSON line): ``photographs`` — the fitted cones
+of the captures (below), when the fixture has them and its description is the one they were
+fitted from (the project's own, or any file when ``--profiles`` names the fits); otherwise
+``description`` — the ray optics of the description alone (:mod:`.description`), flagged
+``"validated_by_photographs": false`` with its (provisional) uncertainty, and
+``extrapolated`` true (no capture covers it).
 
 Writes a single-channel float EXR (W/m^2 per W of flame flux; row 0 at +y, column 0
 at -x seen from above, pixel centres; on a tilted floor u = (cos t, 0, -sin t),
@@ -20,14 +29,20 @@ import time
 
 from ..core.errors import InputError
 
-FIXTURES = ("round", "cone", "flat")
 ENGINES = ("model", "cycles", "eevee")
+SOURCES = ("auto", "photographs", "description")
 MAX_RES = 4096
 MAX_TILT_DEG = 89.0
 
 
 def add_arguments(parser):
-    parser.add_argument("--fixture", required=True, choices=FIXTURES)
+    parser.add_argument("--fixture", required=True, help="a fixture of the apparatus file: round, cone, flat "
+                        "(the captured ones) or any other [fixtures.NAME] it describes")
+    parser.add_argument("--apparatus", default=None, help="apparatus TOML describing the vessels "
+                        "(default captures/apparatus.toml)")
+    parser.add_argument("--source", choices=SOURCES, default="auto",
+                        help="photographs: the fitted cones; description: ray optics of the description alone; "
+                        "auto (default): photographs when the fixture has fits of this description")
     parser.add_argument("--fill", required=True, type=float, help="fill in [0, 1] (none 0, medium 0.5, high 0.9)")
     parser.add_argument("--height", required=True, type=float, help="mounting height in metres, 0..10")
     parser.add_argument("--tilt", type=float, default=0.0, help="floor tilt about world y in degrees (default 0)")
@@ -64,17 +79,65 @@ def check_arguments(args):
         raise InputError(f"--out {args.out} must name an .exr file")
 
 
-def render(args):
-    """(irradiance, seconds, extrapolated) for parsed arguments."""
+def choose_source(args, apparatus):
+    """(source, ProfileSet or None): ``photographs`` when the fixture has fitted profiles made from this
+    description (or ``--source photographs``), else ``description``."""
+    from ..core.apparatus import load_apparatus
     from . import predict
 
-    profiles = predict.ProfileSet.load(args.profiles)
+    apparatus.fixture(args.fixture)
+    if args.source == "description":
+        return "description", None
+    try:
+        profiles = predict.ProfileSet.load(args.profiles, apparatus)
+    except InputError:
+        if args.source == "photographs":
+            raise
+        return "description", None
+    fitted = args.fixture in profiles.profiles
+    if args.source == "photographs":
+        if not fitted:
+            raise InputError(f"--source photographs: no fitted profile for fixture {args.fixture!r} "
+                             f"(have {', '.join(sorted(profiles.profiles))})")
+        return "photographs", profiles
+    same = args.profiles is not None or args.apparatus is None or _same_description(apparatus, load_apparatus(),
+                                                                                      args.fixture)
+    return ("photographs", profiles) if fitted and same else ("description", None)
+
+
+def _same_description(apparatus, fitted_from, fixture):
+    """Is ``fixture`` (vessel, materials, flame, holder, liquid) described in ``apparatus`` as the fits saw it?"""
+    if fixture not in fitted_from.fixtures:
+        return False
+    a, b = apparatus.to_dict(), fitted_from.to_dict()
+    return a["fixtures"][fixture] == b["fixtures"][fixture] and all(
+        a[k] == b[k] for k in ("materials", "flame", "wick_holder", "liquid"))
+
+
+def render(args):
+    """(irradiance, seconds, extrapolated, extra JSON fields) for parsed arguments."""
+    from ..core.apparatus import load_apparatus
+    from . import description, predict
+
+    apparatus = load_apparatus(args.apparatus)
+    source, profiles = choose_source(args, apparatus)
     tilt = math.radians(args.tilt)
     start = time.perf_counter()
+    extra = {"source": source, "validated_by_photographs": source == "photographs"}
+    if source == "description":
+        if args.engine == "model":
+            image, profile = description.floor_map(apparatus, args.fixture, args.fill, args.height, tilt,
+                                                   args.extent, args.res)
+            extra["uncertainty"] = profile.provenance["uncertainty"]
+            return image, time.perf_counter() - start, True, extra
+        profile, configuration = description.described_profile(apparatus, args.fixture, args.fill, args.height)
+        extra["uncertainty"] = profile.provenance["uncertainty"]
+        image, seconds = _render_light(args, profile, configuration.flame_center[2], tilt)
+        return image, seconds, True, extra
     if args.engine == "model":
         image, extrapolated, _ = profiles.floor_map(args.fixture, args.fill, args.height, tilt, args.extent,
                                                     args.res, args.interpolation)
-        return image, time.perf_counter() - start, extrapolated
+        return image, time.perf_counter() - start, extrapolated, extra
     fitted, fill_outside = profiles.profile(args.fixture, args.fill, args.interpolation)
     apex, flame_z = profiles.apex_height(fitted, args.fixture, args.fill, args.height)
     # A Blender light has one apex: give it the profile that reproduces the crossing cone at this height.
@@ -83,6 +146,12 @@ def render(args):
         apex = flame_z
     low, high = profiles.captured_heights(args.fixture)
     extrapolated = fill_outside or not (low - 1e-9 <= args.height <= high + 1e-9) or abs(tilt) > 1e-12
+    image, seconds = _render_light(args, profile, apex, tilt)
+    return image, seconds, extrapolated, extra
+
+
+def _render_light(args, profile, apex, tilt):
+    """Render ``profile`` as a Caustic Cone light with its apex at ``apex`` (Cycles/EEVEE), source-blurred."""
     try:
         from ..blender.floor_render import render_floor_map
     except ImportError as error:
@@ -94,7 +163,7 @@ def render(args):
         from scipy.ndimage import gaussian_filter
 
         image = gaussian_filter(image, sigma_px, mode="nearest")
-    return image, seconds, extrapolated
+    return image, seconds
 
 
 def run(args):
@@ -103,7 +172,7 @@ def run(args):
     from ..core.exr import write_exr
 
     check_arguments(args)
-    image, seconds, extrapolated = render(args)
+    image, seconds, extrapolated, extra = render(args)
     image = np.asarray(image, dtype=np.float32)
     if image.shape != (args.res, args.res) or not np.isfinite(image).all():
         raise InputError(f"{args.engine}: produced a {image.shape} map with non-finite values" if image.ndim == 2
@@ -111,5 +180,5 @@ def run(args):
     write_exr(args.out, np.maximum(image, 0.0))
     print(json.dumps({"engine": args.engine, "seconds": round(float(seconds), 4), "fixture": args.fixture,
                       "fill": args.fill, "height": args.height, "extrapolated": bool(extrapolated),
-                      "tilt_deg": args.tilt, "extent": args.extent, "res": args.res}))
+                      "tilt_deg": args.tilt, "extent": args.extent, "res": args.res, **extra}))
     return 0

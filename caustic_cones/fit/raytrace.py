@@ -274,13 +274,23 @@ def _hit_disc(p, d, centre, radius):
     return np.where((t > T_MIN) & np.isfinite(t) & (x * x + y * y <= radius ** 2), t, np.inf)
 
 
-def emit(configuration, rays, rng):
-    """Points uniform on the flame sphere, Lambertian directions about the outward normal."""
+def emit(configuration, rays, rng, quasi=None):
+    """Points uniform on the flame sphere, Lambertian directions about the outward normal.
+
+    ``quasi`` (a ``scipy.stats.qmc`` engine of dimension 4): the four numbers of each ray (point
+    z = 1 - 2 u, azimuth 2 pi v, then the direction's u1, u2) come from its scrambled low-discrepancy
+    sequence instead of ``rng``, which spreads the rays evenly over the flame's phase space."""
     centre = np.asarray(configuration.flame_center, dtype=np.float64)
-    normal = rng.normal(size=(rays, 3))
-    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    if quasi is None:
+        normal = rng.normal(size=(rays, 3))
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        u1, u2 = rng.random(rays), rng.random(rays)
+    else:
+        u, v, u1, u2 = quasi.random(rays).T
+        cos_n = 1 - 2 * u
+        sin_n = np.sqrt(np.maximum(1 - cos_n ** 2, 0.0))
+        normal = np.c_[sin_n * np.cos(2 * math.pi * v), sin_n * np.sin(2 * math.pi * v), cos_n]
     # cosine-weighted direction in the normal's frame
-    u1, u2 = rng.random(rays), rng.random(rays)
     sin_t, phi = np.sqrt(u1), 2 * math.pi * u2
     local = np.c_[sin_t * np.cos(phi), sin_t * np.sin(phi), np.sqrt(1 - u1)]
     helper = np.where(np.abs(normal[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
@@ -292,9 +302,15 @@ def emit(configuration, rays, rng):
     return position, direction
 
 
-def trace(configuration, rays=200000, seed=2009):
-    """Escaped rays of the finite Lambertian flame through one configuration (deterministic for a seed)."""
+def trace(configuration, rays=200000, seed=2009, quasi=False):
+    """Escaped rays of the finite Lambertian flame through one configuration (deterministic for a seed);
+    ``quasi``: emission from a scrambled Sobol sequence (:func:`emit`), the Fresnel choices from ``seed``."""
     rng = np.random.default_rng(seed)
+    engine = None
+    if quasi:
+        from scipy.stats import qmc
+
+        engine = qmc.Sobol(4, scramble=True, seed=np.random.default_rng([seed, 4]))
     surf = _surfaces(configuration)
     grouping = _boxes(surf) if surf[0].size > 2 * GROUP else None
     r0, z0, r1, z1, nr0, nz0, nr1, nz1, ior_in, ior_out = surf
@@ -304,7 +320,7 @@ def trace(configuration, rays=200000, seed=2009):
     out_p, out_d = [], []
     lost = 0
     for start in range(0, rays, CHUNK):
-        p, d = emit(configuration, min(CHUNK, rays - start), rng)
+        p, d = emit(configuration, min(CHUNK, rays - start), rng, engine)
         for _ in range(MAX_BOUNCES):
             if p.shape[0] == 0:
                 break
