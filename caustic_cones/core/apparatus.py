@@ -521,8 +521,6 @@ def parse_apparatus(data, name="apparatus.toml"):
             raise InputError(f"{name}: fixtures.{n} cannot hold the liquid: its inner depth {fx.inner_depth:.4g} m "
                              f"must exceed liquid.headroom + liquid.oil_layer "
                              f"({liquid.headroom + liquid.oil_layer:.4g} m)")
-        if fx.inner_radius(fx.inner_bottom_z + liquid.oil_layer) <= holder.radius:
-            raise InputError(f"{name}: wick_holder.radius must fit inside fixtures.{n} at the oil surface")
         oil = fx.inner_bottom_z + liquid.oil_layer
         check_flame_fits(fx, 0.0, oil + flame.center_above_oil, flame.radius, (oil, oil + holder.above_oil),
                          holder.radius, f"{name}: fixtures.{n}")

@@ -422,3 +422,32 @@ def check_vessel(outer, inner, where):
     if crossing is not None:
         raise InputError(f"{where}: the inner wall crosses the outer one near r = {crossing[0]:.4g} m, "
                          f"z = {crossing[1]:.4g} m")
+
+
+def inner_from_outer(outer_points, wall, bottom=None):
+    """The inner half-profile of a glass of even thickness ``wall`` (m) under the drawn outer one.
+
+    Each outer point moves inward (against its outward normal, the bisector of its steps' normals
+    (dz, -dr)/|.|) by the mitred distance wall / cos(turn / 2), so the inner wall keeps the distance
+    ``wall`` from both steps at a corner; the first point, on the axis, becomes (0, ``bottom``)
+    (default: ``wall``), and the last slides along its step to the outer rim's height. Returns the (n, 2)
+    inner points; :func:`check_points` and
+    :func:`check_vessel` still judge them (a wall thicker than a bend's radius folds)."""
+    p = np.asarray(outer_points, float)
+    if not (np.isfinite(wall) and wall > 0):
+        raise InputError(f"the glass wall must be a positive thickness in metres, got {wall}")
+    d = np.diff(p, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    if (length < 1e-9).any():
+        raise InputError("the drawn profile repeats a point")
+    step_normal = np.c_[d[:, 1], -d[:, 0]] / length[:, None]
+    normal = np.vstack([step_normal[:1], step_normal[:-1] + step_normal[1:], step_normal[-1:]])
+    normal /= np.maximum(np.hypot(normal[:, 0], normal[:, 1]), 1e-300)[:, None]
+    cos_half = np.r_[1.0, np.einsum("ij,ij->i", normal[1:-1], step_normal[1:]), 1.0]
+    inner = p - (wall / np.maximum(cos_half, 0.2))[:, None] * normal
+    inner[0] = (0.0, wall if bottom is None else bottom)
+    # the inner rim at the outer rim's height, along the last inner step's line
+    direction = d[-1] / length[-1]
+    if direction[1] > 1e-9:
+        inner[-1] = inner[-1] + (p[-1, 1] - inner[-1, 1]) / direction[1] * direction
+    return inner
