@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 BPY_SITE = $(VENV)/lib/python3.11/site-packages/bpy/5.0/python/lib/python3.11/site-packages
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test demo package rig rig-quick references fit validate validate-far-field fixtures bench clean-venv
+.PHONY: venv test demo package rig rig-quick references fit validate validate-far-field fixtures bench vessels clean-venv
 
 venv: $(VENV)/.installed
 
@@ -88,3 +88,9 @@ mosque: venv
 
 clean-venv:
 	rm -rf $(VENV)
+
+# Vessels nobody photographed (reports/validation/vessels.md): the Mitsuba traces of the five drawn
+# vessels (cached in captures/vessels/, ~20 s each), then the description's ray optics against them.
+vessels: venv
+	nice -n 10 $(PY) -m caustic_cones.evaluate.vessels render
+	nice -n 10 $(PY) -m caustic_cones.evaluate.vessels report

@@ -115,6 +115,14 @@ def tolerance_study(app):
     return rows
 
 
+def _cpu_seconds():
+    """CPU seconds of this process and of its finished worker processes."""
+    import resource
+
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def timing(app, repeat=3):
     """[(fixture, median wall s, median CPU s, map noise)] of one prediction (fill 0.5, 2 m, 256^2 map)."""
     from ..fit import description
@@ -124,10 +132,10 @@ def timing(app, repeat=3):
     for fixture in SHAPES:
         wall, cpu, maps = [], [], []
         for k in range(repeat):
-            w0, c0 = time.perf_counter(), time.process_time()
+            w0, c0 = time.perf_counter(), _cpu_seconds()
             image, _ = description.floor_map(app, fixture, 0.5, 2.0, extent=1.2, res=256, seed=description.SEED + k)
             wall.append(time.perf_counter() - w0)
-            cpu.append(time.process_time() - c0)
+            cpu.append(_cpu_seconds() - c0)
             maps.append(image)
         noise = float(np.median([relative_l2(maps[i], maps[j]) for i, j in ((0, 1), (0, 2), (1, 2))]) / np.sqrt(2))
         rows.append((fixture, float(np.median(wall)), float(np.median(cpu)), noise))
@@ -209,8 +217,9 @@ def write_report(rows, tolerances, times, out):
                          f"{100 * r['truth_noise']:.1f} % | {r['truth_seconds']:.0f} |")
     lines += ["", "## Time of one prediction", "",
               "`floor-map --apparatus captures/vessels/vessels.toml --fixture NAME --fill 0.5 --height 2` (the map step,",
-              "256², median of 3 seeds; wall time on the shared 2-core machine while other jobs ran, CPU time of the",
-              "process beside it). Map noise: relative L2 between two seeds / √2.", "",
+              f"256², {description.RAYS} rays over {description.WORKERS} processes, median of 3 seeds; wall time on the "
+              "shared 2-core machine while other jobs ran, and the CPU time of the process and its workers: on an idle",
+              "machine the wall time is about half the CPU time). Map noise: relative L2 between two seeds / √2.", "",
               "| vessel | wall s | CPU s | map noise |", "|---|---|---|---|"]
     for f, w, c, n in times:
         lines.append(f"| {f} | {w:.2f} | {c:.2f} | {100 * n:.1f} % |")

@@ -18,9 +18,10 @@ and past THETA_FLOOR (far floor, walls, ceiling) the far-field intensity of the 
 (:func:`caustic_cones.core.planes.floor_map`, any tilt) — the same light a Blender Caustic Cone
 made from this profile gives.
 
-Noise: Monte Carlo, of order 1/sqrt(rays per cell); ``RAYS`` is chosen so that a prediction
-takes <= 5 s on the project machine's 2 cores (``python -m caustic_cones.fit.description --bench``
-prints the time and the map noise, the relative L2 between two seeds, halved by sqrt 2).
+Noise: Monte Carlo, of order 1/sqrt(rays per cell), reduced by emitting from a scrambled Sobol
+sequence; ``RAYS`` (over ``WORKERS`` processes) is chosen so that a prediction takes <= 5 s on the
+project machine's 2 cores. ``make vessels`` measures the time and the map noise (relative L2
+between two seeds / sqrt 2) and writes them to reports/validation/vessels.md.
 
 Uncertainty: how far a description alone is from a real lamp is what the fitting issue's
 departed-lamp study (issue 11) measures. Until it lands the prediction carries
@@ -31,7 +32,6 @@ measures it; reports/validation/vessels.md), labelled provisional.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
@@ -41,7 +41,7 @@ from ..core.profile import CausticConeProfile
 STEP = math.radians(1.0)                  # angle cells of the near-floor profile, from the flame
 THETA_FLOOR = math.radians(80.0)          # the floor-fitted part of the profile ends here
 FAR_STEP = math.radians(1.0)              # cells of the far-field part
-RAYS = 120000
+RAYS = 2 ** 17                            # 65536 (a power of two: Sobol blocks) per process
 QUASI = True
 WORKERS = 2                               # processes sharing the rays (the machine's 2 cores)
 SEED = 2009
@@ -84,8 +84,11 @@ def trace_rays(configuration, rays, seed=SEED, workers=WORKERS):
                        parts[0].flame_z, lost)
 
 
-def described_profile(apparatus, fixture, fill, height, rays=RAYS, seed=SEED, workers=WORKERS):
-    """(CausticConeProfile with its apex at the flame centre, configuration) from the description alone."""
+def described_profile(apparatus, fixture, fill, height, rays=None, seed=SEED, workers=None):
+    """(CausticConeProfile with its apex at the flame centre, configuration) from the description alone
+    (``rays`` default ``RAYS``, ``workers`` default ``WORKERS``)."""
+    rays = RAYS if rays is None else int(rays)
+    workers = WORKERS if workers is None else int(workers)
     configuration = apparatus.configuration(fixture, fill, height)
     flame_height = float(configuration.flame_center[2])
     if not flame_height > 0:
@@ -117,22 +120,11 @@ def described_profile(apparatus, fixture, fill, height, rays=RAYS, seed=SEED, wo
     return profile, configuration
 
 
-def floor_map(apparatus, fixture, fill, height, tilt=0.0, extent=1.2, res=256, rays=RAYS, seed=SEED,
-              supersample=2, workers=WORKERS):
+def floor_map(apparatus, fixture, fill, height, tilt=0.0, extent=1.2, res=256, rays=None, seed=SEED,
+              supersample=2, workers=None):
     """(irradiance (res, res), profile) of a described vessel; tilt in radians."""
     from ..core import planes
 
     profile, configuration = described_profile(apparatus, fixture, fill, height, rays, seed, workers)
     image = planes.floor_map(profile, configuration.flame_center[2], extent, res, tilt, supersample=supersample)
     return image, profile
-
-
-def bench(apparatus, fixture, fill, height, extent, res, rays=RAYS):
-    """(seconds of one prediction, its map noise): the noise is the relative L2 between two seeds / sqrt 2."""
-    from ..evaluate.metrics import relative_l2
-
-    start = time.perf_counter()
-    a, _ = floor_map(apparatus, fixture, fill, height, extent=extent, res=res, rays=rays, seed=SEED)
-    seconds = time.perf_counter() - start
-    b, _ = floor_map(apparatus, fixture, fill, height, extent=extent, res=res, rays=rays, seed=SEED + 1)
-    return seconds, relative_l2(a, b) / math.sqrt(2)

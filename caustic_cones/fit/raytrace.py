@@ -46,6 +46,7 @@ from .rayoptics import fresnel_split
 
 MAX_BOUNCES = 40
 CHUNK = 6000
+QUASI_CHUNK = 4096    # Sobol points keep their balance in blocks of a power of two
 T_MIN = 1e-7          # m: ignore hits this close to the ray origin (the surface it starts on)
 NUDGE = 1e-8          # m: a new ray starts this far off the surface it leaves
 GROUP = 8             # profile steps per bounding box (rays are tested only against the boxes they can meet)
@@ -319,8 +320,9 @@ def trace(configuration, rays=200000, seed=2009, quasi=False):
     flux_per_ray = configuration.flame_flux / rays
     out_p, out_d = [], []
     lost = 0
-    for start in range(0, rays, CHUNK):
-        p, d = emit(configuration, min(CHUNK, rays - start), rng, engine)
+    chunk = QUASI_CHUNK if quasi else CHUNK
+    for start in range(0, rays, chunk):
+        p, d = emit(configuration, min(chunk, rays - start), rng, engine)
         for _ in range(MAX_BOUNCES):
             if p.shape[0] == 0:
                 break

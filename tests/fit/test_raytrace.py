@@ -65,3 +65,20 @@ def test_a_slab_shifts_rays_sideways_so_their_lines_cross_the_axis_below_the_fla
     offsets = raytrace.offset_quantiles(rays, np.radians([29.0, 30.0, 31.0]), 1)
     depth = raytrace.offset_depth_function(np.radians([29.0, 30.0, 31.0]), offsets)(np.array([theta]))[0, 0]
     assert abs(depth - expected) < 1.5e-3
+
+
+def test_bounding_boxes_and_merged_steps_give_the_same_rays_as_testing_every_step(monkeypatch):
+    """The acceleration only skips steps a ray cannot meet: escaped rays are bit-identical."""
+    import os
+
+    vessels = load_apparatus(os.path.join(os.path.dirname(load_apparatus().source), "vessels", "vessels.toml"))
+    cases = [(load_apparatus(), "round", 0.9), (load_apparatus(), "cone", 0.0), (vessels, "globe_neck", 0.5)]
+    for app, fixture, fill in cases:
+        configuration = app.configuration(fixture, fill, 0.0)
+        fast = raytrace.trace(configuration, 3000, seed=3)
+        with monkeypatch.context() as patch:
+            patch.setattr(raytrace, "_boxes", lambda surf: None)
+            patch.setattr(raytrace, "_merged_steps", lambda r, z, nr, nz: np.arange(len(r)))
+            slow = raytrace.trace(configuration, 3000, seed=3)
+        assert fast.position.shape == slow.position.shape
+        assert np.array_equal(fast.position, slow.position) and np.array_equal(fast.direction, slow.direction)
