@@ -10,7 +10,7 @@ malformed arguments, and :class:`caustic_cones.core.errors.InputError` (or a
 
 An interrupt (SIGINT, as Ctrl-C sends, or SIGTERM) ends every verb the same way: it is
 raised as :class:`Interrupted` wherever the verb is, so each output written through
-:mod:`caustic_cones.core.folders` is left as it was before, and the command prints one
+:mod:`caustic_cones.core.atomic` is left as it was before, and the command prints one
 line and exits with the shell's status for that signal (130, 143). SIGINT is handled even
 when the process was started with it ignored (a background job of a non-interactive
 shell inherits SIG_IGN), because Mitsuba's renderer catches it during a render anyway and
@@ -25,13 +25,13 @@ from .core.errors import InputError
 
 # verb -> (module, one-line help)
 VERBS = {
-    "floor-map": ("caustic_cones.fit.floor_map", "floor irradiance map of a lamp (model, Cycles or EEVEE)"),
+    "floor-map": ("caustic_cones.evaluate.floor_map", "floor irradiance map of a lamp (model, Cycles or EEVEE)"),
     "rig": ("caustic_cones.rig.captures", "simulate the capture experiment (Mitsuba light tracing)"),
     "fit": ("caustic_cones.fit.pipeline", "fit Caustic Cone profiles from the captures' photographs"),
     "validate": ("caustic_cones.evaluate.validate", "validate predictions against ground truth"),
     "flicker": ("caustic_cones.flicker.cli", "analyse flame videos and synthesize flicker"),
-    "mosque": ("caustic_cones.blender.mosque_cli", "build the Mosque of Cordoba scene"),
-    "lux-map": ("caustic_cones.blender.lux_map_cli", "reading-light illuminance map of a scene"),
+    "mosque": ("caustic_cones.blender.verbs.mosque", "build the Mosque of Cordoba scene"),
+    "lux-map": ("caustic_cones.blender.verbs.lux_map", "reading-light illuminance map of a scene"),
     "bench": ("caustic_cones.evaluate.bench", "speed against error of every method"),
 }
 

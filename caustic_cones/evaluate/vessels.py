@@ -7,7 +7,7 @@ a neck, a beaker, a lamp with a stem) at three fills and three mounting heights:
   Mitsuba 3 ``ptracer`` on the revolved meshes, two independent halves, 4x the map resolution,
   azimuthally averaged), cached in ``captures/vessels/<fixture>-<fill>-<height>/``;
 * prediction: ``floor-map --apparatus captures/vessels/vessels.toml --fixture NAME --fill W --height H``
-  (:func:`caustic_cones.fit.description.floor_map`: the numpy ray optics of the same description,
+  (:func:`caustic_cones.lamp_profiles.description.floor_map`: the numpy ray optics of the same description,
   no photograph);
 * score: relative L2 of the prediction against the truth on the same map grid
   (:func:`caustic_cones.evaluate.metrics.relative_l2`), with the truth's own noise beside it.
@@ -101,7 +101,7 @@ def _departed(app, fixture, key, change):
 
 def tolerance_study(app):
     """[(fixture, tolerance label, rel L2 of the map change)] at fill 0.5, 0.381 m (same rays' seed)."""
-    from ..fit import description
+    from ..lamp_profiles import description
     from .metrics import relative_l2
 
     rows = []
@@ -125,7 +125,7 @@ def _cpu_seconds():
 
 def timing(app, repeat=3):
     """[(fixture, median wall s, median CPU s, map noise)] of one prediction (fill 0.5, 2 m, 256^2 map)."""
-    from ..fit import description
+    from ..lamp_profiles import description
     from .metrics import relative_l2
 
     rows = []
@@ -144,7 +144,7 @@ def timing(app, repeat=3):
 
 def evaluate(app, folder):
     """[dict] per case: prediction against the cached truth."""
-    from ..fit import description
+    from ..lamp_profiles import description
     from ..rig.references import load_reference
     from .metrics import flux_error, relative_l2
 
@@ -165,7 +165,7 @@ def evaluate(app, folder):
 
 def write_report(rows, tolerances, times, out):
     """reports/validation/vessels.md and vessels.json."""
-    from ..fit import description
+    from ..lamp_profiles import description
 
     done = [r for r in rows if not r.get("missing")]
     per_shape = {}
@@ -192,7 +192,7 @@ def write_report(rows, tolerances, times, out):
         "Five drawn vessels of `captures/vessels/vessels.toml` (a tulip, a bell jar, a globe with a neck, a 9 cm",
         "beaker with its own glass index, a lamp with a solid stem) at fills 0, 0.5, 0.9 and mounting heights",
         "0.1524 m, 0.381 m (1.2 m map) and 1 m (3 m map), 128² maps. Prediction: `floor-map --apparatus",
-        "captures/vessels/vessels.toml --fixture NAME --fill W --height H` (`caustic_cones.fit.description`, "
+        "captures/vessels/vessels.toml --fixture NAME --fill W --height H` (`caustic_cones.lamp_profiles.description`, "
         f"{description.RAYS} rays, numpy); truth: the rig's Mitsuba 3 light tracing of the same description",
         "(`caustic_cones.rig.references.render_reference`, two independent halves at 4x resolution, azimuthally",
         f"averaged, stopped at {100 * TARGET_NOISE:.0f} % relative noise or its time budget; cached in `captures/vessels/`).",
