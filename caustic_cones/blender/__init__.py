@@ -9,6 +9,7 @@ import importlib
 modules = [
     "light.properties",
     "light.operators",
+    "light.from_profile",
     "light.panels",
     "light.handlers",
     "flicker.build",

@@ -31,6 +31,7 @@ L = Phi / (4 pi^2 r^2) (Phi = pi L * 4 pi r^2).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import tomllib
@@ -343,6 +344,13 @@ class Apparatus:
             raise InputError(f"height must be in [0, 10] m, got {value}")
         return value
 
+    def with_fixture(self, name, table):
+        """A copy that also describes the vessel ``table`` (a ``[fixtures.NAME]`` table) as ``name``, checked
+        as a file's vessel is (InputError naming this apparatus' file)."""
+        fixture = build_fixture(name, table, self.label)
+        _check_holds(fixture, self.liquid, self.flame, self.wick_holder, self.label)
+        return dataclasses.replace(self, fixtures={**self.fixtures, name: fixture})
+
     @property
     def label(self):
         """The file name that error messages give."""
@@ -472,6 +480,16 @@ def build_fixture(name, table, label="apparatus.toml"):
     return _parse_fixture(_Reader({"fixtures": {name: dict(table)}}, label), name)
 
 
+def _check_holds(fx, liquid, flame, holder, label):
+    """The vessel holds the oil and the liquid column above its bottom, and the flame and the holder fit empty."""
+    if fx.inner_depth - liquid.headroom - liquid.oil_layer <= 0:
+        raise InputError(f"{label}: fixtures.{fx.name} cannot hold the liquid: its inner depth {fx.inner_depth:.4g} m "
+                         f"must exceed liquid.headroom + liquid.oil_layer ({liquid.headroom + liquid.oil_layer:.4g} m)")
+    oil = fx.inner_bottom_z + liquid.oil_layer
+    check_flame_fits(fx, 0.0, oil + flame.center_above_oil, flame.radius, (oil, oil + holder.above_oil),
+                     holder.radius, f"{label}: fixtures.{fx.name}")
+
+
 def check_flame_fits(fixture, fill, flame_z, flame_radius, holder_heights, holder_radius, where):
     """InputError unless the flame sphere (centre on the axis at ``flame_z``, fixture-local) is inside the cavity,
     clear of the inner wall and below the rim, and the wick holder fits at the oil surface and at its own height."""
@@ -516,14 +534,8 @@ def parse_apparatus(data, name="apparatus.toml"):
     fixtures = {n: _parse_fixture(rd, n) for n in rd.table("fixtures")}
     if not fixtures:
         raise InputError(f"{name}: [fixtures] defines no vessel")
-    for n, fx in fixtures.items():
-        if fx.inner_depth - liquid.headroom - liquid.oil_layer <= 0:
-            raise InputError(f"{name}: fixtures.{n} cannot hold the liquid: its inner depth {fx.inner_depth:.4g} m "
-                             f"must exceed liquid.headroom + liquid.oil_layer "
-                             f"({liquid.headroom + liquid.oil_layer:.4g} m)")
-        oil = fx.inner_bottom_z + liquid.oil_layer
-        check_flame_fits(fx, 0.0, oil + flame.center_above_oil, flame.radius, (oil, oil + holder.above_oil),
-                         holder.radius, f"{name}: fixtures.{n}")
+    for fx in fixtures.values():
+        _check_holds(fx, liquid, flame, holder, name)
     rd.table("heights")
     heights = {k: rd.number(f"heights.{k}", nonnegative=True) for k in rd.table("heights")}
     for level in HEIGHT_NAMES:

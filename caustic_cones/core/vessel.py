@@ -425,29 +425,89 @@ def check_vessel(outer, inner, where):
 
 
 def inner_from_outer(outer_points, wall, bottom=None):
-    """The inner half-profile of a glass of even thickness ``wall`` (m) under the drawn outer one.
+    """The inner half-profile of a glass ``wall`` thick (m) under the drawn outer one, ``bottom`` thick (default
+    ``wall``) along the step that leaves the axis.
 
-    Each outer point moves inward (against its outward normal, the bisector of its steps' normals
-    (dz, -dr)/|.|) by the mitred distance wall / cos(turn / 2), so the inner wall keeps the distance
-    ``wall`` from both steps at a corner; the first point, on the axis, becomes (0, ``bottom``)
-    (default: ``wall``), and the last slides along its step to the outer rim's height. Returns the (n, 2)
-    inner points; :func:`check_points` and
-    :func:`check_vessel` still judge them (a wall thicker than a bend's radius folds)."""
+    Each outer step moves inward along its normal (dz, -dr)/|.| by its thickness; each inner point is where
+    the moved lines of its two steps cross (the mitre: the glass keeps its thickness from both steps at a
+    corner; nearly parallel steps move their joint along the bisector); the first inner point is where the
+    first moved step meets the axis, the last where the last one reaches the outer rim's height. Returns the
+    (n, 2) inner points; :func:`check_points` and :func:`check_vessel` still judge them (a wall thicker than
+    a bend's radius folds)."""
     p = np.asarray(outer_points, float)
-    if not (np.isfinite(wall) and wall > 0):
-        raise InputError(f"the glass wall must be a positive thickness in metres, got {wall}")
+    for name, value in (("glass wall", wall), ("glass bottom", wall if bottom is None else bottom)):
+        if not (np.isfinite(value) and value > 0):
+            raise InputError(f"the {name} must be a positive thickness in metres, got {value}")
     d = np.diff(p, axis=0)
     length = np.hypot(d[:, 0], d[:, 1])
     if (length < 1e-9).any():
         raise InputError("the drawn profile repeats a point")
-    step_normal = np.c_[d[:, 1], -d[:, 0]] / length[:, None]
-    normal = np.vstack([step_normal[:1], step_normal[:-1] + step_normal[1:], step_normal[-1:]])
-    normal /= np.maximum(np.hypot(normal[:, 0], normal[:, 1]), 1e-300)[:, None]
-    cos_half = np.r_[1.0, np.einsum("ij,ij->i", normal[1:-1], step_normal[1:]), 1.0]
-    inner = p - (wall / np.maximum(cos_half, 0.2))[:, None] * normal
-    inner[0] = (0.0, wall if bottom is None else bottom)
-    # the inner rim at the outer rim's height, along the last inner step's line
-    direction = d[-1] / length[-1]
-    if direction[1] > 1e-9:
-        inner[-1] = inner[-1] + (p[-1, 1] - inner[-1, 1]) / direction[1] * direction
+    u = d / length[:, None]
+    n = np.c_[u[:, 1], -u[:, 0]]
+    thickness = np.full(len(d), float(wall))
+    thickness[0] = float(wall if bottom is None else bottom)
+    base = p[:-1] - thickness[:, None] * n          # a point of each moved step's line
+
+    def cross(a, b):
+        return a[0] * b[1] - a[1] * b[0]
+
+    inner = np.empty_like(p)
+    for i in range(1, len(p) - 1):
+        denominator = cross(u[i - 1], u[i])
+        if abs(denominator) < 1e-6:
+            bisector = n[i - 1] + n[i]
+            inner[i] = p[i] - thickness[i] * bisector / np.hypot(*bisector)
+        else:
+            t = cross(base[i] - base[i - 1], u[i]) / denominator
+            inner[i] = base[i - 1] + t * u[i - 1]
+    first = base[0] + (-base[0, 0] / u[0, 0]) * u[0] if abs(u[0, 0]) > 1e-9 else base[0]
+    inner[0] = (0.0, first[1])
+    last = len(d) - 1
+    end = base[last] + length[last] * u[last]
+    if u[last, 1] > 1e-9:
+        end = end + (p[-1, 1] - end[1]) / u[last, 1] * u[last]
+    inner[-1] = end
     return inner
+
+
+def ordered_chain(points, edges, tolerance=1e-6):
+    """The vertices ``points`` (n, 2) joined by ``edges`` (pairs of indices) as one line, from its end on the axis
+    (r within ``tolerance`` of 0; the lower one if both are) to the other: (m, 2), the axis end snapped to r = 0.
+
+    InputError unless the edges form one unbranched open line with an end on the axis."""
+    points = np.asarray(points, float)
+    neighbours = {i: [] for i in range(len(points))}
+    for a, b in edges:
+        if a != b:
+            neighbours[int(a)].append(int(b))
+            neighbours[int(b)].append(int(a))
+    used = [i for i, n in neighbours.items() if n]
+    ends = [i for i in used if len(neighbours[i]) == 1]
+    if not used or len(ends) != 2 or any(len(neighbours[i]) > 2 for i in used):
+        raise InputError("the drawn profile must be one open line (no branches, no loops) from the axis to the rim")
+    on_axis = [i for i in ends if abs(points[i, 0]) <= tolerance]
+    if not on_axis:
+        raise InputError(f"the drawn profile must start on the axis (x = 0 in the object's frame); its ends are at "
+                         f"x = {points[ends[0], 0]:.4g} and {points[ends[1], 0]:.4g} m")
+    start = min(on_axis, key=lambda i: points[i, 1])
+    chain, previous = [start], None
+    while len(chain) < len(used):
+        following = [j for j in neighbours[chain[-1]] if j != previous]
+        previous = chain[-1]
+        chain.append(following[0])
+    if len(chain) != len(used) or len(set(chain)) != len(chain):
+        raise InputError("the drawn profile must be one open line (no branches, no loops) from the axis to the rim")
+    out = points[chain].copy()
+    out[0, 0] = 0.0
+    return out
+
+
+def drawn_fixture_table(outer_points, wall, bottom=None, glass_ior=None, description="drawn in Blender"):
+    """The ``[fixtures.NAME]`` table of a vessel drawn as its outer half-profile (metres) with an even glass
+    ``wall`` and a ``bottom`` thickness (:func:`inner_from_outer`)."""
+    outer = np.asarray(outer_points, float)
+    inner = inner_from_outer(outer, wall, bottom)
+    table = {"description": description, "outer": outer.tolist(), "inner": inner.tolist()}
+    if glass_ior is not None:
+        table["glass_ior"] = float(glass_ior)
+    return table

@@ -4,10 +4,35 @@ import bpy
 from . import cycles, lights
 
 
+_NOTES = {}
+
+
+def description_note(light):
+    """A line for a profile from the description alone (no photograph), with its uncertainty; else ""."""
+    text = light.caustic_cone.profile_json
+    key = hash(text)
+    if key not in _NOTES:
+        import json
+
+        provenance = json.loads(text).get("provenance", {}) if text else {}
+        note = ""
+        if provenance.get("source") == "description":
+            uncertainty = (provenance.get("uncertainty") or {}).get("relative_l2")
+            note = "From the description alone: not validated by photographs"
+            if uncertainty is not None:
+                note += f" (\N{PLUS-MINUS SIGN}{100 * uncertainty:.0f} % provisional)"
+        _NOTES.clear()
+        _NOTES[key] = note
+    return _NOTES[key]
+
+
 def draw_settings(layout, light):
     """The Light properties section (also used by tests with a recording layout)."""
     settings = light.caustic_cone
     layout.use_property_split = True
+    note = description_note(light)
+    if note:
+        layout.label(text=note, icon="INFO")
     layout.prop(settings, "source")
     if settings.source == "BUILTIN":
         layout.prop(settings, "builtin")
