@@ -470,17 +470,24 @@ def inner_from_outer(outer_points, wall, bottom=None):
     return inner
 
 
+def _merged(points, edges, tolerance):
+    """Points closer than ``tolerance`` become one (a mesh's pieces keep their own copies of a joint)."""
+    keys = np.round(points / tolerance).astype(np.int64)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    return points[first], [(inverse[a], inverse[b]) for a, b in edges if inverse[a] != inverse[b]]
+
+
 def ordered_chain(points, edges, tolerance=1e-6):
     """The vertices ``points`` (n, 2) joined by ``edges`` (pairs of indices) as one line, from its end on the axis
-    (r within ``tolerance`` of 0; the lower one if both are) to the other: (m, 2), the axis end snapped to r = 0.
-
-    InputError unless the edges form one unbranched open line with an end on the axis."""
-    points = np.asarray(points, float)
-    neighbours = {i: [] for i in range(len(points))}
+    (r within ``tolerance`` of 0; the lower one if both are) to the other: (m, 2), axis ends snapped to r = 0.
+    Vertices closer than 1e-7 m are one. InputError unless the edges form one unbranched open line with an
+    end on the axis."""
+    points, edges = _merged(np.asarray(points, float), edges, 1e-7)
+    neighbours = {i: set() for i in range(len(points))}
     for a, b in edges:
-        if a != b:
-            neighbours[int(a)].append(int(b))
-            neighbours[int(b)].append(int(a))
+        neighbours[int(a)].add(int(b))
+        neighbours[int(b)].add(int(a))
     used = [i for i, n in neighbours.items() if n]
     ends = [i for i in used if len(neighbours[i]) == 1]
     if not used or len(ends) != 2 or any(len(neighbours[i]) > 2 for i in used):
@@ -495,18 +502,35 @@ def ordered_chain(points, edges, tolerance=1e-6):
         following = [j for j in neighbours[chain[-1]] if j != previous]
         previous = chain[-1]
         chain.append(following[0])
-    if len(chain) != len(used) or len(set(chain)) != len(chain):
+    if len(set(chain)) != len(chain):
         raise InputError("the drawn profile must be one open line (no branches, no loops) from the axis to the rim")
     out = points[chain].copy()
-    out[0, 0] = 0.0
+    out[np.abs(out[:, 0]) <= tolerance, 0] = 0.0
     return out
 
 
-def drawn_fixture_table(outer_points, wall, bottom=None, glass_ior=None, description="drawn in Blender"):
-    """The ``[fixtures.NAME]`` table of a vessel drawn as its outer half-profile (metres) with an even glass
-    ``wall`` and a ``bottom`` thickness (:func:`inner_from_outer`)."""
-    outer = np.asarray(outer_points, float)
-    inner = inner_from_outer(outer, wall, bottom)
+def split_section(chain):
+    """(outer, inner) of a vessel's whole half-section drawn as one line from the outer bottom on the axis, up
+    the outer wall, across the rim (its highest points) and down the inner wall to the inner bottom on the
+    axis; or (chain, None) when the line does not come back to the axis (an outer profile alone)."""
+    chain = np.asarray(chain, float)
+    if len(chain) < 4 or chain[-1, 0] != 0.0:
+        return chain, None
+    top = chain[:, 1].max()
+    plateau = np.flatnonzero(chain[:, 1] >= top - 1e-9)
+    first, last = plateau[0], plateau[-1]
+    if last == first:
+        last = first + 1
+    return chain[:first + 1], chain[last:][::-1]
+
+
+def drawn_fixture_table(points, wall, bottom=None, glass_ior=None, description="drawn in Blender"):
+    """The ``[fixtures.NAME]`` table of a vessel drawn as one line (metres, :func:`ordered_chain` order): its whole
+    half-section (:func:`split_section`), or its outer half-profile with an even glass ``wall`` and a ``bottom``
+    thickness (:func:`inner_from_outer`)."""
+    outer, inner = split_section(points)
+    if inner is None:
+        inner = inner_from_outer(outer, wall, bottom)
     table = {"description": description, "outer": outer.tolist(), "inner": inner.tolist()}
     if glass_ior is not None:
         table["glass_ior"] = float(glass_ior)

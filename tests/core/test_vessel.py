@@ -194,3 +194,18 @@ def test_body_meshes_are_closed_and_hold_the_volumes_of_the_liquids():
     assert (meshes["glass"].ior, meshes["water"].ior, meshes["oil"].ior) == (1.52, 1.333, 1.47)
     empty = body_meshes(load_apparatus().configuration("round", 0.0, 0.0), 32)
     assert set(empty) == {"glass", "oil"}
+
+
+def test_a_whole_half_section_splits_into_its_walls_and_a_chain_is_ordered_from_the_axis():
+    section = [[0.0, 0.0], [0.04, 0.0], [0.04, 0.1], [0.037, 0.1], [0.037, 0.004], [0.0, 0.004]]
+    shuffled = [3, 0, 5, 1, 4, 2]
+    points = np.array(section)[shuffled]
+    edges = [(shuffled.index(i), shuffled.index(i + 1)) for i in range(5)]
+    chain = vessel.ordered_chain(points, edges)
+    assert_allclose(chain, section)
+    outer, inner = vessel.split_section(chain)
+    assert_allclose(outer, section[:3]) and assert_allclose(inner, section[3:][::-1])
+    table = vessel.drawn_fixture_table(chain, wall=0.01)
+    assert_allclose(table["inner"], section[3:][::-1])
+    with pytest.raises(InputError, match="one open line"):
+        vessel.ordered_chain(points, edges + [(shuffled.index(0), shuffled.index(5))])

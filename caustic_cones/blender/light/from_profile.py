@@ -1,8 +1,11 @@
 """Add > Light > Caustic Cone from Profile: a lamp nobody photographed, from the vessel's drawn half-profile.
 
-The selected curve (or mesh) is the vessel's outer half-profile in its object's XZ plane (x = the
-distance from the axis, z up, metres; one open line starting on the axis, x = 0). The inner wall
-follows it at the glass ``wall`` thickness (``core.vessel.drawn_fixture_table``); the vessel is
+The selected curve (or mesh line) is the vessel's outer half-profile in its object's XZ plane (x =
+the distance from the axis, z up, metres; one open line starting on the axis, x = 0), and the inner
+wall follows it at the glass ``wall`` thickness; or the line is the vessel's whole half-section
+(outer wall up, rim, inner wall down to the axis), which gives both walls. A mesh of revolution is
+read at its meridian (its vertices at y = 0, x >= 0, and the edges between them)
+(``core.vessel.drawn_fixture_table``). The vessel is
 checked like a vessel of an apparatus file, filled, given the apparatus' flame, and its cone comes
 from the ray optics of that description (``lamp_profiles.description``, traced in Blender's own
 process). Nothing is created when the profile is bad (ERROR + CANCELLED).
@@ -38,9 +41,15 @@ def profile_points(obj, depsgraph):
         mesh.edges.foreach_get("vertices", edges)
     finally:
         evaluated.to_mesh_clear()
-    if np.abs(co[:, 1]).max() > 1e-6 or co[:, 0].min() < -1e-6:
-        raise InputError(f"{obj.name}: the half-profile must lie in the object's XZ plane at x >= 0 (y = 0)")
-    return vessel.ordered_chain(co[:, [0, 2]], edges.reshape(-1, 2), tolerance=1e-4)
+    edges = edges.reshape(-1, 2)
+    meridian = (np.abs(co[:, 1]) <= 1e-6) & (co[:, 0] >= -1e-6)
+    if not meridian.all():
+        # a mesh of revolution: its meridian at azimuth 0
+        edges = edges[meridian[edges].all(axis=1)]
+        if len(edges) == 0:
+            raise InputError(f"{obj.name}: draw the half-profile in the object's XZ plane at x >= 0 (y = 0), or "
+                             "select a mesh of revolution about its z axis with vertices at y = 0")
+    return vessel.ordered_chain(co[:, [0, 2]], edges, tolerance=1e-4)
 
 
 def caustic_cone_from_points(scene, points, *, wall, bottom, glass_ior, fill, height, power, floor=(0.0, 0.0, 0.0),
@@ -67,7 +76,7 @@ def caustic_cone_from_points(scene, points, *, wall, bottom, glass_ior, fill, he
 
 
 class OBJECT_OT_caustic_cone_from_profile(bpy.types.Operator):
-    """Add a Caustic Cone from the ray optics of a drawn vessel: the active curve is its outer half-profile (XZ plane, x = radius from the axis), the inner wall at the glass thickness; not validated by photographs"""
+    """Add a Caustic Cone from the ray optics of a drawn vessel: the active curve is its outer half-profile or whole half-section (XZ plane, x = radius from the axis), or a mesh of revolution; not validated by photographs"""
     bl_idname = "object.caustic_cone_from_profile"
     bl_label = "Caustic Cone from Profile"
     bl_options = {"REGISTER", "UNDO"}

@@ -76,3 +76,25 @@ def test_poll_asks_for_a_curve(addon):
     assert not Operator.poll(bpy.context)
     _curve(bpy, BEAKER)
     assert Operator.poll(bpy.context)
+
+
+def test_a_mesh_of_revolution_gives_its_own_walls(addon):
+    """The glass body of the flat jar, revolved: its meridian holds both walls, so wall/bottom are not used."""
+    bpy = addon
+    from caustic_cones.core.apparatus import load_apparatus
+    from caustic_cones.core.vessel_mesh import body_meshes
+
+    glass = body_meshes(load_apparatus().configuration("flat", 0.0, 0.0), 64)["glass"]
+    mesh = bpy.data.meshes.new("jar")
+    mesh.from_pydata(glass.vertices.tolist(), [], glass.faces.tolist())
+    obj = bpy.data.objects.new("jar", mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    from caustic_cones.blender.light.from_profile import profile_points
+    from caustic_cones.core import vessel
+
+    outer, inner = vessel.split_section(profile_points(obj, bpy.context.evaluated_depsgraph_get()))
+    assert_allclose(outer[[0, -1]], [[0.0, 0.0], [0.055, 0.150]], atol=1e-7)
+    assert_allclose(inner[[0, -1]], [[0.0, 0.005], [0.052, 0.150]], atol=1e-7)
+    assert bpy.ops.object.caustic_cone_from_profile(wall=0.01, fill=0.9, height=1.0, rays=4000,
+                                                    add_model=False) == {"FINISHED"}
