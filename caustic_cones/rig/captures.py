@@ -42,21 +42,34 @@ RENDER_FACTOR = 4     # render at 4x the map resolution: radial bins finer than 
 REQUIRED = ("floor.exr", "floor_noise.exr", "meta.toml", "truth.toml", "flame.mp4")
 
 
-def all_config_ids():
-    return [f"{f}-{w}-{h}" for f in FIXTURE_NAMES for w in FILL_NAMES for h in HEIGHT_NAMES]
+def all_config_ids(fixtures=FIXTURE_NAMES):
+    """The study's 27 ids (or every fill and height of ``fixtures``), in the order that seeds them."""
+    return [f"{f}-{w}-{h}" for f in fixtures for w in FILL_NAMES for h in HEIGHT_NAMES]
 
 
-def parse_config_id(config_id):
-    parts = config_id.split("-")
-    if len(parts) != 3 or parts[0] not in FIXTURE_NAMES or parts[1] not in FILL_NAMES or parts[2] not in HEIGHT_NAMES:
+def parse_config_id(config_id, fixtures=FIXTURE_NAMES):
+    """(fixture, fill, height) of ``<fixture>-<fill>-<height>``; ``fixtures``: the names an apparatus file
+    defines (default the study's three)."""
+    parts = config_id.rsplit("-", 2)
+    if len(parts) != 3 or parts[0] not in fixtures or parts[1] not in FILL_NAMES or parts[2] not in HEIGHT_NAMES:
         raise InputError(f"bad --config {config_id!r}: expected <fixture>-<fill>-<height> with fixture in "
-                         f"{'/'.join(FIXTURE_NAMES)}, fill in {'/'.join(FILL_NAMES)}, height in {'/'.join(HEIGHT_NAMES)}")
+                         f"{'/'.join(fixtures)}, fill in {'/'.join(FILL_NAMES)}, height in {'/'.join(HEIGHT_NAMES)}")
     return parts
+
+
+def config_index(config_id, fixtures):
+    """The seed index of a configuration: its place among the study's 27, then the file's other vessels'."""
+    study = all_config_ids()
+    if config_id in study:
+        return study.index(config_id)
+    others = [f for f in fixtures if f not in FIXTURE_NAMES]
+    return len(study) + all_config_ids(others).index(config_id)
 
 
 def add_arguments(parser):
     parser.add_argument("--config", action="append", metavar="ID",
-                        help="configuration id <fixture>-<fill>-<height> (repeatable; default: all 27)")
+                        help="configuration id <fixture>-<fill>-<height>, fixture any the apparatus file defines "
+                        "(repeatable; default: the 27 of the study)")
     parser.add_argument("--quick", action="store_true",
                         help="one configuration at low resolution (CI smoke run); writes to a temporary folder "
                              "unless --out is given")
@@ -252,8 +265,8 @@ def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0
     """Render one configuration into ``out/<config_id>`` atomically; return a summary dict."""
     from ..core.exr import write_exr
     from .flame_video import write_flame_video
-    fixture, fill, height = parse_config_id(config_id)
-    index = all_config_ids().index(config_id)
+    fixture, fill, height = parse_config_id(config_id, tuple(app.fixtures))
+    index = config_index(config_id, tuple(app.fixtures))
     config_seed = base_seed * 100 + index
     configuration = app.configuration(fixture, fill, height)
     extent = app.floor_map["extent"]
@@ -331,7 +344,7 @@ def run(args):
         raise InputError(f"--budget must be a finite number of seconds > 0, got {args.budget}")
     ids = args.config or all_config_ids()
     for config_id in ids:
-        parse_config_id(config_id)
+        parse_config_id(config_id, tuple(app.fixtures))
     if args.quick:
         import tempfile
         ids = ids[:1] if args.config else ["round-high-fifteen_inch"]
