@@ -1,8 +1,10 @@
 """Registering and unregistering 100 times leaves nothing behind."""
 import caustic_cones
 
-CLASS_NAMES = ("OBJECT_OT_caustic_cone_add", "LIGHT_OT_caustic_cone_sync", "DATA_PT_caustic_cone",
-               "VIEW3D_PT_caustic_cones")
+CLASS_NAMES = ("OBJECT_OT_caustic_cone_add", "LIGHT_OT_caustic_cone_sync", "OBJECT_OT_caustic_cone_from_profile",
+               "DATA_PT_caustic_cone", "VIEW3D_PT_caustic_cones")
+# Add > Light: Caustic Cone, Caustic Cone from Profile
+MENU_ENTRIES = 2
 
 
 def _menu_draw_functions(bpy):
@@ -28,7 +30,7 @@ def test_hundred_register_cycles_leave_nothing_behind(blender):
         caustic_cones.register()
         assert _registered(bpy) == list(CLASS_NAMES) + ["CausticConeSettings"]
         assert hasattr(bpy.types.Light, "caustic_cone")
-        assert len(_menu_draw_functions(bpy)) == len(menu) + 1
+        assert len(_menu_draw_functions(bpy)) == len(menu) + MENU_ENTRIES
         caustic_cones.unregister()
     assert _registered(bpy) == []
     assert not hasattr(bpy.types.Light, "caustic_cone")
