@@ -11,6 +11,7 @@ modules = [
     "light.operators",
     "light.convert",
     "light.overlay",
+    "light.from_profile",
     "light.panels",
     "light.handlers",
     "flicker.build",
