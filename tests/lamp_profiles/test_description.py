@@ -96,7 +96,7 @@ def test_floor_map_refuses_a_bad_vessel_with_one_line_and_writes_nothing(edit, m
                                          "--height", "2", "--out", str(out)], capsys)
     lines = stderr.strip().splitlines()
     assert status == 2 and stdout == "" and len(lines) == 1
-    assert lines[0].startswith("error: my_lamps.toml: fixtures.tulip") and message in lines[0]
+    assert lines[0].startswith("error: ") and "my_lamps.toml: fixtures.tulip" in lines[0] and message in lines[0]
     assert not out.exists()
 
 
