@@ -164,16 +164,16 @@ def render_frames(scene, args, prefix):
 def script_arguments(argv):
     """(the script's arguments, run inside the Blender binary?) from ``sys.argv``.
 
-    Inside Blender (``blender -b FILE -P render.py -- ARGS``) argv[0] is Blender and the
-    script's arguments follow ``--``; through the bpy module (``python render.py FILE ARGS``
-    or ``python render.py FILE -- ARGS``) argv[0] is this script and a ``--`` is dropped."""
-    as_script = bool(argv) and os.path.realpath(argv[0]) == os.path.realpath(__file__)
-    if not as_script and "--" in argv:
-        return argv[argv.index("--") + 1:], True
-    rest = list(argv[1:])
-    if "--" in rest:
-        del rest[rest.index("--")]
-    return rest, False
+    Inside Blender (``blender -b FILE -P render.py -- ARGS``) the script's arguments follow
+    ``--``, which comes after Blender's own (at least ``-P render.py``); through the bpy
+    module the file comes first, then the arguments, with or without a ``--`` between them
+    (``python render.py FILE ARGS``, ``python render.py FILE -- ARGS``)."""
+    if "--" not in argv:
+        return list(argv[1:]), False
+    dash = argv.index("--")
+    if dash == 2 and not argv[1].startswith("-"):
+        return [argv[1], *argv[3:]], False
+    return list(argv[dash + 1:]), True
 
 
 def main(argv=None):

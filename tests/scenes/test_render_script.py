@@ -138,6 +138,10 @@ def test_arguments_of_each_form():
     assert render.script_arguments([SCRIPT, "a.blend", "--", "--samples", "4"]) == (["a.blend", "--samples", "4"], False)
     assert render.script_arguments(["blender", "-b", "a.blend", "-P", SCRIPT, "--", "--samples", "4"]) == \
         (["--samples", "4"], True)
+    assert render.script_arguments(["blender", "-b", "-P", SCRIPT, "--"]) == ([], True)
+    # (runpy, as _run_as_blender uses it, puts the script's path in argv[0])
+    assert render.script_arguments([SCRIPT, "-b", "a.blend", "-P", SCRIPT, "--", "--samples", "4"]) == \
+        (["--samples", "4"], True)
 
 
 def test_unbaked_file_differs_without_the_addon(small_hall, tmp_path):
