@@ -9,6 +9,8 @@ from caustic_cones.core.errors import InputError
 from caustic_cones.flicker import spectrum
 from caustic_cones.flicker.model import FlickerModel, _shutter_average
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 
 @pytest.fixture(scope="module")
 def model(flame_analysis):

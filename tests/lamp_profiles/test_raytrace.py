@@ -56,6 +56,7 @@ def test_a_glass_slab_transmits_its_multiple_reflection_fraction_at_normal_incid
     assert 1.0 - 1e-3 < rays.weight.sum() + rays.lost < 1.0
 
 
+@pytest.mark.slow
 def test_a_slab_shifts_rays_sideways_so_their_lines_cross_the_axis_below_the_flame():
     # a parallel slab of thickness t, index n moves a ray at angle theta sideways without turning it; its line
     # then crosses the axis at depth t (1 - tan(theta_glass) / tan(theta)) below the flame (paraxial: t (1 - 1/n))

@@ -63,6 +63,7 @@ def _power_per_watt(bpy, child, power):
     return child.evaluated_get(depsgraph).data.energy / power
 
 
+@pytest.mark.slow
 def test_build_clear_round_trip(addon):
     bpy = addon
     from caustic_cones.blender.light import eevee
@@ -133,6 +134,7 @@ def test_build_clear_round_trip(addon):
     assert _snapshot(bpy) == before
 
 
+@pytest.mark.slow
 def test_all_scope_and_video_source(addon, tmp_path):
     bpy = addon
     from caustic_cones.blender.flicker import build as flicker_ops

@@ -2,6 +2,8 @@
 import pytest
 from numpy.testing import assert_allclose
 
+pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
+
 
 def _rendered_cones(bpy):
     from caustic_cones.blender.light import lights

@@ -99,6 +99,7 @@ def test_power_drives_every_energy_and_can_be_keyframed(addon):
     assert_allclose([_depsgraph_energy(bpy, child) for child in children], np.array(per_watt) * 2.0, rtol=1e-3)
 
 
+@pytest.mark.slow
 def test_profile_changes_rebuild_and_leave_no_orphans(addon):
     bpy = addon
     from caustic_cones.blender.light import lights, eevee
