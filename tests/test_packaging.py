@@ -105,6 +105,10 @@ run("object.caustic_cone_add", source="IES", filepath=ies_path, location=(2.0, 0
 cones = [obj for obj in scene.objects if obj.type == "LIGHT" and obj.data.caustic_cone.is_caustic_cone]
 assert sorted(obj.data.caustic_cone.source for obj in cones) == ["BUILTIN", "IES", "JSON"]
 run("light.caustic_cone_sync")
+# the last cone (selected by Add) to a plain IES light, kept beside it, and that light back to a cone
+run("object.caustic_cone_to_ies_light", keep=True)
+run("object.ies_light_to_caustic_cone")
+assert len([obj for obj in scene.objects if obj.type == "LIGHT" and obj.data.caustic_cone.is_caustic_cone]) == 4
 draw_all(types.SimpleNamespace(scene=scene, light=cones[-1].data, workspace=WORKSPACE, mode="OBJECT"))
 # the hall (its test section), lamps in it, flicker built and cleared
 run("caustic_cones.build_mosque", section="test")
