@@ -141,9 +141,11 @@ class LuxEnsemble:
         self.counts = self.masks.reshape(len(self.names), -1).sum(axis=1)
         if (self.counts == 0).any():
             raise ValueError(f"lux ensemble: region {self.names[int(np.argmin(self.counts))]!r} holds no pixel")
-        # every region's pixel indices one after the other: sums per region by np.add.reduceat, O(pixels)
-        self._pixels = np.concatenate([np.flatnonzero(mask) for mask in self.masks])
-        self._starts = np.r_[0, np.cumsum(self.counts)[:-1]]
+        # pixels fall into "atoms" (the same regions; bays are disjoint, the floor holds them all): one
+        # bincount per draw sums the atoms, O(pixels), and a small matrix sums atoms into regions
+        patterns, self._atom = np.unique(self.masks.reshape(len(self.names), -1).T, axis=0, return_inverse=True)
+        self._atom = self._atom.reshape(-1)
+        self._atoms_in_region = patterns.T.astype(np.float64)               # (regions, atoms)
         self.smooth_px = float(smooth_px)
         self.thresholds = tuple(thresholds)
         self.group_maps = self.halves.mean(axis=1)                       # (G, H, W)
@@ -159,12 +161,15 @@ class LuxEnsemble:
 
     def _statistics(self, raw, smooth):
         """(n, regions) means of ``raw`` and (n, regions, thresholds) shares of ``smooth`` at or above each level."""
-        def per_region(values):
-            return np.add.reduceat(values.reshape(values.shape[0], -1)[:, self._pixels], self._starts, axis=1) \
-                / self.counts
-        smooth = smooth.reshape(smooth.shape[0], -1)[:, self._pixels]
-        shares = np.stack([np.add.reduceat((smooth >= level).astype(np.float64), self._starts, axis=1) / self.counts
-                           for level in self.thresholds], axis=-1)
+        atoms = self._atoms_in_region.shape[1]
+
+        def per_region(values):          # (n, H, W) -> (n, regions) means
+            n = values.shape[0]
+            index = (self._atom[None, :] + atoms * np.arange(n)[:, None]).ravel()
+            sums = np.bincount(index, weights=values.reshape(n, -1).ravel(), minlength=n * atoms).reshape(n, atoms)
+            return sums @ self._atoms_in_region.T / self.counts
+
+        shares = np.stack([per_region((smooth >= level).astype(np.float64)) for level in self.thresholds], axis=-1)
         return per_region(raw), shares
 
     def nominal(self):
