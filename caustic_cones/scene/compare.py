@@ -10,7 +10,7 @@ Files (``write_comparison``, one folder written at once through ``core.atomic``)
 ``a_lux.exr``, ``b_lux.exr``, ``difference.exr`` (lx, B - A; row 0 at +y of the hall),
 ``a_lux.png``, ``b_lux.png`` (isolux bands, ``scene.lux``), ``difference.png`` (diverging
 colours: blue darker in B, red brighter, white unchanged; black lines between the bands
-of ``DIFFERENCE_LEVELS``; legend strip), ``bays.csv`` (per bay and for the floor),
+of ``DIFFERENCE_LEVELS``; legend strip; smoothed over ``DIFFERENCE_SMOOTH_M``), ``bays.csv`` (per bay and for the floor),
 ``summary.json`` and ``summary.md`` (the answer in a table a historian reads).
 """
 import json
@@ -24,6 +24,8 @@ from .lux import false_colour, gaussian_blur, pixel_centres, write_png
 from .uncertainty import TERMS, THRESHOLDS_LX, LuxEnsemble, figures
 
 DIFFERENCE_LEVELS = (0.25, 0.5, 1.0, 2.0, 5.0, 10.0)      # lx, symmetric band edges of the difference map
+DIFFERENCE_SMOOTH_M = 0.75     # the difference map's picture is smoothed over this (m): a difference of two
+                               # noisy maps has twice their noise, and its bands would be speckle
 FLOOR = "floor"
 
 
@@ -65,7 +67,8 @@ def compare(result_a, result_b, draws=400, seed=0, flame_range=None):
     difference = ensembles[1].lux - ensembles[0].lux
     return {"regions": [(name, nave, bay) for name, nave, bay, _ in cells], "figures": numbers,
             "difference": difference.astype(np.float32),
-            "difference_smoothed": gaussian_blur(difference, result_a["smooth_m"] / result_a["pixel_size"]),
+            "difference_smoothed": gaussian_blur(
+                difference, max(result_a["smooth_m"], DIFFERENCE_SMOOTH_M) / result_a["pixel_size"]),
             "groups": {"a": result_a["groups"], "b": result_b["groups"]}, "seconds": time.perf_counter() - started}
 
 
@@ -202,7 +205,8 @@ def summary_markdown(comparison, setups, labels, settings, table, command=None, 
         lines.append(f"| {row['region']} | {_interval(row, 'a_mean')} | {_interval(row, 'b_mean')} | "
                      f"{_interval(row, 'difference_mean')} | " + " | ".join(shares) + " |")
     lines += ["", "Files: `a_lux.exr`, `b_lux.exr`, `difference.exr` (lx), `a_lux.png`, `b_lux.png` (isolux bands "
-              "1/5/10/20/50/100 lx), `difference.png` (B − A: blue darker, red brighter, band edges at ±"
+              f"1/5/10/20/50/100 lx), `difference.png` (B − A smoothed over {DIFFERENCE_SMOOTH_M:g} m: blue darker, "
+              "red brighter, band edges at ±"
               + "/".join(f"{v:g}" for v in DIFFERENCE_LEVELS) + " lx), `bays.csv` (every figure with each term), "
               "`summary.json`.", ""]
     return "\n".join(lines)
