@@ -24,10 +24,20 @@ def _param(row):
     return pytest.param(row, id=_id(row), marks=[pytest.mark.xfail(strict=True, reason=known)] if known else [])
 
 
+def _unregister_the_extension():
+    import bpy
+
+    import caustic_cones
+
+    if hasattr(bpy.types.Light, "caustic_cone"):
+        caustic_cones.unregister()
+
+
 @pytest.mark.parametrize("row", [_param(row) for row in corpus.CASES])
-def test_row(row, tmp_path, capfd):
+def test_row(row, tmp_path, capfd, request):
     if row.needs == "bpy":
-        pytest.importorskip("bpy")
+        request.getfixturevalue("blender")      # a factory-fresh file before and after: lux-map registers the add-on
+        request.addfinalizer(_unregister_the_extension)
     elif row.needs and not os.path.exists(row.needs):
         pytest.skip(f"{row.needs} not rendered")
     if isinstance(row, corpus.Answers):
