@@ -59,9 +59,9 @@ def check_blend(path):
 def run(args):
     check_blend(args.blend)
     if not (math.isfinite(args.plane_height) and args.plane_height > 0):
-        raise InputError(f"--plane-height {args.plane_height} must be a positive number of metres")
+        raise InputError(f"--plane-height {args.plane_height}: the plane height must be a positive number of metres")
     if not (math.isfinite(args.pixel_size) and args.pixel_size > 0):
-        raise InputError(f"--pixel-size {args.pixel_size} must be a positive number of metres")
+        raise InputError(f"--pixel-size {args.pixel_size}: the pixel size must be a positive number of metres")
     if args.samples < 1:
         raise InputError(f"--samples {args.samples} must be >= 1")
     if args.bounces < 0:
