@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 BPY_SITE = $(VENV)/lib/python3.11/site-packages/bpy/5.0/python/lib/python3.11/site-packages
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test demo package rig rig-quick references fit validate validate-far-field bench clean-venv
+.PHONY: venv test demo package rig rig-quick references departed fit validate validate-far-field bench clean-venv
 
 venv: $(VENV)/.installed
 
@@ -53,6 +53,12 @@ rig-quick: venv
 # (caustic_cones/profiles/<fixture>-<fill>.json); then the validation report (reports/validation).
 fit: venv
 	nice -n 10 $(PY) -m caustic_cones fit --export-builtins
+
+# Six departed lamps (caustic_cones/rig/departed.py: the nominal description with several numbers
+# changed at once, fixed seed), each at one fill, photographed at the three heights, with references
+# at 1 m and 2.5 m -> captures/departed/ (finished parts are skipped).
+departed: venv
+	nice -n 10 $(PY) -m caustic_cones.rig.departed
 
 validate: venv
 	nice -n 10 $(PY) -m caustic_cones validate

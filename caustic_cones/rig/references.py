@@ -13,6 +13,10 @@ flux on the map, render time). ``<fill>`` and ``<height>`` are written as number
 (``0.9``, ``3.0``). A finished folder is skipped; each is written atomically.
 
     python -m caustic_cones.rig.references [--out captures/references] [--budget 40]
+        [--apparatus FILE] [--fixtures round,cone] [--fills 0.9,0.7] [--heights 1:3,3:8]
+
+``--apparatus`` traces another lamp description (a departed lamp's own ``apparatus.toml``);
+``--heights`` takes ``height:extent`` pairs in metres. The defaults give the project's set.
 """
 from __future__ import annotations
 
@@ -22,6 +26,7 @@ import sys
 
 import numpy as np
 
+from ..core.errors import InputError
 from ..core.folders import replacing_folder
 
 # (height m, map extent m): the extent holds the caustic out to ~55 deg from the axis
@@ -38,9 +43,23 @@ def reference_id(fixture, fill, height):
     return f"{fixture}-{fill:g}-{height:g}"
 
 
-def all_references():
-    """[(id, fixture, fill, height, extent)] of the reference set."""
-    return [(reference_id(f, w, h), f, w, h, e) for f in FIXTURES for w in FILLS for h, e in HEIGHTS]
+def all_references(fixtures=FIXTURES, fills=FILLS, heights=HEIGHTS):
+    """[(id, fixture, fill, height, extent)] of the reference set (default: the project's 12)."""
+    return [(reference_id(f, w, h), f, w, h, e) for f in fixtures for w in fills for h, e in heights]
+
+
+def _parse_list(text, option, convert):
+    try:
+        return tuple(convert(item) for item in text.split(",") if item.strip())
+    except ValueError:
+        raise InputError(f"bad {option} {text!r}") from None
+
+
+def _height_extent(item):
+    height, extent = (float(v) for v in item.split(":"))
+    if not (0 < height <= 10 and extent > 0):
+        raise ValueError(item)
+    return height, extent
 
 
 def render_reference(app, fixture, fill, height, extent, out, seed, *, budget_s, resolution=RESOLUTION,
@@ -83,7 +102,6 @@ def load_reference(folder):
     """(E map, settings dict) of one reference folder; InputError naming the missing file."""
     import tomllib
 
-    from ..core.errors import InputError
     from ..core.exr import read_exr
 
     exr, toml_path = os.path.join(folder, "floor.exr"), os.path.join(folder, "reference.toml")
@@ -103,10 +121,26 @@ def main(argv=None):
     parser.add_argument("--budget", type=float, default=40.0, help="seconds per reference (default 40)")
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--only", default=None, help="render only ids containing this text")
+    parser.add_argument("--apparatus", default=None, help="lamp description (default captures/apparatus.toml)")
+    parser.add_argument("--fixtures", default=",".join(FIXTURES), help="comma-separated fixture names")
+    parser.add_argument("--fills", default=",".join(f"{w:g}" for w in FILLS), help="comma-separated fills in [0, 1]")
+    parser.add_argument("--heights", default=",".join(f"{h:g}:{e:g}" for h, e in HEIGHTS),
+                        help="comma-separated height:extent pairs in metres (default 1:3,3:8)")
     args = parser.parse_args(argv)
-    app = load_apparatus()
+    try:
+        app = load_apparatus(args.apparatus)
+        fixtures = _parse_list(args.fixtures, "--fixtures", str)
+        for fixture in fixtures:
+            app.fixture(fixture)
+        fills = _parse_list(args.fills, "--fills", float)
+        for fill in fills:
+            app.liquid.fill(fill)
+        heights = _parse_list(args.heights, "--heights", _height_extent)
+    except InputError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
     os.makedirs(args.out, exist_ok=True)
-    for index, (ident, fixture, fill, height, extent) in enumerate(all_references()):
+    for index, (ident, fixture, fill, height, extent) in enumerate(all_references(fixtures, fills, heights)):
         if args.only and args.only not in ident:
             continue
         if os.path.isfile(os.path.join(args.out, ident, "reference.toml")):
