@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 BPY_SITE = $(VENV)/lib/python3.11/site-packages/bpy/5.0/python/lib/python3.11/site-packages
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test demo package rig rig-quick references departed fit validate validate-far-field bench clean-venv
+.PHONY: venv test demo package rig rig-quick references departed fit fit-departed validate validate-far-field bench clean-venv
 
 venv: $(VENV)/.installed
 
@@ -50,9 +50,18 @@ rig-quick: venv
 	$(PY) -m caustic_cones rig --quick
 
 # Photographs -> fitted profiles (captures/fits, JSON + IES) and the add-on's built-ins
-# (caustic_cones/profiles/<fixture>-<fill>.json); then the validation report (reports/validation).
+# (caustic_cones/profiles/<fixture>-<fill>.json); then each departed lamp fitted with the NOMINAL
+# description (captures/departed/<lamp>/fits); then the validation report (reports/validation).
+DEPARTED_LAMPS = $(notdir $(patsubst %/,%,$(dir $(wildcard captures/departed/*/departures.toml))))
 fit: venv
 	nice -n 10 $(PY) -m caustic_cones fit --export-builtins
+	$(MAKE) fit-departed
+
+fit-departed: venv
+	for lamp in $(DEPARTED_LAMPS); do \
+	  nice -n 10 $(PY) -m caustic_cones fit --captures captures/departed/$$lamp/captures \
+	    --apparatus captures/apparatus.toml --out captures/departed/$$lamp/fits || exit 1; \
+	done
 
 # Six departed lamps (caustic_cones/rig/departed.py: the nominal description with several numbers
 # changed at once, fixed seed), each at one fill, photographed at the three heights, with references

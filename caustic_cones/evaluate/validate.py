@@ -55,6 +55,25 @@ def add_arguments(parser):
                         help="far-field reference maps (caustic_cones.rig.references)")
     parser.add_argument("--far-field-only", action="store_true",
                         help="recompute only the far-field section of an existing report")
+    parser.add_argument("--apparatus", default=None,
+                        help="the lamp description the fits were made with (default: <captures>/apparatus.toml if "
+                             "present, else the project's captures/apparatus.toml)")
+    parser.add_argument("--departed", default=os.path.join(ROOT, "captures", "departed"),
+                        help="departed lamps (caustic_cones.rig.departed) with their fits; '' to skip")
+    parser.add_argument("--departed-only", action="store_true",
+                        help="recompute only the departed-lamp section of an existing report")
+
+
+def resolve_apparatus(captures, path=None):
+    """``--apparatus`` (must exist), else the captures folder's own apparatus.toml, else the project's."""
+    from ..core.apparatus import load_apparatus
+
+    if path is not None:
+        if not os.path.isfile(path):
+            raise InputError(f"--apparatus {path}: no such file")
+        return load_apparatus(path)
+    own = os.path.join(captures, "apparatus.toml")
+    return load_apparatus(own if os.path.isfile(own) else None)
 
 
 def _height_name(name):
@@ -113,12 +132,12 @@ TABLE_HEAD = ("| configuration | rel. L2 | flux error | ring radius error | ring
               "|---|---|---|---|---|---|")
 
 
-def run_validation(captures, fits, out, skip_hdr=False, progress=print, references=None):
-    from ..core.apparatus import load_apparatus
+def run_validation(captures, fits, out, skip_hdr=False, progress=print, references=None, apparatus=None,
+                   departed=None):
     from ..fit import predict
     from . import metrics
 
-    apparatus = load_apparatus()
+    apparatus = apparatus or resolve_apparatus(captures)
     profiles, truth, measured = _load_inputs(captures, fits)
     profile_set = predict.ProfileSet(list(profiles.values()), apparatus)
     results = {"measurement": {}, "captured": {}, "single_apex": {}, "free_crossing": {}, "ideal_vs_near": {},
@@ -228,7 +247,11 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
 
     if references:
         results["far_field"] = far_field_results(references, profile_set, progress)
-        results["far_field_cause"] = far_field_alternatives(references, captures, fits, progress)
+        results["far_field_cause"] = far_field_alternatives(references, captures, fits, progress, apparatus)
+    if departed:
+        from .departed import departed_results
+
+        results["departed"] = departed_results(departed, fits, apparatus, progress)
 
     if not skip_hdr:
         results["hdr"] = hdr_comparison(captures, apparatus, truth, progress)
@@ -543,6 +566,10 @@ def write_report(out, results, figures):
     lines += [_row(n, m) for n, m in sorted(loo_height.items())]
     lines += [""] + far_field_lines(results.get("far_field", {})) + far_field_cause_lines(
         results.get("far_field_cause", {}))
+    if results.get("departed"):
+        from .departed import departed_lines
+
+        lines += departed_lines(results["departed"])
     chosen = {k: (f.get("model_choice") or {}).get("chosen", "n/a") for k, f in results["fits"].items()}
     fallback = sorted(k for k, c in chosen.items() if c != "physical")
     ground = {n: m for n, m in captured.items() if _height_name(n) == "ground"}
@@ -618,13 +645,21 @@ def _atomic_write(path, text):
 
 def run(args):
     fits = args.fits or os.path.join(args.captures, "fits")
+    apparatus = resolve_apparatus(args.captures, args.apparatus)
+    if args.departed_only:
+        from .departed import update_departed
+
+        rows = update_departed(args.departed, fits, args.out, apparatus)
+        print(f"departed lamps: {len(rows)}, report {os.path.join(args.out, 'README.md')}")
+        return 0
     if args.far_field_only:
-        rows = update_far_field(args.references, fits, args.out, args.captures)
+        rows = update_far_field(args.references, fits, args.out, args.captures, apparatus=apparatus)
         l2 = [m["rel_l2"] for m in rows.values()]
         print(f"far field: {len(rows)} references, median rel L2 {100 * statistics.median(l2):.1f} %, "
               f"worst {100 * max(l2):.1f} %, report {os.path.join(args.out, 'README.md')}")
         return 0
-    results = run_validation(args.captures, fits, args.out, args.skip_hdr, references=args.references)
+    results = run_validation(args.captures, fits, args.out, args.skip_hdr, references=args.references,
+                             apparatus=apparatus, departed=args.departed or None)
     s = results["summary"]
     print(f"captured median rel L2 {100 * s['captured_rel_l2']['median']:.1f} %, "
           f"leave-one-out median {100 * s['loo_rel_l2']['median']:.1f} %, "
@@ -723,7 +758,7 @@ def splice_far_field(readme, rows, alternatives=None):
     return "\n".join(lines)
 
 
-def update_far_field(references, fits, out, captures=None, progress=print):
+def update_far_field(references, fits, out, captures=None, progress=print, apparatus=None):
     """Recompute only the far-field section of an existing report (README.md + results.json)."""
     from ..fit import predict
 
@@ -731,14 +766,14 @@ def update_far_field(references, fits, out, captures=None, progress=print):
     for path in (readme_path, json_path):
         if not os.path.isfile(path):
             raise InputError(f"--far-field-only: {path} missing (run the full validation first)")
-    rows = far_field_results(references, predict.ProfileSet.load(fits), progress)
+    rows = far_field_results(references, predict.ProfileSet.load(fits, apparatus), progress)
     if not rows:
         raise InputError(f"--far-field-only: no references in {references} (run `make references`)")
     with open(readme_path, encoding="utf-8") as handle:
         readme = handle.read()
     with open(json_path, encoding="utf-8") as handle:
         results = json.load(handle)
-    alternatives = far_field_alternatives(references, captures, fits, progress) if captures else {}
+    alternatives = far_field_alternatives(references, captures, fits, progress, apparatus) if captures else {}
     results["far_field"] = rows
     results["far_field_cause"] = alternatives
     _atomic_write(readme_path, splice_far_field(readme, rows, alternatives))
@@ -746,7 +781,7 @@ def update_far_field(references, fits, out, captures=None, progress=print):
     return rows
 
 
-def far_field_alternatives(references, captures, fits, progress=print):
+def far_field_alternatives(references, captures, fits, progress=print, apparatus=None):
     """Where the far-field error comes from: per reference, the rel. L2 of (a) `floor-map --engine model`
     (the fitted cones of ``fits``), (b) the same with the free crossing cones (``fits/crossing``: I(theta) and
     a(theta) fitted to the photographs alone, interpolated in fill by quantile displacement) and (c) at the
@@ -759,8 +794,8 @@ def far_field_alternatives(references, captures, fits, progress=print):
     from ..rig.references import load_reference
     from . import metrics
 
-    apparatus = load_apparatus()
-    current = predict.ProfileSet.load(fits)
+    apparatus = apparatus or load_apparatus()
+    current = predict.ProfileSet.load(fits, apparatus)
     free_paths = sorted(glob.glob(os.path.join(fits, "crossing", "*.json")))
     free = predict.ProfileSet([CausticConeProfile.load_json(p) for p in free_paths], apparatus) if free_paths else None
     out = {}

@@ -1,7 +1,7 @@
 """`python -m caustic_cones floor-map`: the floor-map contract of APPARATUS.md.
 
     floor-map --fixture {round,cone,flat} --fill W --height H [--tilt DEG] [--extent E]
-              [--res N] [--engine model|cycles|eevee] [--samples S] --out map.exr
+              [--res N] [--engine model|cycles|eevee] [--samples S] [--apparatus FILE] --out map.exr
 
 Writes a single-channel float EXR (W/m^2 per W of flame flux; row 0 at +y, column 0
 at -x seen from above, pixel centres; on a tilted floor u = (cos t, 0, -sin t),
@@ -43,6 +43,9 @@ def add_arguments(parser):
                         "at that fill times the neighbouring fits' photo corrections (default; quantile displacement "
                         "for profiles without ray optics), quantile displacement guided by the point-flame ray "
                         "optics, plain quantile displacement, or a linear blend of I")
+    parser.add_argument("--apparatus", default=None,
+                        help="the lamp description (default: the apparatus.toml of the captures folder the profiles "
+                             "were fitted in, else the project's captures/apparatus.toml)")
     parser.add_argument("--out", required=True, help="output EXR path")
 
 
@@ -64,11 +67,28 @@ def check_arguments(args):
         raise InputError(f"--out {args.out} must name an .exr file")
 
 
+def description(args):
+    """The apparatus to predict with: ``--apparatus``, else the profiles' captures folder's own file."""
+    import os
+
+    from ..core.apparatus import load_apparatus
+
+    if args.apparatus is not None:
+        if not os.path.isfile(args.apparatus):
+            raise InputError(f"--apparatus {args.apparatus}: no such file")
+        return load_apparatus(args.apparatus)
+    if args.profiles:
+        own = os.path.join(os.path.dirname(os.path.abspath(args.profiles)), "apparatus.toml")
+        if os.path.isfile(own):
+            return load_apparatus(own)
+    return load_apparatus()
+
+
 def render(args):
     """(irradiance, seconds, extrapolated) for parsed arguments."""
     from . import predict
 
-    profiles = predict.ProfileSet.load(args.profiles)
+    profiles = predict.ProfileSet.load(args.profiles, apparatus=description(args))
     tilt = math.radians(args.tilt)
     start = time.perf_counter()
     if args.engine == "model":

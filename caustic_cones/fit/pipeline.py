@@ -4,14 +4,26 @@ For every capture folder ``captures/<fixture>-<fill>-<height>/``:
 photos -> HDR -> markers -> calibrated floor irradiance (``calibrate``) on a grid of
 ``PROFILE_RES`` pixels (the photo's own resolution, 2.3 mm) -> axis and azimuthal
 profile in one-pixel bins, plus the same in ``SECTORS`` azimuthal sectors.
-For every fixture/fill: the physical crossing cone (``cone.fit_physical``: I(theta) and the
-apex spread a_q(theta) from the 3-D ray optics of the finite flame through the apparatus,
-``raytrace.prior``; the source blur and a smooth correction c(theta) of I from the photographs
-of all its heights), unless the photographs disagree with it (its worst height residual more
-than ``PRIOR_TOLERANCE`` above the free fit's), then the free crossing cone (apex depth
-a(theta) on knots, source blur, ``cone.fit_cone``, I extended past the measured angles by the
-apparatus' geometry); its uncertainty band (sector refits, 2 standard errors, plus the
-calibration uncertainty ``CALIBRATION_UNCERTAINTY`` in quadrature); saved as JSON + IES.
+For every fixture/fill three models are fitted to the photographs of all its heights: the
+photograph-led crossing cone (:mod:`.photo_fit`: the description's 3-D ray optics,
+``raytrace.prior``, as the starting shape, warped and re-weighted by the photographs), the
+description's own crossing cone (``cone.fit_physical``: the ray optics with a source blur and a
+smooth factor on 10 degree knots pulled to 1) and the free crossing cone (``cone.fit_cone``: apex
+depth a(theta) on knots, I extended past the measured angles by the apparatus' geometry). The one
+kept is the one that best predicts a height it was not fitted to: each is refitted to the two
+lower heights and scored on the highest (``held_out``; the direction the far field extrapolates
+in). Per capture the fit reports how far photographs and description disagree
+(``description_rel_l2``: the description's ray optics against that height's photographs, next to
+the kept fit's residual; a warning when the description is clearly wrong, ``DISAGREEMENT_WARNING``).
+The uncertainty band comes from what was measured (:func:`uncertainty_band`): the azimuthal sector
+refits (photo noise and asymmetry), the held-out height error (the spread between heights), the fit
+residual, the calibration scale and, past the photographed angles where only the description
+speaks, the description's disagreement. Saved as JSON + IES.
+
+The apparatus description is ``--apparatus FILE``, else the captures folder's own
+``apparatus.toml``, else the project's (``captures/apparatus.toml``). A capture folder with photos
+but no ``meta.toml`` is an error; a fixture/fill with fewer heights than the description's is fitted
+with the heights it has, and says so.
 Also saved: the free crossing cone (``crossing/``), the single-apex near-field cone (``near_field/``), the
 leave-one-height-out fit (ground + six_inch only, ``loo_height/``), the ideal cone
 fitted to each height alone, and each capture's measured floor map (EXR, 256 px)
@@ -31,7 +43,7 @@ import numpy as np
 from ..core.apparatus import load_apparatus
 from ..core.errors import InputError
 from ..core.ies import write_ies
-from . import calibrate, cone, photos, radial, raytrace
+from . import calibrate, cone, photo_fit, photos, radial, raytrace
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CAPTURES = os.path.join(ROOT, "captures")
@@ -41,7 +53,11 @@ MAP_RES = 256
 EXTENT = 1.2
 SECTORS = 8
 CALIBRATION_UNCERTAINTY = 0.02   # relative, 1 sigma: residual scale error measured on the captures (see report)
-PRIOR_TOLERANCE = 0.15           # physical fit kept if its worst height residual is within this of the free fit's
+DEPTH_QUANTILES = 32             # offset quantiles per direction of the ray-optics prior (8 lost 10-16 % at 6 in/ground)
+DISAGREEMENT_WARNING = 0.10      # warn when the description is this far (rel L2) from a height's photographs ...
+DISAGREEMENT_FACTOR = 2.0        # ... and this many times farther than the kept fit
+CONTRADICTION = 0.35             # no model explains a height's photographs better than this: not one lamp
+MODELS = ("photo", "physical", "crossing")
 HEIGHT_ORDER = ("ground", "six_inch", "fifteen_inch")
 FILL_ORDER = ("none", "medium", "high")
 
@@ -53,12 +69,31 @@ def add_arguments(parser):
     parser.add_argument("--hdr", choices=calibrate.HDR_METHODS, default="srgb", help="HDR merge (default srgb)")
     parser.add_argument("--export-builtins", action="store_true",
                         help="also copy the fitted profiles into the add-on's built-ins (caustic_cones/profiles)")
+    parser.add_argument("--apparatus", default=None,
+                        help="the lamp description (default: <captures>/apparatus.toml if present, "
+                             "else the project's captures/apparatus.toml)")
+
+
+def resolve_apparatus(captures, path=None):
+    """The description to fit with: ``path``, else the captures folder's own apparatus.toml, else the project's."""
+    if path is not None:
+        if not os.path.isfile(path):
+            raise InputError(f"--apparatus {path}: no such file")
+        return load_apparatus(path)
+    own = os.path.join(captures, "apparatus.toml")
+    return load_apparatus(own if os.path.isfile(own) else None)
 
 
 def capture_folders(captures):
+    """Capture folders (with meta.toml) of ``captures``; a folder of photos without meta.toml is an error."""
     folders = []
-    for meta in sorted(glob.glob(os.path.join(captures, "*", "meta.toml"))):
-        folders.append(os.path.dirname(meta))
+    for folder in sorted(glob.glob(os.path.join(captures, "*", ""))):
+        folder = os.path.dirname(folder)
+        if os.path.isfile(os.path.join(folder, "meta.toml")):
+            folders.append(folder)
+        elif os.path.isdir(os.path.join(folder, "photos")):
+            raise InputError(f"{os.path.join(folder, 'meta.toml')}: missing (the capture's photographer's notes: "
+                             "fixture, fill, height, exposures)")
     return folders
 
 
@@ -107,20 +142,26 @@ def observation(measured, profile=None):
 
 
 def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None):
-    """Fitted ConeFit and full profile for one fixture/fill's measured captures.
+    """Fitted ConeFit, full profile and the sector standard error of I for one fixture/fill's captures.
 
-    ``model`` "physical" needs the ray-optics ``prior`` (``raytrace.prior`` of the group's configuration)."""
+    ``model`` "photo" and "physical" need the ray-optics ``prior`` (``raytrace.prior`` of the group's
+    configuration). The profile's band is the sector one; :func:`uncertainty_band` replaces it once the
+    held-out error is known."""
     observations = [observation(m) for m in group]
     name = f"{group[0]['fixture']}-{group[0]['fill_name']}"
     try:
-        if model == "physical":
+        if model == "photo":
+            fit = photo_fit.fit_photo(observations, prior)
+        elif model == "physical":
             fit = cone.fit_physical(observations, prior)
         else:
             fit = cone.fit_cone(observations, model, start_fit=start_fit)
     except cone.ConvergenceError as error:
         raise InputError(f"{name}: {error}") from None
     sector_sets = [[observation(m, m["sectors"][k]) for m in group] for k in range(SECTORS)]
-    if model == "physical":
+    if model == "photo":
+        sigma = photo_fit.sector_uncertainty(fit, prior, sector_sets)
+    elif model == "physical":
         sigma = cone.physical_sector_uncertainty(fit, prior, sector_sets)
     else:
         sigma = cone.sector_uncertainty(fit, sector_sets)
@@ -139,7 +180,7 @@ def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None):
         "uncertainty": "intensity_low/high = I -/+ sqrt((2 sem_sectors)^2 + (2 * 0.02 I)^2): "
                        f"{SECTORS} azimuthal sector refits and the calibration scale",
     }
-    if model == "physical":
+    if model in ("physical", "photo"):
         provenance["ray_optics"] = {
             "rays": prior.rays, "seed": raytrace.SEED, "lost_flux": prior.lost,
             "apex_quantiles": int(prior.offsets.shape[1]), "correction": fit.correction,
@@ -147,33 +188,114 @@ def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None):
                        "finite flame through the apparatus (caustic_cones.fit.raytrace); s and c from the photographs"}
         provenance["extension"] = {"measured_theta_max_deg": math.degrees(fit.theta_max),
                                    "rule": "beyond the measured angles: the ray optics (c tapers to 1)"}
+    if model == "photo":
+        provenance["ray_optics"]["warp"] = fit.warp.to_dict()
+        provenance["ray_optics"]["meaning"] = (
+            "photograph-led crossing cone (caustic_cones.fit.photo_fit): the ray optics of the description with "
+            "its apex offsets moved by shift_m tan(theta), their spread (and skew) scaled by spread, I = I_ray c "
+            "(c on 2 degree knots, smoothness chosen on held-out height), source blur from the photographs")
     profile = cone.extend_profile(fit, first["configuration"], apparatus.materials.glass_ior,
                                   fixture=first["fixture"], fill=first["fill"], provenance=provenance, band=band)
-    return fit, profile
+    return fit, profile, sigma
 
 
-def fit_best(group, apparatus, prior, start_fit=None):
-    """The physical fit unless the photographs disagree with the apparatus' ray optics.
+def held_out_rel_l2(fit, measured):
+    """Relative L2 (ring-area weighted radial profile) of a fit's prediction at a capture it was not fitted to."""
+    obs = observation(measured)
+    model = cone.predict_radial(fit, obs.radius, obs.flame_z, fit.depth())
+    w = cone._weights(obs)
+    return math.sqrt(float(np.sum((w * (model - np.nan_to_num(obs.mean))) ** 2)))
 
-    Both the free crossing cone and the physical one (:func:`cone.fit_physical`) are fitted; the physical one
-    is kept when its worst per-height residual is within ``PRIOR_TOLERANCE`` of the free fit's (the prior
-    explains the photographs), otherwise the free crossing cone (the photographs show a lamp the apparatus
-    description does not). Returns (fit, profile, choice dict, the free crossing cone's profile)."""
-    free_fit, free_profile = fit_group(group, apparatus, "crossing", start_fit=start_fit)
-    choice = {"free_crossing_worst_residual": max(free_fit.residuals.values()), "tolerance": PRIOR_TOLERANCE}
-    try:
-        physical_fit, physical_profile = fit_group(group, apparatus, "physical", prior=prior)
-    except InputError:
-        physical_fit = None
-    if physical_fit is not None:
-        choice["physical_worst_residual"] = max(physical_fit.residuals.values())
-        if choice["physical_worst_residual"] <= choice["free_crossing_worst_residual"] + PRIOR_TOLERANCE:
-            choice["chosen"] = "physical"
-            physical_profile.provenance["model_choice"] = choice
-            return physical_fit, physical_profile, choice, free_profile
-    choice["chosen"] = "crossing"
-    free_profile.provenance["model_choice"] = choice
-    return free_fit, free_profile, choice, free_profile
+
+def fit_best(group, apparatus, prior, start_fit=None, progress=print):
+    """The model (of ``MODELS``) that best predicts the highest height from the lower ones, fitted to all.
+
+    Every model is fitted to all heights and, separately, to all but the highest; the one whose fit to the
+    lower heights is closest to the highest height's photographs (``held_out_rel_l2``) is kept. Returns
+    (fit, profile, sector sigma, choice dict, {model: (fit, profile)} of all, {model: lower-heights
+    profile})."""
+    name = f"{group[0]['fixture']}-{group[0]['fill_name']}"
+    full, lower_fits, errors = {}, {}, {}
+    lower, held = group[:-1], group[-1]
+    for model in MODELS:
+        try:
+            full[model] = fit_group(group, apparatus, model, start_fit=start_fit, prior=prior)
+        except InputError as error:
+            progress(f"{name}: model {model} failed ({error})")
+            continue
+        if len(group) >= 2:
+            try:
+                lower_fit, lower_profile, _ = fit_group(lower, apparatus, model, prior=prior)
+            except InputError:
+                continue
+            lower_fits[model] = lower_profile
+            errors[model] = held_out_rel_l2(lower_fit, held)
+    if not full:
+        raise InputError(f"{name}: no model fits the photographs")
+    candidates = [m for m in MODELS if m in full and (m in errors or not errors)]
+    chosen = min(candidates, key=lambda m: errors.get(m, 0.0) if errors else MODELS.index(m))
+    choice = {"rule": f"held-out height: fitted to {', '.join(m['height_name'] for m in lower)}, "
+                      f"scored on {held['height_name']} (rel L2 of the radial profile)",
+              "held_out_rel_l2": errors, "held_out_capture": held["name"] if errors else None,
+              "worst_residual": {m: max(f[0].residuals.values()) for m, f in full.items()}, "chosen": chosen}
+    if "physical" in full:
+        choice["physical_worst_residual"] = choice["worst_residual"]["physical"]
+    if "crossing" in full:
+        choice["free_crossing_worst_residual"] = choice["worst_residual"]["crossing"]
+    fit, profile, sigma = full[chosen]
+    profile.provenance["model_choice"] = choice
+    return fit, profile, sigma, choice, full, lower_fits
+
+
+def uncertainty_band(fit, sigma, held_out, residuals, disagreement):
+    """(low, high, parts): I -/+ 2 sigma_rel I on the fit's nodes (then the profile's extension), with
+
+        sigma_rel^2 = (sem_sectors / I)^2 + CALIBRATION_UNCERTAINTY^2 + e_model^2          (photographed angles)
+        sigma_rel^2 = CALIBRATION_UNCERTAINTY^2 + e_model^2 + d^2                          (beyond them)
+
+    e_model = the larger of the held-out height error and the rms fit residual (the spread between heights
+    and what the model cannot follow), d = the median disagreement of photographs and description (beyond the
+    photographed angles only the description speaks). A band of 2 sigma: it claims to hold the truth ~95 %
+    of the time."""
+    intensity = np.asarray(fit.intensity)
+    rms_residual = math.sqrt(float(np.mean([v * v for v in residuals.values()])))
+    e_model = max(float(held_out or 0.0), rms_residual)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sector = np.where(intensity > 0, np.asarray(sigma) / intensity, 0.0)
+    inside = np.sqrt(sector ** 2 + CALIBRATION_UNCERTAINTY ** 2 + e_model ** 2)
+    beyond = math.sqrt(CALIBRATION_UNCERTAINTY ** 2 + e_model ** 2 + disagreement ** 2)
+    relative = np.where(np.asarray(fit.theta) <= fit.theta_max, inside, beyond)
+    low, high = np.maximum(intensity * (1 - 2 * relative), 0.0), intensity * (1 + 2 * relative)
+    parts = {"calibration": CALIBRATION_UNCERTAINTY, "model": e_model, "held_out": held_out,
+             "rms_residual": rms_residual, "description_disagreement": disagreement,
+             "sector_median": float(np.median(sector[np.asarray(fit.theta) <= fit.theta_max]))}
+    return low, high, parts
+
+
+def description_profile(prior, first, source):
+    """The description's own crossing cone (its ray optics, no photograph): what it predicts unaided."""
+    provenance = {"kind": "description", "description_file": source, "rays": prior.rays,
+                  "apex_depth": {"theta_deg": np.degrees(prior.depth_theta).tolist(), "offset_m": prior.offsets.tolist(),
+                                 "skew_m": prior.skew.tolist(),
+                                 "meaning": "the ray optics of the description (caustic_cones.fit.raytrace)"}}
+    return cone.CausticConeProfile(theta=prior.theta.copy(), intensity=prior.intensity.copy(),
+                                   apex_offset=prior.mean_depth(), source_radius=0.0, fixture=first["fixture"],
+                                   fill=first["fill"], provenance=provenance)
+
+
+def disagreement_report(group, prior, fit):
+    """{capture: {description_rel_l2, fit_rel_l2, noise_rel_l2, warning}}: how far the description's own ray
+    optics (no correction, best blur) are from each height's photographs, next to the kept fit."""
+    observations = [observation(m) for m in group]
+    described = photo_fit.description_residuals(observations, prior)
+    rows = {}
+    for obs in observations:
+        w = cone._weights(obs)
+        noise = math.sqrt(float(np.sum((w * np.nan_to_num(obs.sem)) ** 2)))
+        d, f = described[obs.name], fit.residuals[obs.name]
+        rows[obs.name] = {"description_rel_l2": d, "fit_rel_l2": f, "noise_rel_l2": noise,
+                          "warning": bool(d > DISAGREEMENT_WARNING and d > DISAGREEMENT_FACTOR * f)}
+    return rows
 
 
 def _atomic_json(path, data):
@@ -199,44 +321,92 @@ def _groups(measured):
     return groups
 
 
-def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=False, progress=print):
+def _check_heights(groups, apparatus, progress):
+    """Say which heights a fixture/fill was fitted without (an explicit choice, logged)."""
+    for key, group in sorted(groups.items()):
+        names = {m["height_name"] for m in group}
+        missing = [h for h in HEIGHT_ORDER if h in apparatus.heights and h not in names]
+        if missing:
+            progress(f"{key}: fitting {len(group)} of {len(group) + len(missing)} heights "
+                     f"(no capture folder for {', '.join(missing)})")
+
+
+def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=False, progress=print,
+            apparatus=None):
     from ..core.exr import write_exr
 
-    apparatus = load_apparatus()
+    if not os.path.isdir(captures):
+        raise InputError(f"--captures {captures}: no such folder")
+    apparatus = apparatus or resolve_apparatus(captures)
     folders = capture_folders(captures)
     if configs:
         folders = [f for f in folders if any(os.path.basename(f).startswith(c) for c in configs)]
     if not folders:
         raise InputError(f"no capture folders (with meta.toml) in {captures}"
                          + (f" matching {' '.join(configs)}" if configs else ""))
+    progress(f"description: {apparatus.source}")
     measured = []
     for folder in folders:
         progress(f"measure {os.path.basename(folder)}")
         measured.append(measure_capture(folder, apparatus, hdr_method))
+    groups = _groups(measured)
+    _check_heights(groups, apparatus, progress)
     results = {}
-    for key, group in sorted(_groups(measured).items()):
+    for key, group in sorted(groups.items()):
         progress(f"fit {key} ({len(group)} heights)")
-        near_fit, near_profile = fit_group(group, apparatus, "near_field")
+        near_fit, near_profile, _ = fit_group(group, apparatus, "near_field")
         near_profile.provenance["kind"] = "near-field-single-apex"
         first = group[0]
-        prior = raytrace.prior(apparatus.configuration(first["fixture"], first["fill"], 0.0))
-        fit, profile, choice, free_profile = fit_best(group, apparatus, prior, start_fit=near_fit)
-        free_profile = cone.CausticConeProfile.from_dict(free_profile.to_dict())
-        free_profile.provenance["kind"] = "free-crossing-cone"
-        progress(f"{key}: model {choice['chosen']} (worst residual physical "
-                 f"{choice.get('physical_worst_residual', math.nan):.3f}, free crossing "
-                 f"{choice['free_crossing_worst_residual']:.3f})")
+        prior = raytrace.prior(apparatus.configuration(first["fixture"], first["fill"], 0.0),
+                               quantiles=DEPTH_QUANTILES)
+        fit, profile, sigma, choice, full, lower = fit_best(group, apparatus, prior, start_fit=near_fit,
+                                                             progress=progress)
+        worst = max(fit.residuals, key=fit.residuals.get)
+        if fit.residuals[worst] > CONTRADICTION:
+            raise InputError(f"{key}: the photographs of {', '.join(m['name'] for m in group)} cannot be one lamp: "
+                             f"no model fits them together closer than {100 * fit.residuals[worst]:.0f} % "
+                             f"({worst}; more than {100 * CONTRADICTION:.0f} %)")
+        disagreement = disagreement_report(group, prior, fit)
+        d_median = float(np.median([row["description_rel_l2"] for row in disagreement.values()]))
+        held_out = choice["held_out_rel_l2"].get(choice["chosen"])
+        low, high, parts = uncertainty_band(fit, sigma, held_out, fit.residuals, d_median)
+        n = fit.theta.size
+        profile.intensity_low = np.r_[low, profile.intensity_low[n:]]
+        profile.intensity_high = np.r_[high, profile.intensity_high[n:]]
+        profile.provenance["uncertainty"] = (
+            "intensity_low/high = I (1 -/+ 2 sigma_rel), sigma_rel^2 = (sem_sectors/I)^2 + calibration^2 + "
+            "model^2 over the photographed angles, calibration^2 + model^2 + description_disagreement^2 beyond "
+            "(caustic_cones.fit.pipeline.uncertainty_band); a 2 sigma band")
+        profile.provenance["uncertainty_parts"] = parts
+        profile.provenance["description"] = {"file": apparatus.source, "disagreement": disagreement,
+                                             "median_description_rel_l2": d_median}
+        progress(f"{key}: model {choice['chosen']} (held-out {choice.get('held_out_capture')}: "
+                 + ", ".join(f"{m} {100 * v:.1f} %" for m, v in choice["held_out_rel_l2"].items()) + ")")
+        for name, row in disagreement.items():
+            progress(f"{name}: description {100 * row['description_rel_l2']:.1f} % from the photographs, "
+                     f"fit {100 * row['fit_rel_l2']:.1f} %, photo noise {100 * row['noise_rel_l2']:.1f} %")
+            if row["warning"]:
+                warp = (profile.provenance.get("ray_optics") or {}).get("warp")
+                hint = (f" (the photographs move the optics {1000 * warp['shift_m']:+.1f} mm, scale the apex spread "
+                        f"x{warp['spread']:.2f}, blur {1000 * warp['source_radius_m']:.1f} mm)" if warp else "")
+                progress(f"warning: {name}: the description ({os.path.basename(apparatus.source)}) is clearly wrong "
+                         f"for this lamp: its ray optics are {100 * row['description_rel_l2']:.0f} % from the "
+                         f"photographs, the fit {100 * row['fit_rel_l2']:.0f} %{hint}; re-measure the flame "
+                         "height and size, the water level and the vessel")
+        free_profile = cone.CausticConeProfile.from_dict(full["crossing"][1].to_dict()) if "crossing" in full else None
+        if free_profile is not None:
+            free_profile.provenance["kind"] = "free-crossing-cone"
         entry = {"fit": fit, "profile": profile, "group": group, "near_field": near_profile,
-                 "free_crossing": free_profile}
+                 "free_crossing": free_profile, "choice": choice,
+                 "description": description_profile(prior, first, apparatus.source)}
         by_height = {m["height_name"]: m for m in group}
-        if "fifteen_inch" in by_height and len(group) >= 3:
-            fewer = [m for m in group if m["height_name"] != "fifteen_inch"]
-            _, loo, _, _ = fit_best(fewer, apparatus, prior)
+        if "fifteen_inch" in by_height and len(group) >= 3 and choice["chosen"] in lower:
+            loo = lower[choice["chosen"]]
             loo.provenance["kind"] = "leave-one-height-out"
             entry["loo_height"] = loo
         entry["ideal"] = {}
         for m in group:
-            _, ideal = fit_group([m], apparatus, model="ideal")
+            _, ideal, _ = fit_group([m], apparatus, model="ideal")
             ideal.provenance["kind"] = "ideal-single-height"
             entry["ideal"][m["name"]] = ideal
         results[key] = entry
@@ -254,7 +424,9 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
         entry["profile"].save_json(os.path.join(out, key + ".json"))
         write_ies(entry["profile"], os.path.join(out, key + ".ies"))
         entry["near_field"].save_json(os.path.join(out, "near_field", key + ".json"))
-        entry["free_crossing"].save_json(os.path.join(out, "crossing", key + ".json"))
+        if entry["free_crossing"] is not None:
+            entry["free_crossing"].save_json(os.path.join(out, "crossing", key + ".json"))
+        entry["description"].save_json(os.path.join(out, "description", key + ".json"))
         if "loo_height" in entry:
             entry["loo_height"].save_json(os.path.join(out, "loo_height", key + ".json"))
         for name, ideal in entry["ideal"].items():
@@ -268,6 +440,7 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
 
 
 def run(args):
+    apparatus = resolve_apparatus(args.captures, args.apparatus)
     out = args.out or os.path.join(args.captures, "fits")
-    run_fit(args.captures, out, args.config, args.hdr, args.export_builtins)
+    run_fit(args.captures, out, args.config, args.hdr, args.export_builtins, apparatus=apparatus)
     return 0

@@ -362,12 +362,17 @@ class Prior:
                    np.array(d["offsets"]), np.array(d["skew"]), int(d["rays"]), float(d["lost"]))
 
 
-def prior(configuration, rays=None, seed=SEED):
-    """Trace ``rays`` (default ``FIT_RAYS``) flame rays through ``configuration``, reduced to a :class:`Prior`."""
+def prior(configuration, rays=None, seed=SEED, quantiles=DEPTH_QUANTILES):
+    """Trace ``rays`` (default ``FIT_RAYS``) flame rays through ``configuration``, reduced to a :class:`Prior`
+    with ``quantiles`` offset quantiles per direction."""
     rays = FIT_RAYS if rays is None else int(rays)
-    escaped = trace(configuration, rays, seed)
+    return prior_from_rays(trace(configuration, rays, seed), rays, quantiles)
+
+
+def prior_from_rays(escaped, rays, quantiles=DEPTH_QUANTILES):
+    """The :class:`Prior` of traced rays (``rays`` = how many were emitted)."""
     theta = np.arange(0.0, math.pi + PRIOR_STEP / 2, PRIOR_STEP)
     edges = np.r_[0.0, 0.5 * (theta[:-1] + theta[1:]), math.pi]
     knots = np.arange(0.0, math.pi / 2 + DEPTH_STEP / 2, DEPTH_STEP)
-    return Prior(theta, escaped.intensity(edges), knots, offset_quantiles(escaped, knots, DEPTH_QUANTILES),
+    return Prior(theta, escaped.intensity(edges), knots, offset_quantiles(escaped, knots, quantiles),
                  skew_quantiles(escaped, knots, SKEW_QUANTILES), rays, escaped.lost)

@@ -33,15 +33,21 @@ def test_fit_writes_profiles_that_predict_the_floor(captures, tmp_path, monkeypa
     monkeypatch.setattr(cone, "CROSSING_ITERATIONS", 60)   # test budget; the synthetic apex is constant anyway
     monkeypatch.setattr(raytrace, "FIT_RAYS", 20000)
     out = str(tmp_path / "fits")
-    results = pipeline.run_fit(captures, out, progress=lambda *_: None)
-    fit = results["round-none"]["fit"]
-    # the synthetic ring is not what the apparatus' round lamp without water sends: the ray-optics prior
-    # does not explain these photographs, and the fit falls back to the free crossing cone
+    log = []
+    results = pipeline.run_fit(captures, out, progress=log.append)
+    # no ground capture: fitted with the two heights there are, and said so
+    assert any("fitting 2 of 3 heights (no capture folder for ground)" in line for line in log), log
+    # every model is scored on the height it was not fitted to; the best one is kept
     choice = results["round-none"]["profile"].provenance["model_choice"]
-    assert choice["chosen"] == "crossing"
-    assert choice["physical_worst_residual"] > choice["free_crossing_worst_residual"] + pipeline.PRIOR_TOLERANCE
+    assert set(choice["held_out_rel_l2"]) == set(pipeline.MODELS)
+    assert choice["chosen"] == min(choice["held_out_rel_l2"], key=choice["held_out_rel_l2"].get)
+    assert choice["held_out_capture"] == "round-none-fifteen_inch"
+    # the synthetic ring is not what the description's round lamp without water sends: the fit says so
+    disagreement = results["round-none"]["profile"].provenance["description"]["disagreement"]
+    assert all(row["warning"] for row in disagreement.values()), disagreement
+    assert any(line.startswith("warning: round-none-six_inch: the description") for line in log), log
     assert os.path.exists(os.path.join(out, "crossing", "round-none.json"))
-    assert abs(fit.apex_offset - APEX_OFFSET) < 0.02   # two high floors pin the apex only loosely
+    assert os.path.exists(os.path.join(out, "description", "round-none.json"))
     profile = CausticConeProfile.load_json(os.path.join(out, "round-none.json"))
     assert os.path.exists(os.path.join(out, "round-none.ies"))
     assert len(profile.provenance["photographs"]) == 16
@@ -107,6 +113,51 @@ def test_bad_capture_exits_2_with_one_line_and_writes_nothing(case, captures, tm
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2
     assert len(err) == 1 and "round-none-six_inch" in err[0] and message in err[0], err
+    assert not os.path.exists(out)
+
+
+def test_missing_meta_toml_exits_2_naming_the_file(captures, tmp_path, capsys):
+    root = tmp_path / "partial"
+    shutil.copytree(captures, root)
+    os.remove(root / "round-none-six_inch" / "meta.toml")
+    out = str(tmp_path / "fits")
+    status = cli.main(["fit", "--captures", str(root), "--out", out])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1, err
+    assert os.path.join("round-none-six_inch", "meta.toml") in err[0] and "missing" in err[0]
+    assert not os.path.exists(out)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (None, "no such file"),
+    (lambda text: text.replace("radius = 0.005\n", ""), "missing key flame.radius"),
+    (lambda text: text.replace("glass_ior = 1.52", "glass_ior = 0.7"), "materials.glass_ior must be >= 1"),
+])
+def test_bad_apparatus_exits_2_naming_the_file_and_writes_nothing(edit, message, captures, tmp_path, capsys):
+    path = tmp_path / "lamp.toml"
+    if edit is not None:
+        path.write_text(edit(open(load_apparatus().source, encoding="utf-8").read()), encoding="utf-8")
+    out = str(tmp_path / "fits")
+    status = cli.main(["fit", "--captures", captures, "--out", out, "--apparatus", str(path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "lamp.toml" in err[0] and message in err[0], err
+    assert not os.path.exists(out)
+
+
+def test_photographs_that_cannot_be_one_lamp_exit_2(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(raytrace, "FIT_RAYS", 20000)
+    monkeypatch.setattr(cone, "CROSSING_ITERATIONS", 40)
+    apparatus = load_apparatus()
+    root = tmp_path / "mixed"
+    # the ring lies farther out at 6 in (40 deg, r = 0.23 m) than at 15 in (15 deg, r = 0.13 m): no lamp does that
+    for height, ring in (("six_inch", lambda t: synthetic.ring_intensity(t, 40.0, 2.0, base=0.0)),
+                         ("fifteen_inch", lambda t: synthetic.ring_intensity(t, 15.0, 2.0, base=0.0))):
+        flame_z = apparatus.configuration("round", "none", height).flame_center[2]
+        synthetic.write_capture(str(root / f"round-none-{height}"), ring, flame_z, height=height, seed=3)
+    out = str(tmp_path / "fits")
+    status = cli.main(["fit", "--captures", str(root), "--out", out])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "cannot be one lamp" in err[0], err
     assert not os.path.exists(out)
 
 

@@ -1,0 +1,235 @@
+"""Departed lamps (:mod:`caustic_cones.rig.departed`): how well a lamp that departs from its description is
+predicted from its photographs, with the nominal description given to the fit.
+
+Per lamp (``captures/departed/<lamp>/``: its captures, its references at 1 m and 2.5 m, and its fits made with
+``fit --captures <lamp>/captures --apparatus captures/apparatus.toml --out <lamp>/fits``) and per target (each
+captured height's ``floor.exr`` and each reference), the relative L2 of four predictions:
+
+* description: the nominal description's own ray optics, no photograph (``<lamp>/fits/description``);
+* nominal fit: the project's fit of the nominal captures (``captures/fits``), which never saw this lamp;
+* fitted: the lamp's own fit (``<lamp>/fits``), what a user with these photographs gets;
+* measurement: the photographs' floor map itself (captured heights only).
+
+Targets: at every captured height the fitted cone within max(4 %, 1.5 x the measurement's error); far field
+median <= 6 %, worst <= 10 %. Band coverage: the fit's uncertainty band (``intensity_low/high``, a 2 sigma band)
+predicts a floor band [E_low, E_high]; coverage = the flux-weighted fraction (weights 2 pi r E_truth dr) of the
+truth's one-pixel radial bins inside it, which the band claims to be ~95 %.
+"""
+import glob
+import json
+import math
+import os
+import statistics
+import tomllib
+
+import numpy as np
+
+from ..core.errors import InputError
+
+SECTION_TITLE = "## 8. Departed lamps: lamps that differ from their description"
+CAPTURED_TARGET = 0.04
+CAPTURED_FACTOR = 1.5
+FAR_MEDIAN_TARGET = 0.06
+FAR_WORST_TARGET = 0.10
+CLAIMED_COVERAGE = 0.95
+HEIGHTS = ("ground", "six_inch", "fifteen_inch")
+
+
+def lamp_folders(root):
+    return sorted(os.path.dirname(p) for p in glob.glob(os.path.join(root, "*", "departures.toml")))
+
+
+def _band_profile(profile, which):
+    from ..core.profile import CausticConeProfile
+
+    values = profile.intensity_low if which == "low" else profile.intensity_high
+    return CausticConeProfile(theta=profile.theta, intensity=values, apex_offset=profile.apex_offset,
+                              source_radius=profile.source_radius, fixture=profile.fixture, fill=profile.fill,
+                              provenance=profile.provenance)
+
+
+def coverage(truth, low, high, extent):
+    """Flux-weighted fraction of the truth's radial bins inside [low, high] (module docstring)."""
+    from .metrics import radial_mean
+
+    r, t = radial_mean(truth, extent)
+    _, lo = radial_mean(low, extent)
+    _, hi = radial_mean(high, extent)
+    ok = np.isfinite(t) & np.isfinite(lo) & np.isfinite(hi) & (t > 0)
+    weight = r[ok] * t[ok]
+    inside = (t[ok] >= lo[ok]) & (t[ok] <= hi[ok])
+    return float(np.sum(weight * inside) / max(np.sum(weight), 1e-300))
+
+
+def departed_results(root, nominal_fits, apparatus, progress=print):
+    """{lamp: {fixture, fill, departures, fit, targets: {target: {...}}}} for every fitted departed lamp."""
+    from ..core.exr import read_exr
+    from ..core.profile import CausticConeProfile
+    from ..fit import predict
+    from ..rig.references import load_reference
+    from .metrics import relative_l2
+
+    nominal = predict.ProfileSet.load(nominal_fits, apparatus)
+    out = {}
+    for folder in lamp_folders(root):
+        lamp = os.path.basename(folder)
+        with open(os.path.join(folder, "departures.toml"), "rb") as handle:
+            doc = tomllib.load(handle)
+        fixture, fill_name = doc["fixture"], doc["fill"]
+        key = f"{fixture}-{fill_name}"
+        fits = os.path.join(folder, "fits")
+        if not os.path.isfile(os.path.join(fits, key + ".json")):
+            progress(f"departed {lamp}: no fit in {fits} (run `make fit`)")
+            continue
+        own = predict.ProfileSet.load(fits, apparatus)
+        fitted = own.profiles[fixture][apparatus.liquid.fill(fill_name)]
+        description = CausticConeProfile.load_json(os.path.join(fits, "description", key + ".json"))
+        fill = apparatus.liquid.fill(fill_name)
+        targets = []
+        for height_name in HEIGHTS:
+            config = f"{fixture}-{fill_name}-{height_name}"
+            truth_path = os.path.join(folder, "captures", config, "floor.exr")
+            if os.path.isfile(truth_path):
+                measured = read_exr(os.path.join(fits, "measured", config + ".exr")).astype(np.float64)
+                targets.append((height_name, read_exr(truth_path).astype(np.float64), apparatus.height(height_name),
+                                1.2, np.where(measured < 0, np.nan, measured)))
+        for ref in sorted(glob.glob(os.path.join(folder, "references", "*", "reference.toml"))):
+            truth, settings = load_reference(os.path.dirname(ref))
+            targets.append((f"{settings['height_m']:g} m", truth, settings["height_m"], settings["extent_m"], None))
+        rows = {}
+        for label, truth, height, extent, measured in targets:
+            progress(f"departed {lamp} {label}")
+            res = truth.shape[0]
+            flame_z = apparatus.configuration(fixture, fill, height).flame_center[2]
+
+            def predicted(profile):
+                return predict.near_field_map(profile, max(flame_z - profile.apex_offset, predict.MIN_APEX_HEIGHT),
+                                              extent, res, 0.0, flame_z=flame_z)
+
+            fit_map = predicted(fitted)
+            row = {"height_m": float(height), "extent_m": float(extent), "captured": measured is not None,
+                   "description": relative_l2(predicted(description), truth),
+                   "nominal_fit": relative_l2(nominal.floor_map(fixture, fill, height, 0.0, extent, res)[0], truth),
+                   "fitted": relative_l2(fit_map, truth),
+                   "coverage": coverage(truth, predicted(_band_profile(fitted, "low")),
+                                        predicted(_band_profile(fitted, "high")), extent)}
+            if measured is not None:
+                row["measurement"] = relative_l2(measured, truth)
+                row["target"] = max(CAPTURED_TARGET, CAPTURED_FACTOR * row["measurement"])
+                row["met"] = bool(row["fitted"] <= row["target"])
+            rows[label] = row
+        prov = fitted.provenance
+        out[lamp] = {"fixture": fixture, "fill": fill_name, "departures": doc["departures"],
+                     "model": (prov.get("model_choice") or {}).get("chosen", prov.get("model")),
+                     "held_out": (prov.get("model_choice") or {}).get("held_out_rel_l2"),
+                     "warp": (prov.get("ray_optics") or {}).get("warp"),
+                     "disagreement": (prov.get("description") or {}).get("disagreement"),
+                     "uncertainty_parts": prov.get("uncertainty_parts"), "targets": rows}
+    return out
+
+
+def summary(results):
+    captured = [r for lamp in results.values() for r in lamp["targets"].values() if r["captured"]]
+    far = [r for lamp in results.values() for r in lamp["targets"].values() if not r["captured"]]
+    out = {"captured_met": sum(r["met"] for r in captured), "captured_n": len(captured)}
+    for name, rows in (("captured", captured), ("far", far)):
+        for kind in ("description", "nominal_fit", "fitted"):
+            values = [r[kind] for r in rows]
+            out[f"{name}_{kind}_median"] = statistics.median(values) if values else math.nan
+            out[f"{name}_{kind}_worst"] = max(values) if values else math.nan
+        out[f"{name}_coverage_median"] = statistics.median([r["coverage"] for r in rows]) if rows else math.nan
+    everything = captured + far
+    out["coverage_mean"] = float(np.mean([r["coverage"] for r in everything])) if everything else math.nan
+    return out
+
+
+def _pct(value):
+    return "n/a" if value is None or not math.isfinite(value) else f"{100 * value:.1f} %"
+
+
+def departed_lines(results):
+    """Markdown lines of the departed-lamp section."""
+    if not results:
+        return []
+    s = summary(results)
+    far_met = s["far_fitted_median"] <= FAR_MEDIAN_TARGET and s["far_fitted_worst"] <= FAR_WORST_TARGET
+    lines = [SECTION_TITLE, "",
+             "Six lamps that depart from `captures/apparatus.toml` in several ways at once (glass index, wall, vessel "
+             "size, flame radius and height, water level: `caustic_cones/rig/departed.py`, fixed seed, each lamp's "
+             "`departures.toml`), photographed by the rig at the three heights (`make departed`), fitted with the "
+             "NOMINAL description (`make fit`: `fit --captures captures/departed/<lamp>/captures --apparatus "
+             "captures/apparatus.toml --out captures/departed/<lamp>/fits`). Rel. L2 against each lamp's own "
+             "`floor.exr` (captured heights) and its Mitsuba references at 1 m and 2.5 m (traced from the lamp's own "
+             "description; used only to score). Description = the nominal description's ray optics alone; nominal "
+             "fit = the project's fit of the nominal captures; fitted = this lamp's fit from its photographs; "
+             f"coverage = flux-weighted fraction of the truth's radial bins inside the fit's band (claims "
+             f"~{100 * CLAIMED_COVERAGE:.0f} %). Target at a captured height: max(4 %, 1.5 x measurement).", "",
+             f"- Captured heights within target: {s['captured_met']} of {s['captured_n']}; fitted median "
+             f"{_pct(s['captured_fitted_median'])}, worst {_pct(s['captured_fitted_worst'])} (description "
+             f"{_pct(s['captured_description_median'])}, nominal fit {_pct(s['captured_nominal_fit_median'])}).",
+             f"- Far field: fitted median {_pct(s['far_fitted_median'])}, worst {_pct(s['far_fitted_worst'])} "
+             f"(target ≤ 6 % / ≤ 10 %: {'met' if far_met else 'NOT met'}); description median "
+             f"{_pct(s['far_description_median'])}, nominal fit median {_pct(s['far_nominal_fit_median'])}.",
+             f"- Band coverage: mean {_pct(s['coverage_mean'])} over all targets (claimed ~{100 * CLAIMED_COVERAGE:.0f} %; "
+             f"median captured {_pct(s['captured_coverage_median'])}, far field {_pct(s['far_coverage_median'])}).",
+             "", "| lamp | target | description | nominal fit | fitted | measurement | target met | band coverage |",
+             "|---|---|---|---|---|---|---|---|"]
+    for lamp, entry in sorted(results.items()):
+        for label, r in entry["targets"].items():
+            met = ("yes" if r["met"] else f"no (≤ {_pct(r['target'])})") if r["captured"] else ""
+            lines.append(f"| {lamp} | {label} | {_pct(r['description'])} | {_pct(r['nominal_fit'])} | "
+                         f"{_pct(r['fitted'])} | {_pct(r.get('measurement'))} | {met} | {_pct(r['coverage'])} |")
+    lines += ["", "What each lamp departs by, what the fit chose (held-out error at 15 in of each model fitted to "
+              "ground + 6 in) and how far the photographs say the description is off (the description's ray optics "
+              "against each height's photographs; the fit's warp):", "",
+              "| lamp | departures | model (held-out 15 in) | description vs photos (ground / 6 in / 15 in) | warp |",
+              "|---|---|---|---|---|"]
+    for lamp, e in sorted(results.items()):
+        d = e["departures"]
+        dep = (f"n {d['glass_ior']:+.3f}, wall {1000 * d['wall_m']:+.1f} mm, size x{d['size_scale']:.3f}, "
+               f"flame r x{d['flame_radius_scale']:.2f}, flame {1000 * d['flame_height_m']:+.1f} mm, "
+               f"water {100 * d['water_level']:+.0f} %")
+        held = ", ".join(f"{m} {_pct(v)}" for m, v in (e["held_out"] or {}).items())
+        dis = " / ".join(_pct(row["description_rel_l2"]) + (" ⚠" if row["warning"] else "")
+                         for _, row in sorted((e["disagreement"] or {}).items(),
+                                              key=lambda kv: HEIGHTS.index(kv[0].split("-")[-1])))
+        w = e["warp"]
+        warp = (f"shift {1000 * w['shift_m']:+.1f} mm, spread x{w['spread']:.2f}, blur {1000 * w['source_radius_m']:.1f} mm"
+                if w else "n/a")
+        lines.append(f"| {lamp} | {dep} | {e['model']} ({held}) | {dis} | {warp} |")
+    return lines + ["", "⚠ = the fit warned that the description is clearly wrong for that capture.", ""]
+
+
+def splice(readme, lines):
+    """README text with the departed section replaced (or inserted before the known limits)."""
+    text = readme.split("\n")
+    if SECTION_TITLE in text:
+        start = text.index(SECTION_TITLE)
+        end = next((i for i in range(start + 1, len(text)) if text[i].startswith("## ")), len(text))
+        del text[start:end]
+    else:
+        start = next((i for i, line in enumerate(text) if line.startswith("## Known limits")), len(text))
+    text[start:start] = lines
+    return "\n".join(text)
+
+
+def update_departed(root, fits, out, apparatus, progress=print):
+    """Recompute only the departed-lamp section of an existing report (README.md + results.json)."""
+    from .validate import _atomic_write
+
+    readme_path, json_path = os.path.join(out, "README.md"), os.path.join(out, "results.json")
+    for path in (readme_path, json_path):
+        if not os.path.isfile(path):
+            raise InputError(f"--departed-only: {path} missing (run the full validation first)")
+    results = departed_results(root, fits, apparatus, progress)
+    if not results:
+        raise InputError(f"--departed-only: no fitted departed lamps in {root} (run `make departed` and `make fit`)")
+    with open(readme_path, encoding="utf-8") as handle:
+        readme = handle.read()
+    with open(json_path, encoding="utf-8") as handle:
+        everything = json.load(handle)
+    everything["departed"] = results
+    everything["departed_summary"] = summary(results)
+    _atomic_write(readme_path, splice(readme, departed_lines(results)))
+    _atomic_write(json_path, json.dumps(everything, indent=1, default=float) + "\n")
+    return results
