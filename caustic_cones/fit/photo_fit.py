@@ -196,7 +196,7 @@ def search_warp(observations, model, smoothness, start=None):
         return sum(float(np.sum((blk @ c - t) ** 2)) for blk, t in zip(blocks, targets))
 
     if start is None:
-        grid = [(d, a, s) for d in (-0.012, 0.0, 0.012) for a in (0.7, 1.0, 1.4) for s in (0.0, 0.006)]
+        grid = [(d, a, s) for d in (-0.012, 0.0, 0.012) for a in (0.7, 1.0, 1.4) for s in (0.004,)]
         costs = [cost(p) for p in grid]
         start = np.array(grid[int(np.argmin(costs))], dtype=float)
     else:

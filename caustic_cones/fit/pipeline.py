@@ -141,8 +141,19 @@ def observation(measured, profile=None):
     return cone.Observation(measured["name"], measured["flame_z"], p.radius, p.mean, p.sem, p.valid(), measured["files"])
 
 
-def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None):
-    """Fitted ConeFit, full profile and the sector standard error of I for one fixture/fill's captures.
+def sector_sigma(group, fit, prior):
+    """Standard error of the fit's I(theta) from refits on ``SECTORS`` azimuthal sectors of the photographs."""
+    sector_sets = [[observation(m, m["sectors"][k]) for m in group] for k in range(SECTORS)]
+    if fit.model == "photo":
+        return photo_fit.sector_uncertainty(fit, prior, sector_sets)
+    if fit.model == "physical":
+        return cone.physical_sector_uncertainty(fit, prior, sector_sets)
+    return cone.sector_uncertainty(fit, sector_sets)
+
+
+def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None, sectors=True):
+    """Fitted ConeFit, full profile and the sector standard error of I (None unless ``sectors``) for one
+    fixture/fill's captures.
 
     ``model`` "photo" and "physical" need the ray-optics ``prior`` (``raytrace.prior`` of the group's
     configuration). The profile's band is the sector one; :func:`uncertainty_band` replaces it once the
@@ -158,14 +169,8 @@ def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None):
             fit = cone.fit_cone(observations, model, start_fit=start_fit)
     except cone.ConvergenceError as error:
         raise InputError(f"{name}: {error}") from None
-    sector_sets = [[observation(m, m["sectors"][k]) for m in group] for k in range(SECTORS)]
-    if model == "photo":
-        sigma = photo_fit.sector_uncertainty(fit, prior, sector_sets)
-    elif model == "physical":
-        sigma = cone.physical_sector_uncertainty(fit, prior, sector_sets)
-    else:
-        sigma = cone.sector_uncertainty(fit, sector_sets)
-    spread = np.sqrt((2 * sigma) ** 2 + (2 * CALIBRATION_UNCERTAINTY * fit.intensity) ** 2)
+    sigma = sector_sigma(group, fit, prior) if sectors else None
+    spread = np.sqrt((2 * (0.0 if sigma is None else sigma)) ** 2 + (2 * CALIBRATION_UNCERTAINTY * fit.intensity) ** 2)
     band = (np.maximum(fit.intensity - spread, 0.0), fit.intensity + spread)
     first = group[0]
     provenance = {
@@ -177,8 +182,9 @@ def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None):
         "hdr": first["measurement"].hdr_method, "calibration": first["measurement"].chain,
         "marker_residual_px": {m["name"]: m["measurement"].marker_residual_px for m in group},
         "axis_m": {m["name"]: list(m["centre"]) for m in group},
-        "uncertainty": "intensity_low/high = I -/+ sqrt((2 sem_sectors)^2 + (2 * 0.02 I)^2): "
-                       f"{SECTORS} azimuthal sector refits and the calibration scale",
+        "uncertainty": ("intensity_low/high = I -/+ sqrt((2 sem_sectors)^2 + (2 * 0.02 I)^2): "
+                        f"{SECTORS} azimuthal sector refits and the calibration scale") if sectors else
+                       "intensity_low/high = I -/+ 2 * 0.02 I: the calibration scale alone",
     }
     if model in ("physical", "photo"):
         provenance["ray_optics"] = {
@@ -219,13 +225,13 @@ def fit_best(group, apparatus, prior, start_fit=None, progress=print):
     lower, held = group[:-1], group[-1]
     for model in MODELS:
         try:
-            full[model] = fit_group(group, apparatus, model, start_fit=start_fit, prior=prior)
+            full[model] = fit_group(group, apparatus, model, start_fit=start_fit, prior=prior, sectors=False)
         except InputError as error:
             progress(f"{name}: model {model} failed ({error})")
             continue
         if len(group) >= 2:
             try:
-                lower_fit, lower_profile, _ = fit_group(lower, apparatus, model, prior=prior)
+                lower_fit, lower_profile, _ = fit_group(lower, apparatus, model, prior=prior, sectors=False)
             except InputError:
                 continue
             lower_fits[model] = lower_profile
@@ -242,7 +248,8 @@ def fit_best(group, apparatus, prior, start_fit=None, progress=print):
         choice["physical_worst_residual"] = choice["worst_residual"]["physical"]
     if "crossing" in full:
         choice["free_crossing_worst_residual"] = choice["worst_residual"]["crossing"]
-    fit, profile, sigma = full[chosen]
+    fit, profile, _ = full[chosen]
+    sigma = sector_sigma(group, fit, prior)
     profile.provenance["model_choice"] = choice
     return fit, profile, sigma, choice, full, lower_fits
 
@@ -354,7 +361,7 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
     results = {}
     for key, group in sorted(groups.items()):
         progress(f"fit {key} ({len(group)} heights)")
-        near_fit, near_profile, _ = fit_group(group, apparatus, "near_field")
+        near_fit, near_profile, _ = fit_group(group, apparatus, "near_field", sectors=False)
         near_profile.provenance["kind"] = "near-field-single-apex"
         first = group[0]
         prior = raytrace.prior(apparatus.configuration(first["fixture"], first["fill"], 0.0),
@@ -406,7 +413,7 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
             entry["loo_height"] = loo
         entry["ideal"] = {}
         for m in group:
-            _, ideal, _ = fit_group([m], apparatus, model="ideal")
+            _, ideal, _ = fit_group([m], apparatus, model="ideal", sectors=False)
             ideal.provenance["kind"] = "ideal-single-height"
             entry["ideal"][m["name"]] = ideal
         results[key] = entry
