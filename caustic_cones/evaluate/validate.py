@@ -156,6 +156,8 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
                                 ("apex_offset_m", "source_radius_m", "residual_rel_l2", "smoothness",
                                  "measured_theta_max_deg", "model_choice")}
         results["fits"][key]["correction"] = (profile.provenance.get("ray_optics") or {}).get("correction")
+        results["fits"][key]["disagreement"] = (profile.provenance.get("description") or {}).get("disagreement")
+        results["fits"][key]["uncertainty_parts"] = profile.provenance.get("uncertainty_parts")
         results["fits"][key]["total_flux"] = profile.total_flux()
         for name in profile.provenance["captures"]:
             progress(f"validate {name}")
@@ -252,6 +254,9 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
         from .departed import departed_results
 
         results["departed"] = departed_results(departed, fits, apparatus, progress)
+        from .departed import summary as departed_summary
+
+        results["departed_summary"] = departed_summary(results["departed"]) if results["departed"] else {}
 
     if not skip_hdr:
         results["hdr"] = hdr_comparison(captures, apparatus, truth, progress)
@@ -458,6 +463,16 @@ def write_report(out, results, figures):
     lines.append(f"| SSIM, captured | {_fmt(s['captured_ssim']['median'])} | | | |")
     lines.append(f"| rel. L2 of the photo measurement itself | {_fmt(s['measurement_rel_l2']['median'], True)} | "
                  f"{worst(results['measurement'])} | | |")
+    d = results.get("departed_summary") or {}
+    if d:
+        lines.append(f"| departed lamps (section 8): fitted rel. L2 at the captured heights | "
+                     f"{_fmt(d['captured_fitted_median'], True)} | {_fmt(d['captured_fitted_worst'], True)} | "
+                     f"max(4 %, 1.5 x measurement) each | {d['captured_met']} of {d['captured_n']} met |")
+        far_ok = d["far_fitted_median"] <= 0.06 and d["far_fitted_worst"] <= 0.10
+        lines.append(f"| departed lamps: far field 1 m / 2.5 m | {_fmt(d['far_fitted_median'], True)} | "
+                     f"{_fmt(d['far_fitted_worst'], True)} | ≤ 6 % median, ≤ 10 % worst | "
+                     f"{'met' if far_ok else 'NOT met'} |")
+        lines.append(f"| departed lamps: band coverage (claims ~95 %) | {_fmt(d['coverage_mean'], True)} (mean) | | | |")
     lines += ["", "## 1. Measurement from the photographs", "",
               "Photo → sRGB-linear HDR merge → lamp_off subtracted → ArUco homography → E = π·v/(gain·t·T), "
               "against `floor.exr` (no fitting involved):", "", TABLE_HEAD]
@@ -492,15 +507,15 @@ def write_report(out, results, figures):
                          f"{_fmt(a['scale_error'], True)} | {_fmt(b['rel_l2'], True)} | "
                          f"{_fmt(b['rel_l2_best_scale'], True)} | {a['marker_residual_px']:.2f} px |")
     lines += ["", "## 2. Captured configurations", "",
-              "One cone per fixture/fill, fitted jointly to its three heights, predicting each. The cone is the "
-              "*physical crossing cone* (`fit.cone.fit_physical`): I(θ) and, per direction θ, the spread of apexes "
-              f"a_q(θ) (equal-flux quantiles of where the rays' lines pass the axis) come from a 3-D ray trace of the "
-              "finite flame (a Lambertian sphere) through the apparatus' glass, water and oil (`fit.raytrace`, the "
-              "geometry of `captures/apparatus.toml`; the water level is geometry); the photographs fit the source "
-              "blur s and a smooth factor c(θ) on I (10° knots, pulled to 1). If the photographs disagree with the "
-              "ray optics (worst height residual more than the tolerance above the free fit's) the fit falls back to "
-              "the free crossing cone (a(θ) on 6 knots and I fitted to the photographs alone); the model column of "
-              "the parameter table says which was kept.", "",
+              "One cone per fixture/fill, fitted jointly to its three heights, predicting each. Three models start "
+              "from the description's 3-D ray optics of the finite flame (`fit.raytrace`: I(θ) and, per direction θ, "
+              "32 equal-flux quantiles of where the rays' lines cross the flame's plane, i.e. the apex spread) or "
+              "from nothing: the *photograph-led* crossing cone (`fit.photo_fit`: the ray optics warped by a lamp "
+              "shift, an apex-spread scale and a source blur, times a factor c(θ) on 2° knots whose smoothness is "
+              "chosen on held-out height), the *description's own* cone (`fit.cone.fit_physical`: blur and c(θ) on "
+              "10° knots pulled to 1) and the *free* crossing cone (a(θ) on 6 knots, I from the photographs alone). "
+              "The one kept is the one whose fit to ground + 6 in best predicts the 15 in photographs (the model "
+              "column of the parameter table, with every model's held-out error).", "",
               TABLE_HEAD]
     lines += [_row(n, m) for n, m in sorted(captured.items())]
     if results["free_crossing"]:
@@ -513,18 +528,22 @@ def write_report(out, results, figures):
                   "", TABLE_HEAD]
         lines += [_row(n, m) for n, m in sorted(results["single_apex"].items())]
     lines += ["", "Fitted parameters (apex: flux-weighted mean depth of a(θ); c: the photographs' factor on the "
-              "ray-optics I(θ), range over its knots; worst residuals of the physical and the free fit):", "",
-              "| fit | model | apex below flame | source radius | total flux | c(θ) | worst residual physical / free | fit residual per height |",
-              "|---|---|---|---|---|---|---|---|"]
+              "ray-optics I(θ), range over its knots; held-out: rel. L2 at 15 in of each model fitted to ground + "
+              "6 in; description: the description's ray optics alone against each height's photographs):", "",
+              "| fit | model | apex below flame | source radius | total flux | c(θ) | held-out 15 in: photo / physical / free | fit residual per height | description vs photos |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for key, f in sorted(results["fits"].items()):
         residual = ", ".join(f"{n.split('-')[-1]} {100 * v:.1f} %" for n, v in (f["residual_rel_l2"] or {}).items())
         choice = f.get("model_choice") or {}
         factor = (f.get("correction") or {}).get("factor")
         c_range = f"{min(factor):.3f}–{max(factor):.3f}" if factor else "n/a"
+        held = choice.get("held_out_rel_l2") or {}
+        described = ", ".join(f"{n.split('-')[-1]} {100 * row['description_rel_l2']:.1f} %"
+                              for n, row in (f.get("disagreement") or {}).items())
         lines.append(f"| {key} | {choice.get('chosen', 'n/a')} | {1000 * f['apex_offset_m']:.1f} mm | "
                      f"{1000 * f['source_radius_m']:.1f} mm | {f['total_flux']:.3f} | {c_range} | "
-                     f"{_fmt(choice.get('physical_worst_residual'), True)} / "
-                     f"{_fmt(choice.get('free_crossing_worst_residual'), True)} | {residual} |")
+                     + " / ".join(_fmt(held.get(m), True) for m in ("photo", "physical", "crossing"))
+                     + f" | {residual} | {described or 'n/a'} |")
     lines += ["", "## 3. Ideal cone vs near-field cones", "",
               "The paper's ideal cone (point apex at the flame, no blur) fitted to ONE height, predicting every "
               "height; against the single-apex near-field cone and the crossing cone, both fitted to all three "
@@ -571,26 +590,22 @@ def write_report(out, results, figures):
 
         lines += departed_lines(results["departed"])
     chosen = {k: (f.get("model_choice") or {}).get("chosen", "n/a") for k, f in results["fits"].items()}
-    fallback = sorted(k for k, c in chosen.items() if c != "physical")
     ground = {n: m for n, m in captured.items() if _height_name(n) == "ground"}
     raised = {n: m for n, m in captured.items() if _height_name(n) != "ground"}
     lines += ["## Known limits (read before using the numbers)", "",
               "- The brightest ground-mounted spots saturate even the shortest exposure (flat-high-ground: the "
               f"photo measurement itself is {_fmt(results['measurement'].get('flat-high-ground', {}).get('rel_l2'), True)} "
               "from the truth); saturated pixels are left out of the fit.",
-              "- The predictions rest on the apparatus description (`captures/apparatus.toml`: the fixtures' glass, "
-              "the liquids' indices, the water level of each fill, the flame's size): the ray optics gives I(θ) and "
-              "the apex spread, the photographs only fit the source blur and a smooth factor c(θ) on I (10° knots, "
-              "pulled to 1; the range per fit is in section 2). A lamp that differs from its description shows up as "
-              "a fit residual above the free fit's; beyond the tolerance the fit falls back to the free crossing cone "
-              "(fallbacks here: " + (", ".join(fallback) if fallback else "none") + "). Nothing else checks the "
-              "description.",
+              "- The cones start from the apparatus description (`captures/apparatus.toml`, or `--apparatus`): its ray "
+              "optics give the shape, the photographs warp and re-weight it (photograph-led model) and the held-out "
+              "height decides between that, the description's own cone and the free one (kept here: "
+              + ", ".join(f"{k} {c}" for k, c in sorted(chosen.items())) + "). Past the photographed angles only the "
+              "description speaks; there the band adds the description's disagreement with the photographs.",
               "- `floor.exr` and the far-field references are Mitsuba light tracings of the same apparatus description "
               "that `fit.raytrace` traces (independently written: numpy, analytic surfaces of revolution, smooth "
               "normals, Russian-roulette Fresnel), so sections 2, 4, 5 and 7 show that the photographs are "
-              "consistent with the description and that the two tracers agree; they cannot show how a real lamp "
-              "that departs from its description would be predicted (only the fit residual and the fallback guard "
-              "against that).",
+              "consistent with the description and that the two tracers agree; section 8 shows lamps that depart from "
+              "their description (traced from their own files, fitted with the nominal one).",
               "- Ring radius errors above 1 cm (the ring = the brightest annulus of 2πr E(r)): captured "
               + (", ".join(f"{n} {_fmt(m['ring_radius_error'], mm=True)}" for n, m in sorted(captured.items())
                            if abs(m["ring_radius_error"]) > 0.01) or "none")

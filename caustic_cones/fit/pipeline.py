@@ -53,7 +53,6 @@ MAP_RES = 256
 EXTENT = 1.2
 SECTORS = 8
 CALIBRATION_UNCERTAINTY = 0.02   # relative, 1 sigma: residual scale error measured on the captures (see report)
-DEPTH_QUANTILES = 32             # offset quantiles per direction of the ray-optics prior (8 lost 10-16 % at 6 in/ground)
 DISAGREEMENT_WARNING = 0.10      # warn when the description is this far (rel L2) from a height's photographs ...
 DISAGREEMENT_FACTOR = 2.0        # ... and this many times farther than the kept fit
 CONTRADICTION = 0.35             # no model explains a height's photographs better than this: not one lamp
@@ -364,8 +363,7 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
         near_fit, near_profile, _ = fit_group(group, apparatus, "near_field", sectors=False)
         near_profile.provenance["kind"] = "near-field-single-apex"
         first = group[0]
-        prior = raytrace.prior(apparatus.configuration(first["fixture"], first["fill"], 0.0),
-                               quantiles=DEPTH_QUANTILES)
+        prior = raytrace.prior(apparatus.configuration(first["fixture"], first["fill"], 0.0))
         fit, profile, sigma, choice, full, lower = fit_best(group, apparatus, prior, start_fit=near_fit,
                                                              progress=progress)
         worst = max(fit.residuals, key=fit.residuals.get)

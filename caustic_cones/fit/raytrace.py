@@ -318,7 +318,7 @@ def offset_depth_function(knots, offsets, skew=None):
 
 PRIOR_STEP = math.radians(0.5)          # I(theta) cells of the prior (its nodes are the cell centres)
 DEPTH_STEP = math.radians(1.0)          # knots of the apex spread a_q(theta)
-DEPTH_QUANTILES = 8
+DEPTH_QUANTILES = 32        # 8 lost 10-16 % rel. L2 of the floor at 6 in and on the ground (round-high, 300k rays)
 SKEW_QUANTILES = 3
 FIT_RAYS = 300000
 SEED = 2009

@@ -63,6 +63,14 @@ def test_missing_fits_exit_2(tmp_path, capsys):
     assert not os.path.exists(tmp_path / "r")
 
 
+def test_missing_apparatus_file_exits_2(tmp_path, capsys):
+    status = cli.main(["validate", "--captures", str(tmp_path), "--out", str(tmp_path / "r"), "--skip-hdr",
+                       "--apparatus", str(tmp_path / "lamp.toml")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "lamp.toml: no such file" in err[0], err
+    assert not os.path.exists(tmp_path / "r")
+
+
 # ---------------------------------------------------------------- far field against the committed references
 # Flux-on-map tolerance of `floor-map --engine model` against the Mitsuba references at 1 m and 3 m
 # (fills 0.9 and 0.7): set from the measured worst case (reports/validation section 7) with a margin.

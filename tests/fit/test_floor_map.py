@@ -31,7 +31,8 @@ def test_model_engine_passes_the_contract_checker():
 
 @pytest.mark.parametrize("bad, message", [
     (["--fill", "nan"], "--fill nan"), (["--fill", "1.5"], "--fill 1.5"), (["--height", "11"], "--height 11"),
-    (["--res", "0"], "--res 0"), (["--tilt", "95"], "--tilt 95"), (["--extent", "-1"], "--extent -1")])
+    (["--res", "0"], "--res 0"), (["--tilt", "95"], "--tilt 95"), (["--extent", "-1"], "--extent -1"),
+    (["--apparatus", "/no/such/lamp.toml"], "--apparatus /no/such/lamp.toml: no such file")])
 def test_bad_arguments_exit_2_and_write_nothing(bad, message, tmp_path, capsys):
     out = tmp_path / "map.exr"
     args = {"--fixture": "round", "--fill": "0.5", "--height": "0.3"}

@@ -1,0 +1,82 @@
+"""Departed lamps: the photographs overrule a wrong description, and the band covers the truth as it claims.
+
+Quick variants on the committed departed set (``captures/departed``, ``make departed`` + ``make fit``): the
+measured radial profiles of one lamp (its ``fits/measured``) refitted against a small ray-optics prior of the
+NOMINAL description, and the committed fits' bands scored against the lamps' far-field references."""
+import glob
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from caustic_cones.core.apparatus import load_apparatus
+from caustic_cones.core.exr import read_exr
+from caustic_cones.evaluate import departed as report
+from caustic_cones.evaluate.metrics import radial_mean
+from caustic_cones.fit import cone, photo_fit, predict, raytrace
+from caustic_cones.rig import departed
+
+LAMP = os.path.join(departed.DEFAULT_FOLDER, "d1-round-high")
+FITTED = sorted(glob.glob(os.path.join(departed.DEFAULT_FOLDER, "*", "fits", "*.json")))
+pytestmark = pytest.mark.skipif(not FITTED, reason="the departed lamps are not fitted (make departed; make fit)")
+
+
+def _observations():
+    out = []
+    for path in sorted(glob.glob(os.path.join(LAMP, "fits", "measured", "*.json"))):
+        with open(path, encoding="utf-8") as handle:
+            data = json.load(handle)
+        p = data["profile"]
+        radius, mean, sem = (np.asarray(p[k], dtype=np.float64) for k in ("radius", "mean", "sem"))
+        valid = (np.asarray(p["count"]) >= 3) & np.isfinite(mean) & np.isfinite(sem)
+        out.append(cone.Observation(data["name"], data["flame_z"], radius, mean, sem, valid))
+    return sorted(out, key=lambda o: o.flame_z)
+
+
+def _truth_error(fit, obs):
+    """Relative L2 (ring-area weighted) of the fit's radial profile against the lamp's own floor.exr."""
+    truth = read_exr(os.path.join(LAMP, "captures", obs.name, "floor.exr")).astype(np.float64)
+    r, t = radial_mean(truth, 1.2)
+    model = cone.predict_radial(fit, r, obs.flame_z, fit.depth())
+    return math.sqrt(np.sum(r * (model - t) ** 2) / np.sum(r * t ** 2))
+
+
+def test_the_photographs_overrule_the_nominal_description_of_a_departed_lamp():
+    observations = _observations()
+    assert [o.name.split("-")[-1] for o in observations] == ["ground", "six_inch", "fifteen_inch"]
+    nominal = load_apparatus()
+    prior = raytrace.prior(nominal.configuration("round", "high", 0.0), rays=40000, quantiles=16)
+    fit = photo_fit.fit_photo(observations, prior)
+    described = photo_fit.description_residuals(observations, prior)
+    stiff = cone.fit_physical(observations, prior)
+    for obs in observations:
+        # the description is far from this lamp's photographs; the photograph-led fit follows them
+        assert described[obs.name] > 0.10
+        assert fit.residuals[obs.name] < 0.6 * described[obs.name], (obs.name, fit.residuals, described)
+        # and it predicts the lamp's own floor better than the description-bound fit does
+        assert _truth_error(fit, obs) < _truth_error(stiff, obs), obs.name
+    assert fit.warp.shift > 0.002     # the lamp's optics sit higher than described (flame +3.9 mm)
+
+
+def test_the_committed_bands_cover_the_far_field_truth_as_claimed():
+    apparatus = load_apparatus()
+    rates = []
+    for folder in report.lamp_folders(departed.DEFAULT_FOLDER):
+        profiles = [p for p in glob.glob(os.path.join(folder, "fits", "*.json"))]
+        assert len(profiles) == 1, folder
+        own = predict.ProfileSet.load(os.path.join(folder, "fits"), apparatus)
+        (fixture, by_fill), = own.profiles.items()
+        (fill, profile), = by_fill.items()
+        for ref in sorted(glob.glob(os.path.join(folder, "references", "*", "reference.toml"))):
+            from caustic_cones.rig.references import load_reference
+
+            truth, settings = load_reference(os.path.dirname(ref))
+            flame_z = apparatus.configuration(fixture, fill, settings["height_m"]).flame_center[2]
+            maps = [predict.near_field_map(report._band_profile(profile, which), flame_z, settings["extent_m"],
+                                           truth.shape[0], 0.0, flame_z=flame_z) for which in ("low", "high")]
+            rates.append(report.coverage(truth, *maps, settings["extent_m"]))
+    assert len(rates) == 12
+    # a 2 sigma band: it claims ~95 %; the set is small (12 maps of correlated bins), so allow 10 points
+    assert np.mean(rates) >= report.CLAIMED_COVERAGE - 0.10, rates
