@@ -53,14 +53,16 @@ rig-quick: venv
 # (caustic_cones/profiles/<fixture>-<fill>.json); then each departed lamp fitted with the NOMINAL
 # description (captures/departed/<lamp>/fits); then the validation report (reports/validation).
 DEPARTED_LAMPS = $(notdir $(patsubst %/,%,$(dir $(wildcard captures/departed/*/departures.toml))))
+# (the departed lamps' ray optics are the nominal ones: captures/.cache/priors keeps them between runs)
+PRIOR_CACHE := captures/.cache/priors
 fit: venv
-	nice -n 10 $(PY) -m caustic_cones fit --export-builtins
+	nice -n 10 $(PY) -m caustic_cones fit --export-builtins --prior-cache $(PRIOR_CACHE)
 	$(MAKE) fit-departed
 
 fit-departed: venv
 	for lamp in $(DEPARTED_LAMPS); do \
 	  nice -n 10 $(PY) -m caustic_cones fit --captures captures/departed/$$lamp/captures \
-	    --apparatus captures/apparatus.toml --out captures/departed/$$lamp/fits || exit 1; \
+	    --apparatus captures/apparatus.toml --out captures/departed/$$lamp/fits --prior-cache $(PRIOR_CACHE) || exit 1; \
 	done
 
 # Six departed lamps (caustic_cones/rig/departed.py: the nominal description with several numbers

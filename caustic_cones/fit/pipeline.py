@@ -71,6 +71,8 @@ def add_arguments(parser):
     parser.add_argument("--apparatus", default=None,
                         help="the lamp description (default: <captures>/apparatus.toml if present, "
                              "else the project's captures/apparatus.toml)")
+    parser.add_argument("--prior-cache", default=None,
+                        help="folder of traced ray-optics priors to reuse (keyed by geometry, rays and seed)")
 
 
 def resolve_apparatus(captures, path=None):
@@ -338,7 +340,7 @@ def _check_heights(groups, apparatus, progress):
 
 
 def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=False, progress=print,
-            apparatus=None):
+            apparatus=None, prior_cache=None):
     from ..core.exr import write_exr
 
     if not os.path.isdir(captures):
@@ -363,7 +365,7 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
         near_fit, near_profile, _ = fit_group(group, apparatus, "near_field", sectors=False)
         near_profile.provenance["kind"] = "near-field-single-apex"
         first = group[0]
-        prior = raytrace.prior(apparatus.configuration(first["fixture"], first["fill"], 0.0))
+        prior = raytrace.prior(apparatus.configuration(first["fixture"], first["fill"], 0.0), cache=prior_cache)
         fit, profile, sigma, choice, full, lower = fit_best(group, apparatus, prior, start_fit=near_fit,
                                                              progress=progress)
         worst = max(fit.residuals, key=fit.residuals.get)
@@ -447,5 +449,6 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
 def run(args):
     apparatus = resolve_apparatus(args.captures, args.apparatus)
     out = args.out or os.path.join(args.captures, "fits")
-    run_fit(args.captures, out, args.config, args.hdr, args.export_builtins, apparatus=apparatus)
+    run_fit(args.captures, out, args.config, args.hdr, args.export_builtins, apparatus=apparatus,
+            prior_cache=args.prior_cache)
     return 0

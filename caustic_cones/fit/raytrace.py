@@ -362,11 +362,35 @@ class Prior:
                    np.array(d["offsets"]), np.array(d["skew"]), int(d["rays"]), float(d["lost"]))
 
 
-def prior(configuration, rays=None, seed=SEED, quantiles=DEPTH_QUANTILES):
+def prior(configuration, rays=None, seed=SEED, quantiles=DEPTH_QUANTILES, cache=None):
     """Trace ``rays`` (default ``FIT_RAYS``) flame rays through ``configuration``, reduced to a :class:`Prior`
-    with ``quantiles`` offset quantiles per direction."""
+    with ``quantiles`` offset quantiles per direction.
+
+    ``cache``: a folder of earlier priors, keyed by a hash of everything the trace depends on (the
+    configuration's geometry and media, rays, seed, quantiles); a hit is read instead of traced, a miss is
+    traced and written there (atomically). The trace is deterministic, so a hit equals a new trace."""
     rays = FIT_RAYS if rays is None else int(rays)
-    return prior_from_rays(trace(configuration, rays, seed), rays, quantiles)
+    path = None
+    if cache:
+        import hashlib
+        import json
+        import os
+
+        key = json.dumps({"configuration": configuration.to_dict(), "rays": rays, "seed": int(seed),
+                          "quantiles": int(quantiles), "prior_step": PRIOR_STEP, "depth_step": DEPTH_STEP,
+                          "skew": SKEW_QUANTILES, "bounces": MAX_BOUNCES}, sort_keys=True, default=float)
+        path = os.path.join(cache, hashlib.sha256(key.encode()).hexdigest()[:32] + ".json")
+        if os.path.isfile(path):
+            with open(path, encoding="utf-8") as handle:
+                return Prior.from_dict(json.load(handle))
+    result = prior_from_rays(trace(configuration, rays, seed), rays, quantiles)
+    if path is not None:
+        os.makedirs(cache, exist_ok=True)
+        temporary = f"{path}.{os.getpid()}.tmp"
+        with open(temporary, "w", encoding="utf-8") as handle:
+            json.dump(result.to_dict(), handle)
+        os.replace(temporary, path)
+    return result
 
 
 def prior_from_rays(escaped, rays, quantiles=DEPTH_QUANTILES):
