@@ -1,6 +1,7 @@
 """3-D ray optics of the finite flame (fit.raytrace) against closed-form cases."""
 import dataclasses
 import math
+import os
 
 import numpy as np
 from numpy.testing import assert_allclose
@@ -65,3 +66,17 @@ def test_a_slab_shifts_rays_sideways_so_their_lines_cross_the_axis_below_the_fla
     offsets = raytrace.offset_quantiles(rays, np.radians([29.0, 30.0, 31.0]), 1)
     depth = raytrace.offset_depth_function(np.radians([29.0, 30.0, 31.0]), offsets)(np.array([theta]))[0, 0]
     assert abs(depth - expected) < 1.5e-3
+
+
+def test_the_prior_cache_returns_what_a_trace_gives_and_keys_on_the_geometry(tmp_path):
+    app = load_apparatus()
+    configuration = app.configuration("flat", "medium", 0.0)
+    cache = str(tmp_path / "priors")
+    traced = raytrace.prior(configuration, rays=3000, cache=cache)
+    assert len(os.listdir(cache)) == 1
+    again = raytrace.prior(configuration, rays=3000, cache=cache)
+    np.testing.assert_array_equal(again.intensity, traced.intensity)
+    np.testing.assert_array_equal(again.offsets, traced.offsets)
+    assert len(os.listdir(cache)) == 1
+    raytrace.prior(app.configuration("flat", "high", 0.0), rays=3000, cache=cache)
+    assert len(os.listdir(cache)) == 2
