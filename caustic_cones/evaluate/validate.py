@@ -42,6 +42,7 @@ from ..core.errors import InputError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 EXTENT = 1.2
+PRIOR_CACHE = os.path.join(ROOT, "captures", ".cache", "priors")   # the ray optics at uncaptured fills, kept
 TARGETS = {"captured_rel_l2": 0.10, "loo_rel_l2": 0.20, "ring_radius_m": 0.01}
 HDR_SUBSET_HEIGHTS = ("ground", "fifteen_inch")
 
@@ -139,7 +140,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
 
     apparatus = apparatus or resolve_apparatus(captures)
     profiles, truth, measured = _load_inputs(captures, fits)
-    profile_set = predict.ProfileSet(list(profiles.values()), apparatus)
+    profile_set = predict.ProfileSet(list(profiles.values()), apparatus, prior_cache=PRIOR_CACHE)
     results = {"measurement": {}, "captured": {}, "single_apex": {}, "free_crossing": {}, "ideal_vs_near": {},
                "loo_fill": {},
                "loo_height": {}, "hdr": {}, "fits": {}, "bare_flame": {}}
@@ -226,7 +227,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
         none, medium, high = (profiles.get(f"{fixture}-{f}") for f in ("none", "medium", "high"))
         if none is None or medium is None or high is None:
             continue
-        reduced = predict.ProfileSet([none, high], apparatus)
+        reduced = predict.ProfileSet([none, high], apparatus, prior_cache=PRIOR_CACHE)
         for method in predict.INTERPOLATIONS:
             candidate, _ = reduced.profile(fixture, medium.fill, method)
             loo_fill_profiles[(fixture, method)] = candidate
@@ -811,6 +812,7 @@ def far_field_alternatives(references, captures, fits, progress=print, apparatus
 
     apparatus = apparatus or load_apparatus()
     current = predict.ProfileSet.load(fits, apparatus)
+    current.prior_cache = PRIOR_CACHE
     free_paths = sorted(glob.glob(os.path.join(fits, "crossing", "*.json")))
     free = predict.ProfileSet([CausticConeProfile.load_json(p) for p in free_paths], apparatus) if free_paths else None
     out = {}

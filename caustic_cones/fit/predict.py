@@ -139,10 +139,11 @@ def linear_blend(profile_a, profile_b, w, **fields):
 class ProfileSet:
     """The fitted profiles of every fixture and captured fill, and predictions from them."""
 
-    def __init__(self, profiles, apparatus=None):
+    def __init__(self, profiles, apparatus=None, prior_cache=None):
         self.apparatus = apparatus or load_apparatus()
         self.profiles = {}
         self._ray_cache = {}
+        self.prior_cache = prior_cache      # folder of traced priors (raytrace.prior's cache), or None
         for profile in profiles:
             if profile.fill is None:
                 raise InputError(f"profile of {profile.fixture!r} has no fill")
@@ -233,7 +234,8 @@ class ProfileSet:
         if key not in self._ray_cache:
             from . import raytrace
 
-            self._ray_cache[key] = raytrace.prior(self.apparatus.configuration(fixture, fill, 0.0), PREDICT_RAYS)
+            self._ray_cache[key] = raytrace.prior(self.apparatus.configuration(fixture, fill, 0.0), PREDICT_RAYS,
+                                                  cache=self.prior_cache)
         return self._ray_cache[key]
 
     def physical_profile(self, fixture, fill, a, b, w, fields):
