@@ -52,6 +52,9 @@ def add_arguments(parser):
     parser.add_argument("--fits", default=None, help="fits folder (default <captures>/fits)")
     parser.add_argument("--out", default=os.path.join(ROOT, "reports", "validation"))
     parser.add_argument("--skip-hdr", action="store_true", help="skip the sRGB-vs-Debevec comparison (slow)")
+    parser.add_argument("--reuse-hdr", action="store_true",
+                        help="take the sRGB-vs-Debevec comparison from the existing report's results.json (it depends "
+                             "on the photographs and the calibration only, not on the fit)")
     parser.add_argument("--references", default=os.path.join(ROOT, "captures", "references"),
                         help="far-field reference maps (caustic_cones.rig.references)")
     parser.add_argument("--far-field-only", action="store_true",
@@ -134,7 +137,7 @@ TABLE_HEAD = ("| configuration | rel. L2 | flux error | ring radius error | ring
 
 
 def run_validation(captures, fits, out, skip_hdr=False, progress=print, references=None, apparatus=None,
-                   departed=None):
+                   departed=None, reuse_hdr=False):
     from ..fit import predict
     from . import metrics
 
@@ -259,7 +262,13 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
 
         results["departed_summary"] = departed_summary(results["departed"]) if results["departed"] else {}
 
-    if not skip_hdr:
+    if reuse_hdr:
+        previous = os.path.join(out, "results.json")
+        if not os.path.isfile(previous):
+            raise InputError(f"--reuse-hdr: {previous} missing (run the full validation first)")
+        with open(previous, encoding="utf-8") as handle:
+            results["hdr"] = json.load(handle).get("hdr") or {}
+    elif not skip_hdr:
         results["hdr"] = hdr_comparison(captures, apparatus, truth, progress)
 
     figures = make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles, results, apparatus)
@@ -675,7 +684,7 @@ def run(args):
               f"worst {100 * max(l2):.1f} %, report {os.path.join(args.out, 'README.md')}")
         return 0
     results = run_validation(args.captures, fits, args.out, args.skip_hdr, references=args.references,
-                             apparatus=apparatus, departed=args.departed or None)
+                             apparatus=apparatus, departed=args.departed or None, reuse_hdr=args.reuse_hdr)
     s = results["summary"]
     print(f"captured median rel L2 {100 * s['captured_rel_l2']['median']:.1f} %, "
           f"leave-one-out median {100 * s['loo_rel_l2']['median']:.1f} %, "
