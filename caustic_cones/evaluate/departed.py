@@ -65,7 +65,8 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
     """{lamp: {fixture, fill, departures, fit, targets: {target: {...}}}} for every fitted departed lamp."""
     from ..core.exr import read_exr
     from ..core.profile import CausticConeProfile
-    from ..fit import predict
+    from ..fit import floor_maps
+    from ..lamp_profiles import predict
     from ..rig.references import load_reference
     from .metrics import relative_l2
 
@@ -103,13 +104,14 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
             flame_z = apparatus.configuration(fixture, fill, height).flame_center[2]
 
             def predicted(profile):
-                return predict.near_field_map(profile, max(flame_z - profile.apex_offset, predict.MIN_APEX_HEIGHT),
-                                              extent, res, 0.0, flame_z=flame_z)
+                return floor_maps.near_field_map(profile, max(flame_z - profile.apex_offset, predict.MIN_APEX_HEIGHT),
+                                                 extent, res, 0.0, flame_z=flame_z)
 
             fit_map = predicted(fitted)
             row = {"height_m": float(height), "extent_m": float(extent), "captured": measured is not None,
                    "description": relative_l2(predicted(description), truth),
-                   "nominal_fit": relative_l2(nominal.floor_map(fixture, fill, height, 0.0, extent, res)[0], truth),
+                   "nominal_fit": relative_l2(floor_maps.floor_map(nominal, fixture, fill, height, 0.0, extent, res)[0],
+                                              truth),
                    "fitted": relative_l2(fit_map, truth),
                    "coverage": coverage(truth, predicted(_band_profile(fitted, "low")),
                                         predicted(_band_profile(fitted, "high")), extent)}
@@ -215,7 +217,7 @@ def splice(readme, lines):
 
 def update_departed(root, fits, out, apparatus, progress=print):
     """Recompute only the departed-lamp section of an existing report (README.md + results.json)."""
-    from .validate import _atomic_write
+    from ..core.atomic import write_text
 
     readme_path, json_path = os.path.join(out, "README.md"), os.path.join(out, "results.json")
     for path in (readme_path, json_path):
@@ -230,6 +232,6 @@ def update_departed(root, fits, out, apparatus, progress=print):
         everything = json.load(handle)
     everything["departed"] = results
     everything["departed_summary"] = summary(results)
-    _atomic_write(readme_path, splice(readme, departed_lines(results)))
-    _atomic_write(json_path, json.dumps(everything, indent=1, default=float) + "\n")
+    write_text(readme_path, splice(readme, departed_lines(results)))
+    write_text(json_path, json.dumps(everything, indent=1, default=float) + "\n")
     return results

@@ -15,7 +15,7 @@ with m the mean of the quantiles: delta (m) raises the lamp's optics above the d
 scales the spread of the apexes (a larger or smaller flame), and c(theta) >= 0 is a free factor on
 ``KNOT_STEP`` knots (piecewise linear), with a second-difference smoothness prior of weight lambda and a
 weak pull to 1 (weight ``PULL``: where no photograph looks, the description stands). The floor model of
-one height is linear in c for fixed (delta, alpha, s) (``cone.design_matrix``, s the source blur), so c is
+one height is linear in c for fixed (delta, alpha, s) (``cone_model.design_matrix``, s the source blur), so c is
 solved in closed form (clamped to >= 0) inside a Nelder-Mead search of (delta, alpha, s) on the summed
 relative residual of all heights (variable projection).
 
@@ -32,8 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..lamp_profiles import cone_model
+from ..lamp_profiles.raytrace import offset_depth_function
 from . import cone
-from .raytrace import offset_depth_function
 
 KNOT_STEP = math.radians(2.0)
 SMOOTHNESS_LADDER = (1e-4, 1e-3, 1e-2, 1e-1, 1.0)
@@ -74,9 +75,9 @@ class TrackModel:
 
         r = sqrt((alpha b)^2 + (m + alpha (x0 - m) + (F + delta) tan(theta))^2)
 
-    and E per radial bin = flux landing in it / its area, blurred by the source (``cone.blur_matrix``)."""
+    and E per radial bin = flux landing in it / its area, blurred by the source (``cone_model.blur_matrix``)."""
 
-    def __init__(self, prior, top, knots, samples=cone.CROSSING_SAMPLES):
+    def __init__(self, prior, top, knots, samples=cone_model.CROSSING_SAMPLES):
         step = top / samples
         edges = np.arange(samples + 1) * step
         theta = 0.5 * (edges[:-1] + edges[1:])
@@ -102,7 +103,7 @@ class TrackModel:
     def blur(self, radius, sigma):
         key = (radius.size, float(radius[0]), float(radius[1] - radius[0]) if radius.size > 1 else 0.0, sigma)
         if key not in self._blur:
-            self._blur[key] = cone.blur_matrix(radius, sigma)
+            self._blur[key] = cone_model.blur_matrix(radius, sigma)
         return self._blur[key]
 
     def matrix(self, obs, warp):
@@ -298,12 +299,12 @@ def held_out_error(observations, fit_function):
     """{left-out name: relative L2 at that height of ``fit_function`` fitted to the other heights}.
 
     ``fit_function(observations) -> ConeFit`` (any model); scored with the floor model every fit is
-    predicted with (``cone.predict_radial`` with the fit's depth and blur)."""
+    predicted with (``cone_model.predict_radial`` with the fit's depth and blur)."""
     errors = {}
     for k, obs in enumerate(observations):
         rest = [o for j, o in enumerate(observations) if j != k]
         fit = fit_function(rest)
-        model = cone.predict_radial(fit, obs.radius, obs.flame_z, fit.depth())
+        model = cone_model.predict_radial(fit, obs.radius, obs.flame_z, fit.depth())
         w = cone._weights(obs)
         errors[obs.name] = math.sqrt(float(np.sum((w * (model - np.nan_to_num(obs.mean))) ** 2)))
     return errors

@@ -15,7 +15,8 @@ from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.exr import read_exr
 from caustic_cones.evaluate import departed as report
 from caustic_cones.evaluate.metrics import radial_mean
-from caustic_cones.fit import cone, photo_fit, predict, raytrace
+from caustic_cones.fit import cone, floor_maps, photo_fit
+from caustic_cones.lamp_profiles import cone_model, predict, raytrace
 from caustic_cones.rig import departed
 
 LAMP = os.path.join(departed.DEFAULT_FOLDER, "d1-round-high")
@@ -31,7 +32,7 @@ def _observations():
         p = data["profile"]
         radius, mean, sem = (np.asarray(p[k], dtype=np.float64) for k in ("radius", "mean", "sem"))
         valid = (np.asarray(p["count"]) >= 3) & np.isfinite(mean) & np.isfinite(sem)
-        out.append(cone.Observation(data["name"], data["flame_z"], radius, mean, sem, valid))
+        out.append(cone_model.Observation(data["name"], data["flame_z"], radius, mean, sem, valid))
     return sorted(out, key=lambda o: o.flame_z)
 
 
@@ -39,7 +40,7 @@ def _truth_error(fit, obs):
     """Relative L2 (ring-area weighted) of the fit's radial profile against the lamp's own floor.exr."""
     truth = read_exr(os.path.join(LAMP, "captures", obs.name, "floor.exr")).astype(np.float64)
     r, t = radial_mean(truth, 1.2)
-    model = cone.predict_radial(fit, r, obs.flame_z, fit.depth())
+    model = cone_model.predict_radial(fit, r, obs.flame_z, fit.depth())
     return math.sqrt(np.sum(r * (model - t) ** 2) / np.sum(r * t ** 2))
 
 
@@ -74,7 +75,7 @@ def test_the_committed_bands_cover_the_far_field_truth_as_claimed():
 
             truth, settings = load_reference(os.path.dirname(ref))
             flame_z = apparatus.configuration(fixture, fill, settings["height_m"]).flame_center[2]
-            maps = [predict.near_field_map(report._band_profile(profile, which), flame_z, settings["extent_m"],
+            maps = [floor_maps.near_field_map(report._band_profile(profile, which), flame_z, settings["extent_m"],
                                            truth.shape[0], 0.0, flame_z=flame_z) for which in ("low", "high")]
             rates.append(report.coverage(truth, *maps, settings["extent_m"]))
     assert len(rates) == 12

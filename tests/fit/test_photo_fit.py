@@ -1,6 +1,6 @@
 """The photograph-led crossing cone (fit.photo_fit) on synthetic lamps whose departure from the prior is known.
 
-The photographs of each case are made by the independent floor model of ``cone.design_matrix`` (the crossing
+The photographs of each case are made by the independent floor model of ``cone_model.design_matrix`` (the crossing
 cone of a warped prior, I = I_prior c), not by ``photo_fit.TrackModel``."""
 import math
 
@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from caustic_cones.fit import cone, photo_fit, pipeline, raytrace
+from caustic_cones.fit import cone, photo_fit, pipeline
+from caustic_cones.lamp_profiles import cone_model, raytrace
 
 HEIGHTS = (("ground", 0.12), ("six_inch", 0.27), ("fifteen_inch", 0.5))
 
@@ -31,11 +32,11 @@ def _photographs(prior, warp, factor, noise=0.0, seed=1):
     out = []
     for name, flame_z in HEIGHTS:
         radius = (np.arange(260) + 0.5) * 0.0023
-        obs = cone.Observation(name, flame_z, radius, np.zeros(radius.size), np.full(radius.size, 1e-6),
+        obs = cone_model.Observation(name, flame_z, radius, np.zeros(radius.size), np.full(radius.size, 1e-6),
                                np.ones(radius.size, dtype=bool))
         top = np.radians(80.0)
         nodes = prior.theta[prior.theta <= top]
-        mean = cone.design_matrix(obs, nodes, 0.0, warp.source_radius, depth, samples=20000) @ (
+        mean = cone_model.design_matrix(obs, nodes, 0.0, warp.source_radius, depth, samples=20000) @ (
             prior.intensity[:nodes.size] * factor(nodes))
         obs.mean = mean * (1 + noise * rng.standard_normal(mean.size))
         obs.sem = np.maximum(noise * mean / math.sqrt(20), 1e-9)
