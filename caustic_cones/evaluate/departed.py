@@ -202,9 +202,27 @@ def departed_lines(results):
     return lines + ["", "⚠ = the fit warned that the description is clearly wrong for that capture.", ""]
 
 
-def splice(readme, lines):
-    """README text with the departed section replaced (or inserted before the known limits)."""
-    text = readme.split("\n")
+def summary_rows(s):
+    """The validation summary table's rows for the departed lamps (``summary`` of the results)."""
+    far_ok = s["far_fitted_median"] <= FAR_MEDIAN_TARGET and s["far_fitted_worst"] <= FAR_WORST_TARGET
+    return [f"| departed lamps (section 8): fitted rel. L2 at the captured heights | {_pct(s['captured_fitted_median'])} | "
+            f"{_pct(s['captured_fitted_worst'])} | max(4 %, 1.5 x measurement) each | "
+            f"{s['captured_met']} of {s['captured_n']} met |",
+            f"| departed lamps: far field 1 m / 2.5 m | {_pct(s['far_fitted_median'])} | {_pct(s['far_fitted_worst'])} | "
+            f"≤ 6 % median, ≤ 10 % worst | {'met' if far_ok else 'NOT met'} |",
+            f"| departed lamps: band coverage (claims ~{100 * CLAIMED_COVERAGE:.0f} %) | {_pct(s['coverage_mean'])} (mean) "
+            "| | | |"]
+
+
+def splice(readme, lines, rows=()):
+    """README text with the departed section replaced (or inserted before the known limits) and the summary
+    table's departed rows replaced (or added after its last row)."""
+    text = [line for line in readme.split("\n") if not line.startswith("| departed lamps")]
+    if rows:
+        end = next((i for i, line in enumerate(text) if line.startswith("| rel. L2 of the photo measurement itself")),
+                   None)
+        if end is not None:
+            text[end + 1:end + 1] = list(rows)
     if SECTION_TITLE in text:
         start = text.index(SECTION_TITLE)
         end = next((i for i in range(start + 1, len(text)) if text[i].startswith("## ")), len(text))
@@ -232,6 +250,6 @@ def update_departed(root, fits, out, apparatus, progress=print):
         everything = json.load(handle)
     everything["departed"] = results
     everything["departed_summary"] = summary(results)
-    write_text(readme_path, splice(readme, departed_lines(results)))
+    write_text(readme_path, splice(readme, departed_lines(results), summary_rows(summary(results))))
     write_text(json_path, json.dumps(everything, indent=1, default=float) + "\n")
     return results

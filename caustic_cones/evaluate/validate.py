@@ -474,16 +474,10 @@ def write_report(out, results, figures):
     lines.append(f"| SSIM, captured | {_fmt(s['captured_ssim']['median'])} | | | |")
     lines.append(f"| rel. L2 of the photo measurement itself | {_fmt(s['measurement_rel_l2']['median'], True)} | "
                  f"{worst(results['measurement'])} | | |")
-    d = results.get("departed_summary") or {}
-    if d:
-        lines.append(f"| departed lamps (section 8): fitted rel. L2 at the captured heights | "
-                     f"{_fmt(d['captured_fitted_median'], True)} | {_fmt(d['captured_fitted_worst'], True)} | "
-                     f"max(4 %, 1.5 x measurement) each | {d['captured_met']} of {d['captured_n']} met |")
-        far_ok = d["far_fitted_median"] <= 0.06 and d["far_fitted_worst"] <= 0.10
-        lines.append(f"| departed lamps: far field 1 m / 2.5 m | {_fmt(d['far_fitted_median'], True)} | "
-                     f"{_fmt(d['far_fitted_worst'], True)} | ≤ 6 % median, ≤ 10 % worst | "
-                     f"{'met' if far_ok else 'NOT met'} |")
-        lines.append(f"| departed lamps: band coverage (claims ~95 %) | {_fmt(d['coverage_mean'], True)} (mean) | | | |")
+    if results.get("departed_summary"):
+        from .departed import summary_rows
+
+        lines += summary_rows(results["departed_summary"])
     lines += ["", "## 1. Measurement from the photographs", "",
               "Photo → sRGB-linear HDR merge → lamp_off subtracted → ArUco homography → E = π·v/(gain·t·T), "
               "against `floor.exr` (no fitting involved):", "", TABLE_HEAD]

@@ -21,7 +21,19 @@ from caustic_cones.rig import departed
 
 LAMP = os.path.join(departed.DEFAULT_FOLDER, "d1-round-high")
 FITTED = sorted(glob.glob(os.path.join(departed.DEFAULT_FOLDER, "*", "fits", "*.json")))
-pytestmark = pytest.mark.skipif(not FITTED, reason="the departed lamps are not fitted (make departed; make fit)")
+needs_fits = pytest.mark.skipif(not FITTED, reason="the departed lamps are not fitted (make departed; make fit)")
+
+
+def test_the_departed_section_and_summary_rows_are_spliced_into_an_existing_report():
+    readme = "\n".join(["# V", "| quantity | median |", "|---|---|", "| rel. L2 of the photo measurement itself | 2 % |",
+                         "", "## 7. Far", "x", "## Known limits", "- y"])
+    once = report.splice(readme, [report.SECTION_TITLE, "", "table 1", ""], ["| departed lamps: a | 1 |"])
+    twice = report.splice(once, [report.SECTION_TITLE, "", "table 2", ""], ["| departed lamps: a | 2 |"])
+    lines = twice.split("\n")
+    assert lines.count(report.SECTION_TITLE) == 1 and "table 2" in lines and "table 1" not in lines
+    assert lines.index(report.SECTION_TITLE) < lines.index("## Known limits")
+    assert [line for line in lines if line.startswith("| departed")] == ["| departed lamps: a | 2 |"]
+    assert lines.index("| departed lamps: a | 2 |") == lines.index("| rel. L2 of the photo measurement itself | 2 % |") + 1
 
 
 def _observations():
@@ -44,6 +56,7 @@ def _truth_error(fit, obs):
     return math.sqrt(np.sum(r * (model - t) ** 2) / np.sum(r * t ** 2))
 
 
+@needs_fits
 def test_the_photographs_overrule_the_nominal_description_of_a_departed_lamp():
     observations = _observations()
     assert [o.name.split("-")[-1] for o in observations] == ["ground", "six_inch", "fifteen_inch"]
@@ -61,6 +74,7 @@ def test_the_photographs_overrule_the_nominal_description_of_a_departed_lamp():
     assert fit.warp.shift > 0.002     # the lamp's optics sit higher than described (flame +3.9 mm)
 
 
+@needs_fits
 def test_the_committed_bands_cover_the_far_field_truth_as_claimed():
     apparatus = load_apparatus()
     rates = []
