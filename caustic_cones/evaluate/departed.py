@@ -199,7 +199,23 @@ def departed_lines(results):
         warp = (f"shift {1000 * w['shift_m']:+.1f} mm, spread x{w['spread']:.2f}, blur {1000 * w['source_radius_m']:.1f} mm"
                 if w else "n/a")
         lines.append(f"| {lamp} | {dep} | {e['model']} ({held}) | {dis} | {warp} |")
-    return lines + ["", "⚠ = the fit warned that the description is clearly wrong for that capture.", ""]
+    lines += ["", "⚠ = the fit warned that the description is clearly wrong for that capture.", "",
+              "Why this model. A lamp that departs from its description mostly moves its caustics (a flame higher "
+              "or lower against the water lens, a water level or a vessel size misjudged) and widens or narrows "
+              "them (the flame's size); hand-blown glass and old glass change how much light each direction gets. "
+              "The photograph-led cone gives the photographs exactly those freedoms on top of the description's "
+              "3-D ray optics: one shift of every apex line, one scale of the apex spread, a source blur, and a "
+              "free factor c(θ) on 2° knots. The description still supplies what three heights up to 0.38 m "
+              "cannot pin down: how each direction's light is spread over apexes, and the light past the "
+              "photographed angles. Re-tracing the description with a fitted flame height was tried and did not "
+              "beat the shift (the shift moves the same lines without a new trace); a free re-weighting of the "
+              "apex quantiles followed the fitted heights better but lost it again when stored as equal-flux "
+              "quantiles. Whether the photographs may overrule the description is decided on held-out height: "
+              "each model is fitted to ground + 6 in and scored on 15 in, and c's smoothness is chosen the same "
+              "way (each height left out in turn). Where the departed lamps miss their targets, the rest is the "
+              "crossing cone's own limit (equal-flux quantiles of a traced prior; on the ground the floor cuts "
+              "the near field) and light the warp cannot move.", ""]
+    return lines
 
 
 def summary_rows(s):
