@@ -21,9 +21,9 @@ relative residual of all heights (variable projection).
 
 lambda is chosen on held-out height: for each lambda of ``SMOOTHNESS_LADDER`` the factor is refitted to
 all heights but one and scored (relative L2 of the radial profile, ring-area weighted) on the one left
-out; the lambda with the smallest mean held-out error is kept. The same held-out score chooses between
-this model and the description's own (``cone.fit_physical``, c on 10 degree knots pulled to 1): see
-:func:`held_out_error`.
+out; the lambda with the smallest mean held-out error is kept. A held-out height also chooses between
+this model, the description's own (``cone.fit_physical``, c on 10 degree knots pulled to 1) and the free
+crossing cone (``caustic_cones.fit.pipeline.fit_best``).
 
 Units: metres, radians; I in W/sr per W of flame flux.
 """
@@ -55,6 +55,13 @@ class Warp:
 
     def to_dict(self):
         return {"shift_m": self.shift, "spread": self.spread, "source_radius_m": self.source_radius}
+
+    @classmethod
+    def from_dict(cls, d):
+        missing = [k for k in ("shift_m", "spread", "source_radius_m") if k not in d]
+        if missing:
+            raise ValueError(f"warp: missing key(s) {', '.join(missing)}")
+        return cls(float(d["shift_m"]), float(d["spread"]), float(d["source_radius_m"]))
 
 
 def warped_tables(prior, warp):
@@ -140,10 +147,10 @@ def penalty(knots, smoothness, pull=PULL):
     return smoothness * d2.T @ d2 + pull * np.eye(k), pull
 
 
-def solve_factor(blocks, targets, penalty):
+def solve_factor(blocks, targets, regular):
     """min sum_h |M_h c - b_h|^2 + s (lambda |D2 c|^2 + pull |c - 1|^2), c >= 0 (active set),
-    s = mean diag(M^T M); ``penalty`` = (P, pull) of :func:`penalty`."""
-    matrix, pull = penalty
+    s = mean diag(M^T M); ``regular`` = (P, pull) of :func:`penalty`."""
+    matrix, pull = regular
     m = np.vstack(blocks)
     b = np.concatenate(targets)
     ata = m.T @ m
@@ -293,18 +300,3 @@ def sector_uncertainty(fit, prior, sector_observations):
     if len(curves) < 2:
         return np.zeros_like(fit.intensity)
     return np.std(curves, axis=0, ddof=1) / math.sqrt(len(curves))
-
-
-def held_out_error(observations, fit_function):
-    """{left-out name: relative L2 at that height of ``fit_function`` fitted to the other heights}.
-
-    ``fit_function(observations) -> ConeFit`` (any model); scored with the floor model every fit is
-    predicted with (``cone_model.predict_radial`` with the fit's depth and blur)."""
-    errors = {}
-    for k, obs in enumerate(observations):
-        rest = [o for j, o in enumerate(observations) if j != k]
-        fit = fit_function(rest)
-        model = cone_model.predict_radial(fit, obs.radius, obs.flame_z, fit.depth())
-        w = cone._weights(obs)
-        errors[obs.name] = math.sqrt(float(np.sum((w * (model - np.nan_to_num(obs.mean))) ** 2)))
-    return errors

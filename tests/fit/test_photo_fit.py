@@ -55,6 +55,13 @@ def test_warped_tables_move_the_offsets_by_the_shift_and_scale_their_spread():
     assert_allclose(same, prior.offsets)
 
 
+def test_a_warp_round_trips_and_names_missing_keys():
+    warp = photo_fit.Warp(0.003, 1.2, 0.004)
+    assert photo_fit.Warp.from_dict(warp.to_dict()) == warp
+    with pytest.raises(ValueError, match="spread"):
+        photo_fit.Warp.from_dict({"shift_m": 0.0, "source_radius_m": 0.0})
+
+
 def test_track_model_agrees_with_the_reference_floor_model():
     prior = _prior()
     warp = photo_fit.Warp(0.004, 1.3, 0.003)
