@@ -58,7 +58,8 @@ SECTORS = 8
 CALIBRATION_UNCERTAINTY = 0.02   # relative, 1 sigma: residual scale error measured on the captures (see report)
 DISAGREEMENT_WARNING = 0.10      # warn when the description is this far (rel L2) from a height's photographs ...
 DISAGREEMENT_FACTOR = 2.0        # ... and this many times farther than the kept fit
-CONTRADICTION = 0.35             # no model explains a height's photographs better than this: not one lamp
+CONTRADICTION = 0.6              # no model explains a height's photographs better than this: not one lamp
+POOR_FIT = 0.25                  # ... better than this only: said, not refused (a departed flat jar on the ground: 0.42)
 MODELS = ("photo", "physical", "crossing")
 HEIGHT_ORDER = ("ground", "six_inch", "fifteen_inch")
 FILL_ORDER = ("none", "medium", "high")
@@ -366,6 +367,9 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
             raise InputError(f"{key}: the photographs of {', '.join(m['name'] for m in group)} cannot be one lamp: "
                              f"no model fits them together closer than {100 * fit.residuals[worst]:.0f} % "
                              f"({worst}; more than {100 * CONTRADICTION:.0f} %)")
+        if fit.residuals[worst] > POOR_FIT:
+            progress(f"warning: {worst}: the kept fit is {100 * fit.residuals[worst]:.0f} % from these photographs "
+                     "(the other heights pull it away; check this capture)")
         disagreement = disagreement_report(group, prior, fit)
         d_median = float(np.median([row["description_rel_l2"] for row in disagreement.values()]))
         held_out = choice["held_out_rel_l2"].get(choice["chosen"])
