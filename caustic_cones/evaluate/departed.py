@@ -214,7 +214,8 @@ def departed_lines(results):
               "each model is fitted to ground + 6 in and scored on 15 in, and c's smoothness is chosen the same "
               "way (each height left out in turn). Where the departed lamps miss their targets, the rest is the "
               "crossing cone's own limit (equal-flux quantiles of a traced prior; on the ground the floor cuts "
-              "the near field) and light the warp cannot move.", ""]
+              "the near field), light the warp cannot move, and lamps none of the three models follows (a fit "
+              "as far from the photographs as the description: then nothing here can say what to re-measure).", ""]
     return lines
 
 
