@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test check demo package ies-check rig rig-quick references fit validate validate-far-field fixtures bench vessels clean-venv
+.PHONY: venv test check demo package ies-check rig rig-quick references departed fit fit-departed validate validate-far-field fixtures bench vessels clean-venv
 
 venv: $(VENV)/.installed
 
@@ -53,10 +53,27 @@ rig-quick: venv
 	$(PY) -m caustic_cones rig --quick
 
 # Photographs -> fitted profiles (captures/fits, JSON + IES) and the add-on's built-ins
-# (caustic_cones/data/profiles/<fixture>-<fill>.json, which lamp placement predicts from); then
+# (caustic_cones/data/profiles/<fixture>-<fill>.json, which lamp placement predicts from); then each
+# departed lamp fitted with the NOMINAL description (captures/departed/<lamp>/fits); then
 # `make validate` writes the validation report (reports/validation).
+DEPARTED_LAMPS = $(notdir $(patsubst %/,%,$(dir $(wildcard captures/departed/*/departures.toml))))
+# (the departed lamps' ray optics are the nominal ones: captures/.cache/priors keeps them between runs)
+PRIOR_CACHE := captures/.cache/priors
 fit: venv
-	nice -n 10 $(PY) -m caustic_cones fit --export-builtins
+	nice -n 10 $(PY) -m caustic_cones fit --export-builtins --prior-cache $(PRIOR_CACHE)
+	$(MAKE) fit-departed
+
+fit-departed: venv
+	for lamp in $(DEPARTED_LAMPS); do \
+	  nice -n 10 $(PY) -m caustic_cones fit --captures captures/departed/$$lamp/captures \
+	    --apparatus captures/apparatus.toml --out captures/departed/$$lamp/fits --prior-cache $(PRIOR_CACHE) || exit 1; \
+	done
+
+# Six departed lamps (caustic_cones/rig/departed.py: the nominal description with several numbers
+# changed at once, fixed seed), each at one fill, photographed at the three heights, with references
+# at 1 m and 2.5 m -> captures/departed/ (finished parts are skipped).
+departed: venv
+	nice -n 10 $(PY) -m caustic_cones.rig.departed
 
 validate: venv
 	nice -n 10 $(PY) -m caustic_cones validate

@@ -12,6 +12,9 @@ fitted from (the project's own, or any file when ``--profiles`` names the fits);
 ``"validated_by_photographs": false`` with its (provisional) uncertainty, and
 ``extrapolated`` true (no capture covers it).
 
+``--apparatus`` names the description; without it, a ``--profiles`` folder's captures folder's own
+``apparatus.toml`` (beside the fits) is used when present, else the project's own.
+
 Writes a single-channel float EXR (W/m^2 per W of flame flux; row 0 at +y, column 0
 at -x seen from above, pixel centres; on a tilted floor u = (cos t, 0, -sin t),
 v = y) and prints one JSON line {"engine", "seconds", "fixture", "fill", "height",
@@ -45,8 +48,8 @@ MAX_TILT_DEG = 89.0
 def add_arguments(parser):
     parser.add_argument("--fixture", required=True, help="a fixture of the apparatus file: round, cone, flat "
                         "(the captured ones) or any other [fixtures.NAME] it describes")
-    parser.add_argument("--apparatus", default=None, help="apparatus TOML describing the vessels "
-                        "(default captures/apparatus.toml)")
+    parser.add_argument("--apparatus", default=None, help="apparatus TOML describing the vessels (default: the "
+                        "apparatus.toml beside the --profiles folder, else the project's captures/apparatus.toml)")
     parser.add_argument("--source", choices=SOURCES, default="auto",
                         help="photographs: the fitted cones; description: ray optics of the description alone; "
                         "auto (default): photographs when the fixture has fits of this description")
@@ -86,6 +89,21 @@ def check_arguments(args):
         raise InputError(f"--out {args.out} must name an .exr file")
 
 
+def _apparatus(args):
+    """The apparatus to predict with: ``--apparatus``, else the profiles' captures folder's own file."""
+    from ..core.apparatus import load_apparatus
+
+    if args.apparatus is not None:
+        if not os.path.isfile(args.apparatus):
+            raise InputError(f"--apparatus {args.apparatus}: no such file")
+        return load_apparatus(args.apparatus)
+    if args.profiles:
+        own = os.path.join(os.path.dirname(os.path.abspath(args.profiles)), "apparatus.toml")
+        if os.path.isfile(own):
+            return load_apparatus(own)
+    return load_apparatus()
+
+
 def choose_source(args, apparatus):
     """(source, ProfileSet or None): ``photographs`` when the fixture has fitted profiles made from this
     description (or ``--source photographs``), else ``description``."""
@@ -123,11 +141,10 @@ def _same_description(apparatus, fitted_from, fixture):
 
 def render(args):
     """(irradiance, seconds, extrapolated, extra JSON fields) for parsed arguments."""
-    from ..core.apparatus import load_apparatus
     from ..fit import floor_maps
     from ..lamp_profiles import description, predict
 
-    apparatus = load_apparatus(args.apparatus)
+    apparatus = _apparatus(args)
     source, profiles = choose_source(args, apparatus)
     tilt = math.radians(args.tilt)
     start = time.perf_counter()

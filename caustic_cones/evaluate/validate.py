@@ -39,8 +39,8 @@ import numpy as np
 
 from ..core.atomic import staged_files, write_text
 from ..core.errors import InputError
-from .validate_compute import (EXTENT, _height_name, _load_inputs, far_field_alternatives, far_field_results,
-                               fit_summary, hdr_comparison)
+from .validate_compute import (EXTENT, PRIOR_CACHE, _height_name, _load_inputs, far_field_alternatives,
+                               far_field_results, fit_summary, hdr_comparison)
 from .validate_figures import make_figures
 from .validate_report import splice_far_field, write_report
 
@@ -52,21 +52,43 @@ def add_arguments(parser):
     parser.add_argument("--fits", default=None, help="fits folder (default <captures>/fits)")
     parser.add_argument("--out", default=os.path.join(ROOT, "reports", "validation"))
     parser.add_argument("--skip-hdr", action="store_true", help="skip the sRGB-vs-Debevec comparison (slow)")
+    parser.add_argument("--reuse-hdr", action="store_true",
+                        help="take the sRGB-vs-Debevec comparison from the existing report's results.json (it depends "
+                             "on the photographs and the calibration only, not on the fit)")
     parser.add_argument("--references", default=os.path.join(ROOT, "captures", "references"),
                         help="far-field reference maps (caustic_cones.rig.references)")
     parser.add_argument("--far-field-only", action="store_true",
                         help="recompute only the far-field section of an existing report")
+    parser.add_argument("--apparatus", default=None,
+                        help="the lamp description the fits were made with (default: <captures>/apparatus.toml if "
+                             "present, else the project's captures/apparatus.toml)")
+    parser.add_argument("--departed", default=os.path.join(ROOT, "captures", "departed"),
+                        help="departed lamps (caustic_cones.rig.departed) with their fits; '' to skip")
+    parser.add_argument("--departed-only", action="store_true",
+                        help="recompute only the departed-lamp section of an existing report")
 
 
-def run_validation(captures, fits, out, skip_hdr=False, progress=print, references=None):
+def resolve_apparatus(captures, path=None):
+    """``--apparatus`` (must exist), else the captures folder's own apparatus.toml, else the project's."""
     from ..core.apparatus import load_apparatus
+
+    if path is not None:
+        if not os.path.isfile(path):
+            raise InputError(f"--apparatus {path}: no such file")
+        return load_apparatus(path)
+    own = os.path.join(captures, "apparatus.toml")
+    return load_apparatus(own if os.path.isfile(own) else None)
+
+
+def run_validation(captures, fits, out, skip_hdr=False, progress=print, references=None, apparatus=None,
+                   departed=None, reuse_hdr=False):
     from ..fit import floor_maps
     from ..lamp_profiles import predict
     from . import metrics
 
-    apparatus = load_apparatus()
+    apparatus = apparatus or resolve_apparatus(captures)
     profiles, truth, measured = _load_inputs(captures, fits)
-    profile_set = predict.ProfileSet(list(profiles.values()), apparatus)
+    profile_set = predict.ProfileSet(list(profiles.values()), apparatus, prior_cache=PRIOR_CACHE)
     results = {"measurement": {}, "captured": {}, "single_apex": {}, "free_crossing": {}, "ideal_vs_near": {},
                "loo_fill": {},
                "loo_height": {}, "hdr": {}, "fits": {}, "bare_flame": {}}
@@ -81,6 +103,8 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
         fixture = profile.fixture
         results["fits"][key] = fit_summary(profile)
         results["fits"][key]["correction"] = (profile.provenance.get("ray_optics") or {}).get("correction")
+        results["fits"][key]["disagreement"] = (profile.provenance.get("description") or {}).get("disagreement")
+        results["fits"][key]["uncertainty_parts"] = profile.provenance.get("uncertainty_parts")
         results["fits"][key]["total_flux"] = profile.total_flux()
         for name in profile.provenance["captures"]:
             progress(f"validate {name}")
@@ -149,7 +173,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
         none, medium, high = (profiles.get(f"{fixture}-{f}") for f in ("none", "medium", "high"))
         if none is None or medium is None or high is None:
             continue
-        reduced = predict.ProfileSet([none, high], apparatus)
+        reduced = predict.ProfileSet([none, high], apparatus, prior_cache=PRIOR_CACHE)
         for method in predict.INTERPOLATIONS:
             candidate, _ = reduced.profile(fixture, medium.fill, method)
             loo_fill_profiles[(fixture, method)] = candidate
@@ -172,9 +196,21 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
 
     if references:
         results["far_field"] = far_field_results(references, profile_set, progress)
-        results["far_field_cause"] = far_field_alternatives(references, captures, fits, progress)
+        results["far_field_cause"] = far_field_alternatives(references, captures, fits, progress, apparatus)
+    if departed:
+        from .departed import departed_results
+        from .departed import summary as departed_summary
 
-    if not skip_hdr:
+        results["departed"] = departed_results(departed, fits, apparatus, progress)
+        results["departed_summary"] = departed_summary(results["departed"]) if results["departed"] else {}
+
+    if reuse_hdr:
+        previous = os.path.join(out, "results.json")
+        if not os.path.isfile(previous):
+            raise InputError(f"--reuse-hdr: {previous} missing (run the full validation first)")
+        with open(previous, encoding="utf-8") as handle:
+            results["hdr"] = json.load(handle).get("hdr") or {}
+    elif not skip_hdr:
         results["hdr"] = hdr_comparison(captures, apparatus, truth, progress)
 
     # the figures, README and results.json replace the previous report together (an interrupt keeps it whole)
@@ -186,13 +222,21 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
 
 def run(args):
     fits = args.fits or os.path.join(args.captures, "fits")
+    apparatus = resolve_apparatus(args.captures, args.apparatus)
+    if args.departed_only:
+        from .departed import update_departed
+
+        rows = update_departed(args.departed, fits, args.out, apparatus)
+        print(f"departed lamps: {len(rows)}, report {os.path.join(args.out, 'README.md')}")
+        return 0
     if args.far_field_only:
-        rows = update_far_field(args.references, fits, args.out, args.captures)
+        rows = update_far_field(args.references, fits, args.out, args.captures, apparatus=apparatus)
         l2 = [m["rel_l2"] for m in rows.values()]
         print(f"far field: {len(rows)} references, median rel L2 {100 * statistics.median(l2):.1f} %, "
               f"worst {100 * max(l2):.1f} %, report {os.path.join(args.out, 'README.md')}")
         return 0
-    results = run_validation(args.captures, fits, args.out, args.skip_hdr, references=args.references)
+    results = run_validation(args.captures, fits, args.out, args.skip_hdr, references=args.references,
+                             apparatus=apparatus, departed=args.departed or None, reuse_hdr=args.reuse_hdr)
     s = results["summary"]
     print(f"captured median rel L2 {100 * s['captured_rel_l2']['median']:.1f} %, "
           f"leave-one-out median {100 * s['loo_rel_l2']['median']:.1f} %, "
@@ -201,7 +245,7 @@ def run(args):
     return 0
 
 
-def update_far_field(references, fits, out, captures=None, progress=print):
+def update_far_field(references, fits, out, captures=None, progress=print, apparatus=None):
     """Recompute only the far-field section of an existing report (README.md + results.json)."""
     from ..lamp_profiles import predict
 
@@ -209,7 +253,7 @@ def update_far_field(references, fits, out, captures=None, progress=print):
     for path in (readme_path, json_path):
         if not os.path.isfile(path):
             raise InputError(f"--far-field-only: {path} missing (run the full validation first)")
-    rows = far_field_results(references, predict.ProfileSet.load(fits), progress)
+    rows = far_field_results(references, predict.ProfileSet.load(fits, apparatus), progress)
     if not rows:
         raise InputError(f"--far-field-only: no references in {references} (run `make references`)")
     with open(readme_path, encoding="utf-8") as handle:
@@ -221,7 +265,7 @@ def update_far_field(references, fits, out, captures=None, progress=print):
         raise InputError(f"{json_path}: not valid JSON ({error}); run the full validation") from None
     if not isinstance(results, dict):
         raise InputError(f"{json_path}: expected a JSON object, got {type(results).__name__}; run the full validation")
-    alternatives = far_field_alternatives(references, captures, fits, progress) if captures else {}
+    alternatives = far_field_alternatives(references, captures, fits, progress, apparatus) if captures else {}
     results["far_field"] = rows
     results["far_field_cause"] = alternatives
     with staged_files(out) as (staging,):

@@ -11,6 +11,8 @@ import numpy as np
 from ..core.errors import InputError
 
 EXTENT = 1.2
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+PRIOR_CACHE = os.path.join(ROOT, "captures", ".cache", "priors")   # the ray optics at uncaptured fills, kept
 HDR_SUBSET_HEIGHTS = ("ground", "fifteen_inch")
 
 
@@ -129,7 +131,7 @@ def far_field_results(references, profile_set, progress=print):
     return rows
 
 
-def far_field_alternatives(references, captures, fits, progress=print):
+def far_field_alternatives(references, captures, fits, progress=print, apparatus=None):
     """Where the far-field error comes from: per reference, the rel. L2 of (a) `floor-map --engine model`
     (the fitted cones of ``fits``), (b) the same with the free crossing cones (``fits/crossing``: I(theta) and
     a(theta) fitted to the photographs alone, interpolated in fill by quantile displacement) and (c) at the
@@ -143,8 +145,9 @@ def far_field_alternatives(references, captures, fits, progress=print):
     from ..rig.references import load_reference
     from . import metrics
 
-    apparatus = load_apparatus()
-    current = predict.ProfileSet.load(fits)
+    apparatus = apparatus or load_apparatus()
+    current = predict.ProfileSet.load(fits, apparatus)
+    current.prior_cache = PRIOR_CACHE
     free_paths = sorted(glob.glob(os.path.join(fits, "crossing", "*.json")))
     free = predict.ProfileSet([CausticConeProfile.load_json(p) for p in free_paths], apparatus) if free_paths else None
     out = {}

@@ -453,7 +453,7 @@ def offset_depth_function(knots, offsets, skew=None):
 
 PRIOR_STEP = math.radians(0.5)          # I(theta) cells of the prior (its nodes are the cell centres)
 DEPTH_STEP = math.radians(1.0)          # knots of the apex spread a_q(theta)
-DEPTH_QUANTILES = 8
+DEPTH_QUANTILES = 32        # 8 lost 10-16 % rel. L2 of the floor at 6 in and on the ground (round-high, 300k rays)
 SKEW_QUANTILES = 3
 FIT_RAYS = 300000
 SEED = 2009
@@ -497,12 +497,41 @@ class Prior:
                    np.array(d["offsets"]), np.array(d["skew"]), int(d["rays"]), float(d["lost"]))
 
 
-def prior(configuration, rays=None, seed=SEED):
-    """Trace ``rays`` (default ``FIT_RAYS``) flame rays through ``configuration``, reduced to a :class:`Prior`."""
+def prior(configuration, rays=None, seed=SEED, quantiles=DEPTH_QUANTILES, cache=None):
+    """Trace ``rays`` (default ``FIT_RAYS``) flame rays through ``configuration``, reduced to a :class:`Prior`
+    with ``quantiles`` offset quantiles per direction.
+
+    ``cache``: a folder of earlier priors, keyed by a hash of everything the trace depends on (the
+    configuration's geometry and media, rays, seed, quantiles); a hit is read instead of traced, a miss is
+    traced and written there (atomically). The trace is deterministic, so a hit equals a new trace."""
     rays = FIT_RAYS if rays is None else int(rays)
-    escaped = trace(configuration, rays, seed)
+    path = None
+    if cache:
+        import hashlib
+        import json
+        import os
+
+        key = json.dumps({"configuration": configuration.to_dict(), "rays": rays, "seed": int(seed),
+                          "quantiles": int(quantiles), "prior_step": PRIOR_STEP, "depth_step": DEPTH_STEP,
+                          "skew": SKEW_QUANTILES, "bounces": MAX_BOUNCES}, sort_keys=True, default=float)
+        path = os.path.join(cache, hashlib.sha256(key.encode()).hexdigest()[:32] + ".json")
+        if os.path.isfile(path):
+            with open(path, encoding="utf-8") as handle:
+                return Prior.from_dict(json.load(handle))
+    result = prior_from_rays(trace(configuration, rays, seed), rays, quantiles)
+    if path is not None:
+        os.makedirs(cache, exist_ok=True)
+        temporary = f"{path}.{os.getpid()}.tmp"
+        with open(temporary, "w", encoding="utf-8") as handle:
+            json.dump(result.to_dict(), handle)
+        os.replace(temporary, path)
+    return result
+
+
+def prior_from_rays(escaped, rays, quantiles=DEPTH_QUANTILES):
+    """The :class:`Prior` of traced rays (``rays`` = how many were emitted)."""
     theta = np.arange(0.0, math.pi + PRIOR_STEP / 2, PRIOR_STEP)
     edges = np.r_[0.0, 0.5 * (theta[:-1] + theta[1:]), math.pi]
     knots = np.arange(0.0, math.pi / 2 + DEPTH_STEP / 2, DEPTH_STEP)
-    return Prior(theta, escaped.intensity(edges), knots, offset_quantiles(escaped, knots, DEPTH_QUANTILES),
+    return Prior(theta, escaped.intensity(edges), knots, offset_quantiles(escaped, knots, quantiles),
                  skew_quantiles(escaped, knots, SKEW_QUANTILES), rays, escaped.lost)

@@ -1,6 +1,7 @@
 """3-D ray optics of the finite flame (lamp_profiles.raytrace) against closed-form cases."""
 import dataclasses
 import math
+import os
 
 import numpy as np
 import pytest
@@ -86,3 +87,17 @@ def test_bounding_boxes_and_merged_steps_give_the_same_rays_as_testing_every_ste
             slow = raytrace.trace(configuration, 3000, seed=3)
         assert fast.position.shape == slow.position.shape
         assert np.array_equal(fast.position, slow.position) and np.array_equal(fast.direction, slow.direction)
+
+
+def test_the_prior_cache_returns_what_a_trace_gives_and_keys_on_the_geometry(tmp_path):
+    app = load_apparatus()
+    configuration = app.configuration("flat", "medium", 0.0)
+    cache = str(tmp_path / "priors")
+    traced = raytrace.prior(configuration, rays=3000, cache=cache)
+    assert len(os.listdir(cache)) == 1
+    again = raytrace.prior(configuration, rays=3000, cache=cache)
+    np.testing.assert_array_equal(again.intensity, traced.intensity)
+    np.testing.assert_array_equal(again.offsets, traced.offsets)
+    assert len(os.listdir(cache)) == 1
+    raytrace.prior(app.configuration("flat", "high", 0.0), rays=3000, cache=cache)
+    assert len(os.listdir(cache)) == 2
