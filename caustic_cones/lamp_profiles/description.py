@@ -48,7 +48,7 @@ SEED = 2009
 # Filled in from reports/validation/vessels.json (``make vessels``); tests/fit/test_description.py
 # checks the two agree.
 PROVISIONAL_UNCERTAINTY = {
-    "relative_l2": None,
+    "relative_l2": 0.0664,
     "meaning": "provisional: median relative L2 change of the predicted floor map when the description is off "
                "by a museum drawing's tolerances (reports/validation/vessels.md); to be replaced by the "
                "departed-lamp study of issue 11 (how far a description alone is from a real lamp)",
