@@ -14,8 +14,12 @@ Three reductions, each reversible (``clear_lod``) and measured by
 3. glass culling: lamp models (glass, water, flame) outside the camera's view
    (with a margin) or beyond ``glass_beyond`` are not rendered; they are only
    seen, never lighting, so only the pixels where they would be change.
+4. far models: lamp models (vessels and chains) farther than ``far_models_beyond``
+   get their "far" mesh (``lamps.models``: 8 segments instead of 24, a rod for each
+   chain), a few pixels wide at that distance.
 
-Hidden originals carry ``obj["cc_lod_hidden"]``; objects made by the LOD carry
+Hidden originals carry ``obj["cc_lod_hidden"]``, simplified models
+``obj["cc_lod_mesh"]`` (their near mesh's name); objects made by the LOD carry
 ``obj["cc_role"] == "lod"``.
 """
 import time
@@ -25,11 +29,13 @@ from bpy_extras.object_utils import world_to_camera_view
 
 from ...core.errors import InputError
 from ..light import eevee, lights
+from . import models
 from .cones import ConeFactory
 from ..tags import JAR_ROLE, POLY_ROLE, ROLE_KEY, hall_root
 
 LOD_ROLE = "lod"
 HIDDEN_KEY = "cc_lod_hidden"
+NEAR_MESH_KEY = "cc_lod_mesh"
 LAMP_ROLES = (JAR_ROLE, POLY_ROLE)
 
 
@@ -57,6 +63,11 @@ def clear_lod(scene):
         if obj.get(HIDDEN_KEY):
             obj.hide_render = False
             del obj[HIDDEN_KEY]
+        near = obj.get(NEAR_MESH_KEY)
+        if near is not None:
+            if near in bpy.data.meshes:
+                obj.data = bpy.data.meshes[near]
+            del obj[NEAR_MESH_KEY]
 
 
 def _in_view(scene, camera, point, margin):
@@ -65,20 +76,21 @@ def _in_view(scene, camera, point, margin):
 
 
 def apply_lod(scene, camera=None, merge_beyond=None, coarse_beyond=None, coarse_tolerance=0.15, coarse_max_spots=3,
-              cull_glass=False, glass_beyond=None, view_margin=0.1):
+              cull_glass=False, glass_beyond=None, view_margin=0.1, far_models_beyond=None):
     """Apply the chosen reductions for ``camera`` (default the scene's). Returns counts and seconds."""
     started = time.perf_counter()
     camera = camera or scene.camera
     if camera is None:
         raise InputError("level of detail needs a camera (the scene has none)")
-    for name, value in (("merge_beyond", merge_beyond), ("coarse_beyond", coarse_beyond), ("glass_beyond", glass_beyond)):
+    for name, value in (("merge_beyond", merge_beyond), ("coarse_beyond", coarse_beyond), ("glass_beyond", glass_beyond),
+                        ("far_models_beyond", far_models_beyond)):
         if value is not None and not value >= 0:
             raise InputError(f"{name} must be >= 0 m, got {value}")
     clear_lod(scene)
     root = hall_root(scene)
     eye = camera.matrix_world.translation
     cones = [o for o in scene.objects if o.get(ROLE_KEY) in LAMP_ROLES and lights.is_caustic_cone(o)]
-    stats = {"cones": len(cones), "merged_from": 0, "merged_into": 0, "coarse": 0, "glass_hidden": 0}
+    stats = {"cones": len(cones), "merged_from": 0, "merged_into": 0, "coarse": 0, "glass_hidden": 0, "far_models": 0}
     coll = bpy.data.collections.get("Cordoba LOD") or bpy.data.collections.new("Cordoba LOD")
     if coll.name not in scene.collection.children:
         scene.collection.children.link(coll)
@@ -144,5 +156,13 @@ def apply_lod(scene, camera=None, merge_beyond=None, coarse_beyond=None, coarse_
             if far or (cull_glass and not _in_view(scene, camera, point, view_margin)):
                 _hide(obj)
                 stats["glass_hidden"] += 1
+    if far_models_beyond is not None:
+        for obj in scene.objects:
+            recipe = models.recipe_of(obj) if obj.get(ROLE_KEY) in LAMP_ROLES else None
+            if recipe is None or (obj.matrix_world.translation - eye).length <= far_models_beyond:
+                continue
+            obj[NEAR_MESH_KEY] = obj.data.name
+            obj.data = models.model_mesh(recipe, "far")
+            stats["far_models"] += 1
     stats["seconds"] = time.perf_counter() - started
     return stats

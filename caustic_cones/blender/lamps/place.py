@@ -11,12 +11,13 @@ Flame power. A small oil-lamp flame gives about 5–13 lm (issue 6 brief; for
 scale, a standard candle is 1 cd, about 4 pi = 12.6 lm); the default is 10 lm,
 i.e. 10 / 683 W with Blender's 683 lm/W (``core.units``).
 
-Lamp models: the glass, water, oil, wick holder and flame of the apparatus
-(``core.apparatus``) are drawn for the camera only: every ray-visibility flag but
-camera is off (no shadows, not seen by diffuse/glossy/transmission rays) and the
-flame's emission is not sampled as a light, because the Caustic Cone already is
-the light that leaves the lamp. Polycandelon trays are drawn the same way; the
-light they block is in the cups' profiles (:mod:`caustic_cones.scene.tray_occlusion`).
+Lamp models: the glass, water, oil, wick holder, wick and flame of the apparatus and
+the chains they hang from (``core.lamp_model``; jar lamps on three chains joined at
+a ring, trays on four) are seen by camera, glossy and transmission rays but cast no
+shadow and are not seen by diffuse rays, and the flame is not sampled as a light,
+because the Caustic Cone already is the light that leaves the lamp (``lamps.models``).
+Polycandelon trays are drawn the same way; the light they block is in the cups'
+profiles (:mod:`caustic_cones.scene.tray_occlusion`).
 
 EEVEE influence distance: each lamp's bundle lights share the distance R at
 which EEVEE's fade-out window removes at most ``eevee_threshold_lux`` from any
@@ -36,16 +37,16 @@ import time
 
 import bpy
 
-from ...core.apparatus import load_apparatus, revolve
+from ...core.apparatus import load_apparatus
 from ...core.errors import InputError
 from ...core.units import lumens_to_watts
 from ...data import APPARATUS
 from ...lamp_profiles.lamp import predicted_profile
 from ...scene.layout import CUP_IN_TRAY, CUP_SPACING, TRAY_TYPES, jar_lamp_positions, polycandelon_stations, tray_profiles
 from ..light import lights
-from ..materials import shader_material
 from ..tags import JAR_ROLE, POLY_ROLE, ROLE_KEY, hall_root, role_collection, stored_plan
 from .cones import DEFAULT_EEVEE_THRESHOLD_LUX, ConeFactory
+from . import models as lamp_models
 from .lod import clear_lod
 
 COLLECTIONS = {JAR_ROLE: "Cordoba Jar Lamps", POLY_ROLE: "Cordoba Polycandela"}
@@ -64,115 +65,14 @@ def remove_lamps(scene, role):
         else:
             bpy.data.objects.remove(obj, do_unlink=True)
     removed = len(targets)
+    # shared lamp-model meshes and flame materials no lamp uses any more (their drivers name removed lights)
     for mesh in list(bpy.data.meshes):
-        if mesh.get(ROLE_KEY) == role and mesh.users == 0:
+        if mesh.get(ROLE_KEY) in (role, lamp_models.MODEL_ROLE) and mesh.users == 0:
             bpy.data.meshes.remove(mesh)
+    for material in list(bpy.data.materials):
+        if material.get(ROLE_KEY) == lamp_models.MODEL_ROLE and material.users == 0:
+            bpy.data.materials.remove(material)
     return removed
-
-
-def _material(name, kind, colour, value):
-    mat = bpy.data.materials.get(name)
-    if mat is not None:
-        return mat
-    if kind == "glass":
-        mat, _ = shader_material(name, "ShaderNodeBsdfGlass",
-                                 {"IOR": value, "Roughness": 0.0, "Color": (*colour, 1.0)})
-    elif kind == "emission":
-        mat, _ = shader_material(name, "ShaderNodeEmission", {"Color": (*colour, 1.0), "Strength": value})
-        mat.cycles.emission_sampling = "NONE"    # the Caustic Cone is the light; the flame is only seen
-    else:
-        mat, _ = shader_material(name, "ShaderNodeBsdfPrincipled",
-                                 {"Base Color": (*colour, 1.0), "Metallic": value, "Roughness": 0.45})
-    mat.diffuse_color = (*colour, 1.0)
-    return mat
-
-
-def _flame_strength(power, radius):
-    """Emission strength of the visible flame sphere: radiance Phi / (pi * 4 pi r^2) (physical_lamp's calibration)."""
-    return power / (math.pi * 4.0 * math.pi * radius ** 2)
-
-
-def _sphere(center, radius, rings=6, segments=12):
-    verts = [(center[0], center[1], center[2] - radius)]
-    for i in range(1, rings):
-        a = -math.pi / 2 + math.pi * i / rings
-        for j in range(segments):
-            b = 2 * math.pi * j / segments
-            verts.append((center[0] + radius * math.cos(a) * math.cos(b), center[1] + radius * math.cos(a) * math.sin(b),
-                          center[2] + radius * math.sin(a)))
-    verts.append((center[0], center[1], center[2] + radius))
-    faces = [(0, 1 + (j + 1) % segments, 1 + j) for j in range(segments)]
-    for i in range(rings - 2):
-        for j in range(segments):
-            a, b = 1 + i * segments + j, 1 + i * segments + (j + 1) % segments
-            faces.append((a, b, b + segments, a + segments))
-    top = len(verts) - 1
-    faces += [(top, 1 + (rings - 2) * segments + j, 1 + (rings - 2) * segments + (j + 1) % segments) for j in range(segments)]
-    return verts, faces
-
-
-def lamp_model_mesh(role, fixture, fill, power, segments=24):
-    """Mesh of one lamp (fixture-local z, lowest outer point at 0) from the apparatus, shared by every lamp like it."""
-    name = f"Cordoba lamp {fixture} fill {fill:.2f} {power * 1000:.2f} mW"
-    mesh = bpy.data.meshes.get(name)
-    if mesh is not None and mesh.get(ROLE_KEY) == role:
-        return mesh
-    config = load_apparatus(APPARATUS).configuration(fixture, fill, 0.0)
-    slots = {"glass": 0, "water": 1, "oil": 2, "holder": 3, "flame": 4}
-    verts, faces, mats = [], [], []
-
-    def add(v, f, slot):
-        base = len(verts)
-        verts.extend(tuple(map(float, p)) for p in v)
-        faces.extend(tuple(int(base + i) for i in face) for face in f)
-        mats.extend([slots[slot]] * len(f))
-
-    for interface in config.interfaces:
-        v, f, _ = revolve(interface.r, interface.z, interface.normal_r, interface.normal_z, segments)
-        slot = "water" if interface.name == "water_surface" else "oil" if interface.name == "oil_surface" else "glass"
-        add(v, f, slot)
-    hz = config.holder_center[2]
-    v, f, _ = revolve([config.holder_radius, 0.0], [hz, hz], [0.0, 0.0], [1.0, 1.0], 12)
-    add(v, f, "holder")
-    v, f = _sphere(config.flame_center, config.flame_radius)
-    add(v, f, "flame")
-    mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata(verts, [], faces)
-    mesh.polygons.foreach_set("material_index", mats)
-    mesh.polygons.foreach_set("use_smooth", [True] * len(faces))
-    mesh.materials.append(_material("Cordoba lamp glass", "glass", (1.0, 1.0, 1.0), 1.52))
-    mesh.materials.append(_material("Cordoba lamp water", "glass", (0.95, 0.98, 1.0), 1.333))
-    mesh.materials.append(_material("Cordoba lamp oil", "glass", (1.0, 0.85, 0.45), 1.47))
-    mesh.materials.append(_material("Cordoba wick holder", "metal", (0.02, 0.02, 0.02), 1.0))
-    mesh.materials.append(_material(f"Cordoba flame {power * 1000:.2f} mW", "emission", (1.0, 0.55, 0.2),
-                                    _flame_strength(power, config.flame_radius)))
-    mesh.update()
-    mesh[ROLE_KEY] = role
-    return mesh
-
-
-def _camera_only(obj):
-    """Seen by the camera, invisible to every light path (the cone already carries the lamp's light)."""
-    obj.visible_diffuse = False
-    obj.visible_glossy = False
-    obj.visible_transmission = False
-    obj.visible_volume_scatter = False
-    obj.visible_shadow = False
-
-
-def _rod_mesh(role):
-    name = "Cordoba suspension rod"
-    mesh = bpy.data.meshes.get(name)
-    if mesh is not None:
-        return mesh
-    r, n = 0.006, 6
-    verts = [(r * math.cos(2 * math.pi * i / n), r * math.sin(2 * math.pi * i / n), z) for z in (0.0, 1.0) for i in range(n)]
-    faces = [(i, (i + 1) % n, n + (i + 1) % n, n + i) for i in range(n)]
-    mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata(verts, [], faces)
-    mesh.materials.append(_material("Cordoba bronze", "metal", (0.45, 0.28, 0.12), 1.0))
-    mesh[ROLE_KEY] = role
-    return mesh
 
 
 def _tray_mesh(role, radius):
@@ -186,17 +86,17 @@ def _tray_mesh(role, radius):
     faces = [tuple(range(n - 1, -1, -1)), tuple(range(n, 2 * n))] + [(i, (i + 1) % n, n + (i + 1) % n, n + i) for i in range(n)]
     mesh = bpy.data.meshes.new(name)
     mesh.from_pydata(verts, [], faces)
-    mesh.materials.append(_material("Cordoba bronze", "metal", (0.45, 0.28, 0.12), 1.0))
+    mesh.materials.append(lamp_models._solid("Cordoba bronze", (0.45, 0.28, 0.12), 1.0, 0.45))
     mesh[ROLE_KEY] = role
     return mesh
 
 
-def _link(coll, root, role, name, data, location, scale=(1.0, 1.0, 1.0)):
+def _link(coll, root, role, name, data, location):
     obj = bpy.data.objects.new(name, data)
     obj[ROLE_KEY] = role
     obj.parent = root
     obj.location = location
-    obj.scale = scale
+    lamp_models.seen_not_lighting(obj)
     coll.objects.link(obj)
     return obj
 
@@ -258,17 +158,16 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
     coll = role_collection(scene, COLLECTIONS[JAR_ROLE], JAR_ROLE)
     factory = ConeFactory(scene, coll, root, JAR_ROLE, share=share, eevee_tolerance=eevee_tolerance,
                            eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows)
-    mesh = lamp_model_mesh(JAR_ROLE, fixture, fill, power) if models else None
-    rod = _rod_mesh(JAR_ROLE) if models else None
     apex_z = height + config.flame_center[2] - profile.apex_offset
-    top = height + config.fixture.rim_z
+    chains = {"kind": "jar_suspension", "fixture": fixture, "fill": fill,
+              "drop": max(plan.roof_height - height - config.fixture.rim_z, 0.05)}
     for index, (nave, bay, x, y) in enumerate(positions):
         cone = factory.make(("jar", fixture, fill, height), profile, power, (x, y, apex_z), f"Jar lamp {nave}.{bay}.{index}")
         cone["cc_bay"] = (nave, bay)
         if models:
-            _camera_only(_link(coll, root, JAR_ROLE, f"Jar lamp glass {nave}.{bay}.{index}", mesh, (x, y, height)))
-            _camera_only(_link(coll, root, JAR_ROLE, f"Jar lamp rod {nave}.{bay}.{index}", rod, (x, y, top),
-                               (1.0, 1.0, max(plan.roof_height - top, 0.01))))
+            vessel = {"kind": "vessel", "fixture": fixture, "fill": fill, "light": cone.data.name}
+            lamp_models.add_model(coll, root, JAR_ROLE, f"Jar lamp glass {nave}.{bay}.{index}", vessel, (x, y, height))
+            lamp_models.add_model(coll, root, JAR_ROLE, f"Jar lamp chains {nave}.{bay}.{index}", chains, (x, y, height))
         if progress is not None:
             progress(index + 1, len(positions))
     return {"lamps": len(positions), "lumens_per_lamp": lumens, "power_w_per_lamp": power,
@@ -301,8 +200,6 @@ def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=
     coll = role_collection(scene, COLLECTIONS[POLY_ROLE], POLY_ROLE)
     factory = ConeFactory(scene, coll, root, POLY_ROLE, share=share, eevee_tolerance=eevee_tolerance,
                            eevee_threshold_lux=eevee_threshold_lux, eevee_shadows=eevee_shadows)
-    mesh = lamp_model_mesh(POLY_ROLE, "cone", fill, power) if models else None
-    rod = _rod_mesh(POLY_ROLE) if models else None
     per_type = {}
     for kind, radii in TRAY_TYPES.items():
         tray_radius = radii[-1] + CUP_SPACING * 0.6
@@ -313,10 +210,10 @@ def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=
         x, y = 0.0, (bay + 0.5) * plan.bay_depth
         tray_radius, rings = per_type[kind]
         if models:
-            _camera_only(_link(coll, root, POLY_ROLE, f"Polycandelon tray {bay}", _tray_mesh(POLY_ROLE, tray_radius),
-                               (x, y, height)))
-            _camera_only(_link(coll, root, POLY_ROLE, f"Polycandelon rod {bay}", rod, (x, y, height),
-                               (1.0, 1.0, plan.roof_height - height)))
+            _link(coll, root, POLY_ROLE, f"Polycandelon tray {bay}", _tray_mesh(POLY_ROLE, tray_radius), (x, y, height))
+            lamp_models.add_model(coll, root, POLY_ROLE, f"Polycandelon chains {bay}",
+                             {"kind": "tray_suspension", "tray_radius": round(tray_radius, 4),
+                              "drop": round(plan.roof_height - height, 4)}, (x, y, height))
         for ring_index, (ring, profile) in enumerate(rings):
             for cup_index, (cx, cy) in enumerate(ring):
                 name = f"Polycandelon {bay} cup {ring_index}.{cup_index}"
@@ -324,7 +221,8 @@ def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=
                                     (x + cx, y + cy, cup_bottom + apex_local), name)
                 cone["cc_bay"] = (plan.axial_nave, bay)
                 if models:
-                    _camera_only(_link(coll, root, POLY_ROLE, name + " glass", mesh, (x + cx, y + cy, cup_bottom)))
+                    vessel = {"kind": "vessel", "fixture": "cone", "fill": fill, "light": cone.data.name}
+                    lamp_models.add_model(coll, root, POLY_ROLE, name + " glass", vessel, (x + cx, y + cy, cup_bottom))
                 done += 1
                 if progress is not None:
                     progress(done, total)

@@ -4,8 +4,9 @@ What the add-on leaves in a file is already plain data except the drivers: the
 Cycles representation is a light node tree with the profile as a Float Curve, the EEVEE
 representation is child spot lights with node trees that silence them in Cycles,
 and the engines' influence factors keep each representation to its engine. The
-drivers (energy = ``caustic_cone.power`` x coefficient) read a property that only
-exists while the add-on is registered; on a farm without it they evaluate to
+drivers (energy = ``caustic_cone.power`` x coefficient; also the emission of the lamp
+models' flames and of the flicker flames) read a property that only exists while the
+add-on is registered; on a farm without it they evaluate to
 nothing and the lights go dark. Baking evaluates every such driver and replaces
 it by its value: a constant, or — when some flame power is animated (flicker) —
 one keyframe per frame of the scene's range (linear interpolation, so frame
@@ -38,11 +39,16 @@ def _reads_caustic_cone(fcurve):
 
 
 def _driven_ids():
-    """Lights and their node trees (the add-on drives energies and node inputs)."""
+    """Lights and their node trees (energies, node inputs), materials' node trees (the lamp
+    models' flames) and objects (the flicker flames' strength property)."""
     for light in bpy.data.lights:
         yield light
         if light.node_tree is not None:
             yield light.node_tree
+    for material in bpy.data.materials:
+        if material.node_tree is not None:
+            yield material.node_tree
+    yield from bpy.data.objects
 
 
 def driven_properties():
@@ -67,6 +73,9 @@ def _read(idblock, path, index):
 
 
 def _write(idblock, path, index, value):
+    if path.startswith('["') and path.endswith('"]'):     # a custom property of the ID itself
+        idblock[path[2:-2]] = value
+        return
     owner_path, _, attribute = path.rpartition(".")
     owner = idblock.path_resolve(owner_path) if owner_path else idblock
     if hasattr(getattr(owner, attribute), "__len__"):

@@ -169,7 +169,7 @@ def test_lamp_operators_replace_only_their_own_lamps(addon):
     assert len(apex) == 1 and 2.5 < apex.pop() < 2.5 + 0.16
 
 
-def test_lamp_models_are_seen_only_by_the_camera(addon):
+def test_lamp_models_are_seen_but_cast_no_shadow(addon):
     bpy = addon
     from caustic_cones.blender.lamps import place as lamps_place
 
@@ -178,8 +178,9 @@ def test_lamp_models_are_seen_only_by_the_camera(addon):
     models = [obj for obj in _tagged(bpy, "jar_lamp") if obj.type == "MESH"]
     assert models
     for obj in models:
-        assert obj.visible_camera
-        assert not (obj.visible_shadow or obj.visible_diffuse or obj.visible_glossy or obj.visible_transmission)
+        # seen through the glass and in reflections; never in shadow or diffuse paths (tests/blender/lamps/test_models.py)
+        assert obj.visible_camera and obj.visible_glossy and obj.visible_transmission
+        assert not (obj.visible_shadow or obj.visible_diffuse)
 
 
 def test_placed_lamps_get_the_eevee_influence_distance_of_their_threshold(addon):

@@ -1,0 +1,160 @@
+"""The lamps a camera sees: meshes and materials from ``core.lamp_model`` (the apparatus description).
+
+Ray visibility (Cycles; EEVEE reads the same object flags): a lamp model is seen by
+camera, glossy and transmission rays (so water, oil, wick and flame show through
+the glass and in reflections), never by diffuse rays or shadow rays and never sampled
+as a light: the Caustic Cone at the flame is the light that leaves the lamp, and a
+glass model that cast shadows or its own caustic would count that light twice
+(tests/blender/lamps/test_models.py renders the floor with and without the models).
+
+Flame. The flame material is one per Caustic Cone Light datablock; its emission
+strength (the flame's radiance L = Phi / (pi A), ``core.lamp_model``) is driven by
+that light's ``caustic_cone.power`` through the same simple-expression drivers the
+cone's energies use (``light.drivers``), so it flickers with the lamp and
+``light.bake`` bakes it with the rest.
+
+Level of detail: every model object carries ``obj["cc_model"]``, the JSON recipe of its
+mesh; ``model_mesh(recipe, detail)`` builds (once) the "near" or the "far" mesh of it
+(``lamps.lod`` swaps distant lamps to "far": 8 segments, rods for chains).
+"""
+import hashlib
+import json
+
+import bpy
+
+from ...core import lamp_model
+from ...core.apparatus import load_apparatus
+from ...data import APPARATUS
+from ..light import drivers
+from ..materials import shader_material
+from ..tags import ROLE_KEY
+
+MODEL_KEY = "cc_model"
+MODEL_ROLE = "lamp_model"             # role of the shared meshes and flame materials
+FLAME_COLOUR = (1.0, 0.62, 0.26)
+MEDIUM_COLOUR = {"water": (0.96, 0.985, 1.0), "oil": (0.93, 0.80, 0.42), "glass": (0.97, 1.0, 0.98), "air": (1.0, 1.0, 1.0)}
+
+
+def _glass(key, ior):
+    name = f"Cordoba lamp {key}"
+    mat = bpy.data.materials.get(name)
+    if mat is None:
+        inside = key.split("|")[0]
+        colour = MEDIUM_COLOUR.get(inside, (1.0, 1.0, 1.0))
+        mat, _ = shader_material(name, "ShaderNodeBsdfGlass", {"IOR": ior, "Roughness": 0.0, "Color": (*colour, 1.0)})
+        mat.diffuse_color = (*colour, 0.3)
+        mat.use_raytrace_refraction = True      # EEVEE: see through it (screen-space refraction)
+        mat.surface_render_method = "BLENDED"
+    return mat
+
+
+def _solid(name, colour, metallic, roughness):
+    mat = bpy.data.materials.get(name)
+    if mat is None:
+        mat, _ = shader_material(name, "ShaderNodeBsdfPrincipled",
+                                 {"Base Color": (*colour, 1.0), "Metallic": metallic, "Roughness": roughness})
+        mat.diffuse_color = (*colour, 1.0)
+    return mat
+
+
+def flame_material(light, flame_area):
+    """The flame material of Caustic Cone ``light``: emission = its flame's radiance, driven by its power."""
+    name = f"Cordoba flame {light.name}"
+    mat = bpy.data.materials.get(name)
+    if mat is None:
+        mat, node = shader_material(name, "ShaderNodeEmission", {"Color": (*FLAME_COLOUR, 1.0), "Strength": 0.0})
+        node.name = "Flame"
+        mat.cycles.emission_sampling = "NONE"        # the Caustic Cone is the light; the flame is only seen
+        mat.diffuse_color = (*FLAME_COLOUR, 1.0)
+        mat[ROLE_KEY] = MODEL_ROLE
+    drivers.drive(mat.node_tree, 'nodes["Flame"].inputs["Strength"].default_value', light,
+                  1.0 / (3.141592653589793 * flame_area))
+    return mat
+
+
+def _config(fixture, fill):
+    return load_apparatus(APPARATUS).configuration(fixture, fill, 0.0)
+
+
+def _parts(recipe, detail):
+    kind = recipe["kind"]
+    if kind == "vessel":
+        return lamp_model.lamp_parts(_config(recipe["fixture"], recipe["fill"]), detail)
+    if kind == "jar_suspension":
+        return lamp_model.jar_suspension(_config(recipe["fixture"], recipe["fill"]), recipe["drop"], detail)
+    if kind == "tray_suspension":
+        return lamp_model.tray_suspension(recipe["tray_radius"], recipe["drop"], detail=detail)
+    raise ValueError(f"unknown lamp model kind {kind!r}")
+
+
+def _material(key, recipe, parts, iors):
+    if key == "flame":
+        flame = next(p for p in parts if p.material == "flame")
+        return flame_material(bpy.data.lights[recipe["light"]],
+                              lamp_model.surface_area(flame.vertices, flame.faces))
+    if key == "holder":
+        return _solid("Cordoba wick holder", (0.55, 0.42, 0.25), 1.0, 0.4)
+    if key == "wick":
+        return _solid("Cordoba wick", (0.03, 0.025, 0.02), 0.0, 0.9)
+    if key == "chain":
+        return _solid("Cordoba bronze", (0.45, 0.28, 0.12), 1.0, 0.45)
+    return _glass(key, iors[key])
+
+
+def model_mesh(recipe, detail="near"):
+    """The mesh of ``recipe`` at ``detail`` (built once, then reused by every lamp like it)."""
+    text = json.dumps(recipe, sort_keys=True)
+    # Blender names hold 63 bytes: the recipe goes in a property, its hash in the name
+    name = f"Cordoba {recipe['kind']} {detail} {hashlib.sha1(text.encode()).hexdigest()[:10]}"
+    mesh = bpy.data.meshes.get(name)
+    if mesh is not None and mesh.get(MODEL_KEY) == text:
+        return mesh
+    parts = _parts(recipe, detail)
+    iors = {}
+    if recipe["kind"] == "vessel":
+        iors = {lamp_model.interface_material(i): lamp_model.relative_ior(i)
+                for i in _config(recipe["fixture"], recipe["fill"]).interfaces}
+    keys = list(dict.fromkeys(p.material for p in parts))
+    verts, faces, slots = [], [], []
+    for part in parts:
+        base = len(verts)
+        verts.extend(map(tuple, part.vertices.tolist()))
+        faces.extend(tuple(base + i for i in face) for face in part.faces.tolist())
+        slots.extend([keys.index(part.material)] * len(part.faces))
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    mesh.polygons.foreach_set("material_index", slots)
+    mesh.polygons.foreach_set("use_smooth", [True] * len(faces))
+    for key in keys:
+        mesh.materials.append(_material(key, recipe, parts, iors))
+    mesh.update()
+    mesh[ROLE_KEY] = MODEL_ROLE
+    mesh[MODEL_KEY] = text
+    return mesh
+
+
+def seen_not_lighting(obj):
+    """Camera, glossy and transmission rays see ``obj``; diffuse and shadow rays pass through it."""
+    obj.visible_camera = True
+    obj.visible_glossy = True
+    obj.visible_transmission = True
+    obj.visible_diffuse = False
+    obj.visible_volume_scatter = False
+    obj.visible_shadow = False
+
+
+def add_model(coll, root, role, name, recipe, location, detail="near"):
+    """A model object of ``recipe`` at ``location`` (hall frame), tagged with ``role`` and its recipe."""
+    obj = bpy.data.objects.new(name, model_mesh(recipe, detail))
+    obj[ROLE_KEY] = role
+    obj[MODEL_KEY] = json.dumps(recipe, sort_keys=True)
+    obj.parent = root
+    obj.location = location
+    seen_not_lighting(obj)
+    coll.objects.link(obj)
+    return obj
+
+
+def recipe_of(obj):
+    text = obj.get(MODEL_KEY)
+    return json.loads(text) if text else None

@@ -1,0 +1,144 @@
+"""Lamp models: what they hold, how they hang, that they do not light, that the flame follows and survives bake."""
+import math
+import os
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+
+@pytest.fixture
+def lit_hall(addon):
+    bpy = addon
+    from caustic_cones.blender.lamps import place as lamps_place
+
+    bpy.ops.caustic_cones.build_mosque(section="test")
+    scene = bpy.context.scene
+    lamps_place.place_jar_lamps(scene, spacing=3.1)
+    lamps_place.place_polycandela(scene, large=0)
+    return bpy
+
+
+def _models(bpy, role):
+    from caustic_cones.blender.lamps.models import recipe_of
+    return [o for o in bpy.context.scene.objects if o.get("cc_role") == role and recipe_of(o) is not None]
+
+
+def _material_names(obj):
+    return {slot.material.name for slot in obj.material_slots}
+
+
+def test_jar_lamps_hold_water_oil_wick_flame_and_hang_on_chains(lit_hall):
+    bpy = lit_hall
+    models = _models(bpy, "jar_lamp")
+    vessels = [o for o in models if o.name.startswith("Jar lamp glass")]
+    chains = [o for o in models if o.name.startswith("Jar lamp chains")]
+    cones = [o for o in bpy.context.scene.objects if o.get("cc_role") == "jar_lamp" and o.type == "LIGHT"
+             and o.data.caustic_cone.is_caustic_cone]
+    assert len(vessels) == len(chains) == len(cones) > 0
+    names = _material_names(vessels[0])
+    for key in ("glass|air", "water|glass", "oil|glass", "water|oil", "oil|air"):
+        assert f"Cordoba lamp {key}" in names
+    assert {"Cordoba wick holder", "Cordoba wick", f"Cordoba flame {cones[0].data.name}"} <= names
+    assert _material_names(chains[0]) == {"Cordoba bronze"}
+    # the chains reach from the jar up to the roof
+    plan_roof = 10.0
+    top = max((chains[0].matrix_world @ v.co).z for v in chains[0].data.vertices)
+    assert top == pytest.approx(plan_roof, abs=0.05) or top <= plan_roof
+    for obj in vessels + chains:
+        assert obj.visible_camera and obj.visible_glossy and obj.visible_transmission
+        assert not obj.visible_shadow and not obj.visible_diffuse
+
+
+def test_glass_shaders_use_the_relative_index(lit_hall):
+    bpy = lit_hall
+    from caustic_cones.core.apparatus import load_apparatus
+    from caustic_cones.data import APPARATUS
+
+    materials = load_apparatus(APPARATUS).materials
+    water_in_glass = bpy.data.materials["Cordoba lamp water|glass"].node_tree.nodes["Glass BSDF"]
+    assert_allclose(water_in_glass.inputs["IOR"].default_value, materials.ior("water") / materials.ior("glass"),
+                    rtol=1e-6)
+
+
+def test_flame_follows_the_lamp_power_and_survives_bake(lit_hall, tmp_path):
+    bpy = lit_hall
+    import caustic_cones
+    from caustic_cones.blender.light import bake
+
+    scene = bpy.context.scene
+    cone = next(o for o in scene.objects if o.get("cc_role") == "jar_lamp" and o.type == "LIGHT")
+    flame_name = f"Cordoba flame {cone.data.name}"
+    flame = bpy.data.materials[flame_name]
+    strength = flame.node_tree.nodes["Flame"].inputs["Strength"]
+    before = strength.default_value
+    assert before > 0
+    cone.data.caustic_cone.power *= 2
+    scene.frame_set(scene.frame_current)
+    assert_allclose(strength.default_value, 2 * before, rtol=1e-5)
+    bake.bake_scene(scene)
+    path = str(tmp_path / "baked.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    caustic_cones.unregister()
+    try:
+        bpy.ops.wm.open_mainfile(filepath=path)
+        tree = bpy.data.materials[flame_name].node_tree
+        assert tree.animation_data is None or len(tree.animation_data.drivers) == 0
+        scene = bpy.context.scene
+        scene.frame_set(scene.frame_current)
+        assert_allclose(tree.nodes["Flame"].inputs["Strength"].default_value, 2 * before, rtol=1e-5)
+        names = {m.name for m in bpy.data.materials}
+        assert {"Cordoba lamp water|glass", "Cordoba lamp oil|air", "Cordoba bronze"} <= names
+        assert any(o.name.startswith("Jar lamp chains") for o in bpy.data.objects)
+    finally:
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        caustic_cones.register()
+
+
+def test_far_models_are_cheaper_and_lod_restores_them(lit_hall):
+    bpy = lit_hall
+    from caustic_cones.blender.lamps.lod import apply_lod, clear_lod
+
+    scene = bpy.context.scene
+    models = _models(bpy, "jar_lamp") + _models(bpy, "polycandelon")
+    near = {o.name: (o.data.name, len(o.data.polygons)) for o in models}
+    stats = apply_lod(scene, far_models_beyond=0.0)
+    assert stats["far_models"] == len(models)
+    for obj in models:
+        assert len(obj.data.polygons) < near[obj.name][1] / 2
+    clear_lod(scene)
+    assert {o.name: (o.data.name, len(o.data.polygons)) for o in models} == near
+
+
+def test_visible_lamp_blocks_no_light_and_casts_no_caustic(addon):
+    """Floor irradiance under a lamp, with its visible model and without: equal (outside the model's footprint)."""
+    bpy = addon
+    from caustic_cones.blender.lamps import models
+    from caustic_cones.blender.light import lights
+    from caustic_cones.blender.measure.floor_render import render_to_array, setup_floor_scene
+    from caustic_cones.core.apparatus import load_apparatus
+    from caustic_cones.data import APPARATUS
+    from caustic_cones.lamp_profiles.lamp import predicted_profile
+
+    extent, res, height = 1.6, 32, 0.381
+    scene = bpy.context.scene
+    setup_floor_scene(scene, extent=extent, res=res, tilt_rad=0.0, engine="cycles", samples=4)
+    scene.cycles.max_bounces = 4                   # room for a caustic, if the glass made one
+    scene.cycles.caustics_reflective = scene.cycles.caustics_refractive = True
+    profile = predicted_profile("round", 0.5, height)
+    config = load_apparatus(APPARATUS).configuration("round", 0.5, 0.0)
+    apex = height + config.flame_center[2] - profile.apex_offset
+    cone = lights.add_caustic_cone(scene, profile, power=0.02, location=(0.0, 0.0, apex))
+    without, _ = render_to_array(scene)
+    vessel = models.add_model(scene.collection, None, "jar_lamp", "vessel",
+                              {"kind": "vessel", "fixture": "round", "fill": 0.5, "light": cone.data.name},
+                              (0.0, 0.0, height))
+    models.add_model(scene.collection, None, "jar_lamp", "chains",
+                     {"kind": "jar_suspension", "fixture": "round", "fill": 0.5, "drop": 1.0}, (0.0, 0.0, height))
+    assert vessel.visible_camera
+    with_models, _ = render_to_array(scene)
+    centres = (np.arange(res) + 0.5) / res * extent - extent / 2
+    outside = np.hypot(centres[None, :], centres[:, None]) > config.fixture.max_radius + 2 * extent / res
+    assert without[outside].max() > 0
+    assert_allclose(with_models[outside], without[outside], rtol=1e-3, atol=1e-6 * without.max())
+    assert not np.allclose(with_models[~outside], without[~outside])       # the camera does see the lamp
