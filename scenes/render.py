@@ -8,6 +8,15 @@ Two ways to run it (same arguments):
 (the second with the ``bpy`` module installed, e.g. this project's .venv; it also takes
 Blender's own form, ``python scenes/render.py scenes/cordoba.blend -- --engine cycles ...``).
 
+``--night-view`` sets the exposure a night-adapted eye needs (Ward 1994, the model
+and its source in ``caustic_cones/core/night_view.py``, whose formula this script
+carries a copy of — a test keeps the two equal — because a farm has no add-on): it
+renders the camera's view small (96 px wide, 4 samples), takes its log-average
+luminance as the eye's adaptation, sets the "Standard" view and the exposure, and
+writes the choice into the render's metadata (Blender's stamp Note field, PNG/EXR
+metadata, not burnt into the image) and one line ``night view: ...`` to stdout.
+``--display-white`` is the display's white in cd/m^2 (default 100).
+
 ``--frames`` takes a farm chunk: "5", "1-10", "1-10,20,30-32". One progress line per
 frame goes to stdout, ``frame F (i/n) S s -> PATH``, flushed at once so a farm
 manager (Flamenco, Deadline) can follow it. Bad arguments print one line and exit
@@ -18,11 +27,14 @@ Caustic Cone lights baked into plain Blender data (node trees, spot lights), so 
 add-on need not be installed on the farm.
 """
 import argparse
+import math
 import os
 import re
 import sys
 import time
 
+LUMENS_PER_WATT = 683.0
+NIGHT_MEASURE_WIDTH, NIGHT_MEASURE_SAMPLES = 96, 4
 ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE", "workbench": "BLENDER_WORKBENCH"}
 FORMATS = {"png": "PNG", "exr": "OPEN_EXR", "jpeg": "JPEG"}
 
@@ -75,6 +87,10 @@ def build_parser(need_blend):
     parser.add_argument("--format", default="png", help="png | exr | jpeg (default png)")
     parser.add_argument("--threads", type=int, default=0, help="render threads, 0 = all cores")
     parser.add_argument("--prefix", default=None, help="file name prefix (default: the .blend's name)")
+    parser.add_argument("--night-view", action="store_true",
+                        help="exposure for a night-adapted eye from the view's measured luminance (Ward 1994)")
+    parser.add_argument("--display-white", type=float, default=100.0,
+                        help="luminance of display white, cd/m^2, for --night-view (default 100)")
     return parser
 
 
@@ -88,6 +104,8 @@ def parse(argv, need_blend):
         raise ArgumentError(f"--samples: must be >= 1, got {args.samples}")
     if args.percent is not None and not 1 <= args.percent <= 100:
         raise ArgumentError(f"--percent: must be in 1..100, got {args.percent}")
+    if not (args.display_white == args.display_white and 1.0 <= args.display_white <= 10000.0):
+        raise ArgumentError(f"--display-white: must be in 1..10000 cd/m^2, got {args.display_white}")
     if args.threads < 0:
         raise ArgumentError(f"--threads: must be >= 0, got {args.threads}")
     args.frames = parse_frames(args.frames) if args.frames is not None else None
@@ -129,6 +147,69 @@ def configure(scene, args):
     scene.render.image_settings.file_format = FORMATS[args.format]
     if args.format == "exr":
         scene.render.image_settings.color_depth = "32"
+
+
+def ward_exposure_ev(adaptation, display_white=100.0):
+    """EV that shows luminance adapted to ``adaptation`` cd/m^2 as Ward's contrast-based scale factor
+    does (copy of caustic_cones.core.night_view.exposure_ev; tests/scenes keep them equal)."""
+    def threshold(luminance):
+        return 0.0594 * (1.219 + luminance ** 0.4) ** 2.5
+    return math.log2(LUMENS_PER_WATT * threshold(display_white / 2.0) / threshold(adaptation) / display_white)
+
+
+def measure_adaptation(scene):
+    """Log-average luminance (cd/m^2) of a small linear Cycles render of the camera's view."""
+    import tempfile
+
+    import bpy
+    import numpy as np
+
+    render, view = scene.render, scene.view_settings
+    saved = (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage, render.filepath,
+             render.image_settings.file_format, render.image_settings.color_depth, scene.cycles.samples,
+             scene.cycles.use_denoising, view.view_transform, view.look, view.exposure, view.gamma,
+             render.use_compositing, render.use_file_extension)
+    folder = tempfile.mkdtemp(prefix="render-adaptation-")
+    path = os.path.join(folder, "view.exr")
+    try:
+        aspect = render.resolution_y / max(render.resolution_x, 1)
+        render.engine = "CYCLES"
+        render.resolution_x = NIGHT_MEASURE_WIDTH
+        render.resolution_y = max(1, round(NIGHT_MEASURE_WIDTH * aspect))
+        render.resolution_percentage = 100
+        render.image_settings.file_format, render.image_settings.color_depth = "OPEN_EXR", "32"
+        scene.cycles.samples, scene.cycles.use_denoising = NIGHT_MEASURE_SAMPLES, False
+        view.view_transform, view.look, view.exposure, view.gamma = "Standard", "None", 0.0, 1.0
+        render.use_compositing, render.use_file_extension = False, False
+        render.filepath = path
+        bpy.ops.render.render(write_still=True)
+        image = bpy.data.images.load(path)
+        pixels = np.array(image.pixels[:], dtype=np.float64).reshape(-1, image.channels)
+        bpy.data.images.remove(image)
+    finally:
+        (render.engine, render.resolution_x, render.resolution_y, render.resolution_percentage, render.filepath,
+         render.image_settings.file_format, render.image_settings.color_depth, scene.cycles.samples,
+         scene.cycles.use_denoising, view.view_transform, view.look, view.exposure, view.gamma,
+         render.use_compositing, render.use_file_extension) = saved
+        if os.path.exists(path):
+            os.remove(path)
+        os.rmdir(folder)
+    luminance = LUMENS_PER_WATT * (0.2126 * pixels[:, 0] + 0.7152 * pixels[:, 1] + 0.0722 * pixels[:, 2])
+    luminance = np.where(np.isfinite(luminance), np.maximum(luminance, 0.0), 0.0)
+    return float(np.exp(np.mean(np.log(1e-4 + luminance))))
+
+
+def apply_night_view(scene, display_white):
+    """Measure, set exposure and metadata; returns the metadata line."""
+    adaptation = measure_adaptation(scene)
+    ev = ward_exposure_ev(adaptation, display_white)
+    scene.view_settings.view_transform, scene.view_settings.look = "Standard", "None"
+    scene.view_settings.exposure = ev
+    note = (f"night view (Ward 1994, Blackwell threshold): eye adapted to {adaptation:.4g} cd/m2, "
+            f"display white {display_white:g} cd/m2, exposure {ev:+.2f} EV")
+    scene.render.use_stamp_note = True
+    scene.render.stamp_note_text = note
+    return note
 
 
 def _has_gpu():
@@ -197,6 +278,8 @@ def main(argv=None):
     except ArgumentError as error:
         print(f"error: {error}", file=sys.stderr, flush=True)
         return 2
+    if args.night_view:
+        print(apply_night_view(scene, args.display_white), flush=True)
     prefix = args.prefix or os.path.splitext(os.path.basename(bpy.data.filepath))[0]
     return render_frames(scene, args, prefix)
 

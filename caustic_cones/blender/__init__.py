@@ -14,6 +14,7 @@ modules = [
     "flicker.build",
     "hall.build",
     "hall.operators",
+    "night_view",
 ]
 
 

@@ -1,0 +1,193 @@
+"""Night View: the scene's exposure from photometry (``core.night_view``), a switch a historian can use.
+
+``scene.caustic_cones`` holds the scene's settings. Switching Night View on measures the
+eye's adaptation luminance from a small Cycles render of the camera's view (the
+log-average luminance, ``core.night_view.log_average_luminance``; "Measure Eye
+Adaptation" measures again after the lamps or the camera change), sets the "Standard"
+view transform and the exposure Ward's model chooses, and writes that choice into the
+render's metadata: Blender's stamp Note field (``render.stamp_note_text``, written into
+PNG/EXR metadata; not burnt into the image). Switching it off restores the exposure and
+view transform the scene had before.
+
+Metadata and exposure are plain scene settings, so a saved (baked) file renders the night
+view without the add-on; ``scenes/render.py --night-view`` measures and sets it there too.
+"""
+import os
+import tempfile
+
+import bpy
+from bpy.props import BoolProperty, FloatProperty, PointerProperty, StringProperty
+
+from ..core import night_view
+from ..core.errors import InputError
+from ..core.exr import read_exr
+
+MEASURE_WIDTH = 96            # px, the adaptation render's width (its height follows the camera's aspect)
+MEASURE_SAMPLES = 4
+
+
+def measure_adaptation(scene):
+    """L_wa (cd/m^2): log-average luminance of a small linear Cycles render of the scene's camera view."""
+    if scene.camera is None:
+        raise InputError("night view needs a camera (the scene has none)")
+    render, view = scene.render, scene.view_settings
+    saved = {"engine": render.engine, "x": render.resolution_x, "y": render.resolution_y,
+             "percent": render.resolution_percentage, "path": render.filepath, "format": render.image_settings.file_format,
+             "depth": render.image_settings.color_depth, "samples": scene.cycles.samples,
+             "denoise": scene.cycles.use_denoising, "transform": view.view_transform, "look": view.look,
+             "exposure": view.exposure, "gamma": view.gamma, "compositing": render.use_compositing,
+             "stamp": render.use_stamp}
+    folder = tempfile.mkdtemp(prefix="caustic-cones-adaptation-")
+    path = os.path.join(folder, "view.exr")
+    try:
+        aspect = render.resolution_y / max(render.resolution_x, 1)
+        render.engine = "CYCLES"
+        render.resolution_x, render.resolution_y = MEASURE_WIDTH, max(1, round(MEASURE_WIDTH * aspect))
+        render.resolution_percentage = 100
+        render.image_settings.file_format = "OPEN_EXR"
+        render.image_settings.color_depth = "32"
+        render.use_compositing = False
+        render.use_stamp = False
+        scene.cycles.samples = MEASURE_SAMPLES
+        scene.cycles.use_denoising = False
+        view.view_transform, view.look, view.exposure, view.gamma = "Standard", "None", 0.0, 1.0
+        render.filepath = path
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+        pixels = read_exr(path)
+    finally:
+        render.engine, render.resolution_x, render.resolution_y = saved["engine"], saved["x"], saved["y"]
+        render.resolution_percentage, render.filepath = saved["percent"], saved["path"]
+        render.image_settings.file_format, render.image_settings.color_depth = saved["format"], saved["depth"]
+        scene.cycles.samples, scene.cycles.use_denoising = saved["samples"], saved["denoise"]
+        view.view_transform, view.look = saved["transform"], saved["look"]
+        view.exposure, view.gamma = saved["exposure"], saved["gamma"]
+        render.use_compositing, render.use_stamp = saved["compositing"], saved["stamp"]
+        if os.path.exists(path):
+            os.remove(path)
+        os.rmdir(folder)
+    if pixels.ndim != 3 or pixels.shape[-1] < 3:
+        raise InputError("night view: the adaptation render has no colour channels")
+    return night_view.log_average_luminance(pixels[..., :3])
+
+
+def apply_night_view(scene, adaptation=None):
+    """Set the exposure for ``adaptation`` cd/m^2 (None: measure it). Returns the EV chosen."""
+    settings = scene.caustic_cones
+    if adaptation is None:
+        adaptation = measure_adaptation(scene)
+    ev = night_view.exposure_ev(adaptation, settings.display_white)
+    if not settings.night_view_applied:
+        settings.saved_exposure = scene.view_settings.exposure
+        settings.saved_view_transform = scene.view_settings.view_transform
+    settings.night_view_applied = True
+    settings.adaptation_luminance = adaptation
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = ev
+    scene.render.use_stamp_note = True
+    scene.render.stamp_note_text = night_view.describe(adaptation, settings.display_white)
+    return ev
+
+
+def clear_night_view(scene):
+    """Restore the exposure and view transform the scene had before Night View."""
+    settings = scene.caustic_cones
+    if settings.night_view_applied:
+        scene.view_settings.exposure = settings.saved_exposure
+        scene.view_settings.view_transform = settings.saved_view_transform or "Standard"
+        settings.night_view_applied = False
+    if scene.render.stamp_note_text.startswith("night view"):
+        scene.render.stamp_note_text = ""
+        scene.render.use_stamp_note = False
+
+
+def _night_view_changed(self, context):
+    scene = self.id_data
+    try:
+        if self.night_view:
+            apply_night_view(scene)
+        else:
+            clear_night_view(scene)
+    except InputError as error:
+        self.status = str(error)
+    else:
+        self.status = ""
+
+
+class CausticConesSceneSettings(bpy.types.PropertyGroup):
+    night_view: BoolProperty(
+        name="Night View", default=False, update=_night_view_changed,
+        description="Show the scene as an eye adapted to this lamplight saw it: the exposure follows from the "
+                    "view's measured brightness (Ward 1994), not a fixed value")
+    adaptation_luminance: FloatProperty(
+        name="Eye Adapted To (cd/m²)", default=0.0, min=0.0, precision=4,
+        description="Mean (log-average) luminance of the camera's view that the eye adapts to, measured "
+                    "from a small render when Night View is switched on")
+    display_white: FloatProperty(
+        name="Display White (cd/m²)", default=night_view.DISPLAY_MAX, min=1.0, max=10000.0,
+        description="Luminance of white on the screen the pictures are shown on (100 for a typical monitor)")
+    night_view_applied: BoolProperty(name="Night View Applied", default=False, options={"HIDDEN"},
+                                     description="Night View has set the exposure (the saved values are the user's)")
+    saved_exposure: FloatProperty(name="Exposure Before Night View", default=0.0, options={"HIDDEN"},
+                                  description="The exposure to restore when Night View is switched off")
+    saved_view_transform: StringProperty(name="View Transform Before Night View", default="", options={"HIDDEN"},
+                                         description="The view transform to restore when Night View is switched off")
+    status: StringProperty(name="Status", default="", options={"HIDDEN"},
+                           description="Last problem with the night view, empty when all is well")
+
+
+class SCENE_OT_caustic_cones_measure_adaptation(bpy.types.Operator):
+    """Measure again how bright the camera's view is and set the night exposure from it"""
+    bl_idname = "scene.caustic_cones_measure_adaptation"
+    bl_label = "Measure Eye Adaptation"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        try:
+            ev = apply_night_view(context.scene)
+        except InputError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"night view: {context.scene.caustic_cones.adaptation_luminance:.3g} cd/m², "
+                              f"exposure {ev:+.2f} EV")
+        return {"FINISHED"}
+
+
+def draw_night_view(layout, scene):
+    """The Night View panel (also used by tests with a recording layout)."""
+    settings = scene.caustic_cones
+    layout.use_property_split = True
+    layout.prop(settings, "night_view")
+    layout.prop(settings, "display_white")
+    if settings.night_view_applied:
+        layout.label(text=f"Eye adapted to {settings.adaptation_luminance:.3g} cd/m², "
+                          f"exposure {scene.view_settings.exposure:+.2f} EV")
+        layout.operator(SCENE_OT_caustic_cones_measure_adaptation.bl_idname, icon="FILE_REFRESH")
+    if settings.status:
+        layout.label(text=settings.status, icon="ERROR")
+
+
+class VIEW3D_PT_caustic_cones_night_view(bpy.types.Panel):
+    bl_label = "Night View"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Caustic Cones"
+
+    def draw(self, context):
+        draw_night_view(self.layout, context.scene)
+
+
+classes = (CausticConesSceneSettings, SCENE_OT_caustic_cones_measure_adaptation, VIEW3D_PT_caustic_cones_night_view)
+
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
+
+def register():
+    _register_classes()
+    bpy.types.Scene.caustic_cones = PointerProperty(type=CausticConesSceneSettings)
+
+
+def unregister():
+    del bpy.types.Scene.caustic_cones
+    _unregister_classes()
+
