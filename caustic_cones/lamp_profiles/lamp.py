@@ -42,3 +42,27 @@ def predicted_profile(fixture, fill, height):
     profile.provenance = dict(profile.provenance,
                               stand_in=f"built-in {STAND_IN_PROFILE}: no fitted {fixture} profile in the project")
     return profile
+
+
+# The fills a historian names, as the apparatus defines them (data/apparatus.toml [liquid] levels,
+# the fills the rig photographed and the shipped profiles were fitted at).
+FILL_PRESET_LEVELS = (("empty", "none"), ("half", "medium"), ("full", "high"))
+
+
+def fill_presets():
+    """[(preset name, fill fraction)]: empty / half / full from the shipped apparatus's levels."""
+    from ..core.apparatus import load_apparatus
+    from ..data import APPARATUS
+
+    liquid = load_apparatus(APPARATUS).liquid
+    return [(name, float(liquid.fill(level))) for name, level in FILL_PRESET_LEVELS]
+
+
+def profile_note(profile):
+    """One line on where a predicted profile comes from: fitted, extrapolated in fill, or a TEST stand-in."""
+    provenance = profile.provenance or {}
+    if provenance.get("stand_in"):
+        return f"stand-in, not a measurement: {provenance['stand_in']}"
+    if provenance.get("fill_extrapolated"):
+        return "extrapolated: fill outside the photographed fills (less certain)"
+    return "predicted from the fitted photographs"

@@ -5,6 +5,7 @@
     python -m caustic_cones.blender.bench.hall lod [--engine cycles|eevee]
     python -m caustic_cones.blender.bench.hall cutoff [--lamps 100] [--thresholds none,0.003,0.01,0.03]
     python -m caustic_cones.blender.bench.hall shadows [--lamps 100]
+    python -m caustic_cones.blender.bench.hall models [--res 320x180] [--cycles-samples 8]
 
 Every table states its resolution and samples. Render seconds are wall-clock
 ``bpy.ops.render.render`` times on this machine (CPU Cycles, EEVEE through EGL);
@@ -12,7 +13,10 @@ EEVEE's first render in a process compiles shaders, so a 1-lamp warm-up render
 runs first and its time is printed apart. ``cutoff`` renders N lamps in EEVEE
 with the influence distance of each EEVEE threshold (lx; ``none`` = the light's
 default 100 m, the reference) and prints time and error; ``shadows`` does the
-same for EEVEE's shadow settings. Both also compare with Cycles' direct light
+same for EEVEE's shadow settings. ``models`` renders the full hall with its 544
+cones (``mosque --jar-lamps --polycandela``) in Cycles without the visible lamp
+models, with them, and with them beyond ``--far`` m at their far detail, then once more
+without (the spread of the two "without" times is the machine's noise). Both also compare with Cycles' direct light
 (max_bounces 0). The LOD and cutoff error is the relative L2
 difference of the linear image from the full-detail render of the same engine,
 ``||I_lod - I_ref|| / ||I_ref||``; the Cycles noise floor is the same measure
@@ -288,6 +292,46 @@ def bench_lod(args):
     scene.cycles.seed = 0
 
 
+def bench_models(args):
+    from ..lamps import place as lamps_place
+    from ..lamps.lod import apply_lod, clear_lod
+    from ..lamps.models import recipe_of
+    from ..tags import JAR_ROLE, POLY_ROLE, ROLE_KEY
+
+    scene, _ = _fresh_hall("full")
+    jars = lamps_place.place_jar_lamps(scene)["lamps"]
+    cups = lamps_place.place_polycandela(scene)["cones"]
+    res = tuple(int(v) for v in args.res.split("x"))
+    _settings(scene, "cycles", args.cycles_samples, res=res)
+    seen = [o for o in scene.objects if o.get(ROLE_KEY) in (JAR_ROLE, POLY_ROLE) and o.type == "MESH"]
+    faces = sum(len(o.data.polygons) for o in seen if recipe_of(o) is not None)
+
+    def show(flag):
+        for obj in seen:
+            obj.hide_render = not flag
+
+    rows = []
+    for label, models, far in (("without lamp models", False, None), ("with lamp models", True, None),
+                               (f"with lamp models, far detail beyond {args.far:g} m", True, args.far),
+                               ("without lamp models (again)", False, None)):
+        show(models)
+        if far is not None:
+            apply_lod(scene, far_models_beyond=far)
+        _, seconds = _render(scene)
+        rows.append((label, seconds))
+        if far is not None:
+            clear_lod(scene)
+        print(f"{label}: {seconds:.2f} s", flush=True)
+    base = 0.5 * (rows[0][1] + rows[3][1])
+    print(f"full hall, {jars} jar lamps + {cups} polycandelon cups = {jars + cups} cones; {len(seen)} model objects "
+          f"({faces} faces in the near meshes they use, instanced); Cycles CPU {res[0]}x{res[1]}, "
+          f"{args.cycles_samples} spp, the hall's bounces")
+    print("| render | wall s | vs without models |")
+    print("|---|---:|---:|")
+    for label, seconds in rows:
+        print(f"| {label} | {seconds:.2f} | {100 * (seconds - base) / base:+.1f} % |")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m caustic_cones.blender.bench.hall", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -317,12 +361,15 @@ def main(argv=None):
     lod.add_argument("--section", default="full", choices=("full", "maqsura", "test"))
     lod.add_argument("--near", type=float, default=8.0, help="m: coarse bundles / the nearer merge distance")
     lod.add_argument("--far", type=float, default=15.0, help="m: merge distance")
-    for p in (lamps, lod, cutoff, shadows):
+    models = sub.add_parser("models")
+    models.add_argument("--res", default="320x180")
+    models.add_argument("--far", type=float, default=15.0, help="m: lamp models beyond this get their far detail")
+    for p in (lamps, lod, cutoff, shadows, models):
         p.add_argument("--cycles-samples", type=int, default=8)
         p.add_argument("--eevee-samples", type=int, default=4)
     args = parser.parse_args(argv)
     {"build": bench_build, "lamps": bench_lamps, "lod": bench_lod, "cutoff": bench_cutoff,
-     "shadows": bench_shadows}[args.what](args)
+     "shadows": bench_shadows, "models": bench_models}[args.what](args)
     return 0
 
 

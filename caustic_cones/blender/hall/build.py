@@ -347,13 +347,15 @@ class CC_OT_build_mosque(bpy.types.Operator):
         items=[("full", "Full hall", "every nave and bay of al-Hakam II's hall"),
                ("maqsura", "Maqsura", "the three naves in front of the mihrab, the maqsura's bays and one more"),
                ("test", "Test", "two naves by two bays at the mihrab (fast)")],
-        default="maqsura")
+        default="full", description="How much of the hall to build (the command line's `mosque` builds the full "
+                                    "hall too)")
     total_bays: bpy.props.IntProperty(name="Hall Bays", default=12, min=1, max=40,
                                       description="bays of the whole hall (12: al-Hakam II's extension)")
     bays: bpy.props.IntProperty(name="Bays", default=0, min=0, max=40, description="bays to build (0: the section's default)")
     first_bay: bpy.props.IntProperty(name="First Bay", default=0, min=0, max=39, description="0 = the bay at the qibla wall")
     naves: bpy.props.StringProperty(name="Naves", default="", description="'A-B' (0-based; the axial nave is 5), empty: the section's")
-    roof_height: bpy.props.FloatProperty(name="Roof Height", default=10.0, min=9.0, max=12.0, unit="LENGTH")
+    roof_height: bpy.props.FloatProperty(name="Roof Height", default=10.0, min=9.0, max=12.0, unit="LENGTH",
+                                         description="Height of the timber roof above the floor")
     qibla_azimuth: bpy.props.FloatProperty(name="Qibla Azimuth", default=150.0, min=0.0, max=360.0,
                                            description="degrees clockwise from north (world +y)")
 

@@ -8,10 +8,11 @@ import bpy
 
 from ...core.errors import InputError
 from ..light import bake as lamps_bake
+from ..light import properties as light_properties
 from ..lamps import place as lamps_place
 from ..tags import JAR_ROLE, PLAN_KEY, POLY_ROLE
 
-FIXTURE_ITEMS = [("round", "Round", "round globe"), ("cone", "Cone", "truncated cone"), ("flat", "Flat", "flat-bottomed jar")]
+FIXTURE_ITEMS = light_properties.FIXTURE_ITEMS
 
 
 def _has_hall(cls, context):
@@ -38,28 +39,48 @@ class _PlaceLamps:
 
     bl_options = {"REGISTER", "UNDO"}
 
-    fill: bpy.props.FloatProperty(name="Fill", default=0.5, min=0.0, max=1.0, subtype="FACTOR")
+    fill_preset: bpy.props.EnumProperty(name="Fill", items=light_properties.FILL_ITEMS, default="HALF",
+                                        description="How full of water the lamps are (the oil floats on the water)")
+    fill: bpy.props.FloatProperty(name="Fill Level", default=0.5, min=0.0, max=1.0, subtype="FACTOR",
+                                  description="Water level as a fraction of the vessel's usable depth (Fill: Other)")
     lumens: bpy.props.FloatProperty(name="Flame (lm)", default=lamps_place.DEFAULT_LUMENS, min=0.1, max=1000.0,
-                                    description="luminous flux of one flame; a small oil flame gives ~5-13 lm")
-    models: bpy.props.BoolProperty(name="Glass Models", default=True)
-    share: bpy.props.BoolProperty(name="Share Light Data", default=True,
-                                  description="lamps with one profile share one light (fast); off: one light each, "
-                                              "so each can flicker on its own")
+                                    description="Light of one flame in lumens; a small oil flame gives about 5 to "
+                                                "13 lm")
+    models: bpy.props.BoolProperty(name="Show Lamps", default=True,
+                                   description="Draw the glass, water, oil, wick, flame and chains for the camera "
+                                               "(they cast no shadow: the light pattern already holds the glass)")
+    share: bpy.props.BoolProperty(name="Lamps Flicker Together", default=True,
+                                  description="Lamps of one kind share one light (fast, and they flicker as one); "
+                                              "off: each lamp gets its own light and can flicker on its own")
     eevee_threshold: bpy.props.FloatProperty(
-        name="EEVEE Threshold (lx)", default=lamps_place.DEFAULT_EEVEE_THRESHOLD_LUX, min=0.0, max=100.0,
-        precision=4, description="EEVEE influence distance: the most light (lx) its cut-off may take from any "
-                                 "surface per lamp; 0 keeps the light's own distance (100 m, slow with many lamps)")
+        name="EEVEE Light Cutoff (lx)", default=lamps_place.DEFAULT_EEVEE_THRESHOLD_LUX, min=0.0, max=100.0,
+        precision=4, description="EEVEE only: ignore a lamp where it would add less than this illuminance "
+                                 "(faster with many lamps); 0 lights everything (slow with many lamps)")
     eevee_shadows: bpy.props.BoolProperty(
         name="EEVEE Shadows", default=True,
-        description="the lamps' EEVEE spot bundles cast shadows; off: hundreds of lamps render in seconds "
+        description="EEVEE only: the lamps cast shadows; off: hundreds of lamps render in seconds "
                     "instead of minutes, but columns cast no lamp shadows in EEVEE")
+
+    def draw(self, context):
+        from ..light.panels import draw_flame
+        layout = self.layout
+        layout.use_property_split = True
+        self._draw_role(layout)
+        layout.prop(self, "fill_preset")
+        if self.fill_preset == "CUSTOM":
+            layout.prop(self, "fill")
+        draw_flame(layout, self, "lumens")
+        layout.prop(self, "models")
+        layout.prop(self, "share")
+        layout.prop(self, "eevee_threshold")
+        layout.prop(self, "eevee_shadows")
 
     @classmethod
     def poll(cls, context):
         return _has_hall(cls, context)
 
     def execute(self, context):
-        common = dict(fill=self.fill, lumens=self.lumens, models=self.models, share=self.share,
+        common = dict(fill=light_properties.fill_preset_value(self.fill_preset, self.fill), lumens=self.lumens, models=self.models, share=self.share,
                       eevee_threshold_lux=self.eevee_threshold if self.eevee_threshold > 0 else None,
                       eevee_shadows=self.eevee_shadows)
         try:
@@ -78,10 +99,17 @@ class CC_OT_place_jar_lamps(_PlaceLamps, bpy.types.Operator):
     bl_idname = "caustic_cones.place_jar_lamps"
     bl_label = "Place Jar Lamps"
 
-    spacing: bpy.props.FloatProperty(name="Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH")
+    spacing: bpy.props.FloatProperty(name="Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH",
+                                     description="Distance between neighbouring lamps of the grid in each bay")
     height: bpy.props.FloatProperty(name="Hanging Height", default=3.0, min=2.0, max=4.0, unit="LENGTH",
-                                    description="height of the lamp's lowest point above the floor")
-    fixture: bpy.props.EnumProperty(name="Fixture", items=FIXTURE_ITEMS, default="round")
+                                    description="Height of the lamp's lowest point above the floor")
+    fixture: bpy.props.EnumProperty(name="Fixture", items=FIXTURE_ITEMS, default="round",
+                                    description="The glass vessel of the lamps")
+
+    def _draw_role(self, layout):
+        layout.prop(self, "fixture")
+        layout.prop(self, "spacing")
+        layout.prop(self, "height")
 
     def _place(self, scene, progress, common):
         stats = lamps_place.place_jar_lamps(scene, spacing=self.spacing, height=self.height, fixture=self.fixture,
@@ -95,9 +123,15 @@ class CC_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
     bl_idname = "caustic_cones.place_polycandela"
     bl_label = "Place Polycandela"
 
-    height: bpy.props.FloatProperty(name="Tray Height", default=3.5, min=2.0, max=6.0, unit="LENGTH")
+    height: bpy.props.FloatProperty(name="Tray Height", default=3.5, min=2.0, max=6.0, unit="LENGTH",
+                                    description="Height of the bronze tray above the floor (its cone-shaped "
+                                                "glass cups hang through it)")
     large: bpy.props.IntProperty(name="Large Trays", default=4, min=0, max=100,
-                                 description="how many trays nearest the maqsura are very large (al-Maqqari: four)")
+                                 description="How many trays nearest the maqsura are very large (al-Maqqari: four)")
+
+    def _draw_role(self, layout):
+        layout.prop(self, "height")
+        layout.prop(self, "large")
 
     def _place(self, scene, progress, common):
         stats = lamps_place.place_polycandela(scene, height=self.height, large=self.large, progress=progress,
@@ -127,8 +161,10 @@ class CC_OT_lux_map(bpy.types.Operator):
 
     plane_height: bpy.props.FloatProperty(name="Plane Height", default=0.8, min=0.01, max=8.0, unit="LENGTH",
                                           description="0.45 m seated reading, 0.8 m standing")
-    samples: bpy.props.IntProperty(name="Samples", default=64, min=1, max=100000)
-    pixel_size: bpy.props.FloatProperty(name="Pixel Size", default=0.1, min=0.01, max=5.0, unit="LENGTH")
+    samples: bpy.props.IntProperty(name="Samples", default=64, min=1, max=100000,
+                                   description="Render samples per map point: more is smoother and slower")
+    pixel_size: bpy.props.FloatProperty(name="Pixel Size", default=0.1, min=0.01, max=5.0, unit="LENGTH",
+                                        description="Size of one map point on the floor plan")
     out: bpy.props.StringProperty(name="Output", default="//lux_map", subtype="FILE_PATH",
                                   description="path prefix: writes PREFIX.exr, PREFIX.png, PREFIX_bays.csv")
 

@@ -101,6 +101,33 @@ def _link(coll, root, role, name, data, location):
     return obj
 
 
+CLOSE_UP = {JAR_ROLE: "Jar lamp close-up camera", POLY_ROLE: "Polycandelon close-up camera"}
+
+
+def _close_up_camera(coll, root, role, eye, target, lens):
+    """A camera (tagged ``role``, so it goes with the lamps) at ``eye`` looking at ``target`` (hall frame)."""
+    from mathutils import Vector
+
+    data = bpy.data.cameras.new(CLOSE_UP[role])
+    data.lens = lens
+    data.clip_start = 0.01
+    camera = _link(coll, root, role, CLOSE_UP[role], data, eye)
+    camera.rotation_euler = (Vector(target) - Vector(eye)).to_track_quat("-Z", "Y").to_euler()
+    return camera
+
+
+def _nearest(items, point):
+    return min(items, key=lambda item: (item[0] - point[0]) ** 2 + (item[1] - point[1]) ** 2)
+
+
+def _hall_eye(scene, root):
+    camera = scene.camera
+    if camera is None:
+        return (0.0, 0.0)
+    local = root.matrix_world.inverted() @ camera.matrix_world.translation
+    return (local.x, local.y)
+
+
 def _require_hall(scene):
     plan = stored_plan(scene)
     root = hall_root(scene)
@@ -170,6 +197,10 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
             lamp_models.add_model(coll, root, JAR_ROLE, f"Jar lamp chains {nave}.{bay}.{index}", chains, (x, y, height))
         if progress is not None:
             progress(index + 1, len(positions))
+    if models:
+        _, _, x, y = _nearest([(p[2], p[3], p) for p in positions], _hall_eye(scene, root))[2]
+        centre = height + 0.5 * config.fixture.rim_z
+        _close_up_camera(coll, root, JAR_ROLE, (x + 0.45, y + 0.55, centre + 0.18), (x, y, centre + 0.03), 50.0)
     return {"lamps": len(positions), "lumens_per_lamp": lumens, "power_w_per_lamp": power,
             "profile": profile.provenance.get("stand_in") or profile.provenance.get("predicted_by", "?"),
             "seconds": time.perf_counter() - started}
@@ -226,4 +257,10 @@ def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=
                 done += 1
                 if progress is not None:
                     progress(done, total)
+    if models:
+        eye = _hall_eye(scene, root)
+        bay, kind = min(stations, key=lambda st: abs((st[0] + 0.5) * plan.bay_depth - eye[1]))
+        y, tray_radius = (bay + 0.5) * plan.bay_depth, per_type[kind][0]
+        _close_up_camera(coll, root, POLY_ROLE, (1.6 * tray_radius + 0.6, y + 1.2 * tray_radius + 0.5, height - 0.9),
+                         (0.0, y, height - 0.05), 35.0)
     return {"trays": len(stations), "cones": total, "lumens_per_cup": lumens, "seconds": time.perf_counter() - started}

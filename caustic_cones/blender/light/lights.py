@@ -43,10 +43,17 @@ class _Quiet:
         _updating["depth"] -= 1
 
 
-def load_profile(source, builtin="", filepath=""):
-    """The profile named by a source: 'BUILTIN' + name, 'JSON' or 'IES' + path. Raises InputError."""
+def load_profile(source, builtin="", filepath="", lamp=None):
+    """The profile named by a source: 'BUILTIN' + name, 'JSON' or 'IES' + path, 'PREDICTED' + ``lamp``
+    = (fixture, fill, height in m) (``lamp_profiles.lamp.predicted_profile``). Raises InputError."""
     if source == "BUILTIN":
         return profiles.load_builtin(builtin)
+    if source == "PREDICTED":
+        from ...lamp_profiles.lamp import predicted_profile
+        fixture, fill, height = lamp
+        if not height > 0:
+            raise InputError(f"hanging height must be > 0 m, got {height!r}")
+        return predicted_profile(fixture, fill, height)
     if source in ("JSON", "IES"):
         if not filepath:
             raise InputError(f"{source} profile: no file path given")
@@ -57,7 +64,7 @@ def load_profile(source, builtin="", filepath=""):
         if source == "JSON":
             return CausticConeProfile.load_json(path)
         return read_ies(path)
-    raise InputError(f"profile source {source!r} is not BUILTIN, JSON or IES")
+    raise InputError(f"profile source {source!r} is not BUILTIN, PREDICTED, JSON or IES")
 
 
 def resolve_profile(profile, source=None):
@@ -128,6 +135,8 @@ def _store_profile(light, profile, source, builtin, filepath):
             settings.builtin = builtin
         settings.filepath = filepath
         settings.profile_json = json.dumps(profile.to_dict())
+        if source == "PREDICTED":      # the fixture, fill and height chose the profile: they stay as set
+            return
         if profile.fixture:
             settings.fixture = profile.fixture
         if profile.fill is not None:
@@ -254,12 +263,16 @@ def remove_caustic_cone(obj, light=None):
         bpy.data.lights.remove(light)
 
 
+def _lamp_of(settings):
+    return settings.lamp_fixture, settings.fill, settings.height
+
+
 def reload(light):
-    """Re-read the light's profile from its source (file or built-in) and rebuild; raises InputError."""
+    """Re-read the light's profile from its source (file, built-in, lamp prediction) and rebuild; raises InputError."""
     settings = light.caustic_cone
     if settings.source == "EMBEDDED":
         return sync(light)
-    profile = load_profile(settings.source, settings.builtin, settings.filepath)
+    profile = load_profile(settings.source, settings.builtin, settings.filepath, _lamp_of(settings))
     _store_profile(light, profile, settings.source, settings.builtin if settings.source == "BUILTIN" else "",
                    settings.filepath)
     return sync(light)
@@ -273,7 +286,7 @@ def on_source_changed(light):
     if settings.source == "EMBEDDED":
         return on_representation_changed(light)
     try:
-        profile = load_profile(settings.source, settings.builtin, settings.filepath)
+        profile = load_profile(settings.source, settings.builtin, settings.filepath, _lamp_of(settings))
     except ValueError as error:
         with _Quiet():
             settings.status = str(error)

@@ -3,6 +3,8 @@ import bpy
 from bpy.props import EnumProperty, FloatProperty, FloatVectorProperty, StringProperty
 
 from ...core.errors import InputError
+from ...core.units import lumens_to_watts
+from ..lamps.place import DEFAULT_LUMENS
 from . import lights, properties
 
 
@@ -16,13 +18,25 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
     bl_label = "Caustic Cone"
     bl_options = {"REGISTER", "UNDO"}
 
-    source: EnumProperty(name="Profile Source", items=properties.SOURCE_ITEMS[:3], default="BUILTIN")
-    builtin: EnumProperty(name="Built-in Profile", items=_builtin_items)
-    filepath: StringProperty(name="Profile File", subtype="FILE_PATH")
-    power: FloatProperty(name="Flame Power", default=1.0, unit="POWER",
-                         description="Radiant flux of the flame (W), must be > 0")
-    height: FloatProperty(name="Height", default=0.381, unit="LENGTH",
-                          description="Mounting height the profile is used for (m), must be > 0")
+    source: EnumProperty(name="Light Pattern From", items=properties.SOURCE_ITEMS[:4], default="BUILTIN",
+                         description="Where the lamp's light pattern comes from")
+    builtin: EnumProperty(name="Built-in Profile", items=_builtin_items,
+                          description="A light pattern fitted to photographs of one lamp (fixture, fill)")
+    filepath: StringProperty(name="Profile File", subtype="FILE_PATH",
+                             description="A Caustic Cone profile (.json) or photometric (.ies) file")
+    lumens: FloatProperty(name="Flame (lm)", default=DEFAULT_LUMENS, min=0.0, soft_max=1000.0,
+                          description="Light of the flame in lumens: a small oil flame gives about 5 to 13 lm")
+    power: FloatProperty(name="Flame Power (W)", default=0.0, unit="POWER", options={"HIDDEN", "SKIP_SAVE"},
+                         description="For scripts: the flame's radiant flux in W; when given it replaces the "
+                                     "lumens (683 lm per W)")
+    lamp_fixture: EnumProperty(name="Fixture", items=properties.FIXTURE_ITEMS, default="round",
+                               description="The glass vessel (when the pattern comes from the lamp)")
+    fill_preset: EnumProperty(name="Fill", items=properties.FILL_ITEMS, default="HALF",
+                              description="How full of water the vessel is (when the pattern comes from the lamp)")
+    fill: FloatProperty(name="Fill Level", default=0.5, min=0.0, max=1.0, subtype="FACTOR",
+                        description="Water level as a fraction of the vessel's usable depth (Fill: Other)")
+    height: FloatProperty(name="Hanging Height", default=0.381, unit="LENGTH",
+                          description="Height of the vessel's lowest point above the floor, must be > 0")
     location: FloatVectorProperty(name="Location", subtype="TRANSLATION", size=3,
                                   description="Apex of the cone (default: the 3D cursor)")
 
@@ -40,12 +54,43 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
         self.location = context.scene.cursor.location
         return self.execute(context)
 
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(self, "source")
+        if self.source == "BUILTIN":
+            column = layout.column(heading="Built-in Profile")
+            for name in properties.visible_builtins(context):
+                column.prop_enum(self, "builtin", name)
+        elif self.source == "PREDICTED":
+            layout.prop(self, "lamp_fixture")
+            layout.prop(self, "fill_preset")
+            if self.fill_preset == "CUSTOM":
+                layout.prop(self, "fill")
+        else:
+            layout.prop(self, "filepath")
+        from .panels import draw_flame
+        draw_flame(layout, self, "lumens")
+        layout.prop(self, "height")
+        layout.prop(self, "location")
+
     def execute(self, context):
-        profile = self.builtin if self.source == "BUILTIN" else self.filepath
+        power = self.power if self.properties.is_property_set("power") else lumens_to_watts(self.lumens)
+        fill = properties.fill_preset_value(self.fill_preset, self.fill)
         try:
-            obj = lights.add_caustic_cone(context.scene, profile, source=self.source, power=self.power,
-                                          height=self.height, location=tuple(self.location),
-                                          collection=context.collection)
+            if self.source == "PREDICTED":
+                profile = lights.load_profile("PREDICTED", lamp=(self.lamp_fixture, fill, self.height))
+                obj = lights.add_caustic_cone(context.scene, profile, power=power, height=self.height, fill=fill,
+                                              location=tuple(self.location), collection=context.collection)
+                settings = obj.data.caustic_cone
+                with lights._Quiet():
+                    settings.source, settings.lamp_fixture = "PREDICTED", self.lamp_fixture
+                    settings.fill_preset = self.fill_preset
+            else:
+                profile = self.builtin if self.source == "BUILTIN" else self.filepath
+                obj = lights.add_caustic_cone(context.scene, profile, source=self.source, power=power,
+                                              height=self.height, location=tuple(self.location),
+                                              collection=context.collection)
         except (InputError, ValueError) as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -57,9 +102,9 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
 
 
 class LIGHT_OT_caustic_cone_sync(bpy.types.Operator):
-    """Re-read the profile and rebuild the Cycles node tree and the EEVEE spot bundle"""
+    """Read the light pattern again from its source (file, built-in or lamp) and redraw it for Cycles and EEVEE"""
     bl_idname = "light.caustic_cone_sync"
-    bl_label = "Rebuild Caustic Cone"
+    bl_label = "Reload Light Pattern"
     bl_options = {"REGISTER", "UNDO"}
 
     @classmethod

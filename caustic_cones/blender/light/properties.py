@@ -10,14 +10,47 @@ needs no handler.
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
+from ...core.units import LUMENS_PER_WATT
 from ...lamp_profiles import builtins as profiles
+from ...lamp_profiles import lamp
+
+ADDON_ID = __name__.split(".blender.")[0]        # the add-on's package (preferences live under it)
+TEST_PREFIX = "test_"
 
 SOURCE_ITEMS = [
     ("BUILTIN", "Built-in", "A profile shipped with the extension"),
+    ("PREDICTED", "Lamp", "The profile predicted for the fixture, fill and hanging height below, from the "
+                          "fitted photographs the extension ships"),
     ("JSON", "JSON File", "A Caustic Cone profile JSON file"),
     ("IES", "IES File", "An IES LM-63 photometric file (type C, radially symmetric)"),
     ("EMBEDDED", "Embedded", "A profile given through the Python API, stored in the .blend"),
 ]
+
+FIXTURE_ITEMS = [("round", "Round", "Round glass globe, open at the top (a jar lamp)"),
+                 ("cone", "Cone", "Truncated glass cone (a polycandelon cup)"),
+                 ("flat", "Flat", "Flat-bottomed glass jar")]
+FILL_ITEMS = [(name.upper(), f"{name.title()} ({value:.2f})", f"Water {value:.0%} of the vessel's usable depth", i)
+              for i, (name, value) in enumerate(lamp.fill_presets())] + [
+    ("CUSTOM", "Other", "A fill level of your own (Fill below)", 3)]
+
+
+def fill_preset_value(preset, custom):
+    """The fill fraction of a preset identifier ('EMPTY', 'HALF', 'FULL'), or ``custom`` for 'CUSTOM'."""
+    return dict((name.upper(), value) for name, value in lamp.fill_presets()).get(preset, custom)
+
+
+def developer_mode(context=None):
+    """The add-on preference that shows the TEST profiles (off when the add-on is not installed as one)."""
+    context = context or bpy.context
+    addon = context.preferences.addons.get(ADDON_ID)
+    return bool(addon is not None and getattr(addon.preferences, "developer_mode", False))
+
+
+def visible_builtins(context=None):
+    """Built-in names to offer in the UI: the TEST profiles only in developer mode."""
+    names = profiles.builtin_names()
+    return names if developer_mode(context) else [n for n in names if not n.startswith(TEST_PREFIX)]
+
 
 # Blender keeps only pointers to enum item strings: the list must outlive the callback.
 _builtin_items_cache = {"names": None, "items": []}
@@ -42,6 +75,19 @@ def _source_changed(self, context):
     lights.on_source_changed(self.id_data)
 
 
+def _fill_preset_changed(self, context):
+    if self.fill_preset != "CUSTOM":
+        self.fill = fill_preset_value(self.fill_preset, self.fill)     # its update re-predicts the profile
+
+
+def _get_lumens(self):
+    return self.power * LUMENS_PER_WATT
+
+
+def _set_lumens(self, value):
+    self.power = value / LUMENS_PER_WATT
+
+
 def _power_changed(self, context):
     # The drivers read this value; tagging the light makes the depsgraph re-run them
     # (without it a reopened file kept the old energies until something else changed).
@@ -56,40 +102,67 @@ def _representation_changed(self, context):
 class CausticConeSettings(bpy.types.PropertyGroup):
     is_caustic_cone: BoolProperty(name="Caustic Cone", default=False,
                                   description="This light is a Caustic Cone (managed by the extension)")
-    source: EnumProperty(name="Profile Source", items=SOURCE_ITEMS, default="BUILTIN", update=_source_changed)
-    builtin: EnumProperty(name="Built-in Profile", items=builtin_items, update=_source_changed)
+    source: EnumProperty(name="Light Pattern From", items=SOURCE_ITEMS, default="BUILTIN", update=_source_changed,
+                         description="Where the lamp's light pattern (its intensity by angle) comes from")
+    builtin: EnumProperty(name="Built-in Profile", items=builtin_items, update=_source_changed,
+                          description="A light pattern fitted to photographs of one lamp (fixture, fill)")
     filepath: StringProperty(name="Profile File", subtype="FILE_PATH", update=_source_changed,
-                             description="Profile JSON or IES file")
+                             description="A Caustic Cone profile (.json) or photometric (.ies) file")
     profile_json: StringProperty(name="Profile Data", options={"HIDDEN"},
                                  description="The loaded profile (JSON), so the .blend needs no external file")
-    power: FloatProperty(name="Flame Power", default=1.0, min=0.0, soft_max=100.0, unit="POWER",
+    power: FloatProperty(name="Flame Power (W)", default=1.0, min=0.0, soft_max=100.0, unit="POWER",
                          update=_power_changed,
-                         description="Radiant flux of the flame (W); the profile is W/sr per W of flame flux")
-    fixture: StringProperty(name="Fixture", description="Glass fixture the profile was made for")
-    fill: FloatProperty(name="Fill", default=0.0, min=0.0, max=1.0, subtype="FACTOR",
-                        description="Water fill level the profile was made for (0 none, 0.5 medium, 0.9 high)")
-    height: FloatProperty(name="Height", default=0.381, min=0.0, unit="LENGTH",
-                          description="Mounting height of the fixture above the floor the profile was made for")
-    eevee_tolerance: FloatProperty(name="EEVEE Tolerance", default=0.02, min=0.001, max=0.5, precision=3,
+                         description="Radiant flux of the flame in W (683 lm per W); animate this to flicker")
+    lumens: FloatProperty(name="Flame (lm)", min=0.0, soft_max=1000.0, get=_get_lumens, set=_set_lumens,
+                          description="Light of the flame in lumens: a small oil flame gives about 5 to 13 lm, "
+                                      "a candle about 12")
+    fixture: StringProperty(name="Fixture Name", description="Glass fixture the profile was made for (as stored "
+                                                             "in the profile)")
+    lamp_fixture: EnumProperty(name="Fixture", items=FIXTURE_ITEMS, default="round", update=_source_changed,
+                               description="The glass vessel of the lamp (chooses the light pattern when the "
+                                           "pattern comes from the lamp)")
+    fill_preset: EnumProperty(name="Fill", items=FILL_ITEMS, default="HALF", update=_fill_preset_changed,
+                              description="How full of water the vessel is (the oil floats on the water)")
+    fill: FloatProperty(name="Fill Level", default=0.0, min=0.0, max=1.0, subtype="FACTOR", update=_source_changed,
+                        description="Water level as a fraction of the vessel's usable depth (0 empty, 0.5 half, "
+                                    "0.9 full)")
+    height: FloatProperty(name="Hanging Height", default=0.381, min=0.0, unit="LENGTH", update=_source_changed,
+                          description="Height of the vessel's lowest point above the floor")
+    eevee_tolerance: FloatProperty(name="EEVEE Accuracy", default=0.02, min=0.001, max=0.5, precision=3,
                                    update=_representation_changed,
-                                   description="Largest relative L2 error of the spot bundle's floor irradiance")
-    eevee_max_spots: IntProperty(name="Max Spots", default=12, min=1, max=32, update=_representation_changed,
-                                 description="Most lights the EEVEE spot bundle may use")
-    eevee_cutoff_distance: FloatProperty(name="Influence Distance", default=100.0, min=0.01, unit="LENGTH",
+                                   description="EEVEE draws the pattern with a few spot lights: the largest "
+                                               "relative error of the floor light they may make (0.02 = 2 %)")
+    eevee_max_spots: IntProperty(name="EEVEE Spot Lights", default=12, min=1, max=32,
+                                 update=_representation_changed,
+                                 description="Most spot lights EEVEE may use to draw this lamp's pattern")
+    eevee_cutoff_distance: FloatProperty(name="EEVEE Light Reach", default=100.0, min=0.01, unit="LENGTH",
                                          update=_representation_changed,
-                                         description="EEVEE light influence distance, the same for every spot "
-                                                     "of the bundle so that negative spots cancel exactly")
+                                         description="Beyond this distance EEVEE ignores the lamp (faster with "
+                                                     "many lamps; Cycles always lights everything)")
     eevee_shadows: BoolProperty(name="EEVEE Shadows", default=True, update=_representation_changed,
-                                description="The bundle's lights cast shadows. Off: hundreds of lamps render in "
-                                            "seconds instead of minutes (EEVEE's shadow update is most of its "
-                                            "time), but nothing casts this lamp's shadow in EEVEE")
-    bundle_size: IntProperty(name="Bundle Size", default=0, options={"HIDDEN"})
-    bundle_error: FloatProperty(name="Bundle Error", default=0.0, options={"HIDDEN"})
+                                description="The lamp casts shadows in EEVEE. Off: hundreds of lamps render in "
+                                            "seconds instead of minutes, but nothing casts this lamp's shadow "
+                                            "in EEVEE")
+    bundle_size: IntProperty(name="Bundle Size", default=0, options={"HIDDEN"},
+                             description="How many spot lights EEVEE uses for this lamp")
+    bundle_error: FloatProperty(name="Bundle Error", default=0.0, options={"HIDDEN"},
+                                description="Relative floor-light error of EEVEE's spot lights")
     status: StringProperty(name="Status", default="", options={"HIDDEN"},
                            description="Last problem with this light's profile, empty when all is well")
 
 
-classes = (CausticConeSettings,)
+class CausticConesPreferences(bpy.types.AddonPreferences):
+    bl_idname = ADDON_ID
+
+    developer_mode: BoolProperty(name="Developer Mode", default=False,
+                                 description="Offer the TEST profiles (analytic rings, not lamp measurements) "
+                                             "beside the fitted ones")
+
+    def draw(self, context):
+        self.layout.prop(self, "developer_mode")
+
+
+classes = (CausticConeSettings, CausticConesPreferences)
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
 

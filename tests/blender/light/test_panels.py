@@ -39,11 +39,16 @@ class RecordingLayout:
         assert hasattr(data, name), f"prop {name!r} does not exist on {data!r}"
         self.calls.append(("prop", {"data": data, "name": name, **kwargs}))
 
+    def prop_enum(self, data, name, value, **kwargs):
+        assert hasattr(data, name), f"prop_enum {name!r} does not exist on {data!r}"
+        self.calls.append(("prop_enum", {"data": data, "name": name, "value": value, **kwargs}))
+
     def label(self, text="", **kwargs):
         self.calls.append(("label", {"text": text, **kwargs}))
 
     def operator(self, idname, **kwargs):
         self.calls.append(("operator", {"idname": idname, **kwargs}))
+        return types.SimpleNamespace()          # Blender returns the operator's properties to fill in
 
     def props(self):
         return [c[1]["name"] for c in self.calls if c[0] == "prop"]
@@ -73,12 +78,13 @@ def test_light_properties_section(addon):
     assert not panels.DATA_PT_caustic_cone.poll(types.SimpleNamespace(light=None))
     layout = RecordingLayout()
     _draw(panels.DATA_PT_caustic_cone, layout, context)
-    ours = ["source", "builtin", "power", "fixture", "fill", "height", "eevee_tolerance",
-            "eevee_max_spots", "eevee_cutoff_distance"]
+    ours = ["source", "lumens", "eevee_tolerance", "eevee_max_spots", "eevee_cutoff_distance"]
     assert layout.props()[:len(ours)] == ours
-    assert "Profile curve: 257 nodes, 0.70\N{DEGREE SIGN} apart" in layout.labels()
+    assert any(c[0] == "menu" for c in layout.calls)             # the built-in profile menu
+    assert "Pattern curve: 257 points, 0.70\N{DEGREE SIGN} apart" in layout.labels()
     settings = obj.data.caustic_cone
-    assert f"{settings.bundle_size} lights, floor error {100 * settings.bundle_error:.2f} %" in layout.labels()
+    assert f"= {0.7 * 1000:.2f} mW" in layout.labels()
+    assert f"{settings.bundle_size} spot lights, floor error {100 * settings.bundle_error:.2f} %" in layout.labels()
     assert layout.operators()[0] == "light.caustic_cone_sync"
     settings.source = "JSON"        # a file source without a path: the panel shows the problem
     layout = RecordingLayout()
@@ -102,7 +108,7 @@ def test_sidebar_lists_every_caustic_cone(addon):
     layout = RecordingLayout()
     _draw(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
     labels = layout.labels()
-    assert labels[0] == "A lamp" and labels[2] == "B lamp" and "plain" not in labels
-    assert labels[3] == "round, fill 0.90, height 0.152 m"
-    powers = [c[1]["data"].power for c in layout.calls if c[0] == "prop" and c[1]["name"] == "power"]
-    assert powers == pytest.approx([2.0, 0.5])
+    assert labels[0] == "A lamp" and labels[3] == "B lamp" and "plain" not in labels
+    assert labels[4] == "round, fill 0.90, height 0.15 m"
+    lumens = [c[1]["data"].lumens for c in layout.calls if c[0] == "prop" and c[1]["name"] == "lumens"]
+    assert lumens == pytest.approx([2.0 * 683, 0.5 * 683])
