@@ -304,32 +304,37 @@ def bench_models(args):
     res = tuple(int(v) for v in args.res.split("x"))
     _settings(scene, "cycles", args.cycles_samples, res=res)
     seen = [o for o in scene.objects if o.get(ROLE_KEY) in (JAR_ROLE, POLY_ROLE) and o.type == "MESH"]
-    faces = sum(len(o.data.polygons) for o in seen if recipe_of(o) is not None)
+    meshes = {o.data.name: len(o.data.polygons) for o in seen if recipe_of(o) is not None}
+    instanced = sum(len(o.data.polygons) for o in seen if recipe_of(o) is not None)
 
     def show(flag):
         for obj in seen:
             obj.hide_render = not flag
 
     rows = []
+    far_label = f"with lamp models, far detail beyond {args.far:g} m"
     for label, models, far in (("without lamp models", False, None), ("with lamp models", True, None),
-                               (f"with lamp models, far detail beyond {args.far:g} m", True, args.far),
-                               ("without lamp models (again)", False, None)):
+                               (far_label, True, args.far), ("without lamp models", False, None),
+                               ("with lamp models", True, None), (far_label, True, args.far)):
         show(models)
         if far is not None:
             apply_lod(scene, far_models_beyond=far)
         _, seconds = _render(scene)
-        rows.append((label, seconds))
+        rows.append((label, seconds, _LAST_CPU[0]))
         if far is not None:
             clear_lod(scene)
-        print(f"{label}: {seconds:.2f} s", flush=True)
-    base = 0.5 * (rows[0][1] + rows[3][1])
+        print(f"{label}: {seconds:.2f} s wall, {_LAST_CPU[0]:.2f} s CPU", flush=True)
     print(f"full hall, {jars} jar lamps + {cups} polycandelon cups = {jars + cups} cones; {len(seen)} model objects "
-          f"({faces} faces in the near meshes they use, instanced); Cycles CPU {res[0]}x{res[1]}, "
-          f"{args.cycles_samples} spp, the hall's bounces")
-    print("| render | wall s | vs without models |")
-    print("|---|---:|---:|")
-    for label, seconds in rows:
-        print(f"| {label} | {seconds:.2f} | {100 * (seconds - base) / base:+.1f} % |")
+          f"instancing {len(meshes)} meshes of {sum(meshes.values())} faces ({instanced} faces instanced); "
+          f"Cycles CPU {res[0]}x{res[1]}, {args.cycles_samples} spp, the hall's bounces; each variant twice")
+    print("| render | wall s (2 runs) | CPU s (2 runs) | CPU vs without models |")
+    print("|---|---:|---:|---:|")
+    base = sum(cpu for label, _, cpu in rows if label == "without lamp models") / 2
+    for label in dict.fromkeys(label for label, _, _ in rows):
+        walls = [w for l, w, _ in rows if l == label]
+        cpus = [c for l, _, c in rows if l == label]
+        print(f"| {label} | {' / '.join(f'{w:.1f}' for w in walls)} | {' / '.join(f'{c:.1f}' for c in cpus)} | "
+              f"{100 * (sum(cpus) / 2 - base) / base:+.1f} % |")
 
 
 def main(argv=None):

@@ -258,3 +258,38 @@ def test_flame_is_seen_but_casts_no_light(addon, tmp_path):
     floor_lit = ~changed & (without.mean(axis=2) > 0.02)
     assert floor_lit.sum() > 100                                     # the cone lights the floor in view
     assert_allclose(with_flame[floor_lit].mean(), without[floor_lit].mean(), rtol=0.01)
+
+
+def test_bake_keeps_the_drawn_flame_burning(addon, tmp_path):
+    """Issue 15: a baked file opened without the add-on drew the flicker flame black (its strength
+    came from a driver bake left in place). Bake turns it into keyframes of the flame's strength."""
+    bpy = addon
+    import caustic_cones
+    from caustic_cones.blender.flicker import build as flicker_ops
+    from caustic_cones.blender.light import bake
+
+    scene, a, b, c = _scene(bpy, frames=8)
+    assert bpy.ops.object.caustic_cone_flicker_build(seed=3, draw_flame=True) == {"FINISHED"}
+    flame = next(o for o in a.children if o.get(flicker_ops.FLAME_KEY))
+    expected = []
+    for frame in range(1, 9):
+        scene.frame_set(frame)
+        expected.append(flame[flicker_ops.STRENGTH_KEY])
+    assert min(expected) > 0
+    bake.bake_scene(scene)
+    path = str(tmp_path / "baked.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    name = flame.name
+    caustic_cones.unregister()
+    try:
+        bpy.ops.wm.open_mainfile(filepath=path)
+        flame = bpy.data.objects[name]
+        assert flame.animation_data is None or len(flame.animation_data.drivers) == 0
+        got = []
+        for frame in range(1, 9):
+            bpy.context.scene.frame_set(frame)
+            got.append(flame[flicker_ops.STRENGTH_KEY])
+        assert_allclose(got, expected, rtol=1e-5)
+    finally:
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        caustic_cones.register()
