@@ -15,6 +15,14 @@ def draw_flame(layout, owner, lumens="lumens", watts=None):
     row.label(text=f"= {value * 1000:.2f} mW")
 
 
+def length_text(scene, metres):
+    """A length in the scene's unit system (Scene > Units), e.g. 3 m -> '9.8\'' in imperial."""
+    units = scene.unit_settings if scene is not None else None
+    if units is None or units.system == "NONE":
+        return f"{metres:.2f} m"
+    return bpy.utils.units.to_string(units.system, "LENGTH", metres / (units.scale_length or 1.0), precision=3)
+
+
 def draw_settings(layout, light, context=None):
     """The Light properties section (also used by tests with a recording layout)."""
     settings = light.caustic_cone
@@ -37,8 +45,9 @@ def draw_settings(layout, light, context=None):
         if note:
             column.label(text=note, icon="ERROR" if not note.startswith("predicted") else "CHECKMARK")
     else:     # the profile says what it was made for; only a lamp prediction is chosen by these
+        scene = getattr(context, "scene", None) or bpy.context.scene
         column.label(text=f"Made for: {settings.fixture or '?'} fixture, fill {settings.fill:.2f}, "
-                          f"height {settings.height:.2f} m")
+                          f"height {length_text(scene, settings.height)}")
     box = layout.box()
     box.label(text="EEVEE (drawn with spot lights)")
     box.prop(settings, "eevee_tolerance")
@@ -103,7 +112,8 @@ def draw_scene_list(layout, scene):
         settings = obj.data.caustic_cone
         box = layout.box()
         box.label(text=obj.name, icon="LIGHT_SPOT")
-        box.label(text=f"{settings.fixture or '?'}, fill {settings.fill:.2f}, height {settings.height:.2f} m")
+        box.label(text=f"{settings.fixture or '?'}, fill {settings.fill:.2f}, "
+                       f"height {length_text(scene, settings.height)}")
         draw_flame(box, settings, "lumens", "power")
 
 

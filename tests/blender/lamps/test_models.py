@@ -42,9 +42,11 @@ def test_jar_lamps_hold_water_oil_wick_flame_and_hang_on_chains(lit_hall):
     assert {"Cordoba wick holder", "Cordoba wick", f"Cordoba flame {cones[0].data.name}"} <= names
     assert _material_names(chains[0]) == {"Cordoba bronze"}
     # the chains reach from the jar up to the roof
-    plan_roof = 10.0
+    from caustic_cones.blender.tags import stored_plan
+    roof = stored_plan(bpy.context.scene).roof_height
+    bpy.context.view_layer.update()
     top = max((chains[0].matrix_world @ v.co).z for v in chains[0].data.vertices)
-    assert top == pytest.approx(plan_roof, abs=0.05) or top <= plan_roof
+    assert top == pytest.approx(roof, abs=0.01)
     for obj in vessels + chains:
         assert obj.visible_camera and obj.visible_glossy and obj.visible_transmission
         assert not obj.visible_shadow and not obj.visible_diffuse
