@@ -89,16 +89,16 @@ mosque: venv
 	$(PY) -m caustic_cones mosque --out scenes/cordoba.blend --jar-lamps --polycandela --bake
 
 # The committed pictures (README, reports/mosque): the full hall (544 Caustic Cones, visible lamps,
-# baked) by night (Night View: exposure from the view's measured luminance, Ward 1994) and at the
-# hall's fixed +9 EV, and night close-ups of a jar lamp and of a polycandelon. Cycles CPU, 640x360,
-# 24 spp, denoised (the file's setting), 2 threads, niced.
-PICTURES_RENDER = nice -n 10 $(PY) scenes/render.py renders/pictures/hall.blend --engine cycles --samples 24 --resolution 640x360 --threads 2 --out reports/mosque/
+# baked) by night (Night View: exposure from the view's measured luminance, Ward 1994) and at its
+# fixed +9 EV, and night close-ups of a jar lamp and of a polycandelon. Cycles CPU, 640x360, 8 spp
+# (the machine is shared), denoised (the file's setting), 2 threads, niced.
+PICTURES_RENDER = nice -n 10 $(PY) scenes/render.py renders/pictures/hall.blend --engine cycles --resolution 640x360 --threads 2 --out reports/mosque/
 pictures: venv
 	nice -n 10 $(PY) -m caustic_cones mosque --out renders/pictures/hall.blend --jar-lamps --polycandela --bake
-	$(PICTURES_RENDER) --prefix hall_night --night-view
-	$(PICTURES_RENDER) --prefix hall_fixed_ev
-	$(PICTURES_RENDER) --prefix jar_lamp_close_up --camera "Jar lamp close-up camera" --night-view
-	$(PICTURES_RENDER) --prefix polycandelon_close_up --camera "Polycandelon close-up camera" --night-view
+	$(PICTURES_RENDER) --samples 8 --prefix hall_night --night-view
+	$(PICTURES_RENDER) --samples 8 --prefix hall_fixed_ev
+	$(PICTURES_RENDER) --samples 8 --prefix jar_lamp_close_up --camera "Jar lamp close-up camera" --night-view
+	$(PICTURES_RENDER) --samples 8 --prefix polycandelon_close_up --camera "Polycandelon close-up camera" --night-view
 
 clean-venv:
 	rm -rf $(VENV)
