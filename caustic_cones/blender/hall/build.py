@@ -323,7 +323,8 @@ def build_mosque(scene, plan, progress=None):
     if background is not None:
         background.inputs["Strength"].default_value = 0.0     # a night: the lamps are the only light
     world.color = (0.0, 0.0, 0.0)
-    # display only: lamplight of a few lux needs about +9 EV to look as a night-adapted eye sees it
+    # a fixed exposure that shows the architecture; Night View (blender/night_view.py, render.py
+    # --night-view) sets the exposure a night-adapted eye needs from the view's measured luminance
     scene.view_settings.exposure = 9.0
     scene.render.engine = "CYCLES"
     scene.cycles.samples = 64
