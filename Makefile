@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test check demo package ies-check rig rig-quick references departed fit fit-departed validate validate-far-field fixtures bench vessels clean-venv
+.PHONY: venv test check demo package ies-check rig rig-quick references departed fit fit-departed validate validate-far-field fixtures bench vessels pictures clean-venv
 
 venv: $(VENV)/.installed
 
@@ -111,6 +111,18 @@ mosque: venv
 # Texture node on a floor: flux ratio and shape error per file (about 1 min).
 ies-check: venv
 	nice -n 10 $(PY) -m caustic_cones.blender.measure.ies_check tests/core/ies_corpus tests/core/ies_corpus/derived
+
+# The committed pictures (README, reports/mosque): the full hall (544 Caustic Cones, visible lamps,
+# baked) by night (Night View: exposure from the view's measured luminance, Ward 1994) and at its
+# fixed +9 EV, and night close-ups of a jar lamp and of a polycandelon. Cycles CPU, 640x360, 8 spp
+# (the machine is shared), denoised (the file's setting), 2 threads, niced.
+PICTURES_RENDER = nice -n 10 $(PY) scenes/render.py renders/pictures/hall.blend --engine cycles --resolution 640x360 --threads 2 --out reports/mosque/
+pictures: venv
+	nice -n 10 $(PY) -m caustic_cones mosque --out renders/pictures/hall.blend --jar-lamps --polycandela --bake
+	$(PICTURES_RENDER) --samples 8 --prefix hall_night --night-view
+	$(PICTURES_RENDER) --samples 8 --prefix hall_fixed_ev
+	$(PICTURES_RENDER) --samples 8 --prefix jar_lamp_close_up --camera "Jar lamp close-up camera" --night-view
+	$(PICTURES_RENDER) --samples 8 --prefix polycandelon_close_up --camera "Polycandelon close-up camera" --night-view
 
 clean-venv:
 	rm -rf $(VENV)

@@ -40,11 +40,16 @@ class RecordingLayout:
         assert hasattr(data, name), f"prop {name!r} does not exist on {data!r}"
         self.calls.append(("prop", {"data": data, "name": name, **kwargs}))
 
+    def prop_enum(self, data, name, value, **kwargs):
+        assert hasattr(data, name), f"prop_enum {name!r} does not exist on {data!r}"
+        self.calls.append(("prop_enum", {"data": data, "name": name, "value": value, **kwargs}))
+
     def label(self, text="", **kwargs):
         self.calls.append(("label", {"text": text, **kwargs}))
 
     def operator(self, idname, **kwargs):
         self.calls.append(("operator", {"idname": idname, **kwargs}))
+        return types.SimpleNamespace()          # Blender returns the operator's properties to fill in
 
     def props(self):
         return [c[1]["name"] for c in self.calls if c[0] == "prop"]

@@ -18,6 +18,7 @@ modules = [
     "hall.build",
     "hall.operators",
     "hall.lux_view",
+    "night_view",
 ]
 
 

@@ -323,7 +323,8 @@ def build_mosque(scene, plan, progress=None):
     if background is not None:
         background.inputs["Strength"].default_value = 0.0     # a night: the lamps are the only light
     world.color = (0.0, 0.0, 0.0)
-    # display only: lamplight of a few lux needs about +9 EV to look as a night-adapted eye sees it
+    # a fixed exposure that shows the architecture; Night View (blender/night_view.py, render.py
+    # --night-view) sets the exposure a night-adapted eye needs from the view's measured luminance
     scene.view_settings.exposure = 9.0
     scene.render.engine = "CYCLES"
     scene.cycles.samples = 64
@@ -347,13 +348,15 @@ class CAUSTIC_CONES_OT_build_mosque(bpy.types.Operator):
         items=[("full", "Full hall", "every nave and bay of al-Hakam II's hall"),
                ("maqsura", "Maqsura", "the three naves in front of the mihrab, the maqsura's bays and one more"),
                ("test", "Test", "two naves by two bays at the mihrab (fast)")],
-        default="maqsura")
+        default="full", description="How much of the hall to build (the command line's `mosque` builds the full "
+                                    "hall too)")
     total_bays: bpy.props.IntProperty(name="Hall Bays", default=12, min=1, max=40,
                                       description="bays of the whole hall (12: al-Hakam II's extension)")
     bays: bpy.props.IntProperty(name="Bays", default=0, min=0, max=40, description="bays to build (0: the section's default)")
     first_bay: bpy.props.IntProperty(name="First Bay", default=0, min=0, max=39, description="0 = the bay at the qibla wall")
     naves: bpy.props.StringProperty(name="Naves", default="", description="'A-B' (0-based; the axial nave is 5), empty: the section's")
-    roof_height: bpy.props.FloatProperty(name="Roof Height", default=10.0, min=9.0, max=12.0, unit="LENGTH")
+    roof_height: bpy.props.FloatProperty(name="Roof Height", default=10.0, min=9.0, max=12.0, unit="LENGTH",
+                                         description="Height of the timber roof above the floor")
     qibla_azimuth: bpy.props.FloatProperty(name="Qibla Azimuth", default=math.radians(150.0), min=0.0,
                                            max=2.0 * math.pi, subtype="ANGLE",
                                            description="Direction of the qibla wall, clockwise from north (world +y)")

@@ -18,6 +18,7 @@
 import os
 
 import bpy
+from bpy.app.translations import pgettext_iface as iface_
 import numpy as np
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, \
     StringProperty
@@ -281,13 +282,14 @@ class CC_UL_cordoba_bays(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
         row = layout.row(align=True)
         row.label(text=item.name)
-        row.label(text=f"{item.a_mean:.2f}±{item.a_u:.2f}")
+        row.label(text=iface_("{:.2f}±{:.2f}").format(item.a_mean, item.a_u), translate=False)
         if data.compared:
-            row.label(text=f"{item.b_mean:.2f}±{item.b_u:.2f}")
-            row.label(text=f"{item.difference:+.2f} ({item.difference_low:+.2f}..{item.difference_high:+.2f})")
-            row.label(text=f"{item.a_readable:.0f}→{item.b_readable:.0f} %")
+            row.label(text=iface_("{:.2f}±{:.2f}").format(item.b_mean, item.b_u), translate=False)
+            row.label(text=iface_("{:+.2f} ({:+.2f}..{:+.2f})").format(item.difference, item.difference_low,
+                                                                     item.difference_high), translate=False)
+            row.label(text=iface_("{:.0f}→{:.0f} %").format(item.a_readable, item.b_readable), translate=False)
         else:
-            row.label(text=f"{item.a_readable:.0f} % ≥10 lx")
+            row.label(text=iface_("{:.0f} % ≥10 lx").format(item.a_readable), translate=False)
 
 
 class VIEW3D_PT_caustic_cones_cordoba_lux(bpy.types.Panel):

@@ -15,12 +15,13 @@ def test_light_properties_section(addon):
     assert not panels.DATA_PT_caustic_cone.poll(types.SimpleNamespace(light=None))
     layout = RecordingLayout()
     draw_panel(panels.DATA_PT_caustic_cone, layout, context)
-    ours = ["source", "builtin", "power", "fixture", "fill", "height", "eevee_tolerance",
-            "eevee_max_spots", "eevee_cutoff_distance"]
+    ours = ["source", "lumens", "eevee_tolerance", "eevee_max_spots", "eevee_cutoff_distance"]
     assert layout.props()[:len(ours)] == ours
-    assert "Profile curve: 257 nodes, 0.70\N{DEGREE SIGN} apart" in layout.labels()
+    assert any(c[0] == "menu" for c in layout.calls)             # the built-in profile menu
+    assert "Pattern curve: 257 points, 0.70\N{DEGREE SIGN} apart" in layout.labels()
     settings = obj.data.caustic_cone
-    assert f"{settings.bundle_size} lights, floor error {100 * settings.bundle_error:.2f} %" in layout.labels()
+    assert f"= {0.7 * 1000:.2f} mW" in layout.labels()
+    assert f"{settings.bundle_size} spot lights, floor error {100 * settings.bundle_error:.2f} %" in layout.labels()
     assert layout.operators()[0] == "light.caustic_cone_sync"
     settings.source = "JSON"        # a file source without a path: the panel shows the problem
     layout = RecordingLayout()
@@ -44,7 +45,11 @@ def test_sidebar_lists_every_caustic_cone(addon):
     layout = RecordingLayout()
     draw_panel(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
     labels = layout.labels()
-    assert labels[0] == "A lamp" and labels[2] == "B lamp" and "plain" not in labels
-    assert labels[3] == "round, fill 0.90, height 0.152 m"
-    powers = [c[1]["data"].power for c in layout.calls if c[0] == "prop" and c[1]["name"] == "power"]
-    assert powers == pytest.approx([2.0, 0.5])
+    assert labels[0] == "A lamp" and labels[3] == "B lamp" and "plain" not in labels
+    assert labels[4] == "round, fill 0.90, height 15.2 cm"          # in the scene's units
+    scene.unit_settings.system = "IMPERIAL"
+    layout = RecordingLayout()
+    draw_panel(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
+    assert layout.labels()[4] == "round, fill 0.90, height 6\""
+    lumens = [c[1]["data"].lumens for c in layout.calls if c[0] == "prop" and c[1]["name"] == "lumens"]
+    assert lumens == pytest.approx([2.0 * 683, 0.5 * 683])
