@@ -9,7 +9,7 @@ Where the cone comes from (``source`` in the JSON line): ``photographs`` — the
 of the captures (below), when the fixture has them and its description is the one they were
 fitted from (the project's own, or any file when ``--profiles`` names the fits); otherwise
 ``description`` — the ray optics of the description alone (:mod:`caustic_cones.lamp_profiles.description`), flagged
-``"validated_by_photographs": false`` with its (provisional) uncertainty, and
+``"validated_by_photographs": false`` with its uncertainty (how far a description alone is from a real lamp), and
 ``extrapolated`` true (no capture covers it).
 
 ``--apparatus`` names the description; without it, a ``--profiles`` folder's captures folder's own

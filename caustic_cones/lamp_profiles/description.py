@@ -23,11 +23,13 @@ sequence (``raytrace.LowDiscrepancy``); ``RAYS`` (over ``WORKERS`` processes) is
 project machine's 2 cores. ``make vessels`` measures the time and the map noise (relative L2
 between two seeds / sqrt 2) and writes them to reports/validation/vessels.md.
 
-Uncertainty: how far a description alone is from a real lamp is what the fitting issue's
-departed-lamp study (issue 11) measures. Until it lands the prediction carries
-``PROVISIONAL_UNCERTAINTY``: the median relative L2 change of the predicted map when the
-description is off by the tolerances of a museum drawing (``caustic_cones.evaluate.vessels``
-measures it; reports/validation/vessels.md), labelled provisional.
+Uncertainty (``DESCRIPTION_UNCERTAINTY``): how far a description alone is from a real lamp, as
+the departed-lamp study measured it (reports/validation/README.md, section 8: six lamps that
+depart from their description in glass index, wall, size, flame and water level at once, each
+predicted from the nominal description and scored against its own light-traced floor): the
+median relative L2 in the far field (1 m and 2.5 m), where hanging lamps are. Beside it, the
+median change when the description is off only by a museum drawing's tolerances
+(``caustic_cones.evaluate.vessels``, reports/validation/vessels.md): a lamp built to its drawing.
 """
 from __future__ import annotations
 
@@ -45,13 +47,16 @@ RAYS = 120000
 QUASI = True
 WORKERS = 2                               # processes sharing the rays (the machine's 2 cores)
 SEED = 2009
-# Filled in from reports/validation/vessels.json (``make vessels``); tests/fit/test_description.py
-# checks the two agree.
-PROVISIONAL_UNCERTAINTY = {
-    "relative_l2": 0.0664,
-    "meaning": "provisional: median relative L2 change of the predicted floor map when the description is off "
-               "by a museum drawing's tolerances (reports/validation/vessels.md); to be replaced by the "
-               "departed-lamp study of issue 11 (how far a description alone is from a real lamp)",
+# Filled in from reports/validation/results.json (departed_summary, ``make validate``) and
+# reports/validation/vessels.json (``make vessels``); tests/lamp_profiles/test_description.py checks them.
+DESCRIPTION_UNCERTAINTY = {
+    "relative_l2": 0.378,
+    "captured_heights_relative_l2": 0.335,
+    "drawing_tolerance_relative_l2": 0.0664,
+    "meaning": "median relative L2 between the cone of a description alone and the light-traced floor of a "
+               "real lamp that departs from it (6 departed lamps, 1 m and 2.5 m; 0.335 at the capture "
+               "heights; reports/validation/README.md section 8); a lamp built within a drawing's tolerances: "
+               "0.066 (reports/validation/vessels.md)",
 }
 
 
@@ -112,7 +117,7 @@ def described_profile(apparatus, fixture, fill, height, rays=None, seed=SEED, wo
         "ray_optics": {"rays": int(rays), "seed": int(seed), "lost_flux": float(escaped.lost),
                        "method": "caustic_cones.lamp_profiles.description: E(r) of the traced rays on the floor, "
                                  "I = E h^2 / cos^3 up to 80 deg, far-field cells beyond"},
-        "uncertainty": dict(PROVISIONAL_UNCERTAINTY),
+        "uncertainty": dict(DESCRIPTION_UNCERTAINTY),
     }
     profile = CausticConeProfile(theta=theta, intensity=np.maximum(intensity, 0.0), apex_offset=0.0,
                                  source_radius=0.0, fixture=fixture, fill=float(configuration.fill),

@@ -74,7 +74,7 @@ def test_floor_map_of_a_described_vessel_says_where_its_cone_comes_from(tmp_path
     for key in ("engine", "seconds", "fixture", "fill", "height", "extrapolated"):
         assert key in line
     assert line["source"] == "description" and line["validated_by_photographs"] is False
-    assert line["extrapolated"] is True and "provisional" in line["uncertainty"]["meaning"]
+    assert line["extrapolated"] is True and "departed" in line["uncertainty"]["meaning"]
 
 
 @pytest.mark.parametrize("edit, message", [
@@ -106,9 +106,14 @@ def test_an_unknown_vessel_names_the_file(tmp_path, capsys):
     assert status == 2 and "apparatus.toml: unknown fixture 'tulip'" in stderr
 
 
-def test_the_provisional_uncertainty_is_the_reports_number():
+def test_the_uncertainty_is_the_reports_numbers():
     if not os.path.isfile(REPORT):
         pytest.skip("reports/validation/vessels.json not generated (make vessels)")
     with open(REPORT, encoding="utf-8") as handle:
-        measured = json.load(handle)["provisional_uncertainty_rel_l2"]
-    assert description.PROVISIONAL_UNCERTAINTY["relative_l2"] == pytest.approx(measured, abs=5e-4)
+        drawing = json.load(handle)["provisional_uncertainty_rel_l2"]
+    with open(os.path.join(os.path.dirname(REPORT), "results.json"), encoding="utf-8") as handle:
+        departed = json.load(handle)["departed_summary"]
+    numbers = description.DESCRIPTION_UNCERTAINTY
+    assert numbers["drawing_tolerance_relative_l2"] == pytest.approx(drawing, abs=5e-4)
+    assert numbers["relative_l2"] == pytest.approx(departed["far_description_median"], abs=5e-4)
+    assert numbers["captured_heights_relative_l2"] == pytest.approx(departed["captured_description_median"], abs=5e-4)

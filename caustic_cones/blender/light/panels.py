@@ -49,7 +49,7 @@ def description_note(light):
             uncertainty = (provenance.get("uncertainty") or {}).get("relative_l2")
             note = "From the description alone: not validated by photographs"
             if uncertainty is not None:
-                note += f" (\N{PLUS-MINUS SIGN}{100 * uncertainty:.0f} % provisional)"
+                note += f" (\N{PLUS-MINUS SIGN}{100 * uncertainty:.0f} % from a real lamp, median)"
         _NOTES.clear()
         _NOTES[key] = note
     return _NOTES[key]
