@@ -281,9 +281,14 @@ def parse_ies(text, flame_power_w=1.0):
                                  "ballast_lamp_photometric_factor": ballast_lamp, "applied": factor}
     if year >= "2019":
         provenance["ies_factors"]["file_generation_type"] = third
+    if not factor > 0:
+        raise InputError(f"IES: candela multiplier x ballast factor x ballast-lamp factor = {factor:g}: the lamp "
+                         "emits no light")
     candela = candela * factor
     if (candela < 0).any():
         raise InputError("IES: negative candela value")
+    if not candela.any():
+        raise InputError("IES: every candela value is 0: the lamp emits no light")
     if (np.diff(vertical) <= 0).any() or (n_horizontal > 1 and (np.diff(horizontal) <= 0).any()):
         raise InputError("IES: angles must increase strictly")
     if vertical[0] < 0 or vertical[-1] > 180:
@@ -309,8 +314,8 @@ def parse_ies(text, flame_power_w=1.0):
             source_radius=float(fields.get("_SOURCE_RADIUS_M", 0.0)))
     except ValueError as error:
         raise InputError(f"IES: a Caustic Cones keyword is not a number ({error})") from None
-    if not power > 0:
-        raise InputError(f"IES: flame power {power} W must be > 0")
+    if not (math.isfinite(power) and power > 0):
+        raise InputError(f"IES: flame power {power} W must be a finite number > 0")
     provenance["ies_flame_power_w"] = power      # candela / 683 / this = the profile's W/sr per W of flame
     try:
         return CausticConeProfile(theta=np.radians(vertical), intensity=mean_candela / LUMENS_PER_WATT / power,

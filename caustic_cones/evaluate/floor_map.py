@@ -116,7 +116,7 @@ def choose_source(args, apparatus):
     try:
         profiles = predict.ProfileSet.load(args.profiles or FITTED_FOLDERS, apparatus)
     except InputError:
-        if args.source == "photographs":
+        if args.source == "photographs" or args.profiles:   # fits the user named must be readable
             raise
         return "description", None
     fitted = args.fixture in profiles.profiles

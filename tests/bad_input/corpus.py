@@ -797,16 +797,15 @@ def _read_ies(edit, fragment):
     return build
 
 
-_IES_BRANCH = ("core/ies.py is being rewritten on branch 'ies' (issue 13 list: these load as a profile of zero "
-               "flux); the add-on refuses such a lamp already (lights._emits_light)")
-for _kind, _name, _edit in [
-        ("non-finite", "[_FLAME_POWER_W] inf", lambda t: t.replace("[_FLAME_POWER_W] 1", "[_FLAME_POWER_W] inf")),
-        ("out-of-range", "candela multiplier 0", lambda t: _ies_multiplier_zero(t))]:
-    case(Api(_kind, "read_ies", f"IES: {_name}", _read_ies(_edit, ""), known_failure=_IES_BRANCH))
 for _kind, _name, _edit, _fragment in [
-        ("truncated", "cut in half", lambda t: t[:len(t) // 2], "wrong count"),
+        ("non-finite", "[_FLAME_POWER_W] inf", lambda t: t.replace("[_FLAME_POWER_W] 1", "[_FLAME_POWER_W] inf"),
+         "flame power inf W must be a finite number > 0"),
+        ("out-of-range", "candela multiplier 0", lambda t: _ies_multiplier_zero(t), "the lamp emits no light")]:
+    case(Api(_kind, "read_ies", f"IES: {_name}", _read_ies(_edit, _fragment)))
+for _kind, _name, _edit, _fragment in [
+        ("truncated", "cut in half", lambda t: t[:len(t) // 2], "the file ends before"),
         ("empty", "empty", lambda t: "", "empty"),
-        ("corrupt", "a candela value in words", lambda t: t.rstrip("\n") + " lots\n", "not a number"),
+        ("corrupt", "a candela value in words", lambda t: t.rstrip().rsplit(None, 1)[0] + " lots\n", "not a number"),
         ("non-finite", "[_FLAME_POWER_W] nan", lambda t: t.replace("[_FLAME_POWER_W] 1", "[_FLAME_POWER_W] nan"),
          "flame power"),
         ("out-of-range", "[_FLAME_POWER_W] -1", lambda t: t.replace("[_FLAME_POWER_W] 1", "[_FLAME_POWER_W] -1"),
