@@ -462,7 +462,7 @@ META_DAMAGE = {
     "gain inf": ("non-finite", _meta_edit(r'^gain = .*$', "gain = inf"), "gain"),
     "one exposure": ("absurd-size", _meta_edit(r'^exposures_s = .*$', "exposures_s = [1.0]"), "exposures"),
     "exposures words": ("wrong-type", _meta_edit(r'^exposures_s = .*$', 'exposures_s = ["1s", "8s"]'), "exposures"),
-    "no meta.toml": ("missing", lambda folder: os.remove(folder / "meta.toml"), "no capture folders"),
+    "no meta.toml": ("missing", lambda folder: os.remove(folder / "meta.toml"), "meta.toml: missing"),
 }
 
 for _name, (_kind, _damage, _fragment) in META_DAMAGE.items():
