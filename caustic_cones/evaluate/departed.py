@@ -82,6 +82,10 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
         if not os.path.isfile(os.path.join(fits, key + ".json")):
             progress(f"departed {lamp}: no fit in {fits} (run `make fit`)")
             continue
+        if fixture not in nominal.profiles:
+            # the nominal fit column needs the nominal fixture's fit; a fits folder of other fixtures has none
+            progress(f"departed {lamp}: skipped, {nominal_fits} has no fit of fixture {fixture!r}")
+            continue
         own = predict.ProfileSet.load(fits, apparatus)
         fitted = own.profiles[fixture][apparatus.liquid.fill(fill_name)]
         description = CausticConeProfile.load_json(os.path.join(fits, "description", key + ".json"))
