@@ -38,6 +38,7 @@ import time
 
 import numpy as np
 
+from ...core import interrupts
 from ...core.errors import InputError
 from ...core.units import LUMENS_PER_WATT
 from ...core.exr import _oiio
@@ -108,7 +109,10 @@ def _render_groups(scene, names):
     path = os.path.join(folder, "lux.exr")
     scene.render.filepath = path
     started = time.perf_counter()
-    bpy.ops.render.render(write_still=True, scene=scene.name)
+    # Blender prints and swallows an interrupt raised inside the render engine and returns a finished
+    # render: hold the signal until the render returns and raise it here (as measure.floor_render does)
+    with interrupts.held():
+        bpy.ops.render.render(write_still=True, scene=scene.name)
     seconds = time.perf_counter() - started
     layer = scene.view_layers[0].name
     wanted = {f"{layer}.Combined_{name}.R": name for name in names}
