@@ -237,6 +237,11 @@ class Fixture:
     def inner_depth(self):
         return self.rim_z - self.inner_bottom_z
 
+    @property
+    def max_radius(self):
+        """The widest outer radius of the vessel (m), over its outer profile."""
+        return max(float(np.max(profile[0])) for _, profile in self.outer_pieces())
+
     def outer_radius(self, z):
         return self.outer.radius_at(z)
 
