@@ -222,7 +222,7 @@ class CordobaLuxSettings(bpy.types.PropertyGroup):
 
 # ---- operator, list, panel ------------------------------------------------------------------------------------
 
-class CC_OT_compare_setups(bpy.types.Operator):
+class CAUSTIC_CONES_OT_compare_setups(bpy.types.Operator):
     """Compare two lamp set-ups of this hall: both lux maps, their difference and per-bay figures with
     uncertainties, written to the output folder; the scene keeps set-up A"""
 
@@ -276,7 +276,7 @@ class CC_OT_compare_setups(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class CC_UL_cordoba_bays(bpy.types.UIList):
+class CAUSTIC_CONES_UL_cordoba_bays(bpy.types.UIList):
     """Per-bay figures: mean ± u (lx) and the share >= 10 lx; after a comparison B and B − A too."""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
@@ -323,10 +323,10 @@ class VIEW3D_PT_caustic_cones_cordoba_lux(bpy.types.Panel):
             box = layout.box()
             box.label(text="bay, A mean ± u lx" + (", B, B − A (95 %), ≥ 10 lx" if settings.compared
                                                    else ", ≥ 10 lx"))
-            box.template_list("CC_UL_cordoba_bays", "", settings, "bays", settings, "bay_index", rows=6)
+            box.template_list("CAUSTIC_CONES_UL_cordoba_bays", "", settings, "bays", settings, "bay_index", rows=6)
 
 
-classes = (CordobaBayFigures, CordobaLuxSettings, CC_OT_compare_setups, CC_UL_cordoba_bays,
+classes = (CordobaBayFigures, CordobaLuxSettings, CAUSTIC_CONES_OT_compare_setups, CAUSTIC_CONES_UL_cordoba_bays,
            VIEW3D_PT_caustic_cones_cordoba_lux)
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)

@@ -141,7 +141,7 @@ def test_compare_operator_shows_images_overlay_and_bays(addon, tmp_path):
     VIEW3D_PT_caustic_cones_cordoba_lux.draw(types.SimpleNamespace(layout=Recorder()),
                                             types.SimpleNamespace(scene=bpy.context.scene))
     assert ("operator", ("caustic_cones.compare_setups",), {"icon": "SPLIT_HORIZONTAL"}) in calls
-    assert any(name == "template_list" and args[0] == "CC_UL_cordoba_bays" for name, args, _ in calls)
+    assert any(name == "template_list" and args[0] == "CAUSTIC_CONES_UL_cordoba_bays" for name, args, _ in calls)
 
 
 def test_compare_operator_refuses_a_bad_output_folder(addon, tmp_path):

@@ -46,10 +46,10 @@ def test_sidebar_lists_every_caustic_cone(addon):
     draw_panel(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
     labels = layout.labels()
     assert labels[0] == "A lamp" and labels[3] == "B lamp" and "plain" not in labels
-    assert labels[4] == "round, fill 0.90, height 15.2 cm"          # in the scene's units
+    assert labels[4] == "round, fill 0.90, height 0.152 m"          # in the scene's length unit (metres)
     scene.unit_settings.system = "IMPERIAL"
     layout = RecordingLayout()
     draw_panel(panels.VIEW3D_PT_caustic_cones, layout, types.SimpleNamespace(scene=scene, workspace=WORKSPACE))
-    assert layout.labels()[4] == "round, fill 0.90, height 6\""
+    assert layout.labels()[4] == "round, fill 0.90, height 0.500'"     # Imperial: Blender switches to feet
     lumens = [c[1]["data"].lumens for c in layout.calls if c[0] == "prop" and c[1]["name"] == "lumens"]
     assert lumens == pytest.approx([2.0 * 683, 0.5 * 683])

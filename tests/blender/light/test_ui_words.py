@@ -92,8 +92,8 @@ def test_placement_operators_speak_lumens_and_fill_presets(addon, idname):
     bpy = addon
     from caustic_cones.blender.hall import operators
 
-    cls = {"place_jar_lamps": operators.CC_OT_place_jar_lamps,
-           "place_polycandela": operators.CC_OT_place_polycandela}[idname]
+    cls = {"place_jar_lamps": operators.CAUSTIC_CONES_OT_place_jar_lamps,
+           "place_polycandela": operators.CAUSTIC_CONES_OT_place_polycandela}[idname]
     layout, stand = _draw_operator(bpy, cls)
     names = [name for _, name in _fields(layout)]
     assert "lumens" in names and "fill_preset" in names and "fill" not in names and "power" not in names
