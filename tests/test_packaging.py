@@ -109,6 +109,18 @@ run("light.caustic_cone_sync")
 run("object.caustic_cone_to_ies_light", keep=True)
 run("object.ies_light_to_caustic_cone")
 assert len([obj for obj in scene.objects if obj.type == "LIGHT" and obj.data.caustic_cone.is_caustic_cone]) == 4
+# a vessel drawn as a half-profile curve (a 9 cm beaker, from the axis out and up) -> a Caustic Cone
+curve = bpy.data.curves.new("profile", "CURVE")
+spline = curve.splines.new("POLY")
+beaker = [(0.0, 0.0), (0.042, 0.0), (0.045, 0.11), (0.047, 0.12)]
+spline.points.add(len(beaker) - 1)
+for point, (r, z) in zip(spline.points, beaker):
+    point.co = (r, 0.0, z, 1.0)
+profile_curve = bpy.data.objects.new("profile", curve)
+scene.collection.objects.link(profile_curve)
+bpy.context.view_layer.objects.active = profile_curve
+run("object.caustic_cone_from_profile", wall=0.003, bottom=0.005, fill=0.5, height=2.0, power=0.5, rays=4000)
+assert bpy.context.view_layer.objects.active.data.caustic_cone.fixture == "drawn"
 draw_all(types.SimpleNamespace(scene=scene, light=cones[-1].data, workspace=WORKSPACE, mode="OBJECT"))
 # the hall (its test section), lamps in it, flicker built and cleared
 run("caustic_cones.build_mosque", section="test")
@@ -121,6 +133,11 @@ run("object.caustic_cone_flicker_build", scope="ALL")
 assert any(obj.data.animation_data for obj in placed)
 draw_all(types.SimpleNamespace(scene=scene, light=placed[0].data, workspace=WORKSPACE, mode="OBJECT"))
 run("object.caustic_cone_flicker_clear", scope="ALL")
+# Night View: the eye's adaptation measured from the hall's camera view
+scene.caustic_cones.night_view = True
+run("scene.caustic_cones_measure_adaptation")
+assert scene.caustic_cones.night_view_applied and scene.caustic_cones.adaptation_luminance > 0
+scene.caustic_cones.night_view = False
 run("object.caustic_cone_flicker_build", scope="ALL")
 # bake, the lux map, one Cycles and one EEVEE frame
 run("caustic_cones.bake_lights")
@@ -137,6 +154,14 @@ for engine in ("CYCLES", "BLENDER_EEVEE"):
     assert bpy.ops.render.render(write_still=True) == {"FINISHED"}
     image = oiio.ImageBuf(scene.render.filepath)
     assert not image.has_error and oiio.ImageBufAlgo.computePixelStats(image).max[0] > 0, engine
+# two lamp set-ups of the test hall compared (few jar lamps, no polycandela, a coarse map)
+settings = scene.caustic_cones_lux
+for prefix in ("a", "b"):
+    setattr(settings, f"{prefix}_jar_spacing", 6.0)
+    setattr(settings, f"{prefix}_poly", False)
+settings.samples, settings.pixel_size, settings.out = 4, 0.5, os.path.join(work, "compare")
+run("caustic_cones.compare_setups")
+assert os.path.isfile(os.path.join(work, "compare", "summary.md"))
 assert set(operators) <= ran, f"operators the walk does not run: {sorted(set(operators) - ran)}"
 assert {panel.__name__ for panel in panels} <= set(drawn), f"panels not drawn: {panels}"
 
