@@ -39,6 +39,7 @@ import numpy as np
 
 from ..core.atomic import staged_files, write_text
 from ..core.errors import InputError
+from ..fit.pipeline import resolve_apparatus
 from .validate_compute import (EXTENT, PRIOR_CACHE, _height_name, _load_inputs, far_field_alternatives,
                                far_field_results, fit_summary, hdr_comparison)
 from .validate_figures import make_figures
@@ -66,18 +67,6 @@ def add_arguments(parser):
                         help="departed lamps (caustic_cones.rig.departed) with their fits; '' to skip")
     parser.add_argument("--departed-only", action="store_true",
                         help="recompute only the departed-lamp section of an existing report")
-
-
-def resolve_apparatus(captures, path=None):
-    """``--apparatus`` (must exist), else the captures folder's own apparatus.toml, else the project's."""
-    from ..core.apparatus import load_apparatus
-
-    if path is not None:
-        if not os.path.isfile(path):
-            raise InputError(f"--apparatus {path}: no such file")
-        return load_apparatus(path)
-    own = os.path.join(captures, "apparatus.toml")
-    return load_apparatus(own if os.path.isfile(own) else None)
 
 
 def run_validation(captures, fits, out, skip_hdr=False, progress=print, references=None, apparatus=None,

@@ -65,21 +65,6 @@ def _load_inputs(captures, fits):
     return profiles, truth, measured
 
 
-def fit_summary(profile):
-    """The fitted parameters the report lists; a profile written by hand (not by `fit`) has only some of
-    them in its provenance: the apex and source come from the profile itself, the rest is left empty."""
-    provenance = profile.provenance
-    numbers = {k: v for k, v in provenance.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
-    residuals = provenance.get("residual_rel_l2")
-    choice = provenance.get("model_choice")
-    return {"apex_offset_m": numbers.get("apex_offset_m", profile.apex_offset),
-            "source_radius_m": numbers.get("source_radius_m", profile.source_radius),
-            "residual_rel_l2": {str(n): float(v) for n, v in residuals.items() if isinstance(v, (int, float))}
-            if isinstance(residuals, dict) else {},
-            "smoothness": numbers.get("smoothness"), "measured_theta_max_deg": numbers.get("measured_theta_max_deg"),
-            "model_choice": choice if isinstance(choice, dict) else None}
-
-
 def hdr_comparison(captures, apparatus, truth, progress=print):
     """Measured map (sRGB merge vs Debevec) against floor.exr on the ground and fifteen_inch captures."""
     from ..fit import calibrate, photos
