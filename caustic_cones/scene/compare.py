@@ -20,7 +20,7 @@ import numpy as np
 
 from ..core.atomic import replacing_folder, write_text
 from ..core.exr import write_exr
-from .lux import false_colour, gaussian_blur, pixel_centres, write_png
+from .lux import band_picture, false_colour, gaussian_blur, pixel_centres, write_png
 from .uncertainty import TERMS, THRESHOLDS_LX, LuxEnsemble, figures
 
 DIFFERENCE_LEVELS = (0.25, 0.5, 1.0, 2.0, 5.0, 10.0)      # lx, symmetric band edges of the difference map
@@ -116,21 +116,7 @@ def difference_colour(difference, scale=2):
         s = strength[index]
         palette[index] = (1 - s, 1 - 0.8 * s, 1.0) if index < count else (1.0, 1 - 0.8 * s, 1 - s)
     palette = (255 * np.clip(palette, 0, 1)).astype(np.uint8)
-    image = palette[bands]
-    edge = np.zeros(bands.shape, dtype=bool)
-    edge[:-1, :] |= bands[:-1, :] != bands[1:, :]
-    edge[:, :-1] |= bands[:, :-1] != bands[:, 1:]
-    image[edge] = (0, 0, 0)
-    if scale > 1:
-        image = np.repeat(np.repeat(image, scale, axis=0), scale, axis=1)
-    height = image.shape[0]
-    legend = np.full((height, max(12, height // 12), 3), 255, dtype=np.uint8)
-    n = len(palette)
-    for band in range(n):
-        r0, r1 = height - (band + 1) * height // n, height - band * height // n
-        legend[r0:r1, 2:-2] = palette[band]
-        legend[r0, :] = 0
-    return np.concatenate([image, np.full((height, 4, 3), 255, np.uint8), legend], axis=1)
+    return band_picture(bands, palette, scale)
 
 
 def _interval(row, prefix, digits=2, percent=False):

@@ -62,8 +62,13 @@ def bay_table(lux, smoothed, extent, plan):
 
 def false_colour(lux_smoothed, scale=1):
     """RGB uint8 image: one colour per isolux band, black isolux lines, a legend strip on the right."""
-    bands = np.digitize(lux_smoothed, ISOLUX)
-    image = BAND_COLOURS[bands]
+    return band_picture(np.digitize(lux_smoothed, ISOLUX), BAND_COLOURS, scale)
+
+
+def band_picture(bands, palette, scale=1):
+    """RGB uint8 image of band indices in ``palette`` (uint8 rows), black lines where the band changes,
+    each pixel repeated ``scale`` times, and a legend strip of the palette (lowest band at the bottom)."""
+    image = palette[bands]
     edge = np.zeros(bands.shape, dtype=bool)
     edge[:-1, :] |= bands[:-1, :] != bands[1:, :]
     edge[:, :-1] |= bands[:, :-1] != bands[:, 1:]
@@ -72,9 +77,10 @@ def false_colour(lux_smoothed, scale=1):
         image = np.repeat(np.repeat(image, scale, axis=0), scale, axis=1)
     height = image.shape[0]
     legend = np.full((height, max(12, height // 12), 3), 255, dtype=np.uint8)
-    for band in range(len(BAND_COLOURS)):
-        r0, r1 = height - (band + 1) * height // len(BAND_COLOURS), height - band * height // len(BAND_COLOURS)
-        legend[r0:r1, 2:-2] = BAND_COLOURS[band]
+    n = len(palette)
+    for band in range(n):
+        r0, r1 = height - (band + 1) * height // n, height - band * height // n
+        legend[r0:r1, 2:-2] = palette[band]
         legend[r0, :] = 0
     return np.concatenate([image, np.full((height, 4, 3), 255, np.uint8), legend], axis=1)
 
