@@ -14,18 +14,6 @@ def _visible_lights(bpy):
     return sorted(o.name for o in bpy.context.scene.objects if o.type == "LIGHT" and not o.hide_render)
 
 
-@pytest.fixture
-def lit_hall(addon):
-    bpy = addon
-    from caustic_cones.blender.lamps import place as lamps_place
-
-    bpy.ops.caustic_cones.build_mosque(section="test")
-    scene = bpy.context.scene
-    lamps_place.place_jar_lamps(scene, spacing=3.1)
-    lamps_place.place_polycandela(scene, large=0)
-    return bpy
-
-
 def test_merging_far_bays_keeps_the_total_power(lit_hall):
     bpy = lit_hall
     from caustic_cones.blender.lamps.lod import apply_lod, clear_lod

@@ -7,18 +7,6 @@ import pytest
 from numpy.testing import assert_allclose
 
 
-@pytest.fixture
-def lit_hall(addon):
-    bpy = addon
-    from caustic_cones.blender.lamps import place as lamps_place
-
-    bpy.ops.caustic_cones.build_mosque(section="test")
-    scene = bpy.context.scene
-    lamps_place.place_jar_lamps(scene, spacing=3.1)
-    lamps_place.place_polycandela(scene, large=0)
-    return bpy
-
-
 def _models(bpy, role):
     from caustic_cones.blender.lamps.models import recipe_of
     return [o for o in bpy.context.scene.objects if o.get("cc_role") == role and recipe_of(o) is not None]
