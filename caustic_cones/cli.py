@@ -9,7 +9,7 @@ malformed arguments, and :class:`caustic_cones.core.errors.InputError` (or a
 ``ValueError``/``OSError`` raised while reading user data) does it for the rest.
 
 An interrupt (SIGINT, as Ctrl-C sends, or SIGTERM) ends every verb the same way: it is
-raised as :class:`Interrupted` wherever the verb is (except inside an import or while finished
+raised as :class:`caustic_cones.core.interrupts.Interrupted` wherever the verb is (except inside an import or while finished
 outputs are moved into place: :mod:`caustic_cones.core.interrupts`), so each output written through
 :mod:`caustic_cones.core.atomic` is left as it was before, and the command prints one
 line and exits with the shell's status for that signal (130, 143). SIGINT is handled even
@@ -24,7 +24,6 @@ import sys
 
 from .core import interrupts
 from .core.errors import InputError
-from .core.interrupts import Interrupted  # noqa: F401  (what a verb's interrupt is raised as)
 
 # verb -> (module, one-line help)
 VERBS = {
