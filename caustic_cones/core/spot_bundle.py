@@ -73,6 +73,11 @@ _HEMISPHERE_FLOOR = 0.01       # floor of each hemisphere's error denominator, f
 WINDOW_LOSS_PEAK = 4.0 / 3.0 * math.sqrt(2.0 / 3.0)   # max over x of (1 - w(x)) / x^2 for EEVEE's window
 
 
+def influence_window(x):
+    """EEVEE's distance window w = clamp(1 - x^4, 0, 1)^2 at x = d / R (module docstring)."""
+    return np.clip(1.0 - np.asarray(x, dtype=np.float64) ** 4, 0.0, 1.0) ** 2
+
+
 def smoothstep(x):
     x = np.clip(x, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)

@@ -141,18 +141,24 @@ def _median(rows, column="near_vs_model"):
     return f"{100 * np.median([r[column] for r in rows]):.1f} %" if rows else "(none)"
 
 
+def surface_groups(rows):
+    """(title, rows) of the report's four groups of surfaces."""
+    return [("Tilted floors 0-60° at 10-40 cm",
+             [r for r in rows if r["surface"] == "tilt" and r["tilt_deg"] <= 60 and r["height_m"] <= 0.4]),
+            ("Level floors at 10-40 cm", [r for r in rows if r["surface"] == "tilt" and r["tilt_deg"] == 0]),
+            ("Further: tilted 80° at 40 cm, 30° at 1 m, 60° at 4 m",
+             [r for r in rows if r["surface"] == "tilt" and (r["tilt_deg"] > 60 or r["height_m"] > 0.4)]),
+            ("Walls and the step", [r for r in rows if r["surface"] != "tilt"])]
+
+
 def write_report(rows, folder, references):
     os.makedirs(folder, exist_ok=True)
     with open(os.path.join(folder, "near_field.json"), "w", encoding="utf-8") as handle:
         json.dump({"rows": rows, "target": TARGET}, handle, indent=1)
-    groups = [
-        (f"Tilted floors 0-60° at 10-40 cm (the issue's target: <= {100 * TARGET:.0f} %)",
-         [r for r in rows if r["surface"] == "tilt" and r["tilt_deg"] <= 60 and r["height_m"] <= 0.4]),
-        ("Level floors at 10-40 cm (tilt 0°; each the lamp's mounting floor, where light_profile is exact by "
-         "construction apart from the fit)", [r for r in rows if r["surface"] == "tilt" and r["tilt_deg"] == 0]),
-        ("Further: tilted 80° at 40 cm, 30° at 1 m, 60° at 4 m",
-         [r for r in rows if r["surface"] == "tilt" and (r["tilt_deg"] > 60 or r["height_m"] > 0.4)]),
-        ("Walls and the step", [r for r in rows if r["surface"] != "tilt"])]
+    notes = (f" (the issue's target: <= {100 * TARGET:.0f} %)",
+             " (tilt 0°; each the lamp's mounting floor, where light_profile is exact by construction apart from the "
+             "fit)", "", "")
+    groups = [(title + note, group) for (title, group), note in zip(surface_groups(rows), notes)]
     lines = ["# Near a lamp: tilted floors, walls and a step (issue 17)", "",
              "Written by `make near-field` (`python -m caustic_cones.evaluate.near_field`); references by "
              "`make plane-references` (`python -m caustic_cones.rig.plane_references`, Mitsuba `ptracer`, "

@@ -71,6 +71,18 @@ at u = (i + 1/2) / W, so the coordinates are
 both affine (in theta and in ln d), clamped at the edges (EXTEND); ``NearTable.evaluate`` is that lookup in
 numpy (what Cycles does, for tests and the numpy emulation of the light).
 
+What EEVEE could carry of it (``windowed_table``, a measurement, not a light the add-on makes). EEVEE has no light
+node trees; the one property of its lights that depends on the distance is the influence window
+w(d / R) = clamp(1 - (d / R)^4, 0, 1)^2 of each light's own influence distance R (``core.spot_bundle``). Lights at
+one point with windows R_1 < ... < R_M on top of the far field give at most
+
+    I_M(theta, d) = I_far(theta) + sum_m w(d / R_m) C_m(theta),
+
+each C_m a bundle of spots. ``windowed_table`` fits the C_m exactly per column (weighted least squares over the
+rows d >= ``distance_min``, uniform in ln d, each row weighted as the sphere of radius d about the light:
+|cos theta|^3 sin theta over its squared norm) and returns that I_M on the table's grid: the best an EEVEE light of
+M windows can do before its spots' own error. Beyond R_M it is the far field exactly.
+
 Metres, radians, W/sr per W of flame flux.
 """
 from __future__ import annotations
@@ -82,6 +94,7 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..core.profile import CausticConeProfile
+from ..core.spot_bundle import influence_window
 
 TABLE_NODES = 257                      # Cycles RAMP_TABLE_SIZE + 1: the values a Float Curve becomes
 DISTANCE_MIN = 0.03
@@ -234,3 +247,39 @@ def near_table(profile, origin_offset=0.0, rows=ROWS, distance_min=DISTANCE_MIN,
     peak = float(values.max())
     relative = values / peak if peak > 0 else values
     return NearTable(relative, peak, float(distance_min), float(distance_max))
+
+
+def window_reaches(count, reach_min=0.08, reach_max=4.0):
+    """``count`` influence distances (m) log-spaced over [``reach_min``, ``reach_max``]: the midpoints of ``count``
+    equal steps of ln R (one window: their geometric mean)."""
+    if not (isinstance(count, int) and count >= 1):
+        raise InputError(f"window reaches: count {count!r} must be an integer >= 1")
+    steps = (np.arange(count) + 0.5) / count
+    return reach_min * (reach_max / reach_min) ** steps
+
+
+def windowed_table(near, reaches, distance_min=0.05):
+    """(NearTable of I_M, the fitted C_m (M, 257) in W/sr per W): ``near`` as far field + windowed terms of
+    influence distances ``reaches`` (m) (module docstring); the upward columns (no near field) are the far field."""
+    reaches = np.asarray(reaches, dtype=np.float64)
+    if reaches.ndim != 1 or reaches.size == 0 or not np.all(np.isfinite(reaches) & (reaches > 0)):
+        raise InputError(f"windowed table: reaches {reaches.tolist()!r} must be positive distances in m")
+    theta, distance = near.theta, near.distance
+    values = near.relative * near.peak
+    far = values[-1]
+    fitted = distance >= distance_min
+    if np.count_nonzero(fitted) < reaches.size:
+        raise InputError(f"windowed table: {np.count_nonzero(fitted)} rows at d >= {distance_min} m cannot fit "
+                         f"{reaches.size} windows")
+    sphere = np.abs(np.cos(theta)) ** 3 * np.sin(theta)
+    row_norm = (sphere[None, :] * values[fitted] ** 2).sum(axis=1)
+    row_weight = 1.0 / np.sqrt(np.maximum(row_norm, 1e-300))
+    basis = influence_window(distance[:, None] / reaches[None, :])          # (rows, M)
+    design = basis[fitted] * row_weight[:, None]
+    # one least-squares problem per column, all with the same design matrix
+    terms, *_ = np.linalg.lstsq(design, (values[fitted] - far[None, :]) * row_weight[:, None], rcond=None)
+    terms[:, theta >= math.pi / 2] = 0.0
+    windowed = far[None, :] + basis @ terms
+    peak = float(np.abs(windowed).max())
+    relative = windowed / peak if peak > 0 else windowed
+    return NearTable(relative, peak, near.distance_min, near.distance_max), terms

@@ -8,7 +8,7 @@ from scipy.integrate import quad
 
 from caustic_cones.core.profile import CausticConeProfile
 from caustic_cones.core.spot_bundle import (BundleLight, SpotBundle, fit_spot_bundle, influence_distance,
-                                            shadowless_lights, spot_attenuation)
+                                            influence_window, shadowless_lights, spot_attenuation)
 from caustic_cones.lamp_profiles import analytic
 
 
@@ -98,6 +98,12 @@ def test_influence_distance_bounds_the_eevee_window_loss_by_the_threshold():
     assert influence_distance(bundle, 0.0, threshold) == 0.0
     with pytest.raises(ValueError, match="threshold_irradiance"):
         influence_distance(bundle, power, 0.0)
+
+
+def test_influence_window_is_eevees_clamped_quartic():
+    # (1 - x^4)^2 written out at a few points: 1 at the light, 0 from the reach on
+    assert_allclose(influence_window([0.0, 0.5, 0.9, 1.0, 1.5]),
+                    [1.0, (15 / 16) ** 2, (1 - 0.6561) ** 2, 0.0, 0.0], rtol=1e-12, atol=0)
 
 
 def test_shadowless_lights_are_the_weakest_within_the_fraction_of_the_peak():

@@ -120,3 +120,53 @@ def test_fitted_level_floors_are_the_level_floor_model_at_three_heights():
         expected = (relative * peak)[down]
         np.testing.assert_allclose(got, expected, rtol=0.05, atol=0.03 * expected.max())
         assert np.linalg.norm(got - expected) / np.linalg.norm(expected) < 0.015
+
+
+def _windowed_rows(reach, rows=40):
+    """A table whose rows are far + w(d / reach) C(theta) exactly (C downward only), and its far row and C."""
+    theta = np.linspace(0.0, math.pi, light_table.TABLE_NODES)
+    far = 0.2 + 0.1 * np.cos(theta) ** 2
+    term = 0.05 * np.sin(4 * theta) * (theta < math.pi / 2)
+    layout = light_table.NearTable(np.zeros((rows, theta.size)), 1.0)
+    window = np.clip(1.0 - (layout.distance / reach) ** 4, 0.0, 1.0) ** 2
+    values = far[None, :] + window[:, None] * term[None, :]
+    return light_table.NearTable(values / values.max(), float(values.max())), far, term
+
+
+def test_a_windowed_table_gives_back_rows_made_of_its_windows():
+    near, far, term = _windowed_rows(0.3)
+    windowed, terms = light_table.windowed_table(near, [0.3])
+    np.testing.assert_allclose(terms[0], term, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(windowed.relative * windowed.peak, near.relative * near.peak, rtol=1e-9, atol=1e-12)
+    # a second, needless window gets nothing
+    _, terms = light_table.windowed_table(near, [0.3, 1.5])
+    np.testing.assert_allclose(terms[1], 0.0, atol=1e-9)
+
+
+def test_a_windowed_table_is_the_far_field_past_its_reach_and_upward(below):
+    windowed, _ = light_table.windowed_table(below, light_table.window_reaches(3))
+    values, near_values = windowed.relative * windowed.peak, below.relative * below.peak
+    beyond = below.distance >= light_table.window_reaches(3)[-1]
+    np.testing.assert_allclose(values[beyond], np.tile(near_values[-1], (beyond.sum(), 1)), rtol=1e-12)
+    upward = below.theta >= math.pi / 2
+    np.testing.assert_allclose(values[:, upward], near_values[:, upward], rtol=1e-12)
+    # more windows follow the distance better: the error over the rows the fit sees falls
+    errors = []
+    for count in (1, 3, 8):
+        fitted = light_table.windowed_table(below, light_table.window_reaches(count))[0]
+        seen = below.distance >= 0.05
+        errors.append(np.linalg.norm((fitted.relative * fitted.peak - near_values)[seen]))
+    assert errors[0] > errors[1] > errors[2]
+
+
+def test_window_reaches_are_log_midpoints_and_bad_windows_name_themselves(below):
+    np.testing.assert_allclose(light_table.window_reaches(1), [math.sqrt(0.08 * 4.0)], rtol=1e-12)
+    np.testing.assert_allclose(light_table.window_reaches(2, 0.1, 10.0), [10 ** -0.5, 10 ** 0.5], rtol=1e-12)
+    with pytest.raises(InputError, match="count"):
+        light_table.window_reaches(0)
+    with pytest.raises(InputError, match="reaches"):
+        light_table.windowed_table(below, [0.2, -1.0])
+    with pytest.raises(InputError, match="reaches"):
+        light_table.windowed_table(below, [])
+    with pytest.raises(InputError, match="cannot fit"):
+        light_table.windowed_table(below, light_table.window_reaches(4), distance_min=7.9)
