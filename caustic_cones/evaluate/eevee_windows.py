@@ -10,6 +10,7 @@ like ``near light`` in ``reports/validation/near_field.md`` (pixel averages of 2
 light-traced references, beside the near light itself (M -> infinity) and EEVEE as the add-on makes it (its rendered
 column in ``near_field.json``). It is the upper bound of what the windows can carry: the spots' fit and EEVEE's
 rendering add their error on top (on the level floors the rendered EEVEE is 3-4 points above light_profile).
+``window_spot_fits`` measures the first of those: each C_m made of spots as the add-on makes its bundles.
 
     python -m caustic_cones.evaluate.eevee_windows [--references captures/references/planes]
         -> reports/validation/eevee_windows.md
@@ -27,6 +28,7 @@ import numpy as np
 from .near_field import EEVEE_TARGET, REPORT_FOLDER, ROOT, near_light, surface_groups
 
 WINDOW_COUNTS = (1, 2, 3, 4, 6, 8, 12)
+SPOT_FIT_WINDOWS = 8
 
 
 def score(folders, profiles, apparatus, rendered, near_cache=None):
@@ -66,7 +68,40 @@ def score(folders, profiles, apparatus, rendered, near_cache=None):
     return rows
 
 
-def write_report(rows, path, references):
+SPOT_TOLERANCE = 0.02          # the add-on's EEVEE Accuracy, here of the far field's norm
+MAX_SPOTS = 12                 # the add-on's default EEVEE Spot Lights
+
+
+class _Tabulated:
+    """A signed intensity on the table's angles, as ``fit_spot_bundle`` reads a profile."""
+
+    def __init__(self, theta, values):
+        self.theta, self.values = theta, values
+
+    def evaluate(self, theta):
+        return np.interp(theta, self.theta, self.values)
+
+
+def window_spot_fits(table, count):
+    """Per window of ``count``: (spots, error) of the spot bundle ``fit_spot_bundle`` makes of its C_m(theta) within
+    SPOT_TOLERANCE of the far field's norm (weight |cos|^3 sin over the lower hemisphere), at most MAX_SPOTS; the
+    error as a fraction of that norm."""
+    from ..core.spot_bundle import fit_spot_bundle
+    from ..lamp_profiles.light_table import window_reaches, windowed_table
+
+    theta = table.theta
+    weight = np.abs(np.cos(theta)) ** 3 * np.sin(theta) * (theta < np.pi / 2)
+    far_norm = float(np.sqrt((weight * (table.relative[-1] * table.peak) ** 2).sum()))
+    fits = []
+    for term in windowed_table(table, window_reaches(count))[1]:
+        norm = float(np.sqrt((weight * term ** 2).sum()))
+        bundle = fit_spot_bundle(_Tabulated(theta, term), min(SPOT_TOLERANCE * far_norm / max(norm, 1e-300), 0.5),
+                                 MAX_SPOTS)
+        fits.append((len(bundle.lights), bundle.error_down * norm / far_norm))
+    return fits
+
+
+def write_report(rows, path, references, spot_fits=None):
     from ..core.atomic import write_text
     from ..lamp_profiles.light_table import window_reaches
 
@@ -75,8 +110,8 @@ def write_report(rows, path, references):
     lines = ["# What EEVEE could carry of the near field: influence windows (issue 17)", "",
              "Written by `python -m caustic_cones.evaluate.eevee_windows` (module docstring: the construction and why "
              "it is an upper bound); references `" + os.path.relpath(references, ROOT) + "`, the 37 surfaces of "
-             "`reports/validation/near_field.md`. Each cell: median relative L2 over the group (largest in brackets; "
-             f"then how many are within EEVEE's target of {100 * EEVEE_TARGET:.0f} %). M windows: reaches "
+             "`reports/validation/near_field.md`. Per group: the median and largest relative L2 and "
+             f"how many are within EEVEE's target of {100 * EEVEE_TARGET:.0f} %. M windows: reaches "
              + "; ".join(f"M = {m}: " + ", ".join(f"{r:.3g}" for r in window_reaches(m)) + " m" for m in (1, 3, 12))
              + " (and so on, log-spaced over 8 cm - 4 m).", ""]
     for title, group in surface_groups(rows):
@@ -91,12 +126,22 @@ def write_report(rows, path, references):
             lines.append(f"| {label} | {100 * np.median(values):.1f} % | {100 * values.max():.1f} % | "
                          f"{int(np.sum(values <= EEVEE_TARGET))} of {values.size} |")
         lines.append("")
+    if spot_fits:
+        lines += [f"Each C_m as spots (`window_spot_fits`: `fit_spot_bundle` within {100 * SPOT_TOLERANCE:.0f} % of the "
+                  f"far field's norm, at most {MAX_SPOTS} spots), M = {SPOT_FIT_WINDOWS}: spots per window, and each "
+                  "window's remaining error as a share of the far field's norm:", "",
+                  "| fixture | spots | error per window | spots of the lamp (far bundle + windows) |", "|---|---|---|---|"]
+        for fixture, (far_spots, fits) in sorted(spot_fits.items()):
+            lines.append(f"| {fixture} | {', '.join(str(n) for n, _ in fits)} | "
+                         f"{', '.join(f'{100 * e:.1f} %' for _, e in fits)} | {far_spots + sum(n for n, _ in fits)} |")
+        lines.append("")
     write_text(path, "\n".join(lines) + "\n")
 
 
 def main(argv=None):
     from ..core.apparatus import load_apparatus
     from ..core.errors import InputError
+    from ..core.spot_bundle import fit_spot_bundle
     from ..lamp_profiles.predict import ProfileSet
     from ..rig.plane_references import DEFAULT_FOLDER
     from .floor_map import FITTED_FOLDERS
@@ -117,11 +162,16 @@ def main(argv=None):
             rendered = {row["id"]: row for row in json.load(handle)["rows"]}
     try:
         apparatus = load_apparatus()
-        rows = score(folders, ProfileSet.load(FITTED_FOLDERS, apparatus), apparatus, rendered)
+        profiles, near_cache = ProfileSet.load(FITTED_FOLDERS, apparatus), {}
+        rows = score(folders, profiles, apparatus, rendered, near_cache)
+        spot_fits = {}
+        for (fixture, _), (at_flame, table, _) in near_cache.items():
+            far_spots = len(fit_spot_bundle(at_flame, SPOT_TOLERANCE, MAX_SPOTS).lights)
+            spot_fits[fixture] = (far_spots, window_spot_fits(table, SPOT_FIT_WINDOWS))
     except InputError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    write_report(rows, args.out, args.references)
+    write_report(rows, args.out, args.references, spot_fits)
     return 0
 
 

@@ -1,6 +1,6 @@
 """The EEVEE-windows measurement: a reference that one window makes exactly scores 0 for it and for the near light it
-came from, more windows than the truth has do not, the rendered EEVEE column comes from near_field.json's rows, and
-no references is one line."""
+came from, two other windows do not, the window's smooth bump takes a few spots, the rendered EEVEE column comes from
+near_field.json's rows, and no references is one line."""
 import math
 
 import numpy as np
@@ -41,9 +41,13 @@ def test_a_one_window_truth_scores_zero_for_one_window(tmp_path):
     assert row["near_light"] < 1e-6 and row["windows_1"] < 1e-6
     assert row["windows_2"] > 1e-3          # two other reaches cannot make that window exactly
     assert row["eevee"] == 0.25 and row["tilt_deg"] == pytest.approx(30.0)
+    # the one window's bump as spots: a few, within 2 % of the far field's norm
+    ((spots, error),) = eevee_windows.window_spot_fits(table, 1)
+    assert spots < eevee_windows.MAX_SPOTS and error <= eevee_windows.SPOT_TOLERANCE
     out = tmp_path / "eevee_windows.md"
-    eevee_windows.write_report(rows, str(out), str(tmp_path))
+    eevee_windows.write_report(rows, str(out), str(tmp_path), {"round": (12, [(spots, error)])})
     text = out.read_text()
+    assert f"| round | {spots} | {100 * error:.1f} % | {12 + spots} |" in text
     assert "Tilted floors 0-60° at 10-40 cm, 1 surfaces" in text
     assert "| M = 1 | 0.0 % | 0.0 % | 1 of 1 |" in text and "| EEVEE today (rendered) | 25.0 % |" in text
 
