@@ -14,7 +14,7 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.profile import CausticConeProfile
 from . import builtins
-from .predict import ProfileSet, light_profile
+from .predict import ProfileSet, captured_fill, light_profile
 
 STAND_IN_PROFILE = "test_ring"
 _PROFILE_SETS = {}
@@ -87,9 +87,9 @@ def relative_band(profiles, fixture, fill, theta):
         return np.interp(theta, p.theta, ratio)
 
     fill = float(fill)
-    for captured in fills:
-        if abs(captured - fill) < 1e-9:
-            return relative(captured), [captured]
+    captured = captured_fill(fills, fill)
+    if captured is not None:
+        return relative(captured), [captured]
     if fill <= fills[0] or len(fills) == 1:
         return relative(fills[0]), [fills[0]]
     if fill >= fills[-1]:

@@ -64,6 +64,17 @@ RAY_COUNT = 4000
 PREDICT_RAYS = 200000
 INTERPOLATIONS = ("physical", "guided", "displacement", "linear")
 DEFAULT_INTERPOLATION = "physical"   # falls back to "displacement" for profiles without ray optics
+# A fill this close to a captured one is that fill: Blender keeps a lamp's fill as a 32-bit float (0.9 comes back
+# as 0.89999998), which would otherwise take the interpolation path a hair's breadth from the fitted profile.
+FILL_MATCH = 1e-6
+
+
+def captured_fill(fills, fill):
+    """The captured fill of ``fills`` that ``fill`` is (within FILL_MATCH), or None."""
+    for captured in fills:
+        if abs(captured - fill) < FILL_MATCH:
+            return captured
+    return None
 
 
 def cdf(profile, theta):
@@ -177,10 +188,10 @@ class ProfileSet:
         by_fill = self.profiles[fixture]
         fills = sorted(by_fill)
         fill = float(fill)
-        outside = not (fills[0] - 1e-9 <= fill <= fills[-1] + 1e-9)
-        for captured in fills:
-            if abs(captured - fill) < 1e-9:
-                return by_fill[captured], False
+        outside = not (fills[0] - FILL_MATCH <= fill <= fills[-1] + FILL_MATCH)
+        captured = captured_fill(fills, fill)
+        if captured is not None:
+            return by_fill[captured], False
         if len(fills) == 1:
             return by_fill[fills[0]], True
         if fill < fills[0]:

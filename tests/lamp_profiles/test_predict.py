@@ -44,6 +44,18 @@ def test_profile_set_interpolates_between_captured_fills_and_flags_extrapolation
     assert outside
 
 
+def test_a_fill_blender_kept_as_float32_is_the_captured_one():
+    # a lamp's fill property is a 32-bit float: 0.9 comes back as 0.89999998, still the fill photographed
+    profiles = predict.ProfileSet([_ring(20.0, 0.0), _ring(30.0, 0.5), _ring(40.0, 0.9)])
+    fill = float(np.float32(0.9))
+    assert fill != 0.9
+    captured, outside = profiles.profile("round", fill)
+    assert captured is profiles.profiles["round"][0.9] and not outside
+    # a fill a thousandth away is not: it is interpolated
+    near, _ = profiles.profile("round", 0.899, "displacement")
+    assert near.provenance["kind"] == "interpolated"
+
+
 def test_unknown_fixture_is_an_input_error():
     profiles = predict.ProfileSet([_ring(20.0, 0.0)])
     with pytest.raises(ValueError, match="no fitted profile for fixture 'cone'"):
