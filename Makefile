@@ -150,9 +150,11 @@ vessels: venv
 
 # Near a lamp (reports/validation/near_field.md, issue 17): light-traced references on tilted floors, walls
 # and a step (captures/references/planes, 37 surfaces at 25 s each, ~16 min; finished ones are skipped),
-# then the crossing-cone model, the coaxial lights and today's single light against them.
+# then the crossing-cone model, the coaxial lights and today's single light against them, and what EEVEE's
+# influence windows could carry of the near field (reports/validation/eevee_windows.md, ~90 s).
 plane-references: venv
 	nice -n 10 $(PY) -m caustic_cones.rig.plane_references
 
 near-field: venv
 	nice -n 10 $(PY) -m caustic_cones.evaluate.near_field
+	nice -n 10 $(PY) -m caustic_cones.evaluate.eevee_windows
