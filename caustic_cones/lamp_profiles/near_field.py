@@ -37,10 +37,20 @@ Light that reaches the plane only from directions outside the sampled ones is mi
 is 1.5 x the displacement |a tan theta| + b (the landing shift on a level floor) that all but 1 %
 of the downward flux stays within (about 0.3 m for the fitted high fills: rays that leave the lower
 glass at grazing angles), plus 3 sigma (a closed box around round-high receives all but 0.01 % of
-its flux, tested). That margin is most of the work: a 256-pixel tilted floor map takes ~8 s of CPU,
-a level one (the radial model) ~1 s. Supersample >= 2: at 1 the cells are as coarse as the pixels
+its flux, tested). Supersample >= 2: at 1 the cells are as coarse as the pixels
 and the apex spread aliases (20 % on a 32-pixel map). Pixels far finer than the blur (below
 sigma/8) are computed at the blur's scale and interpolated (``_at_source_scale``).
+
+The work, and what keeps it small without changing the map beyond rounding (tested against the direct
+computation): the margin directions are most of the rays, so only the cells within 8 sigma of the map
+(where the blur's weight is above exp(-32)) are deposited and blurred, and a direction none of whose
+apexes can land there (its landings lie within |a| |P| + |b| |Q| cells of its own, P and Q the landing's
+rates per metre of apex depth and skew, |a| and |b| bounded by the apex table) is not traced; the apexes
+come from a table (``_ApexTable``) rather than an interpolation per quantile; rays are traced 32 k at a
+time, so their temporaries stay in the CPU's cache (at 2 M a time the splat spent as long in fresh memory
+as in arithmetic); and a plane that is its own mirror image in a vertical plane through the lamp axis
+(every ``Plane.tilted`` floor and wall) computes each direction once for its row and the image row.
+A 256-pixel floor tilted 30 degrees under the round globe: ~0.6 s of CPU (from ~4.5 s).
 
 Points (``irradiance_at``): the mean irradiance over a small square patch (side ``patch``, default
 1 cm) of the point's tangent plane, by the same splatting (a 1-pixel map; ~1 s a point, the margin).
@@ -84,7 +94,7 @@ from ..core.profile import CausticConeProfile
 from .predict import profile_depth
 
 MAX_CELLS = 1 << 22           # fine-grid cells of one plane map (directions sampled)
-CHUNK = 1 << 21               # ray segments traced at once
+RAYS_AT_ONCE = 1 << 15        # ray segments traced at once: their temporaries stay in the CPU's cache
 MARGIN_FACTOR = 1.5           # the margin of sampled directions around a map: this times the apexes' displacement
 DISPLACED_FLUX = 0.99         # ... of all but this share of the downward flux
 TRAINING_KEPT = 0.9           # ... 0.9 for the coaxial lights' training maps (3-4x faster; their grazing 10 % lands far)
@@ -243,8 +253,13 @@ def plane_map(profile, flame_z, plane, extent=1.2, res=256, supersample=2, kept=
     if cells * cells > MAX_CELLS:
         raise InputError(f"map: {res} pixels x {supersample} supersamples with a {margin:.3f} m margin is "
                          f"{cells * cells} direction cells (at most {MAX_CELLS})")
-    flux = _splat(profile, apexes, flame_z, plane, extent + 2 * pad * step, cells)
-    image = _blur(flux / step ** 2, sigma / step)[pad:pad + fine, pad:pad + fine]
+    # the blur carries nothing measurable farther than 8 sigma (a weight of exp(-32)): only the cells within that
+    # reach of the map are deposited and blurred; the margin's other cells only send their directions' light in
+    sigma_cells = sigma / step
+    blurred_in = min(pad, int(math.ceil(8 * sigma_cells)) + 1) if sigma_cells >= 0.3 else 0
+    flux = _splat(profile, apexes, flame_z, plane, extent + 2 * pad * step, cells,
+                  (pad - blurred_in, pad + fine + blurred_in))
+    image = _blur(flux / step ** 2, sigma_cells)[blurred_in:blurred_in + fine, blurred_in:blurred_in + fine]
     return image.reshape(res, supersample, res, supersample).mean(axis=(1, 3))
 
 
@@ -267,68 +282,124 @@ def _at_source_scale(profile, flame_z, plane, extent, res, sigma, kept):
             + fr * (1 - fc) * coarse[r0 + 1, c0] + fr * fc * coarse[r0 + 1, c0 + 1])
 
 
-def _splat(profile, apexes, flame_z, plane, side, cells):
-    """Flux (cells, cells) landing on the cells of a square grid of side ``side`` centred on the plane's origin."""
+def _splat(profile, apexes, flame_z, plane, side, cells, window):
+    """Flux (n, n) landing on the cells lo..hi - 1 (rows and columns; ``window`` = (lo, hi), n = hi - lo) of a
+    square grid of ``cells`` cells a side and side ``side`` centred on the plane's origin; the light landing
+    elsewhere is dropped, as it would be beyond the grid."""
     step = side / cells
+    lo, hi = window
+    size = hi - lo
     flame = np.array([0.0, 0.0, flame_z])
     normal, u, v, origin = (np.array(getattr(plane, k)) for k in ("normal", "u", "v", "origin"))
-    points = plane.grid(side, cells)
+    centres = (np.arange(cells) + 0.5) * step - side / 2
+
+    def to_points(rows, columns):
+        """F -> the cells' centres (plane.grid's points), rows (n,) and columns (n,)."""
+        return origin + centres[columns][:, None] * u + (-centres[rows])[:, None] * v - flame
+
+    # A plane whose v axis is horizontal and whose origin lies in the vertical plane through the lamp axis and u
+    # (every tilted floor and wall of Plane.tilted) is its own mirror image in that plane, and the cell (i, j) is
+    # the image of (cells - 1 - i, j): same polar angle, incidence, distance and cell angle span, the direction's
+    # v and side components reversed, the skew sign (i + j parity) opposite. So what a direction costs is computed
+    # once for the rows at v > 0 and serves their images too; only the apexes differ (the image row has the other
+    # i % 2), and its rays' landings are those of the same formula with its apexes, reflected in v (the rows of
+    # a second grid, flipped at the end). The map is that of the whole grid, to rounding.
+    mirrored = abs(v[2]) < 1e-12 and abs(origin @ v) < 1e-12 and cells % 2 == 0 and lo + hi == cells
+    traced_rows = cells // 2 if mirrored else cells
     # each cell's directions span theta +- half_range (the L1 bound from the neighbouring cells' theta); its
     # intensity is the mean of I over that span, so profile detail finer than a cell is integrated, not aliased
-    polar = np.arccos(np.clip(-(points - flame)[..., 2] / np.maximum(np.linalg.norm(points - flame, axis=-1), 1e-300),
-                              -1.0, 1.0))
+    polar_rows = min(cells, traced_rows + 1)          # (the last traced row's span needs the next row)
+    polar = np.empty((polar_rows, cells))
+    block = max(1, RAYS_AT_ONCE // cells)
+    for first in range(0, polar_rows, block):
+        rows, columns = np.divmod(np.arange(first * cells, min(first + block, polar_rows) * cells), cells)
+        to_point = to_points(rows, columns)
+        polar.flat[first * cells:first * cells + rows.size] = np.arccos(np.clip(
+            -to_point[:, 2] / np.maximum(np.linalg.norm(to_point, axis=-1), 1e-300), -1.0, 1.0))
     rate_rows, rate_columns = np.gradient(polar) if cells > 1 else (np.zeros_like(polar),) * 2
-    half_range = (0.5 * (np.abs(rate_rows) + np.abs(rate_columns))).ravel()
-    points = points.reshape(-1, 3)
+    half_range = 0.5 * (np.abs(rate_rows) + np.abs(rate_columns))
     mean_intensity = _cell_mean_intensity(profile)
-    parity = (np.add.outer(np.arange(cells), np.arange(cells)) % 2).ravel() * 2.0 - 1.0
     # a 2 x 2 block of cells shares the apexes out: cell (i, j) takes every DITHER-th one from 2 (i % 2) + j % 2 on,
-    # so each block (a map pixel at supersample 2) still sees every apex, at a quarter of the work
+    # so each block (a map pixel at supersample 2) still sees every apex, at a quarter of the work; the cells are
+    # taken one class (i % 2, j % 2) at a time, whose apexes are then one slice of the apex table
     total = apexes(np.zeros(1))[0].shape[-1]
     dither = DITHER if total % DITHER == 0 and total >= DITHER else 1
-    share = (2 * (np.arange(cells)[:, None] % 2) + np.arange(cells)[None, :] % 2).ravel() % dither
-    flux = np.zeros(cells * cells)
-    rows = max(1, CHUNK * dither // max(1, total))
-    for start in range(0, points.shape[0], rows):
-        to_point = points[start:start + rows] - flame
-        distance = np.linalg.norm(to_point, axis=1)
-        direction = to_point / np.maximum(distance, 1e-300)[:, None]
-        facing = -(direction @ normal)
-        keep = (facing > 1e-9) & (distance > 1e-9)
-        if not keep.any():
-            continue
-        direction, facing, distance, sign = direction[keep], facing[keep], distance[keep], parity[start:start + rows][keep]
-        theta = np.arccos(np.clip(-direction[:, 2], -1.0, 1.0))
-        solid = step * step * facing / distance ** 2
-        a, b = apexes(theta)
-        if dither > 1:
-            pick = share[start:start + rows][keep]
-            index = np.arange(theta.size)
-            a = a.reshape(theta.size, -1, dither)[index, :, pick]
-            b = b.reshape(theta.size, -1, dither)[index, :, pick]
-        count = a.shape[1]
-        weight = (mean_intensity(theta, half_range[start:start + rows][keep]) * solid / count)[:, None]
-        horizontal = np.hypot(direction[:, 0], direction[:, 1])
-        side_x = np.where(horizontal > 1e-12, -direction[:, 1] / np.maximum(horizontal, 1e-300), 0.0)
-        side_y = np.where(horizontal > 1e-12, direction[:, 0] / np.maximum(horizontal, 1e-300), 0.0)
-        # apex A = F - a z + b (side) sign; landing X = A + t d on the plane
-        offset_x = (b * sign[:, None]) * side_x[:, None]
-        offset_y = (b * sign[:, None]) * side_y[:, None]
-        offset_z = -a
-        to_origin = ((origin[0] - flame[0] - offset_x) * normal[0] + (origin[1] - flame[1] - offset_y) * normal[1]
-                     + (origin[2] - flame[2] - offset_z) * normal[2])
-        # where the ray's line meets the plane, on either side of its apex: a ray converging on an apex beyond
-        # the plane meets it before the apex, as |F - a| tan(theta) has it on a level floor in the radial model
-        t = to_origin / (-facing)[:, None]
-        rel_x = flame[0] + offset_x + t * direction[:, 0:1] - origin[0]
-        rel_y = flame[1] + offset_y + t * direction[:, 1:2] - origin[1]
-        rel_z = flame[2] + offset_z + t * direction[:, 2:3] - origin[2]
-        map_u = rel_x * u[0] + rel_y * u[1] + rel_z * u[2]
-        map_v = rel_x * v[0] + rel_y * v[1] + rel_z * v[2]
-        column = (map_u + side / 2) / step - 0.5
-        row = (side / 2 - map_v) / step - 0.5
-        _deposit(flux, cells, row.ravel(), column.ravel(), np.broadcast_to(weight, a.shape).ravel())
-    return flux.reshape(cells, cells)
+    stride = 2 if dither > 1 else 1
+    count = total // dither
+    table = _ApexTable(apexes, dither)
+    # the B-spline deposit reaches one cell beyond the nearest centre: landings up to 2 cells outside the window
+    # still touch it; they go to a frame of 3 cells that is cut off at the end
+    frame = 3
+    width = size + 2 * frame
+    grids = [np.zeros(width * width) for _ in range(2 if mirrored else 1)]
+    taps = (np.arange(-1, 2)[:, None] * width + np.arange(-1, 2)[None, :]).ravel()
+    # the positions that round to those nearest cells, 0.5 - frame .. size + frame - 1.5 in window cells
+    centre, half_width = (size - 1) / 2, (size - 1) / 2 + frame - 0.5
+    for row_start in range(stride):
+        for column_start in range(stride):
+            share = (2 * row_start + column_start) % dither
+            image_share = (2 * (1 - row_start) + column_start) % dither
+            passes = list(zip((share, image_share), grids))
+            class_rows = np.arange(row_start, traced_rows, stride)
+            class_columns = np.arange(column_start, cells, stride)
+            block = max(1, RAYS_AT_ONCE // max(1, class_columns.size * count))
+            for first in range(0, class_rows.size, block):
+                rows = np.repeat(class_rows[first:first + block], class_columns.size)
+                columns = np.tile(class_columns, rows.size // class_columns.size)
+                _splat_directions(rows, columns, to_points(rows, columns), passes, table, count, mean_intensity,
+                                  half_range, normal, u, v, step, lo, size, frame, width, centre, half_width, taps)
+    flux = [grid.reshape(width, width)[frame:frame + size, frame:frame + size] for grid in grids]
+    return flux[0] + flux[1][::-1] if mirrored else flux[0]
+
+
+def _splat_directions(rows, columns, to_point, passes, table, count, mean_intensity, half_range, normal, u, v, step,
+                      lo, size, frame, width, centre, half_width, taps):
+    """Trace the directions of the cells (``rows``, ``columns``; ``to_point`` from the flame to their centres): for
+    each (share, grid) of ``passes``, their rays from that share of the apexes, deposited on the grid."""
+    distance = np.linalg.norm(to_point, axis=1)
+    direction = to_point / np.maximum(distance, 1e-300)[:, None]
+    facing = -(direction @ normal)
+    keep = (facing > 1e-9) & (distance > 1e-9)
+    if not keep.any():
+        return
+    rows, columns, direction, facing, distance = (x[keep] for x in (rows, columns, direction, facing, distance))
+    theta = np.arccos(np.clip(-direction[:, 2], -1.0, 1.0))
+    horizontal = np.hypot(direction[:, 0], direction[:, 1])
+    side_x = np.where(horizontal > 1e-12, -direction[:, 1] / np.maximum(horizontal, 1e-300), 0.0)
+    side_y = np.where(horizontal > 1e-12, direction[:, 0] / np.maximum(horizontal, 1e-300), 0.0)
+    sign = ((rows + columns) % 2) * 2.0 - 1.0
+    # apex A = F - a z + b s (s = (side_x, side_y, 0), the sign alternating from cell to cell) and the line A + t d
+    # meets the plane at X = X0 + D + (D.n / facing) d (D = A - F, X0 = the cell's centre, where the line from F
+    # lands; t of either sign: a ray converging on an apex beyond the plane meets it before the apex, as
+    # |F - a| tan(theta) has it on a level floor in the radial model); in cells along u and -v that is
+    # a (P_u, -P_v) + b (Q_u, -Q_v)
+    along_u, along_v = direction @ u, direction @ v
+    side_n = side_x * normal[0] + side_y * normal[1]
+    p_u = (-u[2] - normal[2] * along_u / facing) / step
+    p_v = (-v[2] - normal[2] * along_v / facing) / step
+    q_u = sign * (side_x * u[0] + side_y * u[1] + side_n * along_u / facing) / step
+    q_v = sign * (side_x * v[0] + side_y * v[1] + side_n * along_v / facing) / step
+    # a direction none of whose apexes can land on the window (its landings are within |a| |P| + |b| |Q| cells of
+    # its cell; the window is symmetric, so this holds for the mirror image too) is dropped before its apexes are
+    # looked up
+    reach_a, reach_b = table.reach(theta)
+    reach = reach_a * np.hypot(p_u, p_v) + reach_b * np.hypot(q_u, q_v) + 1e-6
+    near = (np.abs(rows - lo - centre) - half_width <= reach) & (np.abs(columns - lo - centre) - half_width <= reach)
+    if not near.any():
+        return
+    rows, columns, theta, facing, distance, p_u, p_v, q_u, q_v = (
+        x[near] for x in (rows, columns, theta, facing, distance, p_u, p_v, q_u, q_v))
+    weight = mean_intensity(theta, half_range[rows, columns]) * (step * step * facing / distance ** 2 / count)
+    for share, grid in passes:
+        a, b = table.at(theta, share)
+        column = (columns - lo)[:, None] + a * p_u[:, None] + b * q_u[:, None]
+        row = (rows - lo)[:, None] - a * p_v[:, None] - b * q_v[:, None]
+        nearest_row, nearest_column = np.rint(row), np.rint(column)
+        inside = ((nearest_row >= 1 - frame) & (nearest_row <= size + frame - 2)
+                  & (nearest_column >= 1 - frame) & (nearest_column <= size + frame - 2))
+        if inside.any():
+            _deposit(grid, width, frame, row[inside], column[inside], nearest_row[inside], nearest_column[inside],
+                     np.broadcast_to(weight[:, None], inside.shape)[inside], taps)
 
 
 CUMULATIVE_STEP = math.radians(0.01)
@@ -343,34 +414,140 @@ def _cell_mean_intensity(profile):
     table[-1] = math.pi
     fraction, total = cdf(profile, table) if profile.total_flux() > 0 else (np.zeros_like(table), 0.0)
     cumulative = fraction * total / (2 * math.pi)
+    slope, last = np.diff(cumulative) / np.diff(table), table.size - 2
+
+    def cumulative_at(x):
+        # np.interp(x, table, cumulative), its formula, with the node found by division (the table is uniform)
+        # instead of a binary search
+        node = np.minimum((x / CUMULATIVE_STEP).astype(np.int64), last)
+        return slope[node] * (x - table[node]) + cumulative[node]
 
     def mean(theta, half):
         low, high = np.maximum(theta - half, 0.0), np.minimum(theta + half, math.pi)
         span = np.cos(low) - np.cos(high)
         wide = span > 1e-9
+        if wide.all():
+            return (cumulative_at(high) - cumulative_at(low)) / span
         out = profile.evaluate(theta)
-        out[wide] = (np.interp(high[wide], table, cumulative) - np.interp(low[wide], table, cumulative)) / span[wide]
+        out[wide] = (cumulative_at(high[wide]) - cumulative_at(low[wide])) / span[wide]
         return out
     return mean
 
 
-def _deposit(flux, cells, row, column, weight):
-    """Deposit ``weight`` at fractional cell positions into ``flux`` (cells^2,) with the quadratic B-spline
-    (3 x 3 cells, weights 1/2 (1/2 - d)^2, 3/4 - d^2, 1/2 (1/2 + d)^2 of the offset d from the nearest centre):
-    bilinear (cloud-in-cell) deposits of a lattice of landing points whose spacing drifts against the cells'
-    beat into a +-2.5 % moire (a smooth single-apex field 3 cm off the flame), the B-spline's into < 0.5 %."""
-    r0, c0 = np.rint(row), np.rint(column)
-    dr, dc = row - r0, column - c0
-    r0, c0 = r0.astype(np.int64), c0.astype(np.int64)
-    wr = (0.5 * (0.5 - dr) ** 2, 0.75 - dr ** 2, 0.5 * (0.5 + dr) ** 2)
-    wc = (0.5 * (0.5 - dc) ** 2, 0.75 - dc ** 2, 0.5 * (0.5 + dc) ** 2)
-    for i, weight_row in zip((-1, 0, 1), wr):
-        rr = r0 + i
-        for j, weight_column in zip((-1, 0, 1), wc):
-            cc = c0 + j
-            inside = (rr >= 0) & (rr < cells) & (cc >= 0) & (cc < cells)
-            flux += np.bincount(rr[inside] * cells + cc[inside], (weight * weight_row * weight_column)[inside],
-                                minlength=cells * cells)
+APEX_TABLE_STEP = math.radians(1.0) / 8      # the apex table's nodes: 8 between the fits' 1-degree knots
+APEX_TABLE_TOLERANCE = 1e-9                  # (relative, and metres near a = 0) where a tabulated interval meets a
+UNBOUNDED = 1e30                             # |a|, |b| of an interval the table leaves to the function: any
+
+
+class _ApexTable:
+    """The apexes (a, b) of ``apexes`` (theta -> (n, M) each) from a table over 0..pi, linear between nodes
+    ``APEX_TABLE_STEP`` apart: ``at(theta, share)``, each (n, M / dither), the apexes from ``share`` on in steps of
+    ``dither``; ``reach(theta)``, bounds on |a| and |b| over all M.
+
+    Evaluating the fitted function costs an interpolation per quantile for all M apexes of every direction; the
+    table, two rows of the apexes a direction takes. Each node interval holds a linear function of either a
+    max(tan theta, 1e-6) or a itself, through the function's values just inside its ends (so that a jump at a
+    node, as the depth 0 past the fits' last knot at 90 degrees, falls between intervals; exactly at such a node
+    the table takes the value past it): the fitted cones have the first (``raytrace.offset_depth_function``:
+    a = -x0 / max(tan theta, 1e-6), x0 and b linear between 1-degree knots, which are nodes), a single apex or
+    depths linear between nodes the second, and then the table is the function itself to rounding. Which form an
+    interval takes is the one that meets the function at the interval's midpoint within ``APEX_TABLE_TOLERANCE``;
+    an interval where neither does (a knot inside it) is not tabulated: its directions take the function itself."""
+
+    def __init__(self, apexes, dither):
+        self._apexes, self._dither = apexes, dither
+        nodes = np.arange(int(math.ceil(math.pi / APEX_TABLE_STEP)) + 1) * APEX_TABLE_STEP
+        # each interval from the function just inside its ends, extended linearly to them: a jump at a node (the
+        # depth 0 past the fits' last knot) then belongs to neither interval
+        inset = APEX_TABLE_STEP * 1e-4
+        low, high, middle = nodes[:-1] + inset, nodes[1:] - inset, 0.5 * (nodes[:-1] + nodes[1:])
+        (a_low, b_low), (a_high, b_high), (a_middle, b_middle) = apexes(low), apexes(high), apexes(middle)
+
+        def ends(at_low, at_high):
+            """(value at the interval's start, change across it) of the line through the two inner values."""
+            change = (at_high - at_low) * (APEX_TABLE_STEP / (APEX_TABLE_STEP - 2 * inset))
+            return at_low - change * (inset / APEX_TABLE_STEP), change
+
+        def meets(values, wanted):
+            return np.all(np.abs(values - wanted) <= APEX_TABLE_TOLERANCE * (1.0 + np.abs(wanted)), axis=1)
+
+        scaled = ends(a_low * self.scale(low)[:, None], a_high * self.scale(high)[:, None])
+        plain = ends(a_low, a_high)
+        b_start, b_change = ends(b_low, b_high)
+        scaled_form = meets((scaled[0] + 0.5 * scaled[1]) / self.scale(middle)[:, None], a_middle)
+        self._plain = meets(plain[0] + 0.5 * plain[1], a_middle) & ~scaled_form
+        self._tabulated = (scaled_form | self._plain) & meets(b_start + 0.5 * b_change, b_middle)
+        # per interval: the value at its start and the change across it, in its form
+        start = np.where(self._plain[:, None], plain[0], scaled[0])
+        change = np.where(self._plain[:, None], plain[1], scaled[1])
+        self._tables = [tuple(np.ascontiguousarray(x[:, share::dither]) for x in (start, change, b_start, b_change))
+                        for share in range(dither)]
+        # between its ends every tabulated column lies between its two end values; untabulated intervals: none (a
+        # bound far beyond any map, finite so that a zero displacement rate still gives 0)
+        self._a_bound = np.where(self._tabulated, np.maximum(np.abs(start), np.abs(start + change)).max(axis=1),
+                                 UNBOUNDED)
+        self._b_bound = np.where(self._tabulated, np.maximum(np.abs(b_start), np.abs(b_start + b_change)).max(axis=1),
+                                 UNBOUNDED)
+        self._last = nodes.size - 2
+
+    @staticmethod
+    def scale(theta):
+        return np.maximum(np.tan(theta), 1e-6)
+
+    def _interval(self, theta):
+        position = theta / APEX_TABLE_STEP
+        interval = np.minimum(position.astype(np.int64), self._last)
+        return interval, position - interval
+
+    def _divisor(self, theta, interval):
+        """What an interval's tabulated form is divided by to give a: max(tan theta, 1e-6) or 1."""
+        return np.where(self._plain[interval], 1.0, self.scale(theta))
+
+    def at(self, theta, share):
+        start, change, b_start, b_change = self._tables[share]
+        interval, fraction = self._interval(theta)
+        fraction = fraction[:, None]
+        a = (start[interval] + fraction * change[interval]) / self._divisor(theta, interval)[:, None]
+        b = b_start[interval] + fraction * b_change[interval]
+        untabulated = ~self._tabulated[interval]
+        if untabulated.any():
+            exact_a, exact_b = self._apexes(theta[untabulated])
+            a[untabulated] = exact_a[:, share::self._dither]
+            b[untabulated] = exact_b[:, share::self._dither]
+        return a, b
+
+    def reach(self, theta):
+        interval, _ = self._interval(theta)
+        return self._a_bound[interval] / self._divisor(theta, interval), self._b_bound[interval]
+
+
+def _deposit(flux, width, frame, row, column, nearest_row, nearest_column, weight, taps):
+    """Deposit ``weight`` at fractional cell positions (``row``, ``column``; ``nearest_*`` their rounded values,
+    1 - ``frame`` .. width - frame - 2) into ``flux`` (width^2,), a grid with a frame of ``frame`` cells, with the quadratic B-spline (3 x 3 cells, weights 1/2 (1/2 - d)^2, 3/4 - d^2, 1/2 (1/2 + d)^2 of the
+    offset d from the nearest centre): bilinear (cloud-in-cell) deposits of a lattice of landing points whose
+    spacing drifts against the cells' beat into a +-2.5 % moire (a smooth single-apex field 3 cm off the flame),
+    the B-spline's into < 0.5 %. The nine taps go through one bincount over the span of flat cells they touch."""
+    along_rows = _spline_weights(row - nearest_row)
+    along_rows *= weight
+    along_columns = _spline_weights(column - nearest_column)
+    centre = (nearest_row.astype(np.int64) + frame) * width + (nearest_column.astype(np.int64) + frame)
+    first, last = int(centre.min() + taps[0]), int(centre.max() + taps[-1])
+    touched = (centre - first)[None, :] + taps[:, None]
+    values = along_rows[:, None, :] * along_columns[None, :, :]
+    flux[first:last + 1] += np.bincount(touched.ravel(), values.ravel(), minlength=last - first + 1)
+
+
+def _spline_weights(offset):
+    """(3, n) quadratic B-spline weights of the offsets d from the nearest centre: w_-1 = (1/2 - d)^2 / 2, then
+    w_+1 = w_-1 + d and w_0 = 1 - w_-1 - w_+1 (= 1/2 (1/2 + d)^2 and 3/4 - d^2), in place."""
+    weights = np.empty((3,) + offset.shape)
+    np.subtract(0.5, offset, out=weights[0])
+    weights[0] *= weights[0]
+    weights[0] *= 0.5
+    np.add(weights[0], offset, out=weights[2])
+    np.subtract(1.0, weights[0], out=weights[1])
+    weights[1] -= weights[2]
+    return weights
 
 
 def _tangent_plane(point, normal):

@@ -153,3 +153,120 @@ def test_bad_input_is_one_line_naming_it(call, fragment):
     with pytest.raises(InputError, match=fragment) as error:
         call(_smooth())
     assert "\n" not in str(error.value)
+
+
+def _direct_plane_map(profile, flame_z, plane, extent, res, supersample, kept):
+    """``plane_map`` computed directly, as the module docstring states it: the whole grid of cells (map and margin),
+    each cell's direction from the flame, its apexes from the profile's apex function (every DITHER-th from
+    2 (i % 2) + j % 2 on, skew sign (-1)^(i + j)), each ray's line A + t d intersected with the plane in 3-D, its
+    flux (the sin-weighted mean of I over the cell's span, by np.interp of the cumulative) deposited with the
+    quadratic B-spline on the whole grid, the dense Gaussian blur, then the map cut out and averaged. No windows,
+    apex table, direction culling or mirror images."""
+    from caustic_cones.lamp_profiles.predict import cdf
+
+    apexes = near_field._apexes(profile)
+    fine = res * supersample
+    step = extent / fine
+    sigma = profile.source_radius / 2
+    margin = near_field.MARGIN_FACTOR * near_field._displacement_bound(profile, apexes, kept) + 3 * sigma
+    pad = int(math.ceil(margin / step)) + 1
+    cells, side = fine + 2 * pad, extent + 2 * pad * step
+    flame = np.array([0.0, 0.0, flame_z])
+    normal, u, v, origin = (np.array(getattr(plane, k)) for k in ("normal", "u", "v", "origin"))
+    to_point = plane.grid(side, cells) - flame
+    distance = np.linalg.norm(to_point, axis=-1)
+    polar = np.arccos(np.clip(-to_point[..., 2] / distance, -1.0, 1.0))
+    rate_rows, rate_columns = np.gradient(polar)
+    half = (0.5 * (np.abs(rate_rows) + np.abs(rate_columns))).ravel()
+    rows, columns = (x.ravel() for x in np.indices((cells, cells)))
+    direction = (to_point / distance[..., None]).reshape(-1, 3)
+    distance = distance.ravel()
+    facing = -(direction @ normal)
+    keep = facing > 1e-9
+    rows, columns, direction, distance, facing, half = (x[keep] for x in (rows, columns, direction, distance, facing,
+                                                                          half))
+    theta = np.arccos(np.clip(-direction[:, 2], -1.0, 1.0))
+    a, b = apexes(theta)
+    dither = near_field.DITHER if a.shape[1] % near_field.DITHER == 0 else 1
+    share = (2 * (rows % 2) + columns % 2) % dither
+    picks = share[:, None] + dither * np.arange(a.shape[1] // dither)[None, :]
+    a, b = np.take_along_axis(a, picks, 1), np.take_along_axis(b, picks, 1)
+    table = np.arange(0.0, math.pi + near_field.CUMULATIVE_STEP / 2, near_field.CUMULATIVE_STEP)
+    table[-1] = math.pi
+    fraction, total = cdf(profile, table)
+    cumulative = fraction * total / (2 * math.pi)
+    low, high = np.maximum(theta - half, 0.0), np.minimum(theta + half, math.pi)
+    mean = (np.interp(high, table, cumulative) - np.interp(low, table, cumulative)) / (np.cos(low) - np.cos(high))
+    weight = mean * step ** 2 * facing / distance ** 2 / a.shape[1]
+    horizontal = np.hypot(direction[:, 0], direction[:, 1])
+    skew_side = np.stack([-direction[:, 1], direction[:, 0], np.zeros_like(horizontal)], axis=1) / horizontal[:, None]
+    sign = ((rows + columns) % 2) * 2.0 - 1.0
+    apex = flame - a[..., None] * np.array([0.0, 0.0, 1.0]) + (b * sign[:, None])[..., None] * skew_side[:, None, :]
+    t = ((origin - apex) @ normal) / (direction @ normal)[:, None]
+    landing = apex + t[..., None] * direction[:, None, :] - origin
+    column = ((landing @ u + side / 2) / step - 0.5).ravel()
+    row = ((side / 2 - landing @ v) / step - 0.5).ravel()
+    weight = np.broadcast_to(weight[:, None], a.shape).ravel()
+    flux = np.zeros(cells * cells)
+    r0, c0 = np.rint(row), np.rint(column)
+    dr, dc = row - r0, column - c0
+    spline = lambda d: (0.5 * (0.5 - d) ** 2, 0.75 - d ** 2, 0.5 * (0.5 + d) ** 2)
+    for i, weight_row in zip((-1, 0, 1), spline(dr)):
+        for j, weight_column in zip((-1, 0, 1), spline(dc)):
+            rr, cc = (r0 + i).astype(np.int64), (c0 + j).astype(np.int64)
+            on = (rr >= 0) & (rr < cells) & (cc >= 0) & (cc < cells)
+            flux += np.bincount(rr[on] * cells + cc[on], (weight * weight_row * weight_column)[on], cells * cells)
+    image = flux.reshape(cells, cells) / step ** 2
+    if sigma / step >= 0.3:
+        index = np.arange(cells)
+        reach = np.arange(-int(math.ceil(8 * sigma / step)) - 1, int(math.ceil(8 * sigma / step)) + 2)
+        gauss = np.exp(-0.5 * ((index[:, None] - index[None, :]) / (sigma / step)) ** 2)
+        gauss /= np.exp(-0.5 * (reach / (sigma / step)) ** 2).sum()
+        image = gauss @ image @ gauss.T
+    image = image[pad:pad + fine, pad:pad + fine]
+    return image.reshape(res, supersample, res, supersample).mean(axis=(1, 3))
+
+
+def _oblique_plane():
+    """A plane 0.25 m below the flame, tilted about both axes and off the axis: its own mirror image in no plane
+    through the lamp axis."""
+    normal = np.array([0.3, -0.4, 1.0]) / np.linalg.norm([0.3, -0.4, 1.0])
+    u = np.cross([0.0, 1.0, 0.0], normal)
+    u /= np.linalg.norm(u)
+    return near_field.Plane((0.02, 0.05, -0.25), normal, u, np.cross(normal, u))
+
+
+@pytest.mark.parametrize("plane", [near_field.Plane.tilted(math.radians(30.0), (0.0, 0.0, -0.3)),
+                                   near_field.Plane.tilted(-math.pi / 2, (0.12, 0.0, -0.2)), _oblique_plane()],
+                         ids=["tilted 30", "wall", "oblique"])
+def test_the_fast_splat_is_the_direct_computation(crossing, plane):
+    """The windows, apex table, direction culling and mirror images of plane_map change nothing but rounding."""
+    fast = near_field.plane_map(crossing, 0.0, plane, 0.24, 24, 2, kept=near_field.TRAINING_KEPT)
+    direct = _direct_plane_map(crossing, 0.0, plane, 0.24, 24, 2, near_field.TRAINING_KEPT)
+    assert crossing.source_radius / 2 / (0.24 / 48) >= 0.3         # (the blur is part of it)
+    assert_allclose(fast, direct, rtol=1e-9, atol=1e-12 * direct.max())
+
+
+def test_the_apex_table_is_the_apex_function(crossing):
+    """Fitted cones (offset form with skew), a single apex and depths linear between knots that are not nodes.
+    (At a jump itself, the fits' depth 0 past their last knot at exactly 90 degrees, the table takes the value past
+    it: a direction within 1e-9 rad of it is not tested.)"""
+    from caustic_cones.lamp_profiles.cone_model import depth_function
+
+    rng = np.random.default_rng(7)
+    theta = np.r_[rng.uniform(0.0, math.pi, 20000), np.radians([0.0, 45.0, 89.99, 90.01, 179.99])]
+    single = near_field._apexes(_smooth(apex_offset=0.03))
+    knots = np.radians([0.0, 12.3, 40.1, 77.7, 95.0])
+    depths = np.array([[0.01, 0.02], [0.03, 0.0], [-0.02, 0.05], [0.0, 0.01], [0.02, 0.02]])
+    linear = (lambda depth: (lambda t: (depth(t), np.zeros(np.shape(t) + (2,)))))(depth_function(knots, depths))
+    for apexes in (near_field._apexes(crossing), single, linear):
+        a, b = apexes(theta)
+        dither = 4 if a.shape[1] % 4 == 0 else 1
+        table = near_field._ApexTable(apexes, dither)
+        reach_a, reach_b = table.reach(theta)
+        for share in range(dither):
+            table_a, table_b = table.at(theta, share)
+            assert_allclose(table_a, a[:, share::dither], rtol=1e-8, atol=1e-9)
+            assert_allclose(table_b, b[:, share::dither], rtol=1e-8, atol=1e-9)
+        assert (np.abs(a).max(axis=1) <= reach_a * (1 + 1e-9) + 1e-12).all()
+        assert (np.abs(b).max(axis=1) <= reach_b * (1 + 1e-9) + 1e-12).all()
