@@ -30,6 +30,7 @@ from ..core.errors import InputError
 BIN_SUBSAMPLES = 5
 CROSSING_SAMPLES = 4000
 PREDICTION_SAMPLES = 40000
+PREDICTION_PIECES_AT_ONCE = 1 << 16
 CORRECTION_STEP = math.radians(10.0)   # knot step of a physical fit's correction c(theta) of the ray optics
 
 
@@ -215,13 +216,16 @@ def _blur_grid(obs, source_radius):
     return step, np.r_[obs.radius, obs.radius[-1] + step * np.arange(1, extra + 1)], sigma
 
 
-def crossing_landings(flame_z, nodes, depth, samples, step, bins):
-    """Where the crossing cone's light lands: ``samples`` equal angle cells up to ``nodes[-1]``, each split evenly
-    over the apex quantiles of ``depth`` (a(theta), or (a, b) with the skew distances b), each landing at
-    r = |F - a| tan(theta) (sqrt(b^2 + r^2) with a skew). Returns, for the pieces that land in the ``bins`` bins of
-    width ``step``: (bin index, lower node j of the cell centre, its weight t towards node j + 1, solid angle)."""
+def crossing_landings(flame_z, nodes, depth, samples, step, bins, cells=None):
+    """Where the crossing cone's light lands: ``samples`` equal angle cells up to ``nodes[-1]`` (or only the cells
+    ``cells`` = (first, last) of them), each split evenly over the apex quantiles of ``depth`` (a(theta), or (a, b)
+    with the skew distances b), each landing at r = |F - a| tan(theta) (sqrt(b^2 + r^2) with a skew). Returns, for
+    the pieces that land in the ``bins`` bins of width ``step``: (bin index, lower node j of the cell centre, its
+    weight t towards node j + 1, solid angle)."""
     delta = nodes[-1] / samples
-    edges = np.arange(samples + 1) * delta
+    first, last = (0, samples) if cells is None else cells
+    edges = np.arange(first, last + 1) * delta
+    samples = last - first
     theta = 0.5 * (edges[:-1] + edges[1:])
     solid = 2 * math.pi * (np.cos(edges[:-1]) - np.cos(edges[1:]))
     j = np.clip(np.searchsorted(nodes, theta, side="right") - 1, 0, nodes.size - 2)
@@ -280,6 +284,12 @@ def design_matrix(obs, nodes, apex_offset, source_radius, depth=None, samples=No
     return blurred[:obs.radius.size]
 
 
+def _apex_count(depth):
+    """Apexes per direction of an apex depth function."""
+    values = depth(np.zeros(1))
+    return int(np.asarray(values[0] if isinstance(values, tuple) else values).reshape(1, -1).shape[1])
+
+
 def predict_radial(fit_or_profile, radius, flame_z, depth=None):
     """Near-field model floor profile E(r) of a fit (or profile) under a flame at ``flame_z``."""
     nodes = np.asarray(fit_or_profile.theta)
@@ -289,9 +299,14 @@ def predict_radial(fit_or_profile, radius, flame_z, depth=None):
     if depth is not None:
         # A @ I without A: each landing piece carries its cell's I (linear between the nodes) times its solid angle
         step, grid, sigma = _blur_grid(obs, fit_or_profile.source_radius)
-        index, j, t, solid = crossing_landings(flame_z, nodes, depth, PREDICTION_SAMPLES, step, grid.size)
-        flux = ((1 - t) * intensity[j] + t * intensity[j + 1]) * solid
-        point = np.bincount(index, flux, minlength=grid.size) / _annulus_areas(step, grid.size)
+        flux = np.zeros(grid.size)
+        # a few hundred angle cells at a time: their landings (cells x apexes) stay in the CPU's cache
+        chunk = max(1, PREDICTION_PIECES_AT_ONCE // _apex_count(depth))
+        for first in range(0, PREDICTION_SAMPLES, chunk):
+            index, j, t, solid = crossing_landings(flame_z, nodes, depth, PREDICTION_SAMPLES, step, grid.size,
+                                                   (first, min(first + chunk, PREDICTION_SAMPLES)))
+            flux += np.bincount(index, ((1 - t) * intensity[j] + t * intensity[j + 1]) * solid, minlength=grid.size)
+        point = flux / _annulus_areas(step, grid.size)
         return (blur_matrix(grid, sigma) @ point)[:obs.radius.size]
     a = design_matrix(obs, nodes, fit_or_profile.apex_offset, fit_or_profile.source_radius, depth,
                       samples=PREDICTION_SAMPLES)

@@ -1,4 +1,5 @@
-"""The cone's forward model needs numpy only: its Bessel function and blur against scipy's."""
+"""The cone's forward model needs numpy only: its Bessel function and blur against scipy's; its crossing-cone
+prediction taken a few hundred angle cells at a time is the one taken all at once."""
 import math
 
 import numpy as np
@@ -30,6 +31,20 @@ def test_the_banded_blur_is_the_sparse_matrix_it_replaces():
         assert_allclose(blur @ values[:, 0], reference @ values[:, 0], rtol=1e-13, atol=0.0)
         assert_allclose(dense.sum(axis=1), 1.0, rtol=1e-12)
     assert_allclose(cone_model.blur_matrix(radius, 0.0002) @ values, values, rtol=0.0)
+
+
+def test_the_crossing_prediction_in_pieces_is_the_prediction_at_once(monkeypatch):
+    from caustic_cones.lamp_profiles.builtins import load_builtin
+    from caustic_cones.lamp_profiles.predict import profile_depth
+
+    profile = load_builtin("round-high")
+    radius = (np.arange(300) + 0.5) * 0.002
+    pieces = cone_model.predict_radial(profile, radius, 0.4, profile_depth(profile))
+    assert cone_model.PREDICTION_SAMPLES > cone_model.PREDICTION_PIECES_AT_ONCE // 96    # (in pieces, above)
+    monkeypatch.setattr(cone_model, "PREDICTION_PIECES_AT_ONCE", 1 << 40)
+    at_once = cone_model.predict_radial(profile, radius, 0.4, profile_depth(profile))
+    assert_allclose(pieces, at_once, rtol=1e-12, atol=1e-14 * at_once.max())
+    assert at_once.max() > 0
 
 
 @pytest.mark.slow
