@@ -56,8 +56,8 @@ def run_lamp(fill):
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def rows(repeats, quick=False):
-    """Bench rows (bench.CSV_FIELDS) of the any-fill cases."""
+def rows(repeats, quick=False, lamps=True):
+    """Bench rows (bench.CSV_FIELDS) of the any-fill cases (and, with ``lamps`` and bpy, of the placed lamps)."""
     out = []
     with tempfile.TemporaryDirectory(prefix="bench-anyfill-") as folder:
         for fill, height, tilt in QUICK_CASES if quick else CASES:
@@ -73,7 +73,7 @@ def rows(repeats, quick=False):
                         "note": f"process CPU {median(cpus):.2f} s (user + system; target ≤ 1 s)"})
     import importlib.util
 
-    if importlib.util.find_spec("bpy") is None:
+    if not lamps or importlib.util.find_spec("bpy") is None:
         return out
     for fill in QUICK_LAMP_FILLS if quick else LAMP_FILLS:
         runs = [run_lamp(fill) for _ in range(repeats)]
@@ -86,3 +86,27 @@ def rows(repeats, quick=False):
                     "note": f"process CPU {median([r['lamp_cpu_s'] for r in runs]):.2f} s, of which the "
                             f"prediction {median([r['predict_cpu_s'] for r in runs]):.2f} s"})
     return out
+
+
+def main(argv=None):
+    """``python -m caustic_cones.evaluate.bench_anyfill [--repeats N] [--quick] [--no-lamps]``: the any-fill rows
+    alone, as a Markdown table on stdout (writes no report; ``make bench`` writes them into reports/bench)."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m caustic_cones.evaluate.bench_anyfill", description=main.__doc__)
+    parser.add_argument("--repeats", type=int, default=3, help="processes per case, median taken (default 3)")
+    parser.add_argument("--quick", action="store_true", help="one case only")
+    parser.add_argument("--no-lamps", action="store_true", help="leave out the Blender lamp rows")
+    args = parser.parse_args(argv)
+    if args.repeats < 1:
+        parser.error(f"--repeats {args.repeats} must be >= 1")
+    table = rows(args.repeats, args.quick, lamps=not args.no_lamps)
+    print("| case | wall s (median, min-max) | note |\n|---|---|---|")
+    for row in table:
+        print(f"| {row['method']}: {row['param']} | {row['seconds_median']:.3f} ({row['seconds_min']:.3f}-"
+              f"{row['seconds_max']:.3f}) | {row['note']} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
