@@ -65,11 +65,9 @@ class Warp:
 
 
 def warped_tables(prior, warp):
-    """(offsets (K, Q), skew (K, B)) of the prior's crossing cone under ``warp``."""
-    offsets = np.asarray(prior.offsets, dtype=np.float64)
-    mean = offsets.mean(axis=1, keepdims=True)
-    tangent = np.tan(np.asarray(prior.depth_theta, dtype=np.float64))[:, None]
-    return mean + warp.spread * (offsets - mean) + warp.shift * tangent, warp.spread * np.asarray(prior.skew)
+    """(offsets (K, Q), skew (K, B)) of the prior's crossing cone under ``warp`` (``raytrace.Prior.warped``)."""
+    moved = prior.warped(warp.shift, warp.spread)
+    return moved.offsets, moved.skew
 
 
 class TrackModel:

@@ -264,13 +264,17 @@ class ProfileSet:
         """Ray optics at the requested fill (the water level is geometry: it places the caustic), times the
         photographs' correction c(theta) of the two captured neighbours blended with weight w (clamped to
         [0, 1] past the captured fills; only the one that has it if the other fell back to the free crossing
-        cone); the source radius is blended as ``fields`` says."""
+        cone), its apexes moved by the neighbours' warp (``fit.photo_fit``: shift and spread, blended alike; a
+        neighbour fitted without one has none, shift 0 and spread 1); the source radius is blended as ``fields``
+        says."""
         prior = self.ray_prior(fixture, fill)
-        factors, sources = [], []
+        factors, sources, warps = [], [], []
         for neighbour in (a, b):
             if "ray_optics" not in neighbour.provenance:
                 continue      # a neighbour that fell back to the free fit has no correction of the ray optics
             sources.append(float(neighbour.fill))
+            warp = neighbour.provenance["ray_optics"].get("warp") or {}
+            warps.append((float(warp.get("shift_m", 0.0)), float(warp.get("spread", 1.0))))
             c = neighbour.provenance["ray_optics"]["correction"]
             knots = np.radians(c["theta_deg"])
             past = np.clip((prior.theta - knots[-1]) / CORRECTION_STEP, 0.0, 1.0)
@@ -280,15 +284,22 @@ class ProfileSet:
         blend = min(max(w, 0.0), 1.0)
         if len(factors) == 2:
             factor = np.maximum((1 - blend) * factors[0] + blend * factors[1], 0.0)
+            shift, spread = ((1 - blend) * w0 + blend * w1 for w0, w1 in zip(*warps))
         else:
             factor = np.maximum(factors[0], 0.0)
+            shift, spread = warps[0]
+        if (shift, spread) != (0.0, 1.0):
+            prior = prior.warped(shift, spread)
         fields = dict(fields)
         provenance = dict(fields.pop("provenance"))
         fields["apex_offset"] = prior.mean_depth(prior.intensity * factor)
         provenance["apex_depth"] = {"theta_deg": np.degrees(prior.depth_theta).tolist(),
                                     "offset_m": prior.offsets.tolist(), "skew_m": prior.skew.tolist()}
         provenance["ray_optics"] = {"rays": prior.rays, "correction_blend_weight": blend, "corrections_from_fills": sources,
-                                    "meaning": "I = I_ray(theta at this fill) * blended c(theta) of the neighbours"}
+                                    "warp": {"shift_m": shift, "spread": spread,
+                                             "source_radius_m": fields["source_radius"]},
+                                    "meaning": "I = I_ray(theta at this fill) * blended c(theta) of the neighbours; "
+                                               "apexes moved by their blended warp"}
         return CausticConeProfile(theta=prior.theta.copy(), intensity=prior.intensity * factor,
                                   provenance=provenance, **fields)
 

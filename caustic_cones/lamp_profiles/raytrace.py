@@ -517,6 +517,17 @@ class Prior:
         """a_q(theta) (and the skew b) as a function (``offset_depth_function``)."""
         return offset_depth_function(self.depth_theta, self.offsets, self.skew if with_skew else None)
 
+    def warped(self, shift, spread):
+        """This crossing cone as the photographs moved it (``fit.photo_fit``): every flame-plane offset
+        x0_q' = m + spread (x0_q - m) + shift tan(theta) (m the mean of the quantiles: the lamp's optics ``shift``
+        m above the described flame plane), every skew b' = spread b; I(theta) unchanged."""
+        offsets = np.asarray(self.offsets, dtype=np.float64)
+        mean = offsets.mean(axis=1, keepdims=True)
+        tangent = np.tan(np.asarray(self.depth_theta, dtype=np.float64))[:, None]
+        return Prior(self.theta, self.intensity, self.depth_theta,
+                     mean + spread * (offsets - mean) + shift * tangent, spread * np.asarray(self.skew, dtype=np.float64),
+                     self.rays, self.lost)
+
     def mean_depth(self, intensity=None, low=math.radians(5.0), high=math.radians(80.0)):
         """Flux-weighted mean apex depth over ``low``..``high`` (near the axis a = -x0/tan(theta) is ill-posed
         and its flux small)."""

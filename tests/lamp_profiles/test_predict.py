@@ -74,3 +74,42 @@ def test_guided_interpolation_follows_the_ray_model_shift(monkeypatch):
     plain = predict.displacement_interpolate(a, b, 0.5, fixture="round", fill=0.45)
     assert_allclose(_peaks(plain), [30.0], atol=0.5)
     assert_allclose(_peaks(guided), [35.0], atol=0.7)
+
+
+def test_physical_interpolation_moves_the_apexes_by_the_neighbours_blended_warp(monkeypatch):
+    # two photo fits whose photographs moved the optics 4 mm up (spread 1.2) and not at all (spread 1, no warp
+    # recorded: a physical fit): a quarter of the way from the first, the ray optics at that fill get
+    # shift 3 mm and spread 1.15, I(theta) the ray optics' times the blended correction
+    from caustic_cones.lamp_profiles import raytrace
+
+    knots = np.radians(np.arange(0.0, 90.5, 1.0))
+    theta = np.linspace(0.0, math.pi, 721)
+    prior = raytrace.Prior(theta, 0.1 + 0.05 * np.cos(theta) ** 2, knots,
+                           -np.tile([0.01, 0.02, 0.04], (knots.size, 1)) * np.sin(knots)[:, None],
+                           np.tile([0.001, 0.003], (knots.size, 1)), 1000, 0.0)
+    correction = {"theta_deg": [0.0, 40.0, 80.0]}
+
+    def fitted(fill, factor, warp):
+        profile = _ring(30.0, fill)
+        profile.provenance["ray_optics"] = {"correction": {**correction, "factor": [factor] * 3}}
+        if warp is not None:
+            profile.provenance["ray_optics"]["warp"] = {"shift_m": warp[0], "spread": warp[1], "source_radius_m": 0.0}
+        return profile
+
+    profiles = predict.ProfileSet([fitted(0.0, 2.0, (0.004, 1.2)), fitted(0.8, 1.0, None)])
+    monkeypatch.setattr(profiles, "ray_prior", lambda fixture, fill: prior)
+    middle, _ = profiles.profile("round", 0.2)
+    moved = prior.warped(0.003, 1.15)
+    k = 45                                           # tan(45 deg) = 1: the shift adds to every offset as it is
+    mean = prior.offsets[k].mean()
+    assert_allclose(moved.offsets[k], mean + 1.15 * (prior.offsets[k] - mean) + 0.003, rtol=1e-12)
+    assert_allclose(middle.provenance["apex_depth"]["offset_m"], moved.offsets, rtol=1e-12)
+    assert_allclose(middle.provenance["apex_depth"]["skew_m"], 1.15 * prior.skew, rtol=1e-12)
+    inside = theta <= math.radians(80.0)
+    assert_allclose(middle.intensity[inside], 1.75 * prior.intensity[inside], rtol=1e-12)
+    assert middle.provenance["ray_optics"]["warp"]["shift_m"] == pytest.approx(0.003)
+    # without a warp on either side the ray optics' own apexes stand
+    plain = predict.ProfileSet([fitted(0.0, 1.0, None), fitted(0.8, 1.0, None)])
+    monkeypatch.setattr(plain, "ray_prior", lambda fixture, fill: prior)
+    unmoved, _ = plain.profile("round", 0.2)
+    assert_allclose(unmoved.provenance["apex_depth"]["offset_m"], prior.offsets, rtol=1e-12)
