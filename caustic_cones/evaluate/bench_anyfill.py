@@ -7,6 +7,12 @@ The round globe is the fixture whose ray optics costs most to trace (5 CPU s per
 the shipped fill grid (:mod:`caustic_cones.lamp_profiles.fill_grid`) nothing is traced. Target: ≤ 1 s of
 process time at any fill, height and tilt.
 
+The package is timed as installed: before the cases, ``python -m compileall -q caustic_cones`` writes its
+bytecode into the usual ``__pycache__`` folders (compileall writes even under PYTHONDONTWRITEBYTECODE=1, which
+only stops the import system from writing, not from reading), as pip does at install and Python itself does at
+a package's first import wherever that variable is unset. Without it, an environment that sets that variable (this one does) recompiles
+the package's modules in every process: 0.06-0.09 s of CPU that an installed add-on never pays.
+
 And the lamp a user places: :mod:`caustic_cones.blender.bench.predicted_lamp` (a fresh process making one
 Caustic Cone predicted for the fixture, a fill and a 3 m hanging height, as the Light panel and the placement
 operators do) at the captured fill 0.5 and at the fills 0.25 and 0.7: wall and process time of the lamp (the
@@ -56,8 +62,15 @@ def run_lamp(fill):
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+def compile_package(folder=os.path.join(ROOT, "caustic_cones")):
+    """Byte-compile the package into its ``__pycache__`` folders (module docstring: timed as installed)."""
+    subprocess.run([sys.executable, "-m", "compileall", "-q", folder], check=True, capture_output=True)
+
+
 def rows(repeats, quick=False, lamps=True):
-    """Bench rows (bench.CSV_FIELDS) of the any-fill cases (and, with ``lamps`` and bpy, of the placed lamps)."""
+    """Bench rows (bench.CSV_FIELDS) of the any-fill cases (and, with ``lamps`` and bpy, of the placed lamps),
+    the package byte-compiled first."""
+    compile_package()
     out = []
     with tempfile.TemporaryDirectory(prefix="bench-anyfill-") as folder:
         for fill, height, tilt in QUICK_CASES if quick else CASES:
@@ -70,7 +83,7 @@ def rows(repeats, quick=False, lamps=True):
                         "engine": "numpy", "param": f"{FIXTURE} fill {fill:g}, {height:g} m, tilt {tilt:g}°",
                         "value": "", "res": 256, "lamps": 1, "repeats": repeats, "seconds_median": median(walls),
                         "seconds_min": min(walls), "seconds_max": max(walls), "load1": os.getloadavg()[0],
-                        "note": f"process CPU {median(cpus):.2f} s (user + system; target ≤ 1 s)"})
+                        "note": f"process CPU {median(cpus):.2f} s (user + system, package byte-compiled; target ≤ 1 s)"})
     import importlib.util
 
     if not lamps or importlib.util.find_spec("bpy") is None:
@@ -90,7 +103,8 @@ def rows(repeats, quick=False, lamps=True):
 
 def main(argv=None):
     """``python -m caustic_cones.evaluate.bench_anyfill [--repeats N] [--quick] [--no-lamps]``: the any-fill rows
-    alone, as a Markdown table on stdout (writes no report; ``make bench`` writes them into reports/bench)."""
+    alone, as a Markdown table on stdout (writes no report; ``make bench`` writes them into reports/bench). It
+    byte-compiles the package first (``python -m compileall -q caustic_cones``, the module docstring says why)."""
     import argparse
 
     parser = argparse.ArgumentParser(prog="python -m caustic_cones.evaluate.bench_anyfill", description=main.__doc__)

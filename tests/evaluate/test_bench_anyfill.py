@@ -1,5 +1,9 @@
 """`python -m caustic_cones.evaluate.bench_anyfill`: the any-fill rows alone, as a table (the rows themselves
 are timed processes: `make bench`, and `bench --quick` in tests/evaluate/test_bench.py)."""
+import os
+import subprocess
+import sys
+
 import pytest
 
 from caustic_cones.evaluate import bench_anyfill
@@ -26,3 +30,20 @@ def test_main_refuses_no_repeats(capsys):
     with pytest.raises(SystemExit) as stop:
         bench_anyfill.main(["--repeats", "0"])
     assert stop.value.code == 2 and "--repeats 0" in capsys.readouterr().err
+
+
+def test_compile_package_writes_bytecode_that_imports_then_read(tmp_path, monkeypatch):
+    # the environment may forbid the import system to write bytecode; compileall still writes it, and a process
+    # with that setting reads it instead of compiling the source again
+    monkeypatch.setenv("PYTHONDONTWRITEBYTECODE", "1")
+    package = tmp_path / "compiled_here"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "module.py").write_text("VALUE = 7\n")
+    bench_anyfill.compile_package(str(package))
+    cached = [p for p in (package / "__pycache__").iterdir() if p.name.startswith("module.") and p.suffix == ".pyc"]
+    assert len(cached) == 1, sorted((package / "__pycache__").iterdir())
+    done = subprocess.run([sys.executable, "-v", "-c", "import compiled_here.module as m; print(m.VALUE)"],
+                          cwd=tmp_path, capture_output=True, text=True, env=os.environ.copy())
+    assert done.returncode == 0 and done.stdout.strip() == "7"
+    assert f"code object from '{cached[0]}'" in done.stderr
