@@ -48,7 +48,8 @@ apexes can land there (its landings lie within |a| |P| + |b| |Q| cells of its ow
 rates per metre of apex depth and skew, |a| and |b| bounded by the apex table) is not traced; the apexes
 come from a table (``_ApexTable``) rather than an interpolation per quantile; rays are traced 32 k at a
 time, so their temporaries stay in the CPU's cache (at 2 M a time the splat spent as long in fresh memory
-as in arithmetic); and a plane that is its own mirror image in a vertical plane through the lamp axis
+as in arithmetic), their apexes and landings in float32 (``RAY_DTYPE``: a landing moves by < 1e-4 cell, a
+map by < 3e-7 relative L2; 10-15 % less CPU); and a plane that is its own mirror image in a vertical plane through the lamp axis
 (every ``Plane.tilted`` floor and wall) computes each direction once for its row and the image row.
 A 256-pixel floor tilted 30 degrees under the round globe: ~0.6 s of CPU (from ~4.5 s).
 
@@ -95,6 +96,7 @@ from .predict import profile_depth
 
 MAX_CELLS = 1 << 22           # fine-grid cells of one plane map (directions sampled)
 RAYS_AT_ONCE = 1 << 15        # ray segments traced at once: their temporaries stay in the CPU's cache
+RAY_DTYPE = np.float32        # the ray segments' apexes, landings and weights (``_splat_directions``, ``_ApexTable``)
 MARGIN_FACTOR = 1.5           # the margin of sampled directions around a map: this times the apexes' displacement
 DISPLACED_FLUX = 0.99         # ... of all but this share of the downward flux
 TRAINING_KEPT = 0.9           # ... 0.9 for the coaxial lights' training maps (3-4x faster; their grazing 10 % lands far)
@@ -390,16 +392,27 @@ def _splat_directions(rows, columns, to_point, passes, table, count, mean_intens
     rows, columns, theta, facing, distance, p_u, p_v, q_u, q_v = (
         x[near] for x in (rows, columns, theta, facing, distance, p_u, p_v, q_u, q_v))
     weight = mean_intensity(theta, half_range[rows, columns]) * (step * step * facing / distance ** 2 / count)
+    # the ray segments' positions in float32 (RAY_DTYPE): a landing is a few hundred cells from the window's
+    # corner, so float32's 6e-8 relative rounding moves it by < 1e-4 cell and the map by ~1e-6 relative L2, while
+    # the element-wise arithmetic on them, most of the splat's work, runs twice as many lanes
+    p_u, p_v, q_u, q_v, weight = (x.astype(RAY_DTYPE)[:, None] for x in (p_u, p_v, q_u, q_v, weight))
+    column_at, row_at = ((x - lo).astype(RAY_DTYPE)[:, None] for x in (columns, rows))
+    # the landings whose nearest cell is 1 - frame .. size + frame - 2 (its 3 x 3 taps in the framed grid)
+    middle, half_span = (size - 1) / 2, (size - 1) / 2 + frame - 1
     for share, grid in passes:
         a, b = table.at(theta, share)
-        column = (columns - lo)[:, None] + a * p_u[:, None] + b * q_u[:, None]
-        row = (rows - lo)[:, None] - a * p_v[:, None] - b * q_v[:, None]
+        column = a * p_u
+        column += b * q_u
+        column += column_at
+        row = a * p_v
+        row += b * q_v
+        np.subtract(row_at, row, out=row)
         nearest_row, nearest_column = np.rint(row), np.rint(column)
-        inside = ((nearest_row >= 1 - frame) & (nearest_row <= size + frame - 2)
-                  & (nearest_column >= 1 - frame) & (nearest_column <= size + frame - 2))
+        inside = np.abs(nearest_row - middle) <= half_span
+        inside &= np.abs(nearest_column - middle) <= half_span
         if inside.any():
             _deposit(grid, width, frame, row[inside], column[inside], nearest_row[inside], nearest_column[inside],
-                     np.broadcast_to(weight[:, None], inside.shape)[inside], taps)
+                     np.broadcast_to(weight, inside.shape)[inside], taps)
 
 
 CUMULATIVE_STEP = math.radians(0.01)
@@ -450,7 +463,8 @@ class _ApexTable:
     node, as the depth 0 past the fits' last knot at 90 degrees, falls between intervals; exactly at such a node
     the table takes the value past it): the fitted cones have the first (``raytrace.offset_depth_function``:
     a = -x0 / max(tan theta, 1e-6), x0 and b linear between 1-degree knots, which are nodes), a single apex or
-    depths linear between nodes the second, and then the table is the function itself to rounding. Which form an
+    depths linear between nodes the second, and then the table is the function itself to rounding (float32,
+    ``RAY_DTYPE``: 1.5e-7 relative, 0.1 um near a = 0). Which form an
     interval takes is the one that meets the function at the interval's midpoint within ``APEX_TABLE_TOLERANCE``;
     an interval where neither does (a knot inside it) is not tabulated: its directions take the function itself."""
 
@@ -480,7 +494,8 @@ class _ApexTable:
         # per interval: the value at its start and the change across it, in its form
         start = np.where(self._plain[:, None], plain[0], scaled[0])
         change = np.where(self._plain[:, None], plain[1], scaled[1])
-        self._tables = [tuple(np.ascontiguousarray(x[:, share::dither]) for x in (start, change, b_start, b_change))
+        self._tables = [tuple(np.ascontiguousarray(x[:, share::dither], dtype=RAY_DTYPE)
+                              for x in (start, change, b_start, b_change))
                         for share in range(dither)]
         # between its ends every tabulated column lies between its two end values; untabulated intervals: none (a
         # bound far beyond any map, finite so that a zero displacement rate still gives 0)
@@ -506,9 +521,14 @@ class _ApexTable:
     def at(self, theta, share):
         start, change, b_start, b_change = self._tables[share]
         interval, fraction = self._interval(theta)
-        fraction = fraction[:, None]
-        a = (start[interval] + fraction * change[interval]) / self._divisor(theta, interval)[:, None]
-        b = b_start[interval] + fraction * b_change[interval]
+        fraction = fraction.astype(RAY_DTYPE)[:, None]
+        a = change[interval]
+        a *= fraction
+        a += start[interval]
+        a /= self._divisor(theta, interval).astype(RAY_DTYPE)[:, None]
+        b = b_change[interval]
+        b *= fraction
+        b += b_start[interval]
         untabulated = ~self._tabulated[interval]
         if untabulated.any():
             exact_a, exact_b = self._apexes(theta[untabulated])
@@ -527,9 +547,9 @@ def _deposit(flux, width, frame, row, column, nearest_row, nearest_column, weigh
     offset d from the nearest centre): bilinear (cloud-in-cell) deposits of a lattice of landing points whose
     spacing drifts against the cells' beat into a +-2.5 % moire (a smooth single-apex field 3 cm off the flame),
     the B-spline's into < 0.5 %. The nine taps go through one bincount over the span of flat cells they touch."""
-    along_rows = _spline_weights(row - nearest_row)
+    along_rows = _spline_weights((row - nearest_row).astype(np.float64))     # (positions may be float32)
     along_rows *= weight
-    along_columns = _spline_weights(column - nearest_column)
+    along_columns = _spline_weights((column - nearest_column).astype(np.float64))
     centre = (nearest_row.astype(np.int64) + frame) * width + (nearest_column.astype(np.int64) + frame)
     first, last = int(centre.min() + taps[0]), int(centre.max() + taps[-1])
     touched = (centre - first)[None, :] + taps[:, None]

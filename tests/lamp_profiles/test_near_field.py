@@ -240,11 +240,14 @@ def _oblique_plane():
                                    near_field.Plane.tilted(-math.pi / 2, (0.12, 0.0, -0.2)), _oblique_plane()],
                          ids=["tilted 30", "wall", "oblique"])
 def test_the_fast_splat_is_the_direct_computation(crossing, plane):
-    """The windows, apex table, direction culling and mirror images of plane_map change nothing but rounding."""
+    """The windows, apex table, direction culling and mirror images of plane_map change nothing but rounding: the
+    float64 rounding of the order of the sums, and the float32 rounding of the apexes and landings (RAY_DTYPE:
+    6e-8 relative, a landing moved by ~1e-5 cell, the map by ~3e-7 here; 3e-6 leaves a margin and still fails on
+    any slip of a cell, an apex or a weight, which moves the map by percent)."""
     fast = near_field.plane_map(crossing, 0.0, plane, 0.24, 24, 2, kept=near_field.TRAINING_KEPT)
     direct = _direct_plane_map(crossing, 0.0, plane, 0.24, 24, 2, near_field.TRAINING_KEPT)
     assert crossing.source_radius / 2 / (0.24 / 48) >= 0.3         # (the blur is part of it)
-    assert_allclose(fast, direct, rtol=1e-9, atol=1e-12 * direct.max())
+    assert_allclose(fast, direct, rtol=3e-6, atol=1e-12 * direct.max())
 
 
 def test_the_apex_table_is_the_apex_function(crossing):
@@ -266,7 +269,8 @@ def test_the_apex_table_is_the_apex_function(crossing):
         reach_a, reach_b = table.reach(theta)
         for share in range(dither):
             table_a, table_b = table.at(theta, share)
-            assert_allclose(table_a, a[:, share::dither], rtol=1e-8, atol=1e-9)
-            assert_allclose(table_b, b[:, share::dither], rtol=1e-8, atol=1e-9)
+            # the table is float32 (near_field.RAY_DTYPE): 6e-8 rounding of each of its terms, 0.1 um of apex
+            assert_allclose(table_a, a[:, share::dither], rtol=3e-7, atol=1e-7)
+            assert_allclose(table_b, b[:, share::dither], rtol=3e-7, atol=1e-7)
         assert (np.abs(a).max(axis=1) <= reach_a * (1 + 1e-9) + 1e-12).all()
         assert (np.abs(b).max(axis=1) <= reach_b * (1 + 1e-9) + 1e-12).all()
