@@ -364,7 +364,9 @@ def _splat_directions(rows, columns, to_point, passes, table, count, mean_intens
     keep = (facing > 1e-9) & (distance > 1e-9)
     if not keep.any():
         return
-    rows, columns, direction, facing, distance = (x[keep] for x in (rows, columns, direction, facing, distance))
+    kept = np.flatnonzero(keep)       # (one index array taken from each: cheaper than a boolean mask each)
+    rows, columns, direction, facing, distance = (x.take(kept, axis=0) for x in (rows, columns, direction, facing,
+                                                                                 distance))
     theta = np.arccos(np.clip(-direction[:, 2], -1.0, 1.0))
     horizontal = np.hypot(direction[:, 0], direction[:, 1])
     side_x = np.where(horizontal > 1e-12, -direction[:, 1] / np.maximum(horizontal, 1e-300), 0.0)
@@ -389,8 +391,9 @@ def _splat_directions(rows, columns, to_point, passes, table, count, mean_intens
     near = (np.abs(rows - lo - centre) - half_width <= reach) & (np.abs(columns - lo - centre) - half_width <= reach)
     if not near.any():
         return
+    near = np.flatnonzero(near)
     rows, columns, theta, facing, distance, p_u, p_v, q_u, q_v = (
-        x[near] for x in (rows, columns, theta, facing, distance, p_u, p_v, q_u, q_v))
+        x.take(near) for x in (rows, columns, theta, facing, distance, p_u, p_v, q_u, q_v))
     weight = mean_intensity(theta, half_range[rows, columns]) * (step * step * facing / distance ** 2 / count)
     # the ray segments' positions in float32 (RAY_DTYPE): a landing is a few hundred cells from the window's
     # corner, so float32's 6e-8 relative rounding moves it by < 1e-4 cell and the map by ~1e-6 relative L2, while
@@ -410,9 +413,10 @@ def _splat_directions(rows, columns, to_point, passes, table, count, mean_intens
         nearest_row, nearest_column = np.rint(row), np.rint(column)
         inside = np.abs(nearest_row - middle) <= half_span
         inside &= np.abs(nearest_column - middle) <= half_span
-        if inside.any():
-            _deposit(grid, width, frame, row[inside], column[inside], nearest_row[inside], nearest_column[inside],
-                     np.broadcast_to(weight, inside.shape)[inside], taps)
+        landed = np.flatnonzero(inside)
+        if landed.size:
+            _deposit(grid, width, frame, row.take(landed), column.take(landed), nearest_row.take(landed),
+                     nearest_column.take(landed), weight.take(landed // count), taps)
 
 
 CUMULATIVE_STEP = math.radians(0.01)
@@ -522,13 +526,13 @@ class _ApexTable:
         start, change, b_start, b_change = self._tables[share]
         interval, fraction = self._interval(theta)
         fraction = fraction.astype(RAY_DTYPE)[:, None]
-        a = change[interval]
+        a = change.take(interval, axis=0)          # (np.take: cheaper than fancy indexing)
         a *= fraction
-        a += start[interval]
+        a += start.take(interval, axis=0)
         a /= self._divisor(theta, interval).astype(RAY_DTYPE)[:, None]
-        b = b_change[interval]
+        b = b_change.take(interval, axis=0)
         b *= fraction
-        b += b_start[interval]
+        b += b_start.take(interval, axis=0)
         untabulated = ~self._tabulated[interval]
         if untabulated.any():
             exact_a, exact_b = self._apexes(theta[untabulated])
