@@ -96,6 +96,7 @@ from .predict import profile_depth
 
 MAX_CELLS = 1 << 22           # fine-grid cells of one plane map (directions sampled)
 RAYS_AT_ONCE = 1 << 15        # ray segments traced at once: their temporaries stay in the CPU's cache
+DIRECTIONS_AT_ONCE = 1 << 14  # directions whose own arithmetic is done at once (their rays then in RAYS_AT_ONCE)
 RAY_DTYPE = np.float32        # the ray segments' apexes, landings and weights (``_splat_directions``, ``_ApexTable``)
 MARGIN_FACTOR = 1.5           # the margin of sampled directions around a map: this times the apexes' displacement
 DISPLACED_FLUX = 0.99         # ... of all but this share of the downward flux
@@ -344,7 +345,7 @@ def _splat(profile, apexes, flame_z, plane, side, cells, window):
             passes = list(zip((share, image_share), grids))
             class_rows = np.arange(row_start, traced_rows, stride)
             class_columns = np.arange(column_start, cells, stride)
-            block = max(1, RAYS_AT_ONCE // max(1, class_columns.size * count))
+            block = max(1, DIRECTIONS_AT_ONCE // class_columns.size)
             for first in range(0, class_rows.size, block):
                 rows = np.repeat(class_rows[first:first + block], class_columns.size)
                 columns = np.tile(class_columns, rows.size // class_columns.size)
@@ -402,22 +403,25 @@ def _splat_directions(rows, columns, to_point, passes, table, count, mean_intens
     column_at, row_at = ((x - lo).astype(RAY_DTYPE)[:, None] for x in (columns, rows))
     # the landings whose nearest cell is 1 - frame .. size + frame - 2 (its 3 x 3 taps in the framed grid)
     middle, half_span = (size - 1) / 2, (size - 1) / 2 + frame - 1
-    for share, grid in passes:
-        a, b = table.at(theta, share)
-        column = a * p_u
-        column += b * q_u
-        column += column_at
-        row = a * p_v
-        row += b * q_v
-        np.subtract(row_at, row, out=row)
-        nearest_row, nearest_column = np.rint(row), np.rint(column)
-        inside = np.abs(nearest_row - middle) <= half_span
-        inside &= np.abs(nearest_column - middle) <= half_span
-        landed = np.flatnonzero(inside)
-        if landed.size:
-            _deposit(grid, width, frame, row.take(landed), column.take(landed), nearest_row.take(landed),
-                     nearest_column.take(landed), weight.take(landed // count), taps)
-
+    # the directions' arithmetic on many at once (fewer numpy calls), their rays RAYS_AT_ONCE at a time
+    per_chunk = max(1, RAYS_AT_ONCE // count)
+    for first in range(0, theta.size, per_chunk):
+        chunk = slice(first, first + per_chunk)
+        for share, grid in passes:
+            a, b = table.at(theta[chunk], share)
+            column = a * p_u[chunk]
+            column += b * q_u[chunk]
+            column += column_at[chunk]
+            row = a * p_v[chunk]
+            row += b * q_v[chunk]
+            np.subtract(row_at[chunk], row, out=row)
+            nearest_row, nearest_column = np.rint(row), np.rint(column)
+            inside = np.abs(nearest_row - middle) <= half_span
+            inside &= np.abs(nearest_column - middle) <= half_span
+            landed = np.flatnonzero(inside)
+            if landed.size:
+                _deposit(grid, width, frame, row.take(landed), column.take(landed), nearest_row.take(landed),
+                         nearest_column.take(landed), weight[chunk].take(landed // count), taps)
 
 CUMULATIVE_STEP = math.radians(0.01)
 
