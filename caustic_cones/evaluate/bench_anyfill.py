@@ -10,8 +10,9 @@ process time at any fill, height and tilt.
 The package is timed as installed: before the cases, ``python -m compileall -q caustic_cones`` writes its
 bytecode into the usual ``__pycache__`` folders (compileall writes even under PYTHONDONTWRITEBYTECODE=1, which
 only stops the import system from writing, not from reading), as pip does at install and Python itself does at
-a package's first import wherever that variable is unset. Without it, an environment that sets that variable (this one does) recompiles
-the package's modules in every process: 0.06-0.09 s of CPU that an installed add-on never pays.
+a package's first import wherever that variable is unset. Without it, an environment that sets the variable
+(this one does) recompiles the package's modules in every process: 0.06-0.09 s of CPU that an installed add-on
+never pays.
 
 And the lamp a user places: :mod:`caustic_cones.blender.bench.predicted_lamp` (a fresh process making one
 Caustic Cone predicted for the fixture, a fill and a 3 m hanging height, as the Light panel and the placement
@@ -83,7 +84,8 @@ def rows(repeats, quick=False, lamps=True):
                         "engine": "numpy", "param": f"{FIXTURE} fill {fill:g}, {height:g} m, tilt {tilt:g}°",
                         "value": "", "res": 256, "lamps": 1, "repeats": repeats, "seconds_median": median(walls),
                         "seconds_min": min(walls), "seconds_max": max(walls), "load1": os.getloadavg()[0],
-                        "note": f"process CPU {median(cpus):.2f} s (user + system, package byte-compiled; target ≤ 1 s)"})
+                        "note": f"process CPU {median(cpus):.2f} s (user + system, package byte-compiled; "
+                                "target ≤ 1 s)"})
     import importlib.util
 
     if not lamps or importlib.util.find_spec("bpy") is None:

@@ -336,6 +336,8 @@ def _splat(profile, apexes, flame_z, plane, side, cells, window):
     width = size + 2 * frame
     grids = [np.zeros(width * width) for _ in range(2 if mirrored else 1)]
     taps = (np.arange(-1, 2)[:, None] * width + np.arange(-1, 2)[None, :]).ravel()
+    landings = max(RAYS_AT_ONCE, count)                # at most this many ray segments a chunk
+    scratch = (np.empty(9 * landings, dtype=np.int64), np.empty(9 * landings))
     # the positions that round to those nearest cells, 0.5 - frame .. size + frame - 1.5 in window cells
     centre, half_width = (size - 1) / 2, (size - 1) / 2 + frame - 0.5
     for row_start in range(stride):
@@ -350,13 +352,14 @@ def _splat(profile, apexes, flame_z, plane, side, cells, window):
                 rows = np.repeat(class_rows[first:first + block], class_columns.size)
                 columns = np.tile(class_columns, rows.size // class_columns.size)
                 _splat_directions(rows, columns, to_points(rows, columns), passes, table, count, mean_intensity,
-                                  half_range, normal, u, v, step, lo, size, frame, width, centre, half_width, taps)
+                                  half_range, normal, u, v, step, lo, size, frame, width, centre, half_width, taps,
+                                  scratch)
     flux = [grid.reshape(width, width)[frame:frame + size, frame:frame + size] for grid in grids]
     return flux[0] + flux[1][::-1] if mirrored else flux[0]
 
 
 def _splat_directions(rows, columns, to_point, passes, table, count, mean_intensity, half_range, normal, u, v, step,
-                      lo, size, frame, width, centre, half_width, taps):
+                      lo, size, frame, width, centre, half_width, taps, scratch):
     """Trace the directions of the cells (``rows``, ``columns``; ``to_point`` from the flame to their centres): for
     each (share, grid) of ``passes``, their rays from that share of the apexes, deposited on the grid."""
     distance = np.linalg.norm(to_point, axis=1)
@@ -421,7 +424,7 @@ def _splat_directions(rows, columns, to_point, passes, table, count, mean_intens
             landed = np.flatnonzero(inside)
             if landed.size:
                 _deposit(grid, width, frame, row.take(landed), column.take(landed), nearest_row.take(landed),
-                         nearest_column.take(landed), weight[chunk].take(landed // count), taps)
+                         nearest_column.take(landed), weight[chunk].take(landed // count), taps, scratch)
 
 CUMULATIVE_STEP = math.radians(0.01)
 
@@ -549,19 +552,23 @@ class _ApexTable:
         return self._a_bound[interval] / self._divisor(theta, interval), self._b_bound[interval]
 
 
-def _deposit(flux, width, frame, row, column, nearest_row, nearest_column, weight, taps):
+def _deposit(flux, width, frame, row, column, nearest_row, nearest_column, weight, taps, scratch):
     """Deposit ``weight`` at fractional cell positions (``row``, ``column``; ``nearest_*`` their rounded values,
     1 - ``frame`` .. width - frame - 2) into ``flux`` (width^2,), a grid with a frame of ``frame`` cells, with the quadratic B-spline (3 x 3 cells, weights 1/2 (1/2 - d)^2, 3/4 - d^2, 1/2 (1/2 + d)^2 of the
     offset d from the nearest centre): bilinear (cloud-in-cell) deposits of a lattice of landing points whose
     spacing drifts against the cells' beat into a +-2.5 % moire (a smooth single-apex field 3 cm off the flame),
-    the B-spline's into < 0.5 %. The nine taps go through one bincount over the span of flat cells they touch."""
+    the B-spline's into < 0.5 %. The nine taps go through one bincount over the span of flat cells they touch, its
+    indices and values written into ``scratch`` (int64 and float64 arrays of at least 9 n; reused from chunk to
+    chunk, fresh 2 MB temporaries each time cost page faults)."""
     along_rows = _spline_weights((row - nearest_row).astype(np.float64))     # (positions may be float32)
     along_rows *= weight
     along_columns = _spline_weights((column - nearest_column).astype(np.float64))
     centre = (nearest_row.astype(np.int64) + frame) * width + (nearest_column.astype(np.int64) + frame)
     first, last = int(centre.min() + taps[0]), int(centre.max() + taps[-1])
-    touched = (centre - first)[None, :] + taps[:, None]
-    values = along_rows[:, None, :] * along_columns[None, :, :]
+    n = row.size
+    touched = np.add((centre - first)[None, :], taps[:, None], out=scratch[0][:9 * n].reshape(9, n))
+    values = np.multiply(along_rows[:, None, :], along_columns[None, :, :],
+                         out=scratch[1][:9 * n].reshape(3, 3, n))
     flux[first:last + 1] += np.bincount(touched.ravel(), values.ravel(), minlength=last - first + 1)
 
 
