@@ -8,7 +8,8 @@ fitted to the table over 5 cm - 8 m; the reaches R_m log-spaced over 8 cm - 4 m,
 Each C_m would be a spot bundle of its own, so such a lamp is M + 1 bundles. This measures I_M, emulated in numpy
 like ``near light`` in ``reports/validation/near_field.md`` (pixel averages of 2 x 2 points), against the same
 light-traced references, beside the near light itself (M -> infinity) and EEVEE as the add-on makes it (its rendered
-column in ``near_field.json``). It is the upper bound of what the windows can carry: the spots' fit and EEVEE's
+column in ``near_field.json``). It is the windows' best case for this fit's weighting (each C_m any function of
+the angle; a fit weighted to the planes themselves could do somewhat better on them): the spots' fit and EEVEE's
 rendering add their error on top (on the level floors the rendered EEVEE is 3-4 points above light_profile).
 ``window_spot_fits`` measures the first of those: each C_m made of spots as the add-on makes its bundles.
 
@@ -109,7 +110,7 @@ def write_report(rows, path, references, spot_fits=None):
         + [("EEVEE today (rendered)", "eevee")]
     lines = ["# What EEVEE could carry of the near field: influence windows (issue 17)", "",
              "Written by `python -m caustic_cones.evaluate.eevee_windows` (module docstring: the construction and why "
-             "it is an upper bound); references `" + os.path.relpath(references, ROOT) + "`, the 37 surfaces of "
+             "it is the windows' best case); references `" + os.path.relpath(references, ROOT) + "`, the 37 surfaces of "
              "`reports/validation/near_field.md`. Per group: the median and largest relative L2 and "
              f"how many are within EEVEE's target of {100 * EEVEE_TARGET:.0f} %. M windows: reaches "
              + "; ".join(f"M = {m}: " + ", ".join(f"{r:.3g}" for r in window_reaches(m)) + " m" for m in (1, 3, 12))
