@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from tests.conftest import datablock_counts
+from tests.conftest import datablock_counts, reopened_after_bake
 
 
 def _fcurves(action):
@@ -268,9 +268,7 @@ def test_bake_keeps_the_drawn_flame_burning(addon, tmp_path):
     """Issue 15: a baked file opened without the add-on drew the flicker flame black (its strength
     came from a driver bake left in place). Bake turns it into keyframes of the flame's strength."""
     bpy = addon
-    import caustic_cones
     from caustic_cones.blender.flicker import build as flicker_ops
-    from caustic_cones.blender.light import bake
 
     scene, a, b, c = _scene(bpy, frames=8)
     assert bpy.ops.object.caustic_cone_flicker_build(seed=3, draw_flame=True) == {"FINISHED"}
@@ -280,13 +278,8 @@ def test_bake_keeps_the_drawn_flame_burning(addon, tmp_path):
         scene.frame_set(frame)
         expected.append(flame[flicker_ops.STRENGTH_KEY])
     assert min(expected) > 0
-    bake.bake_scene(scene)
-    path = str(tmp_path / "baked.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=path)
     name = flame.name
-    caustic_cones.unregister()
-    try:
-        bpy.ops.wm.open_mainfile(filepath=path)
+    with reopened_after_bake(bpy, scene, tmp_path / "baked.blend"):
         flame = bpy.data.objects[name]
         assert flame.animation_data is None or len(flame.animation_data.drivers) == 0
         got = []
@@ -294,9 +287,6 @@ def test_bake_keeps_the_drawn_flame_burning(addon, tmp_path):
             bpy.context.scene.frame_set(frame)
             got.append(flame[flicker_ops.STRENGTH_KEY])
         assert_allclose(got, expected, rtol=1e-5)
-    finally:
-        bpy.ops.wm.read_factory_settings(use_empty=True)
-        caustic_cones.register()
 
 
 def test_a_lamp_model_keeps_its_one_flame_and_it_flickers_after_bake(addon, tmp_path):
@@ -304,10 +294,9 @@ def test_a_lamp_model_keeps_its_one_flame_and_it_flickers_after_bake(addon, tmp_
     model gets no drawn flame; the model's flame follows the keyed power, and after bake a file
     opened without the add-on still flickers (keys, no driver). A lamp without a model still gets one."""
     bpy = addon
-    import caustic_cones
     from caustic_cones.blender.flicker import build as flicker_ops
     from caustic_cones.blender.lamps import models
-    from caustic_cones.blender.light import bake, lights
+    from caustic_cones.blender.light import lights
 
     scene = bpy.context.scene
     scene.render.fps, scene.render.fps_base = 24, 1.0
@@ -333,13 +322,8 @@ def test_a_lamp_model_keeps_its_one_flame_and_it_flickers_after_bake(addon, tmp_
     assert np.ptp(powers) > 0.02 * np.mean(powers)                       # the power flickers ...
     assert_allclose(np.array(expected) / np.array(powers), expected[0] / powers[0], rtol=1e-5)  # ... and the flame with it
 
-    bake.bake_scene(scene)
-    path = str(tmp_path / "baked.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=path)
     material_name = flame_material.name
-    caustic_cones.unregister()
-    try:
-        bpy.ops.wm.open_mainfile(filepath=path)
+    with reopened_after_bake(bpy, scene, tmp_path / "baked.blend"):
         tree = bpy.data.materials[material_name].node_tree
         assert tree.animation_data.drivers.values() == []
         assert not [o for o in bpy.data.objects if o.get(flicker_ops.FLAME_KEY) and o.parent.name == "Modelled"]
@@ -348,9 +332,6 @@ def test_a_lamp_model_keeps_its_one_flame_and_it_flickers_after_bake(addon, tmp_
             bpy.context.scene.frame_set(frame)
             got.append(tree.nodes["Flame"].inputs["Strength"].default_value)
         assert_allclose(got, expected, rtol=1e-5)
-    finally:
-        bpy.ops.wm.read_factory_settings(use_empty=True)
-        caustic_cones.register()
 
 
 def test_a_lamp_models_flame_grows_and_leans_with_its_light_and_keeps_it_after_bake(addon, tmp_path):
@@ -359,10 +340,9 @@ def test_a_lamp_models_flame_grows_and_leans_with_its_light_and_keeps_it_after_b
     atan(lean / mean height)); nothing else of the lamp moves; Clear gives the flame back its rest pose;
     after bake a file opened without the add-on has the same keys and no driver."""
     bpy = addon
-    import caustic_cones
     from caustic_cones.blender.flicker import build as flicker_ops
     from caustic_cones.blender.lamps import models
-    from caustic_cones.blender.light import bake, lights
+    from caustic_cones.blender.light import lights
     from caustic_cones.core import lamp_model
     from caustic_cones.core.apparatus import load_apparatus
     from caustic_cones.data import APPARATUS
@@ -424,16 +404,8 @@ def test_a_lamp_models_flame_grows_and_leans_with_its_light_and_keeps_it_after_b
 
     assert bpy.ops.object.caustic_cone_flicker_build(scope="ALL", seed=5) == {"FINISHED"}
     assert_allclose(pose(), keyed, rtol=1e-6, atol=1e-9)
-    bake.bake_scene(scene)
-    path = str(tmp_path / "baked.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=path)
     name = flame.name
-    caustic_cones.unregister()
-    try:
-        bpy.ops.wm.open_mainfile(filepath=path)
+    with reopened_after_bake(bpy, scene, tmp_path / "baked.blend"):
         flame = bpy.data.objects[name]
         assert len(flame.animation_data.drivers) == 0
         assert_allclose(pose(), keyed, rtol=1e-6, atol=1e-9)
-    finally:
-        bpy.ops.wm.read_factory_settings(use_empty=True)
-        caustic_cones.register()

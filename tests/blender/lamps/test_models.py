@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from tests.conftest import reopened_after_bake
+
 
 def _models(bpy, role):
     from caustic_cones.blender.lamps.models import recipe_of
@@ -58,9 +60,6 @@ def test_glass_shaders_use_the_relative_index(lit_hall):
 
 def test_flame_follows_the_lamp_power_and_survives_bake(lit_hall, tmp_path):
     bpy = lit_hall
-    import caustic_cones
-    from caustic_cones.blender.light import bake
-
     scene = bpy.context.scene
     cone = next(o for o in scene.objects if o.get("cc_role") == "jar_lamp" and o.type == "LIGHT")
     flame_name = f"Cordoba flame {cone.data.name}"
@@ -71,12 +70,7 @@ def test_flame_follows_the_lamp_power_and_survives_bake(lit_hall, tmp_path):
     cone.data.caustic_cone.power *= 2
     scene.frame_set(scene.frame_current)
     assert_allclose(strength.default_value, 2 * before, rtol=1e-5)
-    bake.bake_scene(scene)
-    path = str(tmp_path / "baked.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=path)
-    caustic_cones.unregister()
-    try:
-        bpy.ops.wm.open_mainfile(filepath=path)
+    with reopened_after_bake(bpy, scene, tmp_path / "baked.blend"):
         tree = bpy.data.materials[flame_name].node_tree
         assert tree.animation_data is None or len(tree.animation_data.drivers) == 0
         scene = bpy.context.scene
@@ -85,9 +79,6 @@ def test_flame_follows_the_lamp_power_and_survives_bake(lit_hall, tmp_path):
         names = {m.name for m in bpy.data.materials}
         assert {"Cordoba lamp water|glass", "Cordoba lamp oil|air", "Cordoba bronze"} <= names
         assert any(o.name.startswith("Jar lamp chains") for o in bpy.data.objects)
-    finally:
-        bpy.ops.wm.read_factory_settings(use_empty=True)
-        caustic_cones.register()
 
 
 def test_flame_has_its_lights_colour_at_the_old_brightness(lit_hall):

@@ -11,6 +11,7 @@ import pytest
 
 from caustic_cones.core.profile import CausticConeProfile
 from caustic_cones.evaluate.metrics import relative_l2
+from tests.conftest import reopened_after_bake
 
 pytestmark = pytest.mark.slow    # (renders)
 
@@ -99,19 +100,13 @@ def test_lamps_of_one_profile_share_one_image(addon):
 
 def test_the_packed_table_survives_and_renders_without_the_addon(addon, tmp_path):
     bpy = addon
-    import caustic_cones
-    from caustic_cones.blender.light import bake, cycles
+    from caustic_cones.blender.light import cycles
     from caustic_cones.blender.measure.floor_render import render_to_array
 
     height = 0.15
     with_addon, obj = _render(bpy, height, True)
     table = cycles.near_table(_profile(), 0.0)
-    bake.bake_scene(bpy.context.scene)
-    path = str(tmp_path / "near.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=path)
-    caustic_cones.unregister()
-    try:
-        bpy.ops.wm.open_mainfile(filepath=path)
+    with reopened_after_bake(bpy, bpy.context.scene, tmp_path / "near.blend"):
         assert not hasattr(bpy.types.Light, "caustic_cone")
         (image,) = [image for image in bpy.data.images if cycles.NEAR_IMAGE_KEY in image.keys()]
         assert image.packed_file is not None and bytes(image.packed_file.data[:4]) == b"v/1\x01"     # OpenEXR
@@ -121,9 +116,6 @@ def test_the_packed_table_survives_and_renders_without_the_addon(addon, tmp_path
         stored = pixels.reshape(rows, width, 4)[..., 0][:, ::-1]
         np.testing.assert_allclose(stored, table.relative.astype(np.float32), rtol=0, atol=0)
         without, _ = render_to_array(bpy.context.scene)
-    finally:
-        bpy.ops.wm.read_factory_settings(use_empty=True)
-        caustic_cones.register()
     np.testing.assert_allclose(math.pi * without, with_addon, rtol=1e-5, atol=1e-6 * with_addon.max())
 
 
