@@ -16,11 +16,15 @@ normal (sin t, 0, cos t), u = (cos t, 0, -sin t), v = (0, 1, 0).
 ``supersample`` k averages k x k points per pixel (the map is then a pixel
 average, as a renderer's is, instead of a point sample at the pixel centre).
 
+Any plane (``Plane``: origin O, the lit face's unit normal n, map axes u, v with u x v = n) is what
+the crossing cone's splat (``lamp_profiles.near_field.splat``) and the light-traced plane references map.
+
 Every public function checks its numbers as the CLI does (InputError naming the argument):
 power finite and > 0 (W of flame flux), distances finite, the tilt finite and within 89 degrees.
 """
 import math
 import numbers
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -60,6 +64,71 @@ def tilted_frame(tilt):
     t = -pi/2); callers check the tilts they accept."""
     s, c = math.sin(tilt), math.cos(tilt)
     return np.array([s, 0.0, c]), np.array([c, 0.0, -s]), np.array([0.0, 1.0, 0.0])
+
+
+def _vector(name, value):
+    try:
+        array = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} {value!r} must be 3 numbers") from None
+    if array.shape != (3,) or not np.isfinite(array).all():
+        raise InputError(f"{name} {np.asarray(value).tolist()} must be 3 finite numbers")
+    return array
+
+
+def _real(name, value):
+    """A finite real number (not a string that reads as one, nor a bool)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        raise InputError(f"{name} {value!r} must be a finite number")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Plane:
+    """A receiving plane: a point ``origin`` (the map centre), the lit face's unit ``normal`` and the map axes
+    ``u``, ``v`` (unit, with u x v = normal; a map's column 0 is at -u, its row 0 at +v). World metres."""
+    origin: tuple
+    normal: tuple
+    u: tuple
+    v: tuple
+
+    def __post_init__(self):
+        for name in ("origin", "normal", "u", "v"):
+            object.__setattr__(self, name, tuple(float(c) for c in _vector(f"plane: {name}", getattr(self, name))))
+        n, u, v = (np.array(getattr(self, k)) for k in ("normal", "u", "v"))
+        for name, axis in (("normal", n), ("u", u), ("v", v)):
+            if abs(np.linalg.norm(axis) - 1.0) > 1e-6:
+                raise InputError(f"plane: {name} {list(axis)} must be a unit vector")
+        if abs(u @ v) > 1e-6 or np.linalg.norm(np.cross(u, v) - n) > 1e-6:
+            raise InputError("plane: u, v must be orthogonal with u x v = normal")
+
+    @classmethod
+    def tilted(cls, tilt, origin=(0.0, 0.0, 0.0)):
+        """The APPARATUS.md tilted floor through ``origin``: rotated by ``tilt`` radians about world y, normal
+        (sin t, 0, cos t), u = (cos t, 0, -sin t), v = y (tilt -pi/2: a wall facing -x, u = up)."""
+        tilt = _real("plane: tilt", tilt)
+        if abs(tilt) > math.pi + 1e-12:
+            raise InputError(f"plane: tilt {math.degrees(tilt):g} degrees must be within +-180")
+        return cls(origin, *tilted_frame(tilt))
+
+    def to_dict(self):
+        return {"origin_m": list(self.origin), "normal": list(self.normal), "u": list(self.u), "v": list(self.v)}
+
+    @classmethod
+    def from_dict(cls, data):
+        missing = [k for k in ("origin_m", "normal", "u", "v") if k not in data]
+        if missing:
+            raise ValueError(f"plane: missing keys {missing}")
+        return cls(data["origin_m"], data["normal"], data["u"], data["v"])
+
+    def grid(self, extent, cells, pad=0):
+        """World points (cells + 2 pad, cells + 2 pad, 3) at the centres of a square grid of side ``extent``
+        (cells of extent/cells, ``pad`` extra cells each side), row 0 at +v, column 0 at -u."""
+        step = extent / cells
+        centres = (np.arange(-pad, cells + pad) + 0.5) * step - extent / 2
+        o, u, v = (np.array(getattr(self, k)) for k in ("origin", "u", "v"))
+        return o + centres[None, :, None] * u + (-centres)[:, None, None] * v
+
 
 
 def floor_frame(tilt):

@@ -5,13 +5,13 @@ degrees at 10 cm to 4 m, walls 10 and 30 cm from the axis, the three pieces of a
 ``ptracer``, used only to score). Predictions, each on the reference's own plane and map grid, from the
 fitted cone of the configuration (``predict.ProfileSet``, the project's fits):
 
-* ``model``: the crossing cone itself on the plane (``lamp_profiles.near_field.plane_map``; what
+* ``model``: the crossing cone itself on the plane (``lamp_profiles.near_field.splat.plane_map``; what
   ``floor-map --engine model`` now answers on a tilted floor);
 * ``mean apex``: the same I(theta) from one apex at the flux-weighted mean depth, blurred (what
   ``floor-map --engine model`` answered on a tilted floor before);
 * ``K lights``: a candidate construction for the Blender light, coaxial point lights
-  (``near_field.coaxial_lights`` with the mounting height: the flame centre above the floor z = 0, or
-  above the lower tread), evaluated as point lights (``near_field.lights_plane_map``, no render noise).
+  (``near_field.coaxial.coaxial_lights`` with the mounting height: the flame centre above the floor z = 0, or
+  above the lower tread), evaluated as point lights (``near_field.coaxial.lights_plane_map``, no render noise).
   The add-on does not use it: it is worse than ``light_profile`` on level floors and costs Cycles
   about 5 % per extra light;
 * ``light_profile``: the single Blender light the add-on makes, ``predict.light_profile`` at the same
@@ -86,7 +86,8 @@ def render_on_plane(profile, flame_z, plane, extent, res, supersample, **setting
 
 def score_reference(folder, profiles, apparatus, lights_cache, near_cache):
     """Row dict of one reference folder."""
-    from ..lamp_profiles import near_field
+    from ..lamp_profiles.near_field import splat
+    from ..lamp_profiles.near_field.coaxial import CoaxialLight, coaxial_lights, lights_plane_map
     from ..lamp_profiles.predict import light_profile
     from ..rig.plane_references import load_reference
     from .metrics import relative_l2
@@ -101,18 +102,16 @@ def score_reference(folder, profiles, apparatus, lights_cache, near_cache):
     key = (fixture, fill, round(flame_z, 6))
     if key not in lights_cache:
         start = time.perf_counter()
-        lights_cache[key] = (near_field.coaxial_lights(profile, flame_z), time.perf_counter() - start)
+        lights_cache[key] = (coaxial_lights(profile, flame_z), time.perf_counter() - start)
     lights, lights_seconds = lights_cache[key]
     start = time.perf_counter()
-    maps = {"model": near_field.plane_map(profile, flame_z, plane, extent, res)}
+    maps = {"model": splat.plane_map(profile, flame_z, plane, extent, res)}
     model_seconds = time.perf_counter() - start
     single = type(profile).from_dict({**profile.to_dict(), "apex_offset": 0.0})
-    maps["mean_apex"] = near_field.lights_plane_map([near_field.CoaxialLight(profile.apex_offset, single)], flame_z,
-                                                    plane, extent, res)
-    maps["k_lights"] = near_field.lights_plane_map(lights, flame_z, plane, extent, res)
+    maps["mean_apex"] = lights_plane_map([CoaxialLight(profile.apex_offset, single)], flame_z, plane, extent, res)
+    maps["k_lights"] = lights_plane_map(lights, flame_z, plane, extent, res)
     mounted = light_profile(profile, flame_z)
-    maps["light_profile"] = near_field.lights_plane_map([near_field.CoaxialLight(0.0, mounted)], flame_z, plane,
-                                                        extent, res)
+    maps["light_profile"] = lights_plane_map([CoaxialLight(0.0, mounted)], flame_z, plane, extent, res)
     at_flame, table, table_seconds = near_light(profile, near_cache)
     points = plane.grid(extent, 2 * res)
     near = table.irradiance_at((0.0, 0.0, flame_z), points, np.array(plane.normal))
@@ -165,10 +164,10 @@ def write_report(rows, folder, references):
              f"{len(rows)} surfaces in `{os.path.relpath(references, ROOT)}`). Relative L2 of each prediction "
              "against the light-traced reference on the reference's own map; `noise` is the reference's own "
              "(relative RMS of the mean of two halves on pixels >= 5 % of the peak).", "",
-             "- **model**: the crossing cone on the plane (`lamp_profiles.near_field.plane_map`), what "
+             "- **model**: the crossing cone on the plane (`lamp_profiles.near_field.splat.plane_map`), what "
              "`floor-map --engine model --tilt T` answers now;",
              "- **mean apex**: one apex at the flux-weighted mean depth (what it answered before);",
-             "- **K lights**: the coaxial point lights of `near_field.coaxial_lights(profile, flame_z)` (K and their "
+             "- **K lights**: the coaxial point lights of `near_field.coaxial.coaxial_lights(profile, flame_z)` (K and their "
              "offsets below the flame in the table), a candidate for the Blender light evaluated as point-light sums "
              "(no render noise); the add-on does not use it (worse than `light_profile` on level floors, and each "
              "extra light costs Cycles about 5 %);",

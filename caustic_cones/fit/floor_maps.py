@@ -8,7 +8,7 @@ height) is placed with its apex at H = F - a above the floor (``ProfileSet.apex_
 blurred by the source: a Gaussian of sigma = s/2 in the floor plane (computed on a grid padded
 by 3 sigma so light from outside the map blurs in); a crossing cone (apex depth a(theta)) takes
 its radial model (``lamp_profiles.cone_model``) on a level floor and, on a tilted one, its rays
-from their own apexes splatted on the plane (``lamp_profiles.near_field.plane_map``), not one
+from their own apexes splatted on the plane (``lamp_profiles.near_field.splat.plane_map``), not one
 apex at the mean depth. W/m^2 per W, metres.
 """
 import math
@@ -16,7 +16,8 @@ import math
 import numpy as np
 
 from ..core import planes
-from ..lamp_profiles import near_field
+from ..core.planes import Plane
+from ..lamp_profiles.near_field import splat
 from ..lamp_profiles.cone_model import predict_radial
 from ..lamp_profiles.predict import DEFAULT_INTERPOLATION, profile_depth
 
@@ -40,12 +41,12 @@ def crossing_map(profile, flame_z, extent, res, supersample=2):
 
 def near_field_map(profile, apex_height, extent, res, tilt=0.0, supersample=2, flame_z=None):
     """Near-field map: a crossing cone (a profile with an apex depth a(theta), ``flame_z`` given) by its
-    radial model on level floors and by ``near_field.plane_map`` on tilted ones; else the point apex at
+    radial model on level floors and by ``splat.plane_map`` on tilted ones; else the point apex at
     ``apex_height`` blurred by the source (Gaussian sigma = s/2 in the floor plane)."""
     if flame_z is not None and profile_depth(profile) is not None:
         if abs(tilt) < 1e-12:
             return crossing_map(profile, flame_z, extent, res, supersample)
-        return near_field.plane_map(profile, flame_z, near_field.Plane.tilted(tilt), extent, res, supersample)
+        return splat.plane_map(profile, flame_z, Plane.tilted(tilt), extent, res, supersample)
     from scipy.ndimage import gaussian_filter     # (here: a level floor's map need not import it, 0.4 s)
 
     pixel = extent / res

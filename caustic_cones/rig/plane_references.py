@@ -4,7 +4,7 @@ No capture saw anything but a level floor; these references are ground truth mad
 Mitsuba light tracer (``scalar_rgb`` ``ptracer``, :func:`caustic_cones.rig.tracer.build_plane_scene`:
 the thin Lambertian sheet on the plane, seen from behind, E = pi L) for the lamp of the
 apparatus description, used only to score predictions (``caustic_cones.evaluate.near_field``), never
-to fit. Each surface is a square map of one plane (``near_field.Plane``; layout of APPARATUS.md:
+to fit. Each surface is a square map of one plane (``core.planes.Plane``; layout of APPARATUS.md:
 column 0 at -u, row 0 at +v, pixel centres):
 
 Round and cone (fill 0.9) get every surface below, flat only the 30-degree floors at 10-40 cm (about
@@ -41,7 +41,7 @@ import time
 import numpy as np
 
 from ..core.atomic import replacing_folder
-from ..lamp_profiles.near_field import Plane
+from ..core.planes import Plane
 
 FILL = 0.9
 FIXTURES = ("round", "cone", "flat")

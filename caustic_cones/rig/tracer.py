@@ -26,7 +26,7 @@ image left is the camera's left = cross(up, forward) = +x, row 0 is +y. The
 floor-map layout (seen from above) has column 0 at -x, so the rendered image is
 flipped left-right (``image[:, ::-1]``); tested with an off-axis source.
 
-Any plane (``build_plane_scene``; a :class:`caustic_cones.lamp_profiles.near_field.Plane`: origin O,
+Any plane (``build_plane_scene``; a :class:`caustic_cones.core.planes.Plane`: origin O,
 lit normal n, map axes u, v with u x v = n): the sheet is the square of side ``extent`` centred on O
 spanned by u and v, the sensor sits at O - d n looking along +n with up = v. Its image left is
 cross(v, n) = u, so the same flip puts column 0 at -u and row 0 at +v: the floor-map layout of

@@ -867,22 +867,34 @@ for _kind, _name, _changes, _fragment in [("non-finite", "fps NaN", {"fps": math
     case(Api(_kind, "FlickerModel.from_dict", _name, _flicker_model(_changes, _fragment, _kind)))
 
 
-# --- the near field: the crossing cone on planes, its coaxial lights (lamp_profiles.near_field) -----------------
+# --- the near field: the crossing cone on planes (lamp_profiles.near_field.splat, on core.planes.Plane), its ----
+# --- coaxial lights (lamp_profiles.near_field.coaxial) -----------------------------------------------------------
+
+def _level_plane():
+    from caustic_cones.core.planes import Plane
+    return Plane.tilted(0.0)
+
 
 for _kind, _name, _call, _fragment in [
-        ("non-finite", "plane_map flame_z=nan", lambda n, pr: n.plane_map(pr, math.nan, n.Plane.tilted(0.0)), "flame_z"),
-        ("non-finite", "plane_map extent=inf", lambda n, pr: n.plane_map(pr, 1.0, n.Plane.tilted(0.0), math.inf),
-         "extent"),
-        ("out-of-range", "plane_map res=0", lambda n, pr: n.plane_map(pr, 1.0, n.Plane.tilted(0.0), 1.0, 0), "res"),
-        ("absurd-size", "plane_map res=100000", lambda n, pr: n.plane_map(pr, 1.0, n.Plane.tilted(0.0), 1.0, 100000),
-         "direction cells"),
-        ("corrupt", "Plane normal not unit", lambda n, pr: n.Plane((0, 0, 0), (0, 0, 2), (1, 0, 0), (0, 1, 0)),
+        ("non-finite", "plane_map flame_z=nan", lambda n, pr: n.plane_map(pr, math.nan, _level_plane()), "flame_z"),
+        ("non-finite", "plane_map extent=inf", lambda n, pr: n.plane_map(pr, 1.0, _level_plane(), math.inf), "extent"),
+        ("out-of-range", "plane_map res=0", lambda n, pr: n.plane_map(pr, 1.0, _level_plane(), 1.0, 0), "res"),
+        ("absurd-size", "plane_map res=100000", lambda n, pr: n.plane_map(pr, 1.0, _level_plane(), 1.0, 100000),
+         "direction cells")]:
+    case(Api(_kind, "lamp_profiles.near_field.splat", _name,
+             _on_ring_profile("lamp_profiles.near_field.splat", _call, _fragment)))
+
+for _kind, _name, _call, _fragment in [
+        ("corrupt", "Plane normal not unit", lambda p, pr: p.Plane((0, 0, 0), (0, 0, 2), (1, 0, 0), (0, 1, 0)),
          "normal"),
-        ("corrupt", "Plane axes not orthogonal", lambda n, pr: n.Plane((0, 0, 0), (0, 0, 1), (1, 0, 0), (1, 0, 0)),
+        ("corrupt", "Plane axes not orthogonal", lambda p, pr: p.Plane((0, 0, 0), (0, 0, 1), (1, 0, 0), (1, 0, 0)),
          "orthogonal"),
-        ("non-finite", "Plane.tilted tilt=nan", lambda n, pr: n.Plane.tilted(math.nan), "tilt"),
-        ("wrong-type", "Plane origin of 2 numbers", lambda n, pr: n.Plane((0, 0), (0, 0, 1), (1, 0, 0), (0, 1, 0)),
-         "origin"),
+        ("non-finite", "Plane.tilted tilt=nan", lambda p, pr: p.Plane.tilted(math.nan), "tilt"),
+        ("wrong-type", "Plane origin of 2 numbers", lambda p, pr: p.Plane((0, 0), (0, 0, 1), (1, 0, 0), (0, 1, 0)),
+         "origin")]:
+    case(Api(_kind, "core.planes", _name, _on_ring_profile("core.planes", _call, _fragment)))
+
+for _kind, _name, _call, _fragment in [
         ("non-finite", "coaxial_lights tolerance=nan", lambda n, pr: n.coaxial_lights(pr, tolerance=math.nan),
          "tolerance"),
         ("out-of-range", "coaxial_lights tolerance=0", lambda n, pr: n.coaxial_lights(pr, tolerance=0.0), "tolerance"),
@@ -892,8 +904,8 @@ for _kind, _name, _call, _fragment in [
          "max_lights"),
         ("out-of-range", "coaxial_lights flame_z=-1", lambda n, pr: n.coaxial_lights(pr, flame_z=-1.0), "flame_z"),
         ("wrong-type", "coaxial_lights of a name", lambda n, pr: n.coaxial_lights("round-high"), "CausticConeProfile")]:
-    case(Api(_kind, "lamp_profiles.near_field", _name,
-             _on_ring_profile("lamp_profiles.near_field", _call, _fragment)))
+    case(Api(_kind, "lamp_profiles.near_field.coaxial", _name,
+             _on_ring_profile("lamp_profiles.near_field.coaxial", _call, _fragment)))
 
 
 # --- the Blender verbs ------------------------------------------------------------------------------------------

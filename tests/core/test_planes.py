@@ -1,9 +1,11 @@
 import math
 
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose
 
-from caustic_cones.core.planes import floor_map, floor_points, irradiance_at, level_floor_irradiance
+from caustic_cones.core.errors import InputError
+from caustic_cones.core.planes import Plane, floor_map, floor_points, irradiance_at, level_floor_irradiance
 from caustic_cones.core.profile import CausticConeProfile
 
 ISOTROPIC = CausticConeProfile(theta=[0, math.pi], intensity=[1 / (4 * math.pi)] * 2)
@@ -50,3 +52,15 @@ def test_points_behind_the_light_or_on_it_are_finite_and_zero():
     values = irradiance_at(ISOTROPIC, [0, 0, 0], np.array([[0.0, 0, 0], [1, 0, 0], [0, 0, 1]]), [0, 0, 1])
     assert np.isfinite(values).all()
     assert_allclose(values, 0.0)
+
+
+@pytest.mark.parametrize("call, fragment", [
+    (lambda: Plane((0, 0, 0), (0, 0, 2), (1, 0, 0), (0, 1, 0)), "normal"),
+    (lambda: Plane((0, 0, 0), (0, 0, 1), (1, 0, 0), (1, 0, 0)), "orthogonal"),
+    (lambda: Plane((0, 0, float("nan")), (0, 0, 1), (1, 0, 0), (0, 1, 0)), "origin"),
+    (lambda: Plane.tilted(float("inf")), "tilt"),
+])
+def test_a_bad_plane_is_one_line_naming_it(call, fragment):
+    with pytest.raises(InputError, match=fragment) as error:
+        call()
+    assert "\n" not in str(error.value)

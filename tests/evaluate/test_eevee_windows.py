@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from caustic_cones.core.apparatus import load_apparatus
+from caustic_cones.core.planes import Plane
 from caustic_cones.core.spot_bundle import influence_window
 from caustic_cones.evaluate import eevee_windows
-from caustic_cones.lamp_profiles import light_table, near_field
+from caustic_cones.lamp_profiles import light_table
 from caustic_cones.lamp_profiles.predict import ProfileSet
 
 
@@ -27,7 +28,7 @@ def test_a_one_window_truth_scores_zero_for_one_window(tmp_path):
     window = influence_window(layout.distance / light_table.window_reaches(1)[0])
     values = relative * peak + window[:, None] * (0.5 * peak * np.exp(-((theta - 0.3) / 0.1) ** 2))[None, :]
     table = light_table.NearTable(values / values.max(), float(values.max()))
-    plane = near_field.Plane.tilted(math.radians(30.0))
+    plane = Plane.tilted(math.radians(30.0))
     res = 8
     points = plane.grid(0.6, 2 * res)
     truth = table.irradiance_at((0.0, 0.0, flame_z), points, np.array(plane.normal))

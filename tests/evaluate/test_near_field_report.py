@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 
 from caustic_cones.core.apparatus import load_apparatus
+from caustic_cones.core.planes import Plane
 from caustic_cones.evaluate import near_field as report
-from caustic_cones.lamp_profiles import near_field
+from caustic_cones.lamp_profiles.near_field import splat
+from caustic_cones.lamp_profiles.near_field.coaxial import CoaxialLight
 from caustic_cones.lamp_profiles.predict import ProfileSet
 
 
@@ -24,13 +26,13 @@ def test_the_model_scores_zero_on_its_own_map_and_the_mean_apex_does_not(tmp_pat
     configuration = app.configuration("round", 0.9, 0.2)
     flame_z = float(configuration.flame_center[2])
     profile, _ = profiles.profile("round", 0.9)
-    plane = near_field.Plane.tilted(math.radians(30.0))
-    truth = near_field.plane_map(profile, flame_z, plane, 0.6, 16)
+    plane = Plane.tilted(math.radians(30.0))
+    truth = splat.plane_map(profile, flame_z, plane, 0.6, 16)
     write_reference(str(tmp_path), "round-0.9-0.2-tilt30", "round", 0.9, 0.2, "tilt", plane, 0.6, truth, 0.01, 2, 1.0,
                     1, 1.0, configuration)
     single = type(profile).from_dict({**profile.to_dict(), "apex_offset": 0.0})
     # the lights are given (coaxial_lights itself is tested in tests/lamp_profiles): the flame's own profile
-    cache = {("round", 0.9, round(flame_z, 6)): ([near_field.CoaxialLight(0.0, single)], 0.0)}
+    cache = {("round", 0.9, round(flame_z, 6)): ([CoaxialLight(0.0, single)], 0.0)}
     # the near light's table is given too (light_table is tested in tests/lamp_profiles): the far field's
     from caustic_cones.lamp_profiles.light_table import near_table
 

@@ -14,7 +14,7 @@ pytestmark = pytest.mark.slow    # (light tracing: `make check` leaves it out)
 
 mi = pytest.importorskip("mitsuba")
 
-from caustic_cones.lamp_profiles.near_field import Plane  # noqa: E402
+from caustic_cones.core.planes import Plane  # noqa: E402
 from caustic_cones.rig import tracer  # noqa: E402
 
 
