@@ -21,7 +21,7 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
     source: EnumProperty(name="Light Pattern From", items=properties.SOURCE_ITEMS[:4], default="BUILTIN",
                          description="Where the lamp's light pattern comes from")
     builtin: EnumProperty(name="Built-in Profile", items=_builtin_items,
-                          description="A light pattern fitted to photographs of one lamp (fixture, fill)")
+                          description="A light pattern fitted to the simulated photographs of one of the study's vessels (fixture, fill)")
     filepath: StringProperty(name="Profile File", subtype="FILE_PATH",
                              description="A Caustic Cone profile (.json) or photometric (.ies) file")
     lumens: FloatProperty(name="Flame (lm)", default=DEFAULT_LUMENS, min=0.0, soft_max=1000.0,

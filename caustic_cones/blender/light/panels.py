@@ -206,8 +206,10 @@ def validation_summary(project=PROJECT):
 def draw_help(layout):
     """What the lights are, where the numbers come from (the help panel; tests use a recording layout)."""
     column = layout.column(align=True)
-    column.label(text="Each lamp is a Caustic Cone: its light pattern was")
-    column.label(text="fitted to photographs of a real glass, water and oil lamp.")
+    column.label(text="Each lamp is a Caustic Cone: a light whose pattern is fitted to")
+    column.label(text="SIMULATED photographs (light-traced; the study's originals are lost)")
+    column.label(text="of three modern test vessels: round globe, cone, flat jar.")
+    column.label(text="A vessel you draw yourself: from its drawing only, no photograph.")
     column.label(text="Flames in lumens (683 lm = 1 W); fills empty / half / full.")
     column.label(text=iface_("Historical sources of the hall and lamps: {}").format(SOURCES_DOC), translate=False)
     column.label(text=iface_("How well the patterns match the photographs: {}").format(VALIDATION_DOC),

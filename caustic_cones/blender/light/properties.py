@@ -110,7 +110,7 @@ class CausticConeSettings(bpy.types.PropertyGroup):
     source: EnumProperty(name="Light Pattern From", items=SOURCE_ITEMS, default="BUILTIN", update=_source_changed,
                          description="Where the lamp's light pattern (its intensity by angle) comes from")
     builtin: EnumProperty(name="Built-in Profile", items=builtin_items, update=_source_changed,
-                          description="A light pattern fitted to photographs of one lamp (fixture, fill)")
+                          description="A light pattern fitted to the simulated photographs of one of the study's vessels (fixture, fill)")
     filepath: StringProperty(name="Profile File", subtype="FILE_PATH", update=_source_changed,
                              description="A Caustic Cone profile (.json) or photometric (.ies) file")
     profile_json: StringProperty(name="Profile Data", options={"HIDDEN"},

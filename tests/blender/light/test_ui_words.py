@@ -166,6 +166,8 @@ def test_help_panel_names_the_sources_and_the_validation(addon):
     assert "scenes/README.md" in text and "reports/validation/README.md" in text
     assert "median error" in text                 # the numbers of reports/validation/results.json
     assert "wm.path_open" in layout.operators()
+    # the photographs behind the built-ins are the rig's, not a real lamp's: the panel must not overstate them
+    assert "SIMULATED photographs" in text and "real" not in text.lower()
 
 
 def test_build_mosque_defaults_to_the_full_hall_like_the_cli(addon):
