@@ -288,7 +288,8 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(clas
 
 def register():
     _register_classes()
-    bpy.types.Scene.caustic_cones = PointerProperty(type=CausticConesSceneSettings)
+    bpy.types.Scene.caustic_cones = PointerProperty(
+        type=CausticConesSceneSettings, description="Caustic Cones: the scene's Night View settings")
 
 
 def unregister():

@@ -493,15 +493,18 @@ class OBJECT_OT_caustic_cone_flicker_build(bpy.types.Operator):
     filepath: StringProperty(name="Flicker Source", subtype="FILE_PATH",
                              description="Flicker model or analysis JSON, or a flame video (needs OpenCV); "
                                          "empty: the built-in candle")
-    scope: EnumProperty(name="Lights", items=SCOPE_ITEMS, default="SELECTED")
+    scope: EnumProperty(name="Lights", items=SCOPE_ITEMS, default="SELECTED",
+                        description="Which Caustic Cone lights: the selected ones or every one in the scene")
     seed: IntProperty(name="Seed", default=0, description="Base seed; each light adds a hash of its name")
     strength: FloatProperty(name="Strength", default=1.0, min=0.0, soft_max=2.0,
                             description="Scale of the fluctuations (1: as measured)")
     draw_flame: BoolProperty(name="Draw Flames", default=True,
                              description="Emissive flame meshes seen by the camera, casting no light "
                                          "(not for lamps whose model already shows a flame: that one flickers)")
-    flame_height: FloatProperty(name="Flame Height", default=0.02, min=0.001, unit="LENGTH")
-    flame_width: FloatProperty(name="Flame Width", default=0.006, min=0.0005, unit="LENGTH")
+    flame_height: FloatProperty(name="Flame Height", default=0.02, min=0.001, unit="LENGTH",
+                                description="Height of the drawn flame at rest (lamps without a model)")
+    flame_width: FloatProperty(name="Flame Width", default=0.006, min=0.0005, unit="LENGTH",
+                               description="Width of the drawn flame at rest (lamps without a model)")
 
     @classmethod
     def poll(cls, context):
@@ -527,7 +530,8 @@ class OBJECT_OT_caustic_cone_flicker_clear(bpy.types.Operator):
     bl_label = "Clear Flicker"
     bl_options = {"REGISTER", "UNDO"}
 
-    scope: EnumProperty(name="Lights", items=SCOPE_ITEMS, default="SELECTED")
+    scope: EnumProperty(name="Lights", items=SCOPE_ITEMS, default="SELECTED",
+                        description="Which Caustic Cone lights: the selected ones or every one in the scene")
 
     @classmethod
     def poll(cls, context):

@@ -159,30 +159,55 @@ def show_lux(context, results, table, compared, difference=None):
 class CordobaBayFigures(bpy.types.PropertyGroup):
     """One bay's (or the whole floor's) figures of the last lux map or comparison."""
 
-    a_mean: FloatProperty(name="A Mean (lx)")
-    a_u: FloatProperty(name="A u (lx)")
-    a_readable: FloatProperty(name="A >= 10 lx (%)")
-    b_mean: FloatProperty(name="B Mean (lx)")
-    b_u: FloatProperty(name="B u (lx)")
-    b_readable: FloatProperty(name="B >= 10 lx (%)")
-    difference: FloatProperty(name="B - A (lx)")
-    difference_low: FloatProperty(name="B - A low (lx)")
-    difference_high: FloatProperty(name="B - A high (lx)")
+    a_mean: FloatProperty(name="A Mean (lx)", description="Set-up A's mean illuminance over this bay's plane, in lux")
+    a_u: FloatProperty(name="A u (lx)", description="Standard uncertainty of A's mean (flame flux, fitted light "
+                                                    "pattern, render noise), in lux")
+    a_readable: FloatProperty(name="A >= 10 lx (%)", description="Share of this bay's plane at 10 lx or more under "
+                                                                "set-up A (the project's reading threshold)")
+    b_mean: FloatProperty(name="B Mean (lx)", description="Set-up B's mean illuminance over this bay's plane, in lux")
+    b_u: FloatProperty(name="B u (lx)", description="Standard uncertainty of B's mean (flame flux, fitted light "
+                                                    "pattern, render noise), in lux")
+    b_readable: FloatProperty(name="B >= 10 lx (%)", description="Share of this bay's plane at 10 lx or more under "
+                                                                "set-up B (the project's reading threshold)")
+    difference: FloatProperty(name="B - A (lx)", description="B's mean illuminance minus A's over this bay, in lux")
+    difference_low: FloatProperty(name="B - A low (lx)", description="Lower end of the 95 % interval of B - A, in lux")
+    difference_high: FloatProperty(name="B - A high (lx)", description="Upper end of the 95 % interval of B - A, in lux")
 
 
 def _setup_properties(prefix, fill):
+    side = prefix.upper()
     return {
-        f"{prefix}_jar": BoolProperty(name="Jar Lamps", default=True),
-        f"{prefix}_jar_fixture": EnumProperty(name="Jar Fixture", items=FIXTURE_ITEMS, default="round"),
-        f"{prefix}_jar_fill": FloatProperty(name="Jar Fill", default=fill, min=0.0, max=1.0, subtype="FACTOR"),
-        f"{prefix}_jar_lumens": FloatProperty(name="Jar Flame (lm)", default=10.0, min=0.1, max=1000.0),
-        f"{prefix}_jar_spacing": FloatProperty(name="Jar Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH"),
-        f"{prefix}_jar_height": FloatProperty(name="Jar Height", default=3.0, min=2.0, max=4.0, unit="LENGTH"),
-        f"{prefix}_poly": BoolProperty(name="Polycandela", default=True),
-        f"{prefix}_poly_fixture": EnumProperty(name="Cup Fixture", items=FIXTURE_ITEMS, default="cone"),
-        f"{prefix}_poly_fill": FloatProperty(name="Cup Fill", default=fill, min=0.0, max=1.0, subtype="FACTOR"),
-        f"{prefix}_poly_lumens": FloatProperty(name="Cup Flame (lm)", default=10.0, min=0.1, max=1000.0),
-        f"{prefix}_poly_height": FloatProperty(name="Tray Height", default=3.5, min=2.0, max=6.0, unit="LENGTH"),
+        f"{prefix}_jar": BoolProperty(name="Jar Lamps", default=True,
+                                      description=f"Set-up {side} hangs jar lamps in the lateral bays"),
+        f"{prefix}_jar_fixture": EnumProperty(name="Jar Fixture", items=FIXTURE_ITEMS, default="round",
+                                              description=f"The study's vessel whose light pattern set-up {side}'s "
+                                                          "jar lamps use"),
+        f"{prefix}_jar_fill": FloatProperty(name="Jar Fill", default=fill, min=0.0, max=1.0, subtype="FACTOR",
+                                            description="Water fill of the jar lamps: 0 empty, 0.5 half, 0.9 full "
+                                                        "(the photographed levels); others are interpolated"),
+        f"{prefix}_jar_lumens": FloatProperty(name="Jar Flame (lm)", default=10.0, min=0.1, max=1000.0,
+                                              description="Luminous flux of each jar lamp's flame, in lumens "
+                                                          "(a small oil flame: about 5 to 13 lm)"),
+        f"{prefix}_jar_spacing": FloatProperty(name="Jar Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH",
+                                               description="Distance between neighbouring jar lamps of the grid "
+                                                           "(0.5 to 50 m)"),
+        f"{prefix}_jar_height": FloatProperty(name="Jar Height", default=3.0, min=2.0, max=4.0, unit="LENGTH",
+                                              description="Height of the jar lamps above the floor (2 to 4 m)"),
+        f"{prefix}_poly": BoolProperty(name="Polycandela", default=True,
+                                       description=f"Set-up {side} hangs polycandela along the axial nave"),
+        f"{prefix}_poly_fixture": EnumProperty(name="Cup Fixture", items=FIXTURE_ITEMS, default="cone",
+                                               description=f"The study's vessel whose light pattern set-up {side}'s "
+                                                           "polycandelon cups use"),
+        f"{prefix}_poly_fill": FloatProperty(name="Cup Fill", default=fill, min=0.0, max=1.0, subtype="FACTOR",
+                                             description="Water fill of the polycandelon cups: 0 empty, 0.5 half, "
+                                                         "0.9 full (the photographed levels); others are "
+                                                         "interpolated"),
+        f"{prefix}_poly_lumens": FloatProperty(name="Cup Flame (lm)", default=10.0, min=0.1, max=1000.0,
+                                               description="Luminous flux of each cup's flame, in lumens (a small "
+                                                           "oil flame: about 5 to 13 lm)"),
+        f"{prefix}_poly_height": FloatProperty(name="Tray Height", default=3.5, min=2.0, max=6.0, unit="LENGTH",
+                                               description="Height of the polycandela trays above the floor "
+                                                           "(2 to 6 m)"),
     }
 
 
@@ -195,22 +220,27 @@ class CordobaLuxSettings(bpy.types.PropertyGroup):
 
     __annotations__ = {
         **_setup_properties("a", 0.5), **_setup_properties("b", 0.0),
-        "label_a": StringProperty(name="Label A", default="water (fill 0.5)"),
-        "label_b": StringProperty(name="Label B", default="no water"),
+        "label_a": StringProperty(name="Label A", default="water (fill 0.5)",
+                                  description="Set-up A's name in the figures and tables"),
+        "label_b": StringProperty(name="Label B", default="no water",
+                                  description="Set-up B's name in the figures and tables"),
         "plane_height": FloatProperty(name="Plane Height", default=0.8, min=0.01, max=4.0, unit="LENGTH",
                                       description="0.45 m seated reading, 0.8 m standing"),
         "samples": IntProperty(name="Samples", default=16, min=2, max=100000,
                                description="Cycles samples per pixel, split over two renders (their difference "
                                            "estimates the noise)"),
-        "pixel_size": FloatProperty(name="Pixel Size", default=0.25, min=0.01, max=5.0, unit="LENGTH"),
+        "pixel_size": FloatProperty(name="Pixel Size", default=0.25, min=0.01, max=5.0, unit="LENGTH",
+                                    description="Side of one lux-map pixel on the plane (0.01 to 5 m; smaller is finer and slower)"),
         "out": StringProperty(name="Output Folder", default="//compare", subtype="DIR_PATH",
                               description="the comparison's EXR, PNG, CSV and Markdown files (replaced at once)"),
         "show_overlay": BoolProperty(name="Show Lux Overlay", default=True, update=_overlay_switched,
                                      description="the false-colour map on the floor in the viewport (never "
                                                  "rendered)"),
-        "compared": BoolProperty(name="Compared", default=False, options={"HIDDEN"}),
-        "bays": CollectionProperty(type=CordobaBayFigures),
-        "bay_index": IntProperty(name="Bay", default=0),
+        "compared": BoolProperty(name="Compared", default=False, options={"HIDDEN"},
+                                 description="The figures below come from a comparison of two set-ups"),
+        "bays": CollectionProperty(type=CordobaBayFigures, description="Per-bay figures of the last lux map or "
+                                                                        "comparison"),
+        "bay_index": IntProperty(name="Bay", default=0, description="The bay selected in the list"),
     }
 
     def setup(self, prefix):
@@ -334,7 +364,8 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(clas
 
 def register():
     _register_classes()
-    bpy.types.Scene.caustic_cones_lux = PointerProperty(type=CordobaLuxSettings)
+    bpy.types.Scene.caustic_cones_lux = PointerProperty(
+        type=CordobaLuxSettings, description="Caustic Cones: the lux map and the comparison of two lamp set-ups")
 
 
 def unregister():

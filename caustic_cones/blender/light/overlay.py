@@ -146,7 +146,8 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(clas
 
 def register():
     _register_classes()
-    bpy.types.WindowManager.caustic_cones = bpy.props.PointerProperty(type=CausticConesViewSettings)
+    bpy.types.WindowManager.caustic_cones = bpy.props.PointerProperty(
+        type=CausticConesViewSettings, description="Caustic Cones: the viewport's cone overlay")
 
 
 def unregister():

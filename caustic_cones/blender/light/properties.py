@@ -191,7 +191,8 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(clas
 
 def register():
     _register_classes()
-    bpy.types.Light.caustic_cone = PointerProperty(type=CausticConeSettings)
+    bpy.types.Light.caustic_cone = PointerProperty(
+        type=CausticConeSettings, description="Caustic Cones: this light's lamp (pattern, flame, vessel)")
 
 
 def unregister():
