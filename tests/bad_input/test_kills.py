@@ -16,6 +16,8 @@ import pytest
 import inputs
 from interrupting import STATUS, error_lines, interrupt, start, tree, wait_for
 
+pytestmark = pytest.mark.slow    # (runs fit, validate and bench in subprocesses: `make check` leaves it out)
+
 ROOT = inputs.ROOT
 
 

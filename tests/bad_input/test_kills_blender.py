@@ -13,6 +13,8 @@ import pytest
 
 from interrupting import ROOT, STATUS, error_lines, interrupt, start, tree, wait_for
 
+pytestmark = pytest.mark.slow    # (runs mosque and lux-map in subprocesses: `make check` leaves it out)
+
 pytest.importorskip("bpy")
 
 

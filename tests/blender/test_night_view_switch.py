@@ -25,6 +25,7 @@ def _glowing_wall(bpy, strength):
     return scene
 
 
+@pytest.mark.slow    # (renders)
 def test_night_view_measures_sets_and_restores(addon, tmp_path):
     bpy = addon
     from caustic_cones.core import night_view
@@ -77,6 +78,7 @@ def test_rod_vision_off_keeps_the_exposure_and_the_compositing(addon):
     assert scene.compositing_node_group.name == "Night View (mesopic eye)" and "rods" in scene.render.stamp_note_text
 
 
+@pytest.mark.slow    # (renders)
 def test_the_compositor_renders_the_numpy_mapping(addon, tmp_path):
     """A tiny Cycles render of coloured emitters (saturated red, warm, blue, white, black, and a dim grey)
     through Night View's node tree against core.mesopic.mix of the same render without compositing.
@@ -131,6 +133,7 @@ def test_night_view_without_a_camera_says_so(addon):
         bpy.ops.scene.caustic_cones_measure_adaptation()
 
 
+@pytest.mark.slow    # (renders)
 def test_adaptation_of_a_view_lit_by_many_lamps_is_not_biased_by_noise(addon):
     """A white floor under 40 point lamps of unequal power, seen from above: the measured log-average
     luminance against exp(mean ln L) of the exact radiance at the measurement's pixel centres,

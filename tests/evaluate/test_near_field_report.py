@@ -19,6 +19,7 @@ def profiles():
     return ProfileSet.load()        # the add-on's built-in fits
 
 
+@pytest.mark.slow    # (renders in Cycles and EEVEE)
 def test_the_model_scores_zero_on_its_own_map_and_the_mean_apex_does_not(tmp_path, profiles):
     from caustic_cones.rig.plane_references import write_reference
 

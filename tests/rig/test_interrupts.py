@@ -19,6 +19,8 @@ from caustic_cones.core.apparatus import DEFAULT_PATH
 from caustic_cones.rig.captures import is_complete
 from interrupting import ROOT, error_lines, finish, start, wait_for
 
+pytestmark = pytest.mark.slow    # (runs rig in subprocesses, light tracing: `make check` leaves it out)
+
 CONFIG = "round-high-fifteen_inch"
 SECOND = "cone-none-ground"
 

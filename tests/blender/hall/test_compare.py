@@ -17,6 +17,7 @@ def _cli(*args):
                           timeout=600)
 
 
+@pytest.mark.slow    # (renders or runs a verb)
 def test_noise_intervals_cover_a_reference_render_at_their_claimed_rate(addon):
     """Two 400 lm jar lamps in the test section (bright enough to cross 5-20 lx): the 95 % intervals of 2 x 2 pixel
     block means and readable shares claimed from an 8-sample map (two renders of 4) hold the 256-sample
@@ -56,6 +57,7 @@ def test_noise_intervals_cover_a_reference_render_at_their_claimed_rate(addon):
     assert inside[moving].mean() >= 0.85, (inside[moving].mean(), moving.sum())
 
 
+@pytest.mark.slow    # (renders or runs a verb)
 def test_compare_verb_writes_maps_table_and_summary(tmp_path):
     out = tmp_path / "water"
     result = _cli("compare", "--section", "test", "--a", "jar_spacing=6,poly=off", "--b",
@@ -86,6 +88,7 @@ def test_compare_verb_writes_maps_table_and_summary(tmp_path):
     assert data["dominant"]["a"]["mean"] in ("flame", "profile", "noise")
 
 
+@pytest.mark.slow    # (renders or runs a verb)
 @pytest.mark.parametrize("args, word", [(["--a", "jar_fill=3"], "jar_fill"), (["--b", "colour=red"], "key=value"),
                                         (["--flame-range", "13,5"], "flame-range"),
                                         (["--samples", "1"], "samples")])
@@ -98,6 +101,7 @@ def test_compare_verb_exits_2_on_bad_input_and_writes_nothing(tmp_path, args, wo
     assert not out.exists() and not any(p.name.startswith(".tmp") for p in tmp_path.iterdir())
 
 
+@pytest.mark.slow    # (renders or runs a verb)
 def test_compare_operator_shows_images_overlay_and_bays(addon, tmp_path):
     bpy = addon
     bpy.ops.caustic_cones.build_mosque(section="test")
@@ -157,6 +161,7 @@ def test_compare_operator_refuses_a_bad_output_folder(addon, tmp_path):
     assert len(bpy.data.lights) == lights_before
 
 
+@pytest.mark.slow    # (renders or runs a verb)
 def test_mosque_verb_takes_fixture_and_fill_of_both_kinds_of_lamp(tmp_path):
     out = tmp_path / "hall.blend"
     result = _cli("mosque", "--out", str(out), "--section", "test", "--jar-lamps", "--lamp-spacing", "6",

@@ -125,6 +125,7 @@ def test_far_models_are_cheaper_and_lod_restores_them(lit_hall):
     assert {o.name: (o.data.name, len(o.data.polygons)) for o in models} == near
 
 
+@pytest.mark.slow    # (renders)
 def test_visible_lamp_blocks_no_light_and_casts_no_caustic(addon):
     """Floor irradiance under a lamp, with its visible model and without: equal (outside the model's footprint)."""
     bpy = addon
@@ -159,6 +160,7 @@ def test_visible_lamp_blocks_no_light_and_casts_no_caustic(addon):
     assert not np.allclose(with_models[~outside], without[~outside])       # the camera does see the lamp
 
 
+@pytest.mark.slow    # (renders)
 def test_eevee_shows_glass_oil_and_flame_and_the_cone_stays_the_light(addon, tmp_path):
     """EEVEE, one small render of two equal lamps mirrored about x = 0, the right one with its vessel
     model: away from the vessel the picture is mirror-symmetric (the model neither shadows nor lights

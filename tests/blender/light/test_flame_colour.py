@@ -83,6 +83,7 @@ def _floor(bpy, engine, temperature, samples):
 # Cycles: equal to float rounding. EEVEE: the floor's mean equal to 1e-4, single pixels to 0.5 %: EEVEE's
 # own precision, not the colour's (white vs. white renders identically, 6500 K (near white) vs. white
 # differs by 0.26 % in single pixels; 24 x 24 map, 1 and 4 samples).
+@pytest.mark.slow    # (renders)
 @pytest.mark.parametrize("engine, samples, pixel_rtol, mean_rtol", [("cycles", 2, 1e-5, 1e-6),
                                                                     ("eevee", 1, 1e-2, 5e-4)])
 def test_the_floor_luminance_of_a_flame_coloured_light_is_the_white_one(addon, engine, samples, pixel_rtol,
