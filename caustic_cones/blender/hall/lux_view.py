@@ -174,20 +174,29 @@ class CordobaBayFigures(bpy.types.PropertyGroup):
     difference_high: FloatProperty(name="B - A high (lx)", description="Upper end of the 95 % interval of B - A, in lux")
 
 
+def _lamp_group_properties(prefix, group, side, label, fixture, fill, lamps):
+    """The fields one kind of lamp (``group``: jar or poly) has in set-up ``side``."""
+    return {
+        f"{prefix}_{group}_fixture": EnumProperty(name=f"{label} Fixture", items=FIXTURE_ITEMS, default=fixture,
+                                                  description=f"The study's vessel whose light pattern set-up "
+                                                              f"{side}'s {lamps} use"),
+        f"{prefix}_{group}_fill": FloatProperty(name=f"{label} Fill", default=fill, min=0.0, max=1.0,
+                                                subtype="FACTOR",
+                                                description=f"Water fill of the {lamps}: 0 empty, 0.5 half, 0.9 "
+                                                            "full (the photographed levels); others are "
+                                                            "interpolated"),
+        f"{prefix}_{group}_lumens": FloatProperty(name=f"{label} Flame (lm)", default=10.0, min=0.1, max=1000.0,
+                                                  description=f"Luminous flux of each flame of the {lamps}, in "
+                                                              "lumens (a small oil flame: about 5 to 13 lm)"),
+    }
+
+
 def _setup_properties(prefix, fill):
     side = prefix.upper()
     return {
         f"{prefix}_jar": BoolProperty(name="Jar Lamps", default=True,
                                       description=f"Set-up {side} hangs jar lamps in the lateral bays"),
-        f"{prefix}_jar_fixture": EnumProperty(name="Jar Fixture", items=FIXTURE_ITEMS, default="round",
-                                              description=f"The study's vessel whose light pattern set-up {side}'s "
-                                                          "jar lamps use"),
-        f"{prefix}_jar_fill": FloatProperty(name="Jar Fill", default=fill, min=0.0, max=1.0, subtype="FACTOR",
-                                            description="Water fill of the jar lamps: 0 empty, 0.5 half, 0.9 full "
-                                                        "(the photographed levels); others are interpolated"),
-        f"{prefix}_jar_lumens": FloatProperty(name="Jar Flame (lm)", default=10.0, min=0.1, max=1000.0,
-                                              description="Luminous flux of each jar lamp's flame, in lumens "
-                                                          "(a small oil flame: about 5 to 13 lm)"),
+        **_lamp_group_properties(prefix, "jar", side, "Jar", "round", fill, "jar lamps"),
         f"{prefix}_jar_spacing": FloatProperty(name="Jar Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH",
                                                description="Distance between neighbouring jar lamps of the grid "
                                                            "(0.5 to 50 m)"),
@@ -195,16 +204,7 @@ def _setup_properties(prefix, fill):
                                               description="Height of the jar lamps above the floor (2 to 4 m)"),
         f"{prefix}_poly": BoolProperty(name="Polycandela", default=True,
                                        description=f"Set-up {side} hangs polycandela along the axial nave"),
-        f"{prefix}_poly_fixture": EnumProperty(name="Cup Fixture", items=FIXTURE_ITEMS, default="cone",
-                                               description=f"The study's vessel whose light pattern set-up {side}'s "
-                                                           "polycandelon cups use"),
-        f"{prefix}_poly_fill": FloatProperty(name="Cup Fill", default=fill, min=0.0, max=1.0, subtype="FACTOR",
-                                             description="Water fill of the polycandelon cups: 0 empty, 0.5 half, "
-                                                         "0.9 full (the photographed levels); others are "
-                                                         "interpolated"),
-        f"{prefix}_poly_lumens": FloatProperty(name="Cup Flame (lm)", default=10.0, min=0.1, max=1000.0,
-                                               description="Luminous flux of each cup's flame, in lumens (a small "
-                                                           "oil flame: about 5 to 13 lm)"),
+        **_lamp_group_properties(prefix, "poly", side, "Cup", "cone", fill, "polycandelon cups"),
         f"{prefix}_poly_height": FloatProperty(name="Tray Height", default=3.5, min=2.0, max=6.0, unit="LENGTH",
                                                description="Height of the polycandela trays above the floor "
                                                            "(2 to 6 m)"),
