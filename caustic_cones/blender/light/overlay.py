@@ -132,11 +132,29 @@ def _toggled(self, context):
     set_shown(self.show_cones)
 
 
+def _lamp_picked(settings, context):
+    """Make the lamp picked in the sidebar list the active, only selected object (as clicking it in the Outliner)."""
+    scene = context.scene
+    if scene is None or not 0 <= settings.lamp_index < len(scene.objects):
+        return
+    obj = scene.objects[settings.lamp_index]
+    view_layer = context.view_layer
+    if obj.name not in view_layer.objects:      # hidden from this view layer (excluded collection)
+        return
+    for other in view_layer.objects.selected:
+        other.select_set(False)
+    obj.select_set(True)
+    view_layer.objects.active = obj
+
+
 class CausticConesViewSettings(bpy.types.PropertyGroup):
     """Display settings of this session (the window manager's: not saved in the .blend, off on every load)."""
     show_cones: bpy.props.BoolProperty(
         name="Show Cones", default=False, update=_toggled,
         description="Draw each Caustic Cone's cone and its ring on the floor in the 3D View (not in renders)")
+    lamp_index: bpy.props.IntProperty(
+        name="Lamp", default=-1, update=_lamp_picked,
+        description="The lamp picked in the sidebar's list (it becomes the active, selected object)")
 
 
 classes = (CausticConesViewSettings,)

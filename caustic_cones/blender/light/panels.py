@@ -10,6 +10,7 @@ import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
 from ...core.units import LUMENS_PER_WATT
+from ..tags import JAR_ROLE, POLY_ROLE, ROLE_KEY
 from . import cycles, lights, properties
 
 
@@ -154,8 +155,66 @@ class DATA_PT_caustic_cone(bpy.types.Panel):
         draw_settings(self.layout, context.light, context)
 
 
+# The lamp groups the sidebar list counts and filters by: the role a placement tags its cones with.
+LAMP_GROUPS = (("ALL", "All Lamps", "Every Caustic Cone light of the scene"),
+               (JAR_ROLE, "Jar Lamps", "The jar lamps Place Jar Lamps hung"),
+               (POLY_ROLE, "Polycandela Cups", "The cups of the polycandela Place Polycandela hung"),
+               ("OTHER", "Other", "Caustic Cones added by hand or from a script"))
+
+
+def lamp_group(obj):
+    """Which of LAMP_GROUPS (not ALL) the cone ``obj`` belongs to."""
+    role = obj.get(ROLE_KEY)
+    return role if role in (JAR_ROLE, POLY_ROLE) else "OTHER"
+
+
+def group_counts(cones):
+    """{group: number of cones} for the groups that have any, in LAMP_GROUPS' order."""
+    counts = {}
+    for obj in cones:
+        counts[lamp_group(obj)] = counts.get(lamp_group(obj), 0) + 1
+    return {key: counts[key] for key, _, _ in LAMP_GROUPS if key in counts}
+
+
+class CAUSTIC_CONES_UL_lamps(bpy.types.UIList):
+    """The scene's Caustic Cone lights, one row each, filtered by name and by lamp group"""
+
+    filter_group: bpy.props.EnumProperty(name="Group", items=LAMP_GROUPS, default="ALL",
+                                         description="Show only the lamps of this group")
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
+        settings = item.data.caustic_cone
+        row = layout.row(align=True)
+        row.label(text=item.name, icon="LIGHT_SPOT")
+        row.label(text=iface_("{}, fill {:.2f}, {:.3g} lm").format(settings.fixture or "?", settings.fill,
+                                                                  settings.lumens), translate=False)
+
+    def draw_filter(self, context, layout):
+        row = layout.row()
+        row.prop(self, "filter_name", text="")
+        row.prop(self, "filter_group", text="")
+
+    def filter_items(self, context, data, propname):
+        objects = getattr(data, propname)
+        helper = bpy.types.UI_UL_list           # Blender's own name filter (wildcards) and sort
+        by_name = helper.filter_items_by_name(self.filter_name, self.bitflag_filter_item, objects, "name") \
+            if self.filter_name else [self.bitflag_filter_item] * len(objects)
+        flags = [flag if flag and lights.is_caustic_cone(obj)
+                 and (self.filter_group == "ALL" or lamp_group(obj) == self.filter_group) else 0
+                 for flag, obj in zip(by_name, objects)]
+        return flags, helper.sort_items_by_name(objects, "name") if self.use_filter_sort_alpha else []
+
+
+def active_lamp(scene, window_manager, cones):
+    """The lamp picked in the list, else the first lamp (None when there is none)."""
+    index = window_manager.caustic_cones.lamp_index if window_manager is not None else -1
+    if 0 <= index < len(scene.objects) and lights.is_caustic_cone(scene.objects[index]):
+        return scene.objects[index]
+    return cones[0] if cones else None
+
+
 def draw_scene_list(layout, scene, window_manager=None):
-    """The sidebar list: every Caustic Cone light with its fixture, fill, height and power."""
+    """The sidebar list: the scene's Caustic Cones counted per group, a filterable list, and the picked lamp."""
     if window_manager is not None:
         layout.prop(window_manager.caustic_cones, "show_cones")
     cones = lights.caustic_cone_lights(scene)
@@ -163,14 +222,20 @@ def draw_scene_list(layout, scene, window_manager=None):
         layout.label(text="No Caustic Cone lights in this scene")
         layout.operator("object.caustic_cone_add", icon="ADD")
         return
-    for obj in cones:
-        settings = obj.data.caustic_cone
-        box = layout.box()
-        box.label(text=obj.name, icon="LIGHT_SPOT")
-        box.label(text=iface_("{}, fill {:.2f}, height {}").format(settings.fixture or "?", settings.fill,
-                                                                   scene_length(scene, settings.height)),
-                  translate=False)
-        draw_flame(box, settings, "lumens", "power")
+    names = {key: name for key, name, _ in LAMP_GROUPS}
+    layout.label(text=", ".join(iface_("{}: {:d}").format(names[key], count)
+                                for key, count in group_counts(cones).items()), translate=False)
+    if window_manager is not None:
+        layout.template_list("CAUSTIC_CONES_UL_lamps", "", scene, "objects", window_manager.caustic_cones,
+                             "lamp_index", rows=6)
+    obj = active_lamp(scene, window_manager, cones)
+    settings = obj.data.caustic_cone
+    box = layout.box()
+    box.label(text=obj.name, icon="LIGHT_SPOT")
+    box.label(text=iface_("{}, fill {:.2f}, height {}").format(settings.fixture or "?", settings.fill,
+                                                               scene_length(scene, settings.height)),
+              translate=False)
+    draw_flame(box, settings, "lumens", "power")
 
 
 class VIEW3D_PT_caustic_cones(bpy.types.Panel):
@@ -233,7 +298,7 @@ class VIEW3D_PT_caustic_cones_help(bpy.types.Panel):
         draw_help(self.layout)
 
 
-classes = (CAUSTIC_CONES_MT_builtin_profiles, DATA_PT_caustic_cone, VIEW3D_PT_caustic_cones,
+classes = (CAUSTIC_CONES_MT_builtin_profiles, CAUSTIC_CONES_UL_lamps, DATA_PT_caustic_cone, VIEW3D_PT_caustic_cones,
            VIEW3D_PT_caustic_cones_help)
 
 
