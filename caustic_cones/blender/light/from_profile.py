@@ -19,8 +19,10 @@ from ...core.apparatus import load_apparatus
 from ...core.errors import InputError
 from ...data import APPARATUS
 from ...lamp_profiles import description
+from ..lamps.place import DEFAULT_LUMENS
 from ..lamps.vessel_model import add_vessel_model
 from . import lights
+from .operators import flame_watts
 
 FIXTURE_NAME = "drawn"
 
@@ -91,8 +93,11 @@ class OBJECT_OT_caustic_cone_from_profile(bpy.types.Operator):
                         description="Water fill, 0 (oil only) to 1 (the apparatus' [liquid] formulas)")
     height: FloatProperty(name="Height", default=2.0, min=0.0, max=10.0, unit="LENGTH",
                           description="Height of the vessel's lowest point above the floor (the 3D cursor) (m)")
-    power: FloatProperty(name="Flame Power", default=1.0, min=1e-6, unit="POWER",
-                         description="Radiant flux of the flame (W)")
+    lumens: FloatProperty(name="Flame (lm)", default=DEFAULT_LUMENS, min=1e-3, soft_max=1000.0,
+                          description="Light of the flame in lumens: a small oil flame gives about 5 to 13 lm")
+    power: FloatProperty(name="Flame Power (W)", default=0.0, unit="POWER", options={"HIDDEN", "SKIP_SAVE"},
+                         description="For scripts: the flame's radiant flux in W; when given it replaces the "
+                                     "lumens (683 lm per W)")
     rays: IntProperty(name="Rays", default=description.RAYS, min=1000, max=5_000_000,
                       description="Flame rays traced through the vessel (more: less noise, slower)")
     add_model: BoolProperty(name="Vessel Model", default=True,
@@ -114,7 +119,7 @@ class OBJECT_OT_caustic_cone_from_profile(bpy.types.Operator):
             points = profile_points(context.active_object, context.evaluated_depsgraph_get())
             obj, _ = caustic_cone_from_points(
                 context.scene, points, wall=self.wall, bottom=self.bottom, glass_ior=self.glass_ior,
-                fill=self.fill, height=self.height, power=self.power, floor=tuple(context.scene.cursor.location),
+                fill=self.fill, height=self.height, power=flame_watts(self), floor=tuple(context.scene.cursor.location),
                 collection=context.collection, rays=self.rays, model=self.add_model)
         except (InputError, ValueError) as error:
             self.report({"ERROR"}, str(error))

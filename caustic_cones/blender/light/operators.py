@@ -12,6 +12,12 @@ def _builtin_items(self, context):
     return properties.builtin_items(self, context)
 
 
+def flame_watts(operator):
+    """The flame's radiant flux an Add operator asks for: its hidden ``power`` (W) when a script set it, else its
+    ``lumens`` (683 lm per W)."""
+    return operator.power if operator.properties.is_property_set("power") else lumens_to_watts(operator.lumens)
+
+
 class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
     """Add a Caustic Cone: a lamp's fitted radial intensity profile as a light (Cycles and EEVEE)"""
     bl_idname = "object.caustic_cone_add"
@@ -75,7 +81,7 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
         layout.prop(self, "location")
 
     def execute(self, context):
-        power = self.power if self.properties.is_property_set("power") else lumens_to_watts(self.lumens)
+        power = flame_watts(self)
         fill = properties.fill_preset_value(self.fill_preset, self.fill)
         try:
             if self.source == "PREDICTED":

@@ -49,6 +49,15 @@ def test_a_drawn_beaker_becomes_a_caustic_cone_with_its_vessel(addon):
     assert panels.description_note(light.data).startswith("From the description alone")
 
 
+def test_a_drawn_vessel_starts_at_the_halls_flame(addon):
+    bpy = addon
+    from caustic_cones.blender.lamps.place import DEFAULT_LUMENS
+    _curve(bpy, BEAKER)
+    assert bpy.ops.object.caustic_cone_from_profile(rays=4000, add_model=False) == {"FINISHED"}
+    settings = bpy.context.view_layer.objects.active.data.caustic_cone
+    assert settings.lumens == pytest.approx(DEFAULT_LUMENS) and DEFAULT_LUMENS == pytest.approx(10.0)
+
+
 @pytest.mark.parametrize("points, message", [
     ([(0.0, 0.0), (0.04, 0.0), (0.02, 0.05), (0.05, 0.03), (0.06, 0.1)], "goes down"),
     ([(0.01, 0.0), (0.04, 0.0), (0.04, 0.1)], "must start on the axis"),
@@ -60,7 +69,8 @@ def test_a_bad_profile_reports_an_error_and_creates_nothing(addon, points, messa
     before = datablock_counts(bpy)
     reports = []
     from caustic_cones.blender.light.from_profile import OBJECT_OT_caustic_cone_from_profile as Operator
-    fake = types.SimpleNamespace(wall=0.003, bottom=0.004, glass_ior=1.52, fill=0.5, height=2.0, power=1.0,
+    fake = types.SimpleNamespace(wall=0.003, bottom=0.004, glass_ior=1.52, fill=0.5, height=2.0, lumens=10.0,
+                                 power=0.0, properties=types.SimpleNamespace(is_property_set=lambda name: False),
                                  rays=4000, add_model=True,
                                  report=lambda kind, text: reports.append((kind, text)))
     assert Operator.execute(fake, bpy.context) == {"CANCELLED"}
