@@ -2,7 +2,7 @@
 import caustic_cones
 
 CLASS_NAMES = ("OBJECT_OT_caustic_cone_add", "LIGHT_OT_caustic_cone_sync", "OBJECT_OT_caustic_cone_from_profile",
-               "DATA_PT_caustic_cone", "VIEW3D_PT_caustic_cones")
+               "DATA_PT_caustic_cone", "DATA_PT_caustic_cone_details", "VIEW3D_PT_caustic_cones")
 # Add > Light: Caustic Cone, Caustic Cone from Profile
 MENU_ENTRIES = 2
 

@@ -81,8 +81,6 @@ def draw_settings(layout, light, context=None):
     layout.prop(settings, "flame_temperature")
     flux = settings.power * settings.profile_flux
     layout.label(text=iface_("Emits {:.4g} W ({:.4g} lm)").format(flux, flux * LUMENS_PER_WATT), translate=False)
-    layout.label(text=iface_("Light Power {:.4g} W: the node tree's scale, 4\u03c0 \u00d7 peak W/sr per W of flame "
-                             "(locked)").format(light.energy), translate=False)
     column = layout.column(heading="Lamp")
     if settings.source == "PREDICTED":
         column.prop(settings, "lamp_fixture")
@@ -97,6 +95,18 @@ def draw_settings(layout, light, context=None):
         scene = getattr(context, "scene", None) or bpy.context.scene
         column.label(text=iface_("Made for: {} fixture, fill {:.2f}, height {}").format(
             settings.fixture or "?", settings.fill, scene_length(scene, settings.height)), translate=False)
+    if settings.status:
+        layout.label(text=settings.status, icon="ERROR")
+    layout.operator("light.caustic_cone_sync", icon="FILE_REFRESH")
+    layout.operator("object.caustic_cone_to_ies_light", icon="LIGHT_POINT")
+
+
+def draw_details(layout, light):
+    """The Details sub-panel: how each engine draws the lamp (the renderers' settings, not the lamp's)."""
+    settings = light.caustic_cone
+    layout.use_property_split = True
+    layout.label(text=iface_("Light Power {:.4g} W: the node tree's scale, 4\u03c0 \u00d7 peak W/sr per W of flame "
+                             "(locked)").format(light.energy), translate=False)
     box = layout.box()
     box.label(text="EEVEE (drawn with spot lights)")
     box.prop(settings, "eevee_tolerance")
@@ -111,10 +121,6 @@ def draw_settings(layout, light, context=None):
     box.prop(settings, "near_surfaces")
     box.label(text=iface_("Pattern curve: {:d} points, {:.2f}\N{DEGREE SIGN} apart").format(
         cycles.TABLE_NODES, cycles.TABLE_STEP_DEG), translate=False)
-    if settings.status:
-        layout.label(text=settings.status, icon="ERROR")
-    layout.operator("light.caustic_cone_sync", icon="FILE_REFRESH")
-    layout.operator("object.caustic_cone_to_ies_light", icon="LIGHT_POINT")
 
 
 def _profile_note(settings):
@@ -140,8 +146,8 @@ class CAUSTIC_CONES_MT_builtin_profiles(bpy.types.Menu):
             self.layout.prop_enum(light.caustic_cone, "builtin", name)
 
 
-class DATA_PT_caustic_cone(bpy.types.Panel):
-    bl_label = "Caustic Cone"
+class CausticConeLightPanel:
+    """What the Light properties panels of a Caustic Cone share (as Blender's own DataButtonsPanel)."""
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
     bl_context = "data"
@@ -151,8 +157,21 @@ class DATA_PT_caustic_cone(bpy.types.Panel):
         light = getattr(context, "light", None)
         return light is not None and light.caustic_cone.is_caustic_cone
 
+
+class DATA_PT_caustic_cone(CausticConeLightPanel, bpy.types.Panel):
+    bl_label = "Caustic Cone"
+
     def draw(self, context):
         draw_settings(self.layout, context.light, context)
+
+
+class DATA_PT_caustic_cone_details(CausticConeLightPanel, bpy.types.Panel):
+    bl_label = "Details"
+    bl_parent_id = "DATA_PT_caustic_cone"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        draw_details(self.layout, context.light)
 
 
 # The lamp groups the sidebar list counts and filters by: the role a placement tags its cones with.
@@ -298,8 +317,8 @@ class VIEW3D_PT_caustic_cones_help(bpy.types.Panel):
         draw_help(self.layout)
 
 
-classes = (CAUSTIC_CONES_MT_builtin_profiles, CAUSTIC_CONES_UL_lamps, DATA_PT_caustic_cone, VIEW3D_PT_caustic_cones,
-           VIEW3D_PT_caustic_cones_help)
+classes = (CAUSTIC_CONES_MT_builtin_profiles, CAUSTIC_CONES_UL_lamps, DATA_PT_caustic_cone, DATA_PT_caustic_cone_details,
+           VIEW3D_PT_caustic_cones, VIEW3D_PT_caustic_cones_help)
 
 
 # Registers in order, unregisters in reverse.

@@ -132,7 +132,7 @@ def test_the_near_surfaces_field_and_its_tooltip(addon):
     assert "within about half a metre" in rna.description and "a desk, a step, a column base" in rna.description
     obj = lights.add_caustic_cone(bpy.context.scene, "test_ring", power=1.0)
     layout = RecordingLayout()
-    draw_panel(panels.DATA_PT_caustic_cone, layout,
+    draw_panel(panels.DATA_PT_caustic_cone_details, layout,
                types.SimpleNamespace(light=obj.data, scene=bpy.context.scene, workspace=WORKSPACE))
     assert "near_surfaces" in layout.props()
 

@@ -15,15 +15,24 @@ def test_light_properties_section(addon):
     assert not panels.DATA_PT_caustic_cone.poll(types.SimpleNamespace(light=None))
     layout = RecordingLayout()
     draw_panel(panels.DATA_PT_caustic_cone, layout, context)
-    ours = ["source", "lumens", "flame_temperature", "eevee_tolerance", "eevee_max_spots", "eevee_cutoff_distance"]
-    assert layout.props()[:len(ours)] == ours
+    assert layout.props()[:3] == ["source", "lumens", "flame_temperature"]
     assert any(c[0] == "menu" for c in layout.calls)             # the built-in profile menu
-    assert "Pattern curve: 257 points, 0.70\N{DEGREE SIGN} apart" in layout.labels()
-    assert "near_surfaces" in layout.props()                    # Cycles: the light near surfaces (off)
     settings = obj.data.caustic_cone
     assert f"= {0.7 * 1000:.2f} mW" in layout.labels()
-    assert f"{settings.bundle_size} spot lights, floor error {100 * settings.bundle_error:.2f} %" in layout.labels()
     assert layout.operators()[0] == "light.caustic_cone_sync"
+    # the engines' settings and the node tree's scale are behind Details, closed by default
+    engine_words = ("eevee_tolerance", "eevee_max_spots", "eevee_cutoff_distance", "eevee_shadows", "near_surfaces")
+    assert not set(engine_words) & set(layout.props())
+    assert not any(text.startswith("Light Power") for text in layout.labels())
+    assert panels.DATA_PT_caustic_cone_details.bl_parent_id == "DATA_PT_caustic_cone"
+    assert "DEFAULT_CLOSED" in panels.DATA_PT_caustic_cone_details.bl_options
+    assert panels.DATA_PT_caustic_cone_details.poll(context)
+    details = RecordingLayout()
+    draw_panel(panels.DATA_PT_caustic_cone_details, details, context)
+    assert details.props() == list(engine_words)
+    assert "Pattern curve: 257 points, 0.70\N{DEGREE SIGN} apart" in details.labels()
+    assert f"{settings.bundle_size} spot lights, floor error {100 * settings.bundle_error:.2f} %" in details.labels()
+    assert any(text.startswith("Light Power") for text in details.labels())
     settings.source = "JSON"        # a file source without a path: the panel shows the problem
     layout = RecordingLayout()
     draw_panel(panels.DATA_PT_caustic_cone, layout, context)

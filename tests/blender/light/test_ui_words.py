@@ -58,7 +58,8 @@ def test_light_panel_fields_have_labels_and_tooltips(addon):
         for preset in ("HALF", "CUSTOM"):
             obj.data.caustic_cone.fill_preset = preset
             layout = RecordingLayout()
-            panels.DATA_PT_caustic_cone.draw(types.SimpleNamespace(layout=layout), context)
+            for panel in (panels.DATA_PT_caustic_cone, panels.DATA_PT_caustic_cone_details):
+                panel.draw(types.SimpleNamespace(layout=layout), context)
             for data, name in _fields(layout):
                 _check_words(data, name)
                 drawn.add(name)
