@@ -192,20 +192,23 @@ def _lamp_group_properties(prefix, group, side, label, fixture, fill, lamps):
 
 
 def _setup_properties(prefix, fill):
+    # spacing and heights have soft limits only: the set-up refuses a value past them with an error (a hard limit
+    # would clamp it without a word)
     side = prefix.upper()
     return {
         f"{prefix}_jar": BoolProperty(name="Jar Lamps", default=True,
                                       description=f"Set-up {side} hangs jar lamps in the lateral bays"),
         **_lamp_group_properties(prefix, "jar", side, "Jar", "round", fill, "jar lamps"),
-        f"{prefix}_jar_spacing": FloatProperty(name="Jar Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH",
+        f"{prefix}_jar_spacing": FloatProperty(name="Jar Spacing", default=3.1, soft_min=0.5, soft_max=50.0,
+                                               unit="LENGTH",
                                                description="Distance between neighbouring jar lamps of the grid "
                                                            "(0.5 to 50 m)"),
-        f"{prefix}_jar_height": FloatProperty(name="Jar Height", default=3.0, min=2.0, max=4.0, unit="LENGTH",
+        f"{prefix}_jar_height": FloatProperty(name="Jar Height", default=3.0, soft_min=2.0, soft_max=4.0, unit="LENGTH",
                                               description="Height of the jar lamps above the floor (2 to 4 m)"),
         f"{prefix}_poly": BoolProperty(name="Polycandela", default=True,
                                        description=f"Set-up {side} hangs polycandela along the axial nave"),
         **_lamp_group_properties(prefix, "poly", side, "Cup", "cone", fill, "polycandelon cups"),
-        f"{prefix}_poly_height": FloatProperty(name="Tray Height", default=3.5, min=2.0, max=6.0, unit="LENGTH",
+        f"{prefix}_poly_height": FloatProperty(name="Tray Height", default=3.5, soft_min=2.0, soft_max=6.0, unit="LENGTH",
                                                description="Height of the polycandela trays above the floor "
                                                            "(2 to 6 m)"),
     }

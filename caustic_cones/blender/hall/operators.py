@@ -103,10 +103,13 @@ class CAUSTIC_CONES_OT_place_jar_lamps(_PlaceLamps, bpy.types.Operator):
     bl_idname = "caustic_cones.place_jar_lamps"
     bl_label = "Place Jar Lamps"
 
-    spacing: bpy.props.FloatProperty(name="Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH",
-                                     description="Distance between neighbouring lamps of the grid in each bay")
-    height: bpy.props.FloatProperty(name="Hanging Height", default=3.0, min=2.0, max=4.0, unit="LENGTH",
-                                    description="Height of the lamp's lowest point above the floor")
+    # soft limits only: a value past them reaches the placement, which refuses it with an error, where a hard
+    # limit would have placed the lamps at the limit without a word
+    spacing: bpy.props.FloatProperty(name="Spacing", default=3.1, soft_min=0.5, soft_max=50.0, unit="LENGTH",
+                                     description="Distance between neighbouring lamps of the grid in each bay "
+                                                 "(0.5 to 50 m)")
+    height: bpy.props.FloatProperty(name="Hanging Height", default=3.0, soft_min=2.0, soft_max=4.0, unit="LENGTH",
+                                    description="Height of the lamp's lowest point above the floor (2 to 4 m)")
     fixture: bpy.props.EnumProperty(name="Fixture", items=FIXTURE_ITEMS, default="round",
                                     description="The glass vessel of the lamps")
 
@@ -127,9 +130,9 @@ class CAUSTIC_CONES_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
     bl_idname = "caustic_cones.place_polycandela"
     bl_label = "Place Polycandela"
 
-    height: bpy.props.FloatProperty(name="Tray Height", default=3.5, min=2.0, max=6.0, unit="LENGTH",
-                                    description="Height of the bronze tray above the floor (its cone-shaped "
-                                                "glass cups hang through it)")
+    height: bpy.props.FloatProperty(name="Tray Height", default=3.5, soft_min=2.0, soft_max=6.0, unit="LENGTH",
+                                    description="Height of the bronze tray above the floor, 2 to 6 m (its "
+                                                "cone-shaped glass cups hang through it)")
     large: bpy.props.IntProperty(name="Large Trays", default=4, min=0, max=100,
                                  description="How many trays nearest the maqsura are very large (al-Maqqari: four)")
 

@@ -11,6 +11,7 @@ from numpy.testing import assert_allclose
 from caustic_cones.scene.plan import plan_for_section
 from caustic_cones.scene.tray_occlusion import ring_layout
 from caustic_cones.core.errors import InputError
+from tests.conftest import datablock_counts
 
 pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
 
@@ -263,3 +264,31 @@ def test_full_hall_with_over_300_cones_renders_in_cycles(addon):
     scene.cycles.samples = 1
     image, _ = render_to_array(scene)
     assert np.isfinite(image).all() and image.max() > 0
+
+
+@pytest.mark.parametrize("operator, settings", [
+    ("place_jar_lamps", {"height": 1.0}), ("place_jar_lamps", {"height": 4.5}), ("place_jar_lamps", {"spacing": 0.2}),
+    ("place_polycandela", {"height": 7.0}), ("place_polycandela", {"height": 1.5}),
+])
+def test_a_lamp_setting_past_its_limits_is_refused_not_clamped(addon, operator, settings):
+    """Blender clamps a value at a property's hard limit without a word (a 1 m jar lamp hung at 2 m): the limits
+    are soft, and the placement refuses what lies past them."""
+    bpy = addon
+    bpy.ops.caustic_cones.build_mosque(section="test")
+    before = datablock_counts(bpy)
+    with pytest.raises(RuntimeError, match=r"must be in \[") as error:
+        getattr(bpy.ops.caustic_cones, operator)(**settings)
+    assert "\n" not in str(error.value).strip().split("Error: ", 1)[-1]
+    assert datablock_counts(bpy) == before
+
+
+def test_a_compared_setup_past_its_limits_is_refused(addon):
+    bpy = addon
+    bpy.ops.caustic_cones.build_mosque(section="test")
+    settings = bpy.context.scene.caustic_cones_lux
+    settings.a_jar_height = 1.0
+    assert settings.a_jar_height == pytest.approx(1.0)          # kept as typed, not clamped to 2 m
+    before = datablock_counts(bpy)
+    with pytest.raises(RuntimeError, match=r"jar_height must be in \[2.0, 4.0\], got 1.0"):
+        bpy.ops.caustic_cones.compare_setups()
+    assert datablock_counts(bpy) == before
