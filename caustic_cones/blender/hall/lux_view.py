@@ -186,8 +186,8 @@ def _lamp_group_properties(prefix, group, side, label, fixture, fill, lamps):
                                                             "full (the photographed levels); others are "
                                                             "interpolated"),
         f"{prefix}_{group}_lumens": FloatProperty(name=f"{label} Flame (lm)", default=10.0, min=0.1, max=1000.0,
-                                                  description=f"Luminous flux of each flame of the {lamps}, in "
-                                                              "lumens (a small oil flame: about 5 to 13 lm)"),
+                                                  description=f"Luminous flux of each flame of the {lamps}, 0.1 "
+                                                              "to 1000 lm (a small oil flame: about 5 to 13 lm)"),
     }
 
 
