@@ -9,7 +9,7 @@ are left alone (they cannot be edited here).
 
 Both events tag the objects concerned for a transform update (a child losing its
 parent, a new object), so the handler looks only at the depsgraph's
-transform-updated objects instead of every object in the file: an update that
+updated objects instead of every object in the file: an update that
 adds one lamp to a scene of N costs O(updated objects), not O(N) Python calls.
 :func:`repair` without a depsgraph is the full rescan.
 """
@@ -21,25 +21,50 @@ from . import eevee
 _busy = {"flag": False}
 
 
-def _transform_updated_objects(depsgraph):
-    return [update.id.original for update in depsgraph.updates
-            if update.is_updated_transform and isinstance(update.id, bpy.types.Object)]
+def _updated_objects(depsgraph):
+    """(transform-updated, shading-updated) original objects of ``depsgraph``'s updates.
+
+    Read all at once, before anything is changed: an update's evaluated ID points at its original, and once a
+    repair removes an object (a rebuilt bundle's old lights) the updates that named it point at freed memory
+    (Blender then returned a bare ``ID`` or crashed).
+    """
+    transformed, shaded = [], []
+    for update in depsgraph.updates:
+        evaluated = update.id
+        if not isinstance(evaluated, bpy.types.Object):
+            continue
+        original = evaluated.original
+        if not isinstance(original, bpy.types.Object):
+            continue
+        if update.is_updated_transform:
+            transformed.append(original)
+        if update.is_updated_shading:
+            shaded.append(original)
+    return transformed, shaded
 
 
-def _shading_updated_cones(depsgraph):
-    from . import lights
-    return [update.id.original for update in depsgraph.updates
-            if update.is_updated_shading and isinstance(update.id, bpy.types.Object)
-            and lights.is_caustic_cone(update.id.original) and eevee.BUNDLE_KEY not in update.id.original.keys()]
+def _alive(obj):
+    """False if ``obj`` was removed since it was listed (its Python wrapper then raises ReferenceError)."""
+    try:
+        obj.name
+    except ReferenceError:
+        return False
+    return True
 
 
 def repair(scene=None, depsgraph=None):
     """Delete orphaned bundle lights and rebuild missing bundles; returns (deleted, rebuilt).
 
-    With a ``depsgraph`` only its transform-updated objects are checked, otherwise every object.
+    With a ``depsgraph`` only its updated objects are checked, otherwise every object.
+    A cone whose light other objects share (a linked duplicate) gets its own bundle only; a cone
+    with a light of its own (a full duplicate) is rebuilt whole (its copied tree's drivers
+    still read the light it was copied from).
     """
     from . import lights
-    candidates = list(bpy.data.objects) if depsgraph is None else _transform_updated_objects(depsgraph)
+    if depsgraph is None:
+        candidates = shaded = list(bpy.data.objects)
+    else:
+        candidates, shaded = _updated_objects(depsgraph)
     cones = [obj for obj in candidates if eevee.BUNDLE_KEY not in obj.keys() and lights.is_caustic_cone(obj)
              and lights.is_editable(obj)]
     orphans = [obj for obj in candidates if eevee.BUNDLE_KEY in obj.keys() and obj.parent is None and obj.is_editable]
@@ -62,11 +87,14 @@ def repair(scene=None, depsgraph=None):
     for obj in cones:
         settings = obj.data.caustic_cone
         if settings.profile_json and bundle_size[obj.name] != settings.bundle_size:
-            lights.sync(obj)
+            if obj.data.users > 1:
+                lights.rebuild_bundle(obj)
+            else:
+                lights.sync(obj)
             rebuilt += 1
-    linked = list(bpy.data.objects) if depsgraph is None else _shading_updated_cones(depsgraph)
-    for obj in linked:
-        if lights.is_caustic_cone(obj) and eevee.BUNDLE_KEY not in obj.keys() and lights.is_editable(obj):
+    for obj in shaded:
+        if _alive(obj) and lights.is_caustic_cone(obj) and eevee.BUNDLE_KEY not in obj.keys() \
+                and lights.is_editable(obj):
             eevee.sync_light_linking(obj)
     return len(orphans), rebuilt
 

@@ -237,6 +237,19 @@ def sync(light, *, _profile=None, _new_object=None, _collection=None):
     return bundle
 
 
+def rebuild_bundle(obj):
+    """Build the EEVEE bundle of one object of a Caustic Cone light from the light's stored settings (the
+    light itself and its other objects untouched: a linked duplicate shares them); returns the SpotBundle."""
+    light = obj.data
+    check_editable(light, [obj])
+    settings = light.caustic_cone
+    bundle = _fitted_bundle(settings.profile_json, get_profile(light), settings.eevee_tolerance,
+                            settings.eevee_max_spots)
+    with _Quiet():
+        eevee.build_bundle(obj, bundle)
+    return bundle
+
+
 def near_source(light, profile):
     """(crossing-cone profile, the light origin below its flame in m) the near-surfaces table is made from.
 
