@@ -170,6 +170,8 @@ class _Convert:
             if animated:
                 self.report({"WARNING"}, f"{made[-1].name!r}: the flame power's animation (flicker) is not "
                                          f"carried over; the light has the current power")
+        # Removed originals stay in the view layer's object list (as None) until it is synced again.
+        context.view_layer.update()
         for obj in context.view_layer.objects:
             obj.select_set(obj in made)
         context.view_layer.objects.active = made[-1]

@@ -124,3 +124,28 @@ def test_operators_poll_convert_keep_and_refuse(addon):
         bpy.ops.object.ies_light_to_caustic_cone()
     assert "Traceback" not in str(report.value)
     assert datablock_counts(bpy) == before
+
+
+def test_operators_replace_by_default_and_select_the_new_light(addon):
+    bpy = addon
+    from caustic_cones.blender.light import convert, eevee, lights
+    scene = bpy.context.scene
+    cone = lights.add_caustic_cone(scene, "test_ring", power=0.5, location=(1.0, 2.0, 3.0))
+    bystander = bpy.data.objects.new("bystander", None)
+    scene.collection.objects.link(bystander)
+    for obj in scene.objects:
+        obj.select_set(obj in (cone, bystander))
+    bpy.context.view_layer.objects.active = cone
+    assert bpy.ops.object.caustic_cone_to_ies_light() == {"FINISHED"}
+    ies = bpy.context.view_layer.objects.active
+    assert convert.is_ies_light(ies) and ies.name == "Caustic Cone"
+    assert tuple(ies.location) == pytest.approx((1.0, 2.0, 3.0))
+    assert not [obj for obj in bpy.data.objects if lights.is_caustic_cone(obj) or eevee.BUNDLE_KEY in obj.keys()]
+    assert list(bpy.context.selected_objects) == [ies]          # the new light selected, the bystander not
+    assert bpy.ops.object.ies_light_to_caustic_cone() == {"FINISHED"}
+    back = bpy.context.view_layer.objects.active
+    assert lights.is_caustic_cone(back) and back.name == "Caustic Cone"
+    assert back.data.caustic_cone.power == pytest.approx(0.5, rel=1e-6)
+    assert not [obj for obj in bpy.data.objects if convert.is_ies_light(obj)]
+    assert list(bpy.context.selected_objects) == [back]
+    assert len(eevee.bundle_children(back)) == back.data.caustic_cone.bundle_size > 1
