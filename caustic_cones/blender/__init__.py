@@ -26,6 +26,10 @@ def _loaded():
     return [importlib.import_module(f"{__name__}.{name}") for name in modules]
 
 
+# The modules registered now, in order: unregister() undoes exactly these, so a second call does nothing.
+_registered = []
+
+
 def register():
     done = []
     try:
@@ -36,8 +40,10 @@ def register():
         for module in reversed(done):
             module.unregister()
         raise
+    _registered[:] = done
 
 
 def unregister():
-    for module in reversed(_loaded()):
+    done, _registered[:] = list(_registered), []
+    for module in reversed(done):
         module.unregister()

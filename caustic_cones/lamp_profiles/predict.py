@@ -188,6 +188,8 @@ class ProfileSet:
         by_fill = self.profiles[fixture]
         fills = sorted(by_fill)
         fill = float(fill)
+        if not math.isfinite(fill):     # NaN passes every comparison below and indexes past the fills
+            raise InputError(f"fill must be a finite number, got {fill!r}")
         outside = not (fills[0] - FILL_MATCH <= fill <= fills[-1] + FILL_MATCH)
         captured = captured_fill(fills, fill)
         if captured is not None:

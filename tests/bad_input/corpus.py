@@ -998,6 +998,8 @@ OPERATOR_ARGUMENTS = [
     ("non-finite", "height nan", dict(height=math.nan), "height"),
     ("out-of-range", "height 0", dict(height=0.0), "height"),
     ("missing", "JSON source without a file", dict(source="JSON", filepath=""), "no file path"),
+    ("non-finite", "lamp's custom fill nan", dict(source="PREDICTED", fill_preset="CUSTOM", fill=math.nan),
+     "fill must be a finite number"),
 ]
 for _kind, _name, _settings, _fragment in OPERATOR_ARGUMENTS:
     def _operator(bpy, tmp, settings=_settings, fragment=_fragment):

@@ -57,3 +57,15 @@ def test_failed_register_unwinds(blender, monkeypatch):
     else:
         raise AssertionError("register() should fail on a missing module")
     assert _registered(bpy) == [] and not hasattr(bpy.types.Light, "caustic_cone")
+
+
+def test_a_second_unregister_does_nothing(blender):
+    bpy = blender
+    menu, handlers = _menu_draw_functions(bpy), _handlers(bpy)
+    caustic_cones.register()
+    caustic_cones.unregister()
+    caustic_cones.unregister()          # e.g. a script and the Preferences both disabling it
+    assert _registered(bpy) == [] and _menu_draw_functions(bpy) == menu and _handlers(bpy) == handlers
+    caustic_cones.register()            # and it registers again as usual
+    assert _registered(bpy) == list(CLASS_NAMES) + ["CausticConeSettings"]
+    caustic_cones.unregister()
