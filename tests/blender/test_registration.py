@@ -69,3 +69,17 @@ def test_a_second_unregister_does_nothing(blender):
     caustic_cones.register()            # and it registers again as usual
     assert _registered(bpy) == list(CLASS_NAMES) + ["CausticConeSettings"]
     caustic_cones.unregister()
+
+
+def test_every_operator_can_be_undone(addon):
+    bpy = addon
+
+    def subclasses(cls):
+        for sub in cls.__subclasses__():
+            yield sub
+            yield from subclasses(sub)
+
+    ours = {cls.bl_idname: cls for cls in subclasses(bpy.types.Operator)
+            if cls.__module__.startswith("caustic_cones.") and cls.is_registered}
+    assert len(ours) >= 14
+    assert {name for name, cls in ours.items() if "UNDO" not in getattr(cls, "bl_options", set())} == set()

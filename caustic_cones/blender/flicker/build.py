@@ -490,7 +490,7 @@ class OBJECT_OT_caustic_cone_flicker_build(bpy.types.Operator):
     bl_label = "Build Flicker"
     bl_options = {"REGISTER", "UNDO"}
 
-    filepath: StringProperty(name="Flicker Source", subtype="FILE_PATH",
+    filepath: StringProperty(name="Flicker Source", subtype="FILE_PATH", options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                              description="Flicker model or analysis JSON, or a flame video (needs OpenCV); "
                                          "empty: the built-in candle")
     scope: EnumProperty(name="Lights", items=SCOPE_ITEMS, default="SELECTED")

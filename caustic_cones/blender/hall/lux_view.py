@@ -33,6 +33,22 @@ FIXTURE_ITEMS = [("round", "Round", "round globe"), ("cone", "Cone", "truncated 
                  ("flat", "Flat", "flat-bottomed jar")]
 
 
+def chosen_path(path, what):
+    """``path`` (an operator's or a setting's; ``//`` = beside the saved .blend) as an absolute path, or
+    InputError if it names no folder the user chose: empty, or relative (Blender resolves a relative path, and
+    ``//`` in an unsaved file, against the process's working folder, which the user never picked)."""
+    if not path.strip():
+        raise InputError(f"{what}: no path given; choose where to write")
+    if path.startswith("//") and not bpy.data.filepath:
+        raise InputError(f"{what} {path!r} is beside the .blend file, which is not saved yet: "
+                         "save the file first or choose an absolute path")
+    resolved = bpy.path.abspath(path)
+    if not os.path.isabs(resolved):
+        raise InputError(f"{what} {path!r} is a relative path: choose an absolute path "
+                         "(or // for beside the saved .blend file)")
+    return resolved
+
+
 def image_from_rgb(name, rgb):
     """A Blender image holding ``rgb`` (H, W, 3) uint8, row 0 at the top (replaced if it exists)."""
     height, width = rgb.shape[:2]
@@ -204,6 +220,7 @@ class CordobaLuxSettings(bpy.types.PropertyGroup):
                                            "estimates the noise)"),
         "pixel_size": FloatProperty(name="Pixel Size", default=0.25, min=0.01, max=5.0, unit="LENGTH"),
         "out": StringProperty(name="Output Folder", default="//compare", subtype="DIR_PATH",
+                              options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                               description="the comparison's EXR, PNG, CSV and Markdown files (replaced at once)"),
         "show_overlay": BoolProperty(name="Show Lux Overlay", default=True, update=_overlay_switched,
                                      description="the false-colour map on the floor in the viewport (never "
@@ -228,7 +245,7 @@ class CAUSTIC_CONES_OT_compare_setups(bpy.types.Operator):
 
     bl_idname = "caustic_cones.compare_setups"
     bl_label = "Compare Set-ups"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def poll(cls, context):
@@ -248,8 +265,12 @@ class CAUSTIC_CONES_OT_compare_setups(bpy.types.Operator):
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        folder = bpy.path.abspath(settings.out)
-        if not folder or os.path.isfile(folder.rstrip(os.sep)):
+        try:
+            folder = chosen_path(settings.out, "output folder")
+        except InputError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        if os.path.isfile(folder.rstrip(os.sep)):
             self.report({"ERROR"}, f"output folder {settings.out!r} is not a folder")
             return {"CANCELLED"}
         wm = context.window_manager

@@ -161,7 +161,7 @@ class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
 
     bl_idname = "caustic_cones.lux_map"
     bl_label = "Reading Light (Lux Map)"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}
 
     plane_height: bpy.props.FloatProperty(name="Plane Height", default=0.8, min=0.01, max=8.0, unit="LENGTH",
                                           description="0.45 m seated reading, 0.8 m standing")
@@ -171,6 +171,7 @@ class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
     pixel_size: bpy.props.FloatProperty(name="Pixel Size", default=0.1, min=0.01, max=5.0, unit="LENGTH",
                                         description="Size of one map point on the floor plan")
     out: bpy.props.StringProperty(name="Output", default="//lux_map", subtype="FILE_PATH",
+                                  options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                                   description="path prefix: writes PREFIX.exr, PREFIX.png, PREFIX_bays.csv")
 
     @classmethod
@@ -181,8 +182,12 @@ class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
         from ...scene.compare import rows, single
         from ...scene.lux import write_outputs
         from .lux_map import lux_map
-        from .lux_view import show_lux
-        prefix = bpy.path.abspath(self.out)
+        from .lux_view import chosen_path, show_lux
+        try:
+            prefix = chosen_path(self.out, "output")
+        except InputError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
         folder, name = os.path.split(os.path.abspath(prefix))
         try:
             result = lux_map(context.scene, plane_height=self.plane_height, samples=self.samples,

@@ -22,7 +22,7 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
                          description="Where the lamp's light pattern comes from")
     builtin: EnumProperty(name="Built-in Profile", items=_builtin_items,
                           description="A light pattern fitted to photographs of one lamp (fixture, fill)")
-    filepath: StringProperty(name="Profile File", subtype="FILE_PATH",
+    filepath: StringProperty(name="Profile File", subtype="FILE_PATH", options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                              description="A Caustic Cone profile (.json) or photometric (.ies) file")
     lumens: FloatProperty(name="Flame (lm)", default=DEFAULT_LUMENS, min=0.0, soft_max=1000.0,
                           description="Light of the flame in lumens: a small oil flame gives about 5 to 13 lm")

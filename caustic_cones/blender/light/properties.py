@@ -112,6 +112,7 @@ class CausticConeSettings(bpy.types.PropertyGroup):
     builtin: EnumProperty(name="Built-in Profile", items=builtin_items, update=_source_changed,
                           description="A light pattern fitted to photographs of one lamp (fixture, fill)")
     filepath: StringProperty(name="Profile File", subtype="FILE_PATH", update=_source_changed,
+                             options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                              description="A Caustic Cone profile (.json) or photometric (.ies) file")
     profile_json: StringProperty(name="Profile Data", options={"HIDDEN"},
                                  description="The loaded profile (JSON), so the .blend needs no external file")
