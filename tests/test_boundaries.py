@@ -34,6 +34,20 @@ LAYERS = {
 }
 
 
+# Layers inside blender/, bottom up: a module imports only its own folder and the folders of lower layers
+# (not a sibling of its own layer), so the folders import each other without a circle. The shared helpers
+# (tags, materials, headless, the Night View switch); the light; what is made of lights: the lamps, and the
+# floor renders (measure, below the hall, whose lux map renders its plane through them); what is made of
+# lamps: Build Flicker and the hall; what drives all of it: the CLI verbs and the benchmarks.
+BLENDER_LAYERS = {
+    "tags": 0, "materials": 0, "headless": 0, "night_view": 0,
+    "light": 1,
+    "lamps": 2, "measure": 2,
+    "flicker": 3, "hall": 3,
+    "verbs": 4, "bench": 4,
+}
+
+
 def module_name(path):
     parts = list(path.relative_to(ROOT).with_suffix("").parts)
     if parts[-1] == "__init__":
@@ -182,3 +196,20 @@ def test_the_extension_zip_imports_only_what_it_ships_and_what_blender_bundles()
             elif top not in stdlib | BLENDER_BUNDLES | GUARDED_ELSEWHERE.get(name, set()) and not guarded:
                 missing.append(f"{name}:{line} imports {target}, which Blender does not bundle")
     assert missing == []
+
+
+def _blender_folder(name):
+    """The folder (or top-level module) under caustic_cones/blender/ that module ``name`` is in, else None."""
+    parts = name.split(".")
+    return parts[2] if len(parts) > 2 and parts[1] == "blender" else None
+
+
+def test_inside_blender_a_folder_imports_only_lower_layers():
+    known, edges = graph()
+    folders = {_blender_folder(name) for name in known} - {None}
+    assert folders <= set(BLENDER_LAYERS), "a new part of blender/ needs a layer"
+    against = [f"{name}:{line} imports {target}" for name, found in edges.items() for line, target, _ in found
+               if target in known and None not in (_blender_folder(name), _blender_folder(target))
+               and _blender_folder(target) != _blender_folder(name)
+               and BLENDER_LAYERS[_blender_folder(target)] >= BLENDER_LAYERS[_blender_folder(name)]]
+    assert against == []

@@ -11,7 +11,7 @@ modules = [
     "light.operators",
     "light.convert",
     "light.overlay",
-    "light.from_profile",
+    "lamps.from_profile",
     "light.panels",
     "light.handlers",
     "flicker.build",

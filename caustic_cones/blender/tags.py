@@ -18,6 +18,7 @@ PLAN_KEY = "cc_mosque_plan"
 ROOT_NAME = "Cordoba"
 JAR_ROLE, POLY_ROLE = "jar_lamp", "polycandelon"
 LUX_ROLE = "lux_map"
+MODEL_ROLE = "lamp_model"             # the lamp models' shared meshes and flame materials
 
 
 def role_collection(scene, name, role):

@@ -12,6 +12,7 @@ from bpy.app.translations import pgettext_iface as iface_
 from ...core.atomic import staged_files
 from ...core.errors import InputError
 from ..light import bake as lamps_bake
+from ..light import lights
 from ..light import properties as light_properties
 from ..lamps import place as lamps_place
 from ..tags import JAR_ROLE, PLAN_KEY, POLY_ROLE
@@ -47,7 +48,7 @@ class _PlaceLamps:
                                         description="How full of water the lamps are (the oil floats on the water)")
     fill: bpy.props.FloatProperty(name="Fill Level", default=0.5, min=0.0, max=1.0, subtype="FACTOR",
                                   description="Water level as a fraction of the vessel's usable depth (Fill: Other)")
-    lumens: bpy.props.FloatProperty(name="Flame (lm)", default=lamps_place.DEFAULT_LUMENS, min=0.1, max=1000.0,
+    lumens: bpy.props.FloatProperty(name="Flame (lm)", default=lights.DEFAULT_LUMENS, min=0.1, max=1000.0,
                                     description="Light of one flame in lumens; a small oil flame gives about 5 to "
                                                 "13 lm")
     models: bpy.props.BoolProperty(name="Show Lamps", default=True,

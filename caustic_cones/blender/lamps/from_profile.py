@@ -19,10 +19,9 @@ from ...core.apparatus import load_apparatus
 from ...core.errors import InputError
 from ...data import APPARATUS
 from ...lamp_profiles import description
-from ..lamps.place import DEFAULT_LUMENS
-from ..lamps.vessel_model import add_vessel_model
-from . import lights
-from .operators import flame_watts
+from ..light import lights
+from ..light.operators import flame_watts
+from .vessel_model import add_vessel_model
 
 FIXTURE_NAME = "drawn"
 
@@ -93,7 +92,7 @@ class OBJECT_OT_caustic_cone_from_profile(bpy.types.Operator):
                         description="Water fill, 0 (oil only) to 1 (the apparatus' [liquid] formulas)")
     height: FloatProperty(name="Height", default=2.0, min=0.0, max=10.0, unit="LENGTH",
                           description="Height of the vessel's lowest point above the floor (the 3D cursor) (m)")
-    lumens: FloatProperty(name="Flame (lm)", default=DEFAULT_LUMENS, min=1e-3, soft_max=1000.0,
+    lumens: FloatProperty(name="Flame (lm)", default=lights.DEFAULT_LUMENS, min=1e-3, soft_max=1000.0,
                           description="Light of the flame in lumens: a small oil flame gives about 5 to 13 lm")
     power: FloatProperty(name="Flame Power (W)", default=0.0, unit="POWER", options={"HIDDEN", "SKIP_SAVE"},
                          description="For scripts: the flame's radiant flux in W; when given it replaces the "

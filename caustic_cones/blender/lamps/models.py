@@ -11,12 +11,7 @@ glass model that cast shadows or its own caustic would count that light twice
 Flame. A vessel model's flame is its own object, a child of the vessel with its origin at the
 flame's base (``core.lamp_model.flame_base_z``), so Build Flicker can key its height, width and
 lean (``flicker.build``) while the vessel's shared mesh stays. The flame material is one per
-Caustic Cone Light datablock; its emission strength (the flame's radiance L = Phi / (pi A),
-``core.lamp_model``) is driven by that light's ``caustic_cone.power`` through the same
-simple-expression drivers the cone's energies use (``light.drivers``), so it flickers with the
-lamp and ``light.bake`` bakes it with the rest. Its colour is its light's flame colour
-(``caustic_cone.flame_temperature``, ``core.colour``) at the luminance :data:`FLAME_LUMINANCE`,
-set again when the temperature changes.
+Caustic Cone Light datablock (``light.flame``: driven by the light's power, in its colour).
 
 Level of detail: every model object carries ``obj["cc_model"]``, the JSON recipe of its
 mesh; ``model_mesh(recipe, detail)`` builds (once) the "near" or the "far" mesh of it
@@ -31,16 +26,11 @@ import bpy
 from ...core import lamp_model
 from ...core.apparatus import load_apparatus
 from ...data import APPARATUS
-from ..light import drivers
-from ..light.cycles import flame_rgb
+from ..light.flame import flame_material
 from ..materials import glass_material, shader_material
-from ..tags import ROLE_KEY
+from ..tags import MODEL_ROLE, ROLE_KEY
 
 MODEL_KEY = "cc_model"
-MODEL_ROLE = "lamp_model"             # role of the shared meshes and flame materials
-# The flame's emission colour is its light's colour (``cycles.flame_rgb``, luminance 1) times this: the
-# luminance of the hand-picked (1.0, 0.62, 0.26) it had before, so the drawn flame is as bright as it was.
-FLAME_LUMINANCE = 0.6748
 MEDIUM_COLOUR = {"water": (0.96, 0.985, 1.0), "oil": (0.93, 0.80, 0.42), "glass": (0.97, 1.0, 0.98), "air": (1.0, 1.0, 1.0)}
 
 
@@ -61,39 +51,6 @@ def _solid(name, colour, metallic, roughness):
         mat, _ = shader_material(name, "ShaderNodeBsdfPrincipled",
                                  {"Base Color": (*colour, 1.0), "Metallic": metallic, "Roughness": roughness})
         mat.diffuse_color = (*colour, 1.0)
-    return mat
-
-
-def _flame_name(light):
-    return f"Cordoba flame {light.name}"
-
-
-def _set_flame_colour(mat, light):
-    rgb = [FLAME_LUMINANCE * c for c in flame_rgb(light)]
-    mat.node_tree.nodes["Flame"].inputs["Color"].default_value = (*rgb, 1.0)
-    mat.diffuse_color = (*(c / max(rgb) for c in rgb), 1.0)       # the viewport's solid colour, at most 1
-
-
-def recolour_flame(light):
-    """Give the flame material of ``light`` (if a lamp model made one) the light's colour."""
-    mat = bpy.data.materials.get(_flame_name(light))
-    if mat is not None and mat.node_tree is not None and "Flame" in mat.node_tree.nodes:
-        _set_flame_colour(mat, light)
-
-
-def flame_material(light, flame_area):
-    """The flame material of Caustic Cone ``light``: emission = its flame's radiance, driven by its power,
-    in its light's colour."""
-    name = _flame_name(light)
-    mat = bpy.data.materials.get(name)
-    if mat is None:
-        mat, node = shader_material(name, "ShaderNodeEmission", {"Strength": 0.0})
-        node.name = "Flame"
-        mat.cycles.emission_sampling = "NONE"        # the Caustic Cone is the light; the flame is only seen
-        mat[ROLE_KEY] = MODEL_ROLE
-    _set_flame_colour(mat, light)
-    drivers.drive(mat.node_tree, 'nodes["Flame"].inputs["Strength"].default_value', light,
-                  1.0 / (3.141592653589793 * flame_area))
     return mat
 
 

@@ -44,13 +44,13 @@ from ...data import APPARATUS
 from ...lamp_profiles.lamp import predicted_profile
 from ...scene.layout import CUP_IN_TRAY, CUP_SPACING, TRAY_TYPES, jar_lamp_positions, polycandelon_stations, tray_profiles
 from ..light import lights
-from ..tags import JAR_ROLE, POLY_ROLE, ROLE_KEY, hall_root, role_collection, stored_plan
+from ..light.lights import DEFAULT_LUMENS
+from ..tags import JAR_ROLE, MODEL_ROLE, POLY_ROLE, ROLE_KEY, hall_root, role_collection, stored_plan
 from .cones import DEFAULT_EEVEE_THRESHOLD_LUX, ConeFactory
 from . import models as lamp_models
 from .lod import clear_lod
 
 COLLECTIONS = {JAR_ROLE: "Cordoba Jar Lamps", POLY_ROLE: "Cordoba Polycandela"}
-DEFAULT_LUMENS = 10.0
 FIXTURES = ("round", "cone", "flat")
 
 
@@ -67,10 +67,10 @@ def remove_lamps(scene, role):
     removed = len(targets)
     # shared lamp-model meshes and flame materials no lamp uses any more (their drivers name removed lights)
     for mesh in list(bpy.data.meshes):
-        if mesh.get(ROLE_KEY) in (role, lamp_models.MODEL_ROLE) and mesh.users == 0:
+        if mesh.get(ROLE_KEY) in (role, MODEL_ROLE) and mesh.users == 0:
             bpy.data.meshes.remove(mesh)
     for material in list(bpy.data.materials):
-        if material.get(ROLE_KEY) == lamp_models.MODEL_ROLE and material.users == 0:
+        if material.get(ROLE_KEY) == MODEL_ROLE and material.users == 0:
             bpy.data.materials.remove(material)
     return removed
 

@@ -1,1 +1,1 @@
-"""The Caustic Cone light: properties, Python API, Cycles tree, EEVEE bundle, drivers, handlers, bake, operators, panels."""
+"""The Caustic Cone light: properties, Python API, Cycles tree, EEVEE bundle, drivers, handlers, bake, operators, panels, the drawn flame's material."""

@@ -111,6 +111,10 @@ def _check_positive(name, value):
     return number
 
 
+# The flame of a new lamp in lumens (a small oil flame gives about 5 to 13 lm): the default of every Add and
+# Place operator.
+DEFAULT_LUMENS = 10.0
+
 # W of flame flux. An oil lamp's flame radiates a few watts; a megawatt is already far past any lamp, and
 # much more overflows the float32 energies of the lights (Blender clamps an operator's inf to 3.4e38,
 # which rendered black).
@@ -408,13 +412,13 @@ def on_colour_changed(light):
     and the visible flame of a lamp model (plain values: no driver, so bake has nothing to do)."""
     if _updating["depth"] or not light.caustic_cone.is_caustic_cone:
         return
-    from ..lamps import models
+    from . import flame
     colour = cycles.flame_rgb(light)
     light.color = colour
     for obj in _objects_of(light):
         for child in eevee.bundle_children(obj):
             child.data.color = colour
-    models.recolour_flame(light)
+    flame.recolour_flame(light)
 
 
 def on_representation_changed(light):

@@ -4,7 +4,6 @@ from bpy.props import EnumProperty, FloatProperty, FloatVectorProperty, StringPr
 
 from ...core.errors import InputError
 from ...core.units import lumens_to_watts
-from ..lamps.place import DEFAULT_LUMENS
 from . import lights, properties
 
 
@@ -30,7 +29,7 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
                           description="A light pattern fitted to the simulated photographs of one of the study's vessels (fixture, fill)")
     filepath: StringProperty(name="Profile File", subtype="FILE_PATH", options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                              description="A Caustic Cone profile (.json) or photometric (.ies) file")
-    lumens: FloatProperty(name="Flame (lm)", default=DEFAULT_LUMENS, min=0.0, soft_max=1000.0,
+    lumens: FloatProperty(name="Flame (lm)", default=lights.DEFAULT_LUMENS, min=0.0, soft_max=1000.0,
                           description="Light of the flame in lumens: a small oil flame gives about 5 to 13 lm")
     power: FloatProperty(name="Flame Power (W)", default=0.0, unit="POWER", options={"HIDDEN", "SKIP_SAVE"},
                          description="For scripts: the flame's radiant flux in W; when given it replaces the "

@@ -68,7 +68,7 @@ def test_a_bad_profile_reports_an_error_and_creates_nothing(addon, points, messa
     _curve(bpy, points)
     before = datablock_counts(bpy)
     reports = []
-    from caustic_cones.blender.light.from_profile import OBJECT_OT_caustic_cone_from_profile as Operator
+    from caustic_cones.blender.lamps.from_profile import OBJECT_OT_caustic_cone_from_profile as Operator
     fake = types.SimpleNamespace(wall=0.003, bottom=0.004, glass_ior=1.52, fill=0.5, height=2.0, lumens=10.0,
                                  power=0.0, properties=types.SimpleNamespace(is_property_set=lambda name: False),
                                  rays=4000, add_model=True,
@@ -81,7 +81,7 @@ def test_a_bad_profile_reports_an_error_and_creates_nothing(addon, points, messa
 
 def test_poll_asks_for_a_curve(addon):
     bpy = addon
-    from caustic_cones.blender.light.from_profile import OBJECT_OT_caustic_cone_from_profile as Operator
+    from caustic_cones.blender.lamps.from_profile import OBJECT_OT_caustic_cone_from_profile as Operator
     bpy.context.view_layer.objects.active = None
     assert not Operator.poll(bpy.context)
     _curve(bpy, BEAKER)
@@ -100,7 +100,7 @@ def test_a_mesh_of_revolution_gives_its_own_walls(addon):
     obj = bpy.data.objects.new("jar", mesh)
     bpy.context.scene.collection.objects.link(obj)
     bpy.context.view_layer.objects.active = obj
-    from caustic_cones.blender.light.from_profile import profile_points
+    from caustic_cones.blender.lamps.from_profile import profile_points
     from caustic_cones.core import vessel
 
     outer, inner = vessel.split_section(profile_points(obj, bpy.context.evaluated_depsgraph_get()))

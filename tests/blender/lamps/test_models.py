@@ -83,7 +83,7 @@ def test_flame_follows_the_lamp_power_and_survives_bake(lit_hall, tmp_path):
 
 def test_flame_has_its_lights_colour_at_the_old_brightness(lit_hall):
     bpy = lit_hall
-    from caustic_cones.blender.lamps.models import FLAME_LUMINANCE
+    from caustic_cones.blender.light.flame import FLAME_LUMINANCE
     from caustic_cones.core.colour import FLAME_TEMPERATURE_K, blackbody_rgb, luminance
 
     cone = next(o for o in bpy.context.scene.objects if o.get("cc_role") == "jar_lamp" and o.type == "LIGHT")
