@@ -19,6 +19,7 @@ modules = [
     "hall.operators",
     "hall.lux_view",
     "night_view",
+    "menus",
 ]
 
 
