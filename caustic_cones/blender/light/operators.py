@@ -1,6 +1,6 @@
 """Operators: Add > Light > Caustic Cone, and rebuilding a light's representations."""
 import bpy
-from bpy.props import EnumProperty, FloatProperty, FloatVectorProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, StringProperty
 
 from ...core.errors import InputError
 from ...core.units import lumens_to_watts
@@ -16,6 +16,11 @@ def flame_watts(operator):
     """The flame's radiant flux an Add operator asks for: its hidden ``power`` (W) when a script set it, else its
     ``lumens`` (683 lm per W)."""
     return operator.power if operator.properties.is_property_set("power") else lumens_to_watts(operator.lumens)
+
+
+def _at_file_candela(operator):
+    """An IES file's luminaire at the candela the file states (the flame's lumens do not scale it)."""
+    return operator.source == "IES" and operator.ies_own_candela
 
 
 class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
@@ -35,6 +40,9 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
     power: FloatProperty(name="Flame Power (W)", default=0.0, unit="POWER", options={"HIDDEN", "SKIP_SAVE"},
                          description="For scripts: the flame's radiant flux in W; when given it replaces the "
                                      "lumens (683 lm per W)")
+    ies_own_candela: BoolProperty(name="At the File's Candela", default=True,
+                                  description="An IES file's luminaire gives the candela the file states; off: "
+                                              "its shape only, scaled to the flame's lumens above")
     lamp_fixture: EnumProperty(name="Fixture", items=properties.FIXTURE_ITEMS, default="round",
                                description="The glass vessel (when the pattern comes from the lamp)")
     fill_preset: EnumProperty(name="Fill", items=properties.FILL_ITEMS, default="HALF",
@@ -75,8 +83,11 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
                 layout.prop(self, "fill")
         else:
             layout.prop(self, "filepath")
+            if self.source == "IES":
+                layout.prop(self, "ies_own_candela")
         from .panels import draw_flame
-        draw_flame(layout, self, "lumens")
+        if not _at_file_candela(self):
+            draw_flame(layout, self, "lumens")
         layout.prop(self, "height")
         layout.prop(self, "location")
 
@@ -94,6 +105,9 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
                     settings.fill_preset = self.fill_preset
             else:
                 profile = self.builtin if self.source == "BUILTIN" else self.filepath
+                if _at_file_candela(self) and not self.properties.is_property_set("power"):
+                    # the file's candela are its profile (W/sr per W of flame) times the flame it was read at
+                    power = lights.load_profile("IES", filepath=self.filepath).provenance["ies_flame_power_w"]
                 obj = lights.add_caustic_cone(context.scene, profile, source=self.source, power=power,
                                               height=self.height, location=tuple(self.location),
                                               collection=context.collection)

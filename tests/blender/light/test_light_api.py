@@ -251,3 +251,27 @@ def test_saved_file_reopens_with_both_representations(addon, tmp_path):
     bpy.context.scene.frame_set(5)
     assert_allclose([_depsgraph_energy(bpy, child) for child in eevee.bundle_children(obj)],
                     0.5 * np.array(saved_energies), rtol=1e-5)
+
+
+def test_an_ies_file_comes_in_at_its_own_candela(addon):
+    """A luminaire's IES file gives the candela it states (not scaled by the hall's 10 lm flame); the flame's lumens
+    scale it only when asked."""
+    bpy = addon
+    from pathlib import Path
+    from caustic_cones.core.ies import read_ies
+    from caustic_cones.core.units import LUMENS_PER_WATT
+
+    path = Path(__file__).resolve().parents[2] / "core" / "ies_corpus" / "bega_50988_1995.ies"
+    # LM-63 after TILT=NONE: lamps, lumens, multiplier, n vertical, n horizontal, 5 more; 3 ballast numbers;
+    # the angles; then the candela
+    numbers = [float(v) for v in path.read_text(encoding="ascii").split("TILT=NONE")[1].split()]
+    multiplier, vertical, horizontal = numbers[2], int(numbers[3]), int(numbers[4])
+    file_candela = multiplier * max(numbers[13 + vertical + horizontal:])
+    assert bpy.ops.object.caustic_cone_add(source="IES", filepath=str(path)) == {"FINISHED"}
+    settings = bpy.context.view_layer.objects.active.data.caustic_cone
+    profile = read_ies(str(path))
+    peak_candela = profile.intensity.max() * settings.power * LUMENS_PER_WATT
+    assert peak_candela == pytest.approx(file_candela, rel=1e-6)
+    assert bpy.ops.object.caustic_cone_add(source="IES", filepath=str(path), ies_own_candela=False,
+                                           lumens=10.0) == {"FINISHED"}
+    assert bpy.context.view_layer.objects.active.data.caustic_cone.power == pytest.approx(10.0 / LUMENS_PER_WATT)
