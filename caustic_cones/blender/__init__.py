@@ -1,8 +1,8 @@
 """The Blender adapter: the only package that imports ``bpy``.
 
 ``modules`` lists the sub-modules that have ``register()``/``unregister()``, in
-registration order (unregistration runs in reverse). Other parts of the project
-append their module names here.
+registration order (unregistration runs in reverse; when one fails to register, those
+registered before it are unregistered again).
 """
 import importlib
 

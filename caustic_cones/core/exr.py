@@ -8,8 +8,8 @@ screenWindowWidth 1), the offset table (one uint64 file position per chunk), the
 every scanline its channels in name order (a little-endian 32-bit float, or 16-bit half, per pixel), the
 bytes split into even and odd positions, each byte replaced by its difference from the previous one plus 128
 (mod 256), deflated (zlib); a chunk that does not shrink is stored as it is, as OpenEXR's own writer does.
-Why not OpenImageIO's writer: loading its library costs a fresh `floor-map` process 0.04-0.1 s of CPU, a tenth
-of its budget, for a few hundred kilobytes of output.
+Why not OpenImageIO's writer: loading its library costs a fresh `floor-map` process up to a tenth
+of its CPU budget, for a few hundred kilobytes of output.
 
 Floor maps follow the layout of APPARATUS.md: a 2-D float array, row 0 at +y,
 column 0 at -x, seen from above, values in W/m^2 per W of flame flux.

@@ -1,9 +1,9 @@
-"""The bench's any-fill rows: `floor-map --engine model` as a process at fills no capture saw (issue 17, item 3).
+"""The bench's any-fill rows: `floor-map --engine model` as a process at fills no capture saw.
 
 Each case runs ``python -m caustic_cones floor-map --engine model --fixture round --fill F --height H --tilt T``
 (256 x 256, the contract's default) as a fresh process, ``repeats`` times, and records its wall time and its
 process time (user + system CPU of the child, ``resource.getrusage(RUSAGE_CHILDREN)``), median of the repeats.
-The round globe is the fixture whose ray optics costs most to trace (5 CPU s per fill at 200 000 rays); with
+The round globe is the fixture whose ray optics costs most to trace (200 000 rays a fill); with
 the shipped fill grid (:mod:`caustic_cones.lamp_profiles.fill_grid`) nothing is traced. Target: ≤ 1 s of
 process time at any fill, height and tilt.
 
@@ -11,8 +11,7 @@ The package is timed as installed: before the cases, ``python -m compileall -q c
 bytecode into the usual ``__pycache__`` folders (compileall writes even under PYTHONDONTWRITEBYTECODE=1, which
 only stops the import system from writing, not from reading), as pip does at install and Python itself does at
 a package's first import wherever that variable is unset. Without it, an environment that sets the variable
-(this one does) recompiles the package's modules in every process: 0.06-0.09 s of CPU that an installed add-on
-never pays.
+(this one does) recompiles the package's modules in every process, CPU that an installed add-on never pays.
 
 And the lamp a user places: :mod:`caustic_cones.blender.bench.predicted_lamp` (a fresh process making one
 Caustic Cone predicted for the fixture, a fill and a 3 m hanging height, as the Light panel and the placement

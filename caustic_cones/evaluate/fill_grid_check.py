@@ -15,8 +15,7 @@ maps, as the validation's far-field references). The same for the grid of step 2
 seeds ``SEED`` and ``SEED + 1`` at a few mid fills, / sqrt 2; a difference of two independent traces is
 sqrt 2 noisier than one), and the model's error against the light-traced truth from
 reports/validation/results.json (far field at the uncaptured fill 0.7; leave one fill out at the capture heights).
-The traced priors come from ``--prior-cache`` (default captures/.cache/priors; traced there when missing,
-about 2-5 CPU s each).
+The traced priors come from ``--prior-cache`` (default captures/.cache/priors; traced there when missing).
 """
 import argparse
 import json

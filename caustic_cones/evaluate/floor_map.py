@@ -195,7 +195,7 @@ def _render_light(args, profile, apex, tilt):
 def run(args):
     if args.engine == "model" and "numpy" not in sys.modules:
         # The model's linear algebra is a few small matrix products: OpenBLAS's worker threads, started when numpy
-        # loads, cost this process more (0.1 s of system time on 2 cores, their buffers) than they ever save it.
+        # loads, cost this process more (system time for their buffers) than they ever save it.
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     import numpy as np
 

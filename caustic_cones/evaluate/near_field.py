@@ -31,7 +31,7 @@ plane. Both have the same level-floor irradiance at every point, so what is left
 the true rays (from their apexes) against the ray from the light origin, and the table's interpolation.
 
 Score: relative L2 on the map (``evaluate.metrics.relative_l2``), with the reference's noise beside it.
-Targets (issue 17): tilted floors 0-60 degrees at 10-40 cm <= 8 % (model and Cycles), <= 12 % (EEVEE).
+Targets: tilted floors 0-60 degrees at 10-40 cm <= 8 % (model and Cycles), <= 12 % (EEVEE).
 
     python -m caustic_cones.evaluate.near_field [--references captures/references/planes]
         -> reports/validation/near_field.md and near_field.json

@@ -9,8 +9,6 @@ atomically). ``make fill-grid`` runs it and ``make fit`` calls that; the grid de
 the tracer only, not on the photographs, so it can be regenerated without refitting. ``--prior-cache DIR``
 keeps the traced priors (``raytrace.prior``'s cache) for the next run and for
 ``caustic_cones.evaluate.fill_grid_check``, which measures the step (reports/validation/fill_grid.md).
-
-About 2 CPU s per fill for the cone and the flat jar, 5 s for the round globe (81 fills: 12 min on one core).
 """
 import argparse
 import sys

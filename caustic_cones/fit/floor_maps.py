@@ -47,7 +47,7 @@ def near_field_map(profile, apex_height, extent, res, tilt=0.0, supersample=2, f
         if abs(tilt) < 1e-12:
             return crossing_map(profile, flame_z, extent, res, supersample)
         return splat.plane_map(profile, flame_z, Plane.tilted(tilt), extent, res, supersample)
-    from scipy.ndimage import gaussian_filter     # (here: a level floor's map need not import it, 0.4 s)
+    from scipy.ndimage import gaussian_filter     # (here: a level floor's map need not pay its import)
 
     pixel = extent / res
     sigma = profile.source_radius / 2

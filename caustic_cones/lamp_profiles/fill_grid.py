@@ -1,7 +1,7 @@
 """The apparatus's ray optics at any fill, from priors traced at fit time on a grid of fills (numpy only; it ships).
 
 A prediction at an uncaptured fill needs the 3-D ray optics of the apparatus at that fill
-(:func:`.raytrace.prior`, ``predict.PREDICT_RAYS`` rays: 2-12 CPU s per fill). For the fixtures
+(:func:`.raytrace.prior`, ``predict.PREDICT_RAYS`` rays: seconds of CPU a fill). For the fixtures
 of the shipped apparatus (``data/apparatus.toml``) those priors are traced once, at fit time,
 on the fills f_i = 0, 0.0125, .., 1 (``fit.fill_grid_export.grid_fills``; at step 0.025 a lamp on the
 ground was up to 10 % from a direct trace, reports/validation/fill_grid.md), and

@@ -41,7 +41,7 @@ def crossing_profile(fixture, fill):
 def predicted_profile(fixture, fill, height):
     """The profile for a lamp of ``fixture`` filled to ``fill`` hung ``height`` m above the floor.
 
-    The fitting issue's prediction (``lamp_profiles.predict.ProfileSet``: the fitted profiles the
+    The fitted prediction (``lamp_profiles.predict.ProfileSet``: the fitted profiles the
     add-on ships, ``data/profiles``, predicted over fill from the ray optics of the apparatus;
     a Blender light has one apex, so the crossing cone becomes the single-apex profile
     at the flame that reproduces its floor at this height, ``lamp_profiles.predict.light_profile``). Where no

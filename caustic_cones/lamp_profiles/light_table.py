@@ -29,8 +29,8 @@ the light would otherwise take thousands of bins across the blur. Interpolation 
 ``light_profile`` at that height (round, fill 0.9; I(theta) to 75 degrees, relative L2): 0.7 % at a flame
 0.22 m above the floor, 0.3 % at 0.42 m, below 0.1 % from 1 m; but 3.7 % at 0.17 m and 6.5 % at 0.12 m, where
 the floor is within a few apex depths of the flame and the caustic moves fast with h (the vessel a few cm
-above the surface). The table does not depend on the mounting height (the lamp may be moved) and takes ~45 s for a fitted profile (~90 heights; the extension caches it per
-profile and keeps it in the file).
+above the surface). The table does not depend on the mounting height (the lamp may be moved) and takes tens of seconds for a fitted profile (~90 heights; its time is in reports/validation/near_field.md), so the extension
+caches it per profile and keeps it in the file.
 
 The blend to the far field near the horizon. As theta -> 90 degrees, h = d cos theta -> 0: the level floor
 through X passes through the lamp itself, where E_level is the light of apexes below that floor, meaningless

@@ -296,9 +296,9 @@ def _keep_freed_heap():
     """Let glibc's malloc keep ``HEAP_TOP_PAD`` bytes of freed memory at the top of the heap (once per process).
 
     A bounce allocates and frees tens of MB of temporaries; with glibc's default pad (128 KiB) every bounce
-    handed those pages back to the kernel and faulted them in again: a 120 000-ray vessel prediction took
-    0.9 million page faults and 3.4 s of system time beside 5.3 s of user time (0.05 million and 0.2 s with
-    the pad). Without glibc (no ``mallopt``) nothing changes."""
+    handed those pages back to the kernel and faulted them in again, and a vessel prediction spent about as much
+    system time as user time (measured in docs/reference.md, "Vessels nobody photographed"). Without glibc (no
+    ``mallopt``) nothing changes."""
     global _heap_kept
     if _heap_kept:
         return

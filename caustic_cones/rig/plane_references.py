@@ -7,8 +7,8 @@ apparatus description, used only to score predictions (``caustic_cones.evaluate.
 to fit. Each surface is a square map of one plane (``core.planes.Plane``; layout of APPARATUS.md:
 column 0 at -u, row 0 at +v, pixel centres):
 
-Round and cone (fill 0.9) get every surface below, flat only the 30-degree floors at 10-40 cm (about
-15 minutes of tracing in all at ``BUDGET_S`` a surface):
+Round and cone (fill 0.9) get every surface below, flat only the 30-degree floors at 10-40 cm (each
+traced for ``BUDGET_S`` seconds):
 
 * ``tilt``: the APPARATUS.md tilted floor through the origin (rotated about y), the lamp's lowest
   point ``height`` above the origin;

@@ -13,12 +13,12 @@ direction one faces in prayer, through the mihrab) points to the qibla azimuth
 measured clockwise from world +y = north.
 
 Where each dimension comes from (E = estimate chosen for this model, within the
-range the brief of issue 6 gives; S = stated by a source):
+range the project brief gives; S = stated by a source):
 
 - 11 naves, the axial one wider (S: the naves of the hall of Abd al-Rahman I kept
   by every later extension; al-Hakam II's extension 961–966 keeps them;
   arqueocordoba.com "Mezquita aljama"; artencordoba.com).
-- axial nave 8.2 m, other naves 6.7 m between arcade axes (E, issue 6 brief; their
+- axial nave 8.2 m, other naves 6.7 m between arcade axes (E, the brief; their
   sum plus two 1.2 m walls, 77.6 m, agrees with the ~79 m width quoted for the
   hall after Abd al-Rahman II, artencordoba.com "first extension").
 - bay depth 3.1 m along the naves (E, brief); al-Hakam II's extension is twelve

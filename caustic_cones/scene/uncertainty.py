@@ -54,7 +54,7 @@ Flame sources (the range is a choice, not a measurement made here):
     evaluation of their performance", Chronos 32:119-; the brightness and oil consumption of a
     replica Herodian olive-oil lamp against a paraffin candle: Hughes & Gale 2007, "A candle
     in the lab", Physics Education 42(3):271-274 (their figures were not read for this range).
-  - The project's range for a small floating wick in a glass lamp, 5-13 lm (issue 6), below
+  - The project's range for a small floating wick in a glass lamp, 5-13 lm (the project brief), below
     the nozzle lamps' 12-25 lm; ``flame_range`` widens it.
 """
 import math

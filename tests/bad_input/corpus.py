@@ -14,7 +14,7 @@ and ``build(tmp)``, which writes the case's inputs into the folder ``tmp`` and r
 
 ``python tests/bad_input/corpus.py`` prints the corpus by kind and by target as a Markdown table
 (the section of reports/bench/hard_cases.md is that output). test_corpus.py runs every row; the
-Blender rows (`mosque`, `lux-map`, operators) are in tests/blender/test_bad_input.py.
+Blender rows (`mosque`, `lux-map`, operators) are in tests/bad_input/test_blender.py.
 """
 import importlib
 import json

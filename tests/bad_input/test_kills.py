@@ -5,7 +5,7 @@ folder; the bench's quick plan), waits for a moment read from its own output (or
 staging folder to appear, while it writes its outputs), sends the signal, and checks: the exit
 status of that signal, one `error: interrupted` line, the previous outputs byte for byte as they
 were, and no staging folder left behind. `rig` has its own in tests/rig/test_interrupts.py;
-`mosque` and `lux-map` are in tests/blender/test_kills.py.
+`mosque` and `lux-map` are in tests/bad_input/test_kills_blender.py.
 """
 import os
 import shutil

@@ -17,10 +17,10 @@ emission, which Cycles evaluates without running the light's shader, so the
 difference to the cone is what evaluating the node tree costs. ``--near`` (Cycles) adds, in the same
 process and the same alternation, the cone with Near Surfaces on (its I(theta, d) table made before the
 timing) and a plain point light of the same Light ▸ Power (the cone's 4 pi x peak W, radius 0, no node
-tree): the columns ``near/pt``, ``cone/pt`` and ``near/cone`` are their CPU ratios (issue 17's cost goal:
-the Caustic Cone <= 1.1 x the plain point light).
+tree): the columns ``near/pt``, ``cone/pt`` and ``near/cone`` are their CPU ratios (the cost goal,
+``COST_GOAL``: the Caustic Cone <= 1.1 x the plain point light).
 
-``--report PATH`` (what ``make bench`` runs) writes the cost table of issue 17 as Markdown: per engine and
+``--report PATH`` (what ``make bench`` runs) writes the cost table as Markdown: per engine and
 test profile the median over the rounds of the per-round CPU ratio (each round renders every scene once, so
 a ratio compares renders seconds apart) with its smallest and largest value; Cycles: the cone, the cone
 with Near Surfaces and the plain point light of the same Light Power; EEVEE: the cone (its spot bundle)
@@ -44,7 +44,7 @@ from ...core.planes import floor_map
 from ...lamp_profiles import analytic
 
 HEIGHT, EXTENT = 0.381, 1.2
-COST_GOAL = 1.1           # issue 17: Cycles cone / plain point light at equal samples
+COST_GOAL = 1.1           # the goal: Cycles cone / plain point light at equal samples
 
 
 def _timed_render(scene):

@@ -1,4 +1,4 @@
-"""`python -m caustic_cones.blender.bench.predicted_lamp`: the cost of a lamp predicted at a fill (issue 17, item 3).
+"""`python -m caustic_cones.blender.bench.predicted_lamp`: the cost of a lamp predicted at a fill.
 
 In a fresh process (nothing predicted or loaded before) with a factory-fresh file and the add-on registered,
 one Caustic Cone is made the way the Light panel's *Light Pattern From › Lamp* and the placement operators

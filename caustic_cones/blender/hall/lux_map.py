@@ -11,7 +11,7 @@ and ``render_to_array``): radiance L = E / pi, so
 The plane only measures: it casts no shadow and no other ray sees it, so the
 room's light is unchanged; every other object is hidden from camera rays (the
 camera looks through the roof and the lamps at the plane) but still casts
-shadows and reflects. Unlike the floor maps of the fitting issue, light reflected
+shadows and reflects. Unlike `floor-map` (a lamp alone above a floor), light reflected
 by walls, floor and arches counts (``bounces``, default 4) — it is part of what a
 reader gets; ``bounces=0`` gives the direct light only.
 

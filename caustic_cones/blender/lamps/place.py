@@ -7,7 +7,7 @@ only the objects differ, so a thousand lamps cost a thousand small objects, not 
 thousand fits. (Sharing means lamps of one profile flicker together; pass
 ``share=False`` for independent lights.)
 
-Flame power. A small oil-lamp flame gives about 5–13 lm (issue 6 brief; for
+Flame power. A small oil-lamp flame gives about 5–13 lm (the project brief; for
 scale, a standard candle is 1 cd, about 4 pi = 12.6 lm); the default is 10 lm,
 i.e. 10 / 683 W with Blender's 683 lm/W (``core.units``).
 

@@ -15,7 +15,7 @@ keeps the mean apex depth of every direction) and are fitted by accelerated proj
 crossing cone's maps on a training set of surfaces, each weighted by 1/|E|^2 (relative L2): level
 floors 5 cm to 4 m below the flame, planes tilted 30 and 60 degrees at 10-40 cm, walls 10 and 30 cm
 from the axis (``training_surfaces``; their maps keep 90 % of the displaced flux in the margin,
-``TRAINING_KEPT``, for speed: ~7 s a lamp), and, when the mounting height is known (``flame_z``, the
+``TRAINING_KEPT``, for speed; reports/validation/near_field.md gives the time), and, when the mounting height is known (``flame_z``, the
 flame centre above the floor), the level floor there with weight ``MOUNTING_WEIGHT``. K is the
 smallest count whose weighted mean relative L2 on that set is <= ``tolerance``, else the best up to
 ``max_lights``. What the construction cannot do: make a ring caustic that the crossing cone forms
@@ -43,7 +43,7 @@ from ..predict import profile_depth
 from .splat import _apexes, _blur, _check_flame, _check_map, _finite, plane_map
 
 TRAINING_KEPT = 0.9           # the training maps' margin holds this share of the displaced flux (splat's
-                              # DISPLACED_FLUX: 0.99): 3-4x faster; their grazing 10 % lands far
+                              # DISPLACED_FLUX: 0.99): a narrower margin; their grazing 10 % lands far
 DEPTH_BAND = (math.radians(5.0), math.radians(80.0))   # where the apex depth is well posed (offsets' quantiles)
 
 

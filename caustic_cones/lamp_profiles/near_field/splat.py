@@ -47,14 +47,13 @@ computation): the margin directions are most of the rays, so only the cells with
 apexes can land there (its landings lie within |a| |P| + |b| |Q| cells of its own, P and Q the landing's
 rates per metre of apex depth and skew, |a| and |b| bounded by the apex table) is not traced; the apexes
 come from a table (``_ApexTable``) rather than an interpolation per quantile; rays are traced 32 k at a
-time, so their temporaries stay in the CPU's cache (at 2 M a time the splat spent as long in fresh memory
-as in arithmetic), their apexes and landings in float32 (``RAY_DTYPE``: a landing moves by < 1e-4 cell, a
-map by < 3e-7 relative L2; 10-15 % less CPU); and a plane that is its own mirror image in a vertical plane through the lamp axis
-(every ``Plane.tilted`` floor and wall) computes each direction once for its row and the image row.
-A 256-pixel floor tilted 30 degrees under the round globe: ~0.6 s of CPU (from ~4.5 s).
+time, so their temporaries stay in the CPU's cache (millions at a time spend as long in fresh memory as in
+arithmetic), their apexes and landings in float32 (``RAY_DTYPE``: a landing moves by < 1e-4 cell, a
+map by < 3e-7 relative L2); and a plane that is its own mirror image in a vertical plane through the lamp axis
+(every ``Plane.tilted`` floor and wall) computes each direction once for its row and the image row. (What it costs: ``make bench``, the any-fill rows.)
 
 Points (``irradiance_at``): the mean irradiance over a small square patch (side ``patch``, default
-1 cm) of the point's tangent plane, by the same splatting (a 1-pixel map; ~1 s a point, the margin).
+1 cm) of the point's tangent plane, by the same splatting (a 1-pixel map a point: its cost is the margin's).
 
 Metres, radians, W/sr and W/m^2 per W of flame flux; the receiving planes are ``core.planes.Plane``.
 """
