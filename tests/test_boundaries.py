@@ -38,13 +38,14 @@ LAYERS = {
 # (not a sibling of its own layer), so the folders import each other without a circle. The shared helpers
 # (tags, materials, headless, the Night View switch); the light; what is made of lights: the lamps, and the
 # floor renders (measure, below the hall, whose lux map renders its plane through them); what is made of
-# lamps: Build Flicker and the hall; what drives all of it: the CLI verbs and the benchmarks.
+# lamps: Build Flicker and the hall; what gathers or drives all of it: the add-on's one menu of every
+# operator, the CLI verbs and the benchmarks.
 BLENDER_LAYERS = {
     "tags": 0, "materials": 0, "headless": 0, "night_view": 0,
     "light": 1,
     "lamps": 2, "measure": 2,
     "flicker": 3, "hall": 3,
-    "verbs": 4, "bench": 4,
+    "menus": 4, "verbs": 4, "bench": 4,
 }
 
 
