@@ -73,7 +73,7 @@ fill-grid: venv
 	nice -n 10 $(PY) -m caustic_cones.fit.fill_grid_export --prior-cache $(PRIOR_CACHE)
 
 fill-grid-check: venv
-	nice -n 10 $(PY) -m caustic_cones.evaluate.fill_grid_check --prior-cache $(PRIOR_CACHE)
+	nice -n 10 $(PY) -m caustic_cones.evaluate.validate.fill_grid_check --prior-cache $(PRIOR_CACHE)
 
 fit-departed: venv
 	for lamp in $(DEPARTED_LAMPS); do \
@@ -145,8 +145,8 @@ clean-venv:
 # Vessels nobody photographed (reports/validation/vessels.md): the Mitsuba traces of the five drawn
 # vessels (cached in captures/vessels/, ~20 s each), then the description's ray optics against them.
 vessels: venv
-	nice -n 10 $(PY) -m caustic_cones.evaluate.vessels render
-	nice -n 10 $(PY) -m caustic_cones.evaluate.vessels report
+	nice -n 10 $(PY) -m caustic_cones.evaluate.validate.vessels render
+	nice -n 10 $(PY) -m caustic_cones.evaluate.validate.vessels report
 
 # Near a lamp (reports/validation/near_field.md, issue 17): light-traced references on tilted floors, walls
 # and a step (captures/references/planes, 37 surfaces at 25 s each, ~16 min; finished ones are skipped),
@@ -156,5 +156,5 @@ plane-references: venv
 	nice -n 10 $(PY) -m caustic_cones.rig.plane_references
 
 near-field: venv
-	nice -n 10 $(PY) -m caustic_cones.evaluate.near_field
-	nice -n 10 $(PY) -m caustic_cones.evaluate.eevee_windows
+	nice -n 10 $(PY) -m caustic_cones.evaluate.validate.near_field
+	nice -n 10 $(PY) -m caustic_cones.evaluate.validate.eevee_windows

@@ -30,12 +30,12 @@ VERBS = {
     "floor-map": ("caustic_cones.evaluate.floor_map", "floor irradiance map of a lamp (model, Cycles or EEVEE)"),
     "rig": ("caustic_cones.rig.captures", "simulate the capture experiment (Mitsuba light tracing)"),
     "fit": ("caustic_cones.fit.pipeline", "fit Caustic Cone profiles from the captures' photographs"),
-    "validate": ("caustic_cones.evaluate.validate", "validate predictions against ground truth"),
+    "validate": ("caustic_cones.evaluate.validate.run", "validate predictions against ground truth"),
     "flicker": ("caustic_cones.flicker.cli", "analyse flame videos and synthesize flicker"),
     "mosque": ("caustic_cones.blender.verbs.mosque", "build the Mosque of Cordoba scene"),
     "lux-map": ("caustic_cones.blender.verbs.lux_map", "reading-light illuminance map of a scene"),
     "compare": ("caustic_cones.blender.verbs.compare", "two lamp set-ups of the hall compared, with uncertainty"),
-    "bench": ("caustic_cones.evaluate.bench", "speed against error of every method"),
+    "bench": ("caustic_cones.evaluate.bench.run", "speed against error of every method"),
 }
 
 

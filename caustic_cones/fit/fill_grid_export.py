@@ -8,7 +8,7 @@ them as one :class:`caustic_cones.lamp_profiles.fill_grid.FillGrid` (``caustic_c
 atomically). ``make fill-grid`` runs it and ``make fit`` calls that; the grid depends on the description and
 the tracer only, not on the photographs, so it can be regenerated without refitting. ``--prior-cache DIR``
 keeps the traced priors (``raytrace.prior``'s cache) for the next run and for
-``caustic_cones.evaluate.fill_grid_check``, which measures the step (reports/validation/fill_grid.md).
+``caustic_cones.evaluate.validate.fill_grid_check``, which measures the step (reports/validation/fill_grid.md).
 """
 import argparse
 import sys

@@ -29,7 +29,7 @@ depart from their description in glass index, wall, size, flame and water level 
 predicted from the nominal description and scored against its own light-traced floor): the
 median relative L2 in the far field (1 m and 2.5 m), where hanging lamps are. Beside it, the
 median change when the description is off only by a museum drawing's tolerances
-(``caustic_cones.evaluate.vessels``, reports/validation/vessels.md): a lamp built to its drawing.
+(``caustic_cones.evaluate.validate.vessels``, reports/validation/vessels.md): a lamp built to its drawing.
 """
 from __future__ import annotations
 

@@ -14,7 +14,7 @@ A fill f between two nodes, w = (f - f_i) / (f_(i+1) - f_i), takes
 
 and the lost flux likewise. A linear blend of I cross-fades a caustic that moves between the nodes
 instead of moving it; the grid is fine enough that the two nodes' caustics overlap, and
-``python -m caustic_cones.evaluate.fill_grid_check`` measures what is left (reports/validation/fill_grid.md:
+``python -m caustic_cones.evaluate.validate.fill_grid_check`` measures what is left (reports/validation/fill_grid.md:
 interpolated against directly traced priors at mid-grid fills, rel. L2 of the floor maps, next to the traces'
 own Monte Carlo noise and the model's error). The alternative it is measured against ("displacement" of
 ``INTENSITY_INTERPOLATIONS``) moves the angular flux distribution instead: with C_i(theta) the cumulative

@@ -3,7 +3,7 @@
 No capture saw anything but a level floor; these references are ground truth made by the rig's
 Mitsuba light tracer (``scalar_rgb`` ``ptracer``, :func:`caustic_cones.rig.tracer.build_plane_scene`:
 the thin Lambertian sheet on the plane, seen from behind, E = pi L) for the lamp of the
-apparatus description, used only to score predictions (``caustic_cones.evaluate.near_field``), never
+apparatus description, used only to score predictions (``caustic_cones.evaluate.validate.near_field``), never
 to fit. Each surface is a square map of one plane (``core.planes.Plane``; layout of APPARATUS.md:
 column 0 at -u, row 0 at +v, pixel centres):
 

@@ -130,7 +130,7 @@ def test_the_shipped_grid_is_of_the_shipped_apparatus_and_the_tracer_a_predictio
 
 
 # The cone's worst rel. L2 between grid and trace at the mid-grid fills, 4.7 % (reports/validation/fill_grid.md,
-# `python -m caustic_cones.evaluate.fill_grid_check`), rounded up; the trace is deterministic (fixed seed).
+# `python -m caustic_cones.evaluate.validate.fill_grid_check`), rounded up; the trace is deterministic (fixed seed).
 MEASURED_TOLERANCE = 0.05
 
 

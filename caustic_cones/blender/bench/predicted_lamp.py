@@ -5,7 +5,7 @@ one Caustic Cone is made the way the Light panel's *Light Pattern From › Lamp*
 make it: ``lights.load_profile("PREDICTED", lamp=(fixture, fill, height))`` (the fitted profiles and, at a fill
 no capture saw, the shipped fill grid's ray optics, ``lamp_profiles.fill_grid``) and
 ``lights.add_caustic_cone`` (its Cycles curve and EEVEE bundle). Prints one JSON line: wall and process time
-of the prediction and of the whole lamp. ``caustic_cones.evaluate.bench_anyfill`` runs it per fill.
+of the prediction and of the whole lamp. ``caustic_cones.evaluate.bench.anyfill`` runs it per fill.
 """
 import argparse
 import json

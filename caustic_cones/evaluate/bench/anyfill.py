@@ -26,7 +26,8 @@ import sys
 import tempfile
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from .. import ROOT
+
 FIXTURE = "round"
 CASES = [(fill, height, tilt) for fill in (0.25, 0.7) for height in (0.381, 2.0) for tilt in (0.0, 30.0)]
 QUICK_CASES = CASES[:1]
@@ -103,12 +104,12 @@ def rows(repeats, quick=False, lamps=True):
 
 
 def main(argv=None):
-    """``python -m caustic_cones.evaluate.bench_anyfill [--repeats N] [--quick] [--no-lamps]``: the any-fill rows
+    """``python -m caustic_cones.evaluate.bench.anyfill [--repeats N] [--quick] [--no-lamps]``: the any-fill rows
     alone, as a Markdown table on stdout (writes no report; ``make bench`` writes them into reports/bench). It
     byte-compiles the package first (``python -m compileall -q caustic_cones``, the module docstring says why)."""
     import argparse
 
-    parser = argparse.ArgumentParser(prog="python -m caustic_cones.evaluate.bench_anyfill", description=main.__doc__)
+    parser = argparse.ArgumentParser(prog="python -m caustic_cones.evaluate.bench.anyfill", description=main.__doc__)
     parser.add_argument("--repeats", type=int, default=3, help="processes per case, median taken (default 3)")
     parser.add_argument("--quick", action="store_true", help="one case only")
     parser.add_argument("--no-lamps", action="store_true", help="leave out the Blender lamp rows")

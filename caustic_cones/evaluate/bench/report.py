@@ -1,7 +1,7 @@
 """The bench's Markdown table and plots (matplotlib, Agg): error against time, cost against lamps and resolution."""
 import math
 
-from ..core.atomic import replacing_file, write_text
+from ...core.atomic import replacing_file, write_text
 
 
 def _num(value, digits=3):

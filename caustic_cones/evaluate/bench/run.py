@@ -17,7 +17,7 @@ bench resolution):
 * the Caustic Cone light (:func:`caustic_cones.blender.light.lights.add_caustic_cone`) in
   Cycles at samples 1 ... 1024, in EEVEE with spot bundles of 1 ... 12 lights, and
   the analytic model (the profile's irradiance, :func:`caustic_cones.core.planes.floor_map`);
-* any fill (:mod:`.bench_anyfill`): `floor-map --engine model` as a process at fills no capture saw (wall and
+* any fill (:mod:`.anyfill`): `floor-map --engine model` as a process at fills no capture saw (wall and
   process time, target ≤ 1 s of process time), and a lamp predicted at a new fill against one at a captured
   fill in Blender;
 * naive baselines: a plain Blender spot (half-angle containing 95 % of the true
@@ -71,10 +71,10 @@ import time
 
 import numpy as np
 
-from ..core.atomic import replacing_file, staged_files
-from ..core.errors import InputError
+from ...core.atomic import replacing_file, staged_files
+from ...core.errors import InputError
+from .. import ROOT
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DEFAULT_CONFIG = "round-high-fifteen_inch"
 EXTENT = 1.2
 
@@ -148,7 +148,7 @@ def downsample(image, res):
 
 
 def load_truth(captures, config_id, res):
-    from ..core.exr import read_exr
+    from ...core.exr import read_exr
     path = os.path.join(captures, config_id, "floor.exr")
     if not os.path.isfile(path):
         raise InputError(f"{path}: no ground truth (run `python -m caustic_cones rig --config {config_id}`)")
@@ -158,8 +158,8 @@ def load_truth(captures, config_id, res):
 
 def oracle_profile(truth, extent, flame_height, configuration):
     """Ideal-cone inversion of the truth, I = E F^2 / cos^3(theta): used only when no fitted profile exists."""
-    from ..core.profile import CausticConeProfile
-    from ..fit.cone import extend_profile
+    from ...core.profile import CausticConeProfile
+    from ...fit.cone import extend_profile
     res = truth.shape[0]
     centres = (np.arange(res) + 0.5) / res * extent - extent / 2
     radius = np.hypot(*np.meshgrid(centres, centres))
@@ -181,7 +181,7 @@ def oracle_profile(truth, extent, flame_height, configuration):
     fit = _Fit()
     fit.theta, fit.intensity, fit.apex_offset, fit.source_radius = theta, intensity, 0.0, 0.0
     fit.theta_max = float(theta[-1])
-    from ..core.apparatus import load_apparatus
+    from ...core.apparatus import load_apparatus
     profile = extend_profile(fit, configuration, load_apparatus().materials.glass_ior,
                              fixture=configuration.fixture.name, fill=configuration.fill,
                              provenance={"method": "bench oracle: ideal-cone inversion of the ground truth"})
@@ -191,8 +191,8 @@ def oracle_profile(truth, extent, flame_height, configuration):
 def fitted_profiles():
     """The fit's ProfileSet (captures/fits), or None with the reason."""
     try:
-        from ..lamp_profiles.predict import ProfileSet
-        from .floor_map import FITTED_FOLDERS
+        from ...lamp_profiles.predict import ProfileSet
+        from ..floor_map import FITTED_FOLDERS
         return ProfileSet.load(FITTED_FOLDERS), ""
     except (InputError, ImportError, OSError, ValueError) as error:
         return None, str(error)
@@ -246,8 +246,8 @@ def radial_flux_radius(truth, extent, fraction):
 
 def spot_baseline(truth, extent, apex_height):
     """Plain spot: half-angle holding 95 % of the true floor flux; power so its floor flux equals the truth's."""
-    from ..core.planes import floor_map
-    from ..core.profile import CausticConeProfile
+    from ...core.planes import floor_map
+    from ...core.profile import CausticConeProfile
     alpha = math.atan2(radial_flux_radius(truth, extent, 0.95), apex_height)
     theta = np.array([0.0, alpha, min(alpha + 1e-4, math.pi - 1e-4), math.pi])
     unit = CausticConeProfile(theta=theta, intensity=[1 / (4 * math.pi)] * 2 + [0.0, 0.0])   # 1 W spot
@@ -268,9 +268,9 @@ def projector_baseline(truth, extent, apex_height, photo):
 def photo_map(captures, config_id, res, extent, truth):
     """The floor as the photographer measured it (fit's HDR + markers chain); the truth if that fails."""
     try:
-        from ..core.apparatus import load_apparatus
-        from ..fit.calibrate import measure_floor
-        from ..fit.photos import load_capture
+        from ...core.apparatus import load_apparatus
+        from ...fit.calibrate import measure_floor
+        from ...fit.photos import load_capture
         measurement = measure_floor(load_capture(os.path.join(captures, config_id)), load_apparatus().photo_rig,
                                     extent=extent, res=res)
         image = np.nan_to_num(np.asarray(measurement.irradiance, dtype=np.float64), nan=0.0)
@@ -280,7 +280,7 @@ def photo_map(captures, config_id, res, extent, truth):
 
 
 def error_metrics(image, truth, extent):
-    from . import metrics
+    from .. import metrics
     return {"rel_l2": metrics.relative_l2(image, truth),
             "flux_error": metrics.flux_error(image, truth),
             "ring_radius_error_m": metrics.ring_radius_error(image, truth, extent)}
@@ -350,8 +350,8 @@ def run(args):
 
 def _run(args, work):
     start_all = time.perf_counter()
-    from ..core.apparatus import load_apparatus
-    from ..rig.captures import parse_config_id
+    from ...core.apparatus import load_apparatus
+    from ...rig.captures import parse_config_id
     fixture, fill_name, height_name = parse_config_id(args.config)
     sweep = plan(args.quick)
     repeats = sweep["repeats"] if args.repeats is None else args.repeats
@@ -369,11 +369,11 @@ def _run(args, work):
     fill_value, height_value = app.liquid.fill(fill_name), app.height(height_name)
     profile_set, no_fit = (None, "--profile given") if args.profile else fitted_profiles()
     if args.profile:
-        from ..core.profile import CausticConeProfile
+        from ...core.profile import CausticConeProfile
         profile = CausticConeProfile.load_json(args.profile)
         profile_note = args.profile
     elif profile_set is not None:
-        from ..lamp_profiles.predict import light_profile
+        from ...lamp_profiles.predict import light_profile
         fitted, _ = profile_set.profile(fixture, fill_value)
         # A Blender light has one apex: it gets the single-apex profile that reproduces the
         # fitted crossing cone at this flame height, as the mosque's placed lamps do.
@@ -474,7 +474,7 @@ def _run(args, work):
         results.update(got)
         warmups[label] = warm
 
-    from . import metrics   # noqa: F401 - fail early and clearly if the metrics module is missing
+    from .. import metrics   # noqa: F401 - fail early and clearly if the metrics module is missing
     rows = []
     for job_id, meta in rows_meta.items():
         result = results[job_id]
@@ -498,9 +498,9 @@ def _run(args, work):
         rows.append(model_row(profile_set, profile, (fixture, fill_value, height_value), apex_height, res, repeats,
                               truth))
     if "anyfill" in families:
-        from . import bench_anyfill
+        from . import anyfill
 
-        rows += bench_anyfill.rows(repeats, args.quick)
+        rows += anyfill.rows(repeats, args.quick)
     scaling_rows = []
     for job_id, meta in scaling_meta.items():
         result = results[job_id]
@@ -531,7 +531,7 @@ def _run(args, work):
                    projector_photo=photo_note, spot_half_angle_deg=math.degrees(alpha), spot_power_w=spot_power,
                    projector_strength=strength, res=res, repeats=repeats, quick=bool(args.quick),
                    command="python -m caustic_cones bench" + (" --quick" if args.quick else ""))
-    from . import bench_report
+    from . import report
     out = out or tempfile.mkdtemp(prefix="bench-quick-")
     # the tables, machine.json, bench.md and the plots replace the previous ones together; the folder's other
     # files (hard_cases.md) stay
@@ -542,9 +542,9 @@ def _run(args, work):
         with open(os.path.join(stage, "machine.json"), "w", encoding="utf-8") as stream:
             json.dump(_json_safe({**machine, "headline": headline}), stream, indent=1, default=str)
             stream.write("\n")
-        bench_report.write_markdown(os.path.join(stage, "bench.md"), rows, scaling_rows, fits, headline, machine)
-        bench_report.plot_error_vs_time(os.path.join(stage, "error_vs_time.png"), rows, fits, headline)
-        bench_report.plot_scaling(os.path.join(stage, "scaling.png"), scaling_rows)
+        report.write_markdown(os.path.join(stage, "bench.md"), rows, scaling_rows, fits, headline, machine)
+        report.plot_error_vs_time(os.path.join(stage, "error_vs_time.png"), rows, fits, headline)
+        report.plot_scaling(os.path.join(stage, "scaling.png"), scaling_rows)
     print(json.dumps(_json_safe({"out": out, "rows": len(rows), "scaling_rows": len(scaling_rows),
                                  "seconds": round(machine["bench_seconds"], 1),
                                  **{k: v for k, v in headline.items() if not isinstance(v, dict)}})))
@@ -565,8 +565,8 @@ def _json_safe(value):
 def model_row(profile_set, profile, config, apex_height, res, repeats, truth):
     """The analytic model: the fit's near-field prediction (what `floor-map --engine model` runs), else the
     ideal cone of the profile (core.planes.floor_map)."""
-    from ..core.planes import floor_map
-    from ..fit import floor_maps
+    from ...core.planes import floor_map
+    from ...fit import floor_maps
     if profile_set is not None:
         variant = "fit.floor_maps.floor_map (near field)"
 
@@ -590,7 +590,7 @@ def model_row(profile_set, profile, config, apex_height, res, repeats, truth):
 
 def model_scaling(profile, apex_height, sweep, repeats, res):
     """Analytic model: cost of N lamps (sum of N maps) and of the resolution."""
-    from ..core.planes import floor_frame, floor_points, irradiance_at
+    from ...core.planes import floor_frame, floor_points, irradiance_at
     rows = []
     spacing = 0.4
     for n in sweep["lamps"]:
@@ -610,7 +610,7 @@ def model_scaling(profile, apex_height, sweep, repeats, res):
         rows.append({"method": "Caustic Cone (analytic model)", "axis": "lamps", "lamps": n, "res": res,
                      "extent": extent, "flux_on_map_w": float(total.sum() * (extent / res) ** 2), "samples": 1, "repeats": repeats, "seconds_median": median(seconds),
                      "seconds_min": min(seconds), "seconds_max": max(seconds), "load1": os.getloadavg()[0]})
-    from ..core.planes import floor_map
+    from ...core.planes import floor_map
     for r in sweep["resolutions"]:
         seconds = []
         for _ in range(repeats):

@@ -8,10 +8,10 @@ import os
 
 import numpy as np
 
-from ..core.errors import InputError
+from ...core.errors import InputError
+from .. import ROOT
 
 EXTENT = 1.2
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 PRIOR_CACHE = os.path.join(ROOT, "captures", ".cache", "priors")   # the ray optics at uncaptured fills, kept
 HDR_SUBSET_HEIGHTS = ("ground", "fifteen_inch")
 
@@ -39,8 +39,8 @@ def fit_summary(profile):
 
 
 def _load_inputs(captures, fits):
-    from ..core.exr import read_exr
-    from ..core.profile import CausticConeProfile
+    from ...core.exr import read_exr
+    from ...core.profile import CausticConeProfile
 
     profiles = {}
     for path in sorted(glob.glob(os.path.join(fits, "*.json"))):
@@ -67,8 +67,8 @@ def _load_inputs(captures, fits):
 
 def hdr_comparison(captures, apparatus, truth, progress=print):
     """Measured map (sRGB merge vs Debevec) against floor.exr on the ground and fifteen_inch captures."""
-    from ..fit import calibrate, photos
-    from . import metrics
+    from ...fit import calibrate, photos
+    from .. import metrics
 
     rows = {}
     for name in sorted(truth):
@@ -95,9 +95,9 @@ def far_field_results(references, profile_set, progress=print):
 
     {id: metrics + fixture, fill, height, extent, reference noise, flux on map}; empty if the folder is absent.
     """
-    from ..fit import floor_maps
-    from ..rig.references import load_reference
-    from . import metrics
+    from ...fit import floor_maps
+    from ...rig.references import load_reference
+    from .. import metrics
 
     rows = {}
     for folder in sorted(glob.glob(os.path.join(references, "*", "reference.toml"))):
@@ -122,13 +122,13 @@ def far_field_alternatives(references, captures, fits, progress=print, apparatus
     a(theta) fitted to the photographs alone, interpolated in fill by quantile displacement) and (c) at the
     captured fill 0.9 the ideal cone fitted at fifteen_inch (``fits/ideal``). ``captures`` is unused (kept for
     the call signature of ``update_far_field``)."""
-    from ..core import planes
-    from ..core.apparatus import load_apparatus
-    from ..core.profile import CausticConeProfile
-    from ..fit import floor_maps
-    from ..lamp_profiles import predict
-    from ..rig.references import load_reference
-    from . import metrics
+    from ...core import planes
+    from ...core.apparatus import load_apparatus
+    from ...core.profile import CausticConeProfile
+    from ...fit import floor_maps
+    from ...lamp_profiles import predict
+    from ...rig.references import load_reference
+    from .. import metrics
 
     apparatus = apparatus or load_apparatus()
     current = predict.ProfileSet.load(fits, apparatus)

@@ -24,7 +24,7 @@ import tomllib
 
 import numpy as np
 
-from ..core.errors import InputError
+from ...core.errors import InputError
 
 SECTION_TITLE = "## 8. Departed lamps: lamps that differ from their description"
 CAPTURED_TARGET = 0.04
@@ -40,7 +40,7 @@ def lamp_folders(root):
 
 
 def _band_profile(profile, which):
-    from ..core.profile import CausticConeProfile
+    from ...core.profile import CausticConeProfile
 
     values = profile.intensity_low if which == "low" else profile.intensity_high
     return CausticConeProfile(theta=profile.theta, intensity=values, apex_offset=profile.apex_offset,
@@ -50,7 +50,7 @@ def _band_profile(profile, which):
 
 def coverage(truth, low, high, extent):
     """Flux-weighted fraction of the truth's radial bins inside [low, high] (module docstring)."""
-    from .metrics import radial_mean
+    from ..metrics import radial_mean
 
     r, t = radial_mean(truth, extent)
     _, lo = radial_mean(low, extent)
@@ -63,12 +63,12 @@ def coverage(truth, low, high, extent):
 
 def departed_results(root, nominal_fits, apparatus, progress=print):
     """{lamp: {fixture, fill, departures, fit, targets: {target: {...}}}} for every fitted departed lamp."""
-    from ..core.exr import read_exr
-    from ..core.profile import CausticConeProfile
-    from ..fit import floor_maps
-    from ..lamp_profiles import predict
-    from ..rig.references import load_reference
-    from .metrics import relative_l2
+    from ...core.exr import read_exr
+    from ...core.profile import CausticConeProfile
+    from ...fit import floor_maps
+    from ...lamp_profiles import predict
+    from ...rig.references import load_reference
+    from ..metrics import relative_l2
 
     nominal = predict.ProfileSet.load(nominal_fits, apparatus)
     out = {}
@@ -274,7 +274,7 @@ def splice(readme, lines, rows=()):
 
 def update_departed(root, fits, out, apparatus, progress=print):
     """Recompute only the departed-lamp section of an existing report (README.md + results.json)."""
-    from ..core.atomic import write_text
+    from ...core.atomic import write_text
 
     readme_path, json_path = os.path.join(out, "README.md"), os.path.join(out, "results.json")
     for path in (readme_path, json_path):

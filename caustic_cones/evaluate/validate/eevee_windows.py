@@ -13,7 +13,7 @@ the angle; a fit weighted to the planes themselves could do somewhat better on t
 rendering add their error on top (on the level floors the rendered EEVEE is 3-4 points above light_profile).
 ``window_spot_fits`` measures the first of those: each C_m made of spots as the add-on makes its bundles.
 
-    python -m caustic_cones.evaluate.eevee_windows [--references captures/references/planes]
+    python -m caustic_cones.evaluate.validate.eevee_windows [--references captures/references/planes]
         -> reports/validation/eevee_windows.md
 """
 from __future__ import annotations
@@ -35,9 +35,9 @@ SPOT_FIT_WINDOWS = 8
 def score(folders, profiles, apparatus, rendered, near_cache=None):
     """Rows: per reference the relative L2 of the near light, of I_M for each of WINDOW_COUNTS and of the rendered
     EEVEE (None when ``rendered`` has no row for it). ``near_cache``: ``near_field.near_light``'s cache."""
-    from ..lamp_profiles.light_table import window_reaches, windowed_table
-    from ..rig.plane_references import load_reference
-    from .metrics import relative_l2
+    from ...lamp_profiles.light_table import window_reaches, windowed_table
+    from ...rig.plane_references import load_reference
+    from ..metrics import relative_l2
 
     cache = {} if near_cache is None else near_cache
     windowed, rows = {}, []
@@ -87,8 +87,8 @@ def window_spot_fits(table, count):
     """Per window of ``count``: (spots, error) of the spot bundle ``fit_spot_bundle`` makes of its C_m(theta) within
     SPOT_TOLERANCE of the far field's norm (weight |cos|^3 sin over the lower hemisphere), at most MAX_SPOTS; the
     error as a fraction of that norm."""
-    from ..core.spot_bundle import fit_spot_bundle
-    from ..lamp_profiles.light_table import window_reaches, windowed_table
+    from ...core.spot_bundle import fit_spot_bundle
+    from ...lamp_profiles.light_table import window_reaches, windowed_table
 
     theta = table.theta
     weight = np.abs(np.cos(theta)) ** 3 * np.sin(theta) * (theta < np.pi / 2)
@@ -103,13 +103,13 @@ def window_spot_fits(table, count):
 
 
 def write_report(rows, path, references, spot_fits=None):
-    from ..core.atomic import write_text
-    from ..lamp_profiles.light_table import window_reaches
+    from ...core.atomic import write_text
+    from ...lamp_profiles.light_table import window_reaches
 
     columns = [("near light (M -> inf)", "near_light")] + [(f"M = {m}", f"windows_{m}") for m in WINDOW_COUNTS] \
         + [("EEVEE today (rendered)", "eevee")]
     lines = ["# What EEVEE could carry of the near field: influence windows (issue 17)", "",
-             "Written by `python -m caustic_cones.evaluate.eevee_windows` (module docstring: the construction and why "
+             "Written by `python -m caustic_cones.evaluate.validate.eevee_windows` (module docstring: the construction and why "
              "it is the windows' best case); references `" + os.path.relpath(references, ROOT) + "`, the 37 surfaces of "
              "`reports/validation/near_field.md`. Per group: the median and largest relative L2 and "
              f"how many are within EEVEE's target of {100 * EEVEE_TARGET:.0f} %. M windows: reaches "
@@ -140,12 +140,12 @@ def write_report(rows, path, references, spot_fits=None):
 
 
 def main(argv=None):
-    from ..core.apparatus import load_apparatus
-    from ..core.errors import InputError
-    from ..core.spot_bundle import fit_spot_bundle
-    from ..lamp_profiles.predict import ProfileSet
-    from ..rig.plane_references import DEFAULT_FOLDER
-    from .floor_map import FITTED_FOLDERS
+    from ...core.apparatus import load_apparatus
+    from ...core.errors import InputError
+    from ...core.spot_bundle import fit_spot_bundle
+    from ...lamp_profiles.predict import ProfileSet
+    from ...rig.plane_references import DEFAULT_FOLDER
+    from ..floor_map import FITTED_FOLDERS
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--references", default=DEFAULT_FOLDER)

@@ -4,7 +4,7 @@ import os
 
 import numpy as np
 
-from .validate_compute import EXTENT
+from .compute import EXTENT
 
 
 def _save(fig, out, name):
@@ -22,7 +22,7 @@ def make_figures(out, profiles, truth, measured, predictions, loo_fill_profiles,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from . import metrics
+    from .. import metrics
 
     os.makedirs(out, exist_ok=True)
     figures = {}

@@ -1,4 +1,4 @@
-"""`python -m caustic_cones.evaluate.fill_grid_check`: is the shipped fill grid fine enough? -> reports/validation/fill_grid.md
+"""`python -m caustic_cones.evaluate.validate.fill_grid_check`: is the shipped fill grid fine enough? -> reports/validation/fill_grid.md
 
 For every shipped fixture and every ``--every``-th mid-grid fill m (halfway between two nodes of the shipped grid,
 ``data/ray_optics_fills.npz``, step h) the model engine's floor map (``fit.floor_maps.floor_map``: the fitted
@@ -26,17 +26,17 @@ import time
 
 import numpy as np
 
-from ..core.atomic import write_text
-from ..core.errors import InputError
-from ..fit import floor_maps
-from ..lamp_profiles import raytrace
-from ..lamp_profiles.fill_grid import DEFAULT_INTENSITY_INTERPOLATION, FillGrid
-from ..lamp_profiles.predict import PREDICT_RAYS, ProfileSet
-from .floor_map import FITTED_FOLDERS
-from .metrics import relative_l2
-from .validate_compute import PRIOR_CACHE
+from ...core.atomic import write_text
+from ...core.errors import InputError
+from ...fit import floor_maps
+from ...lamp_profiles import raytrace
+from ...lamp_profiles.fill_grid import DEFAULT_INTENSITY_INTERPOLATION, FillGrid
+from ...lamp_profiles.predict import PREDICT_RAYS, ProfileSet
+from .. import ROOT
+from ..floor_map import FITTED_FOLDERS
+from ..metrics import relative_l2
+from .compute import PRIOR_CACHE
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 REPORT = os.path.join(ROOT, "reports", "validation", "fill_grid.md")
 RESULTS = os.path.join(ROOT, "reports", "validation", "results.json")
 RES = 128
@@ -117,8 +117,8 @@ def summarise(errors, rows, group):
 
 
 def run(args, progress):
-    from ..core.apparatus import load_apparatus
-    from ..data import FILL_GRID
+    from ...core.apparatus import load_apparatus
+    from ...data import FILL_GRID
 
     apparatus = load_apparatus()
     fitted = ProfileSet.load(args.profiles or FITTED_FOLDERS, apparatus)
@@ -155,7 +155,7 @@ def report(result):
     lines = [
         "# Any fill: the ray optics on a grid of fills (issue 17, item 3)",
         "",
-        "Written by `python -m caustic_cones.evaluate.fill_grid_check` (see its docstring for the method) from the "
+        "Written by `python -m caustic_cones.evaluate.validate.fill_grid_check` (see its docstring for the method) from the "
         f"shipped grid `caustic_cones/data/ray_optics_fills.npz` ({result['fills']} fills, steps {steps}, "
         f"{result['grid_bytes'] / 1024:.0f} KiB; "
         "regenerate with `make fill-grid`) and the fits of captures/fits. "

@@ -33,7 +33,7 @@ the true rays (from their apexes) against the ray from the light origin, and the
 Score: relative L2 on the map (``evaluate.metrics.relative_l2``), with the reference's noise beside it.
 Targets: tilted floors 0-60 degrees at 10-40 cm <= 8 % (model and Cycles), <= 12 % (EEVEE).
 
-    python -m caustic_cones.evaluate.near_field [--references captures/references/planes]
+    python -m caustic_cones.evaluate.validate.near_field [--references captures/references/planes]
         -> reports/validation/near_field.md and near_field.json
 """
 from __future__ import annotations
@@ -47,7 +47,8 @@ import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from .. import ROOT
+
 REPORT_FOLDER = os.path.join(ROOT, "reports", "validation")
 TARGET = 0.08
 EEVEE_TARGET = 0.12
@@ -61,7 +62,7 @@ EEVEE_SUPERSAMPLE = 2
 def near_light(profile, cache):
     """(light profile at the flame, its NearTable, seconds to make it) of a crossing cone, cached by fixture and fill
     (the table does not depend on the height: the light sits at the flame)."""
-    from ..lamp_profiles.light_table import near_table
+    from ...lamp_profiles.light_table import near_table
 
     key = (profile.fixture, profile.fill)
     if key not in cache:
@@ -75,7 +76,7 @@ def render_on_plane(profile, flame_z, plane, extent, res, supersample, **setting
     """(map of a Caustic Cone of ``profile`` at the flame on ``plane``, rendered by Blender, seconds): the plane as
     the render's tilted floor through its own origin, the light moved with it; ``supersample`` x the map's
     resolution, averaged back; ``settings`` for ``render_floor_map`` (engine, samples, near_surfaces)."""
-    from ..blender.measure.floor_render import render_floor_map
+    from ...blender.measure.floor_render import render_floor_map
 
     origin = np.asarray(plane.origin)
     tilt = float(np.arctan2(plane.normal[0], plane.normal[2]))
@@ -86,11 +87,11 @@ def render_on_plane(profile, flame_z, plane, extent, res, supersample, **setting
 
 def score_reference(folder, profiles, apparatus, lights_cache, near_cache):
     """Row dict of one reference folder."""
-    from ..lamp_profiles.near_field import splat
-    from ..lamp_profiles.near_field.coaxial import CoaxialLight, coaxial_lights, lights_plane_map
-    from ..lamp_profiles.predict import light_profile
-    from ..rig.plane_references import load_reference
-    from .metrics import relative_l2
+    from ...lamp_profiles.near_field import splat
+    from ...lamp_profiles.near_field.coaxial import CoaxialLight, coaxial_lights, lights_plane_map
+    from ...lamp_profiles.predict import light_profile
+    from ...rig.plane_references import load_reference
+    from ..metrics import relative_l2
 
     truth, settings = load_reference(folder)
     fixture, fill, height = settings["fixture"], settings["fill"], settings["height_m"]
@@ -159,7 +160,7 @@ def write_report(rows, folder, references):
              "fit)", "", "")
     groups = [(title + note, group) for (title, group), note in zip(surface_groups(rows), notes)]
     lines = ["# Near a lamp: tilted floors, walls and a step (issue 17)", "",
-             "Written by `make near-field` (`python -m caustic_cones.evaluate.near_field`); references by "
+             "Written by `make near-field` (`python -m caustic_cones.evaluate.validate.near_field`); references by "
              "`make plane-references` (`python -m caustic_cones.rig.plane_references`, Mitsuba `ptracer`, "
              f"{len(rows)} surfaces in `{os.path.relpath(references, ROOT)}`). Relative L2 of each prediction "
              "against the light-traced reference on the reference's own map; `noise` is the reference's own "
@@ -231,7 +232,7 @@ def write_report(rows, folder, references):
     lines += ["", "Offsets of the K lights (m below the flame centre, per fixture and mounting height): "
               + "; ".join(sorted({f"{r['fixture']} at {r['flame_z_m']:.3f} m: "
                                   + ", ".join(f"{o:+.3f}" for o in r["offsets_m"]) for r in rows})) + ".", ""]
-    from ..rig.plane_references import BUDGET_S
+    from ...rig.plane_references import BUDGET_S
 
     longer = [f"{r['id']} ({r['budget_s']:g} s)" for r in rows if r["budget_s"] != BUDGET_S]
     if longer:
@@ -254,11 +255,11 @@ def write_report(rows, folder, references):
 
 
 def main(argv=None):
-    from ..core.apparatus import load_apparatus
-    from ..core.errors import InputError
-    from ..lamp_profiles.predict import ProfileSet
-    from ..rig.plane_references import DEFAULT_FOLDER
-    from .floor_map import FITTED_FOLDERS
+    from ...core.apparatus import load_apparatus
+    from ...core.errors import InputError
+    from ...lamp_profiles.predict import ProfileSet
+    from ...rig.plane_references import DEFAULT_FOLDER
+    from ..floor_map import FITTED_FOLDERS
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--references", default=DEFAULT_FOLDER)

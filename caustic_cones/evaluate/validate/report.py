@@ -4,8 +4,8 @@ import math
 import os
 import statistics
 
-from ..core.atomic import write_text
-from .validate_compute import _height_name
+from ...core.atomic import write_text
+from .compute import _height_name
 
 TARGETS = {"captured_rel_l2": 0.10, "loo_rel_l2": 0.20, "ring_radius_m": 0.01}
 TABLE_HEAD = ("| configuration | rel. L2 | flux error | ring radius error | ring width error | SSIM |\n"
@@ -39,7 +39,7 @@ def _row(name, m):
 def write_report(out, results, figures):
     os.makedirs(out, exist_ok=True)
     captured = results["captured"]
-    from ..lamp_profiles.predict import DEFAULT_INTERPOLATION, PREDICT_RAYS as predict_rays
+    from ...lamp_profiles.predict import DEFAULT_INTERPOLATION, PREDICT_RAYS as predict_rays
 
     loo_fill_disp = {n: r[DEFAULT_INTERPOLATION] for n, r in results["loo_fill"].items()}
     loo_fill_plain = {n: r["displacement"] for n, r in results["loo_fill"].items()}
@@ -197,7 +197,7 @@ def write_report(out, results, figures):
         lines.append(f"| {source} | " + " | ".join(cells) + " |")
     if "ideal_vs_near" in figures:
         lines += ["", f"![ideal vs near field]({figures['ideal_vs_near']})"]
-    from ..lamp_profiles.predict import DEFAULT_INTERPOLATION
+    from ...lamp_profiles.predict import DEFAULT_INTERPOLATION
 
     lines += ["", "## 4. Leave one fill out (medium from none + high)", "",
               "Physical = the 3-D ray optics of the apparatus at the target fill (it places the caustic: the water "

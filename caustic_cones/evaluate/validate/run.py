@@ -37,15 +37,15 @@ import statistics
 
 import numpy as np
 
-from ..core.atomic import staged_files, write_text
-from ..core.errors import InputError
-from ..fit.pipeline import resolve_apparatus
-from .validate_compute import (EXTENT, PRIOR_CACHE, _height_name, _load_inputs, far_field_alternatives,
+from ...core.atomic import staged_files, write_text
+from ...core.errors import InputError
+from ...fit.pipeline import resolve_apparatus
+from .. import ROOT
+from .compute import (EXTENT, PRIOR_CACHE, _height_name, _load_inputs, far_field_alternatives,
                                far_field_results, fit_summary, hdr_comparison)
-from .validate_figures import make_figures
-from .validate_report import splice_far_field, write_report
+from .figures import make_figures
+from .report import splice_far_field, write_report
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def add_arguments(parser):
@@ -71,9 +71,9 @@ def add_arguments(parser):
 
 def run_validation(captures, fits, out, skip_hdr=False, progress=print, references=None, apparatus=None,
                    departed=None, reuse_hdr=False):
-    from ..fit import floor_maps
-    from ..lamp_profiles import predict
-    from . import metrics
+    from ...fit import floor_maps
+    from ...lamp_profiles import predict
+    from .. import metrics
 
     apparatus = apparatus or resolve_apparatus(captures)
     profiles, truth, measured = _load_inputs(captures, fits)
@@ -104,14 +104,14 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
             results["captured"][name] = metrics.compare(image, truth[name], EXTENT)
             near_path = os.path.join(fits, "near_field", key + ".json")
             if os.path.exists(near_path):
-                from ..core.profile import CausticConeProfile
+                from ...core.profile import CausticConeProfile
 
                 single = CausticConeProfile.load_json(near_path)
                 results["single_apex"][name] = metrics.compare(predict_map(single, fixture, profile.fill, height),
                                                                truth[name], EXTENT)
             free_path = os.path.join(fits, "crossing", key + ".json")
             if os.path.exists(free_path):
-                from ..core.profile import CausticConeProfile
+                from ...core.profile import CausticConeProfile
 
                 free = CausticConeProfile.load_json(free_path)
                 results["free_crossing"][name] = metrics.compare(predict_map(free, fixture, profile.fill, height),
@@ -120,7 +120,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
     # absolute cross-check: no-water captures, directions that leave above the oil (glass wall only)
     import types
 
-    from ..fit import calibrate, cone
+    from ...fit import calibrate, cone
 
     for key, profile in sorted(profiles.items()):
         if profile.fill != 0.0:
@@ -138,7 +138,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
                                                apparatus.materials.glass_ior)}
 
     # the ideal cone fitted at one height predicting every height (after all captured maps exist)
-    from ..core.profile import CausticConeProfile
+    from ...core.profile import CausticConeProfile
 
     for key, profile in sorted(profiles.items()):
         for name in profile.provenance["captures"]:
@@ -173,7 +173,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
                 predictions[(name, method)] = image
 
     # leave one height out: fifteen_inch from ground + six_inch
-    from ..core.profile import CausticConeProfile
+    from ...core.profile import CausticConeProfile
 
     for path in sorted(glob.glob(os.path.join(fits, "loo_height", "*.json"))):
         loo = CausticConeProfile.load_json(path)
@@ -236,7 +236,7 @@ def run(args):
 
 def update_far_field(references, fits, out, captures=None, progress=print, apparatus=None):
     """Recompute only the far-field section of an existing report (README.md + results.json)."""
-    from ..lamp_profiles import predict
+    from ...lamp_profiles import predict
 
     readme_path, json_path = os.path.join(out, "README.md"), os.path.join(out, "results.json")
     for path in (readme_path, json_path):

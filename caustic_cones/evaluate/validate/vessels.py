@@ -12,9 +12,9 @@ a neck, a beaker, a lamp with a stem) at three fills and three mounting heights:
 * score: relative L2 of the prediction against the truth on the same map grid
   (:func:`caustic_cones.evaluate.metrics.relative_l2`), with the truth's own noise beside it.
 
-    python -m caustic_cones.evaluate.vessels render [--budget 40]   # the Mitsuba traces (slow, cached)
-    python -m caustic_cones.evaluate.vessels report                 # reports/validation/vessels.md + .json
-    python -m caustic_cones.evaluate.vessels time [--only tulip bell stem]   # the command as a process, 3 runs
+    python -m caustic_cones.evaluate.validate.vessels render [--budget 40]   # the Mitsuba traces (slow, cached)
+    python -m caustic_cones.evaluate.validate.vessels report                 # reports/validation/vessels.md + .json
+    python -m caustic_cones.evaluate.validate.vessels time [--only tulip bell stem]   # the command as a process, 3 runs
 
 Also measured here: how much a description-only cone changes when the description is off by what
 a drawing of a museum lamp carries (see ``TOLERANCES``), the lower of the two uncertainties a
@@ -31,7 +31,8 @@ import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from .. import ROOT
+
 VESSELS_FILE = os.path.join(ROOT, "captures", "vessels", "vessels.toml")
 TRUTH_FOLDER = os.path.join(ROOT, "captures", "vessels")
 REPORT_FOLDER = os.path.join(ROOT, "reports", "validation")
@@ -56,8 +57,8 @@ def all_cases():
 
 def render(args):
     """Light-trace every missing truth (finished folders are kept), niced by the caller."""
-    from ..core.apparatus import load_apparatus
-    from ..rig.references import render_reference
+    from ...core.apparatus import load_apparatus
+    from ...rig.references import render_reference
 
     app = load_apparatus(args.apparatus)
     os.makedirs(args.out, exist_ok=True)
@@ -86,7 +87,7 @@ TOLERANCE_FILL, TOLERANCE_HEIGHT, TOLERANCE_EXTENT = 0.5, 0.381, 1.2
 
 def _departed(app, fixture, key, change):
     """A copy of the apparatus with one tolerance applied to ``fixture``."""
-    from ..core.apparatus import Apparatus, build_fixture
+    from ...core.apparatus import Apparatus, build_fixture
 
     d = app.to_dict()
     table = {**d["fixtures"][fixture]["params"], "description": d["fixtures"][fixture]["description"]}
@@ -104,8 +105,8 @@ def _departed(app, fixture, key, change):
 
 def tolerance_study(app):
     """[(fixture, tolerance label, rel L2 of the map change)] at fill 0.5, 0.381 m (same rays' seed)."""
-    from ..lamp_profiles import description
-    from .metrics import relative_l2
+    from ...lamp_profiles import description
+    from ..metrics import relative_l2
 
     rows = []
     for fixture in SHAPES:
@@ -128,8 +129,8 @@ def _cpu_seconds():
 
 def timing(app, repeat=3):
     """[(fixture, median wall s, median CPU s, map noise)] of one prediction (fill 0.5, 2 m, 256^2 map)."""
-    from ..lamp_profiles import description
-    from .metrics import relative_l2
+    from ...lamp_profiles import description
+    from ..metrics import relative_l2
 
     rows = []
     for fixture in SHAPES:
@@ -183,9 +184,9 @@ def process_timing_lines(rows):
 
 def evaluate(app, folder):
     """[dict] per case: prediction against the cached truth."""
-    from ..lamp_profiles import description
-    from ..rig.references import load_reference
-    from .metrics import flux_error, relative_l2
+    from ...lamp_profiles import description
+    from ...rig.references import load_reference
+    from ..metrics import flux_error, relative_l2
 
     rows = []
     for ident, fixture, fill, height, extent in all_cases():
@@ -204,7 +205,7 @@ def evaluate(app, folder):
 
 def write_report(rows, tolerances, times, out, process_times=()):
     """reports/validation/vessels.md and vessels.json (``process_times``: :func:`process_timing`'s rows)."""
-    from ..lamp_profiles import description
+    from ...lamp_profiles import description
 
     done = [r for r in rows if not r.get("missing")]
     per_shape = {}
@@ -229,7 +230,7 @@ def write_report(rows, tolerances, times, out, process_times=()):
     lines = [
         "# Vessels nobody photographed: the description's ray optics against the rig's light tracing",
         "",
-        "Regenerate: `make vessels` (`python -m caustic_cones.evaluate.vessels render`, then `... report`).",
+        "Regenerate: `make vessels` (`python -m caustic_cones.evaluate.validate.vessels render`, then `... report`).",
         "Five drawn vessels of `captures/vessels/vessels.toml` (a tulip, a bell jar, a globe with a neck, a 9 cm",
         "beaker with its own glass index, a lamp with a solid stem) at fills 0, 0.5, 0.9 and mounting heights",
         "0.1524 m, 0.381 m (1.2 m map) and 1 m (3 m map), 128² maps. Prediction: `floor-map --apparatus",
@@ -265,7 +266,7 @@ def write_report(rows, tolerances, times, out, process_times=()):
     for f, w, c, n in times:
         lines.append(f"| {f} | {w:.2f} | {c:.2f} | {100 * n:.1f} % |")
     if process_times:
-        lines += ["", "The whole command as a fresh process (`python -m caustic_cones.evaluate.vessels time`: imports, the "
+        lines += ["", "The whole command as a fresh process (`python -m caustic_cones.evaluate.validate.vessels time`: imports, the "
                   "description, the two workers, the map and the EXR; wall and the CPU of the process and its workers, "
                   f"1-minute load {os.getloadavg()[0]:.1f} at the end):", ""] + process_timing_lines(process_times)
     lines += ["", "## Uncertainty", "",
@@ -286,7 +287,7 @@ def write_report(rows, tolerances, times, out, process_times=()):
 
 
 def report(args):
-    from ..core.apparatus import load_apparatus
+    from ...core.apparatus import load_apparatus
 
     app = load_apparatus(args.apparatus)
     rows = evaluate(app, args.out)

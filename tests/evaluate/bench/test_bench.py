@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from caustic_cones.evaluate import bench, bench_anyfill
+from caustic_cones.evaluate import ROOT
+from caustic_cones.evaluate.bench import anyfill as bench_anyfill
+from caustic_cones.evaluate.bench import run as bench
 
 pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TRUTH = os.path.join(ROOT, "captures", bench.DEFAULT_CONFIG, "floor.exr")
 
 

@@ -1,4 +1,4 @@
-"""`python -m caustic_cones.evaluate.bench_anyfill`: the any-fill rows alone, as a table (the rows themselves
+"""`python -m caustic_cones.evaluate.bench.anyfill`: the any-fill rows alone, as a table (the rows themselves
 are timed processes: `make bench`, and `bench --quick` in tests/evaluate/test_bench.py)."""
 import os
 import subprocess
@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from caustic_cones.evaluate import bench_anyfill
+from caustic_cones.evaluate.bench import anyfill as bench_anyfill
 
 
 def test_main_prints_the_rows_it_was_asked_for(monkeypatch, capsys):

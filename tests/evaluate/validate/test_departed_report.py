@@ -13,7 +13,7 @@ import pytest
 
 from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.exr import read_exr
-from caustic_cones.evaluate import departed as report
+from caustic_cones.evaluate.validate import departed as report
 from caustic_cones.evaluate.metrics import radial_mean
 from caustic_cones.fit import cone, floor_maps, photo_fit
 from caustic_cones.lamp_profiles import cone_model, predict, raytrace

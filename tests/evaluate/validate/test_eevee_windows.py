@@ -9,7 +9,7 @@ import pytest
 from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.planes import Plane
 from caustic_cones.core.spot_bundle import influence_window
-from caustic_cones.evaluate import eevee_windows
+from caustic_cones.evaluate.validate import eevee_windows
 from caustic_cones.lamp_profiles import light_table
 from caustic_cones.lamp_profiles.predict import ProfileSet
 

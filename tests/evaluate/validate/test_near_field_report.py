@@ -8,7 +8,7 @@ import pytest
 
 from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.planes import Plane
-from caustic_cones.evaluate import near_field as report
+from caustic_cones.evaluate.validate import near_field as report
 from caustic_cones.lamp_profiles.near_field import splat
 from caustic_cones.lamp_profiles.near_field.coaxial import CoaxialLight
 from caustic_cones.lamp_profiles.predict import ProfileSet

@@ -11,7 +11,9 @@ from caustic_cones import cli
 from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.exr import write_exr
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.evaluate import validate, validate_compute, validate_report
+from caustic_cones.evaluate.validate import compute as validate_compute
+from caustic_cones.evaluate.validate import report as validate_report
+from caustic_cones.evaluate.validate import run as validate
 from caustic_cones.fit import floor_maps
 from caustic_cones.lamp_profiles import predict
 
