@@ -34,7 +34,7 @@ import numpy as np
 
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES
 from ..core.atomic import replacing_folder
-from ..fit.floor_maps import floor_map
+from .model_maps import floor_map
 from . import metrics
 
 READING_PLANE_M = 0.8          # a desk or a book held in the lap of a seated reader

@@ -19,7 +19,7 @@ Writes a single-channel float EXR (W/m^2 per W of flame flux; row 0 at +y, colum
 at -x seen from above, pixel centres; on a tilted floor u = (cos t, 0, -sin t),
 v = y) and prints one JSON line {"engine", "seconds", "fixture", "fill", "height",
 "extrapolated", ...}. ``model`` evaluates the fitted near-field cone analytically
-(:mod:`caustic_cones.fit.floor_maps`); ``cycles``/``eevee`` render the same profile as a Caustic Cone
+(:mod:`caustic_cones.evaluate.model_maps`); ``cycles``/``eevee`` render the same profile as a Caustic Cone
 light at the same apex over a diffuse floor (``caustic_cones.blender.measure.floor_render``,
 bpy imported only then). The source blur of the near-field model is applied to the
 rendered map too, so all engines answer for the same light.
@@ -142,7 +142,7 @@ def _same_description(apparatus, fitted_from, fixture):
 
 def render(args):
     """(irradiance, seconds, extrapolated, extra JSON fields) for parsed arguments."""
-    from ..fit import floor_maps
+    from . import model_maps
     from ..lamp_profiles import description, predict
 
     apparatus = _apparatus(args)
@@ -161,7 +161,7 @@ def render(args):
         image, seconds = _render_light(args, profile, configuration.flame_center[2], tilt)
         return image, seconds, True, extra
     if args.engine == "model":
-        image, extrapolated, _ = floor_maps.floor_map(profiles, args.fixture, args.fill, args.height, tilt, args.extent,
+        image, extrapolated, _ = model_maps.floor_map(profiles, args.fixture, args.fill, args.height, tilt, args.extent,
                                                     args.res, args.interpolation)
         return image, time.perf_counter() - start, extrapolated, extra
     fitted, fill_outside = profiles.profile(args.fixture, args.fill, args.interpolation)

@@ -3,7 +3,7 @@
 Height is geometry: the fitted near-field cone (I(theta), apex offset a below the
 flame, source radius s) is placed with its apex at H = F - a, F the flame centre of
 the requested configuration (``core.apparatus``: the flame rides on the liquid, so F
-moves with fill and height); ``fit.floor_maps`` draws the floor it lights.
+moves with fill and height); ``evaluate.model_maps`` draws the floor it lights.
 
 Fill (default, "physical"): when a captured neighbour is a physical fit (their
 provenance holds ``ray_optics``, :func:`caustic_cones.fit.cone.fit_physical`), the profile at the

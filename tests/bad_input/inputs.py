@@ -41,7 +41,7 @@ def profile_folder(folder):
 
 def validation_inputs(root):
     """(captures, fits) where the truth is each profile's own map: what `validate --skip-hdr` reads."""
-    from caustic_cones.fit.floor_maps import near_field_map
+    from caustic_cones.evaluate.model_maps import near_field_map
 
     apparatus = load_apparatus()
     captures, fits = os.path.join(root, "captures"), os.path.join(root, "fits")

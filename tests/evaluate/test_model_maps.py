@@ -6,7 +6,7 @@ from numpy.testing import assert_allclose
 
 from caustic_cones.core.planes import level_floor_irradiance
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.fit import floor_maps
+from caustic_cones.evaluate import model_maps
 from caustic_cones.lamp_profiles import predict
 
 
@@ -20,22 +20,22 @@ def _ring(peak_deg, fill, width_deg=2.0, flux=0.6):
 
 def test_a_map_is_extrapolated_off_the_captured_heights_or_on_a_tilted_floor():
     profiles = predict.ProfileSet([_ring(20.0, 0.0), _ring(30.0, 0.5), _ring(40.0, 0.9)])
-    image, extrapolated, _ = floor_maps.floor_map(profiles, "round", 0.5, 0.381, res=16)   # captured: no interpolation
+    image, extrapolated, _ = model_maps.floor_map(profiles, "round", 0.5, 0.381, res=16)   # captured: no interpolation
     assert not extrapolated and image.shape == (16, 16)
-    assert floor_maps.floor_map(profiles, "round", 0.5, 2.0, res=16)[1]
-    assert floor_maps.floor_map(profiles, "round", 0.5, 0.381, tilt=0.3, res=16)[1]
+    assert model_maps.floor_map(profiles, "round", 0.5, 2.0, res=16)[1]
+    assert model_maps.floor_map(profiles, "round", 0.5, 0.381, tilt=0.3, res=16)[1]
 
 
 def test_near_field_map_is_the_cone_formula_blurred_by_the_source():
     sharp = _ring(30.0, 0.5)
     apex = 0.4
-    image = floor_maps.near_field_map(sharp, apex, 1.2, 240, supersample=1)
+    image = model_maps.near_field_map(sharp, apex, 1.2, 240, supersample=1)
     centres = -0.6 + (np.arange(240) + 0.5) * 0.005
     expected = level_floor_irradiance(sharp, np.hypot(centres[None, :], centres[:, None]), apex)
     assert_allclose(image, expected, rtol=1e-9)
     blurred_profile = CausticConeProfile(theta=sharp.theta, intensity=sharp.intensity, source_radius=0.02,
                                          fixture="round", fill=0.5)
-    blurred = floor_maps.near_field_map(blurred_profile, apex, 1.2, 240, supersample=1)
+    blurred = model_maps.near_field_map(blurred_profile, apex, 1.2, 240, supersample=1)
     # blur keeps the flux on the map and lowers the peak
     assert_allclose(blurred.sum(), expected.sum(), rtol=0.01)
     assert blurred.max() < 0.9 * expected.max()

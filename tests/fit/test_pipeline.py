@@ -13,7 +13,8 @@ from caustic_cones import cli
 from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.exr import read_exr
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.fit import cone, floor_maps, pipeline, retrace
+from caustic_cones.evaluate import model_maps
+from caustic_cones.fit import cone, pipeline, retrace
 from caustic_cones.lamp_profiles import predict, raytrace
 
 pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
@@ -65,7 +66,7 @@ def test_fit_writes_profiles_that_predict_the_floor(captures, tmp_path, monkeypa
         assert os.path.exists(os.path.join(out, "measured", f"round-none-{height}.exr"))
         assert os.path.exists(os.path.join(out, "ideal", f"round-none-{height}.json"))
     profiles = predict.ProfileSet.load(out)
-    image, extrapolated, _ = floor_maps.floor_map(profiles, "round", 0.0, load_apparatus().height("six_inch"), res=128)
+    image, extrapolated, _ = model_maps.floor_map(profiles, "round", 0.0, load_apparatus().height("six_inch"), res=128)
     truth = read_exr(os.path.join(captures, "round-none-six_inch", "floor.exr"))
     assert not extrapolated
     assert np.linalg.norm(image - truth) / np.linalg.norm(truth) < 0.06

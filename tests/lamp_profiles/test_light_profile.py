@@ -6,7 +6,7 @@ import pytest
 
 from caustic_cones.core import planes
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.fit import floor_maps
+from caustic_cones.evaluate import model_maps
 from caustic_cones.lamp_profiles import predict
 
 pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
@@ -23,7 +23,7 @@ def test_light_profile_reproduces_the_crossing_cone(profile_set, fixture, fill, 
     assert predict.profile_depth(fitted) is not None
     single_apex, flame_z = profile_set.apex_height(fitted, fixture, fill, height)
     extent = 1.2 if height < 1 else 8.0
-    crossing = floor_maps.crossing_map(fitted, flame_z, extent, 128)
+    crossing = model_maps.crossing_map(fitted, flame_z, extent, 128)
     light = predict.light_profile(fitted, flame_z)
     assert light.apex_offset == 0.0 and light.source_radius == 0.0
     as_light = planes.floor_map(light, flame_z, extent, 128, supersample=2)

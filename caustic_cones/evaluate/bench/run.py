@@ -566,12 +566,12 @@ def model_row(profile_set, profile, config, apex_height, res, repeats, truth):
     """The analytic model: the fit's near-field prediction (what `floor-map --engine model` runs), else the
     ideal cone of the profile (core.planes.floor_map)."""
     from ...core.planes import floor_map
-    from ...fit import floor_maps
+    from .. import model_maps
     if profile_set is not None:
-        variant = "fit.floor_maps.floor_map (near field)"
+        variant = "evaluate.model_maps.floor_map (near field)"
 
         def predict():
-            return floor_maps.floor_map(profile_set, *config, extent=EXTENT, res=res)[0]
+            return model_maps.floor_map(profile_set, *config, extent=EXTENT, res=res)[0]
     else:
         variant = "core.planes.floor_map 4x4 (ideal cone)"
 

@@ -65,7 +65,7 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
     """{lamp: {fixture, fill, departures, fit, targets: {target: {...}}}} for every fitted departed lamp."""
     from ...core.exr import read_exr
     from ...core.profile import CausticConeProfile
-    from ...fit import floor_maps
+    from .. import model_maps
     from ...lamp_profiles import predict
     from ...rig.references import load_reference
     from ..metrics import relative_l2
@@ -108,13 +108,13 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
             flame_z = apparatus.configuration(fixture, fill, height).flame_center[2]
 
             def predicted(profile):
-                return floor_maps.near_field_map(profile, max(flame_z - profile.apex_offset, predict.MIN_APEX_HEIGHT),
+                return model_maps.near_field_map(profile, max(flame_z - profile.apex_offset, predict.MIN_APEX_HEIGHT),
                                                  extent, res, 0.0, flame_z=flame_z)
 
             fit_map = predicted(fitted)
             row = {"height_m": float(height), "extent_m": float(extent), "captured": measured is not None,
                    "description": relative_l2(predicted(description), truth),
-                   "nominal_fit": relative_l2(floor_maps.floor_map(nominal, fixture, fill, height, 0.0, extent, res)[0],
+                   "nominal_fit": relative_l2(model_maps.floor_map(nominal, fixture, fill, height, 0.0, extent, res)[0],
                                               truth),
                    "fitted": relative_l2(fit_map, truth),
                    "coverage": coverage(truth, predicted(_band_profile(fitted, "low")),

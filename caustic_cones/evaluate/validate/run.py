@@ -71,7 +71,7 @@ def add_arguments(parser):
 
 def run_validation(captures, fits, out, skip_hdr=False, progress=print, references=None, apparatus=None,
                    departed=None, reuse_hdr=False):
-    from ...fit import floor_maps
+    from .. import model_maps
     from ...lamp_profiles import predict
     from .. import metrics
 
@@ -85,7 +85,7 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
 
     def predict_map(profile, fixture, fill, height):
         apex, flame_z = profile_set.apex_height(profile, fixture, fill, height)
-        return floor_maps.near_field_map(profile, apex, EXTENT, truth_res, 0.0, flame_z=flame_z)
+        return model_maps.near_field_map(profile, apex, EXTENT, truth_res, 0.0, flame_z=flame_z)
 
     truth_res = next(iter(truth.values())).shape[0]
     for key, profile in sorted(profiles.items()):

@@ -15,7 +15,8 @@ from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.exr import read_exr
 from caustic_cones.evaluate.validate import departed as report
 from caustic_cones.evaluate.metrics import radial_mean
-from caustic_cones.fit import cone, floor_maps, photo_fit
+from caustic_cones.evaluate import model_maps
+from caustic_cones.fit import cone, photo_fit
 from caustic_cones.lamp_profiles import cone_model, predict, raytrace
 from caustic_cones.rig import departed
 
@@ -89,7 +90,7 @@ def test_the_committed_bands_cover_the_far_field_truth_as_claimed():
 
             truth, settings = load_reference(os.path.dirname(ref))
             flame_z = apparatus.configuration(fixture, fill, settings["height_m"]).flame_center[2]
-            maps = [floor_maps.near_field_map(report._band_profile(profile, which), flame_z, settings["extent_m"],
+            maps = [model_maps.near_field_map(report._band_profile(profile, which), flame_z, settings["extent_m"],
                                            truth.shape[0], 0.0, flame_z=flame_z) for which in ("low", "high")]
             rates.append(report.coverage(truth, *maps, settings["extent_m"]))
     assert len(rates) == 12

@@ -14,7 +14,7 @@ from caustic_cones.core.profile import CausticConeProfile
 from caustic_cones.evaluate.validate import compute as validate_compute
 from caustic_cones.evaluate.validate import report as validate_report
 from caustic_cones.evaluate.validate import run as validate
-from caustic_cones.fit import floor_maps
+from caustic_cones.evaluate import model_maps
 from caustic_cones.lamp_profiles import predict
 
 
@@ -45,7 +45,7 @@ def test_report_scores_a_perfect_prediction_and_the_fill_leave_one_out(tmp_path,
         profile.save_json(str(fits / f"round-{name}.json"))
         for height in ("six_inch", "fifteen_inch"):
             flame_z = apparatus.configuration("round", fill, height).flame_center[2]
-            image = floor_maps.near_field_map(profile, flame_z, 1.2, 64)
+            image = model_maps.near_field_map(profile, flame_z, 1.2, 64)
             write_exr(str(captures / f"round-{name}-{height}" / "floor.exr"), image)
             write_exr(str(fits / "measured" / f"round-{name}-{height}.exr"), image)
     results = validate.run_validation(str(captures), str(fits), str(out), skip_hdr=True, progress=lambda *_: None)

@@ -1,7 +1,7 @@
 """The crossing cone on any plane against numbers derived another way.
 
 - level floor: the splatted plane map equals the radial flux-binning model (``cone_model.predict_radial``
-  through ``fit.floor_maps.crossing_map``) of the same fitted crossing cone;
+  through ``evaluate.model_maps.crossing_map``) of the same fitted crossing cone;
 - a single apex on a tilted plane: E = I(theta) cos(incidence) / d^2 (``core.planes``);
 - flux: the six faces of a box around the lamp receive the profile's whole flux;
 - the fast splat (windows, apex table, culling, mirror images) is the direct computation.
@@ -16,7 +16,7 @@ from caustic_cones.core import planes
 from caustic_cones.core.errors import InputError
 from caustic_cones.core.planes import Plane
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.fit.floor_maps import crossing_map
+from caustic_cones.evaluate.model_maps import crossing_map
 from caustic_cones.lamp_profiles.near_field import splat
 from caustic_cones.lamp_profiles.near_field.coaxial import TRAINING_KEPT
 
@@ -69,7 +69,7 @@ def test_points_are_the_mean_over_their_patch():
 
 
 def test_the_tilted_floor_map_of_floor_map_is_the_splat(crossing):
-    from caustic_cones.fit.floor_maps import near_field_map
+    from caustic_cones.evaluate.model_maps import near_field_map
 
     tilt = math.radians(30.0)
     direct = splat.plane_map(crossing, 0.3, Plane.tilted(tilt), 0.6, 16, 2)
