@@ -15,6 +15,12 @@ two-bay interlacing arches fit under the roof. Each voussoir is a radial segment
 of the ring between intrados and extrados, extruded across the arcade
 (thickness ``t``); voussoirs alternate between two material slots. Every solid
 is emitted as closed quads; normals are recomputed when the Blender mesh is made.
+
+The hall's solids, in hall-local metres (:mod:`caustic_cones.scene.plan`), each face with a material slot of
+``SLOTS``: one arcade unit (``arcade_unit_parts``: column with base, shaft, capital, impost block and upper
+pier, the lower horseshoe arch, the upper round arch and the wall above it up to the roof; lobed and
+interlacing in the maqsura), the maqsura's transverse screen (``maqsura_front_parts``) and the qibla wall with
+the mihrab's opening and octagonal chamber (``qibla_wall_parts``). ``blender.hall.build`` makes them meshes.
 """
 import math
 
@@ -141,3 +147,146 @@ def add_arch(parts, axis, offset, u_center, span, springing, thickness, mats, vo
             parts.add_prism([(ext[-1][0], springing), right, (right[0], spandrel_top), (ext[-1][0], spandrel_top)],
                             axis, offset, thickness, spandrel_mat, origin=(u_center, 0.0))
     return inner, outer
+
+
+# The hall's solids (hall-local metres, :mod:`caustic_cones.scene.plan`); SLOTS names the material of each
+# face's index, S the index of each name.
+IMPOST_HALF_U = 0.5      # impost block half-length along the arcade (m, estimate)
+IMPOST_HALF_T = 0.35     # ... half-width across it
+PIER_HALF = 0.3          # upper pier half-size (m, estimate)
+WALL_T = 0.6             # thickness of the arcade wall and upper arches (m, estimate)
+LOWER_T = 0.5            # thickness of the lower horseshoe arches (m, estimate)
+HORSESHOE_DEG = 20.0
+
+SLOTS = ["brick", "stone", "plaster", "marble_grey", "marble_pink", "capital", "wood", "floor", "gold"]
+S = {name: i for i, name in enumerate(SLOTS)}
+
+
+def _column(parts, plan, shaft_mat, impost_along="y"):
+    """Column with base, shaft, capital, impost block and upper pier, at the origin."""
+    base_h, capital_h, impost_h = 0.25, 0.35, 0.25
+    shaft_top = plan.column_height - capital_h - impost_h
+    parts.add_cylinder(0, 0, 0.0, base_h, 0.28, 0.24, S["capital"])
+    parts.add_cylinder(0, 0, base_h, shaft_top, 0.20, 0.18, S[shaft_mat])
+    parts.add_cylinder(0, 0, shaft_top, shaft_top + capital_h, 0.20, 0.34, S["capital"], segments=8)
+    hu, ht = (IMPOST_HALF_T, IMPOST_HALF_U) if impost_along == "y" else (IMPOST_HALF_U, IMPOST_HALF_T)
+    parts.add_box(-hu, hu, -ht, ht, plan.column_height - impost_h, plan.column_height, S["capital"])
+    parts.add_box(-PIER_HALF, PIER_HALF, -PIER_HALF, PIER_HALF, plan.column_height, plan.arcade_top, S["stone"])
+
+
+def _lower_arch(parts, plan, axis, u_center, span_between_columns, lobes=0):
+    add_arch(parts, axis, 0.0, u_center, span_between_columns - 2 * IMPOST_HALF_U, plan.column_height, LOWER_T,
+             [S["stone"], S["brick"]], voussoirs=15 if not lobes else 10,
+             excess_deg=HORSESHOE_DEG if not lobes else 12.0, lobes=lobes, lobe_depth=0.12 if lobes else 0.0,
+             ring=0.4)
+
+
+def _interlacing_rise(plan, span):
+    """Vertical scale of a two-bay interlacing arch so its extrados stays 0.3 m under the roof."""
+    radius = span / 2.0
+    room = plan.roof_height - 0.3 - plan.arcade_top - 0.3
+    return min(1.0, room / radius)
+
+
+def arcade_unit_parts(plan, shaft_mat, kind="standard"):
+    """One arcade unit at u = 0 (a column) spanning to the next column at u = d.
+
+    kind: "standard" (horseshoe + round arch + wall to the roof), "terminal" (column only),
+    "maqsura_interlace" (lobed lower arch, a two-bay interlacing lobed upper arch),
+    "maqsura_plain" (lobed lower arch, wall strip above the interlacing crowns).
+    """
+    parts = MeshParts()
+    d = plan.bay_depth
+    _column(parts, plan, shaft_mat)
+    if kind == "terminal":
+        return parts
+    if kind == "standard":
+        _lower_arch(parts, plan, "y", d / 2, d)
+        add_arch(parts, "y", 0.0, d / 2, d - 2 * PIER_HALF, plan.arcade_top, WALL_T, [S["brick"], S["stone"]],
+                 voussoirs=13, ring=PIER_HALF, spandrel_top=plan.roof_height, spandrel_mat=S["plaster"],
+                 spandrel_half_width=d / 2)
+        return parts
+    _lower_arch(parts, plan, "y", d / 2, d, lobes=5)
+    span = 2 * d - 2 * PIER_HALF
+    rise = _interlacing_rise(plan, span)
+    crown_top = plan.arcade_top + rise * (span / 2 + 0.3)
+    if kind == "maqsura_interlace":
+        add_arch(parts, "y", 0.0, d, span, plan.arcade_top, WALL_T * 0.8, [S["brick"], S["stone"]],
+                 voussoirs=14, rise=rise, lobes=7, lobe_depth=0.08, ring=0.3)
+    parts.add_box(-WALL_T / 2, WALL_T / 2, 0.0, d, crown_top, plan.roof_height, S["plaster"])
+    return parts
+
+
+def maqsura_front_parts(plan):
+    """The transverse screen closing the maqsura: intermediate columns, lobed and interlacing arches."""
+    first, last, depth = plan.maqsura_range()
+    bounds = plan.nave_bounds()
+    y = depth * plan.bay_depth
+    # side naves split in two, the axial nave in three so its middle stays open towards the mihrab
+    stations, boundaries = [], set()
+    for nave in range(first, last + 1):
+        parts_count = 3 if nave == plan.axial_nave else 2
+        width = bounds[nave + 1] - bounds[nave]
+        boundaries.add(len(stations))
+        stations += [bounds[nave] + width * j / parts_count for j in range(parts_count)]
+    boundaries.add(len(stations))
+    stations.append(bounds[last + 1])
+    parts = MeshParts()
+    for i, x in enumerate(stations):
+        if i not in boundaries:   # the nave boundaries already have their arcade columns
+            column = MeshParts()
+            _column(column, plan, "marble_pink", impost_along="x")
+            parts.extend(column.translated(x, y, 0.0))
+    for x0, x1 in zip(stations[:-1], stations[1:]):
+        add_arch(parts, "x", y, 0.5 * (x0 + x1), x1 - x0 - 2 * IMPOST_HALF_U, plan.column_height, LOWER_T,
+                 [S["stone"], S["brick"]], voussoirs=10, excess_deg=12.0, lobes=5, lobe_depth=0.12, ring=0.4)
+    tops = []
+    for x0, x2 in zip(stations[:-2], stations[2:]):
+        span = x2 - x0 - 2 * PIER_HALF
+        rise = _interlacing_rise(plan, span)
+        tops.append(plan.arcade_top + rise * (span / 2 + 0.3))
+        add_arch(parts, "x", y, 0.5 * (x0 + x2), span, plan.arcade_top, WALL_T * 0.8, [S["brick"], S["stone"]],
+                 voussoirs=14, rise=rise, lobes=7, lobe_depth=0.08, ring=0.3)
+    parts.add_box(stations[0], stations[-1], y - WALL_T / 2, y + WALL_T / 2, max(tops), plan.roof_height, S["plaster"])
+    return parts
+
+
+def qibla_wall_parts(plan, x0, x1):
+    """The qibla wall across x0..x1 (y in [-T, 0]) with the mihrab's opening and chamber if in range."""
+    parts = MeshParts()
+    t = plan.wall_thickness
+    if not (x0 < 0.0 < x1):
+        parts.add_box(x0, x1, -t, 0.0, 0.0, plan.roof_height, S["stone"])
+        return parts
+    opening, springing = 2.0, 3.2
+    alfiz_half, alfiz_top = 1.5, plan.mihrab_height
+    parts.add_box(x0, -alfiz_half, -t, 0.0, 0.0, plan.roof_height, S["stone"])
+    parts.add_box(alfiz_half, x1, -t, 0.0, 0.0, plan.roof_height, S["stone"])
+    parts.add_box(-alfiz_half, -opening / 2, -t, 0.0, 0.0, springing, S["stone"])
+    parts.add_box(opening / 2, alfiz_half, -t, 0.0, 0.0, springing, S["stone"])
+    add_arch(parts, "x", -t / 2, 0.0, opening, springing, t, [S["gold"], S["brick"]], voussoirs=19,
+             excess_deg=HORSESHOE_DEG, ring=0.35, spandrel_top=alfiz_top, spandrel_mat=S["gold"],
+             spandrel_half_width=alfiz_half)
+    parts.add_box(-alfiz_half, alfiz_half, -t, 0.0, alfiz_top, plan.roof_height, S["stone"])
+    # the octagonal chamber behind: width W across x, from the wall's back face to depth D
+    w, back, front = plan.mihrab_width, -plan.mihrab_depth, -t
+    cx, cy = 0.2 * w, 0.29 * (front - back)
+    octagon = [(-w / 2 + cx, front), (-w / 2, front - cy), (-w / 2, back + cy), (-w / 2 + cx, back),
+               (w / 2 - cx, back), (w / 2, back + cy), (w / 2, front - cy), (w / 2 - cx, front)]
+    wall = 0.4
+    for (ax, ay), (bx, by) in zip(octagon[:-1], octagon[1:]):
+        length = math.hypot(bx - ax, by - ay)
+        nx, ny = (by - ay) / length, -(bx - ax) / length
+        centre_y = 0.5 * (front + back)
+        if nx * 0.5 * (ax + bx) + ny * (0.5 * (ay + by) - centre_y) < 0:   # make the normal point outwards
+            nx, ny = -nx, -ny
+        verts = [(ax, ay, 0.0), (bx, by, 0.0), (bx + wall * nx, by + wall * ny, 0.0), (ax + wall * nx, ay + wall * ny, 0.0)]
+        verts += [(vx, vy, plan.mihrab_height) for vx, vy, _ in verts]
+        parts.add_solid(verts, [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)], S["gold"])
+    n = len(octagon)
+    for z0, z1, mat in ((plan.mihrab_height, plan.mihrab_height + 0.3, S["gold"]), (-0.1, 0.0, S["floor"])):
+        verts = [(x, y, z0) for x, y in octagon] + [(x, y, z1) for x, y in octagon]
+        faces = [tuple(range(n - 1, -1, -1)), tuple(range(n, 2 * n))]
+        faces += [(i, (i + 1) % n, n + (i + 1) % n, n + i) for i in range(n)]
+        parts.add_solid(verts, faces, mat)
+    return parts
