@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test check demo package ies-check rig rig-quick references departed fit fill-grid fill-grid-check fit-departed validate validate-far-field fixtures bench vessels plane-references near-field pictures clean-venv
+.PHONY: venv test check demo package ies-check rig rig-quick references departed fit fill-grid fill-grid-check fit-departed validate validate-far-field fixtures bench vessels plane-references near-field caustics pictures clean-venv
 
 venv: $(VENV)/.installed
 
@@ -132,6 +132,16 @@ ies-check: venv
 # (clean once denoised; 8 spp left blotches on the floor), denoised with OpenImageDenoise (the file's
 # setting), 2 threads, niced. Render times: reports/mosque/README.md.
 PICTURES_RENDER = nice -n 10 $(PY) scenes/render.py renders/pictures/hall.blend --engine cycles --resolution 640x360 --threads 2 --samples 32 --out reports/mosque/
+# Can one see the caustic? The floor of a lateral bay under the jar lamps, its contrast and the flame at which the pool
+# is just visible (reports/mosque/caustics.md); the hall's bounce light from its lux maps with and without bounces.
+CAUSTICS_WORK := renders/caustics
+caustics: venv
+	nice -n 10 $(PY) -m caustic_cones mosque --out $(CAUSTICS_WORK)/hall.blend --jar-lamps --polycandela
+	for bounces in 0 4; do nice -n 10 $(PY) -m caustic_cones lux-map $(CAUSTICS_WORK)/hall.blend --plane-height 0.01 \
+	  --bounces $$bounces --samples 128 --pixel-size 0.25 --out $(CAUSTICS_WORK)/floor_bounces$$bounces || exit 1; done
+	nice -n 10 $(PY) -m caustic_cones.evaluate.caustic_visibility --out reports/mosque/caustics.md \
+	  --lux-maps $(CAUSTICS_WORK)/floor_bounces0_bays.csv $(CAUSTICS_WORK)/floor_bounces4_bays.csv
+
 pictures: venv
 	nice -n 10 $(PY) -m caustic_cones mosque --out renders/pictures/hall.blend --jar-lamps --polycandela --bake
 	$(PICTURES_RENDER) --prefix hall_night --night-view

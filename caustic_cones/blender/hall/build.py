@@ -23,22 +23,11 @@ import bpy
 from ...core.errors import InputError
 from ...scene.geometry import MeshParts, add_arch
 from ...scene.plan import SECTIONS, plan_for_section
+from ...scene.surfaces import MATERIALS
 from ..tags import HALL_ROLE, PLAN_KEY, ROLE_KEY, ROOT_NAME, role_collection
 
 COLLECTION = "Cordoba Architecture"
 
-# name -> (base colour (linear RGB), roughness, metallic); plain colours we can license
-MATERIALS = {
-    "brick": ((0.42, 0.10, 0.05), 0.85, 0.0),      # red brick voussoirs
-    "stone": ((0.78, 0.72, 0.60), 0.8, 0.0),        # white calcarenite voussoirs and walls
-    "plaster": ((0.70, 0.66, 0.58), 0.9, 0.0),      # wall above the arches
-    "marble_grey": ((0.40, 0.42, 0.45), 0.35, 0.0),  # al-Hakam II alternated blue-grey ...
-    "marble_pink": ((0.62, 0.42, 0.38), 0.35, 0.0),  # ... and pink marble shafts
-    "capital": ((0.75, 0.73, 0.68), 0.5, 0.0),
-    "wood": ((0.22, 0.12, 0.06), 0.7, 0.0),         # flat timber ceiling
-    "floor": ((0.45, 0.40, 0.34), 0.8, 0.0),
-    "gold": ((0.80, 0.60, 0.25), 0.35, 1.0),        # mihrab mosaics (gold tesserae)
-}
 MATERIAL_PREFIX = "Cordoba "
 
 IMPOST_HALF_U = 0.5      # impost block half-length along the arcade (m, estimate)
