@@ -240,10 +240,12 @@ def report(rows, bounce=None, figure_name="caustics.png", command=""):
         def contrast(row):
             return (row["max_lx"] - row["min_lx"]) / row["min_lx"]
 
+        gap = 100 * (model["mean_lx"] / direct["mean_lx"] - 1)
+
         lines += ["## The hall's lux maps and the bounce light", "",
                   f"`lux-map` of the full hall as `make mosque` builds it (round jar lamps, fill 0.5, 3 m; 10 lm) on "
-                  "the floor plane (0.01 m), 0.25 m pixels, 16 spp, min and max of the map blurred over 0.25 m, as "
-                  f"its per-bay table gives them; bay {DEFAULT_BAY}:", "",
+                  "the floor plane (0.01 m), rendered as `make caustics` asks (0.25 m pixels, 128 spp), min and max "
+                  f"of the map blurred over 0.25 m, as its per-bay table gives them; bay {DEFAULT_BAY}:", "",
                   "| | min / mean / max lx | C = (max − min) / min |", "|---|---|---|",
                   f"| this model, jar lamps' direct light, same pixels and blur | {model['min_lx']:.3f} / "
                   f"{model['mean_lx']:.3f} / {model['max_lx']:.3f} | {contrast(model):.1f} |",
@@ -251,9 +253,12 @@ def report(rows, bounce=None, figure_name="caustics.png", command=""):
                   f"{direct['mean_lx']:.3f} / {direct['max_lx']:.3f} | {contrast(direct):.1f} |",
                   f"| Cycles, 4 bounces (`--bounces 4`) | {bounced['min_lx']:.3f} / {bounced['mean_lx']:.3f} / "
                   f"{bounced['max_lx']:.3f} | {contrast(bounced):.1f} |", "",
-                  f"The walls, columns and ceiling bounce b = {fraction:.2f} of the direct light onto the bay, a "
-                  "nearly even floor of light that more than halves the pool's contrast; the tables below add it "
-                  "evenly (b × the bay's mean) to the model's 5 cm map.", ""]
+                  f"The model's direct light is {abs(gap):.0f} % {'below' if gap < 0 else 'above'} Cycles' in the "
+                  "bay's mean (Cycles also has the polycandela's light and the columns' shadows). The walls, "
+                  f"columns and ceiling bounce b = {fraction:.2f} of the direct light onto the bay, a nearly even "
+                  f"floor of light that takes the pool's contrast from {contrast(direct):.1f} to "
+                  f"{contrast(bounced):.1f}; the tables below add it evenly (b × the bay's mean) to the model's "
+                  "5 cm map.", ""]
     lines += [f"## At the hall's {FLAME_LUMENS:g} lm flames", "",
               "min / mean / max: the bay's illuminance; C: Weber contrast of its brightest to its darkest floor, "
               "(L_max − L_min) / L_min; V: that step in units of Blackwell's just-visible step at the bay's mean "
