@@ -65,6 +65,37 @@ def lock(owner, data_path, value):
     return fcurve
 
 
+def follow(owner, data_path, source, index=None):
+    """Drive ``owner.<data_path>`` (its ``index`` component for an array) = the same property of ``source`` (an ID).
+
+    A simple expression reading a built-in property: it evaluates without Python and without the add-on, so
+    baking leaves it in place, and Blender shows the follower's value as driven.
+    """
+    path = data_path if index is None else f"{data_path}[{index}]"
+    animation = owner.animation_data
+    fcurve = animation.drivers.find(data_path, index=index or 0) if animation is not None else None
+    if fcurve is None:
+        fcurve = owner.driver_add(data_path) if index is None else owner.driver_add(data_path, index)
+        for modifier in list(fcurve.modifiers):
+            fcurve.modifiers.remove(modifier)
+        fcurve.keyframe_points.clear()      # see drive(): the default keys would remap small values
+        fcurve.driver.type = "SCRIPTED"
+        fcurve.driver.expression = "value"
+        variable = fcurve.driver.variables.new()
+        variable.name = "value"
+        variable.type = "SINGLE_PROP"
+    variable = fcurve.driver.variables[0]
+    variable.targets[0].id_type = source.id_type
+    variable.targets[0].id = source
+    variable.targets[0].data_path = path
+    value = getattr(source, data_path)
+    if index is None:
+        setattr(owner, data_path, value)
+    else:
+        getattr(owner, data_path)[index] = value[index]
+    return fcurve
+
+
 def _power_driver(owner, data_path):
     """The existing driver of ``owner.<data_path>`` if it has exactly the shape :func:`drive` makes, else None."""
     animation = owner.animation_data

@@ -5,8 +5,10 @@ EEVEE has no light node trees, so the profile is approximated by
 light's ``eevee_tolerance``). Each bundle light is a child object at the cone's
 origin: 'DOWN' spots point along the parent's -Z (straight down), 'UP' spots
 along +Z, the 'POINT' light is isotropic. Light power P_k = 4 pi I_k * flame power
-(W; I_k may be negative), driven by the cone's ``caustic_cone.power``; colour the cone's flame
-colour (luminance 1, :func:`cycles.flame_rgb`), as the Cycles light's.
+(W; I_k may be negative), driven by the cone's ``caustic_cone.power``; colour and exposure driven by the
+cone light's (Light > Colour and Exposure act in both engines; the flame temperature sets that colour,
+luminance 1, :func:`cycles.flame_rgb`). Each bundle object's ``hide_render`` and ``hide_viewport`` are
+driven by the cone object's, so hiding the lamp hides it in EEVEE as in Cycles.
 
 The children must not add light in Cycles: each has a node tree whose Emission
 strength is 0 (Cycles then drops the light; EEVEE ignores node trees). Every
@@ -15,9 +17,10 @@ off together.
 
 Light linking and shadow linking: the cone object's ``light_linking`` receiver and
 blocker collections are copied to every bundle light (EEVEE links per light object,
-and the bundle lights are the ones EEVEE renders); :func:`sync_light_linking` keeps
+and the bundle lights are the ones EEVEE renders); :func:`follow_lamp` keeps
 them equal afterwards (the depsgraph handler calls it when a cone changes), so
-setting or clearing a collection on the lamp sets or clears it on its bundle.
+setting or clearing a collection on the lamp sets or clears it on its bundle; it does
+the same for the lamp's ``hide_viewport`` and for the collections it is in (M).
 
 Shadows: the weakest lights, together at most ``SHADOW_LEAK_FRACTION`` of the
 bundle's peak intensity, cast none (``core.spot_bundle.shadowless_lights``): all
@@ -56,6 +59,35 @@ def sync_light_linking(obj, children=None):
     return changed
 
 
+def follow_lamp(obj, children=None):
+    """Give ``obj``'s bundle lights what the user last changed on the lamp object: its light- and
+    shadow-linking collections, ``hide_viewport`` and the collections it is in (M moves only the lamp; a
+    view layer that excludes its new collection must exclude its bundle too). Returns how many things changed.
+    (``hide_render`` is a driver: it needs no add-on.)"""
+    children = bundle_children(obj) if children is None else children
+    changed = sync_light_linking(obj, children)
+    wanted = list(obj.users_collection)
+    # The bundle is moved and hidden as one: when its first light agrees, all do (``users_collection`` scans
+    # every collection, and a new lamp, a changed lamp and a moved lamp all come here).
+    if not children or (children[0].hide_viewport == obj.hide_viewport
+                        and set(children[0].users_collection) == set(wanted)):
+        return changed
+    for child in children:
+        if child.hide_viewport != obj.hide_viewport:
+            child.hide_viewport = obj.hide_viewport
+            changed += 1
+        current = list(child.users_collection)
+        for collection in wanted:
+            if collection not in current:
+                collection.objects.link(child)
+                changed += 1
+        for collection in current:
+            if collection not in wanted:
+                collection.objects.unlink(child)
+                changed += 1
+    return changed
+
+
 def remove_bundle(obj, children=None):
     """Delete ``obj``'s bundle children (or the given ones) and their light datablocks (no orphans)."""
     import bpy
@@ -71,7 +103,7 @@ def remove_bundle(obj, children=None):
 _template = {"POINT": "", "SPOT": ""}
 # Light settings build_bundle() writes itself (a template may differ from a new light only in these).
 _SET_BY_BUILD = frozenset(("name", "type", "energy", "spot_size", "spot_blend", "show_cone", "shadow_soft_size",
-                           "normalize", "color", "use_custom_distance", "cutoff_distance", "use_nodes",
+                           "normalize", "color", "exposure", "use_custom_distance", "cutoff_distance", "use_nodes",
                            "use_shadow"))
 
 
@@ -110,7 +142,7 @@ def _new_bundle_light(name, kind, template=None):
         # The copy keeps Blender's copy name (template name + number): renaming an ID re-sorts
         # bpy.data by name and costs O(all IDs); the bundle's objects carry the readable names.
         data = template.copy()
-        data.animation_data_clear()      # the template's energy driver points at another cone
+        data.animation_data_clear()      # the template's drivers read another cone
     else:
         data = bpy.data.lights.new(name, kind)
         _silence_in_cycles(data)
@@ -132,7 +164,6 @@ def build_bundle(obj, bundle, collections=None, children=None):
     if collections is None:
         collections = list(obj.users_collection) or [bpy.context.scene.collection]
     created = []
-    colour = cycles.flame_rgb(cone_light)
     made = {}      # kind -> the last light made here (a template without a name lookup)
     shadowless = set(shadowless_lights(bundle, SHADOW_LEAK_FRACTION))
     for index, part in enumerate(bundle.lights):
@@ -144,7 +175,9 @@ def build_bundle(obj, bundle, collections=None, children=None):
             data.show_cone = False
         data.shadow_soft_size = 0.0
         data.normalize = True
-        data.color = colour
+        for component in range(3):      # Light > Colour of the lamp reaches its bundle (the flame's by default)
+            drivers.follow(data, "color", cone_light, component)
+        drivers.follow(data, "exposure", cone_light)
         data.use_custom_distance = True
         data.cutoff_distance = settings.eevee_cutoff_distance
         data.use_shadow = settings.eevee_shadows and index not in shadowless
@@ -162,5 +195,7 @@ def build_bundle(obj, bundle, collections=None, children=None):
         child.matrix_parent_inverse.identity()
         child.rotation_euler = (math.pi, 0.0, 0.0) if part.kind == "UP" else (0.0, 0.0, 0.0)
         child.hide_select = True
+        drivers.follow(child, "hide_render", obj)      # renders without the add-on too
+        child.hide_viewport = obj.hide_viewport
     sync_light_linking(obj, created)
     return created
