@@ -3,9 +3,10 @@
 After each depsgraph update: EEVEE bundle lights whose Caustic Cone was deleted
 are deleted too (otherwise they would keep lighting EEVEE renders), a
 Caustic Cone object without its bundle (a fresh duplicate) gets one, and a cone
-whose light- or shadow-linking collections changed passes them to its bundle
-(a change of them tags the cone for a shading update). Lamps linked from a library
-are left alone (they cannot be edited here).
+whose light- or shadow-linking collections, ``hide_viewport`` or collections changed passes them
+to its bundle (each of these changes tags the cone for a shading update). Lamps linked from a library
+are left alone (they cannot be edited here). After a file is loaded, an overridden lamp's light gets
+its flame temperature's colour again (an override cannot keep ``Light.color``).
 
 Both events tag the objects concerned for a transform update (a child losing its
 parent, a new object), so the handler looks only at the depsgraph's
@@ -95,7 +96,7 @@ def repair(scene=None, depsgraph=None):
     for obj in shaded:
         if _alive(obj) and lights.is_caustic_cone(obj) and eevee.BUNDLE_KEY not in obj.keys() \
                 and lights.is_editable(obj):
-            eevee.sync_light_linking(obj)
+            eevee.follow_lamp(obj)
     return len(orphans), rebuilt
 
 
@@ -110,10 +111,33 @@ def _on_depsgraph_update(scene, depsgraph=None):
         _busy["flag"] = False
 
 
+def recolour_overrides():
+    """Give every overridden Caustic Cone light the colour of its flame temperature; returns how many changed.
+
+    A library override keeps the temperature (an overridable setting) but not ``Light.color``, which Blender
+    does not let an override change: on reopen the light had the library's colour again."""
+    from . import cycles, lights
+    changed = 0
+    for light in bpy.data.lights:
+        if light.override_library is not None and light.is_editable and light.caustic_cone.is_caustic_cone \
+                and any(abs(have - want) > 1e-6 for have, want in zip(light.color, cycles.flame_rgb(light))):
+            lights.on_colour_changed(light)
+            changed += 1
+    return changed
+
+
+@persistent
+def _on_load(*_):
+    recolour_overrides()
+
+
 def register():
     bpy.app.handlers.depsgraph_update_post.append(_on_depsgraph_update)
+    bpy.app.handlers.load_post.append(_on_load)
 
 
 def unregister():
-    if _on_depsgraph_update in bpy.app.handlers.depsgraph_update_post:
-        bpy.app.handlers.depsgraph_update_post.remove(_on_depsgraph_update)
+    for handlers, handler in ((bpy.app.handlers.depsgraph_update_post, _on_depsgraph_update),
+                              (bpy.app.handlers.load_post, _on_load)):
+        if handler in handlers:
+            handlers.remove(handler)
