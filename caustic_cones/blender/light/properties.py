@@ -117,7 +117,7 @@ class CausticConeSettings(bpy.types.PropertyGroup):
     profile_json: StringProperty(name="Profile Data", options={"HIDDEN"},
                                  description="The loaded profile (JSON), so the .blend needs no external file")
     power: FloatProperty(name="Flame Power (W)", default=1.0, min=0.0, soft_max=100.0, unit="POWER",
-                         update=_power_changed,
+                         update=_power_changed, override={"LIBRARY_OVERRIDABLE"},
                          description="Radiant flux of the flame in W (683 lm per W); animate this to flicker")
     lumens: FloatProperty(name="Flame (lm)", min=0.0, soft_max=1000.0, get=_get_lumens, set=_set_lumens,
                           description="Light of the flame in lumens: a small oil flame gives about 5 to 13 lm, "
@@ -125,10 +125,12 @@ class CausticConeSettings(bpy.types.PropertyGroup):
     flame_temperature: FloatProperty(
         name="Flame Colour Temperature", default=FLAME_TEMPERATURE_K, min=KANG_RANGE_K[0], max=KANG_RANGE_K[1],
         soft_max=4000.0, step=1000, precision=0, unit="COLOR_TEMPERATURE", update=_colour_changed,
+        override={"LIBRARY_OVERRIDABLE"},
         description="Colour of the flame's light, as the temperature of a glowing body of that colour: a candle "
                     "or oil flame is about 1850 K (orange), a tungsten bulb about 2700 K. Changes the colour "
                     "only, never the amount of light")
     power_valid: FloatProperty(name="Last Valid Flame Power", default=1.0, options={"HIDDEN"}, unit="POWER",
+                               override={"LIBRARY_OVERRIDABLE"},
                                description="The power a NaN, infinite or non-positive entry is taken back to")
     fixture: StringProperty(name="Fixture Name", description="Glass fixture the profile was made for (as stored "
                                                              "in the profile)")
@@ -193,7 +195,8 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(clas
 def register():
     _register_classes()
     bpy.types.Light.caustic_cone = PointerProperty(
-        type=CausticConeSettings, description="Caustic Cones: this light's lamp (pattern, flame, vessel)")
+        type=CausticConeSettings, override={"LIBRARY_OVERRIDABLE"},
+        description="Caustic Cones: this light's lamp (pattern, flame, vessel)")
 
 
 def unregister():
