@@ -196,18 +196,28 @@ def _user_folders():
     return out.stdout.strip().splitlines()[-3:]
 
 
+def test_the_manifest_claims_what_the_code_needs_and_names_what_it_writes():
+    manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
+    assert manifest["id"] == "caustic_cones" and manifest["type"] == "add-on"
+    assert manifest["license"] == ["SPDX:GPL-3.0-or-later"]
+    # Scene.compositing_node_group and the engine name 'BLENDER_EEVEE' are Blender 5.0's
+    assert manifest["blender_version_min"] == "5.0.0"
+    sources = "\n".join(path.read_text() for path in (ROOT / "caustic_cones" / "blender").rglob("*.py"))
+    assert "compositing_node_group" in sources and '"BLENDER_EEVEE"' in sources
+    # The reason must name every kind of file the add-on reads (profiles, the flicker operators' inputs)
+    # and writes (the lux map's EXR, PNG and CSV; Compare Set-ups' JSON and Markdown summaries), in Blender's
+    # 64 characters.
+    files_reason = manifest["permissions"]["files"].lower()
+    assert all(word in files_reason for word in ("read", "json", "ies", "flicker", "video", "write", "exr", "png",
+                                                 "csv", "markdown")), files_reason
+    assert files_reason.index("write") < files_reason.rindex("json")        # JSON among the writes too
+    assert len(manifest["permissions"]["files"]) <= 64
+
+
 @pytest.mark.slow
 def test_the_installed_zip_runs_every_operator_and_draws_every_panel(tmp_path):
     pytest.importorskip("bpy")
     manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
-    assert manifest["id"] == "caustic_cones" and manifest["type"] == "add-on"
-    assert manifest["license"] == ["SPDX:GPL-3.0-or-later"] and manifest["blender_version_min"] == "4.2.0"
-    # The reason must name every kind of file the add-on reads (profiles, the flicker operators' inputs)
-    # and writes (the lux map's EXR, PNG and CSV), in Blender's 64 characters.
-    files_reason = manifest["permissions"]["files"].lower()
-    assert all(word in files_reason for word in ("read", "json", "ies", "flicker", "video", "write", "exr", "png",
-                                                 "csv")), files_reason
-    assert len(manifest["permissions"]["files"]) <= 64
     user_folders = _user_folders()
     before = {folder: _listing(folder) for folder in user_folders}
 
