@@ -4,7 +4,8 @@ After each depsgraph update: EEVEE bundle lights whose Caustic Cone was deleted
 are deleted too (otherwise they would keep lighting EEVEE renders), a
 Caustic Cone object without its bundle (a fresh duplicate) gets one, and a cone
 whose light- or shadow-linking collections, ``hide_viewport`` or collections changed passes them
-to its bundle (each of these changes tags the cone for a shading update). Lamps linked from a library
+to its bundle (each of these changes tags the cone for a shading update), and a lamp hidden in the view
+layer (H) hides its bundle (that tags the lamp's children). Lamps linked from a library
 are left alone (they cannot be edited here). After a file is loaded, an overridden lamp's light gets
 its flame temperature's colour again (an override cannot keep ``Light.color``).
 
@@ -23,13 +24,13 @@ _busy = {"flag": False}
 
 
 def _updated_objects(depsgraph):
-    """(transform-updated, shading-updated) original objects of ``depsgraph``'s updates.
+    """(transform-updated, shading-updated, all updated) original objects of ``depsgraph``'s updates.
 
     Read all at once, before anything is changed: an update's evaluated ID points at its original, and once a
     repair removes an object (a rebuilt bundle's old lights) the updates that named it point at freed memory
     (Blender then returned a bare ``ID`` or crashed).
     """
-    transformed, shaded = [], []
+    transformed, shaded, updated = [], [], []
     for update in depsgraph.updates:
         evaluated = update.id
         if not isinstance(evaluated, bpy.types.Object):
@@ -41,7 +42,8 @@ def _updated_objects(depsgraph):
             transformed.append(original)
         if update.is_updated_shading:
             shaded.append(original)
-    return transformed, shaded
+        updated.append(original)
+    return transformed, shaded, updated
 
 
 def _alive(obj):
@@ -64,8 +66,9 @@ def repair(scene=None, depsgraph=None):
     from . import lights
     if depsgraph is None:
         candidates = shaded = list(bpy.data.objects)
+        updated = []
     else:
-        candidates, shaded = _updated_objects(depsgraph)
+        candidates, shaded, updated = _updated_objects(depsgraph)
     cones = [obj for obj in candidates if eevee.BUNDLE_KEY not in obj.keys() and lights.is_caustic_cone(obj)
              and lights.is_editable(obj)]
     orphans = [obj for obj in candidates if eevee.BUNDLE_KEY in obj.keys() and obj.parent is None and obj.is_editable]
@@ -97,7 +100,23 @@ def repair(scene=None, depsgraph=None):
         if _alive(obj) and lights.is_caustic_cone(obj) and eevee.BUNDLE_KEY not in obj.keys() \
                 and lights.is_editable(obj):
             eevee.follow_lamp(obj)
+    _follow_hidden(updated, lights)
     return len(orphans), rebuilt
+
+
+def _follow_hidden(updated, lights):
+    """Hide (H) or unhide the bundle lights of a lamp hidden or unhidden in the view layer, as its children.
+
+    Hiding a lamp tags its children, not the lamp, so the bundle lights among the updated objects are the ones
+    to check."""
+    view_layer = bpy.context.view_layer
+    for child in updated:
+        if not (_alive(child) and eevee.BUNDLE_KEY in child.keys() and child.parent is not None
+                and child.is_editable and lights.is_caustic_cone(child.parent)):
+            continue
+        hidden = child.parent.hide_get(view_layer=view_layer)
+        if child.hide_get(view_layer=view_layer) != hidden:
+            child.hide_set(hidden, view_layer=view_layer)
 
 
 @persistent

@@ -2,8 +2,8 @@
 
 Floor renders (16 x 16, a cone 0.4 m above a white floor) in both engines: ``hide_render`` of the lamp darkens the
 floor; M (move to another collection) takes the bundle along, so excluding that collection from the view layer
-darkens the floor too; Light > Exposure doubles the light and Light > Colour tints it; ``hide_viewport`` takes
-the bundle out of the viewport's depsgraph.
+darkens the floor too; Light > Exposure doubles the light and Light > Colour tints it; ``hide_viewport`` and
+hiding the lamp (H) take the bundle out of the viewport's depsgraph.
 """
 import math
 
@@ -84,7 +84,7 @@ def _flame_red(cone):
     return cycles.flame_rgb(cone.data)[0]
 
 
-def test_hide_viewport_takes_the_bundle_out_of_the_viewport(lamp):
+def test_hide_viewport_and_hiding_take_the_bundle_out_of_the_viewport(lamp):
     bpy, scene, cone = lamp
     from caustic_cones.blender.light import eevee
 
@@ -100,3 +100,9 @@ def test_hide_viewport_takes_the_bundle_out_of_the_viewport(lamp):
     bpy.context.view_layer.update()
     assert names <= evaluated_names()
     assert not any(bpy.data.objects[name].hide_viewport for name in names)
+    cone.hide_set(True)                      # H: hidden in this view layer
+    bpy.context.view_layer.update()
+    assert not names & evaluated_names() and cone.name not in evaluated_names()
+    cone.hide_set(False)
+    bpy.context.view_layer.update()
+    assert names <= evaluated_names()
