@@ -47,6 +47,11 @@ def wait_for(process, pattern=None, timeout=180, path=None):
     return seen
 
 
+def staging(parent, name):
+    """A ``wait_for`` path: true once a private staging folder for ``parent/name`` (``.tmp-<name>-*``) exists."""
+    return lambda: any(entry.startswith(f".tmp-{name}-") for entry in os.listdir(parent))
+
+
 def finish(process, seen, timeout=180):
     """(exit status, everything the run printed) once it has ended."""
     for stream in (process.stdout, process.stderr):

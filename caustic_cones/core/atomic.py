@@ -135,7 +135,23 @@ def check_outputs(outputs, inputs=None):
                                  f"the input; choose another {label}")
 
 
+def check_file_target(path, label="--out"):
+    """Refuse (InputError) a file output whose path is a folder or lies under a file."""
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise InputError(f"{label} {path}: it is a folder, a file is written there")
+    up = os.path.dirname(os.path.abspath(path))
+    while up and not os.path.exists(up):
+        up = os.path.dirname(up)
+    if up and not os.path.isdir(up):
+        raise InputError(f"{label} {path}: {up} is a file, not a folder")
+
+
 # --- 3. one lock per output ------------------------------------------------------------------------------------
+
+class OutputBusy(InputError):
+    """Another run holds the lock of this output."""
+
 
 def _lock_error(target, handle):
     try:
@@ -143,7 +159,7 @@ def _lock_error(target, handle):
         pid = handle.read().strip()
     except OSError:
         pid = ""
-    return InputError(f"{target} is being written by another run (pid {pid or '?'}); wait for it or choose "
+    return OutputBusy(f"{target} is being written by another run (pid {pid or '?'}); wait for it or choose "
                       f"another output")
 
 
@@ -191,7 +207,7 @@ def _folder_locked(folder):
         try:
             fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise InputError(f"{folder} is being written by another run; wait for it or choose another "
+            raise OutputBusy(f"{folder} is being written by another run; wait for it or choose another "
                              f"output") from None
         yield
     finally:
@@ -317,6 +333,17 @@ def manifest_problem(folder):
     return None
 
 
+def redo_reason(folder):
+    """None when ``folder`` is a finished output to keep (its manifest checks); else why it is to be written
+    (again). A folder this run may not replace (see :func:`replacing_folder`) is refused (InputError) here."""
+    if not os.path.lexists(folder):
+        return "not written yet"
+    problem = manifest_problem(folder) if os.path.isdir(folder) else "a file is in the way"
+    if problem is not None:
+        check_replaceable(folder)
+    return problem
+
+
 def _foreign_file(folder):
     """A file in ``folder`` this tool did not write there (not named by its manifest), or None."""
     present = _files(folder)
@@ -343,7 +370,7 @@ def replacing_folder(final):
     final = os.path.abspath(os.fspath(final))
     parent, name = _split(final)
     with locked(final):
-        _check_replaceable(final)
+        check_replaceable(final)
         temporary = _private(tempfile.mkdtemp, parent, name)
         aside = None
         try:
@@ -352,7 +379,7 @@ def replacing_folder(final):
                 write_manifest(temporary)
             os.chmod(temporary, 0o777 & ~_umask())
             with interrupts.held():
-                _check_replaceable(final)
+                check_replaceable(final)
                 if os.path.lexists(final):
                     aside = _private(tempfile.mkdtemp, parent, name + "-old")
                     os.rename(final, aside)
@@ -369,7 +396,10 @@ def replacing_folder(final):
                 shutil.rmtree(aside, ignore_errors=True)
 
 
-def _check_replaceable(final):
+def check_replaceable(final):
+    """Refuse (InputError) an existing ``final`` that :func:`replacing_folder` would not replace; a verb
+    calls it before its work, so a refusal comes before minutes of rendering, not after."""
+    final = os.path.abspath(os.fspath(final))
     if not os.path.lexists(final):
         return
     if not os.path.isdir(final) or os.path.islink(final):

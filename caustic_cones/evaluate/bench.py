@@ -71,7 +71,7 @@ import time
 
 import numpy as np
 
-from ..core.atomic import replacing_file, staged_files
+from ..core.atomic import check_outputs, replacing_file, staged_files
 from ..core.errors import InputError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -359,6 +359,7 @@ def _run(args, work):
         raise InputError(f"--repeats must be >= 1, got {repeats}")
     res = sweep["res"]
     out = args.out or (None if args.quick else os.path.join(ROOT, "reports", "bench"))
+    check_outputs({"--out": out}, {"--captures": args.captures, "--profile": args.profile})
     families = set(args.only or ["mitsuba", "physical", "cone", "eevee", "model", "anyfill", "spot", "projector",
                                  "scaling"])
     machine = machine_info()

@@ -32,6 +32,7 @@ import os
 import sys
 import time
 
+from ..core.atomic import check_file_target, check_outputs
 from ..core.errors import InputError
 from ..core.stdio import stdout_to_stderr
 from ..data import PROFILES
@@ -88,6 +89,8 @@ def check_arguments(args):
         raise InputError(f"--samples {args.samples} must be >= 1")
     if not args.out.lower().endswith(".exr"):
         raise InputError(f"--out {args.out} must name an .exr file")
+    check_file_target(args.out)
+    check_outputs({"--out": args.out}, {"--apparatus": args.apparatus, "--profiles": args.profiles})
 
 
 def _apparatus(args):

@@ -37,7 +37,7 @@ import statistics
 
 import numpy as np
 
-from ..core.atomic import staged_files, write_text
+from ..core.atomic import check_outputs, staged_files, write_text
 from ..core.errors import InputError
 from ..fit.pipeline import resolve_apparatus
 from .validate_compute import (EXTENT, PRIOR_CACHE, _height_name, _load_inputs, far_field_alternatives,
@@ -211,6 +211,8 @@ def run_validation(captures, fits, out, skip_hdr=False, progress=print, referenc
 
 def run(args):
     fits = args.fits or os.path.join(args.captures, "fits")
+    check_outputs({"--out": args.out}, {"--captures": args.captures, "--fits": fits, "--references": args.references,
+                                        "--departed": args.departed, "--apparatus": args.apparatus})
     apparatus = resolve_apparatus(args.captures, args.apparatus)
     if args.departed_only:
         from .departed import update_departed

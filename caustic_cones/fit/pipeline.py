@@ -42,7 +42,7 @@ import os
 import numpy as np
 
 from ..core.apparatus import load_apparatus
-from ..core.atomic import staged_files, write_text
+from ..core.atomic import check_outputs, staged_files, write_text
 from ..core.errors import InputError
 from ..core.ies import write_ies
 from ..data import PROFILES
@@ -517,8 +517,9 @@ def _write_results(out, builtins, measured, results):
 
 
 def run(args):
-    apparatus = resolve_apparatus(args.captures, args.apparatus)
     out = args.out or os.path.join(args.captures, "fits")
+    check_outputs({"--out": out}, {"--captures": args.captures, "--apparatus": args.apparatus})
+    apparatus = resolve_apparatus(args.captures, args.apparatus)
     run_fit(args.captures, out, args.config, args.hdr, args.export_builtins, apparatus=apparatus,
             prior_cache=args.prior_cache)
     return 0

@@ -18,7 +18,7 @@ import sys
 
 import numpy as np
 
-from ..core.atomic import replacing_file, staged_files
+from ..core.atomic import check_file_target, check_outputs, replacing_file, staged_files
 from ..core.errors import InputError
 from .spectrum import check_fps
 
@@ -65,6 +65,9 @@ def run(args):
     from .analyze import analyze_video, write_json_atomic
 
     if args.flicker_verb == "analyze":
+        if args.out:
+            check_file_target(args.out)
+            check_outputs({"--out": args.out}, {"video": args.video})
         if args.fps is not None:
             check_fps(args.fps, "--fps")
         analysis = analyze_video(args.video, fps=args.fps)
@@ -76,6 +79,11 @@ def run(args):
             print()
         return 0
 
+    outputs = [("--out", args.out), ("--model-out", args.model_out)]
+    for label, path in outputs:
+        if path:
+            check_file_target(path, label)
+    check_outputs(outputs, {"analysis": args.analysis})
     if args.count < 1:
         raise InputError(f"--count must be >= 1 (got {args.count})")
     if args.frames < 1:

@@ -571,11 +571,12 @@ def prior(configuration, rays=None, seed=SEED, quantiles=DEPTH_QUANTILES, cache=
                 return Prior.from_dict(json.load(handle))
     result = prior_from_rays(trace(configuration, rays, seed), rays, quantiles)
     if path is not None:
-        os.makedirs(cache, exist_ok=True)
-        temporary = f"{path}.{os.getpid()}.tmp"
-        with open(temporary, "w", encoding="utf-8") as handle:
-            json.dump(result.to_dict(), handle)
-        os.replace(temporary, path)
+        from ..core.atomic import OutputBusy, write_text
+
+        try:
+            write_text(path, json.dumps(result.to_dict()))
+        except OutputBusy:
+            pass        # another run is writing this very entry: the trace is deterministic, its file equals ours
     return result
 
 

@@ -20,9 +20,12 @@ For each configuration ``<fixture>-<fill>-<height>`` (TOML key names) the folder
 Sampling is progressive: passes of ``PASS_SPP`` samples alternate between halves
 A and B (seeds derived from ``--seed`` and the configuration's index) until the
 relative RMS noise of the mean on pixels >= 5 % of the peak is <= ``--target-noise``
-or the per-configuration time budget is spent. Everything is written into
-``<out>/.tmp-<id>/`` and renamed into place at the end, so an interrupted run
-leaves no partial folder and a finished folder is skipped on the next run.
+or the per-configuration time budget is spent. Everything is written into a private
+staging folder beside ``<out>/<id>/`` and renamed into place at the end with its manifest
+(size and SHA-256 of every file, :mod:`caustic_cones.core.atomic`), so an interrupted run
+leaves no partial folder; the next run skips a folder only if its manifest checks, and redoes
+any other (a file replaced, truncated or deleted) saying why. Two runs into one ``--out``
+cannot interleave: the second refuses a configuration the first is writing.
 """
 from __future__ import annotations
 
@@ -37,7 +40,7 @@ from tqdm import tqdm
 
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES, load_apparatus
 from ..core.errors import InputError
-from ..core.atomic import replacing_folder
+from ..core.atomic import check_outputs, redo_reason, replacing_folder
 
 PASS_SPP = 2          # samples per pixel of one pass at the render resolution
 RENDER_FACTOR = 4     # render at 4x the map resolution: radial bins finer than a map pixel
@@ -313,8 +316,20 @@ def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0
 
 
 def is_complete(folder):
-    return all(os.path.isfile(os.path.join(folder, name)) for name in REQUIRED) and os.path.isdir(
-        os.path.join(folder, "photos"))
+    """A finished capture: its manifest checks and it holds every file a capture has."""
+    return why_incomplete(folder) is None
+
+
+def why_incomplete(folder):
+    """Why ``folder`` is not a finished capture to trust (one phrase), or None; refuses (InputError) a folder
+    that a run may not replace."""
+    problem = redo_reason(folder)
+    if problem is not None:
+        return problem
+    missing = [name for name in REQUIRED if not os.path.isfile(os.path.join(folder, name))]
+    if missing or not os.path.isdir(os.path.join(folder, "photos")):
+        return f"{(missing or ['photos/'])[0]} is missing"
+    return None
 
 
 def run(args):
@@ -338,8 +353,16 @@ def run(args):
         out = args.out or os.path.dirname(app.source)
     if args.summary:
         return print_summary(out, ids)
-    os.makedirs(out, exist_ok=True)
-    todo = [c for c in ids if args.quick or not is_complete(os.path.join(out, c))]
+    check_outputs([(f"--out {c}", os.path.join(out, c)) for c in ids], {"--apparatus": app.source})
+    todo = []
+    for config_id in ids:
+        folder = os.path.join(out, config_id)
+        reason = why_incomplete(folder)
+        if reason is None and not args.quick:
+            continue
+        if reason is not None and os.path.isdir(folder):
+            print(f"{config_id}: redone ({reason})", file=sys.stderr)
+        todo.append(config_id)
     skipped = [c for c in ids if c not in todo]
     if skipped:
         print(f"skipping {len(skipped)} finished configuration(s)", file=sys.stderr)

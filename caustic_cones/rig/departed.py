@@ -40,6 +40,7 @@ import tomllib
 import numpy as np
 
 from ..core.apparatus import DEFAULT_PATH, HEIGHT_NAMES, parse_apparatus
+from ..core.atomic import write_text
 from ..core.errors import InputError
 
 SEED = 1111
@@ -151,17 +152,13 @@ def write_descriptions(out, nominal, only=None):
         if only and only != name:
             continue
         folder = os.path.join(out, name)
-        os.makedirs(folder, exist_ok=True)
         header = (f"# Departed lamp {name} ({fixture}, fill {fill}): the nominal description with the departures of\n"
                   "# departures.toml (caustic_cones.rig.departed, fixed seed). The rig traced this file; the fit is\n"
                   "# given the nominal captures/apparatus.toml.\n")
         for file_name, text in (("apparatus.toml", header + toml_dumps(description)),
                                 ("departures.toml", toml_dumps(departures_doc(nominal, name, fixture, fill,
                                                                              departures, description)))):
-            path = os.path.join(folder, file_name)
-            with open(path + ".tmp", "w", encoding="utf-8") as handle:
-                handle.write(text)
-            os.replace(path + ".tmp", path)
+            write_text(os.path.join(folder, file_name), text)
     return table
 
 

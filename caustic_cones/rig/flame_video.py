@@ -45,12 +45,10 @@ variance and PSD peak height around the analytic values.
 """
 import math
 import os
-import shutil
-import tempfile
 
 import numpy as np
 
-from ..core.atomic import replacing_file
+from ..core.atomic import replacing_file, replacing_folder
 from ..core.errors import InputError
 
 BACKGROUND_CORNERS_HZ = (0.3, 1.5, 7.5)
@@ -275,19 +273,11 @@ def write_flame_video(path, *, fps, seconds, size, seed):
                 peak = max(peak, frame_peak)
             writer.release()
     elif suffix == "":
-        temporary = tempfile.mkdtemp(prefix=".flame-", dir=folder)
-        try:
+        with replacing_folder(path) as temporary:
             for i, (frame, frame_peak) in enumerate(_render_frames(series, (rows, cols), rng, base_row)):
                 if not cv2.imwrite(os.path.join(temporary, f"{i:05d}.png"), frame):
                     raise InputError(f"flame_video: cannot write PNG frames under {folder}")
                 peak = max(peak, frame_peak)
-            os.chmod(temporary, 0o755)      # mkdtemp makes 0700
-            if os.path.isdir(path):
-                shutil.rmtree(path)
-            os.replace(temporary, path)
-        finally:
-            if os.path.isdir(temporary):
-                shutil.rmtree(temporary)
     else:
         raise InputError(f"flame_video: path must end in .mp4 or .avi, or be a folder (got {path!r})")
 

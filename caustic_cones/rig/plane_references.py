@@ -40,7 +40,7 @@ import time
 
 import numpy as np
 
-from ..core.atomic import replacing_folder
+from ..core.atomic import redo_reason, replacing_folder
 from ..lamp_profiles.near_field import Plane
 
 FILL = 0.9
@@ -170,8 +170,11 @@ def main(argv=None):
         if args.list:
             print(ident)
             continue
-        if os.path.isfile(os.path.join(args.out, ident, "reference.toml")):
+        reason = redo_reason(os.path.join(args.out, ident))
+        if reason is None:
             continue
+        if os.path.isdir(os.path.join(args.out, ident)):
+            print(f"{ident}: redone ({reason})", file=sys.stderr, flush=True)
         seed = args.seed * 1000 + index
         image, noise, passes, seconds = render_surface(app, fixture, fill, height, plane, extent, seed,
                                                        budget_s=args.budget)

@@ -26,7 +26,7 @@ import sys
 
 import numpy as np
 
-from ..core.atomic import replacing_folder
+from ..core.atomic import redo_reason, replacing_folder
 from ..core.errors import InputError
 
 # (height m, map extent m): the extent holds the caustic out to ~55 deg from the axis
@@ -143,8 +143,11 @@ def main(argv=None):
     for index, (ident, fixture, fill, height, extent) in enumerate(all_references(fixtures, fills, heights)):
         if args.only and args.only not in ident:
             continue
-        if os.path.isfile(os.path.join(args.out, ident, "reference.toml")):
+        reason = redo_reason(os.path.join(args.out, ident))
+        if reason is None:
             continue
+        if os.path.isdir(os.path.join(args.out, ident)):
+            print(f"{ident}: redone ({reason})", file=sys.stderr, flush=True)
         s = render_reference(app, fixture, fill, height, extent, args.out, args.seed * 100 + index,
                              budget_s=args.budget)
         print(f"{s['id']}\t{s['seconds']:.1f} s\t{s['passes']} passes\tnoise {100 * s['noise']:.2f} %\t"

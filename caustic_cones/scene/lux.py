@@ -6,7 +6,13 @@ smoothing of Monte Carlo noise (numpy only: it also runs inside Blender), the pe
 table against the reading thresholds, the banded false-colour PNG with isolux lines,
 and the EXR/PNG/CSV outputs (the `lux-map` verb adds a matplotlib figure).
 Hall-local metres; row 0 at +y.
+
+Output paths (:func:`output_prefix`): an output is a prefix ``FOLDER/NAME`` and the files are
+``NAME.exr``, ``NAME.png``, ``NAME_bays.csv`` in ``FOLDER``; a path that ends in a separator or
+names an existing folder is that folder, with the caller's default name; an empty path is refused.
 """
+import os
+
 import numpy as np
 
 from ..core.atomic import replacing_file, write_text
@@ -99,13 +105,33 @@ UNCERTAIN_COLUMNS = ("a_mean_u", "a_mean_low", "a_mean_high", "a_mean_u_flame", 
                      "a_share10_low", "a_share10_high")
 
 
+SUFFIXES = {"exr": ".exr", "png": ".png", "csv": "_bays.csv"}
+
+
+def output_prefix(out, default_name):
+    """(folder as given, name) of the output prefix ``out``; see the module docstring for the rule."""
+    from ..core.errors import InputError
+
+    if not out or not out.strip():
+        raise InputError(f"the output path is empty: give a prefix such as lux/{default_name}")
+    if out.endswith(("/", os.sep)) or os.path.isdir(out):
+        return os.path.normpath(out), default_name
+    folder, name = os.path.split(out)
+    return folder or os.curdir, name
+
+
+def output_paths(folder, name, extra=()):
+    """{kind: path} of the files written for prefix ``folder/name`` (``extra``: more (kind, suffix) pairs)."""
+    return {kind: os.path.join(folder, name + suffix) for kind, suffix in (*SUFFIXES.items(), *extra)}
+
+
 def write_outputs(result, prefix, uncertain=None):
     """PREFIX.exr (lux, float), PREFIX.png (bands + isolux lines), PREFIX_bays.csv; returns their paths.
 
     ``uncertain``: rows of ``scene.compare.rows`` for this map (one per bay): the CSV then also
     holds each bay mean's standard uncertainty, 95 % interval and terms (lx) and the readable
     share's interval (columns named as there, without the ``a_`` prefix)."""
-    paths = {"exr": prefix + ".exr", "png": prefix + ".png", "csv": prefix + "_bays.csv"}
+    paths = {kind: prefix + suffix for kind, suffix in SUFFIXES.items()}
     write_exr(paths["exr"], result["lux"])
     write_png(paths["png"], false_colour(result["smoothed"], scale=2))
     by_bay = {(row["nave"], row["bay"]): row for row in uncertain or ()}

@@ -14,7 +14,7 @@ import signal
 import pytest
 
 import inputs
-from interrupting import STATUS, error_lines, interrupt, start, tree, wait_for
+from interrupting import STATUS, error_lines, interrupt, staging, start, tree, wait_for
 
 ROOT = inputs.ROOT
 
@@ -80,18 +80,18 @@ def validate_inputs(tmp_path):
 
 VALIDATE_MOMENTS = {
     "while the predictions are scored, SIGINT": (rb"validate round-high", None, signal.SIGINT),
-    "while the figures are written, SIGTERM": (None, ".tmp-report", signal.SIGTERM),
+    "while the figures are written, SIGTERM": (None, "report", signal.SIGTERM),
 }
 
 
 @pytest.mark.parametrize("moment", VALIDATE_MOMENTS)
 def test_validate_interrupted_keeps_the_previous_report(validate_inputs, tmp_path, moment):
     captures, fits, out = validate_inputs
-    pattern, staging, signum = VALIDATE_MOMENTS[moment]
+    pattern, staged, signum = VALIDATE_MOMENTS[moment]
     before = tree(out)
     process = start("validate", "--captures", captures, "--fits", fits, "--out", out, "--skip-hdr",
                     "--references", tmp_path / "no-references")
-    seen = wait_for(process, pattern, path=staging and str(tmp_path / staging))
+    seen = wait_for(process, pattern, path=staged and staging(str(tmp_path), staged))
     code, output = interrupt(process, signum, seen)
     _check(code, output, signum, str(tmp_path), out, before)
 
@@ -102,7 +102,7 @@ BENCH_TRUTH = os.path.join(ROOT, "captures", "round-high-fifteen_inch", "floor.e
 
 BENCH_MOMENTS = {
     "after the first batch of jobs, SIGINT": (rb"bench: \w+: \d+ jobs", None, signal.SIGINT),
-    "while the tables and plots are written, SIGTERM": (None, ".tmp-bench", signal.SIGTERM),
+    "while the tables and plots are written, SIGTERM": (None, "bench", signal.SIGTERM),
 }
 
 
@@ -113,9 +113,9 @@ def test_bench_interrupted_keeps_the_previous_tables(tmp_path, moment):
     out.mkdir()
     (out / "bench.csv").write_text("previous table\n")
     (out / "hard_cases.md").write_text("hand-written notes the bench does not own\n")
-    pattern, staging, signum = BENCH_MOMENTS[moment]
+    pattern, staged, signum = BENCH_MOMENTS[moment]
     before = tree(out)
     process = start("bench", "--quick", "--out", out)
-    seen = wait_for(process, pattern, path=staging and str(tmp_path / staging), timeout=300)
+    seen = wait_for(process, pattern, path=staged and staging(str(tmp_path), staged), timeout=300)
     code, output = interrupt(process, signum, seen)
     _check(code, output, signum, str(tmp_path), str(out), before)

@@ -79,6 +79,6 @@ def test_lux_map_interrupted_keeps_the_previous_maps(hall_file, tmp_path, moment
     before = tree(folder)
     process = start("lux-map", hall_file, "--plane-height", "0.45", "--samples", "16", "--pixel-size", "0.2",
                     "--out", folder / "reading")
-    seen = wait_for(process, pattern, path=staging and str(tmp_path / ".tmp-lux"), timeout=300)
+    seen = wait_for(process, pattern, path=staging and _temporary_in(str(tmp_path)), timeout=300)
     code, output = interrupt(process, signum, seen)
     _check(code, output, signum, str(folder), before)

@@ -270,13 +270,13 @@ def test_interrupted_render_leaves_no_partial_folder(tmp_path, monkeypatch):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(captures, "make_photos", boom)
-    # a stale temporary folder from an earlier interrupted run is replaced, then removed
+    # a stale staging folder of an earlier killed run is neither used nor deleted (no run deletes what it did not make)
     stale = tmp_path / ".tmp-flat-none-ground"
     stale.mkdir()
     (stale / "floor.exr").write_bytes(b"partial")
     with pytest.raises(KeyboardInterrupt):
         captures.render_config(load_apparatus(), "flat-none-ground", str(tmp_path), 1, quick=True)
-    assert os.listdir(tmp_path) == []
+    assert os.listdir(tmp_path) == [".tmp-flat-none-ground"] and os.listdir(stale) == ["floor.exr"]
 
 
 def test_light_tracing_is_deterministic_for_a_seed():

@@ -68,7 +68,7 @@ def test_frames_integrate_to_the_brightness(tmp_path):
     fps, seconds, seed = 60, 1, 3
     flame_video.write_flame_video(tmp_path / "frames", fps=fps, seconds=seconds, size=[96, 96], seed=seed)
     params, series = flame_video.video_series(seed, fps, fps * seconds, (96, 96))
-    files = sorted((tmp_path / "frames").iterdir())
+    files = sorted((tmp_path / "frames").glob("*.png"))
     assert len(files) == fps * seconds
     sums = []
     for file in files:

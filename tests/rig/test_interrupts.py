@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from caustic_cones.core.apparatus import DEFAULT_PATH
+from caustic_cones.core.atomic import MANIFEST, replacing_folder
 from caustic_cones.rig.captures import is_complete
 from interrupting import ROOT, error_lines, finish, start, wait_for
 
@@ -34,10 +35,10 @@ def _small_apparatus(folder):
 
 
 def _previous_folder(out):
-    """An earlier, unfinished capture in the way of the run (the rig re-renders it); must survive."""
+    """An earlier, unfinished capture of the tool's in the way of the run (the rig re-renders it); must survive."""
     folder = out / CONFIG
-    folder.mkdir(parents=True)
-    (folder / "sentinel.txt").write_text("previous capture")
+    with replacing_folder(folder) as temporary:
+        Path(temporary, "sentinel.txt").write_text("previous capture")
     return folder
 
 
@@ -75,7 +76,7 @@ def test_an_interrupt_leaves_the_previous_folder_untouched_and_exits_non_zero(sm
     assert code == status, stderr[-800:]
     assert len(error_lines(stderr)) == 1 and "interrupted" in error_lines(stderr)[0], stderr[-800:]
     assert sorted(os.listdir(out)) == [CONFIG], "a temporary folder was left behind"
-    assert sorted(os.listdir(previous)) == ["sentinel.txt"]
+    assert sorted(os.listdir(previous)) == [MANIFEST, "sentinel.txt"]
     assert (previous / "sentinel.txt").read_text() == "previous capture"
 
 
@@ -103,6 +104,50 @@ def test_finished_configurations_are_kept_and_the_one_in_progress_is_not_written
                            cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and "skipping 1" in again.stderr, again.stderr[-800:]
     assert is_complete(str(out / SECOND))
+    # a finished capture is trusted only while its manifest checks: junk floor.exr, a deleted photo
+    (out / CONFIG / "floor.exr").write_bytes(b"junk")
+    next((out / SECOND / "photos").glob("*.jpg")).unlink()
+    third = _run(apparatus, out, CONFIG, SECOND)
+    assert third.returncode == 0, third.stderr[-800:]
+    assert f"{CONFIG}: redone (floor.exr has another size" in third.stderr, third.stderr[-800:]
+    assert re.search(rf"{SECOND}: redone \(photos/\S+\.jpg is missing\)", third.stderr), third.stderr[-800:]
+    assert is_complete(str(out / CONFIG)) and is_complete(str(out / SECOND))
+
+
+def _run(apparatus, out, *configs):
+    args = [sys.executable, "-m", "caustic_cones", "rig", "--apparatus", str(apparatus), "--out", str(out),
+            "--budget", "1"]
+    for config in configs:
+        args += ["--config", config]
+    return subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=300)
+
+
+def test_a_folder_the_rig_did_not_write_is_refused_before_the_render(small):
+    apparatus, out = small
+    folder = out / CONFIG
+    folder.mkdir(parents=True)
+    (folder / "notes.txt").write_text("a user's notes")
+    result = _run(apparatus, out, CONFIG)
+    assert result.returncode == 2 and "pass" not in result.stderr, result.stderr[-800:]
+    assert error_lines(result.stderr) == [f"error: will not replace the folder {folder}: it holds notes.txt, which "
+                                          f"this tool did not write there; choose another output or move that "
+                                          f"folder away"]
+    assert sorted(os.listdir(out)) == [CONFIG] and os.listdir(folder) == ["notes.txt"]
+
+
+def test_two_runs_into_one_capture_do_not_interleave(small):
+    """The second run refuses the capture the first is writing; the finished one has no stray staging file."""
+    apparatus, out = small
+    first = _start(apparatus, out, CONFIG, budget=1)
+    wait_for(first, rb"pass \d+ noise")
+    second = _run(apparatus, out, CONFIG)
+    code, stderr = finish(first, b"")
+    assert code == 0, stderr[-800:]
+    assert second.returncode == 2, second.stderr[-800:]
+    assert "is being written by another run (pid " in error_lines(second.stderr)[0], second.stderr[-800:]
+    assert sorted(os.listdir(out)) == [CONFIG] and is_complete(str(out / CONFIG))
+    stray = [p for p in (out / CONFIG).rglob(".tmp-*")]
+    assert not stray, stray
 
 
 def test_a_cancelled_pass_is_refused_not_returned():

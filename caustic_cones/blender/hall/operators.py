@@ -9,7 +9,7 @@ import os
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
-from ...core.atomic import staged_files
+from ...core.atomic import check_file_target, staged_files
 from ...core.errors import InputError
 from ..light import bake as lamps_bake
 from ..light import properties as light_properties
@@ -179,12 +179,14 @@ class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
 
     def execute(self, context):
         from ...scene.compare import rows, single
-        from ...scene.lux import write_outputs
+        from ...scene.lux import output_paths, output_prefix, write_outputs
         from .lux_map import lux_map
         from .lux_view import show_lux
-        prefix = bpy.path.abspath(self.out)
-        folder, name = os.path.split(os.path.abspath(prefix))
         try:
+            folder, name = output_prefix(bpy.path.abspath(self.out), "lux_map")
+            folder = os.path.abspath(folder)
+            for path in output_paths(folder, name).values():
+                check_file_target(path, "Output")
             result = lux_map(context.scene, plane_height=self.plane_height, samples=self.samples,
                              pixel_size=self.pixel_size)
             figures = single(result)

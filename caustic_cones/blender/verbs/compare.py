@@ -21,7 +21,8 @@ from ...core.errors import InputError
 
 
 def add_arguments(parser):
-    parser.add_argument("--out", required=True, help="folder to write (replaced at once when the comparison is done)")
+    parser.add_argument("--out", required=True, help="folder to write, replaced at once when the comparison is done; "
+                        "an existing folder only if it is empty or an earlier comparison")
     parser.add_argument("--a", default="", help="set-up A as key=value,... over the placement defaults "
                                                 "(keys: see caustic_cones.scene.setup; e.g. jar_fill=0.5)")
     parser.add_argument("--b", default="", help="set-up B, the same form (e.g. jar_fill=0,poly_fill=0)")
@@ -69,6 +70,8 @@ def run(args):
         raise InputError(f"--blend: no such .blend file {args.blend!r}")
     if os.path.isfile(args.out):
         raise InputError(f"--out: {args.out!r} is a file; give a folder")
+    check_outputs({"--out": args.out}, {"--blend": args.blend})
+    check_replaceable(args.out)     # refused now, not after the renders
     import bpy
 
     from ..headless import ensure_registered, fresh_file

@@ -13,7 +13,7 @@ import math
 import os
 import sys
 
-from ...core.atomic import staged_files
+from ...core.atomic import check_file_target, check_outputs, staged_files
 from ...core.errors import InputError
 from ...core.stdio import captured
 from ...scene.lux import BAND_COLOURS, ISOLUX, THRESHOLDS, pixel_centres
@@ -25,7 +25,9 @@ def add_arguments(parser):
     parser.add_argument("--samples", type=int, default=64, help="Cycles samples per pixel (default 64)")
     parser.add_argument("--pixel-size", type=float, default=0.1, help="m per pixel (default 0.1)")
     parser.add_argument("--bounces", type=int, default=4, help="light bounces counted (0 = direct light only)")
-    parser.add_argument("--out", default=None, help="output prefix (default: BLEND without .blend + _lux)")
+    parser.add_argument("--out", default=None, help="output prefix FOLDER/NAME: writes NAME.exr, NAME.png, NAME_bays.csv, "
+                        "NAME_annotated.png in FOLDER; a folder (ending in / or existing) gets "
+                        "<BLEND name>_lux_<height>m.* (default: BLEND without .blend + _lux_<height>m)")
 
 
 def format_table(rows, uncertain=None):
@@ -76,10 +78,16 @@ def run(args):
         raise InputError(f"--samples {args.samples} must be >= 1")
     if args.bounces < 0:
         raise InputError(f"--bounces {args.bounces} must be >= 0")
-    prefix = args.out or (args.blend[:-len(".blend")] + f"_lux_{args.plane_height:.2f}m")
+    from ...scene.lux import output_paths, output_prefix, write_outputs
+
+    default = args.blend[:-len(".blend")] + f"_lux_{args.plane_height:.2f}m"
+    folder, name = output_prefix(default if args.out is None else args.out, os.path.basename(default))
+    planned = output_paths(folder, name, [("annotated", "_annotated.png")])
+    for path in planned.values():
+        check_file_target(path)
+    check_outputs({f"--out ({kind})": path for kind, path in planned.items()}, {"blend": args.blend})
     import bpy
 
-    from ...scene.lux import write_outputs
     from ..hall.lux_map import lux_map
     from ..headless import ensure_registered
 
@@ -107,14 +115,13 @@ def run(args):
     except ImportError:
         matplotlib = None
     # the EXR, the PNGs and the table replace the previous ones together (an interrupt keeps those)
-    folder, name = os.path.split(os.path.abspath(prefix))
     with staged_files(folder) as (stage,):
         paths = write_outputs(result, os.path.join(stage, name), table[:-1])
         if matplotlib is not None:
             matplotlib.use("Agg")
             paths["annotated"] = os.path.join(stage, name + "_annotated.png")
             annotated_figure(result, paths["annotated"])
-    paths = {kind: os.path.join(os.path.dirname(prefix), os.path.basename(path)) for kind, path in paths.items()}
+    paths = {kind: planned[kind] for kind in paths}
     print(format_table(result["bays"], table[:-1]))
     lux = result["lux"]
     floor = table[-1]
