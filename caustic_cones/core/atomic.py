@@ -15,8 +15,8 @@ The rule, in the order a write meets it:
    writable. A folder that cannot be written into is one line: ``cannot write into /proc:
    Permission denied``.
 3. **One lock per output.** A run takes an exclusive ``fcntl.flock`` on ``.<name>.lock`` beside the
-   target (on the folder itself for :func:`staged_files`) before it stages anything, and drops it
-   (removing the lock file) when it is done; a second run into the same output refuses at once
+   target before it stages anything (:func:`staged_files`: on the folder itself, and on each file's
+   lock while it moves the files in), and drops it (removing the lock file) when it is done; a second run into the same output refuses at once
    with ``<target> is being written by another run (pid N)``. The kernel releases the lock of a
    killed run, so a stale lock file never blocks the next one.
 4. **Nothing the run did not create is deleted.** :func:`replacing_folder` replaces an existing
@@ -219,11 +219,19 @@ def _folder_locked(folder):
 @contextlib.contextmanager
 def _naming(path, stages=()):
     """Turn a full disk, a quota or a size limit raised by the block into one line naming ``path``
-    (or, when the error names a staged file, the output that file was going to be)."""
+    (or, when the error names a staged file, the output that file was going to be); a message that
+    names a staged path names the output instead."""
     try:
         yield
+    except InputError as error:
+        message = str(error)
+        for stage, final in stages:
+            message = message.replace(stage + os.sep, final + os.sep).replace(stage, final)
+        if message == str(error):
+            raise
+        raise type(error)(message) from None
     except OSError as error:
-        if isinstance(error, InputError) or error.errno not in _WRITE_ERRORS:
+        if error.errno not in _WRITE_ERRORS:
             raise
         named = os.fspath(path)
         if error.filename:
@@ -440,7 +448,10 @@ def staged_files(*finals):
             with _naming(finals[0] if finals else "", list(zip(stages, finals))):
                 yield stages
                 moves = _planned_moves(stages, finals)
-                with interrupts.held():
+                with interrupts.held(), contextlib.ExitStack() as locks:
+                    for _, target, _ in moves:      # a file another run writes on its own (write_text) is refused
+                        if os.path.isdir(os.path.dirname(target)):
+                            locks.enter_context(locked(target))
                     _move_all(moves)
             finished = True
         finally:

@@ -33,7 +33,7 @@ if HERE not in sys.path:
 import inputs  # noqa: E402
 
 KINDS = ("corrupt", "truncated", "empty", "binary", "wrong-type", "non-finite", "absurd-size", "missing",
-         "out-of-range", "odd-but-valid")
+         "out-of-range", "odd-but-valid", "output-is-input", "output-in-the-way", "output-busy", "full-disk")
 
 
 @dataclass(frozen=True)
@@ -955,6 +955,279 @@ for _kind, _args, _fragment in [("missing", ["--plane-height", "0.8"], "no such"
         case(Cli(_kind, "lux-map", "no such .blend", _missing_blend, needs="bpy"))
     else:
         case(Cli(_kind, "lux-map", " ".join(_args), _lux_args(_args, _fragment), needs="bpy"))
+
+
+# --- outputs: never an input, never a file the run did not write, never two runs at once -----------------------
+# (each row: exit 2, one line naming the path and the cause, the folder exactly as before)
+
+def _floor_map_argv(tmp, out, *extra, res=8):
+    return ["floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.3", "--res", res, "--engine", "model",
+            *extra, "--out", out]
+
+
+def _synthesis_file(tmp, name="analysis.json"):
+    path = tmp / name
+    path.write_text(json.dumps(analysis_dict()))
+    return path
+
+
+def _a_user_folder(tmp, name="out"):
+    folder = tmp / name
+    folder.mkdir()
+    (folder / "notes.txt").write_text("a user's notes, not an output of the tool\n")
+    return folder
+
+
+def _fake_blend(path):
+    path.write_bytes(b"BLENDER-v405" + bytes(64))     # never opened: the outputs are refused first
+    return path
+
+
+def _output_is_input_video(tmp):
+    video = tmp / "v.mp4"
+    video.write_bytes(b"a flame video")
+    return ["flicker", "analyze", video, "--out", video], ["--out", str(video), "is the input video"]
+
+
+def _output_is_input_hard_link(tmp):
+    video = tmp / "v.mp4"
+    video.write_bytes(b"a flame video")
+    os.link(video, tmp / "same.json")
+    return ["flicker", "analyze", video, "--out", tmp / "same.json"], [str(tmp / "same.json"), "is the input"]
+
+
+def _output_is_input_analysis(tmp):
+    path = _synthesis_file(tmp)
+    return ["flicker", "synthesize", path, "--out", path], [str(path), "is the input analysis"]
+
+
+def _model_out_is_input(tmp):
+    path = _synthesis_file(tmp)
+    return (["flicker", "synthesize", path, "--out", tmp / "s.json", "--model-out", tmp / "." / "analysis.json"],
+            ["--model-out", "is the input analysis"])
+
+
+def _two_outputs_one_file(tmp):
+    path = _synthesis_file(tmp)
+    return (["flicker", "synthesize", path, "--out", tmp / "x.json", "--model-out", tmp / "x.json"],
+            ["--model-out", str(tmp / "x.json"), "is also --out"])
+
+
+def _apparatus_is_out(tmp):
+    path = tmp / "a.exr"
+    path.write_text(apparatus_text())
+    return _floor_map_argv(tmp, path, "--apparatus", path), [str(path), "is the input --apparatus"]
+
+
+def _apparatus_toml_is_out(tmp):
+    path = tmp / "a.toml"
+    path.write_text(apparatus_text())
+    return _floor_map_argv(tmp, path, "--apparatus", path), [str(path), "must name an .exr file"]
+
+
+def _floor_map_out_a_folder(tmp):
+    (tmp / "map.exr").mkdir()
+    return _floor_map_argv(tmp, tmp / "map.exr"), [str(tmp / "map.exr"), "it is a folder"]
+
+
+def _floor_map_out_dot(tmp):
+    return _floor_map_argv(tmp, tmp / "."), [".exr"]
+
+
+def _floor_map_out_under_a_file(tmp):
+    (tmp / "plain").write_text("a file")
+    return _floor_map_argv(tmp, tmp / "plain" / "map.exr"), [str(tmp / "plain"), "is a file, not a folder"]
+
+
+def _floor_map_out_in_proc(tmp):
+    return _floor_map_argv(tmp, "/proc/caustic-cones-map.exr"), ["cannot write into /proc: "]
+
+
+def _synthesis_out_a_folder(tmp):
+    path = _synthesis_file(tmp)
+    (tmp / "series.json").mkdir()
+    return ["flicker", "synthesize", path, "--out", tmp / "series.json"], [str(tmp / "series.json"), "it is a folder"]
+
+
+def _compare_out_holds_the_blend(tmp):
+    blend = _fake_blend(tmp / "hall.blend")
+    return (["compare", "--blend", blend, "--out", tmp, "--b", "jar_fill=0"],
+            ["--out", str(tmp), "holds the input --blend", str(blend)])
+
+
+def _compare_out_a_user_folder(tmp):
+    folder = _a_user_folder(tmp)
+    return (["compare", "--section", "test", "--out", folder, "--b", "jar_fill=0"],
+            [f"will not replace the folder {folder}", "notes.txt"])
+
+
+def _compare_out_the_blend(tmp):
+    blend = _fake_blend(tmp / "hall.blend")
+    return (["compare", "--blend", blend, "--out", blend, "--b", "jar_fill=0"], [str(blend), "is a file"])
+
+
+def _lux_map_exr_a_folder(tmp):
+    blend = _fake_blend(tmp / "scene.blend")
+    (tmp / "lux").mkdir()
+    (tmp / "lux" / "x.exr").mkdir()
+    (tmp / "lux" / "x.png").write_text("a previous map")
+    return ["lux-map", blend, "--out", tmp / "lux" / "x"], [str(tmp / "lux" / "x.exr"), "it is a folder"]
+
+
+def _lux_map_csv_is_the_blend(tmp):
+    blend = _fake_blend(tmp / "x_bays.csv.blend")
+    os.link(blend, tmp / "x_bays.csv")
+    return ["lux-map", blend, "--out", tmp / "x"], [str(tmp / "x_bays.csv"), "is the input blend"]
+
+
+def _lux_map_empty_out(tmp):
+    blend = _fake_blend(tmp / "scene.blend")
+    return ["lux-map", blend, "--out", ""], ["the output path is empty"]
+
+
+def _rig_capture_a_user_folder(tmp):
+    out = tmp / "captures"
+    _a_user_folder(out.parent, "captures")
+    folder = _a_user_folder(out, "round-high-fifteen_inch")
+    return (["rig", "--config", "round-high-fifteen_inch", "--out", out],
+            [f"will not replace the folder {folder}", "notes.txt, which this tool did not write"])
+
+
+def _rig_capture_is_the_apparatus(tmp):
+    out = tmp / "captures"
+    out.mkdir()
+    path = out / "round-high-fifteen_inch"
+    path.write_text(apparatus_text())
+    return (["rig", "--config", "round-high-fifteen_inch", "--apparatus", path, "--out", out],
+            [str(path), "is the input --apparatus"])
+
+
+def _fit_out_is_captures(tmp):
+    captures = tmp / "captures"
+    captures.mkdir()
+    return ["fit", "--captures", captures, "--out", captures], ["--out", "is the input --captures"]
+
+
+def _fit_out_holds_captures(tmp):
+    captures = tmp / "fits" / "captures"
+    captures.mkdir(parents=True)
+    return ["fit", "--captures", captures, "--out", tmp / "fits"], ["--out", "holds the input --captures"]
+
+
+def _validate_out_is_fits(tmp):
+    captures, fits = inputs.validation_inputs(str(tmp))
+    return (["validate", "--captures", captures, "--fits", fits, "--out", fits, "--skip-hdr", "--references",
+             tmp / "none"], ["--out", "is the input --fits"])
+
+
+def _bench_out_holds_the_profile(tmp):
+    path = tmp / "bench" / "profile.json"
+    path.parent.mkdir()
+    path.write_text(json.dumps(good_profile_dict()))
+    return ["bench", "--quick", "--profile", path, "--out", tmp / "bench"], ["--out", "holds the input --profile"]
+
+
+for _kind, _target, _name, _build in [
+        ("output-is-input", "flicker analyze", "--out the video itself", _output_is_input_video),
+        ("output-is-input", "flicker analyze", "--out a hard link to the video", _output_is_input_hard_link),
+        ("output-is-input", "flicker synthesize", "--out the analysis itself", _output_is_input_analysis),
+        ("output-is-input", "flicker synthesize", "--model-out the analysis (another spelling)", _model_out_is_input),
+        ("output-is-input", "flicker synthesize", "--out and --model-out one file", _two_outputs_one_file),
+        ("output-is-input", "floor-map", "--out the --apparatus file (.exr name)", _apparatus_is_out),
+        ("output-is-input", "floor-map", "--out the --apparatus file (.toml)", _apparatus_toml_is_out),
+        ("output-is-input", "compare", "--out the folder holding --blend", _compare_out_holds_the_blend),
+        ("output-is-input", "compare", "--out the --blend file", _compare_out_the_blend),
+        ("output-is-input", "lux-map", "an output is the .blend under another name", _lux_map_csv_is_the_blend),
+        ("output-is-input", "rig", "a capture folder is the --apparatus file", _rig_capture_is_the_apparatus),
+        ("output-is-input", "fit", "--out the --captures folder", _fit_out_is_captures),
+        ("output-is-input", "fit", "--out a folder holding --captures", _fit_out_holds_captures),
+        ("output-is-input", "validate --fits", "--out the --fits folder", _validate_out_is_fits),
+        ("output-is-input", "bench", "--out the folder holding --profile", _bench_out_holds_the_profile),
+        ("output-in-the-way", "floor-map", "--out an existing folder named map.exr", _floor_map_out_a_folder),
+        ("output-in-the-way", "floor-map", "--out . (a folder)", _floor_map_out_dot),
+        ("output-in-the-way", "floor-map", "--out under a plain file", _floor_map_out_under_a_file),
+        ("output-in-the-way", "floor-map", "--out in /proc (cannot be written into)", _floor_map_out_in_proc),
+        ("output-in-the-way", "flicker synthesize", "--out an existing folder", _synthesis_out_a_folder),
+        ("output-in-the-way", "compare", "--out a folder of the user's files", _compare_out_a_user_folder),
+        ("output-in-the-way", "lux-map", "--out prefix whose .exr is a folder", _lux_map_exr_a_folder),
+        ("output-in-the-way", "lux-map", "--out empty", _lux_map_empty_out),
+        ("output-in-the-way", "rig", "a capture folder of the user's files", _rig_capture_a_user_folder)]:
+    case(Cli(_kind, _target, _name, _build))
+
+
+def _busy(argv_of, output_of):
+    """The output's lock held by another live process: the run refuses in one line naming that process."""
+    def build(tmp):
+        def check():
+            import subprocess
+
+            from caustic_cones.cli import main
+
+            argv, fragments = argv_of(tmp)
+            target = output_of(tmp)
+            holder = subprocess.Popen([sys.executable, "-c", "import sys, time\n"
+                                       "from caustic_cones.core.atomic import locked\n"
+                                       "with locked(sys.argv[1]):\n"
+                                       "    print('held', flush=True)\n"
+                                       "    time.sleep(60)\n", str(target)], stdout=subprocess.PIPE, text=True)
+            try:
+                assert holder.stdout.readline().strip() == "held"
+                before = sorted(os.listdir(tmp))
+                assert main([str(a) for a in argv]) == 2
+                assert sorted(os.listdir(tmp)) == before
+            finally:
+                holder.kill()
+                holder.wait()
+            assert main([str(a) for a in argv]) == 0          # the kernel dropped the dead run's lock
+        return check
+    return build
+
+
+def _floor_map_busy(tmp):
+    return _floor_map_argv(tmp, tmp / "map.exr"), []
+
+
+def _synthesis_busy(tmp):
+    path = _synthesis_file(tmp)
+    return ["flicker", "synthesize", path, "--frames", "64", "--out", tmp / "series.json"], []
+
+
+case(Answers("output-busy", "floor-map", "--out being written by another run: refused, then written once it ends",
+             _busy(_floor_map_busy, lambda tmp: tmp / "map.exr")))
+case(Answers("output-busy", "flicker synthesize", "--model-out being written by another run: refused",
+             _busy(lambda tmp: (["flicker", "synthesize", _synthesis_file(tmp), "--frames", "64", "--out",
+                                 tmp / "s.json", "--model-out", tmp / "m.json"], []), lambda tmp: tmp / "m.json")))
+case(Answers("output-busy", "flicker synthesize", "--out's folder being written by another run: refused",
+             _busy(_synthesis_busy, lambda tmp: tmp / "series.json")))
+
+
+def _file_size_limit(argv_of, limit=8192):
+    """`ulimit -f`: the write fails with EFBIG (Errno 27); one line naming the output, the previous file kept."""
+    def build(tmp):
+        def check():
+            import resource
+            import subprocess
+
+            argv, output = argv_of(tmp)
+            output.write_bytes(b"the previous output")
+            result = subprocess.run([sys.executable, "-m", "caustic_cones", *map(str, argv)], cwd=inputs.ROOT,
+                                    capture_output=True, text=True, timeout=300,
+                                    preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit)))
+            lines = [line for line in result.stderr.splitlines() if line.strip()]
+            assert result.returncode == 2 and lines == [f"error: cannot write {output}: File too large"], \
+                result.stderr[-1500:]
+            assert output.read_bytes() == b"the previous output"
+            assert sorted(p.name for p in tmp.iterdir()) == sorted(p.name for p in tmp.iterdir()
+                                                                   if not p.name.startswith("."))
+        return check
+    return build
+
+
+case(Answers("full-disk", "floor-map", "a map past `ulimit -f`: one line naming it, the previous map kept",
+             _file_size_limit(lambda tmp: (_floor_map_argv(tmp, tmp / "map.exr", res=256), tmp / "map.exr"))))
+case(Answers("full-disk", "flicker synthesize", "a series past `ulimit -f`: one line naming it, the previous kept",
+             _file_size_limit(lambda tmp: (["flicker", "synthesize", _synthesis_file(tmp), "--frames", "4000",
+                                            "--out", tmp / "series.json"], tmp / "series.json"))))
 
 
 # --- operators, properties and update callbacks (run by test_blender.py, in a factory-fresh file) ---------------

@@ -17,6 +17,7 @@ import shlex
 import sys
 import time
 
+from ...core.atomic import check_outputs, check_replaceable
 from ...core.errors import InputError
 
 
