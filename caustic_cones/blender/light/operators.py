@@ -12,6 +12,12 @@ def _builtin_items(self, context):
     return properties.builtin_items(self, context)
 
 
+def flame_watts(operator):
+    """The flame's radiant flux an Add operator asks for: its hidden ``power`` (W) when a script set it, else its
+    ``lumens`` (683 lm per W)."""
+    return operator.power if operator.properties.is_property_set("power") else lumens_to_watts(operator.lumens)
+
+
 class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
     """Add a Caustic Cone: a lamp's fitted radial intensity profile as a light (Cycles and EEVEE)"""
     bl_idname = "object.caustic_cone_add"
@@ -21,8 +27,8 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
     source: EnumProperty(name="Light Pattern From", items=properties.SOURCE_ITEMS[:4], default="BUILTIN",
                          description="Where the lamp's light pattern comes from")
     builtin: EnumProperty(name="Built-in Profile", items=_builtin_items,
-                          description="A light pattern fitted to photographs of one lamp (fixture, fill)")
-    filepath: StringProperty(name="Profile File", subtype="FILE_PATH",
+                          description="A light pattern fitted to the simulated photographs of one of the study's vessels (fixture, fill)")
+    filepath: StringProperty(name="Profile File", subtype="FILE_PATH", options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                              description="A Caustic Cone profile (.json) or photometric (.ies) file")
     lumens: FloatProperty(name="Flame (lm)", default=DEFAULT_LUMENS, min=0.0, soft_max=1000.0,
                           description="Light of the flame in lumens: a small oil flame gives about 5 to 13 lm")
@@ -75,7 +81,7 @@ class OBJECT_OT_caustic_cone_add(bpy.types.Operator):
         layout.prop(self, "location")
 
     def execute(self, context):
-        power = self.power if self.properties.is_property_set("power") else lumens_to_watts(self.lumens)
+        power = flame_watts(self)
         fill = properties.fill_preset_value(self.fill_preset, self.fill)
         try:
             if self.source == "PREDICTED":
