@@ -23,6 +23,7 @@ import numpy as np
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, \
     StringProperty
 
+from ...core.atomic import check_outputs, check_replaceable
 from ...core.errors import InputError
 from ..tags import PLAN_KEY, ROLE_KEY, hall_root
 
@@ -305,6 +306,12 @@ class CAUSTIC_CONES_OT_compare_setups(bpy.types.Operator):
             return {"CANCELLED"}
         if os.path.isfile(folder.rstrip(os.sep)):
             self.report({"ERROR"}, f"output folder {settings.out!r} is not a folder")
+            return {"CANCELLED"}
+        try:    # refused now, not after the renders: the open .blend inside it, files the tool did not write
+            check_outputs({"output folder": folder.rstrip(os.sep)}, {"the open file": bpy.data.filepath or None})
+            check_replaceable(folder.rstrip(os.sep))
+        except InputError as error:
+            self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         wm = context.window_manager
         wm.progress_begin(0, 1)

@@ -50,3 +50,21 @@ def test_lux_map_in_a_saved_file_writes_beside_it(hall, tmp_path):
     assert bpy.ops.caustic_cones.lux_map(samples=2, pixel_size=1.0, out="//lux") == {"FINISHED"}
     assert (saved / "lux.exr").is_file() and (saved / "lux.png").is_file()
     assert sorted(os.listdir(tmp_path)) == ["saved"]
+
+
+def test_compare_setups_never_replaces_the_files_folder_or_a_users_folder(hall, tmp_path):
+    """The comparison replaces its folder whole: never the saved .blend's own folder, never one of the user's."""
+    bpy = hall
+    saved = tmp_path / "saved"
+    saved.mkdir()
+    bpy.ops.wm.save_as_mainfile(filepath=str(saved / "hall.blend"))
+    users = tmp_path / "users"
+    users.mkdir()
+    (users / "notes.txt").write_text("a user's notes")
+    before = {folder: sorted(os.listdir(folder)) for folder in (saved, users)}
+    for out, fragment in (("//", "holds the input the open file"), (str(users), "will not replace the folder")):
+        bpy.context.scene.caustic_cones_lux.out = out
+        with pytest.raises(RuntimeError) as caught:
+            bpy.ops.caustic_cones.compare_setups()
+        assert fragment in str(caught.value), str(caught.value)
+    assert {folder: sorted(os.listdir(folder)) for folder in (saved, users)} == before
