@@ -234,11 +234,25 @@ def _naming(path, stages=()):
         if error.errno not in _WRITE_ERRORS:
             raise
         named = os.fspath(path)
-        if error.filename:
-            for stage, final in stages:
-                if os.path.abspath(error.filename).startswith(stage + os.sep):
-                    named = os.path.join(final, os.path.relpath(os.path.abspath(error.filename), stage))
+        failed = os.path.abspath(error.filename) if error.filename else _newest_file(stage for stage, _ in stages)
+        for stage, final in stages:
+            if failed and failed.startswith(stage + os.sep):
+                named = os.path.join(final, os.path.relpath(failed, stage))
         raise InputError(f"cannot write {named}: {_cause(error)}") from None
+
+
+def _newest_file(folders):
+    """The file written last under ``folders`` (the one a write without a file name failed on), or None."""
+    newest, latest = None, -1
+    for folder in folders:
+        for root, _, names in os.walk(folder):
+            for name in names:
+                path = os.path.join(root, name)
+                with contextlib.suppress(OSError):
+                    stamp = os.stat(path).st_mtime_ns
+                    if stamp > latest:
+                        newest, latest = path, stamp
+    return newest
 
 
 # --- 2. private staging of one file ----------------------------------------------------------------------------

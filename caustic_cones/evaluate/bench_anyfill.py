@@ -27,6 +27,8 @@ import sys
 import tempfile
 import time
 
+from ..core.errors import InputError
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 FIXTURE = "round"
 CASES = [(fill, height, tilt) for fill in (0.25, 0.7) for height in (0.381, 2.0) for tilt in (0.0, 30.0)]
@@ -34,6 +36,14 @@ QUICK_CASES = CASES[:1]
 LAMP_FILLS = (0.5, 0.25, 0.7)
 QUICK_LAMP_FILLS = (0.7,)
 LAMP_HEIGHT = 3.0
+
+
+def _failed(what, done):
+    """A child's one-line refusal (exit 2: a full disk, a bad file) is the bench's; anything else is a bug."""
+    lines = done.stderr.strip().splitlines()
+    if done.returncode == 2 and lines and lines[-1].startswith("error: "):
+        raise InputError(f"{what}, run by the bench: {lines[-1][len('error: '):]}")
+    raise RuntimeError(f"{what} failed ({done.returncode}): {lines[-1:]}")
 
 
 def run_case(fill, height, tilt, folder):
@@ -47,7 +57,7 @@ def run_case(fill, height, tilt, folder):
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
-        raise RuntimeError(f"floor-map failed ({done.returncode}): {done.stderr.strip().splitlines()[-1:]}")
+        _failed("floor-map", done)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
@@ -59,7 +69,7 @@ def run_lamp(fill):
                "--fill", str(fill), "--height", str(LAMP_HEIGHT)]
     done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True)
     if done.returncode != 0:
-        raise RuntimeError(f"predicted_lamp failed ({done.returncode}): {done.stderr.strip().splitlines()[-1:]}")
+        _failed("predicted_lamp", done)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 

@@ -1213,24 +1213,28 @@ case(Answers("output-busy", "flicker synthesize", "--out's folder being written 
              _busy(_synthesis_busy, lambda tmp: tmp / "series.json")))
 
 
-def _file_size_limit(argv_of, limit=8192):
-    """`ulimit -f`: the write fails with EFBIG (Errno 27); one line naming the output, the previous file kept."""
+def _file_size_limit(argv_of, limit=8192, cause="File too large"):
+    """`ulimit -f`: the write fails with EFBIG (Errno 27), or Blender's save stops short; the verdict is one line
+    naming the output (``output``: the file, or the folder whose file it names), the previous output kept."""
     def build(tmp):
         def check():
             import resource
             import subprocess
 
+            from interrupting import tree
+
             argv, output = argv_of(tmp)
-            output.write_bytes(b"the previous output")
+            previous = output / "README.md" if output.is_dir() else output
+            previous.write_bytes(b"the previous output")
+            before = tree(tmp)
             result = subprocess.run([sys.executable, "-m", "caustic_cones", *map(str, argv)], cwd=inputs.ROOT,
                                     capture_output=True, text=True, timeout=300,
                                     preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit)))
-            lines = [line for line in result.stderr.splitlines() if line.strip()]
-            assert result.returncode == 2 and lines == [f"error: cannot write {output}: File too large"], \
-                result.stderr[-1500:]
-            assert output.read_bytes() == b"the previous output"
-            assert sorted(p.name for p in tmp.iterdir()) == sorted(p.name for p in tmp.iterdir()
-                                                                   if not p.name.startswith("."))
+            lines = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+            assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr[-1500:]
+            assert len(lines) == 1 and result.stderr.strip().endswith(lines[0]), result.stderr[-1500:]
+            assert lines[0].startswith(f"error: cannot write {output}") and cause in lines[0], lines[0]
+            assert tree(tmp) == before, "an earlier output changed or a temporary file was left"
         return check
     return build
 
@@ -1240,6 +1244,20 @@ case(Answers("full-disk", "floor-map", "a map past `ulimit -f`: one line naming 
 case(Answers("full-disk", "flicker synthesize", "a series past `ulimit -f`: one line naming it, the previous kept",
              _file_size_limit(lambda tmp: (["flicker", "synthesize", _synthesis_file(tmp), "--frames", "4000",
                                             "--out", tmp / "series.json"], tmp / "series.json"))))
+
+
+def _validate_past_the_limit(tmp):
+    captures, fits = inputs.validation_inputs(str(tmp / "inputs"))
+    (tmp / "report").mkdir()
+    return (["validate", "--captures", captures, "--fits", fits, "--out", tmp / "report", "--skip-hdr",
+             "--references", tmp / "none"], tmp / "report")
+
+
+case(Answers("full-disk", "validate", "figures past `ulimit -f`: one line naming the figure, the report kept",
+             _file_size_limit(_validate_past_the_limit, limit=65536)))
+case(Answers("full-disk", "mosque", "a .blend past `ulimit -f` (Blender says saved): refused, the previous kept",
+             _file_size_limit(lambda tmp: (["mosque", "--section", "test", "--out", tmp / "hall.blend"],
+                                           tmp / "hall.blend"), limit=32768, cause="Blender's save stopped")))
 
 
 # --- operators, properties and update callbacks (run by test_blender.py, in a factory-fresh file) ---------------

@@ -5,11 +5,12 @@ polycandela with the same functions as the operators, and bakes the Caustic Cone
 lights to plain Blender data so the file renders without the add-on.
 """
 import json
+import os
 import sys
 
 from ...core.atomic import replacing_file
 from ...core.errors import InputError
-from ...core.stdio import stdout_to_stderr
+from ...core.stdio import captured
 
 
 def step(what):
@@ -49,6 +50,25 @@ def _given(args, kind, **extra):
     return {name: value for name, value in given.items() if value is not None}
 
 
+ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
+SEEKABLE_FOOTER = b"\xb1\xea\x92\x8f"    # the last bytes of the zstd seekable format Blender writes
+
+
+def check_saved_blend(path, final):
+    """Refuse a .blend Blender's save cut short: a full disk or a file-size limit (``ulimit -f``) truncates it and
+    Blender reports success. A compressed file ends with the seekable-format footer, a plain one with its ENDB
+    block."""
+    with open(path, "rb") as stream:
+        head = stream.read(8)
+        stream.seek(max(0, os.path.getsize(path) - 64))
+        tail = stream.read()
+    complete = tail.endswith(SEEKABLE_FOOTER) if head.startswith(ZSTD_MAGIC) else (
+        head.startswith(b"BLENDER") and b"ENDB" in tail)
+    if not complete:
+        raise InputError(f"cannot write {final}: Blender's save stopped after {os.path.getsize(path)} bytes "
+                         "(a full disk or a file-size limit)")
+
+
 def run(args):
     if not args.out.endswith(".blend"):
         raise InputError(f"--out: expected a .blend path, got {args.out!r}")
@@ -83,8 +103,13 @@ def run(args):
         step("baking the lights")
         report["baked"] = lamps_bake.bake_scene(scene)
     step(f"saving {args.out}")
-    # Blender prints "Info: Saved as ..." on stdout, where the one JSON line goes
-    with replacing_file(args.out) as temporary, stdout_to_stderr():
-        bpy.ops.wm.save_as_mainfile(filepath=temporary, compress=True)
+    # Blender prints "Info: Saved as ..." on stdout, where the one JSON line goes: it is shown on stderr, and only
+    # when the save is whole (a save cut short is one error line, not that one and the error)
+    with replacing_file(args.out) as temporary:
+        with captured() as printed:
+            bpy.ops.wm.save_as_mainfile(filepath=temporary, compress=True)
+        check_saved_blend(temporary, args.out)
+        if printed[0]:
+            print(printed[0], file=sys.stderr)
     print(json.dumps(report))
     return 0
