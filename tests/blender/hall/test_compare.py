@@ -9,6 +9,8 @@ import sys
 import numpy as np
 import pytest
 
+from caustic_cones.core.atomic import MANIFEST
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 
@@ -63,7 +65,7 @@ def test_compare_verb_writes_maps_table_and_summary(tmp_path):
                   "--pixel-size", "0.5", "--draws", "50", "--bounces", "1", "--out", str(out))
     assert result.returncode == 0, result.stderr
     names = sorted(os.listdir(out))
-    assert names == sorted(["a_lux.exr", "b_lux.exr", "difference.exr", "a_lux.png", "b_lux.png", "difference.png",
+    assert names == sorted([MANIFEST, "a_lux.exr", "b_lux.exr", "difference.exr", "a_lux.png", "b_lux.png", "difference.png",
                             "bays.csv", "summary.json", "summary.md"])
     from caustic_cones.core.exr import read_exr
 

@@ -1,5 +1,6 @@
 """The reading-light map: calibrated lux against the analytic direct light of the lamps, and the verb."""
 import csv
+import json
 import math
 import os
 import subprocess
@@ -116,6 +117,19 @@ def test_lux_map_verb_writes_exr_png_and_table(hall_file, tmp_path):
         rows = list(csv.DictReader(handle))
     assert [(r["nave"], r["bay"]) for r in rows] == [("5", "0"), ("5", "1"), ("6", "0"), ("6", "1")]
     assert "mean lx" in result.stdout
+
+
+def test_lux_map_verb_into_a_folder_writes_its_files_there_and_says_so(hall_file, tmp_path):
+    """`--out sub/` once wrote sub.exr beside the folder while the JSON named sub/sub.exr."""
+    sub = tmp_path / "sub"
+    result = _cli(hall_file, "--plane-height", "0.45", "--samples", "2", "--pixel-size", "0.5", "--out", f"{sub}/")
+    assert result.returncode == 0, result.stderr
+    paths = json.loads(result.stdout.strip().splitlines()[-1])["paths"]
+    stem = os.path.basename(hall_file)[:-len(".blend")] + "_lux_0.45m"
+    assert paths == {kind: str(sub / (stem + suffix)) for kind, suffix in
+                     (("exr", ".exr"), ("png", ".png"), ("csv", "_bays.csv"), ("annotated", "_annotated.png"))}
+    assert sorted(os.listdir(sub)) == sorted(os.path.basename(path) for path in paths.values())
+    assert os.listdir(tmp_path) == ["sub"]
 
 
 @pytest.mark.parametrize("args, word", [(["--plane-height", "5"], "plane height"),
