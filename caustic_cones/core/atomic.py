@@ -112,11 +112,14 @@ def _inside(path, folder):
     return path.startswith(folder.rstrip(os.sep) + os.sep)
 
 
-def check_outputs(outputs, inputs=None):
-    """Refuse (InputError) an output that is an input, holds an input, or is another output.
+def check_outputs(outputs, inputs=None, sealed=()):
+    """Refuse (InputError) an output that is an input, holds an input, or is another output, and one inside an
+    input folder labelled in ``sealed`` (a folder read whole, such as a video's frames: a file added there would
+    be read next time).
 
     ``outputs`` and ``inputs`` map a label (the flag, e.g. ``"--out"``, or the argument's name) to a
-    path, or are sequences of (label, path); ``None`` paths are ignored."""
+    path, or are sequences of (label, path); ``None`` paths are ignored. An output inside any other input
+    folder is allowed (``fit`` writes ``captures/fits`` by default)."""
     def pairs(mapping):
         items = mapping.items() if hasattr(mapping, "items") else (mapping or ())
         return [(label, os.fspath(path)) for label, path in items if path not in (None, "")]
@@ -133,6 +136,9 @@ def check_outputs(outputs, inputs=None):
             if _inside(source, out):
                 raise InputError(f"{label} {out} holds the input {in_label} {source}: writing it could destroy "
                                  f"the input; choose another {label}")
+            if in_label in sealed and os.path.isdir(source) and _inside(out, source):
+                raise InputError(f"{label} {out} is inside the input folder {in_label} {source}, which is read "
+                                 f"whole: choose another {label}")
 
 
 def check_file_target(path, label="--out"):

@@ -67,7 +67,7 @@ def run(args):
     if args.flicker_verb == "analyze":
         if args.out:
             check_file_target(args.out)
-            check_outputs({"--out": args.out}, {"video": args.video})
+            check_outputs({"--out": args.out}, {"video": args.video}, sealed=("video",))
         if args.fps is not None:
             check_fps(args.fps, "--fps")
         analysis = analyze_video(args.video, fps=args.fps)

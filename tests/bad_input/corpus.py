@@ -1008,6 +1008,12 @@ def _output_is_input_hard_link(tmp):
     return ["flicker", "analyze", video, "--out", tmp / "same.json"], [str(tmp / "same.json"), "is the input"]
 
 
+def _output_inside_the_frames(tmp):
+    folder = Path(inputs.flame_frames(str(tmp / "frames")))
+    return (["flicker", "analyze", folder, "--fps", "30", "--out", folder / "analysis.json"],
+            [str(folder / "analysis.json"), "is inside the input folder video"])
+
+
 def _output_is_input_analysis(tmp):
     path = _synthesis_file(tmp)
     return ["flicker", "synthesize", path, "--out", path], [str(path), "is the input analysis"]
@@ -1142,6 +1148,7 @@ def _bench_out_holds_the_profile(tmp):
 for _kind, _target, _name, _build in [
         ("output-is-input", "flicker analyze", "--out the video itself", _output_is_input_video),
         ("output-is-input", "flicker analyze", "--out a hard link to the video", _output_is_input_hard_link),
+        ("output-is-input", "flicker analyze", "--out inside the folder of frames", _output_inside_the_frames),
         ("output-is-input", "flicker synthesize", "--out the analysis itself", _output_is_input_analysis),
         ("output-is-input", "flicker synthesize", "--model-out the analysis (another spelling)", _model_out_is_input),
         ("output-is-input", "flicker synthesize", "--out and --model-out one file", _two_outputs_one_file),

@@ -232,6 +232,14 @@ def test_an_output_folder_holding_an_input_and_two_equal_outputs_are_refused(tmp
     check_outputs({"--out": tmp_path / "lux"}, {"--blend": tmp_path / "hall.blend", "absent": None})
 
 
+def test_an_output_inside_a_sealed_input_folder_is_refused(tmp_path):
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    with pytest.raises(InputError, match="is inside the input folder video"):
+        check_outputs({"--out": frames / "analysis.json"}, {"video": frames}, sealed=("video",))
+    check_outputs({"--out": frames / "fits"}, {"--captures": frames})      # an ordinary input folder may hold it
+
+
 # --- staged_files: the run's own files, all or none ------------------------------------------------------------
 
 def test_staged_files_keep_other_files_and_replace_the_runs_own(tmp_path):
