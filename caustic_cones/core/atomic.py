@@ -175,11 +175,29 @@ def locked(target):
     parent, name = _split(target)
     _make_parent(parent)
     lock = os.path.join(parent, f".{name}.lock")
+    handle = None
+    try:
+        with interrupts.held():         # a signal lands once the lock is taken and its removal is certain
+            handle = _acquire(lock, target)
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"{os.getpid()}\n")
+        handle.flush()
+        yield
+    finally:
+        if handle is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.remove(lock)
+            handle.close()
+
+
+def _acquire(lock, target):
+    """The open, flocked lock file ``lock``; OutputBusy (naming the holder's pid) when another run holds it."""
     while True:
         try:
             handle = open(lock, "a+", encoding="ascii")
         except OSError as error:
-            raise InputError(f"cannot write into {parent}: {_cause(error)}") from None
+            raise InputError(f"cannot write into {os.path.dirname(lock)}: {_cause(error)}") from None
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -191,18 +209,8 @@ def locked(target):
         except FileNotFoundError:
             same = False
         if same:
-            break
+            return handle
         handle.close()      # the run before removed the file between our open and our lock: take the new one
-    try:
-        handle.seek(0)
-        handle.truncate()
-        handle.write(f"{os.getpid()}\n")
-        handle.flush()
-        yield
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.remove(lock)
-        handle.close()
 
 
 @contextlib.contextmanager

@@ -298,3 +298,28 @@ def test_a_failed_run_removes_the_output_folder_it_made(tmp_path):
             (tmp_path / stage / "x").write_text("x")
             raise RuntimeError("boom")
     assert _listing(tmp_path) == []
+
+
+def test_files_go_into_a_folder_whose_parent_is_not_writable(tmp_path, monkeypatch):
+    """`--out ~/lux` as a normal user: /home is not writable, the staging falls back to the folder itself."""
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / "notes.txt").write_text("mine")
+    real = atomic.tempfile.mkdtemp
+
+    def refusing(prefix="", suffix="", dir=None):
+        if os.path.abspath(dir) == str(tmp_path):
+            raise PermissionError(errno.EACCES, "Permission denied", dir)
+        return real(prefix=prefix, suffix=suffix, dir=dir)
+
+    monkeypatch.setattr(atomic.tempfile, "mkdtemp", refusing)
+    with staged_files(home) as (stage,):
+        assert os.path.dirname(stage) == str(home)
+        (tmp_path / stage / "lux.exr").write_text("map")
+    assert _listing(home) == ["lux.exr", "notes.txt"] and _listing(tmp_path) == ["home"]
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(InputError) as caught:       # a folder replaced whole needs its parent
+        with replacing_folder(tmp_path / "empty"):
+            pass
+    assert str(caught.value) == f"cannot write into {tmp_path}: Permission denied"
+    assert _listing(tmp_path) == ["empty", "home"]
