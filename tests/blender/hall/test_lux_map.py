@@ -132,6 +132,23 @@ def test_lux_map_verb_into_a_folder_writes_its_files_there_and_says_so(hall_file
     assert os.listdir(tmp_path) == ["sub"]
 
 
+def test_two_lux_map_runs_into_one_folder_never_leave_it_incomplete(hall_file, tmp_path):
+    """Each exits 0 with its four files in place, or 2 saying the folder is being written by the other."""
+    args = [sys.executable, "-m", "caustic_cones", "lux-map", hall_file, "--plane-height", "0.45", "--samples", "2",
+            "--pixel-size", "0.5", "--out", str(tmp_path / "lux" / "reading")]
+    runs = [subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            for _ in range(2)]
+    printed = [run.communicate(timeout=600) for run in runs]
+    results = [(run.returncode, stderr) for run, (_, stderr) in zip(runs, printed)]
+    for code, stderr in results:
+        assert code == 0 or (code == 2 and "is being written by another run" in stderr.strip().splitlines()[-1]), \
+            stderr[-800:]
+    assert 0 in [code for code, _ in results]
+    assert sorted(os.listdir(tmp_path / "lux")) == ["reading.exr", "reading.png", "reading_annotated.png",
+                                                    "reading_bays.csv"]
+    assert os.listdir(tmp_path) == ["lux"]
+
+
 @pytest.mark.parametrize("args, word", [(["--plane-height", "5"], "plane height"),
                                         (["--pixel-size", "0"], "pixel size")])
 def test_lux_map_verb_exits_2_on_bad_arguments(hall_file, tmp_path, args, word):
