@@ -3,12 +3,12 @@
 No capture saw anything but a level floor; these references are ground truth made by the rig's
 Mitsuba light tracer (``scalar_rgb`` ``ptracer``, :func:`caustic_cones.rig.tracer.build_plane_scene`:
 the thin Lambertian sheet on the plane, seen from behind, E = pi L) for the lamp of the
-apparatus description, used only to score predictions (``caustic_cones.evaluate.near_field``), never
+apparatus description, used only to score predictions (``caustic_cones.evaluate.validate.near_field``), never
 to fit. Each surface is a square map of one plane (``core.planes.Plane``; layout of APPARATUS.md:
 column 0 at -u, row 0 at +v, pixel centres):
 
-Round and cone (fill 0.9) get every surface below, flat only the 30-degree floors at 10-40 cm (about
-15 minutes of tracing in all at ``BUDGET_S`` a surface):
+Round and cone (fill 0.9) get every surface below, flat only the 30-degree floors at 10-40 cm (each
+traced for ``BUDGET_S`` seconds):
 
 * ``tilt``: the APPARATUS.md tilted floor through the origin (rotated about y), the lamp's lowest
   point ``height`` above the origin;

@@ -8,7 +8,7 @@ import pytest
 
 from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.planes import Plane
-from caustic_cones.evaluate import near_field as report
+from caustic_cones.evaluate.validate import near_field as report
 from caustic_cones.lamp_profiles.near_field import splat
 from caustic_cones.lamp_profiles.near_field.coaxial import CoaxialLight
 from caustic_cones.lamp_profiles.predict import ProfileSet
@@ -19,6 +19,7 @@ def profiles():
     return ProfileSet.load()        # the add-on's built-in fits
 
 
+@pytest.mark.slow    # (renders in Cycles and EEVEE)
 def test_the_model_scores_zero_on_its_own_map_and_the_mean_apex_does_not(tmp_path, profiles):
     from caustic_cones.rig.plane_references import write_reference
 

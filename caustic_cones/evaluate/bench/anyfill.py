@@ -1,9 +1,9 @@
-"""The bench's any-fill rows: `floor-map --engine model` as a process at fills no capture saw (issue 17, item 3).
+"""The bench's any-fill rows: `floor-map --engine model` as a process at fills no capture saw.
 
 Each case runs ``python -m caustic_cones floor-map --engine model --fixture round --fill F --height H --tilt T``
 (256 x 256, the contract's default) as a fresh process, ``repeats`` times, and records its wall time and its
 process time (user + system CPU of the child, ``resource.getrusage(RUSAGE_CHILDREN)``), median of the repeats.
-The round globe is the fixture whose ray optics costs most to trace (5 CPU s per fill at 200 000 rays); with
+The round globe is the fixture whose ray optics costs most to trace (200 000 rays a fill); with
 the shipped fill grid (:mod:`caustic_cones.lamp_profiles.fill_grid`) nothing is traced. Target: ≤ 1 s of
 process time at any fill, height and tilt.
 
@@ -11,8 +11,7 @@ The package is timed as installed: before the cases, ``python -m compileall -q c
 bytecode into the usual ``__pycache__`` folders (compileall writes even under PYTHONDONTWRITEBYTECODE=1, which
 only stops the import system from writing, not from reading), as pip does at install and Python itself does at
 a package's first import wherever that variable is unset. Without it, an environment that sets the variable
-(this one does) recompiles the package's modules in every process: 0.06-0.09 s of CPU that an installed add-on
-never pays.
+(this one does) recompiles the package's modules in every process, CPU that an installed add-on never pays.
 
 And the lamp a user places: :mod:`caustic_cones.blender.bench.predicted_lamp` (a fresh process making one
 Caustic Cone predicted for the fixture, a fill and a 3 m hanging height, as the Light panel and the placement
@@ -27,9 +26,9 @@ import sys
 import tempfile
 import time
 
-from ..core.errors import InputError
+from ...core.errors import InputError
+from .. import ROOT
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 FIXTURE = "round"
 CASES = [(fill, height, tilt) for fill in (0.25, 0.7) for height in (0.381, 2.0) for tilt in (0.0, 30.0)]
 QUICK_CASES = CASES[:1]
@@ -114,12 +113,12 @@ def rows(repeats, quick=False, lamps=True):
 
 
 def main(argv=None):
-    """``python -m caustic_cones.evaluate.bench_anyfill [--repeats N] [--quick] [--no-lamps]``: the any-fill rows
+    """``python -m caustic_cones.evaluate.bench.anyfill [--repeats N] [--quick] [--no-lamps]``: the any-fill rows
     alone, as a Markdown table on stdout (writes no report; ``make bench`` writes them into reports/bench). It
     byte-compiles the package first (``python -m compileall -q caustic_cones``, the module docstring says why)."""
     import argparse
 
-    parser = argparse.ArgumentParser(prog="python -m caustic_cones.evaluate.bench_anyfill", description=main.__doc__)
+    parser = argparse.ArgumentParser(prog="python -m caustic_cones.evaluate.bench.anyfill", description=main.__doc__)
     parser.add_argument("--repeats", type=int, default=3, help="processes per case, median taken (default 3)")
     parser.add_argument("--quick", action="store_true", help="one case only")
     parser.add_argument("--no-lamps", action="store_true", help="leave out the Blender lamp rows")
