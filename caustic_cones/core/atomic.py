@@ -232,9 +232,10 @@ def _folder_locked(folder):
 
 @contextlib.contextmanager
 def _naming(path, stages=()):
-    """Turn a full disk, a quota or a size limit raised by the block into one line naming ``path``
-    (or, when the error names a staged file, the output that file was going to be); a message that
-    names a staged path names the output instead."""
+    """Turn a full disk, a quota, a size limit or a refused write raised by the block into one line naming
+    ``path`` (or, when the error names a staged file, the output that file was going to be); an error that
+    names another file (an input the block reads) is left as it is. A message that names a staged path
+    names the output instead."""
     try:
         yield
     except InputError as error:
@@ -247,11 +248,15 @@ def _naming(path, stages=()):
     except OSError as error:
         if error.errno not in _WRITE_ERRORS:
             raise
-        named = os.fspath(path)
         failed = os.path.abspath(error.filename) if error.filename else _newest_file(stage for stage, _ in stages)
+        named = os.fspath(path) if failed in (None, os.path.abspath(path)) else None
         for stage, final in stages:
-            if failed and failed.startswith(stage + os.sep):
+            if failed == stage:
+                named = final
+            elif failed and failed.startswith(stage + os.sep):
                 named = os.path.join(final, os.path.relpath(failed, stage))
+        if named is None:
+            raise
         raise InputError(f"cannot write {named}: {_cause(error)}") from None
 
 
@@ -284,7 +289,7 @@ def replacing_file(path):
         # the name is reserved; the writer makes the file (Blender, for one, backs up a file it overwrites)
         os.remove(temporary)
         try:
-            with _naming(path):
+            with _naming(path, [(temporary, path)]):
                 yield temporary
                 if not os.path.isfile(temporary):
                     raise InputError(f"cannot write {path}: the writer made no file")

@@ -169,6 +169,13 @@ def test_a_full_disk_is_one_line_naming_the_output(tmp_path, code, words):
     assert path.read_text() == "old" and _listing(tmp_path) == ["map.exr"]
 
 
+def test_an_unreadable_input_inside_a_write_is_not_blamed_on_the_output(tmp_path):
+    with pytest.raises(PermissionError):
+        with replacing_file(tmp_path / "map.exr"):
+            raise PermissionError(errno.EACCES, "Permission denied", str(tmp_path / "input.json"))
+    assert _listing(tmp_path) == []
+
+
 def test_a_real_file_size_limit_names_the_output(tmp_path):
     """`ulimit -f` in a child: the kernel's EFBIG becomes one line naming the file, the old one is kept."""
     path = tmp_path / "big.txt"
