@@ -93,7 +93,8 @@ def run(args):
     result_a, result_b, comparison, placed = compare_scene(
         scene, setups, plane_height=args.plane_height, samples=args.samples, pixel_size=args.pixel_size,
         bounces=args.bounces, draws=args.draws, flame_range=flame_range)
-    from ...scene.compare import write_comparison
+    from ...scene.compare import rows, write_comparison
+    from ..tags import stored_plan
 
     seconds, cpu = time.perf_counter() - started, time.process_time() - cpu_started
     settings = {"plane_height": args.plane_height, "pixel_size": args.pixel_size, "samples": result_a["samples"],
@@ -103,8 +104,22 @@ def run(args):
                 "stage_seconds": comparison["stage_seconds"]}
     command = "python -m caustic_cones compare " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
         if sys.argv[1:2] == ["compare"] else None
-    paths, table = write_comparison(args.out, result_a, result_b, comparison, setups, (args.label_a, args.label_b),
-                                    settings, command=command, seconds=seconds)
+    labels = (args.label_a, args.label_b)
+    try:
+        import matplotlib        # the pipeline's, not Blender's: the annotated figures are the command line's
+    except ImportError:
+        matplotlib = None
+    plan = stored_plan(scene)
+
+    def figures(folder):
+        if matplotlib is not None:
+            from ...scene.lux_figure import comparison_figures
+
+            comparison_figures(folder, result_a, result_b, comparison, labels,
+                               rows(comparison["figures"], comparison["regions"]), plan)
+
+    paths, table = write_comparison(args.out, result_a, result_b, comparison, setups, labels, settings,
+                                    command=command, seconds=seconds, extra=figures)
     floor = table[-1]
     print(f"whole floor: A {floor['a_mean_value']:.3f} lx, B {floor['b_mean_value']:.3f} lx, "
           f"B - A {floor['difference_mean_value']:+.3f} lx ({floor['difference_mean_low']:+.3f} to "

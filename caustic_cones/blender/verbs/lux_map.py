@@ -16,7 +16,6 @@ import sys
 from ...core.atomic import check_file_target, check_outputs, staged_files
 from ...core.errors import InputError
 from ...core.stdio import captured
-from ...scene.lux import BAND_COLOURS, ISOLUX, THRESHOLDS, pixel_centres
 
 
 def add_arguments(parser):
@@ -90,6 +89,7 @@ def run(args):
 
     from ..hall.lux_map import lux_map
     from ..headless import ensure_registered
+    from ..tags import stored_plan
 
     ensure_registered()          # an unbaked file needs the add-on's drivers; a baked one does not care
     # Blender prints its own "Read blend" and "Error: Loading ... failed" lines: fold them into ours
@@ -110,6 +110,7 @@ def run(args):
 
     figures = single(result)
     table = rows(figures["figures"], figures["regions"], labels=("a",))
+    floor = table[-1]
     try:
         import matplotlib
     except ImportError:
@@ -118,46 +119,19 @@ def run(args):
     with staged_files(folder) as (stage,):
         paths = write_outputs(result, os.path.join(stage, name), table[:-1])
         if matplotlib is not None:
+            from ...scene.lux_figure import floor_words, lux_figure
+
             matplotlib.use("Agg")
             paths["annotated"] = os.path.join(stage, name + "_annotated.png")
-            annotated_figure(result, paths["annotated"])
+            lux_figure(paths["annotated"], result["smoothed"], result["extent"], stored_plan(bpy.context.scene),
+                       f"Horizontal illuminance at {result['plane_height']:.2f} m ({result['samples']} spp, "
+                       f"{result['bounces']} bounces), whole floor {floor_words(floor, 'a')}")
     paths = {kind: planned[kind] for kind in paths}
     print(format_table(result["bays"], table[:-1]))
     lux = result["lux"]
-    floor = table[-1]
     print(json.dumps({"paths": paths, "plane_height": args.plane_height, "mean_lx": float(lux.mean()),
                       "floor_mean_lx": [floor["a_mean_value"], floor["a_mean_low"], floor["a_mean_high"]],
                       "floor_readable": [floor["a_share10_value"], floor["a_share10_low"], floor["a_share10_high"]],
                       "max_lx": float(result["smoothed"].max()), "seconds": round(result["seconds"], 2),
                       "shape": list(lux.shape)}))
     return 0
-
-
-def annotated_figure(result, path):
-    """The map with labelled isolux lines, bay grid and the reading thresholds (matplotlib, CLI only)."""
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import BoundaryNorm, ListedColormap
-
-    x0, x1, y0, y1 = result["extent"]
-    smooth = result["smoothed"]
-    levels = (0.0,) + ISOLUX + (max(float(smooth.max()), 101.0) * 1.01,)
-    cmap = ListedColormap(BAND_COLOURS / 255.0)
-    norm = BoundaryNorm(levels, cmap.N)
-    aspect = (y1 - y0) / (x1 - x0)
-    fig, ax = plt.subplots(figsize=(7.5, max(3.0, 6.0 * aspect) + 0.8), dpi=110)
-    im = ax.imshow(smooth, extent=(x0, x1, y0, y1), cmap=cmap, norm=norm, origin="upper", interpolation="nearest")
-    xs, ys = pixel_centres(smooth.shape, result["extent"])
-    contours = ax.contour(xs, ys, smooth, levels=ISOLUX, colors="k", linewidths=0.6)
-    ax.clabel(contours, fmt="%g lx", fontsize=6)
-    ax.set_xlabel("x across the naves (m)")
-    ax.set_ylabel("y from the qibla wall (m)")
-    ax.set_title(f"Horizontal illuminance at {result['plane_height']:.2f} m "
-                 f"({result['samples']} spp, {result['bounces']} bounces)", fontsize=9)
-    bar = fig.colorbar(im, ax=ax, ticks=ISOLUX, fraction=0.04)
-    bar.ax.set_title("lx", fontsize=8)
-    bar.ax.axhspan(*THRESHOLDS["reading_min_lx"], facecolor="none", hatch="///", edgecolor="k")
-    bar.ax.text(1.8, 15.0, "reading\nmin 10-20", transform=bar.ax.get_yaxis_transform(), fontsize=6, va="center")
-    bar.ax.text(1.8, 75.0, "comfortable\n50-100", transform=bar.ax.get_yaxis_transform(), fontsize=6, va="center")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)

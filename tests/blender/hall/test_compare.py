@@ -68,7 +68,9 @@ def test_compare_verb_writes_maps_table_and_summary(tmp_path):
     assert result.returncode == 0, result.stderr
     names = sorted(os.listdir(out))
     assert names == sorted([MANIFEST, "a_lux.exr", "b_lux.exr", "difference.exr", "a_lux.png", "b_lux.png", "difference.png",
-                            "bays.csv", "summary.json", "summary.md"])
+                            "bays.csv", "summary.json", "summary.md",
+                            # the command line's figures: plan, axes, colour bar in lx, uncertainty in the title
+                            "a_annotated.png", "b_annotated.png", "difference_annotated.png"])
     from caustic_cones.core.exr import read_exr
 
     a, b, difference = (read_exr(str(out / name)) for name in ("a_lux.exr", "b_lux.exr", "difference.exr"))
