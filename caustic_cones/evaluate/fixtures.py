@@ -33,7 +33,7 @@ import time
 import numpy as np
 
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES
-from ..core.atomic import replacing_folder
+from ..core.atomic import check_outputs, check_replaceable, replacing_folder
 from .model_maps import floor_map
 from . import metrics
 
@@ -237,6 +237,8 @@ def main(argv=None):
     try:
         if not (math.isfinite(args.lumens) and args.lumens > 0):
             raise InputError(f"--lumens must be a finite number > 0, got {args.lumens}")
+        check_outputs({"--out": args.out}, {"--fits": args.fits})
+        check_replaceable(args.out)     # refused now, not after the maps
         start = time.perf_counter()
         rows, maps = compute(ProfileSet.load(args.fits), args.lumens)
         seconds = time.perf_counter() - start

@@ -83,3 +83,12 @@ def test_the_report_is_written_from_the_shipped_fits(tmp_path):
         rows = handle.read().strip().splitlines()
     assert len(rows) == 1 + 3 * 3 * 6
     assert {fixtures.figure_name("ground"), "README.md"} <= set(os.listdir(out))
+
+
+def test_a_folder_of_the_users_is_refused_before_the_maps(tmp_path, capsys):
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "notes.md").write_text("mine")
+    assert fixtures.main(["--out", str(out)]) == 2
+    assert "notes.md, which this tool did not write" in capsys.readouterr().err
+    assert os.listdir(out) == ["notes.md"]
