@@ -96,6 +96,41 @@ def follow(owner, data_path, source, index=None):
     return fcurve
 
 
+EEVEE_ENGINE_VALUE = 0     # RenderSettings.engine as a driver reads it: the index of the engine, EEVEE registers first
+
+
+def hide_outside_eevee(owner, source):
+    """Drive ``owner.hide_render`` = ``source.hide_render`` or the rendering scene's engine is not EEVEE.
+
+    The engine is a driver variable of the active scene (``CONTEXT_PROP``), which a driver reads as the engine's
+    index, so Cycles and Workbench renders leave ``owner`` out of their scene: a simple expression, it needs
+    neither Python nor the add-on, and baking keeps it.
+    """
+    animation = owner.animation_data
+    fcurve = animation.drivers.find("hide_render") if animation is not None else None
+    if fcurve is None or len(fcurve.driver.variables) != 2:
+        owner.driver_remove("hide_render")
+        fcurve = owner.driver_add("hide_render")
+        for modifier in list(fcurve.modifiers):
+            fcurve.modifiers.remove(modifier)
+        fcurve.keyframe_points.clear()      # see drive(): the default keys would remap the value
+        driver = fcurve.driver
+        driver.type = "SCRIPTED"
+        hide = driver.variables.new()
+        hide.name, hide.type = "hide", "SINGLE_PROP"
+        engine = driver.variables.new()
+        engine.name, engine.type = "engine", "CONTEXT_PROP"
+        engine.targets[0].context_property = "ACTIVE_SCENE"
+        engine.targets[0].data_path = "render.engine"
+        driver.expression = f"hide or engine != {EEVEE_ENGINE_VALUE}"
+    target = fcurve.driver.variables["hide"].targets[0]
+    target.id_type = source.id_type
+    target.id = source
+    target.data_path = "hide_render"
+    owner.hide_render = source.hide_render
+    return fcurve
+
+
 def _power_driver(owner, data_path):
     """The existing driver of ``owner.<data_path>`` if it has exactly the shape :func:`drive` makes, else None."""
     animation = owner.animation_data

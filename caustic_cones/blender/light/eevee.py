@@ -7,13 +7,16 @@ origin: 'DOWN' spots point along the parent's -Z (straight down), 'UP' spots
 along +Z, the 'POINT' light is isotropic. Light power P_k = 4 pi I_k * flame power
 (W; I_k may be negative), driven by the cone's ``caustic_cone.power``; colour and exposure driven by the
 cone light's (Light > Colour and Exposure act in both engines; the flame temperature sets that colour,
-luminance 1, :func:`cycles.flame_rgb`). Each bundle object's ``hide_render`` and ``hide_viewport`` are
-driven by the cone object's, so hiding the lamp hides it in EEVEE as in Cycles.
+luminance 1, :func:`cycles.flame_rgb`). Each bundle object's ``hide_render`` is a driver, = the cone object's
+``hide_render`` or the rendering scene's engine is not EEVEE (:func:`drivers.hide_outside_eevee`): hiding the lamp
+hides it in EEVEE as in Cycles, and a Cycles or Workbench final render leaves the bundle out of its scene, with or
+without the add-on. ``hide_viewport`` follows the cone object's (:func:`follow_lamp`).
 
-The children must not add light in Cycles: each has a node tree whose Emission
-strength is 0 (Cycles then drops the light; EEVEE ignores node trees). Every
-child shares one custom influence distance so positive and negative spots cut
-off together.
+The children must not add light in Cycles' viewport either (it renders by viewport visibility, which has no
+engine): each has a node tree whose Emission strength is 0 (Cycles then drops the light; EEVEE ignores node
+trees). Blender still builds and evaluates a bundle object whose visibility is driven in every render's
+depsgraph, so in Cycles the bundle costs its objects' evaluation though no light of it is synced. Every
+child shares one custom influence distance so positive and negative spots cut off together.
 
 Light linking and shadow linking: the cone object's ``light_linking`` receiver and
 blocker collections are copied to every bundle light (EEVEE links per light object,
@@ -195,7 +198,7 @@ def build_bundle(obj, bundle, collections=None, children=None):
         child.matrix_parent_inverse.identity()
         child.rotation_euler = (math.pi, 0.0, 0.0) if part.kind == "UP" else (0.0, 0.0, 0.0)
         child.hide_select = True
-        drivers.follow(child, "hide_render", obj)      # renders without the add-on too
+        drivers.hide_outside_eevee(child, obj)      # renders without the add-on too
         child.hide_viewport = obj.hide_viewport
     sync_light_linking(obj, created)
     return created
