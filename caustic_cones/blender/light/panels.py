@@ -64,6 +64,19 @@ def draw_flame(layout, owner, lumens="lumens", watts=None):
     row.label(text=iface_("= {:.2f} mW").format(value * 1000), translate=False)
 
 
+def bundle_shortfall(settings):
+    """One line when the EEVEE spot lights miss the light's EEVEE accuracy (and whether the limit of spot lights
+    or the fit stopped them), else ''."""
+    if settings.bundle_size == 0 or settings.bundle_error <= settings.eevee_tolerance:
+        return ""
+    if settings.bundle_size >= settings.eevee_max_spots:
+        why = iface_("the limit of {:d} spot lights is reached").format(settings.eevee_max_spots)
+    else:
+        why = iface_("the fit stops at {:d} spot lights").format(settings.bundle_size)
+    return iface_("EEVEE floor error {:.1f} % > accuracy {:.1f} %: {}").format(
+        100 * settings.bundle_error, 100 * settings.eevee_tolerance, why)
+
+
 def draw_settings(layout, light, context=None):
     """The Light properties section (also used by tests with a recording layout)."""
     settings = light.caustic_cone
@@ -97,6 +110,9 @@ def draw_settings(layout, light, context=None):
             settings.fixture or "?", settings.fill, scene_length(scene, settings.height)), translate=False)
     if settings.status:
         layout.label(text=settings.status, icon="ERROR")
+    shortfall = bundle_shortfall(settings)
+    if shortfall:
+        layout.label(text=shortfall, icon="ERROR", translate=False)
     layout.operator("light.caustic_cone_sync", icon="FILE_REFRESH")
     layout.operator("object.caustic_cone_to_ies_light", icon="LIGHT_POINT")
 
@@ -116,6 +132,9 @@ def draw_details(layout, light):
     box.label(text=iface_("{:d} spot lights, floor error {:.2f} %").format(settings.bundle_size,
                                                                            100 * settings.bundle_error),
               translate=False)
+    shortfall = bundle_shortfall(settings)
+    if shortfall:
+        box.label(text=shortfall, icon="ERROR", translate=False)
     box = layout.box()
     box.label(text="Cycles (exact light pattern)")
     box.prop(settings, "near_surfaces")

@@ -40,6 +40,28 @@ def test_light_properties_section(addon):
     assert any("no file path" in text for text in layout.labels())
 
 
+@pytest.mark.parametrize("builtin, words", [("round-none", "the limit of 12 spot lights is reached"),
+                                            ("cone-high", "the fit stops at 9 spot lights")])
+def test_the_panel_says_when_eevee_misses_its_accuracy(addon, builtin, words):
+    bpy = addon
+    from caustic_cones.blender.light import lights, panels
+    obj = lights.add_caustic_cone(bpy.context.scene, builtin)
+    settings = obj.data.caustic_cone
+    context = types.SimpleNamespace(light=obj.data, scene=bpy.context.scene, workspace=WORKSPACE)
+    assert settings.bundle_error > settings.eevee_tolerance
+    expected = (f"EEVEE floor error {100 * settings.bundle_error:.1f} % > accuracy"
+                f" {100 * settings.eevee_tolerance:.1f} %: {words}")
+    for panel in (panels.DATA_PT_caustic_cone, panels.DATA_PT_caustic_cone_details):
+        layout = RecordingLayout()
+        draw_panel(panel, layout, context)
+        assert expected in layout.labels()
+    settings.eevee_tolerance = 0.5      # an accuracy the spot lights reach: nothing to say
+    assert settings.bundle_error <= settings.eevee_tolerance
+    layout = RecordingLayout()
+    draw_panel(panels.DATA_PT_caustic_cone, layout, context)
+    assert not any(text.startswith("EEVEE floor error") for text in layout.labels())
+
+
 def _sidebar(bpy, scene):
     layout = RecordingLayout()
     context = types.SimpleNamespace(scene=scene, workspace=WORKSPACE, window_manager=bpy.context.window_manager)
