@@ -20,38 +20,15 @@ Every public function checks its numbers as the CLI does (InputError naming the 
 power finite and > 0 (W of flame flux), distances finite, the tilt finite and within 89 degrees.
 """
 import math
-import numbers
 
 import numpy as np
 
+from . import checks
+from .checks import MAX_TILT, MAX_TILT_DEG
 from .errors import InputError
 
 _MIN_DISTANCE = 1e-12  # metres; a point on the apex itself receives nothing rather than inf
-MAX_TILT = math.radians(89.0)
 MAX_SAMPLES = 1 << 26   # res^2 * supersample^2 points at once: 64 Mi points are ~1.5 GB of float64 vectors
-
-
-def _finite(name, value):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} {value!r} must be a number") from None
-    if not math.isfinite(value):
-        raise InputError(f"{name} {value} must be a finite number")
-    return value
-
-
-def _positive(name, value):
-    value = _finite(name, value)
-    if not value > 0:
-        raise InputError(f"{name} {value:g} must be > 0")
-    return value
-
-
-def _count(name, value):
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise InputError(f"{name} {value!r} must be an integer >= 1")
-    return int(value)
 
 
 def tilted_frame(tilt):
@@ -64,16 +41,16 @@ def tilted_frame(tilt):
 
 def floor_frame(tilt):
     """(normal, u, v) unit vectors of a floor tilted by ``tilt`` radians about world y (within +-89 degrees)."""
-    tilt = _finite("floor tilt", tilt)
+    tilt = checks.finite("floor tilt", tilt)
     if abs(tilt) > MAX_TILT + 1e-12:
-        raise InputError(f"floor tilt {math.degrees(tilt):g} degrees must be within +-89")
+        checks.fail("floor tilt", f"within +-{MAX_TILT_DEG:g} degrees", f"{math.degrees(tilt):g} degrees")
     return tilted_frame(tilt)
 
 
 def floor_points(extent, res, tilt=0.0, supersample=1):
     """World points of the floor map's sample positions, shape (res, res, k*k, 3)."""
-    res, supersample = _count("floor map: res", res), _count("floor map: supersample", supersample)
-    extent = _positive("floor map: extent", extent)
+    res, supersample = checks.count("floor map: res", res), checks.count("floor map: supersample", supersample)
+    extent = checks.positive("floor map: extent", extent)
     if res * res * supersample * supersample > MAX_SAMPLES:
         raise InputError(f"floor map: res {res} with supersample {supersample} is {(res * supersample) ** 2} points "
                          f"at once (at most {MAX_SAMPLES})")
@@ -90,12 +67,10 @@ def floor_points(extent, res, tilt=0.0, supersample=1):
 
 def irradiance_at(profile, apex, points, normal, power=1.0):
     """E (W/m^2) at ``points`` (..., 3) on faces with unit ``normal`` (3,) from a profile at ``apex``."""
-    power = _positive("power", power)
-    apex, normal = np.asarray(apex, dtype=np.float64), np.asarray(normal, dtype=np.float64)
-    if apex.shape != (3,) or not np.isfinite(apex).all():
-        raise InputError(f"apex {apex.tolist()} must be 3 finite coordinates in metres")
-    if normal.shape != (3,) or not np.isfinite(normal).all() or not abs(np.linalg.norm(normal) - 1) < 1e-6:
-        raise InputError(f"normal {normal.tolist()} must be a unit vector")
+    power = checks.positive("power", power)
+    apex, normal = checks.vector("apex (m)", apex), checks.vector("normal", normal)
+    if not abs(np.linalg.norm(normal) - 1) < 1e-6:
+        checks.fail("normal", "a unit vector", normal.tolist())
     to_point = np.asarray(points, dtype=np.float64) - np.asarray(apex, dtype=np.float64)
     distance = np.linalg.norm(to_point, axis=-1)
     safe = np.maximum(distance, _MIN_DISTANCE)
@@ -108,7 +83,7 @@ def irradiance_at(profile, apex, points, normal, power=1.0):
 
 def floor_map(profile, apex_height, extent=1.2, res=256, tilt=0.0, power=1.0, supersample=1):
     """Irradiance map (res, res) of a profile whose apex is on the z axis at ``apex_height`` metres."""
-    power, apex_height = _positive("power", power), _finite("apex height", apex_height)
+    power, apex_height = checks.positive("power", power), checks.finite("apex height", apex_height)
     normal, _, _ = floor_frame(tilt)
     points = floor_points(extent, res, tilt, supersample)
     apex = np.array([0.0, 0.0, apex_height])
@@ -117,6 +92,6 @@ def floor_map(profile, apex_height, extent=1.2, res=256, tilt=0.0, power=1.0, su
 
 def level_floor_irradiance(profile, radius, depth, power=1.0):
     """E(r) = power * I(theta) cos^3(theta) / depth^2 on a level floor ``depth`` m below the apex."""
-    power, depth = _positive("power", power), _positive("level floor: depth", depth)
+    power, depth = checks.positive("power", power), checks.positive("level floor: depth", depth)
     theta = np.arctan2(np.asarray(radius, dtype=np.float64), depth)
     return power * profile.evaluate(theta) * np.cos(theta) ** 3 / depth ** 2

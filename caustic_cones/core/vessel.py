@@ -36,6 +36,8 @@ import math
 
 import numpy as np
 
+from . import checks
+from .checks import MAX_LENGTH_M
 from .errors import InputError
 
 # Number of profile points used to sample a curved (spherical) wall.
@@ -47,6 +49,9 @@ DEFAULT_CORNER_ANGLE_DEG = 45.0
 SPLINE_STEPS = 6
 # a profile that turns by more than this between two points is a fold, not a wall
 MAX_TURN_DEG = 179.0
+# points of a drawn half-profile: a few hundred draw any real vessel; past 20 000 the ray optics' and the
+# meshes' per-step work (and a mesh of revolution of 20 000 x segments vertices) is no longer interactive
+MAX_POINTS = 20000
 
 
 def segment(r0, z0, r1, z1, points=2):
@@ -305,50 +310,92 @@ def shorthand_profiles(shape, p):
 
 # ---------------------------------------------------------------- drawn profiles
 def read_points(value, where, key):
-    """A profile's points from TOML: a list of [r, z] pairs of finite numbers, metres."""
-    if not isinstance(value, list) or len(value) < 2:
-        raise InputError(f"{where}.{key} must be a list of at least two [r, z] points (metres)")
+    """A profile's points from TOML: a list of 2 to MAX_POINTS [r, z] pairs of finite numbers, metres, each
+    within MAX_LENGTH_M."""
+    if not isinstance(value, list) or not 2 <= len(value) <= MAX_POINTS:
+        raise InputError(f"{where}.{key} must be a list of 2 to {MAX_POINTS} [r, z] points (metres), got "
+                         f"{len(value) if isinstance(value, list) else type(value).__name__}")
     points = []
     for i, item in enumerate(value):
-        if (not isinstance(item, list) or len(item) != 2
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in item)):
-            raise InputError(f"{where}.{key}[{i}] must be an [r, z] pair of numbers (metres), got {item!r}")
-        points.append((float(item[0]), float(item[1])))
+        if not isinstance(item, list) or len(item) != 2:
+            checks.fail(f"{where}.{key}[{i}]", "an [r, z] pair of numbers (metres)", item)
+        points.append([checks.in_range(f"{where}.{key}[{i}] {axis}", v, -MAX_LENGTH_M, MAX_LENGTH_M, unit=" m")
+                       for axis, v in zip("rz", item)])
     return np.asarray(points)
 
 
-def _segments_cross(a0, a1, b0, b1):
-    """Do the closed segments a0-a1 and b0-b1 (2-D points) intersect?"""
-    def orient(p, q, s):
-        return (q[0] - p[0]) * (s[1] - p[1]) - (q[1] - p[1]) * (s[0] - p[0])
+def _overlap_counts(low, high):
+    """(order, counts): the intervals sorted by ``low``; how many of the following ones each overlaps (1e-15)."""
+    order = np.argsort(low, kind="stable")
+    ends = np.searchsorted(low[order], high[order] + 1e-15, side="right")
+    return order, np.maximum(ends - np.arange(len(low)) - 1, 0)
 
-    def on(p, q, s):
-        return min(p[0], q[0]) - 1e-15 <= s[0] <= max(p[0], q[0]) + 1e-15 and \
-            min(p[1], q[1]) - 1e-15 <= s[1] <= max(p[1], q[1]) + 1e-15
-    d1, d2, d3, d4 = orient(b0, b1, a0), orient(b0, b1, a1), orient(a0, a1, b0), orient(a0, a1, b1)
+
+def _overlapping_pairs(low, high, pairs_at_once=1 << 20):
+    """Blocks of (i, j) index arrays of the segments whose bounding boxes (rows (r, z) of ``low`` and ``high``)
+    overlap along one axis, that of r or z with the fewer such pairs. Sorted by an interval's low end, those a
+    segment overlaps further on are a run of the next ones (searchsorted): O(n log n + pairs), where a profile's
+    steps overlap in z only their neighbours but along flat runs, and in r only their neighbours along walls."""
+    order, counts = min((_overlap_counts(low[:, axis], high[:, axis]) for axis in (0, 1)),
+                        key=lambda pair: pair[1].sum())
+    block_starts, total = [0], 0
+    for k, c in enumerate(counts):
+        if total + c > pairs_at_once and k > block_starts[-1]:
+            block_starts.append(k)
+            total = 0
+        total += c
+    block_starts.append(len(order))
+    for start, stop in zip(block_starts[:-1], block_starts[1:]):
+        c = counts[start:stop]
+        if not c.sum():
+            continue
+        first = np.repeat(np.arange(start, stop), c)
+        offset = np.arange(c.sum()) - np.repeat(np.cumsum(c) - c, c)
+        yield order[first], order[first + 1 + offset]
+
+
+def _orient(p, q, s):
+    return (q[:, 0] - p[:, 0]) * (s[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (s[:, 0] - p[:, 0])
+
+
+def _on(p, q, s):
+    return ((np.minimum(p[:, 0], q[:, 0]) - 1e-15 <= s[:, 0]) & (s[:, 0] <= np.maximum(p[:, 0], q[:, 0]) + 1e-15)
+            & (np.minimum(p[:, 1], q[:, 1]) - 1e-15 <= s[:, 1]) & (s[:, 1] <= np.maximum(p[:, 1], q[:, 1]) + 1e-15))
+
+
+def _cross(a0, a1, b0, b1):
+    """Do the closed segments a0-a1 and b0-b1 (rows of 2-D points) intersect? A proper crossing (each segment's
+    ends on both sides of the other's line, past 1e-18) or an end on the other segment (collinear within 1e-18)."""
     scale = 1e-18
-    if ((d1 > scale and d2 < -scale) or (d1 < -scale and d2 > scale)) and \
-            ((d3 > scale and d4 < -scale) or (d3 < -scale and d4 > scale)):
-        return True
-    return any(abs(d) <= scale and on(p, q, s) for d, p, q, s in
-               ((d1, b0, b1, a0), (d2, b0, b1, a1), (d3, a0, a1, b0), (d4, a0, a1, b1)))
+    d1, d2, d3, d4 = _orient(b0, b1, a0), _orient(b0, b1, a1), _orient(a0, a1, b0), _orient(a0, a1, b1)
+    proper = ((((d1 > scale) & (d2 < -scale)) | ((d1 < -scale) & (d2 > scale)))
+              & (((d3 > scale) & (d4 < -scale)) | ((d3 < -scale) & (d4 > scale))))
+    touching = ((np.abs(d1) <= scale) & _on(b0, b1, a0)) | ((np.abs(d2) <= scale) & _on(b0, b1, a1)) \
+        | ((np.abs(d3) <= scale) & _on(a0, a1, b0)) | ((np.abs(d4) <= scale) & _on(a0, a1, b1))
+    return proper | touching
 
 
 def first_crossing(points, others=None):
-    """(r, z) where the polyline ``points`` crosses itself (non-neighbouring steps; or crosses the polyline
-    ``others``), or None. O(n m): profiles have tens to hundreds of points."""
-    a = np.asarray(points)
-    b = a if others is None else np.asarray(others)
-    for i in range(len(a) - 1):
-        lo_a, hi_a = np.minimum(a[i], a[i + 1]), np.maximum(a[i], a[i + 1])
-        start = i + 2 if others is None else 0
-        for j in range(start, len(b) - 1):
-            lo_b, hi_b = np.minimum(b[j], b[j + 1]), np.maximum(b[j], b[j + 1])
-            if (lo_a > hi_b + 1e-15).any() or (lo_b > hi_a + 1e-15).any():
-                continue
-            if _segments_cross(a[i], a[i + 1], b[j], b[j + 1]):
-                return tuple(0.5 * (a[i] + a[i + 1]))
-    return None
+    """(r, z), the middle of the first step of the polyline ``points`` that crosses another of its steps (not its
+    neighbour; or, given ``others``, a step of that polyline), or None. The candidate pairs are the steps whose
+    ranges overlap (:func:`_overlapping_pairs`), tested at once with numpy."""
+    a = np.asarray(points, dtype=np.float64)
+    b = a if others is None else np.asarray(others, dtype=np.float64)
+    starts = np.concatenate([a[:-1], b[:-1]]) if others is not None else a[:-1]
+    ends = np.concatenate([a[1:], b[1:]]) if others is not None else a[1:]
+    in_a = len(a) - 1
+    low, high = np.minimum(starts, ends), np.maximum(starts, ends)
+    first = None
+    for i, j in _overlapping_pairs(low, high):
+        i, j = np.minimum(i, j), np.maximum(i, j)
+        keep = (j - i >= 2) if others is None else ((i < in_a) & (j >= in_a))
+        i, j = i[keep], j[keep]
+        near = ~((low[i] > high[j] + 1e-15).any(axis=1) | (low[j] > high[i] + 1e-15).any(axis=1))
+        i, j = i[near], j[near]
+        hits = i[_cross(starts[i], ends[i], starts[j], ends[j])]
+        if hits.size and (first is None or hits.min() < first):
+            first = int(hits.min())
+    return None if first is None else tuple(0.5 * (a[first] + a[first + 1]))
 
 
 def check_points(points, where, key):

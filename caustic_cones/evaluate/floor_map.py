@@ -32,6 +32,8 @@ import os
 import sys
 import time
 
+from ..core import checks
+from ..core.checks import MAX_LENGTH_M as MAX_EXTENT_M, MAX_TILT_DEG
 from ..core.errors import InputError
 from ..core.stdio import stdout_to_stderr
 from ..data import PROFILES
@@ -42,8 +44,11 @@ FITTED_FOLDERS = (os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(o
 
 ENGINES = ("model", "cycles", "eevee")
 SOURCES = ("auto", "photographs", "description")
+# 4096^2 float64 pixels are 128 MB a map; the model's few working copies of it stay within a few GB of the
+# machine's 24 GB, where 8192 (four times that) would not beside a Blender render of the same size.
 MAX_RES = 4096
-MAX_TILT_DEG = 89.0
+# Render samples per pixel: past 65536 a map is converged many times over and the render takes hours.
+MAX_SAMPLES = 65536
 
 
 def add_arguments(parser):
@@ -56,11 +61,12 @@ def add_arguments(parser):
                         "auto (default): photographs when the fixture has fits of this description")
     parser.add_argument("--fill", required=True, type=float, help="fill in [0, 1] (none 0, medium 0.5, high 0.9)")
     parser.add_argument("--height", required=True, type=float, help="mounting height in metres, 0..10")
-    parser.add_argument("--tilt", type=float, default=0.0, help="floor tilt about world y in degrees (default 0)")
-    parser.add_argument("--extent", type=float, default=1.2, help="side of the square map in metres (default 1.2)")
-    parser.add_argument("--res", type=int, default=256, help="pixels per side (default 256)")
+    parser.add_argument("--tilt", type=float, default=0.0,
+                        help=f"floor tilt about world y in degrees, within +-{MAX_TILT_DEG:g} (default 0)")
+    parser.add_argument("--extent", type=float, default=1.2, help=f"side of the square map in metres, at most {MAX_EXTENT_M:g} (default 1.2)")
+    parser.add_argument("--res", type=int, default=256, help=f"pixels per side, 1..{MAX_RES} (default 256)")
     parser.add_argument("--engine", choices=ENGINES, default="model")
-    parser.add_argument("--samples", type=int, default=None, help="render samples (cycles/eevee)")
+    parser.add_argument("--samples", type=int, default=None, help=f"render samples (cycles/eevee), 1..{MAX_SAMPLES}")
     parser.add_argument("--profiles", default=None, help="folder of fitted profile JSON files "
                         "(default captures/fits, else the add-on's built-ins)")
     parser.add_argument("--interpolation", choices=("physical", "guided", "displacement", "linear"),
@@ -74,18 +80,13 @@ def add_arguments(parser):
 
 def check_arguments(args):
     """Raise InputError naming the first bad argument."""
-    if not (math.isfinite(args.fill) and 0.0 <= args.fill <= 1.0):
-        raise InputError(f"--fill {args.fill} must be a number in [0, 1]")
-    if not (math.isfinite(args.height) and 0.0 <= args.height <= 10.0):
-        raise InputError(f"--height {args.height} must be a number of metres in [0, 10]")
-    if not (math.isfinite(args.tilt) and abs(args.tilt) <= MAX_TILT_DEG):
-        raise InputError(f"--tilt {args.tilt} must be a number of degrees in [-{MAX_TILT_DEG:g}, {MAX_TILT_DEG:g}]")
-    if not (math.isfinite(args.extent) and args.extent > 0):
-        raise InputError(f"--extent {args.extent} must be a positive number of metres")
-    if not 1 <= args.res <= MAX_RES:
-        raise InputError(f"--res {args.res} must be an integer in [1, {MAX_RES}]")
-    if args.samples is not None and args.samples < 1:
-        raise InputError(f"--samples {args.samples} must be >= 1")
+    checks.fill("--fill", args.fill)
+    checks.height("--height", args.height)
+    checks.in_range("--tilt", args.tilt, -MAX_TILT_DEG, MAX_TILT_DEG, unit=" degrees")
+    checks.positive("--extent", args.extent, high=MAX_EXTENT_M, unit=" m")
+    checks.count("--res", args.res, high=MAX_RES)
+    if args.samples is not None:
+        checks.count("--samples", args.samples, high=MAX_SAMPLES)
     if not args.out.lower().endswith(".exr"):
         raise InputError(f"--out {args.out} must name an .exr file")
 

@@ -133,7 +133,7 @@ def test_the_five_drawn_vessels_of_the_validation_file_parse():
     ({"outer": [[0, 0], [0.04, 0], [0.04, 0.1]], "inner": [[0, 0.004], [0.03, 0.004], [0.03, 0.1]],
       "wall": 0.003}, "unknown key 'wall'"),
     ({"outer": [[0, 0], [0.04, 0], [0.04, 0.1]]}, "needs an outer and an inner profile"),
-    ({"outer": [[0, 0], [0.04, "x"]], "inner": [[0, 0.004], [0.03, 0.1]]}, r"outer\[1\] must be an \[r, z\] pair"),
+    ({"outer": [[0, 0], [0.04, "x"]], "inner": [[0, 0.004], [0.03, 0.1]]}, r"outer\[1\] z must be a number, got 'x'"),
 ])
 def test_bad_vessels_name_the_file_the_fixture_and_the_cause(table, message):
     with pytest.raises(InputError, match=message) as caught:
@@ -209,3 +209,55 @@ def test_a_whole_half_section_splits_into_its_walls_and_a_chain_is_ordered_from_
     assert_allclose(table["inner"], section[3:][::-1])
     with pytest.raises(InputError, match="one open line"):
         vessel.ordered_chain(points, edges + [(shuffled.index(0), shuffled.index(5))])
+
+
+def _crossing_pair_by_pair(points, others=None):
+    """The O(n m) search the vectorized one replaced: every pair of steps, in order, with the same predicates."""
+    a = np.asarray(points, dtype=np.float64)
+    b = a if others is None else np.asarray(others, dtype=np.float64)
+    for i in range(len(a) - 1):
+        for j in range(i + 2 if others is None else 0, len(b) - 1):
+            if vessel._cross(a[i:i + 1], a[i + 1:i + 2], b[j:j + 1], b[j + 1:j + 2])[0] and not (
+                    (np.minimum(a[i], a[i + 1]) > np.maximum(b[j], b[j + 1]) + 1e-15).any()
+                    or (np.minimum(b[j], b[j + 1]) > np.maximum(a[i], a[i + 1]) + 1e-15).any()):
+                return tuple(0.5 * (a[i] + a[i + 1]))
+    return None
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_crossing_search_finds_what_a_pair_by_pair_search_finds(seed):
+    """Random polylines (free, z-sorted, and on a coarse grid, where steps touch and overlap on flat runs), alone
+    and against a second polyline: the same first crossing, or none."""
+    rng = np.random.default_rng(seed)
+    found = 0
+    for trial in range(60):
+        n = int(rng.integers(3, 30))
+        if trial % 3 == 0:
+            points = rng.random((n, 2))
+        elif trial % 3 == 1:
+            points = np.c_[rng.random(n), np.sort(rng.random(n))]
+        else:
+            points = np.c_[rng.integers(0, 5, n), np.sort(rng.integers(0, 6, n))] / 4.0
+        others = rng.random((int(rng.integers(2, 20)), 2)) if trial % 2 else None
+        expected = _crossing_pair_by_pair(points, others)
+        got = vessel.first_crossing(points, others)
+        assert (got is None) == (expected is None), (points.tolist(), others)
+        if got is not None:
+            found += 1
+            np.testing.assert_allclose(got, expected)
+    assert 5 < found < 60 * 6     # both answers occur
+
+
+def test_a_ten_thousand_point_drawing_is_checked(capsys):
+    """A drawn wall of 10 000 points, and one flat run of 10 000: checked (the time printed, not asserted)."""
+    import time
+
+    t = np.linspace(0, 1, 10000)
+    wall = np.c_[np.r_[0.0, 0.03 + 0.01 * np.sin(40 * t[1:])], 0.1 * t]
+    flat = np.c_[np.linspace(0, 1, 10000), np.zeros(10000)]
+    start = time.perf_counter()
+    vessel.check_points(wall, "bench", "outer")
+    assert vessel.first_crossing(flat) is None
+    assert vessel.first_crossing(np.r_[flat, [[0.5, 1.0], [0.5, -1.0]]]) is not None     # the last step goes back across
+    with capsys.disabled():
+        print(f"\n10 000-point drawing and flat run checked in {time.perf_counter() - start:.3f} s")

@@ -37,6 +37,7 @@ import time
 
 import bpy
 
+from ...core import checks
 from ...core.apparatus import load_apparatus
 from ...core.errors import InputError
 from ...core.units import lumens_to_watts
@@ -136,15 +137,9 @@ def _require_hall(scene):
     return plan, root
 
 
-def _check(name, value, low, high):
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
-        raise InputError(f"{name} must be in [{low}, {high}], got {value!r}")
-    return float(value)
-
-
 def _check_threshold(lux):
     if lux is not None:
-        _check("EEVEE threshold (lx)", lux, 1e-6, 100.0)
+        checks.in_range("EEVEE threshold (lx)", lux, 1e-6, 100.0)
 
 
 def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", lumens=DEFAULT_LUMENS,
@@ -162,10 +157,10 @@ def place_jar_lamps(scene, spacing=3.1, height=3.0, fill=0.5, fixture="round", l
     started = time.perf_counter()
     if fixture not in FIXTURES:
         raise InputError(f"fixture must be one of {', '.join(FIXTURES)}, got {fixture!r}")
-    spacing = _check("spacing (m)", spacing, 0.5, 50.0)
-    height = _check("hanging height (m)", height, 2.0, 4.0)
-    fill = _check("fill", fill, 0.0, 1.0)
-    lumens = _check("flame lumens", lumens, 0.1, 1000.0)
+    spacing = checks.in_range("spacing (m)", spacing, 0.5, 50.0)
+    height = checks.in_range("hanging height (m)", height, 2.0, 4.0)
+    fill = checks.fill("fill", fill)
+    lumens = checks.in_range("flame lumens", lumens, 0.1, 1000.0)
     _check_threshold(eevee_threshold_lux)
     plan, root = _require_hall(scene)
     if naves is not None:
@@ -217,9 +212,9 @@ def place_polycandela(scene, height=3.5, fill=0.5, lumens=DEFAULT_LUMENS, large=
     started = time.perf_counter()
     if fixture not in FIXTURES:
         raise InputError(f"fixture must be one of {', '.join(FIXTURES)}, got {fixture!r}")
-    height = _check("tray height (m)", height, 2.0, 6.0)
-    fill = _check("fill", fill, 0.0, 1.0)
-    lumens = _check("flame lumens", lumens, 0.1, 1000.0)
+    height = checks.in_range("tray height (m)", height, 2.0, 6.0)
+    fill = checks.fill("fill", fill)
+    lumens = checks.in_range("flame lumens", lumens, 0.1, 1000.0)
     _check_threshold(eevee_threshold_lux)
     if not (isinstance(large, int) and large >= 0):
         raise InputError(f"large must be a whole number >= 0, got {large!r}")

@@ -17,10 +17,10 @@ spot lights (:mod:`.eevee`), which Cycles ignores.
 Bad input raises :class:`caustic_cones.core.errors.InputError` before anything is
 created; if building fails halfway, everything created is removed again.
 """
-import math
 import os
 
 from ...lamp_profiles import builtins as profiles
+from ...core import checks
 from ...core.colour import planckian_xy
 from ...core.errors import InputError
 from ...core.ies import read_ies
@@ -101,16 +101,6 @@ def resolve_profile(profile, source=None):
     return "BUILTIN", profile, "", load_profile("BUILTIN", builtin=profile)
 
 
-def _check_positive(name, value):
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {value!r}") from None
-    if not (math.isfinite(number) and number > 0):
-        raise InputError(f"{name} must be a finite number > 0, got {value!r}")
-    return number
-
-
 # W of flame flux. An oil lamp's flame radiates a few watts; a megawatt is already far past any lamp, and
 # much more overflows the float32 energies of the lights (Blender clamps an operator's inf to 3.4e38,
 # which rendered black).
@@ -119,7 +109,7 @@ MAX_POWER = 1e6
 
 def check_power(value):
     """The flame power as a float, or InputError: it must be a finite number in (0, MAX_POWER] W."""
-    power = _check_positive("flame power", value)
+    power = checks.positive("flame power", value)
     if power > MAX_POWER:
         raise InputError(f"flame power must be at most {MAX_POWER:g} W, got {value!r}")
     return power
@@ -279,14 +269,13 @@ def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, sou
     source, builtin, filepath, resolved = resolve_profile(profile, source)
     power = check_power(power)
     if height is not None:
-        height = _check_positive("height", height)
-    if fill is not None and not (0.0 <= float(fill) <= 1.0):
-        raise InputError(f"fill must be in [0, 1], got {fill!r}")
-    _check_positive("EEVEE tolerance", eevee_tolerance)
+        height = checks.positive("height", height)
+    if fill is not None:
+        checks.fill("fill", fill)
+    checks.positive("EEVEE tolerance", eevee_tolerance)
     if int(eevee_max_spots) < 1:
         raise InputError(f"EEVEE max spots must be >= 1, got {eevee_max_spots!r}")
-    if len(location) != 3 or not all(math.isfinite(float(v)) for v in location):
-        raise InputError(f"location must be three finite numbers, got {location!r}")
+    checks.vector("location", location)
     if flame_temperature is not None:
         try:
             planckian_xy(flame_temperature)
