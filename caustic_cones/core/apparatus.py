@@ -39,7 +39,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from . import vessel
+from . import checks, vessel
+from .checks import IOR_RANGE
 from .errors import InputError
 
 DEFAULT_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
@@ -50,6 +51,14 @@ FIXTURE_NAMES = ("round", "cone", "flat")
 FILL_NAMES = ("none", "medium", "high")
 HEIGHT_NAMES = ("ground", "six_inch", "fifteen_inch")
 MEDIA = ("glass", "water", "oil", "air")
+# The largest number a description may hold: lengths are metres (a lamp is decimetres), but the file also
+# holds pixel counts, a focal length in pixels and irradiances; 1e6 is past all of them and its squares
+# and products stay far inside float64, where 1e300 overflowed the optics.
+MAX_MAGNITUDE = 1e6
+MAX_LIST = 1000      # exposures, marker ids: a handful each
+# Pixels per side of the captures' maps, photographs and flame video: 8192^2 RGB float32 frames are 800 MB,
+# the most a rig run on this 24 GB machine can hold a few of at once.
+MAX_IMAGE_SIDE = 8192
 
 
 class _Reader:
@@ -75,17 +84,27 @@ class _Reader:
         return value
 
     def number(self, key, *, positive=False, nonnegative=False, low=None, high=None):
+        """A finite number at ``key`` (> 0, >= 0 or in [low, high] as asked), each of magnitude at most
+        MAX_MAGNITUDE unless ``high`` says otherwise (a 1e300 overflows the optics' squares)."""
         value = self._get(key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise InputError(f"{self.name}: {key} must be a number, got {value!r}")
-        value = float(value)
-        if positive and not value > 0:
-            raise InputError(f"{self.name}: {key} must be > 0, got {value}")
-        if nonnegative and value < 0:
-            raise InputError(f"{self.name}: {key} must be >= 0, got {value}")
-        if low is not None and high is not None and not low <= value <= high:
-            raise InputError(f"{self.name}: {key} must be in [{low}, {high}], got {value}")
-        return value
+        if low is not None:
+            return checks.in_range(key, value, low, high, self.name)
+        high = MAX_MAGNITUDE if high is None else high
+        if positive:
+            return checks.positive(key, value, self.name, high=high)
+        if nonnegative:
+            return checks.non_negative(key, value, self.name, high=high)
+        return checks.in_range(key, value, -high, high, self.name)
+
+    def count(self, key, high):
+        """An integer in [1, high] at ``key`` (a size; TOML writes it without a decimal point)."""
+        return checks.count(key, self._get(key), high=high, source=self.name)
+
+    def counts(self, key, length, high):
+        value = self._get(key)
+        if not isinstance(value, list) or len(value) != length:
+            raise InputError(f"{self.name}: {key} must be a list of {length} integers")
+        return [checks.count(f"{key}[{i}]", item, high=high, source=self.name) for i, item in enumerate(value)]
 
     def string(self, key):
         value = self._get(key)
@@ -95,16 +114,12 @@ class _Reader:
 
     def numbers(self, key, length=None, positive=False):
         value = self._get(key)
-        if not isinstance(value, list) or (length is not None and len(value) != length):
-            raise InputError(f"{self.name}: {key} must be a list of {length or 'some'} numbers")
-        out = []
-        for i, item in enumerate(value):
-            if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
-                raise InputError(f"{self.name}: {key}[{i}] must be a number, got {item!r}")
-            if positive and not item > 0:
-                raise InputError(f"{self.name}: {key}[{i}] must be > 0, got {item}")
-            out.append(float(item))
-        return out
+        if not isinstance(value, list) or (length is not None and len(value) != length) or len(value) > MAX_LIST:
+            raise InputError(f"{self.name}: {key} must be a list of {length or f'at most {MAX_LIST}'} numbers")
+        if positive:
+            return [checks.positive(f"{key}[{i}]", item, self.name, high=MAX_MAGNITUDE) for i, item in enumerate(value)]
+        return [checks.in_range(f"{key}[{i}]", item, -MAX_MAGNITUDE, MAX_MAGNITUDE, self.name)
+                for i, item in enumerate(value)]
 
 
 @dataclass(frozen=True)
@@ -444,12 +459,19 @@ def _parse_fixture(rd, name):
     where = f"{rd.name}: {key}"
     glass_ior = None
     if "glass_ior" in table:
-        glass_ior = rd.number(f"{key}.glass_ior", positive=True)
-        if glass_ior < 1.0:
-            raise InputError(f"{where}.glass_ior must be >= 1, got {glass_ior}")
-    shape = vessel.shorthand_shape(table) or (None if "outer" in table or "inner" in table else _STUDY_SHAPES.get(name))
+        glass_ior = rd.number(f"{key}.glass_ior", low=IOR_RANGE[0], high=IOR_RANGE[1])
+    drawn = sorted({"outer", "inner"} & set(table))
+    shape = vessel.shorthand_shape(table) or (None if drawn else _STUDY_SHAPES.get(name))
     if shape is not None:
-        params = {k: rd.number(f"{key}.{k}", positive=True) for k in vessel.SHORTHAND_KEYS[shape]}
+        if drawn:
+            raise InputError(f"{where}: gives both a drawing ({' and '.join(drawn)}) and the {shape} shorthand "
+                             f"keys; give one (remove {', '.join(vessel.SHORTHAND_KEYS[shape])} to use the drawing)")
+        unknown = sorted(set(table) - {*vessel.SHORTHAND_KEYS[shape], *_OPTIONAL_KEYS} - {"corner_angle_deg"})
+        if unknown:
+            raise InputError(f"{where}: unknown key {', '.join(map(repr, unknown))} (a {shape} has "
+                             f"{', '.join(vessel.SHORTHAND_KEYS[shape])} and optionally description, glass_ior)")
+        params = {k: rd.number(f"{key}.{k}", positive=True, high=checks.MAX_LENGTH_M)
+                  for k in vessel.SHORTHAND_KEYS[shape]}
         vessel.check_shorthand(shape, params, where)
         outer, inner = vessel.shorthand_profiles(shape, params)
     else:
@@ -459,8 +481,8 @@ def _parse_fixture(rd, name):
                              "outer_bottom_radius or outer_radius)")
         unknown = sorted(set(table) - {"outer", "inner", *_OPTIONAL_KEYS})
         if unknown:
-            raise InputError(f"{where}: unknown key {unknown[0]!r} (a drawn vessel has outer, inner and optionally "
-                             f"{', '.join(_OPTIONAL_KEYS)})")
+            raise InputError(f"{where}: unknown key {', '.join(map(repr, unknown))} (a drawn vessel has outer, inner "
+                             f"and optionally {', '.join(_OPTIONAL_KEYS)})")
         corner = vessel.DEFAULT_CORNER_ANGLE_DEG
         if "corner_angle_deg" in table:
             corner = rd.number(f"{key}.corner_angle_deg", low=1.0, high=179.0)
@@ -519,10 +541,8 @@ def check_flame_fits(fixture, fill, flame_z, flame_radius, holder_heights, holde
 def parse_apparatus(data, name="apparatus.toml"):
     """Validate a parsed apparatus TOML dict; raise InputError naming the bad key."""
     rd = _Reader(data, name)
-    materials = Materials(*(rd.number(f"materials.{k}", positive=True) for k in ("glass_ior", "water_ior", "oil_ior")))
-    for k in ("glass_ior", "water_ior", "oil_ior"):
-        if getattr(materials, k) < 1.0:
-            raise InputError(f"{name}: materials.{k} must be >= 1")
+    materials = Materials(*(rd.number(f"materials.{k}", low=IOR_RANGE[0], high=IOR_RANGE[1])
+                            for k in ("glass_ior", "water_ior", "oil_ior")))
     flame = Flame(rd.number("flame.radius", positive=True), rd.number("flame.center_above_oil", positive=True),
                   rd.number("flame.radiant_flux_w", positive=True))
     if flame.center_above_oil <= flame.radius:
@@ -545,14 +565,14 @@ def parse_apparatus(data, name="apparatus.toml"):
     heights = {k: rd.number(f"heights.{k}", nonnegative=True) for k in rd.table("heights")}
     for level in HEIGHT_NAMES:
         rd.number(f"heights.{level}", nonnegative=True)
-    floor_map = {"extent": rd.number("floor_map.extent", positive=True),
-                 "resolution": int(rd.number("floor_map.resolution", positive=True))}
+    floor_map = {"extent": rd.number("floor_map.extent", positive=True, high=checks.MAX_LENGTH_M),
+                 "resolution": rd.count("floor_map.resolution", MAX_IMAGE_SIDE)}
     pr = "photo_rig"
     photo_rig = {
         "sheet_transmittance": rd.number(f"{pr}.sheet_transmittance", low=0.0, high=1.0),
         "room_irradiance": rd.number(f"{pr}.room_irradiance", nonnegative=True),
         "camera_distance": rd.number(f"{pr}.camera_distance", positive=True),
-        "image_size": [int(v) for v in rd.numbers(f"{pr}.image_size", 2, positive=True)],
+        "image_size": rd.counts(f"{pr}.image_size", 2, MAX_IMAGE_SIDE),
         "focal_px": rd.number(f"{pr}.focal_px", positive=True),
         "yaw_deg": rd.number(f"{pr}.pose_jitter.yaw_deg", nonnegative=True),
         "tilt_deg": rd.number(f"{pr}.pose_jitter.tilt_deg", nonnegative=True),
@@ -577,9 +597,9 @@ def parse_apparatus(data, name="apparatus.toml"):
     photo_rig["marker_centers"] = [[float(v) for v in c] for c in centers]
     if photo_rig["marker_dictionary"] not in ("DICT_4X4_50", "DICT_4X4_100", "DICT_4X4_250", "DICT_4X4_1000"):
         raise InputError(f"{name}: {pr}.markers.dictionary must be a DICT_4X4_* ArUco dictionary")
-    flame_video = {"fps": rd.number("flame_video.fps", positive=True),
-                   "seconds": rd.number("flame_video.seconds", positive=True),
-                   "image_size": [int(v) for v in rd.numbers("flame_video.image_size", 2, positive=True)]}
+    flame_video = {"fps": rd.number("flame_video.fps", positive=True, high=1000.0),
+                   "seconds": rd.number("flame_video.seconds", positive=True, high=600.0),
+                   "image_size": rd.counts("flame_video.image_size", 2, MAX_IMAGE_SIDE)}
     return Apparatus(materials, flame, holder, liquid, fixtures, heights, floor_map, photo_rig, flame_video, name)
 
 
@@ -587,8 +607,7 @@ def load_apparatus(path=None):
     """Read and validate ``captures/apparatus.toml`` (or ``path``)."""
     path = DEFAULT_PATH if path is None else os.fspath(path)
     try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
+        data = tomllib.loads(checks.read_bounded(path, what="apparatus description").decode("utf-8"))
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
     except OSError as error:
@@ -597,6 +616,8 @@ def load_apparatus(path=None):
         raise InputError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"{path}: not valid TOML ({error})") from None
+    except RecursionError:
+        raise InputError(f"{path}: not valid TOML (arrays or tables nested too deep to read)") from None
     apparatus = parse_apparatus(data, path)
     return Apparatus(**{**apparatus.__dict__, "source": os.path.abspath(path)})
 

@@ -76,16 +76,16 @@ def finite(name, value, source=None):
 
 def positive(name, value, source=None, high=None, unit=""):
     """A finite float > 0 (and <= ``high`` when given)."""
-    result = finite(name, value, source)
-    if not result > 0 or (high is not None and result > high):
+    result = number(name, value, source)
+    if not (math.isfinite(result) and result > 0 and (high is None or result <= high)):
         fail(name, "a finite number > 0" if high is None else f"a finite number in (0, {high:g}]{unit}", value, source)
     return result
 
 
 def non_negative(name, value, source=None, high=None, unit=""):
     """A finite float >= 0 (and <= ``high`` when given)."""
-    result = finite(name, value, source)
-    if not result >= 0 or (high is not None and result > high):
+    result = number(name, value, source)
+    if not (math.isfinite(result) and result >= 0 and (high is None or result <= high)):
         fail(name, "a finite number >= 0" if high is None else f"a finite number in [0, {high:g}]{unit}", value,
              source)
     return result
@@ -93,8 +93,8 @@ def non_negative(name, value, source=None, high=None, unit=""):
 
 def in_range(name, value, low, high, source=None, unit=""):
     """A finite float in [low, high]."""
-    result = finite(name, value, source)
-    if not low <= result <= high:
+    result = number(name, value, source)
+    if not (math.isfinite(result) and low <= result <= high):
         fail(name, f"a finite number in [{low:g}, {high:g}]{unit}", value, source)
     return result
 
@@ -133,7 +133,10 @@ def vector(name, value, length=3, source=None, high=None):
 def array(name, value, source=None, high=None):
     """A float64 array of finite numbers (any shape), each of magnitude <= ``high`` when given."""
     try:
-        result = np.asarray(value, dtype=np.float64)
+        given = np.asarray(value)
+        if given.dtype.kind not in "iuf":        # strings, None, nested objects, ints past 64 bits
+            raise TypeError
+        result = given.astype(np.float64)
     except (TypeError, ValueError, OverflowError):
         fail(name, "an array of numbers", value, source)
     if not np.isfinite(result).all():

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import checks
 from .atomic import write_text
 from .errors import InputError
 
@@ -34,6 +35,12 @@ _ANGLE_TOLERANCE = 1e-9
 # W/sr per W of flame flux. A passive lamp sending all of its 1 W into 1e-9 sr (a cone of 0.001 degrees)
 # stays below it; larger values come from a broken file and overflow the spot-bundle fit and float32 renderers.
 MAX_INTENSITY = 1e9
+# A flame is a centimetre across and its apex a few centimetres from it; a metre of either is no lamp, and
+# 1e300 overflowed the source blur's and the apex's arithmetic.
+MAX_SOURCE_RADIUS_M = 1.0
+MAX_APEX_OFFSET_M = 10.0
+# theta samples of one profile: the fits write 361-721; a million is still 8 MB and the light tables' sizes
+MAX_SAMPLES = 1_000_000
 
 
 @dataclass
@@ -62,8 +69,8 @@ class CausticConeProfile:
     def validate(self):
         """Raise ValueError naming the first thing that is wrong."""
         theta, intensity = self.theta, self.intensity
-        if theta.size < 2:
-            raise ValueError(f"profile: theta needs at least 2 samples, got {theta.size}")
+        if not 2 <= theta.size <= MAX_SAMPLES:
+            raise ValueError(f"profile: theta needs at least 2 samples (at most {MAX_SAMPLES}), got {theta.size}")
         if intensity.size != theta.size:
             raise ValueError(f"profile: intensity has {intensity.size} samples but theta has {theta.size}")
         if not np.isfinite(theta).all():
@@ -85,15 +92,12 @@ class CausticConeProfile:
             raise ValueError(f"profile: theta must span 0 to 180 degrees, got "
                              f"{math.degrees(theta[0]):g} to {math.degrees(theta[-1]):g}")
         theta[0], theta[-1] = 0.0, math.pi
-        for name in ("apex_offset", "source_radius"):
-            if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"profile: {name} must be finite")
-        if self.source_radius < 0:
-            raise ValueError(f"profile: source_radius = {self.source_radius:g} is negative")
-        if self.fill is not None and not 0.0 <= self.fill <= 1.0:
-            raise ValueError(f"profile: fill = {self.fill} is outside [0, 1]")
-        if self.height is not None and not (math.isfinite(self.height) and self.height >= 0):
-            raise ValueError(f"profile: height = {self.height} must be a finite number >= 0")
+        checks.in_range("profile: apex_offset", self.apex_offset, -MAX_APEX_OFFSET_M, MAX_APEX_OFFSET_M, unit=" m")
+        checks.non_negative("profile: source_radius", self.source_radius, high=MAX_SOURCE_RADIUS_M, unit=" m")
+        if self.fill is not None:
+            checks.fill("profile: fill", self.fill)
+        if self.height is not None:
+            checks.height("profile: height", self.height)
         for name in ("intensity_low", "intensity_high"):
             band = getattr(self, name)
             if band is not None and (band.shape != intensity.shape or not np.isfinite(band).all()):
@@ -168,10 +172,10 @@ class CausticConeProfile:
             intensity = np.array(data["intensity"], dtype=np.float64)
             bands = {key: None if data.get(key) is None else np.array(data[key], dtype=np.float64)
                      for key in ("intensity_low", "intensity_high")}
-            numbers = {key: float(data.get(key, 0.0)) for key in ("apex_offset", "source_radius")}
-            optional = {key: None if data.get(key) is None else float(data[key]) for key in ("fill", "height")}
-        except (TypeError, ValueError) as error:
+        except (TypeError, ValueError, OverflowError) as error:
             raise ValueError(f"profile: a value is not a number ({error})") from None
+        numbers = {key: checks.number(key, data.get(key, 0.0)) for key in ("apex_offset", "source_radius")}
+        optional = {key: None if data.get(key) is None else checks.number(key, data[key]) for key in ("fill", "height")}
         return cls(theta=theta, intensity=intensity, fixture=str(data.get("fixture", "")),
                    provenance=dict(data.get("provenance") or {}), **bands, **numbers, **optional)
 
@@ -186,8 +190,7 @@ class CausticConeProfile:
         A file is a lamp to light a scene with, so one that emits nothing (every intensity 0) is refused
         too; a profile built in memory may be dark (``scaled(0)``)."""
         try:
-            with open(path, encoding="utf-8") as stream:
-                data = json.load(stream)
+            data = json.loads(checks.read_bounded(path, what="profile").decode("utf-8"))
         except OSError as error:
             raise InputError(f"{path}: cannot read profile ({error.strerror or error})") from None
         except UnicodeDecodeError as error:
@@ -196,6 +199,8 @@ class CausticConeProfile:
             raise InputError(f"{path}: not valid JSON ({error.msg} at line {error.lineno})") from None
         except RecursionError:
             raise InputError(f"{path}: not valid JSON (nested too deeply)") from None
+        except ValueError as error:      # Python's limit on the digits of an integer
+            raise InputError(f"{path}: not a readable profile ({error})") from None
         try:
             profile = cls.from_dict(data)
         except ValueError as error:

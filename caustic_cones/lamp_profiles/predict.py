@@ -51,6 +51,7 @@ import os
 
 import numpy as np
 
+from ..core import checks
 from ..core.apparatus import load_apparatus
 from ..core.errors import InputError
 from ..core.profile import CausticConeProfile
@@ -140,6 +141,73 @@ def linear_blend(profile_a, profile_b, w, **fields):
     return CausticConeProfile(theta=theta, intensity=intensity, **fields)
 
 
+# Apex depths and skews and the warp's shift, metres: a lamp is decimetres, so a metre is no fit.
+MAX_APEX_M = 1.0
+# The offsets x0 = a tan(theta) at which the directions' lines pass the flame's level: at the 90 degree knot
+# tan is 1.6e16, so a centimetre's apex depth is an offset of ~1e14 (the fits hold up to 7e12); 1e15 keeps
+# every real one while 1e300 (a map of zeros) is refused.
+MAX_OFFSET_M = 1e15
+SPREAD_RANGE = (0.1, 10.0)      # the warp's spread of the apexes about their mean: a fit finds ~1
+MAX_CORRECTION = 1e3            # the photographs' correction factor of the ray optics: a fit finds ~0.5-2
+
+
+def _knots(name, value, where):
+    """Knot angles in degrees: increasing, within [0, 180]."""
+    knots = checks.array(name, value, where, high=180.0)
+    if knots.ndim != 1 or knots.size < 2 or (np.diff(knots) <= 0).any() or knots.min() < 0:
+        checks.fail(name, "2 or more increasing angles in [0, 180] degrees", value, where)
+    return knots
+
+
+def _table(name, value, rows, where, low=-MAX_APEX_M, high=MAX_APEX_M):
+    """Numbers in [low, high], one row per knot (a column or a table)."""
+    table = checks.array(name, value, where)
+    if table.ndim not in (1, 2) or table.shape[0] != rows or 0 in table.shape:
+        checks.fail(name, f"one value (or row) per knot ({rows} knots)", f"shape {list(table.shape)}", where)
+    if table.min() < low or table.max() > high:
+        bad = table.min() if table.min() < low else table.max()
+        checks.fail(name, f"numbers in [{low:g}, {high:g}]", float(bad), where)
+    return table
+
+
+def _object(name, value, where):
+    if not isinstance(value, dict):
+        checks.fail(name, "an object", value, where)
+    return value
+
+
+def check_fit(profile, where):
+    """InputError naming ``where`` (the file) and the key unless every number of a fitted profile's provenance
+    that prediction reads is usable: heights_m, apex_depth (theta_deg with offset_m and skew_m, or depth_m) and
+    ray_optics (correction's theta_deg and factor >= 0, warp's shift_m and spread)."""
+    p = profile.provenance
+    heights = p.get("heights_m", [])
+    if not isinstance(heights, list):
+        checks.fail("provenance.heights_m", "a list of heights in metres", heights, where)
+    for i, height in enumerate(heights):
+        checks.height(f"provenance.heights_m[{i}]", height, where)
+    if p.get("apex_depth") is not None:
+        knots = _object("provenance.apex_depth", p["apex_depth"], where)
+        theta = _knots("provenance.apex_depth.theta_deg", knots.get("theta_deg"), where)
+        if "offset_m" not in knots and "depth_m" not in knots:
+            raise InputError(f"{where}: provenance.apex_depth needs offset_m or depth_m")
+        for key, bound in (("offset_m", MAX_OFFSET_M), ("skew_m", MAX_APEX_M), ("depth_m", MAX_APEX_M)):
+            if key in knots:
+                _table(f"provenance.apex_depth.{key}", knots[key], theta.size, where, -bound, bound)
+    if "ray_optics" in p:
+        ray = _object("provenance.ray_optics", p["ray_optics"], where)
+        correction = _object("provenance.ray_optics.correction", ray.get("correction"), where)
+        theta = _knots("provenance.ray_optics.correction.theta_deg", correction.get("theta_deg"), where)
+        factor = _table("provenance.ray_optics.correction.factor", correction.get("factor"), theta.size, where,
+                        0.0, MAX_CORRECTION)
+        if factor.ndim != 1:
+            checks.fail("provenance.ray_optics.correction.factor", "one number per knot", correction["factor"], where)
+        warp = _object("provenance.ray_optics.warp", ray.get("warp") or {}, where)
+        checks.in_range("provenance.ray_optics.warp.shift_m", warp.get("shift_m", 0.0), -MAX_APEX_M, MAX_APEX_M,
+                        where, unit=" m")
+        checks.in_range("provenance.ray_optics.warp.spread", warp.get("spread", 1.0), *SPREAD_RANGE, where)
+
+
 class ProfileSet:
     """The fitted profiles of every fixture and captured fill, and predictions from them."""
 
@@ -164,12 +232,19 @@ class ProfileSet:
         for candidate in folders:
             paths = sorted(glob.glob(os.path.join(candidate, "*.json")))
             profiles = []
+            claimed = {}
             for path in paths:
                 # any file that is not a valid profile is an error naming it, not a fit to skip
                 profile = CausticConeProfile.load_json(path)
                 if profile.provenance.get("kind") == "fitted":
                     if profile.fill is None:
                         raise InputError(f"{path}: fitted profile has no fill")
+                    check_fit(profile, path)
+                    key = (profile.fixture, float(profile.fill))
+                    if key in claimed:
+                        raise InputError(f"{path} and {claimed[key]} are both fits of {profile.fixture!r} at fill "
+                                         f"{profile.fill:g}; keep one of them")
+                    claimed[key] = path
                     profiles.append(profile)
             if profiles:
                 return cls(profiles, apparatus, fill_grid=fill_grid)

@@ -99,10 +99,16 @@ def _data():
 
 
 @pytest.mark.parametrize("path, value, message", [
-    (("fixtures", "round", "outer_sphere_radius"), -0.08, "fixtures.round.outer_sphere_radius must be > 0"),
-    (("liquid", "levels", "high"), 1.5, "liquid.levels.high must be in [0.0, 1.0]"),
+    (("fixtures", "round", "outer_sphere_radius"), -0.08,
+     "fixtures.round.outer_sphere_radius must be a finite number in (0, 1000], got -0.08"),
+    (("liquid", "levels", "high"), 1.5, "liquid.levels.high must be a finite number in [0, 1], got 1.5"),
     (("flame", "radius"), "big", "flame.radius must be a number"),
-    (("photo_rig", "sheet_transmittance"), 2.0, "photo_rig.sheet_transmittance must be in"),
+    (("photo_rig", "sheet_transmittance"), 2.0, "photo_rig.sheet_transmittance must be a finite number in [0, 1]"),
+    (("materials", "glass_ior"), 1e300, "materials.glass_ior must be a finite number in [1, 4], got 1e+300"),
+    (("flame", "radius"), 10 ** 401, "flame.radius must be a number within the float range, got an integer of 402"),
+    (("floor_map", "resolution"), 256.5, "floor_map.resolution must be an integer, got 256.5"),
+    (("fixtures", "round", "outer"), 5, "fixtures.round: gives both a drawing (outer) and the sphere shorthand keys"),
+    (("fixtures", "round", "colour"), "amber", "fixtures.round: unknown key 'colour'"),
     (("fixtures", "flat", "inner_radius"), 0.06, "fixtures.flat.inner_radius must be < outer_radius"),
 ])
 def test_bad_values_name_the_key(path, value, message):
@@ -111,7 +117,8 @@ def test_bad_values_name_the_key(path, value, message):
     for part in path[:-1]:
         node = node[part]
     node[path[-1]] = value
-    with pytest.raises(InputError, match=message.replace("[", r"\[").replace("]", r"\]").replace(".", r"\.")):
+    with pytest.raises(InputError, match=message.replace("[", r"\[").replace("]", r"\]").replace(".", r"\.").replace("(", r"\(")
+                       .replace(")", r"\)").replace("+", r"\+")):
         parse_apparatus(data)
 
 

@@ -41,8 +41,14 @@ def test_the_repositorys_checker_is_the_shared_one():
 
 
 @pytest.mark.parametrize("bad, message", [
-    (["--fill", "nan"], "--fill nan"), (["--fill", "1.5"], "--fill 1.5"), (["--height", "11"], "--height 11"),
-    (["--res", "0"], "--res 0"), (["--tilt", "95"], "--tilt 95"), (["--extent", "-1"], "--extent -1"),
+    (["--fill", "nan"], "--fill must be a finite number in [0, 1], got nan"),
+    (["--fill", "1.5"], "--fill must be a finite number in [0, 1], got 1.5"),
+    (["--height", "11"], "--height must be a finite number in [0, 10] m, got 11.0"),
+    (["--res", "0"], "--res must be an integer in [1, 4096], got 0"),
+    (["--tilt", "95"], "--tilt must be a finite number in [-89, 89] degrees, got 95.0"),
+    (["--extent", "-1"], "--extent must be a finite number in (0, 1000] m, got -1.0"),
+    (["--extent", "1e300"], "--extent must be a finite number in (0, 1000] m, got 1e+300"),
+    (["--samples", "99999999"], "--samples must be an integer in [1, 65536], got 99999999"),
     (["--apparatus", "/no/such/lamp.toml"], "--apparatus /no/such/lamp.toml: no such file")])
 def test_bad_arguments_exit_2_and_write_nothing(bad, message, tmp_path, capsys):
     out = tmp_path / "map.exr"
