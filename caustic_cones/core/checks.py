@@ -29,6 +29,11 @@ IOR_RANGE = (1.0, 4.0)
 # Lengths read from descriptions (vessel points, radii, offsets): a lamp is a few decimetres, and a
 # kilometre is already far past any apparatus while squares of it stay finite in float64.
 MAX_LENGTH_M = 1e3
+# Render samples per pixel (Cycles, EEVEE): past 65536 a map is converged many times over and takes hours
+MAX_RENDER_SAMPLES = 65536
+MAX_BOUNCES = 1024               # Cycles' own limit on every bounce count
+# Seeds: Mitsuba's and numpy's samplers take a 32-bit unsigned seed
+MAX_SEED = 2 ** 32 - 1
 # The biggest file the pipeline reads whole into memory (profiles, analyses, models, TOML): the largest
 # real one is a few MB; 256 MB keeps a read of /dev/zero or a stray video from filling the 24 GB machine.
 MAX_READ_BYTES = 256 << 20

@@ -199,6 +199,8 @@ class CausticConeProfile:
             raise InputError(f"{path}: not valid JSON ({error.msg} at line {error.lineno})") from None
         except RecursionError:
             raise InputError(f"{path}: not valid JSON (nested too deeply)") from None
+        except InputError:
+            raise
         except ValueError as error:      # Python's limit on the digits of an integer
             raise InputError(f"{path}: not a readable profile ({error})") from None
         try:

@@ -33,7 +33,7 @@ import sys
 import time
 
 from ..core import checks
-from ..core.checks import MAX_LENGTH_M as MAX_EXTENT_M, MAX_TILT_DEG
+from ..core.checks import MAX_LENGTH_M as MAX_EXTENT_M, MAX_RENDER_SAMPLES as MAX_SAMPLES, MAX_TILT_DEG
 from ..core.errors import InputError
 from ..core.stdio import stdout_to_stderr
 from ..data import PROFILES
@@ -47,8 +47,6 @@ SOURCES = ("auto", "photographs", "description")
 # 4096^2 float64 pixels are 128 MB a map; the model's few working copies of it stay within a few GB of the
 # machine's 24 GB, where 8192 (four times that) would not beside a Blender render of the same size.
 MAX_RES = 4096
-# Render samples per pixel: past 65536 a map is converged many times over and the render takes hours.
-MAX_SAMPLES = 65536
 
 
 def add_arguments(parser):
@@ -99,17 +97,12 @@ def _apparatus(args):
         if not os.path.isfile(args.apparatus):
             raise InputError(f"--apparatus {args.apparatus}: no such file")
         return load_apparatus(args.apparatus)
-    if args.profiles:
-        own = os.path.join(os.path.dirname(os.path.abspath(args.profiles)), "apparatus.toml")
-        if os.path.isfile(own):
-            return load_apparatus(own)
-    return load_apparatus()
+    return _fitted_from(args)
 
 
 def choose_source(args, apparatus):
     """(source, ProfileSet or None): ``photographs`` when the fixture has fitted profiles made from this
     description (or ``--source photographs``), else ``description``."""
-    from ..core.apparatus import load_apparatus
     from ..lamp_profiles import predict
 
     apparatus.fixture(args.fixture)
@@ -127,9 +120,21 @@ def choose_source(args, apparatus):
             raise InputError(f"--source photographs: no fitted profile for fixture {args.fixture!r} "
                              f"(have {', '.join(sorted(profiles.profiles))})")
         return "photographs", profiles
-    same = args.profiles is not None or args.apparatus is None or _same_description(apparatus, load_apparatus(),
-                                                                                      args.fixture)
+    # the fits answer for the fixture as they saw it: a --apparatus that draws it otherwise (its own outer and
+    # inner, another glass) is answered by that description
+    same = args.apparatus is None or _same_description(apparatus, _fitted_from(args), args.fixture)
     return ("photographs", profiles) if fitted and same else ("description", None)
+
+
+def _fitted_from(args):
+    """The description the fits were made from: the --profiles folder's captures' own file, else the project's."""
+    from ..core.apparatus import load_apparatus
+
+    if args.profiles:
+        own = os.path.join(os.path.dirname(os.path.abspath(args.profiles)), "apparatus.toml")
+        if os.path.isfile(own):
+            return load_apparatus(own)
+    return load_apparatus()
 
 
 def _same_description(apparatus, fitted_from, fixture):

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core import checks
 from ..core.atomic import write_text
 from ..core.errors import InputError
 from . import spectrum
@@ -197,12 +198,17 @@ class FlickerAnalysis:
 
 def read_json(path):
     try:
-        with open(path, encoding="utf-8") as handle:
-            return json.load(handle)
+        return json.loads(checks.read_bounded(path, what="JSON file").decode("utf-8"))
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
+    except RecursionError:
+        raise InputError(f"{path}: not JSON (nested too deeply)") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as error:
         raise InputError(f"{path}: not JSON ({error})") from None
+    except InputError:
+        raise
+    except ValueError as error:     # Python's limit on an integer's digits
+        raise InputError(f"{path}: not a readable JSON file ({error})") from None
 
 
 def write_json_atomic(path, data):

@@ -18,9 +18,18 @@ import sys
 
 import numpy as np
 
+from ..core import checks
 from ..core.atomic import replacing_file, staged_files
 from ..core.errors import InputError
+from .model import MAX_SYNTHESIS_SAMPLES, MIN_LENGTH
 from .spectrum import check_fps
+
+# Every series is synthesized at least MIN_LENGTH model frames long, and all of them at once at most
+# MAX_SYNTHESIS_SAMPLES frames (1 GB of float64): that many series at the most.
+MAX_SERIES = MAX_SYNTHESIS_SAMPLES // MIN_LENGTH
+# JSON holds each value as text (~20 bytes) and Python floats while it is written (~60 bytes): 2 Mi frames of
+# the four channels are ~0.5 GB; an .npz holds as many as the synthesis does.
+MAX_JSON_FRAMES = 1 << 21
 
 
 def add_arguments(parser):
@@ -31,9 +40,11 @@ def add_arguments(parser):
     analyze.add_argument("--out", help="analysis JSON to write (default: print it)")
     synthesize = verbs.add_parser("synthesize", help="analysis -> seeded synthetic flicker series")
     synthesize.add_argument("analysis", help="analysis JSON (from `flicker analyze`) or model JSON")
-    synthesize.add_argument("--frames", type=int, default=1000, help="frames per series (default 1000)")
-    synthesize.add_argument("--count", type=int, default=1, help="number of series (default 1)")
-    synthesize.add_argument("--seed", type=int, default=0, help="seed of the first series (default 0)")
+    synthesize.add_argument("--frames", type=int, default=1000, help="frames per series (default 1000; count x "
+                            f"frames at most {MAX_SYNTHESIS_SAMPLES}, or {MAX_JSON_FRAMES} written as JSON)")
+    synthesize.add_argument("--count", type=int, default=1, help=f"number of series, 1..{MAX_SERIES} (default 1)")
+    synthesize.add_argument("--seed", type=int, default=0,
+                            help=f"seed of the first series, 0..{checks.MAX_SEED} (default 0)")
     synthesize.add_argument("--fps", type=float, help="frame rate of the series (default: the video's)")
     synthesize.add_argument("--out", help=".json or .npz file to write (default: print JSON)")
     synthesize.add_argument("--model-out", help="also write the fitted model as JSON")
@@ -76,10 +87,12 @@ def run(args):
             print()
         return 0
 
-    if args.count < 1:
-        raise InputError(f"--count must be >= 1 (got {args.count})")
-    if args.frames < 1:
-        raise InputError(f"--frames must be >= 1 (got {args.frames})")
+    checks.count("--count", args.count, high=MAX_SERIES)
+    checks.count("--frames", args.frames, high=MAX_SYNTHESIS_SAMPLES)
+    checks.count("--seed", args.seed, low=0, high=checks.MAX_SEED - args.count + 1)
+    if not (args.out or "").lower().endswith(".npz") and args.count * args.frames > MAX_JSON_FRAMES:
+        raise InputError(f"--count {args.count} x --frames {args.frames} is more than {MAX_JSON_FRAMES} frames "
+                         "written as JSON (write an .npz --out, or fewer)")
     if args.fps is not None:
         check_fps(args.fps, "--fps")
     model = load_model(args.analysis)

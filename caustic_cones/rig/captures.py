@@ -35,12 +35,16 @@ import numpy as np
 import tomli_w
 from tqdm import tqdm
 
+from ..core import checks
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES, load_apparatus
 from ..core.errors import InputError
 from ..core.atomic import replacing_folder
 
 PASS_SPP = 2          # samples per pixel of one pass at the render resolution
 RENDER_FACTOR = 4     # render at 4x the map resolution: radial bins finer than a map pixel
+# Mitsuba's sampler seed is 32-bit unsigned and a pass's seed is (base * 100 + index) * 1000 + pass
+# (index < 100, pass < 1000): base seeds past this would wrap around (or raise inside Mitsuba)
+MAX_SEED = (checks.MAX_SEED // 1000 - 99) // 100
 REQUIRED = ("floor.exr", "floor_noise.exr", "meta.toml", "truth.toml", "flame.mp4")
 
 
@@ -75,7 +79,7 @@ def add_arguments(parser):
     parser.add_argument("--quick", action="store_true",
                         help="one configuration at low resolution (CI smoke run); writes to a temporary folder "
                              "unless --out is given")
-    parser.add_argument("--seed", type=int, default=2009, help="base seed (default 2009)")
+    parser.add_argument("--seed", type=int, default=2009, help=f"base seed, 0..{MAX_SEED} (default 2009)")
     parser.add_argument("--out", default=None, help="output folder (default: captures/ next to apparatus.toml)")
     parser.add_argument("--apparatus", default=None, help="apparatus TOML (default captures/apparatus.toml)")
     parser.add_argument("--target-noise", type=float, default=0.02,
@@ -322,6 +326,7 @@ def run(args):
     status: the configuration being rendered is not written (its temporary folder is removed,
     a previous folder in its place stays as it was); finished configurations are kept and the
     next run skips them. A light-tracing pass cut short by the interrupt is never used."""
+    checks.count("--seed", args.seed, low=0, high=MAX_SEED)
     app = load_apparatus(args.apparatus)
     if not 0 < args.target_noise < 1:
         raise InputError(f"--target-noise must be in (0, 1), got {args.target_noise}")

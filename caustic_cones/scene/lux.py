@@ -7,15 +7,25 @@ table against the reading thresholds, the banded false-colour PNG with isolux li
 and the EXR/PNG/CSV outputs (the `lux-map` verb adds a matplotlib figure).
 Hall-local metres; row 0 at +y.
 """
+import math
+
 import numpy as np
 
+from ..core import checks
 from ..core.atomic import replacing_file, write_text
+from ..core.errors import InputError
 from ..core.exr import _oiio, write_exr
 
 ISOLUX = (1.0, 5.0, 10.0, 20.0, 50.0, 100.0)
 # colours of the bands below 1, 1-5, 5-10, 10-20, 20-50, 50-100, above 100 lx (sRGB 0-255)
 BAND_COLOURS = np.array([(20, 20, 40), (60, 40, 110), (120, 50, 140), (200, 70, 90), (235, 140, 40),
                          (250, 210, 60), (255, 255, 220)], dtype=np.uint8)
+# Pixels of a lux map: a render keeps each light group's RGBA passes (float32) in two half-sample renders and
+# the map keeps them as float64 (G, 2, H, W) with its blurred copies: ~100 bytes a pixel per group. With a
+# few groups, 16 Mi pixels (4096^2) are a few GB of the machine's 24 GB; the full hall at 0.005 m (4.7e8
+# pixels) asked for 4.9 GB in one array and failed.
+MAX_LUX_PIXELS = 1 << 24
+MIN_PIXEL_M, MAX_PIXEL_M = 0.005, 5.0
 THRESHOLDS = {"reading_min_lx": (10.0, 20.0), "comfortable_lx": (50.0, 100.0), "modern_office_lx": (300.0, 500.0)}
 
 
@@ -32,6 +42,19 @@ def gaussian_blur(image, sigma_px):
         return np.apply_along_axis(lambda v: np.convolve(v, kernel, mode="same"), axis, data)
     weights = along(1, along(0, np.ones_like(image)))
     return along(1, along(0, image)) / weights
+
+
+def lux_grid(plan, pixel_size, name="pixel size"):
+    """(nx, ny) pixels of the lux map of ``plan``'s section at ``pixel_size`` m (whole pixels, at least 2 a side),
+    or InputError past MAX_LUX_PIXELS, before anything is rendered."""
+    x0, x1, y0, y1 = plan.section_extent()
+    pixel_size = checks.in_range(name, pixel_size, MIN_PIXEL_M, MAX_PIXEL_M, unit=" m")
+    nx, ny = max(2, int(math.ceil((x1 - x0) / pixel_size))), max(2, int(math.ceil((y1 - y0) / pixel_size)))
+    if nx * ny > MAX_LUX_PIXELS:
+        smallest = math.sqrt((x1 - x0) * (y1 - y0) / MAX_LUX_PIXELS)
+        raise InputError(f"{name} {pixel_size:g} m makes a {nx} x {ny} lux map of this {x1 - x0:.0f} x "
+                         f"{y1 - y0:.0f} m section, more than {MAX_LUX_PIXELS} pixels (use {smallest:.3f} m or more)")
+    return nx, ny
 
 
 def pixel_centres(shape, extent):

@@ -47,12 +47,19 @@ range the brief of issue 6 gives; S = stated by a source):
   with five-lobed lower arches and interlacing (two-bay) polylobed upper arches
   along the naves and across the front; the domes are not modelled (flat roof).
 """
-import math
+
 from dataclasses import asdict, dataclass
 
+from ..core import checks
 from ..core.errors import InputError
 
 SECTIONS = ("full", "maqsura", "test")
+# The mosque at its largest (after al-Mansur's extension) had 19 naves and about 33 bays; a plan may go
+# past that (a study of a larger hall) but not to a size whose hundreds of thousands of column, arch and
+# lamp objects Blender would build for hours (200 000 bays did not finish in two minutes).
+MAX_NAVES = 51
+MAX_BAYS = 100
+MAX_HALL_LENGTH_M = 100.0     # a nave's width, a bay's depth, a wall, the mihrab: metres to tens of metres
 
 
 @dataclass
@@ -124,14 +131,15 @@ class HallPlan:
             if spec.type in (int, "int"):
                 if isinstance(value, bool) or not isinstance(value, int):
                     raise InputError(f"mosque plan: {name} must be an integer, got {value!r}")
-            elif isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            else:
                 # a NaN azimuth rotated the hall's root by NaN; a NaN height passed every comparison
-                raise InputError(f"mosque plan: {name} must be a finite number, got {value!r}")
+                checks.finite(f"mosque plan: {name}", value)
 
         def positive(name):
-            value = getattr(self, name)
-            if not (value > 0):
-                raise InputError(f"mosque plan: {name} must be > 0, got {value}")
+            checks.positive(f"mosque plan: {name}", getattr(self, name), high=MAX_HALL_LENGTH_M, unit=" m")
+        checks.count("mosque plan: naves", self.naves, high=MAX_NAVES)
+        checks.count("mosque plan: total_bays", self.total_bays, high=MAX_BAYS)
+        checks.in_range("mosque plan: qibla_azimuth_deg", self.qibla_azimuth_deg, -360.0, 360.0)
         for name in ("axial_width", "nave_width", "bay_depth", "column_height", "pier_height",
                      "roof_height", "wall_thickness", "mihrab_width", "mihrab_depth", "mihrab_height"):
             positive(name)

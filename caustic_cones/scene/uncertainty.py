@@ -65,6 +65,10 @@ FLAME_LUMENS = (5.0, 13.0)          # lm, range of one olive-oil wick flame (mod
 FLAME_NOMINAL_LUMENS = 10.0         # lm, the placement default the range is given around
 THRESHOLDS_LX = (5.0, 10.0, 20.0)   # readable share at these levels; 10 lx is "readable"
 TERMS = ("flame", "profile", "noise")
+# Draws of the figures: each is a pass over every pixel of the map per term (seven kinds of draw), and the
+# figures keep (draws, regions, thresholds) floats of each: 20 000 draws of a few hundred bays are ~1 GB and
+# minutes; 1e8 of them crashed.
+MAX_DRAWS = 20000
 NOISE_POOL_PX = 2.0                 # Gaussian (pixels) pooling the half-sample variance estimate D^2
 
 

@@ -38,12 +38,13 @@ import time
 
 import numpy as np
 
-from ...core import interrupts
+from ...core import checks, interrupts
+from ...core.checks import MAX_BOUNCES, MAX_RENDER_SAMPLES
 from ...core.colour import luminance
 from ...core.errors import InputError
 from ...core.units import LUMENS_PER_WATT
 from ...core.exr import _oiio
-from ...scene.lux import bay_table, gaussian_blur
+from ...scene.lux import bay_table, gaussian_blur, lux_grid
 from ...scene.uncertainty import profile_sigma
 from ..tags import LUX_ROLE, ROLE_KEY, hall_root, stored_plan
 
@@ -162,14 +163,12 @@ def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smoo
         raise InputError("the Córdoba hall's root object 'Cordoba' is missing; rebuild the hall")
     if not (math.isfinite(plane_height) and 0.0 < plane_height < plan.column_height):
         raise InputError(f"plane height must be in (0, {plan.column_height}) m, got {plane_height}")
-    if not (math.isfinite(pixel_size) and 0.005 <= pixel_size <= 5.0):
-        raise InputError(f"pixel size must be in [0.005, 5] m, got {pixel_size}")
+    nx, ny = lux_grid(plan, pixel_size)
     if int(samples) < 2:
         raise InputError(f"samples must be >= 2 (two half-sample renders estimate the noise), got {samples}")
-    if int(bounces) < 0:
-        raise InputError(f"bounces must be >= 0, got {bounces}")
+    checks.count("samples", int(samples), 2, MAX_RENDER_SAMPLES)
+    checks.count("bounces", int(bounces), 0, MAX_BOUNCES)
     x0, x1, y0, y1 = plan.section_extent()
-    nx, ny = max(2, int(math.ceil((x1 - x0) / pixel_size))), max(2, int(math.ceil((y1 - y0) / pixel_size)))
     width, depth = nx * pixel_size, ny * pixel_size        # whole pixels; the frame overhangs x1/y1 a little
     cx, cy = x0 + width / 2, y0 + depth / 2
 

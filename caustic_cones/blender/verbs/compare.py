@@ -17,7 +17,11 @@ import shlex
 import sys
 import time
 
+from ...core import checks
+from ...core.checks import MAX_BOUNCES, MAX_RENDER_SAMPLES
 from ...core.errors import InputError
+from ...scene.lux import MAX_LUX_PIXELS, MAX_PIXEL_M, MIN_PIXEL_M, lux_grid
+from ...scene.uncertainty import MAX_DRAWS
 
 
 def add_arguments(parser):
@@ -33,10 +37,15 @@ def add_arguments(parser):
     parser.add_argument("--bays", type=int, default=None, help="number of bays to build")
     parser.add_argument("--first-bay", type=int, default=None, help="first bay, 0 = at the qibla wall")
     parser.add_argument("--plane-height", type=float, default=0.8, help="m; 0.45 seated, 0.8 standing (default)")
-    parser.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel, split over two renders")
-    parser.add_argument("--pixel-size", type=float, default=0.25, help="m per pixel (default 0.25)")
-    parser.add_argument("--bounces", type=int, default=4, help="light bounces counted (0 = direct light only)")
-    parser.add_argument("--draws", type=int, default=400, help="Monte Carlo draws of the uncertainties")
+    parser.add_argument("--samples", type=int, default=16,
+                        help=f"Cycles samples per pixel, split over two renders, 2..{MAX_RENDER_SAMPLES}")
+    parser.add_argument("--pixel-size", type=float, default=0.25,
+                        help=f"m per pixel, {MIN_PIXEL_M:g}..{MAX_PIXEL_M:g}, at most {MAX_LUX_PIXELS} pixels in all "
+                        "(default 0.25)")
+    parser.add_argument("--bounces", type=int, default=4,
+                        help=f"light bounces counted, 0..{MAX_BOUNCES} (0 = direct light only)")
+    parser.add_argument("--draws", type=int, default=400,
+                        help=f"Monte Carlo draws of the uncertainties, 20..{MAX_DRAWS} (default 400)")
     parser.add_argument("--flame-range", default="5,13",
                         help="LOW,HIGH lm a 10 lm olive-oil wick flame may really give (default 5,13; sources in "
                              "caustic_cones.scene.uncertainty); scaled to each set-up's own lumens")
@@ -63,8 +72,10 @@ def run(args):
     except ValueError as error:
         raise InputError(str(error)) from None
     flame_range = _flame_range(args.flame_range)
-    if args.draws < 20:
-        raise InputError(f"--draws must be >= 20, got {args.draws}")
+    checks.count("--draws", args.draws, 20, MAX_DRAWS)
+    checks.count("--samples", args.samples, 2, MAX_RENDER_SAMPLES)
+    checks.count("--bounces", args.bounces, 0, MAX_BOUNCES)
+    checks.in_range("--pixel-size", args.pixel_size, MIN_PIXEL_M, MAX_PIXEL_M, unit=" m")
     if args.blend is not None and not (args.blend.endswith(".blend") and os.path.isfile(args.blend)):
         raise InputError(f"--blend: no such .blend file {args.blend!r}")
     if os.path.isfile(args.out):
@@ -77,11 +88,15 @@ def run(args):
         ensure_registered()
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
         scene = bpy.context.scene
+        from ..tags import stored_plan
+
+        lux_grid(stored_plan(scene), args.pixel_size, "--pixel-size")
     else:
         from ...scene.plan import plan_for_section
         from ..hall.build import build_mosque
 
         plan = plan_for_section(args.section, naves=args.naves, bays=args.bays, first_bay=args.first_bay)
+        lux_grid(plan, args.pixel_size, "--pixel-size")
         scene = fresh_file(register=True)
         build_mosque(scene, plan)
     from ..hall.compare import compare_scene

@@ -13,18 +13,24 @@ import math
 import os
 import sys
 
+from ...core import checks
 from ...core.atomic import staged_files
+from ...core.checks import MAX_BOUNCES, MAX_RENDER_SAMPLES
 from ...core.errors import InputError
 from ...core.stdio import captured
-from ...scene.lux import BAND_COLOURS, ISOLUX, THRESHOLDS, pixel_centres
+from ...scene.lux import BAND_COLOURS, ISOLUX, MAX_LUX_PIXELS, MAX_PIXEL_M, MIN_PIXEL_M, THRESHOLDS, pixel_centres
 
 
 def add_arguments(parser):
     parser.add_argument("blend", help="a scene built by `mosque` (with lamps)")
     parser.add_argument("--plane-height", type=float, default=0.8, help="m; 0.45 seated, 0.8 standing (default)")
-    parser.add_argument("--samples", type=int, default=64, help="Cycles samples per pixel (default 64)")
-    parser.add_argument("--pixel-size", type=float, default=0.1, help="m per pixel (default 0.1)")
-    parser.add_argument("--bounces", type=int, default=4, help="light bounces counted (0 = direct light only)")
+    parser.add_argument("--samples", type=int, default=64,
+                        help=f"Cycles samples per pixel, 1..{MAX_RENDER_SAMPLES} (default 64)")
+    parser.add_argument("--pixel-size", type=float, default=0.1,
+                        help=f"m per pixel, {MIN_PIXEL_M:g}..{MAX_PIXEL_M:g}, at most {MAX_LUX_PIXELS} pixels in all "
+                        "(default 0.1)")
+    parser.add_argument("--bounces", type=int, default=4,
+                        help=f"light bounces counted, 0..{MAX_BOUNCES} (0 = direct light only)")
     parser.add_argument("--out", default=None, help="output prefix (default: BLEND without .blend + _lux)")
 
 
@@ -70,12 +76,9 @@ def run(args):
     check_blend(args.blend)
     if not (math.isfinite(args.plane_height) and args.plane_height > 0):
         raise InputError(f"--plane-height {args.plane_height}: the plane height must be a positive number of metres")
-    if not (math.isfinite(args.pixel_size) and args.pixel_size > 0):
-        raise InputError(f"--pixel-size {args.pixel_size}: the pixel size must be a positive number of metres")
-    if args.samples < 1:
-        raise InputError(f"--samples {args.samples} must be >= 1")
-    if args.bounces < 0:
-        raise InputError(f"--bounces {args.bounces} must be >= 0")
+    checks.in_range("--pixel-size", args.pixel_size, MIN_PIXEL_M, MAX_PIXEL_M, unit=" m")
+    checks.count("--samples", args.samples, 1, MAX_RENDER_SAMPLES)
+    checks.count("--bounces", args.bounces, 0, MAX_BOUNCES)
     prefix = args.out or (args.blend[:-len(".blend")] + f"_lux_{args.plane_height:.2f}m")
     import bpy
 
@@ -95,6 +98,10 @@ def run(args):
         raise InputError(f"{args.blend}: Blender cannot open it ({opened})")
     if printed[0]:
         print(printed[0], file=sys.stderr)
+    from ...scene.lux import lux_grid
+    from ..tags import stored_plan
+
+    lux_grid(stored_plan(bpy.context.scene), args.pixel_size, "--pixel-size")
     print(f"lux-map: rendering the plane at {args.plane_height:g} m", file=sys.stderr, flush=True)
     result = lux_map(bpy.context.scene, plane_height=args.plane_height, samples=args.samples,
                      pixel_size=args.pixel_size, bounces=args.bounces)

@@ -10,6 +10,7 @@ import sys
 from ...core.atomic import replacing_file
 from ...core.errors import InputError
 from ...core.stdio import stdout_to_stderr
+from ...scene.plan import MAX_BAYS
 
 
 def step(what):
@@ -21,9 +22,11 @@ def add_arguments(parser):
     parser.add_argument("--out", required=True, help="the .blend to write")
     parser.add_argument("--section", default="full", help="full | maqsura | test (default full)")
     parser.add_argument("--naves", default=None, help="A-B, 0-based inclusive (axial nave = 5); default: the section's")
-    parser.add_argument("--bays", type=int, default=None, help="number of bays to build (default: the section's)")
+    parser.add_argument("--bays", type=int, default=None,
+                        help="number of bays to build, at most --total-bays (default: the section's)")
     parser.add_argument("--first-bay", type=int, default=None, help="first bay, 0 = at the qibla wall")
-    parser.add_argument("--total-bays", type=int, default=None, help="bays of the whole hall (default 12, al-Hakam II's extension)")
+    parser.add_argument("--total-bays", type=int, default=None,
+                        help=f"bays of the whole hall, 1..{MAX_BAYS} (default 12, al-Hakam II's extension)")
     parser.add_argument("--roof-height", type=float, default=10.0, help="m, in [9, 12]")
     parser.add_argument("--qibla-azimuth", type=float, default=150.0, help="degrees clockwise from north")
     parser.add_argument("--jar-lamps", action="store_true", help="hang jar lamps in the lateral bays (operator defaults)")
