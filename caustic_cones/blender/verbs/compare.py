@@ -18,10 +18,10 @@ import sys
 import time
 
 from ...core import checks
-from ...core.checks import MAX_BOUNCES, MAX_RENDER_SAMPLES
 from ...core.errors import InputError
-from ...scene.lux import MAX_LUX_PIXELS, MAX_PIXEL_M, MIN_PIXEL_M, lux_grid
+from ...scene.lux import lux_grid
 from ...scene.uncertainty import MAX_DRAWS
+from .lux_map import add_render_arguments, check_render_arguments
 
 
 def add_arguments(parser):
@@ -36,14 +36,7 @@ def add_arguments(parser):
     parser.add_argument("--naves", default=None, help="A-B, 0-based inclusive (axial nave = 5)")
     parser.add_argument("--bays", type=int, default=None, help="number of bays to build")
     parser.add_argument("--first-bay", type=int, default=None, help="first bay, 0 = at the qibla wall")
-    parser.add_argument("--plane-height", type=float, default=0.8, help="m; 0.45 seated, 0.8 standing (default)")
-    parser.add_argument("--samples", type=int, default=16,
-                        help=f"Cycles samples per pixel, split over two renders, 2..{MAX_RENDER_SAMPLES}")
-    parser.add_argument("--pixel-size", type=float, default=0.25,
-                        help=f"m per pixel, {MIN_PIXEL_M:g}..{MAX_PIXEL_M:g}, at most {MAX_LUX_PIXELS} pixels in all "
-                        "(default 0.25)")
-    parser.add_argument("--bounces", type=int, default=4,
-                        help=f"light bounces counted, 0..{MAX_BOUNCES} (0 = direct light only)")
+    add_render_arguments(parser, samples=16, pixel_size=0.25, min_samples=2)     # split over two renders
     parser.add_argument("--draws", type=int, default=400,
                         help=f"Monte Carlo draws of the uncertainties, 20..{MAX_DRAWS} (default 400)")
     parser.add_argument("--flame-range", default="5,13",
@@ -73,9 +66,7 @@ def run(args):
         raise InputError(str(error)) from None
     flame_range = _flame_range(args.flame_range)
     checks.count("--draws", args.draws, 20, MAX_DRAWS)
-    checks.count("--samples", args.samples, 2, MAX_RENDER_SAMPLES)
-    checks.count("--bounces", args.bounces, 0, MAX_BOUNCES)
-    checks.in_range("--pixel-size", args.pixel_size, MIN_PIXEL_M, MAX_PIXEL_M, unit=" m")
+    check_render_arguments(args, min_samples=2)
     if args.blend is not None and not (args.blend.endswith(".blend") and os.path.isfile(args.blend)):
         raise InputError(f"--blend: no such .blend file {args.blend!r}")
     if os.path.isfile(args.out):

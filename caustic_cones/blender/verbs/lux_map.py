@@ -21,16 +21,28 @@ from ...core.stdio import captured
 from ...scene.lux import BAND_COLOURS, ISOLUX, MAX_LUX_PIXELS, MAX_PIXEL_M, MIN_PIXEL_M, THRESHOLDS, pixel_centres
 
 
-def add_arguments(parser):
-    parser.add_argument("blend", help="a scene built by `mosque` (with lamps)")
+def add_render_arguments(parser, samples, pixel_size, min_samples=1):
+    """--plane-height, --samples, --pixel-size, --bounces of a lux map render (lux-map, compare), with their
+    bounds (checked by :func:`check_render_arguments`)."""
     parser.add_argument("--plane-height", type=float, default=0.8, help="m; 0.45 seated, 0.8 standing (default)")
-    parser.add_argument("--samples", type=int, default=64,
-                        help=f"Cycles samples per pixel, 1..{MAX_RENDER_SAMPLES} (default 64)")
-    parser.add_argument("--pixel-size", type=float, default=0.1,
+    parser.add_argument("--samples", type=int, default=samples,
+                        help=f"Cycles samples per pixel, {min_samples}..{MAX_RENDER_SAMPLES} (default {samples})")
+    parser.add_argument("--pixel-size", type=float, default=pixel_size,
                         help=f"m per pixel, {MIN_PIXEL_M:g}..{MAX_PIXEL_M:g}, at most {MAX_LUX_PIXELS} pixels in all "
-                        "(default 0.1)")
+                        f"(default {pixel_size:g})")
     parser.add_argument("--bounces", type=int, default=4,
                         help=f"light bounces counted, 0..{MAX_BOUNCES} (0 = direct light only)")
+
+
+def check_render_arguments(args, min_samples=1):
+    checks.in_range("--pixel-size", args.pixel_size, MIN_PIXEL_M, MAX_PIXEL_M, unit=" m")
+    checks.count("--samples", args.samples, min_samples, MAX_RENDER_SAMPLES)
+    checks.count("--bounces", args.bounces, 0, MAX_BOUNCES)
+
+
+def add_arguments(parser):
+    parser.add_argument("blend", help="a scene built by `mosque` (with lamps)")
+    add_render_arguments(parser, samples=64, pixel_size=0.1)
     parser.add_argument("--out", default=None, help="output prefix (default: BLEND without .blend + _lux)")
 
 
@@ -76,9 +88,7 @@ def run(args):
     check_blend(args.blend)
     if not (math.isfinite(args.plane_height) and args.plane_height > 0):
         raise InputError(f"--plane-height {args.plane_height}: the plane height must be a positive number of metres")
-    checks.in_range("--pixel-size", args.pixel_size, MIN_PIXEL_M, MAX_PIXEL_M, unit=" m")
-    checks.count("--samples", args.samples, 1, MAX_RENDER_SAMPLES)
-    checks.count("--bounces", args.bounces, 0, MAX_BOUNCES)
+    check_render_arguments(args)
     prefix = args.out or (args.blend[:-len(".blend")] + f"_lux_{args.plane_height:.2f}m")
     import bpy
 
