@@ -43,6 +43,18 @@ FITTED_FOLDERS = (os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(o
                                "captures", "fits"), PROFILES)
 
 ENGINES = ("model", "cycles", "eevee")
+# A rendered map is a point sample at each pixel centre (the renders' filter is 0.01 px), the model's a pixel
+# average. The caustic ring is a few centimetres wide for a lamp near the floor and widens with the height:
+# Cycles' flux agrees with the model's within ~1 % with pixels up to 0.05 m at height 0.3 m and up to a sixth of
+# the height above (0.17 m at 1 m, 0.5 m at 3 m), where at 0.1 m and height 0.3 m it was 10 % off and at
+# 0.6 m (extent 40 m, res 64) 80 % (flat at height 0 differs by 5-11 % at any pixel up to 0.05 m).
+MIN_RENDERED_PIXEL_BOUND_M = 0.05
+RENDERED_PIXEL_PER_HEIGHT = 1 / 6
+
+
+def max_rendered_pixel(height):
+    """The coarsest pixel (m) a rendered floor map may have at a mounting height (m)."""
+    return max(MIN_RENDERED_PIXEL_BOUND_M, RENDERED_PIXEL_PER_HEIGHT * height)
 SOURCES = ("auto", "photographs", "description")
 # 4096^2 float64 pixels are 128 MB a map; the model's few working copies of it stay within a few GB of the
 # machine's 24 GB, where 8192 (four times that) would not beside a Blender render of the same size.
@@ -63,7 +75,9 @@ def add_arguments(parser):
                         help=f"floor tilt about world y in degrees, within +-{MAX_TILT_DEG:g} (default 0)")
     parser.add_argument("--extent", type=float, default=1.2, help=f"side of the square map in metres, at most {MAX_EXTENT_M:g} (default 1.2)")
     parser.add_argument("--res", type=int, default=256, help=f"pixels per side, 1..{MAX_RES} (default 256)")
-    parser.add_argument("--engine", choices=ENGINES, default="model")
+    parser.add_argument("--engine", choices=ENGINES, default="model",
+                        help=f"model (default), or a render: cycles or eevee, with pixels (extent / res) of at most "
+                        f"{MIN_RENDERED_PIXEL_BOUND_M:g} m or a sixth of the height")
     parser.add_argument("--samples", type=int, default=None, help=f"render samples (cycles/eevee), 1..{MAX_SAMPLES}")
     parser.add_argument("--profiles", default=None, help="folder of fitted profile JSON files "
                         "(default captures/fits, else the add-on's built-ins)")
@@ -85,6 +99,12 @@ def check_arguments(args):
     checks.count("--res", args.res, high=MAX_RES)
     if args.samples is not None:
         checks.count("--samples", args.samples, high=MAX_SAMPLES)
+    pixel, coarsest = args.extent / args.res, max_rendered_pixel(args.height)
+    if args.engine != "model" and pixel > coarsest:
+        raise InputError(f"--extent {args.extent:g} m over --res {args.res} is a {pixel:.3g} m pixel: --engine "
+                         f"{args.engine} samples each pixel at its centre and past {coarsest:.3g} m at height "
+                         f"{args.height:g} m steps over the caustic ring (use --res "
+                         f"{math.ceil(args.extent / coarsest)} or more)")
     if not args.out.lower().endswith(".exr"):
         raise InputError(f"--out {args.out} must name an .exr file")
 

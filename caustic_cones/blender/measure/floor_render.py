@@ -102,12 +102,14 @@ def setup_floor_scene(scene, *, extent, res, tilt_rad, engine, samples):
     camera_data = bpy.data.cameras.new("Caustic Cones floor camera")
     camera_data.type = "ORTHO"
     camera_data.ortho_scale = extent
+    distance = 50.0 + 10.0 * extent
     camera_data.clip_start = 0.001
-    camera_data.clip_end = 1000.0
+    # the floor is ``distance`` in front of the camera: a fixed 1000 m clipped it away past an extent of 95 m
+    # (a map of zeros)
+    camera_data.clip_end = 2.0 * distance
     camera_data.sensor_fit = "HORIZONTAL"
     camera = bpy.data.objects.new("Caustic Cones floor camera", camera_data)
     rotation = Euler((0.0, tilt_rad, 0.0))
-    distance = 50.0 + 10.0 * extent
     camera.location = rotation.to_matrix() @ Vector((0.0, 0.0, distance))
     camera.rotation_euler = rotation
     scene.collection.objects.link(camera)
