@@ -1070,6 +1070,34 @@ for _kind, _value, _fragment in [("non-finite", math.nan, "finite number > 0"), 
     BLENDER_CASES.append(InBlender(_kind, "the light's power property", f"power = {_value:g}", _power))
 
 
+# the settings an update callback checks: a NaN, inf or absurd entry set back (fill and height to the lamp's
+# stored profile, colour and reach to their defaults), the profile and the bundle as they were
+_SETTING_BACK = {"fill": "0.9", "height": "0.381", "flame_temperature": "1850", "eevee_cutoff_distance": "100"}
+_SETTING_WORDS = {"fill": "fill", "height": "hanging height", "flame_temperature": "flame colour temperature",
+                  "eevee_cutoff_distance": "EEVEE light reach"}
+for _setting, _source in (("fill", "PREDICTED"), ("height", "PREDICTED"), ("fill", "BUILTIN"),
+                          ("flame_temperature", "BUILTIN"), ("eevee_cutoff_distance", "BUILTIN")):
+    # Blender clamps a number past a hard min or max itself (fill 1e300 is fill 1): only a NaN slips past those,
+    # and past the soft-only ends (no max height or reach) inf and 1e300 too
+    for _value in (math.nan,) + ((math.inf, 1e300) if _setting in ("height", "eevee_cutoff_distance") else ()):
+        def _setting_case(bpy, tmp, setting=_setting, value=_value, source=_source):
+            bpy.ops.object.caustic_cone_add(power=2.0)
+            obj = bpy.context.view_layer.objects.active
+            settings = obj.data.caustic_cone
+            settings.source = source
+            state = _light_state(obj)
+
+            def run():
+                setattr(settings, setting, value)
+                assert f"{getattr(settings, setting):g}" == f"{float(_SETTING_BACK[setting]):g}"
+                return settings.status
+            return run, [_SETTING_WORDS[setting], f"set back to {_SETTING_BACK[setting]}"], state
+
+        BLENDER_CASES.append(InBlender("non-finite" if not math.isfinite(_value) else "absurd-size",
+                                       f"the light's {_setting} property",
+                                       f"{_setting} = {_value:g} ({_source.lower()} lamp)", _setting_case))
+
+
 def _ies_file(content, fragment, kind):
     def build(bpy, tmp):
         path = tmp / "lamp.ies"

@@ -21,7 +21,8 @@ import os
 
 from ...lamp_profiles import builtins as profiles
 from ...core import checks
-from ...core.colour import planckian_xy
+from ...core.checks import MAX_LENGTH_M
+from ...core.colour import KANG_RANGE_K, planckian_xy
 from ...core.errors import InputError
 from ...core.ies import read_ies
 from ...core.profile import CausticConeProfile
@@ -328,6 +329,34 @@ def _lamp_of(settings):
     return settings.lamp_fixture, settings.fill, settings.height
 
 
+# the settings an update callback checks (Blender's min/max let a NaN or an inf typed in through): a bad
+# value is set back (fill and height to the stored profile's, the others to the property's default) and
+# ``status`` says why
+_CHECKED = {"fill": lambda value: checks.fill("fill", value),
+            "height": lambda value: checks.height("hanging height", value),
+            "flame_temperature": lambda value: checks.in_range("flame colour temperature", value, *KANG_RANGE_K,
+                                                               unit=" K"),
+            "eevee_cutoff_distance": lambda value: checks.positive("EEVEE light reach", value, high=MAX_LENGTH_M,
+                                                                   unit=" m")}
+
+
+def _refused_setting(settings, names):
+    """True (and ``status`` saying why, the value back at its default) when one of ``names`` is not usable."""
+    for name in names:
+        try:
+            _CHECKED[name](getattr(settings, name))
+        except InputError as error:
+            back = settings.bl_rna.properties[name].default
+            if name in ("fill", "height") and settings.profile_json:
+                stored = getattr(get_profile(settings.id_data), name)
+                back = back if stored is None else stored
+            with _Quiet():
+                setattr(settings, name, back)
+                settings.status = f"{error}; set back to {back:g}"
+            return True
+    return False
+
+
 def reload(light):
     """Re-read the light's profile from its source (file, built-in, lamp prediction) and rebuild; raises InputError."""
     check_editable(light, _objects_of(light))
@@ -345,6 +374,8 @@ def on_source_changed(light):
     if _updating["depth"] or not light.caustic_cone.is_caustic_cone:
         return
     settings = light.caustic_cone
+    if _refused_setting(settings, ("fill", "height")):
+        return
     if settings.source == "EMBEDDED":
         return on_representation_changed(light)
     try:
@@ -384,6 +415,8 @@ def on_colour_changed(light):
     and the visible flame of a lamp model (plain values: no driver, so bake has nothing to do)."""
     if _updating["depth"] or not light.caustic_cone.is_caustic_cone:
         return
+    if _refused_setting(light.caustic_cone, ("flame_temperature",)):
+        return
     from ..lamps import models
     colour = cycles.flame_rgb(light)
     light.color = colour
@@ -396,6 +429,8 @@ def on_colour_changed(light):
 def on_representation_changed(light):
     """Update callback of the accuracy settings: rebuild both representations."""
     if _updating["depth"] or not light.caustic_cone.is_caustic_cone:
+        return
+    if _refused_setting(light.caustic_cone, ("eevee_cutoff_distance",)):
         return
     try:
         sync(light)
