@@ -554,7 +554,9 @@ def prior(configuration, rays=None, seed=SEED, quantiles=DEPTH_QUANTILES, cache=
 
     ``cache``: a folder of earlier priors, keyed by a hash of everything the trace depends on (the
     configuration's geometry and media, rays, seed, quantiles); a hit is read instead of traced, a miss is
-    traced and written there (atomically). The trace is deterministic, so a hit equals a new trace."""
+    traced and written there (atomically). The trace is deterministic, so a hit equals a new trace, and an entry
+    that cannot be read back (truncated by a full disk, edited) is a miss: traced again and rewritten, with one
+    line on stderr naming it."""
     rays = FIT_RAYS if rays is None else int(rays)
     path = None
     if cache:
@@ -567,8 +569,14 @@ def prior(configuration, rays=None, seed=SEED, quantiles=DEPTH_QUANTILES, cache=
                           "skew": SKEW_QUANTILES, "bounces": MAX_BOUNCES}, sort_keys=True, default=float)
         path = os.path.join(cache, hashlib.sha256(key.encode()).hexdigest()[:32] + ".json")
         if os.path.isfile(path):
-            with open(path, encoding="utf-8") as handle:
-                return Prior.from_dict(json.load(handle))
+            try:
+                with open(path, encoding="utf-8") as handle:
+                    return Prior.from_dict(json.load(handle))
+            except (OSError, ValueError, KeyError, TypeError, RecursionError) as error:
+                import sys
+
+                print(f"warning: the prior cache entry {path} is unreadable ({type(error).__name__}: "
+                      f"{' '.join(str(error).split())[:120]}); tracing it again", file=sys.stderr)
     result = prior_from_rays(trace(configuration, rays, seed), rays, quantiles)
     if path is not None:
         os.makedirs(cache, exist_ok=True)

@@ -190,8 +190,11 @@ class LuxEnsemble:
             stop = min(count, start + chunk)
             n = stop - start
             flame = factors["flame"][start:stop] if "flame" in terms else np.ones(n)
-            scale = np.stack([factors["profile"][key][start:stop] if "profile" in terms else np.ones(n)
-                              for key in keys], axis=1) * flame[:, None]                    # (n, G)
+            scale = np.ones((n, len(keys)))          # (n, G); a hall without lamps has G = 0 and a dark map
+            if "profile" in terms:
+                for column, key in enumerate(keys):
+                    scale[:, column] = factors["profile"][key][start:stop]
+            scale *= flame[:, None]
             raw = np.einsum("ng,ghw->nhw", scale, self.group_maps)
             smooth = np.einsum("ng,ghw->nhw", scale, self.group_smoothed)
             if "noise" in terms:

@@ -101,3 +101,24 @@ def test_the_prior_cache_returns_what_a_trace_gives_and_keys_on_the_geometry(tmp
     assert len(os.listdir(cache)) == 1
     raytrace.prior(app.configuration("flat", "high", 0.0), rays=3000, cache=cache)
     assert len(os.listdir(cache)) == 2
+
+
+@pytest.mark.parametrize("damage", [lambda text: text[:len(text) // 2], lambda text: "", lambda text: "[1, 2]",
+                                    lambda text: text.replace('"offsets"', '"offset"')])
+def test_an_unreadable_cache_entry_is_a_miss_traced_again(tmp_path, capsys, damage):
+    """A truncated (full disk) or edited entry: traced again, rewritten, one warning line naming it."""
+    configuration = load_apparatus().configuration("flat", "medium", 0.0)
+    cache = str(tmp_path / "priors")
+    traced = raytrace.prior(configuration, rays=3000, cache=cache)
+    (entry,) = [os.path.join(cache, name) for name in os.listdir(cache)]
+    with open(entry, encoding="utf-8") as handle:
+        text = handle.read()
+    with open(entry, "w", encoding="utf-8") as handle:
+        handle.write(damage(text))
+    capsys.readouterr()
+    again = raytrace.prior(configuration, rays=3000, cache=cache)
+    warning = capsys.readouterr().err.strip().splitlines()
+    assert len(warning) == 1 and entry in warning[0] and "tracing it again" in warning[0]
+    np.testing.assert_array_equal(again.intensity, traced.intensity)
+    with open(entry, encoding="utf-8") as handle:
+        assert handle.read() == text

@@ -120,3 +120,12 @@ def test_ensemble_refuses_bad_maps():
         LuxEnsemble(np.full((1, 2, 4, 4), np.nan), [{"band_key": "a"}], cells, 1.0)
     with pytest.raises(ValueError, match="no pixel"):
         LuxEnsemble(np.zeros((1, 2, 4, 4)), [{"band_key": "a"}], {"none": np.zeros((4, 4), bool)}, 1.0)
+
+
+def test_a_hall_without_lamps_has_dark_figures_with_no_uncertainty():
+    """No light group (a hall built without lamps): every figure is 0 lx, 0 % readable, with u = 0."""
+    ensemble = LuxEnsemble(np.zeros((0, 2, 8, 8)), [], {"floor": np.ones((8, 8), bool)}, 1.0)
+    result = figures([ensemble], np.random.default_rng(0), count=20)["a"]
+    for kind in ("mean", "share"):
+        assert np.all(result[kind]["value"] == 0) and np.all(result[kind]["u"] == 0)
+        assert np.all(result[kind]["low"] == 0) and np.all(result[kind]["high"] == 0)
