@@ -525,12 +525,20 @@ def _merged(points, edges, tolerance):
     return points[first], [(inverse[a], inverse[b]) for a, b in edges if inverse[a] != inverse[b]]
 
 
+def _drawn(points):
+    """The drawn points as (n, 2) floats: finite, within MAX_LENGTH_M (a NaN vertex was blamed on the walls)."""
+    points = checks.array("the drawn profile's points (r, z in metres)", points, high=MAX_LENGTH_M)
+    if points.ndim != 2 or points.shape[1] != 2 or len(points) > MAX_POINTS:
+        raise InputError(f"the drawn profile must be 2 to {MAX_POINTS} points (r, z), got shape {list(points.shape)}")
+    return points
+
+
 def ordered_chain(points, edges, tolerance=1e-6):
     """The vertices ``points`` (n, 2) joined by ``edges`` (pairs of indices) as one line, from its end on the axis
     (r within ``tolerance`` of 0; the lower one if both are) to the other: (m, 2), axis ends snapped to r = 0.
     Vertices closer than 1e-7 m are one. InputError unless the edges form one unbranched open line with an
     end on the axis."""
-    points, edges = _merged(np.asarray(points, float), edges, 1e-7)
+    points, edges = _merged(_drawn(points), edges, 1e-7)
     neighbours = {i: set() for i in range(len(points))}
     for a, b in edges:
         neighbours[int(a)].add(int(b))
@@ -575,7 +583,7 @@ def drawn_fixture_table(points, wall, bottom=None, glass_ior=None, description="
     """The ``[fixtures.NAME]`` table of a vessel drawn as one line (metres, :func:`ordered_chain` order): its whole
     half-section (:func:`split_section`), or its outer half-profile with an even glass ``wall`` and a ``bottom``
     thickness (:func:`inner_from_outer`)."""
-    outer, inner = split_section(points)
+    outer, inner = split_section(_drawn(points))
     if inner is None:
         inner = inner_from_outer(outer, wall, bottom)
     table = {"description": description, "outer": outer.tolist(), "inner": inner.tolist()}

@@ -134,8 +134,13 @@ def _render_groups(scene, names):
             for index, channel in enumerate(spec.channelnames):
                 if channel in wanted:
                     if pixels is None:
-                        pixels = np.asarray(image.read_image(format=oiio.FLOAT)).reshape(
-                            spec.height, spec.width, spec.nchannels)
+                        data = image.read_image(format=oiio.FLOAT)
+                        if data is None or np.size(data) != spec.height * spec.width * spec.nchannels:
+                            # a render cut short on a full disk: OIIO reads no pixels (it used to reach the
+                            # reshape as "cannot reshape array of size 1")
+                            raise OSError(f"lux map: the render {path} is truncated or damaged (is the disk "
+                                          f"full?): {' '.join(oiio.geterror().split())[:200]}")
+                        pixels = np.asarray(data).reshape(spec.height, spec.width, spec.nchannels)
                     found[wanted[channel]] = pixels[:, :, index].astype(np.float64)
             subimage += 1
         image.close()
