@@ -19,11 +19,16 @@ modules = [
     "hall.operators",
     "hall.lux_view",
     "night_view",
+    "menus",
 ]
 
 
 def _loaded():
     return [importlib.import_module(f"{__name__}.{name}") for name in modules]
+
+
+# The modules registered now, in order: unregister() undoes exactly these, so a second call does nothing.
+_registered = []
 
 
 def register():
@@ -36,8 +41,10 @@ def register():
         for module in reversed(done):
             module.unregister()
         raise
+    _registered[:] = done
 
 
 def unregister():
-    for module in reversed(_loaded()):
+    done, _registered[:] = list(_registered), []
+    for module in reversed(done):
         module.unregister()

@@ -2,7 +2,7 @@
 import caustic_cones
 
 CLASS_NAMES = ("OBJECT_OT_caustic_cone_add", "LIGHT_OT_caustic_cone_sync", "OBJECT_OT_caustic_cone_from_profile",
-               "DATA_PT_caustic_cone", "VIEW3D_PT_caustic_cones")
+               "DATA_PT_caustic_cone", "DATA_PT_caustic_cone_details", "VIEW3D_PT_caustic_cones")
 # Add > Light: Caustic Cone, Caustic Cone from Profile
 MENU_ENTRIES = 2
 
@@ -57,3 +57,29 @@ def test_failed_register_unwinds(blender, monkeypatch):
     else:
         raise AssertionError("register() should fail on a missing module")
     assert _registered(bpy) == [] and not hasattr(bpy.types.Light, "caustic_cone")
+
+
+def test_a_second_unregister_does_nothing(blender):
+    bpy = blender
+    menu, handlers = _menu_draw_functions(bpy), _handlers(bpy)
+    caustic_cones.register()
+    caustic_cones.unregister()
+    caustic_cones.unregister()          # e.g. a script and the Preferences both disabling it
+    assert _registered(bpy) == [] and _menu_draw_functions(bpy) == menu and _handlers(bpy) == handlers
+    caustic_cones.register()            # and it registers again as usual
+    assert _registered(bpy) == list(CLASS_NAMES) + ["CausticConeSettings"]
+    caustic_cones.unregister()
+
+
+def test_every_operator_can_be_undone(addon):
+    bpy = addon
+
+    def subclasses(cls):
+        for sub in cls.__subclasses__():
+            yield sub
+            yield from subclasses(sub)
+
+    ours = {cls.bl_idname: cls for cls in subclasses(bpy.types.Operator)
+            if cls.__module__.startswith("caustic_cones.") and cls.is_registered}
+    assert len(ours) >= 14
+    assert {name for name, cls in ours.items() if "UNDO" not in getattr(cls, "bl_options", set())} == set()

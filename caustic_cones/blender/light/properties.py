@@ -110,8 +110,9 @@ class CausticConeSettings(bpy.types.PropertyGroup):
     source: EnumProperty(name="Light Pattern From", items=SOURCE_ITEMS, default="BUILTIN", update=_source_changed,
                          description="Where the lamp's light pattern (its intensity by angle) comes from")
     builtin: EnumProperty(name="Built-in Profile", items=builtin_items, update=_source_changed,
-                          description="A light pattern fitted to photographs of one lamp (fixture, fill)")
+                          description="A light pattern fitted to the simulated photographs of one of the study's vessels (fixture, fill)")
     filepath: StringProperty(name="Profile File", subtype="FILE_PATH", update=_source_changed,
+                             options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                              description="A Caustic Cone profile (.json) or photometric (.ies) file")
     profile_json: StringProperty(name="Profile Data", options={"HIDDEN"},
                                  description="The loaded profile (JSON), so the .blend needs no external file")
@@ -191,7 +192,8 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(clas
 
 def register():
     _register_classes()
-    bpy.types.Light.caustic_cone = PointerProperty(type=CausticConeSettings)
+    bpy.types.Light.caustic_cone = PointerProperty(
+        type=CausticConeSettings, description="Caustic Cones: this light's lamp (pattern, flame, vessel)")
 
 
 def unregister():
