@@ -226,6 +226,7 @@ def write_report(folder, rows, lumens, seconds):
 
 
 def main(argv=None):
+    from ..core import checks
     from ..core.errors import InputError
     from ..lamp_profiles.predict import ProfileSet
 
@@ -235,8 +236,7 @@ def main(argv=None):
     parser.add_argument("--fits", default=None, help="fitted profiles folder (default captures/fits)")
     args = parser.parse_args(argv)
     try:
-        if not (math.isfinite(args.lumens) and args.lumens > 0):
-            raise InputError(f"--lumens must be a finite number > 0, got {args.lumens}")
+        checks.positive("--lumens", args.lumens)
         start = time.perf_counter()
         rows, maps = compute(ProfileSet.load(args.fits), args.lumens)
         seconds = time.perf_counter() - start

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core import checks
 from ..core.errors import InputError
 from ..core.images import read_image
 
@@ -87,9 +88,7 @@ def read_meta(folder):
     meta.setdefault("shot", noise.get("shot"))
     meta.setdefault("read", noise.get("read"))
     for key in ("sheet_transmittance", "gain"):
-        value = meta[key]
-        if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-            raise InputError(f"{path}: {key} = {value!r} must be a positive number")
+        checks.positive(key, meta[key], path)
     exposures = meta["exposures_s"]
     if not isinstance(exposures, list) or len(exposures) < 2 or not all(
             isinstance(t, (int, float)) and t > 0 for t in exposures):

@@ -262,9 +262,7 @@ class ProfileSet:
             raise InputError(f"no fitted profile for fixture {fixture!r} (have {', '.join(sorted(self.profiles))})")
         by_fill = self.profiles[fixture]
         fills = sorted(by_fill)
-        fill = float(fill)
-        if not math.isfinite(fill):     # NaN passes every comparison below and indexes past the fills
-            raise InputError(f"fill must be a finite number, got {fill!r}")
+        fill = checks.finite("fill", fill)     # NaN passes every comparison below and indexes past the fills
         outside = not (fills[0] - FILL_MATCH <= fill <= fills[-1] + FILL_MATCH)
         captured = captured_fill(fills, fill)
         if captured is not None:

@@ -330,8 +330,7 @@ def run(args):
     app = load_apparatus(args.apparatus)
     if not 0 < args.target_noise < 1:
         raise InputError(f"--target-noise must be in (0, 1), got {args.target_noise}")
-    if not (math.isfinite(args.budget) and args.budget > 0):
-        raise InputError(f"--budget must be a finite number of seconds > 0, got {args.budget}")
+    checks.positive("--budget", args.budget, unit=" s")
     ids = args.config or all_config_ids()
     for config_id in ids:
         parse_config_id(config_id, tuple(app.fixtures))

@@ -9,8 +9,9 @@ Text form (the `compare` verb, ``--a``/``--b``): comma-separated ``key=value`` o
 defaults, e.g. ``jar_fill=0,poly_fill=0``; ``jar=off`` / ``poly=off`` leave a kind of lamp out.
 ``to_dict``/``from_dict`` round-trip; an unknown key or a bad value is a ValueError naming it.
 """
-import math
 from dataclasses import asdict, dataclass, fields
+
+from ..core import checks
 
 FIXTURES = ("round", "cone", "flat")
 # (low, high) of every number, as the placement functions check them
@@ -42,11 +43,7 @@ class LampSetup:
             if getattr(self, name) not in FIXTURES:
                 raise ValueError(f"lamp set-up: {name} must be one of {', '.join(FIXTURES)}, got {getattr(self, name)!r}")
         for name, (low, high) in LIMITS.items():
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-                    and low <= value <= high):
-                raise ValueError(f"lamp set-up: {name} must be in [{low}, {high}], got {value!r}")
-            setattr(self, name, float(value))
+            setattr(self, name, checks.in_range(f"lamp set-up: {name}", getattr(self, name), low, high))
         if self.jar_count is not None and not (isinstance(self.jar_count, int) and self.jar_count >= 1):
             raise ValueError(f"lamp set-up: jar_count must be a whole number >= 1, got {self.jar_count!r}")
         if not (isinstance(self.poly_large, int) and self.poly_large >= 0):

@@ -9,13 +9,12 @@ prints the per-bay table and one JSON line. Method and calibration:
 :mod:`caustic_cones.blender.hall.lux_map`; uncertainty: :mod:`caustic_cones.scene.uncertainty`.
 """
 import json
-import math
 import os
 import sys
 
 from ...core import checks
 from ...core.atomic import staged_files
-from ...core.checks import MAX_BOUNCES, MAX_RENDER_SAMPLES
+from ...core.checks import HEIGHT_RANGE_M, MAX_BOUNCES, MAX_RENDER_SAMPLES
 from ...core.errors import InputError
 from ...core.stdio import captured
 from ...scene.lux import BAND_COLOURS, ISOLUX, MAX_LUX_PIXELS, MAX_PIXEL_M, MIN_PIXEL_M, THRESHOLDS, pixel_centres
@@ -86,8 +85,7 @@ def check_blend(path):
 
 def run(args):
     check_blend(args.blend)
-    if not (math.isfinite(args.plane_height) and args.plane_height > 0):
-        raise InputError(f"--plane-height {args.plane_height}: the plane height must be a positive number of metres")
+    checks.positive("--plane-height", args.plane_height, high=HEIGHT_RANGE_M[1], unit=" m")
     check_render_arguments(args)
     prefix = args.out or (args.blend[:-len(".blend")] + f"_lux_{args.plane_height:.2f}m")
     import bpy
