@@ -135,8 +135,9 @@ def vector(name, value, length=3, source=None, high=None):
     return array
 
 
-def array(name, value, source=None, high=None):
-    """A float64 array of finite numbers (any shape), each of magnitude <= ``high`` when given."""
+def array(name, value, source=None, high=None, finite=True):
+    """A float64 array of numbers (any shape): finite unless ``finite`` is False (a caller that says which
+    element is not), each of magnitude <= ``high`` when given."""
     try:
         given = np.asarray(value)
         if given.dtype.kind not in "iuf":        # strings, None, nested objects, ints past 64 bits
@@ -144,7 +145,7 @@ def array(name, value, source=None, high=None):
         result = given.astype(np.float64)
     except (TypeError, ValueError, OverflowError):
         fail(name, "an array of numbers", value, source)
-    if not np.isfinite(result).all():
+    if finite and not np.isfinite(result).all():
         bad = np.argwhere(~np.isfinite(result))[0]
         fail(name, "finite numbers", f"{result[tuple(bad)]} at {bad.tolist()}", source)
     if high is not None and result.size and np.abs(result).max() > high:

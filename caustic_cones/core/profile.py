@@ -43,6 +43,14 @@ MAX_APEX_OFFSET_M = 10.0
 MAX_SAMPLES = 1_000_000
 
 
+def _samples(key, value):
+    """One number per theta sample (NaN and inf are left to ``validate``, which says which sample)."""
+    samples = checks.array(f"profile: {key}", value, finite=False)
+    if samples.ndim != 1:
+        checks.fail(f"profile: {key}", "a list of numbers", value)
+    return samples
+
+
 @dataclass
 class CausticConeProfile:
     theta: np.ndarray
@@ -167,13 +175,10 @@ class CausticConeProfile:
                 raise ValueError(f"profile: {key} must be a list of numbers (got {type(value).__name__})")
         if not isinstance(data.get("fixture", ""), str):
             raise ValueError(f"profile: fixture must be a string, got {type(data['fixture']).__name__}")
-        try:
-            theta = np.radians(np.array(data["theta_deg"], dtype=np.float64))
-            intensity = np.array(data["intensity"], dtype=np.float64)
-            bands = {key: None if data.get(key) is None else np.array(data[key], dtype=np.float64)
-                     for key in ("intensity_low", "intensity_high")}
-        except (TypeError, ValueError, OverflowError) as error:
-            raise ValueError(f"profile: a value is not a number ({error})") from None
+        theta = np.radians(_samples("theta_deg", data["theta_deg"]))
+        intensity = _samples("intensity", data["intensity"])
+        bands = {key: None if data.get(key) is None else _samples(key, data[key])
+                 for key in ("intensity_low", "intensity_high")}
         numbers = {key: checks.number(key, data.get(key, 0.0)) for key in ("apex_offset", "source_radius")}
         optional = {key: None if data.get(key) is None else checks.number(key, data[key]) for key in ("fill", "height")}
         return cls(theta=theta, intensity=intensity, fixture=str(data.get("fixture", "")),

@@ -84,8 +84,8 @@ def test_bad_json_file_names_the_file(tmp_path):
     path.write_text("{not json")
     with pytest.raises(InputError, match="broken.json"):
         CausticConeProfile.load_json(path)
-    path.write_text(json.dumps({"theta_deg": [0, 180], "intensity": [1, "NaN"]}))
-    with pytest.raises(InputError, match="finite"):
+    path.write_text(json.dumps({"theta_deg": [0, 180], "intensity": [1, "NaN"]}))     # a string is not a number
+    with pytest.raises(InputError, match="intensity must be an array of numbers"):
         CausticConeProfile.load_json(path)
     with pytest.raises(InputError, match="cannot read"):
         CausticConeProfile.load_json(tmp_path / "absent.json")
