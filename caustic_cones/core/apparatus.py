@@ -34,7 +34,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import tomllib
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -606,18 +605,7 @@ def parse_apparatus(data, name="apparatus.toml"):
 def load_apparatus(path=None):
     """Read and validate ``captures/apparatus.toml`` (or ``path``)."""
     path = DEFAULT_PATH if path is None else os.fspath(path)
-    try:
-        data = tomllib.loads(checks.read_bounded(path, what="apparatus description").decode("utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except OSError as error:
-        raise InputError(f"{path}: cannot read the apparatus description ({error.strerror or error})") from None
-    except UnicodeDecodeError as error:
-        raise InputError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{path}: not valid TOML ({error})") from None
-    except RecursionError:
-        raise InputError(f"{path}: not valid TOML (arrays or tables nested too deep to read)") from None
+    data = checks.load_toml(path, "apparatus description")
     apparatus = parse_apparatus(data, path)
     return Apparatus(**{**apparatus.__dict__, "source": os.path.abspath(path)})
 

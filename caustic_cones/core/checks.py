@@ -161,3 +161,39 @@ def read_bounded(path, limit=MAX_READ_BYTES, what="file"):
     if len(data) > limit:
         raise InputError(f"{path}: the {what} is larger than {limit >> 20} MB (at most {limit >> 20} MB is read)")
     return data
+
+
+def load_toml(path, what="file"):
+    """The parsed TOML of ``path``; InputError naming it for every way a file can be unreadable: missing, a
+    folder, unreadable, past MAX_READ_BYTES, not UTF-8, not TOML, nested past Python's recursion limit, an
+    integer past Python's digit limit."""
+    import tomllib
+
+    return _parsed(path, what, tomllib.loads, tomllib.TOMLDecodeError, "TOML")
+
+
+def load_json(path, what="file"):
+    """The parsed JSON of ``path``; InputError naming it as :func:`load_toml` does."""
+    import json
+
+    return _parsed(path, what, json.loads, json.JSONDecodeError, "JSON")
+
+
+def _parsed(path, what, parse, decode_error, language):
+    try:
+        return parse(read_bounded(path, what=what).decode("utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except OSError as error:
+        raise InputError(f"{path}: cannot read the {what} ({error.strerror or error})") from None
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
+    except decode_error as error:
+        detail = f"{error.msg} at line {error.lineno}" if hasattr(error, "lineno") else str(error)
+        raise InputError(f"{path}: not valid {language} ({detail})") from None
+    except RecursionError:
+        raise InputError(f"{path}: not valid {language} (nested too deeply to read)") from None
+    except InputError:
+        raise
+    except ValueError as error:          # Python's limit on the digits of an integer
+        raise InputError(f"{path}: not a readable {what} ({error})") from None

@@ -194,20 +194,7 @@ class CausticConeProfile:
 
         A file is a lamp to light a scene with, so one that emits nothing (every intensity 0) is refused
         too; a profile built in memory may be dark (``scaled(0)``)."""
-        try:
-            data = json.loads(checks.read_bounded(path, what="profile").decode("utf-8"))
-        except OSError as error:
-            raise InputError(f"{path}: cannot read profile ({error.strerror or error})") from None
-        except UnicodeDecodeError as error:
-            raise InputError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
-        except json.JSONDecodeError as error:
-            raise InputError(f"{path}: not valid JSON ({error.msg} at line {error.lineno})") from None
-        except RecursionError:
-            raise InputError(f"{path}: not valid JSON (nested too deeply)") from None
-        except InputError:
-            raise
-        except ValueError as error:      # Python's limit on the digits of an integer
-            raise InputError(f"{path}: not a readable profile ({error})") from None
+        data = checks.load_json(path, "profile")
         try:
             profile = cls.from_dict(data)
         except ValueError as error:

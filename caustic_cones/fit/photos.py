@@ -13,7 +13,6 @@ import glob
 import math
 import os
 import re
-import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,15 +59,7 @@ def read_meta(folder):
     path = os.path.join(folder, "meta.toml")
     if not os.path.isfile(path):
         raise InputError(f"{path}: meta.toml is missing")
-    try:
-        with open(path, "rb") as handle:
-            raw = tomllib.load(handle)
-    except UnicodeDecodeError as error:
-        raise InputError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{path}: not valid TOML ({error})") from None
-    except OSError as error:
-        raise InputError(f"{path}: cannot read meta.toml ({error.strerror or error})") from None
+    raw = checks.load_toml(path, "meta.toml")
     meta = {
         "fixture": _meta_value(raw, "fixture", ("fixture",), path),
         "fill": _meta_value(raw, "fill", ("fill", "fill_level"), path),

@@ -197,18 +197,7 @@ class FlickerAnalysis:
 
 
 def read_json(path):
-    try:
-        return json.loads(checks.read_bounded(path, what="JSON file").decode("utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except RecursionError:
-        raise InputError(f"{path}: not JSON (nested too deeply)") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise InputError(f"{path}: not JSON ({error})") from None
-    except InputError:
-        raise
-    except ValueError as error:     # Python's limit on an integer's digits
-        raise InputError(f"{path}: not a readable JSON file ({error})") from None
+    return checks.load_json(path, "JSON file")
 
 
 def write_json_atomic(path, data):

@@ -205,7 +205,7 @@ for _name in ("truncated", "binary", "a JSON list", "intensities 1e300", "all in
 
 def _missing_profile(tmp):
     path = tmp / "absent.json"
-    return ["bench", "--quick", "--profile", path, "--out", tmp / "bench"], [str(path), "cannot read"]
+    return ["bench", "--quick", "--profile", path, "--out", tmp / "bench"], [str(path), "no such file"]
 
 
 case(Cli("missing", "bench --profile", "the bench's profile: no such file", _missing_profile, needs=BENCH_TRUTH))
@@ -678,9 +678,9 @@ def _analysis_with(**changes):
 
 
 for _kind, _name, _content, _args, _fragments in [
-        ("truncated", "analysis truncated", lambda: _analysis_bytes()[:1000], [], ["{path}", "not JSON"]),
-        ("empty", "analysis empty", b"", [], ["{path}", "not JSON"]),
-        ("binary", "analysis binary", binary_bytes(), [], ["{path}", "not JSON"]),
+        ("truncated", "analysis truncated", lambda: _analysis_bytes()[:1000], [], ["{path}", "not valid JSON"]),
+        ("empty", "analysis empty", b"", [], ["{path}", "not valid JSON"]),
+        ("binary", "analysis binary", binary_bytes(), [], ["{path}", "not a UTF-8 text file"]),
         ("wrong-type", "analysis a list", b"[1, 2, 3]", [], ["{path}", "kind"]),
         ("wrong-type", "analysis of another kind", _analysis_with(kind="caustic_cones.profile"), [], ["{path}", "kind"]),
         ("non-finite", "analysis fps NaN", _analysis_with(fps=math.nan), [], ["{path}", "fps"]),

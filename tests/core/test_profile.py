@@ -87,5 +87,5 @@ def test_bad_json_file_names_the_file(tmp_path):
     path.write_text(json.dumps({"theta_deg": [0, 180], "intensity": [1, "NaN"]}))     # a string is not a number
     with pytest.raises(InputError, match="intensity must be an array of numbers"):
         CausticConeProfile.load_json(path)
-    with pytest.raises(InputError, match="cannot read"):
+    with pytest.raises(InputError, match="absent.json: no such file"):
         CausticConeProfile.load_json(tmp_path / "absent.json")

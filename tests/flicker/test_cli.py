@@ -77,7 +77,7 @@ def test_bad_videos(case, message, tmp_path, capsys):
 def test_bad_synthesis_input(tmp_path, capsys):
     (tmp_path / "x.json").write_text("{\"kind\": \"something\"}")
     (tmp_path / "y.json").write_text("not json")
-    for name, message in (("x.json", "kind"), ("y.json", "not JSON"), ("z.json", "no such file")):
+    for name, message in (("x.json", "kind"), ("y.json", "not valid JSON"), ("z.json", "no such file")):
         assert main(["flicker", "synthesize", str(tmp_path / name), "--out", str(tmp_path / "o.json")]) == 2
         err = capsys.readouterr().err
         assert message in err and err.count("\n") == 1
