@@ -177,15 +177,13 @@ class FlickerAnalysis:
             if name not in data["series"]:
                 raise InputError(f"flicker analysis: missing key 'series.{name}'")
             values = data["series"][name]
-            if not (isinstance(values, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                     for v in values)):
+            if not isinstance(values, list):
                 raise InputError(f"flicker analysis: key 'series.{name}' must be a list of numbers")
-            if not np.isfinite(values).all():
-                raise InputError(f"flicker analysis: key 'series.{name}' holds NaN or infinite values")
-        if not isinstance(data["fps"], (int, float)) or isinstance(data["fps"], bool):
-            raise InputError(f"flicker analysis: key 'fps' must be a number, got {data['fps']!r}")
-        return cls(fps=float(data["fps"]), source=str(data.get("source", "")),
-                   frames_without_flame=int(data.get("frames_without_flame", 0)),
+            # pixels and relative brightness: a million is past any frame
+            checks.array(f"flicker analysis: series.{name}", values, high=1e6)
+        return cls(fps=checks.number("flicker analysis: fps", data["fps"]), source=str(data.get("source", "")),
+                   frames_without_flame=checks.count("flicker analysis: frames_without_flame",
+                                                     data.get("frames_without_flame", 0), low=0),
                    spectra=dict(data["spectra"]), **{name: data["series"][name] for name in CHANNELS})
 
     def save_json(self, path):
