@@ -582,20 +582,25 @@ def parse_apparatus(data, name="apparatus.toml"):
         "marker_dictionary": rd.string(f"{pr}.markers.dictionary"),
         "marker_side": rd.number(f"{pr}.markers.side", positive=True),
     }
+    dictionary = photo_rig["marker_dictionary"]
+    if dictionary not in ("DICT_4X4_50", "DICT_4X4_100", "DICT_4X4_250", "DICT_4X4_1000"):
+        raise InputError(f"{name}: {pr}.markers.dictionary must be a DICT_4X4_* ArUco dictionary")
     ids = rd._get(f"{pr}.markers.ids")
-    if not isinstance(ids, list) or not all(isinstance(i, int) and not isinstance(i, bool) and i >= 0 for i in ids):
+    if not isinstance(ids, list) or not 1 <= len(ids) <= MAX_LIST:
         raise InputError(f"{name}: {pr}.markers.ids must be a list of non-negative integers")
+    markers = int(dictionary.rsplit("_", 1)[1])       # the dictionary's markers are ids 0 .. markers - 1
+    ids = [checks.count(f"{pr}.markers.ids[{i}]", v, 0, markers - 1, name) for i, v in enumerate(ids)]
     centers = rd._get(f"{pr}.markers.centers")
     if not isinstance(centers, list) or len(centers) != len(ids):
         raise InputError(f"{name}: {pr}.markers.centers must list one [x, y] per id")
+    half = floor_map["extent"] / 2          # the markers are printed on the sheet: inside the floor map
     for i, c in enumerate(centers):
-        if (not isinstance(c, list) or len(c) != 2
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in c)):
+        if not isinstance(c, list) or len(c) != 2:
             raise InputError(f"{name}: {pr}.markers.centers[{i}] must be [x, y] numbers")
-    photo_rig["marker_ids"] = list(ids)
+        for j, v in enumerate(c):
+            checks.in_range(f"{pr}.markers.centers[{i}][{j}]", v, -half, half, name, unit=" m")
+    photo_rig["marker_ids"] = ids
     photo_rig["marker_centers"] = [[float(v) for v in c] for c in centers]
-    if photo_rig["marker_dictionary"] not in ("DICT_4X4_50", "DICT_4X4_100", "DICT_4X4_250", "DICT_4X4_1000"):
-        raise InputError(f"{name}: {pr}.markers.dictionary must be a DICT_4X4_* ArUco dictionary")
     flame_video = {"fps": rd.number("flame_video.fps", positive=True, high=1000.0),
                    "seconds": rd.number("flame_video.seconds", positive=True, high=600.0),
                    "image_size": rd.counts("flame_video.image_size", 2, MAX_IMAGE_SIDE)}

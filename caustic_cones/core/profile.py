@@ -108,8 +108,10 @@ class CausticConeProfile:
             checks.height("profile: height", self.height)
         for name in ("intensity_low", "intensity_high"):
             band = getattr(self, name)
-            if band is not None and (band.shape != intensity.shape or not np.isfinite(band).all()):
-                raise ValueError(f"profile: {name} must be finite with one value per theta sample")
+            if band is not None and (band.shape != intensity.shape or not np.isfinite(band).all()
+                                     or (band < 0).any() or (band > MAX_INTENSITY).any()):
+                raise ValueError(f"profile: {name} must be finite with one value per theta sample, each in "
+                                 f"[0, {MAX_INTENSITY:g}] W/sr per W")
         if self.intensity_low is not None and self.intensity_high is not None:
             if (self.intensity_low > self.intensity_high).any():
                 raise ValueError("profile: intensity_low exceeds intensity_high")

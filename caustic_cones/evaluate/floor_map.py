@@ -114,7 +114,7 @@ def _apparatus(args):
     from ..core.apparatus import load_apparatus
 
     if args.apparatus is not None:
-        if not os.path.isfile(args.apparatus):
+        if not os.path.exists(args.apparatus):
             raise InputError(f"--apparatus {args.apparatus}: no such file")
         return load_apparatus(args.apparatus)
     return _fitted_from(args)

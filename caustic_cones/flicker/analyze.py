@@ -36,6 +36,7 @@ from .video import open_video
 CHANNELS = ("brightness", "height_px", "width_px", "lean_px")
 MAX_MISSING_FRACTION = 0.02
 MIN_FRAMES = 64
+MAX_FRAMES = 10 ** 9        # frames of one video: a day at 10 000 fps
 
 
 def measure_frame(image):
@@ -183,7 +184,7 @@ class FlickerAnalysis:
             checks.array(f"flicker analysis: series.{name}", values, high=1e6)
         return cls(fps=checks.number("flicker analysis: fps", data["fps"]), source=str(data.get("source", "")),
                    frames_without_flame=checks.count("flicker analysis: frames_without_flame",
-                                                     data.get("frames_without_flame", 0), low=0),
+                                                     data.get("frames_without_flame", 0), 0, MAX_FRAMES),
                    spectra=dict(data["spectra"]), **{name: data["series"][name] for name in CHANNELS})
 
     def save_json(self, path):

@@ -909,6 +909,424 @@ for _kind, _name, _call, _fragment in [
              _on_ring_profile("lamp_profiles.near_field.coaxial", _call, _fragment)))
 
 
+# --- every number of every file format, systematically -----------------------------------------------------------
+# The attacker's grid: each numeric key of each format given each kind of bad value. A JSON or TOML writer
+# cannot write an integer past Python's digit limit, so integers go in as placeholders replaced in the text.
+
+BIG_INTEGER = "9" * 401         # past the float range: float() overflows
+HUGE_INTEGER = "9" * 5001       # past Python's limit on the digits int() reads from text
+BAD_VALUES = {                  # name -> (kind, value as the writers take it)
+    "NaN": ("non-finite", math.nan),
+    "inf": ("non-finite", math.inf),
+    "-inf": ("non-finite", -math.inf),
+    "1e300": ("absurd-size", 1e300),
+    "-1e300": ("absurd-size", -1e300),
+    "-1": ("out-of-range", -1.0),
+    "a string": ("wrong-type", "12"),
+    "a list": ("wrong-type", [1.0]),
+    "an object": ("wrong-type", {"value": 1.0}),
+    "true": ("wrong-type", True),
+    "401 digits": ("absurd-size", "@@BIG@@"),
+}
+
+
+def _with_integers(text):
+    return text.replace('"@@BIG@@"', BIG_INTEGER).replace('"@@HUGE@@"', HUGE_INTEGER)
+
+
+def _json_text(data):
+    return _with_integers(json.dumps(data)).encode()
+
+
+def _toml_text(data):
+    import tomli_w
+
+    return _with_integers(tomli_w.dumps(data)).encode()
+
+
+def _set(data, path, value):
+    """``data`` (nested dicts and lists) with the leaf at ``path`` (keys and indices) replaced."""
+    import copy
+
+    data = copy.deepcopy(data)
+    node = data
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = value
+    return data
+
+
+def _dotted(path):
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+# a profile's scalars: each bad value refused naming the key (an apex 1 m above the flame is a lamp)
+for _key in ("apex_offset", "source_radius", "fill", "height"):
+    for _value_name, (_kind, _value) in BAD_VALUES.items():
+        if (_key, _value_name) == ("apex_offset", "-1"):
+            continue
+
+        def _profile_scalar(tmp, key=_key, value=_value):
+            from caustic_cones.core.profile import CausticConeProfile
+
+            path = tmp / "profile.json"
+            path.write_bytes(_json_text(_set(good_profile_dict(), [key], value)))
+            return (lambda: CausticConeProfile.load_json(path)), [str(path), key]
+
+        case(Api(_kind, "CausticConeProfile.load_json", f"{_key} {_value_name}", _profile_scalar))
+
+
+def _profile_with_bands():
+    data = good_profile_dict()
+    data["intensity_low"] = [0.9 * v for v in data["intensity"]]
+    data["intensity_high"] = [1.1 * v for v in data["intensity"]]
+    return data
+
+
+# a profile's sample arrays: one bad sample, or the whole key of the wrong kind
+for _key in ("theta_deg", "intensity", "intensity_low", "intensity_high"):
+    for _value_name in ("NaN", "inf", "1e300", "a string", "a list", "an object", "401 digits"):
+        def _profile_sample(tmp, key=_key, value=BAD_VALUES[_value_name][1]):
+            from caustic_cones.core.profile import CausticConeProfile
+
+            path = tmp / "profile.json"
+            path.write_bytes(_json_text(_set(_profile_with_bands(), [key, 2], value)))
+            return (lambda: CausticConeProfile.load_json(path)), [str(path), key.replace("_deg", "")]
+
+        case(Api(BAD_VALUES[_value_name][0], "CausticConeProfile.load_json", f"{_key}[2] {_value_name}",
+                 _profile_sample))
+    for _value_name, _value in (("a string", "0, 1, 2"), ("an object", {"0": 1.0}), ("a number", 1.0),
+                                ("true", True), ("empty", [])):
+        def _profile_array(tmp, key=_key, value=_value):
+            from caustic_cones.core.profile import CausticConeProfile
+
+            path = tmp / "profile.json"
+            path.write_bytes(_json_text(_set(_profile_with_bands(), [key], value)))
+            return (lambda: CausticConeProfile.load_json(path)), [str(path), key.replace("_deg", "")]
+
+        case(Api("wrong-type" if _value_name != "empty" else "empty", "CausticConeProfile.load_json",
+                 f"{_key} {_value_name}", _profile_array))
+
+
+def _huge_integer_profile(tmp):
+    from caustic_cones.core.profile import CausticConeProfile
+
+    path = tmp / "profile.json"
+    path.write_bytes(_json_text(_set(good_profile_dict(), ["apex_offset"], "@@HUGE@@")))
+    return (lambda: CausticConeProfile.load_json(path)), [str(path), "digits"]
+
+
+case(Api("absurd-size", "CausticConeProfile.load_json", "apex_offset of 5001 digits", _huge_integer_profile))
+
+
+# a fitted profile's provenance, as `floor-map --profiles` reads it: every number prediction uses
+FIT = os.path.join(inputs.ROOT, "captures", "fits", "round-medium.json")     # a fit with every key: warp too
+
+
+def _fit_provenance():
+    with open(FIT, encoding="utf-8") as stream:
+        return json.load(stream)
+
+
+_SCALAR_VALUES = ("NaN", "inf", "1e300", "-1e300", "a string", "a list", "an object", "true", "401 digits")
+_ELEMENT_VALUES = ("NaN", "inf", "1e300", "a string", "a list", "an object")
+FIT_DAMAGE = []       # (kind, name, path of keys, value, fragment the message names)
+for _path, _bad in ((("heights_m",), ("-1", "11")), (("apex_depth", "theta_deg"), ("-1", "200")),
+                    (("apex_depth", "offset_m"), ()), (("apex_depth", "skew_m"), ("1e3",)),
+                    (("ray_optics", "correction", "theta_deg"), ("-1", "200")),
+                    (("ray_optics", "correction", "factor"), ("-1",))):
+    key = "provenance." + ".".join(_path)
+    for _value_name in ("a string", "an object", "a number"):
+        FIT_DAMAGE.append(("wrong-type", f"{key} {_value_name}", _path,
+                           {"a string": "12", "an object": {"a": 1}, "a number": 3.0}[_value_name], key))
+    _cell = (1, 0) if _path[-1] in ("offset_m", "skew_m") else (1,)
+    for _value_name in _ELEMENT_VALUES + _bad:
+        _value = BAD_VALUES[_value_name][1] if _value_name in BAD_VALUES else float(_value_name)
+        FIT_DAMAGE.append((BAD_VALUES.get(_value_name, ("out-of-range",))[0], f"{key}[1] {_value_name}",
+                           _path + _cell, _value, key))
+    if _path != ("heights_m",):         # any number of heights is a list of heights
+        FIT_DAMAGE.append(("corrupt", f"{key} one short", _path, "SHORTER", key.rsplit(".", 1)[0]))
+for _path in (("apex_depth",), ("ray_optics",), ("ray_optics", "correction"), ("ray_optics", "warp")):
+    for _value_name, _value in (("a string", "fitted"), ("a list", [1, 2]), ("a number", 3.0), ("true", True)):
+        FIT_DAMAGE.append(("wrong-type", f"provenance.{'.'.join(_path)} {_value_name}", _path, _value,
+                           "provenance." + ".".join(_path)))
+for _key, _extra in (("shift_m", ("2",)), ("spread", ("0", "-1", "1e3"))):
+    for _value_name in _SCALAR_VALUES + _extra:
+        _value = BAD_VALUES[_value_name][1] if _value_name in BAD_VALUES else float(_value_name)
+        FIT_DAMAGE.append((BAD_VALUES.get(_value_name, ("out-of-range",))[0],
+                           f"provenance.ray_optics.warp.{_key} {_value_name}", ("ray_optics", "warp", _key), _value,
+                           f"provenance.ray_optics.warp.{_key}"))
+
+
+def _damaged_fit(path_of_keys, value):
+    data = _fit_provenance()
+    node = data["provenance"]
+    for part in path_of_keys[:-1]:
+        node = node[part]
+    if value == "SHORTER":
+        node[path_of_keys[-1]] = node[path_of_keys[-1]][:-1]
+    else:
+        node[path_of_keys[-1]] = value
+    return _json_text(data)
+
+
+for _kind, _name, _path, _value, _fragment in FIT_DAMAGE:
+    def _fit_case(tmp, path=_path, value=_value, fragment=_fragment):
+        folder = Path(inputs.profile_folder(str(tmp / "profiles")))
+        bad = folder / "round-0.5.json"          # the fit of round at fill 0.5 beside the synthetic ones
+        bad.write_bytes(_damaged_fit(path, value))
+        return (["floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.3", "--res", "8",
+                 "--profiles", folder, "--out", tmp / "map.exr"], [str(bad), fragment])
+
+    case(Cli(_kind, "floor-map --profiles (a fit's provenance)", _name, _fit_case, needs=FIT))
+
+
+def _two_fits_of_one_fill(tmp):
+    folder = Path(inputs.profile_folder(str(tmp / "profiles")))
+    (folder / "round-high-again.json").write_bytes((folder / "round-0.9.json").read_bytes())
+    return (["floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.3", "--res", "8",
+             "--profiles", folder, "--out", tmp / "map.exr"],
+            [str(folder / "round-0.9.json"), str(folder / "round-high-again.json"), "both fits of 'round'"])
+
+
+case(Cli("corrupt", "floor-map --profiles", "two fits of one fixture and fill", _two_fits_of_one_fill))
+
+
+# the apparatus description: every number it holds
+def _apparatus_data():
+    import tomllib
+
+    from caustic_cones.core.apparatus import DEFAULT_PATH
+
+    with open(DEFAULT_PATH, "rb") as stream:
+        return tomllib.load(stream)
+
+
+def _numeric_leaves(node, path=()):
+    """Paths (keys and indices) of every number in a parsed TOML (lists of numbers included)."""
+    if isinstance(node, dict):
+        for key, value in node.items():
+            yield from _numeric_leaves(value, path + (key,))
+    elif isinstance(node, list):
+        for index, value in enumerate(node):
+            yield from _numeric_leaves(value, path + (index,))
+    elif isinstance(node, (int, float)) and not isinstance(node, bool):
+        yield path
+
+
+APPARATUS_LEAVES = list(_numeric_leaves(_apparatus_data()))
+for _path in APPARATUS_LEAVES:
+    for _value_name in ("NaN", "inf", "-inf", "1e300", "-1", "a string", "a list", "true", "401 digits"):
+        def _apparatus_number(tmp, path=_path, value=BAD_VALUES[_value_name][1]):
+            from caustic_cones.core.apparatus import load_apparatus
+
+            file = tmp / "apparatus.toml"
+            file.write_bytes(_toml_text(_set(_apparatus_data(), list(path), value)))
+            fragment = _dotted(path if isinstance(path[-1], str) else path[:-1])
+            return (lambda: load_apparatus(file)), [str(file), fragment]
+
+        case(Api(BAD_VALUES[_value_name][0], "load_apparatus (every number)", f"{_dotted(_path)} {_value_name}",
+                 _apparatus_number))
+
+
+def _apparatus_text_case(text_of, fragment):
+    def build(tmp):
+        from caustic_cones.core.apparatus import load_apparatus
+
+        file = tmp / "apparatus.toml"
+        file.write_bytes(text_of())
+        return (lambda: load_apparatus(file)), [str(file), fragment]
+    return build
+
+
+for _kind, _name, _text_of, _fragment in [
+        ("absurd-size", "glass_ior of 5001 digits",
+         lambda: _toml_text(_set(_apparatus_data(), ["materials", "glass_ior"], "@@HUGE@@")), "digits"),
+        ("absurd-size", "an array nested 5000 deep", lambda: apparatus_text().encode() + b"\nx = " + nested(5000).encode(),
+         "nested too deeply"),
+        ("absurd-size", "an inline table nested 5000 deep",
+         lambda: apparatus_text().encode() + b"\nx = " + b"{a = " * 5000 + b"1" + b"}" * 5000, "nested too deeply"),
+        ("corrupt", "[fixtures.round] with its own outer and inner",
+         lambda: _toml_text(_set(_set(_apparatus_data(), ["fixtures", "round", "outer"], [[0, 0], [0.05, 0.1]]),
+                                 ["fixtures", "round", "inner"], [[0, 0.004], [0.045, 0.1]])), "both a drawing"),
+        ("corrupt", "outer = 5 in a shorthand fixture",
+         lambda: _toml_text(_set(_apparatus_data(), ["fixtures", "flat", "outer"], 5)), "both a drawing"),
+        ("corrupt", "an unknown key in a shorthand fixture",
+         lambda: _toml_text(_set(_apparatus_data(), ["fixtures", "cone", "colour"], "amber")), "unknown key 'colour'"),
+        ("out-of-range", "glass_ior 1e300 (a black map)",
+         lambda: _toml_text(_set(_apparatus_data(), ["materials", "glass_ior"], 1e300)), "materials.glass_ior"),
+        ("out-of-range", "a fixture's glass_ior 5",
+         lambda: _toml_text(_set(_apparatus_data(), ["fixtures", "round", "glass_ior"], 5.0)),
+         "fixtures.round.glass_ior"),
+        ("absurd-size", "floor_map.resolution 100000",
+         lambda: _toml_text(_set(_apparatus_data(), ["floor_map", "resolution"], 100000)), "floor_map.resolution"),
+        ("wrong-type", "floor_map.resolution 256.5",
+         lambda: _toml_text(_set(_apparatus_data(), ["floor_map", "resolution"], 256.5)), "floor_map.resolution"),
+        ("absurd-size", "a marker id of 401 digits",
+         lambda: _toml_text(_set(_apparatus_data(), ["photo_rig", "markers", "ids", 0], "@@BIG@@")),
+         "photo_rig.markers.ids")]:
+    case(Api(_kind, "load_apparatus", _name, _apparatus_text_case(_text_of, _fragment)))
+
+
+# a drawn vessel's points
+def _drawn_vessel(outer=None, inner=None):
+    data = _apparatus_data()
+    data["fixtures"]["drawn"] = {"outer": outer or [[0, 0], [0.04, 0], [0.045, 0.06], [0.03, 0.1]],
+                                 "inner": inner or [[0, 0.004], [0.037, 0.004], [0.041, 0.06], [0.027, 0.1]]}
+    return data
+
+
+for _side in ("outer", "inner"):
+    for _value_name in ("NaN", "inf", "1e300", "a string", "a list", "an object", "true", "401 digits"):
+        def _drawn_point(tmp, side=_side, value=BAD_VALUES[_value_name][1]):
+            from caustic_cones.core.apparatus import load_apparatus
+
+            data = _drawn_vessel()
+            data["fixtures"]["drawn"][side][2][1] = value
+            file = tmp / "apparatus.toml"
+            file.write_bytes(_toml_text(data))
+            return (lambda: load_apparatus(file)), [str(file), f"fixtures.drawn.{side}[2]"]
+
+        case(Api(BAD_VALUES[_value_name][0], "load_apparatus (a drawn vessel)", f"{_side}[2] z {_value_name}",
+                 _drawn_point))
+    for _name, _points, _fragment in (("a point of 3 numbers", [[0, 0], [0.04, 0, 1], [0.04, 0.1]], f"{_side}[1]"),
+                                      ("a bare number", [[0, 0], 0.04, [0.04, 0.1]], f"{_side}[1]"),
+                                      ("one point", [[0, 0]], _side),
+                                      ("20001 points", [[0, 0]] + [[0.04, k * 1e-5] for k in range(20000)], _side)):
+        def _drawn_list(tmp, side=_side, points=_points, fragment=_fragment):
+            from caustic_cones.core.apparatus import load_apparatus
+
+            data = _drawn_vessel()
+            data["fixtures"]["drawn"][side] = points
+            file = tmp / "apparatus.toml"
+            file.write_bytes(_toml_text(data))
+            return (lambda: load_apparatus(file)), [str(file), f"fixtures.drawn.{fragment}"]
+
+        case(Api("absurd-size" if "20001" in _name else "wrong-type", "load_apparatus (a drawn vessel)",
+                 f"{_side} {_name}", _drawn_list))
+
+
+def _ten_thousand_point_vessel(tmp):
+    def check():
+        import time
+
+        from caustic_cones.core.apparatus import load_apparatus
+
+        t = np.linspace(0, 1, 10000)
+        outer = np.c_[np.r_[0.0, 0.03 + 0.002 * np.sin(20 * t[1:])], 0.1 * t]
+        inner = np.c_[np.r_[0.0, outer[1:, 0] - 0.005], 0.004 + 0.096 * t]
+        file = tmp / "apparatus.toml"
+        file.write_bytes(_toml_text(_drawn_vessel(outer.tolist(), inner.tolist())))
+        start = time.perf_counter()
+        apparatus = load_apparatus(file)
+        assert time.perf_counter() - start < 30          # the O(n^2) check took hours at 10 000 points
+        assert "drawn" in apparatus.fixtures
+    return check
+
+
+case(Answers("odd-but-valid", "load_apparatus (a drawn vessel)", "10 000 points per wall: checked and kept",
+             _ten_thousand_point_vessel))
+
+
+def _drawn_round_is_described(tmp):
+    """A --apparatus drawing the photographed fixture otherwise: the map is that description's, and says so."""
+    def check():
+        import contextlib
+        import io
+
+        from caustic_cones.cli import main
+
+        data = _drawn_vessel()
+        data["fixtures"]["round"] = data["fixtures"].pop("drawn")
+        (tmp / "mine").mkdir()
+        file = tmp / "mine" / "apparatus.toml"      # not beside the fits (that would be the one they were made of)
+        file.write_bytes(_toml_text(data))
+        folder = inputs.profile_folder(str(tmp / "profiles"))
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            assert main(["floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.3", "--res", "16",
+                         "--apparatus", str(file), "--profiles", folder, "--out", str(tmp / "map.exr")]) == 0
+        assert json.loads(out.getvalue().strip().splitlines()[-1])["source"] == "description"
+    return check
+
+
+case(Answers("odd-but-valid", "floor-map --apparatus", "the photographed round drawn otherwise: answered by the "
+             "drawing (source description)", _drawn_round_is_described))
+
+
+# the flicker analysis: its numbers
+for _path, _values in ((("fps",), ("NaN", "inf", "1e300", "-1", "a string", "a list", "true", "401 digits")),
+                       (("frames_without_flame",), ("-1", "a string", "a list", "true", "401 digits")),
+                       (("series", "brightness", 3), ("NaN", "inf", "1e300", "a string", "a list", "401 digits")),
+                       (("series", "height_px", 3), ("NaN", "1e300", "a string", "401 digits")),
+                       (("series", "lean_px"), ("a string", "an object", "true"))):
+    for _value_name in _values:
+        def _analysis_number(tmp, path=_path, value=BAD_VALUES[_value_name][1]):
+            file = tmp / "analysis.json"
+            file.write_bytes(_json_text(_set(analysis_dict(), list(path), value)))
+            name = ".".join(p for p in path if isinstance(p, str))
+            return (["flicker", "synthesize", file, "--out", tmp / "series.json"], [str(file), name])
+
+        case(Cli(BAD_VALUES[_value_name][0], "flicker synthesize (the analysis' numbers)",
+                 f"{_dotted(_path)} {_value_name}", _analysis_number))
+
+
+def _read_of_dev_zero(argv_of, fragment):
+    def build(tmp):
+        if not os.path.exists("/dev/zero"):
+            import pytest
+
+            pytest.skip("no /dev/zero")
+        return argv_of(tmp), ["/dev/zero", fragment]
+    return build
+
+
+case(Cli("absurd-size", "flicker synthesize", "the analysis is /dev/zero",
+         _read_of_dev_zero(lambda tmp: ["flicker", "synthesize", "/dev/zero", "--out", tmp / "s.json"], "larger than")))
+case(Cli("absurd-size", "bench --profile", "the profile is /dev/zero",
+         _read_of_dev_zero(lambda tmp: ["bench", "--quick", "--profile", "/dev/zero", "--out", tmp / "b"], "larger than"),
+         needs=BENCH_TRUTH))
+case(Cli("absurd-size", "floor-map --apparatus", "the apparatus is /dev/zero",
+         _read_of_dev_zero(lambda tmp: ["floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.3",
+                                        "--apparatus", "/dev/zero", "--out", tmp / "m.exr"], "larger than")))
+
+
+# every bounded size and every number of the verbs' flags, at and past its bounds
+_FLAG_CASES = [
+    ("floor-map", "--extent", ["1e300", "1001", "-1e300"]),
+    ("floor-map", "--height", ["-inf", "10.5", "1e300"]),
+    ("floor-map", "--fill", ["-inf", "1e300"]),
+    ("floor-map", "--tilt", ["89.5", "-90", "1e300"]),
+    ("floor-map", "--res", ["4097", "99999999999999999999", "-1"]),
+    ("floor-map", "--samples", ["65537", "-1", "99999999999999999999"]),
+    ("flicker synthesize", "--count", ["-1", "8193", "1000000000"]),
+    ("flicker synthesize", "--frames", ["-1", "33554433", "99999999999999999999"]),
+    ("flicker synthesize", "--seed", ["-1", "4294967296", "99999999999999999999"]),
+    ("rig", "--seed", ["-1", "42949", "100000000000000000000000"]),
+    ("rig", "--budget", ["nan", "inf", "0", "-1"]),
+]
+for _verb, _flag, _values in _FLAG_CASES:
+    for _value in _values:
+        def _flag_case(tmp, verb=_verb, flag=_flag, value=_value):
+            if verb == "floor-map":
+                argv = ["floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.3", "--res", "8",
+                        "--out", tmp / "map.exr"]
+            elif verb == "rig":
+                argv = ["rig", "--config", "round-high-fifteen_inch", "--out", tmp / "captures"]
+            else:
+                file = tmp / "analysis.json"
+                file.write_text(json.dumps(analysis_dict()))
+                argv = ["flicker", "synthesize", file, "--out", tmp / "series.npz"]
+            return [*argv, f"{flag}={value}"], [flag]
+
+        _kind = ("non-finite" if _value.lstrip("-") in ("inf", "nan") else
+                 "absurd-size" if len(_value.lstrip("-")) > 8 or "e300" in _value else "out-of-range")
+        case(Cli(_kind, _verb, f"{_flag} {_value}", _flag_case))
+
+
 # --- the Blender verbs ------------------------------------------------------------------------------------------
 
 for _kind, _args, _fragment in [
