@@ -151,6 +151,11 @@ PROFILE_DAMAGE = {
     "apex offset NaN": ("non-finite", _profile_edit(apex_offset=math.nan), "apex_offset"),
     "band NaN": ("non-finite", _profile_edit(intensity_low=[math.nan] * _N), "intensity_low"),
     "nested 100000 deep": ("absurd-size", nested(100000).encode(), "not valid JSON"),
+    "apex offset of 401 digits": ("absurd-size", _profile_edit(apex_offset="@@").replace(b'"@@"', b"9" * 401),
+                                  "apex_offset must be a number within the float range"),
+    "apex offset of 5001 digits": ("absurd-size", _profile_edit(apex_offset="@@").replace(b'"@@"', b"9" * 5001),
+                                   "digits"),
+    "source radius 1e300": ("absurd-size", _profile_edit(source_radius=1e300), "source_radius"),
 }
 assert b"NaN" in PROFILE_DAMAGE["intensity NaN"][1] and b"NaN" in PROFILE_DAMAGE["apex offset NaN"][1]
 
@@ -173,7 +178,8 @@ for _name, (_kind, _, _fragment) in PROFILE_DAMAGE.items():
 
 # the same damage where the verbs read profiles: among `floor-map --profiles`, `validate --fits`, `bench --profile`
 FLOOR_MAP_PROFILE_CASES = ("truncated", "binary", "latin-1 text", "a JSON list", "provenance a list",
-                           "intensity NaN", "intensities 1e300", "all intensities zero", "lengths differ", "empty")
+                           "intensity NaN", "intensities 1e300", "all intensities zero", "lengths differ", "empty",
+                           "apex offset of 401 digits", "apex offset of 5001 digits", "source radius 1e300")
 for _name in FLOOR_MAP_PROFILE_CASES:
     def _floor_map(tmp, name=_name):
         folder = Path(inputs.profile_folder(str(tmp / "profiles")))
@@ -1340,7 +1346,9 @@ for _kind, _args, _fragment in [
         ("wrong-type", ["--naves", "7-2"], "naves"),
         ("wrong-type", ["--naves", "a-b"], "naves"),
         ("wrong-type", ["--section", "nowhere"], "section"),
-        ("wrong-type", ["--out", "hall.txt"], "--out")]:
+        ("wrong-type", ["--out", "hall.txt"], "--out"),
+        ("absurd-size", ["--total-bays", "200000"], "total_bays"),
+        ("absurd-size", ["--total-bays", "200000", "--bays", "200000"], "total_bays")]:
     def _mosque(tmp, args=_args, fragment=_fragment):
         args = [str(tmp / a) if a.endswith(".txt") else a for a in args]
         out = [] if "--out" in args else ["--out", tmp / "hall.blend"]
@@ -1386,6 +1394,24 @@ for _kind, _args, _fragment in [("missing", ["--plane-height", "0.8"], "no such"
         case(Cli(_kind, "lux-map", "no such .blend", _missing_blend, needs="bpy"))
     else:
         case(Cli(_kind, "lux-map", " ".join(_args), _lux_args(_args, _fragment), needs="bpy"))
+
+
+def _compare_args(args, fragment):
+    def build(tmp):
+        return ["compare", "--section", "test", "--out", tmp / "compare", *args], [fragment]
+    return build
+
+
+for _kind, _args, _fragment in [("absurd-size", ["--draws", "100000000"], "--draws"),
+                                ("out-of-range", ["--draws", "19"], "--draws"),
+                                ("absurd-size", ["--samples", "99999999"], "--samples"),
+                                ("out-of-range", ["--samples", "1"], "--samples"),
+                                ("absurd-size", ["--bounces", "2000"], "--bounces"),
+                                ("non-finite", ["--pixel-size=nan"], "--pixel-size"),
+                                ("absurd-size", ["--pixel-size", "0.001"], "--pixel-size"),
+                                ("absurd-size", ["--section", "full", "--pixel-size", "0.005"], "more than 16777216 pixels"),
+                                ("wrong-type", ["--flame-range", "13,5"], "--flame-range")]:
+    case(Cli(_kind, "compare", " ".join(_args), _compare_args(_args, _fragment), needs="bpy"))
 
 
 # --- operators, properties and update callbacks (run by test_blender.py, in a factory-fresh file) ---------------
@@ -1440,7 +1466,8 @@ for _kind, _name, _settings, _fragment in OPERATOR_ARGUMENTS:
     BLENDER_CASES.append(InBlender(_kind, "Add > Light > Caustic Cone", _name, _operator))
 
 BLENDER_PROFILE_CASES = ("truncated", "empty", "binary", "latin-1 text", "a JSON list", "provenance a list",
-                         "intensity NaN", "intensities 1e300", "all intensities zero", "lengths differ")
+                         "intensity NaN", "intensities 1e300", "all intensities zero", "lengths differ",
+                         "apex offset of 401 digits", "apex offset of 5001 digits")
 for _name in BLENDER_PROFILE_CASES:
     def _operator_file(bpy, tmp, name=_name):
         path = _profile_file(tmp, name)
