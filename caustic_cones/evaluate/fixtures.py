@@ -33,8 +33,8 @@ import time
 import numpy as np
 
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES
-from ..core.atomic import replacing_folder
-from ..fit.floor_maps import floor_map
+from ..core.atomic import check_outputs, check_replaceable, replacing_folder
+from .model_maps import floor_map
 from . import metrics
 
 READING_PLANE_M = 0.8          # a desk or a book held in the lap of a seated reader
@@ -237,6 +237,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         checks.positive("--lumens", args.lumens)
+        check_outputs({"--out": args.out}, {"--fits": args.fits})
+        check_replaceable(args.out)     # refused now, not after the maps
         start = time.perf_counter()
         rows, maps = compute(ProfileSet.load(args.fits), args.lumens)
         seconds = time.perf_counter() - start

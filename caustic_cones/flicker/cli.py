@@ -19,7 +19,7 @@ import sys
 import numpy as np
 
 from ..core import checks
-from ..core.atomic import replacing_file, staged_files
+from ..core.atomic import check_file_target, check_outputs, replacing_file, staged_files
 from ..core.errors import InputError
 from .model import MAX_SYNTHESIS_SAMPLES, MIN_LENGTH
 from .spectrum import check_fps
@@ -76,6 +76,9 @@ def run(args):
     from .analyze import analyze_video, write_json_atomic
 
     if args.flicker_verb == "analyze":
+        if args.out:
+            check_file_target(args.out)
+            check_outputs({"--out": args.out}, {"video": args.video}, sealed=("video",))
         if args.fps is not None:
             check_fps(args.fps, "--fps")
         analysis = analyze_video(args.video, fps=args.fps)
@@ -87,6 +90,11 @@ def run(args):
             print()
         return 0
 
+    outputs = [("--out", args.out), ("--model-out", args.model_out)]
+    for label, path in outputs:
+        if path:
+            check_file_target(path, label)
+    check_outputs(outputs, {"analysis": args.analysis})
     checks.count("--count", args.count, high=MAX_SERIES)
     checks.count("--frames", args.frames, high=MAX_SYNTHESIS_SAMPLES)
     checks.count("--seed", args.seed, low=0, high=checks.MAX_SEED - args.count + 1)

@@ -296,9 +296,9 @@ def _keep_freed_heap():
     """Let glibc's malloc keep ``HEAP_TOP_PAD`` bytes of freed memory at the top of the heap (once per process).
 
     A bounce allocates and frees tens of MB of temporaries; with glibc's default pad (128 KiB) every bounce
-    handed those pages back to the kernel and faulted them in again: a 120 000-ray vessel prediction took
-    0.9 million page faults and 3.4 s of system time beside 5.3 s of user time (0.05 million and 0.2 s with
-    the pad). Without glibc (no ``mallopt``) nothing changes."""
+    handed those pages back to the kernel and faulted them in again, and a vessel prediction spent about as much
+    system time as user time (measured in docs/reference.md, "Vessels nobody photographed"). Without glibc (no
+    ``mallopt``) nothing changes."""
     global _heap_kept
     if _heap_kept:
         return
@@ -579,11 +579,12 @@ def prior(configuration, rays=None, seed=SEED, quantiles=DEPTH_QUANTILES, cache=
                       f"{' '.join(str(error).split())[:120]}); tracing it again", file=sys.stderr)
     result = prior_from_rays(trace(configuration, rays, seed), rays, quantiles)
     if path is not None:
-        os.makedirs(cache, exist_ok=True)
-        temporary = f"{path}.{os.getpid()}.tmp"
-        with open(temporary, "w", encoding="utf-8") as handle:
-            json.dump(result.to_dict(), handle)
-        os.replace(temporary, path)
+        from ..core.atomic import OutputBusy, write_text
+
+        try:
+            write_text(path, json.dumps(result.to_dict()))
+        except OutputBusy:
+            pass        # another run is writing this very entry: the trace is deterministic, its file equals ours
     return result
 
 

@@ -102,6 +102,10 @@ def resolve_profile(profile, source=None):
     return "BUILTIN", profile, "", load_profile("BUILTIN", builtin=profile)
 
 
+# The flame of a new lamp in lumens (a small oil flame gives about 5 to 13 lm): the default of every Add and
+# Place operator.
+DEFAULT_LUMENS = 10.0
+
 # W of flame flux. An oil lamp's flame radiates a few watts; a megawatt is already far past any lamp, and
 # much more overflows the float32 energies of the lights (Blender clamps an operator's inf to 3.4e38,
 # which rendered black).
@@ -430,13 +434,13 @@ def on_colour_changed(light):
         return
     if _refused_setting(light.caustic_cone, ("flame_temperature",)):
         return
-    from ..lamps import models
+    from . import flame
     colour = cycles.flame_rgb(light)
     light.color = colour
     for obj in _objects_of(light):
         for child in eevee.bundle_children(obj):
             child.data.color = colour
-    models.recolour_flame(light)
+    flame.recolour_flame(light)
 
 
 def on_representation_changed(light):

@@ -13,11 +13,11 @@ import os
 import sys
 
 from ...core import checks
-from ...core.atomic import staged_files
+from ...core.atomic import check_file_target, check_outputs, staged_files
 from ...core.checks import HEIGHT_RANGE_M, MAX_BOUNCES, MAX_RENDER_SAMPLES
 from ...core.errors import InputError
 from ...core.stdio import captured
-from ...scene.lux import BAND_COLOURS, ISOLUX, MAX_LUX_PIXELS, MAX_PIXEL_M, MIN_PIXEL_M, THRESHOLDS, pixel_centres
+from ...scene.lux import MAX_LUX_PIXELS, MAX_PIXEL_M, MIN_PIXEL_M, lux_grid
 
 
 def add_render_arguments(parser, samples, pixel_size, min_samples=1):
@@ -42,7 +42,9 @@ def check_render_arguments(args, min_samples=1):
 def add_arguments(parser):
     parser.add_argument("blend", help="a scene built by `mosque` (with lamps)")
     add_render_arguments(parser, samples=64, pixel_size=0.1)
-    parser.add_argument("--out", default=None, help="output prefix (default: BLEND without .blend + _lux)")
+    parser.add_argument("--out", default=None, help="output prefix FOLDER/NAME: writes NAME.exr, NAME.png, NAME_bays.csv, "
+                        "NAME_annotated.png in FOLDER; a folder (ending in / or existing) gets "
+                        "<BLEND name>_lux_<height>m.* (default: BLEND without .blend + _lux_<height>m)")
 
 
 def format_table(rows, uncertain=None):
@@ -87,12 +89,19 @@ def run(args):
     check_blend(args.blend)
     checks.positive("--plane-height", args.plane_height, high=HEIGHT_RANGE_M[1], unit=" m")
     check_render_arguments(args)
-    prefix = args.out or (args.blend[:-len(".blend")] + f"_lux_{args.plane_height:.2f}m")
+    from ...scene.lux import output_paths, output_prefix, write_outputs
+
+    default = args.blend[:-len(".blend")] + f"_lux_{args.plane_height:.2f}m"
+    folder, name = output_prefix(default if args.out is None else args.out, os.path.basename(default))
+    planned = output_paths(folder, name, [("annotated", "_annotated.png")])
+    for path in planned.values():
+        check_file_target(path)
+    check_outputs({f"--out ({kind})": path for kind, path in planned.items()}, {"blend": args.blend})
     import bpy
 
-    from ...scene.lux import write_outputs
     from ..hall.lux_map import lux_map
     from ..headless import ensure_registered
+    from ..tags import stored_plan
 
     ensure_registered()          # an unbaked file needs the add-on's drivers; a baked one does not care
     # Blender prints its own "Read blend" and "Error: Loading ... failed" lines: fold them into ours
@@ -106,9 +115,6 @@ def run(args):
         raise InputError(f"{args.blend}: Blender cannot open it ({opened})")
     if printed[0]:
         print(printed[0], file=sys.stderr)
-    from ...scene.lux import lux_grid
-    from ..tags import stored_plan
-
     lux_grid(stored_plan(bpy.context.scene), args.pixel_size, "--pixel-size")
     print(f"lux-map: rendering the plane at {args.plane_height:g} m", file=sys.stderr, flush=True)
     result = lux_map(bpy.context.scene, plane_height=args.plane_height, samples=args.samples,
@@ -117,55 +123,28 @@ def run(args):
 
     figures = single(result)
     table = rows(figures["figures"], figures["regions"], labels=("a",))
+    floor = table[-1]
     try:
         import matplotlib
     except ImportError:
         matplotlib = None
     # the EXR, the PNGs and the table replace the previous ones together (an interrupt keeps those)
-    folder, name = os.path.split(os.path.abspath(prefix))
     with staged_files(folder) as (stage,):
         paths = write_outputs(result, os.path.join(stage, name), table[:-1])
         if matplotlib is not None:
+            from ...scene.lux_figure import floor_words, lux_figure
+
             matplotlib.use("Agg")
             paths["annotated"] = os.path.join(stage, name + "_annotated.png")
-            annotated_figure(result, paths["annotated"])
-    paths = {kind: os.path.join(os.path.dirname(prefix), os.path.basename(path)) for kind, path in paths.items()}
+            lux_figure(paths["annotated"], result["smoothed"], result["extent"], stored_plan(bpy.context.scene),
+                       f"Horizontal illuminance at {result['plane_height']:.2f} m ({result['samples']} spp, "
+                       f"{result['bounces']} bounces), whole floor {floor_words(floor, 'a')}")
+    paths = {kind: planned[kind] for kind in paths}
     print(format_table(result["bays"], table[:-1]))
     lux = result["lux"]
-    floor = table[-1]
     print(json.dumps({"paths": paths, "plane_height": args.plane_height, "mean_lx": float(lux.mean()),
                       "floor_mean_lx": [floor["a_mean_value"], floor["a_mean_low"], floor["a_mean_high"]],
                       "floor_readable": [floor["a_share10_value"], floor["a_share10_low"], floor["a_share10_high"]],
                       "max_lx": float(result["smoothed"].max()), "seconds": round(result["seconds"], 2),
                       "shape": list(lux.shape)}))
     return 0
-
-
-def annotated_figure(result, path):
-    """The map with labelled isolux lines, bay grid and the reading thresholds (matplotlib, CLI only)."""
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import BoundaryNorm, ListedColormap
-
-    x0, x1, y0, y1 = result["extent"]
-    smooth = result["smoothed"]
-    levels = (0.0,) + ISOLUX + (max(float(smooth.max()), 101.0) * 1.01,)
-    cmap = ListedColormap(BAND_COLOURS / 255.0)
-    norm = BoundaryNorm(levels, cmap.N)
-    aspect = (y1 - y0) / (x1 - x0)
-    fig, ax = plt.subplots(figsize=(7.5, max(3.0, 6.0 * aspect) + 0.8), dpi=110)
-    im = ax.imshow(smooth, extent=(x0, x1, y0, y1), cmap=cmap, norm=norm, origin="upper", interpolation="nearest")
-    xs, ys = pixel_centres(smooth.shape, result["extent"])
-    contours = ax.contour(xs, ys, smooth, levels=ISOLUX, colors="k", linewidths=0.6)
-    ax.clabel(contours, fmt="%g lx", fontsize=6)
-    ax.set_xlabel("x across the naves (m)")
-    ax.set_ylabel("y from the qibla wall (m)")
-    ax.set_title(f"Horizontal illuminance at {result['plane_height']:.2f} m "
-                 f"({result['samples']} spp, {result['bounces']} bounces)", fontsize=9)
-    bar = fig.colorbar(im, ax=ax, ticks=ISOLUX, fraction=0.04)
-    bar.ax.set_title("lx", fontsize=8)
-    bar.ax.axhspan(*THRESHOLDS["reading_min_lx"], facecolor="none", hatch="///", edgecolor="k")
-    bar.ax.text(1.8, 15.0, "reading\nmin 10-20", transform=bar.ax.get_yaxis_transform(), fontsize=6, va="center")
-    bar.ax.text(1.8, 75.0, "comfortable\n50-100", transform=bar.ax.get_yaxis_transform(), fontsize=6, va="center")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
