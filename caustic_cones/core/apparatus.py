@@ -39,7 +39,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from . import checks, vessel
-from .checks import IOR_RANGE
+from .checks import FILL_RANGE, IOR_RANGE
 from .errors import InputError
 
 DEFAULT_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
@@ -552,9 +552,9 @@ def parse_apparatus(data, name="apparatus.toml"):
         raise InputError(f"{name}: wick_holder.above_oil must be below the flame's lowest point")
     levels = rd.table("liquid.levels")
     liquid = Liquid(rd.number("liquid.oil_layer", positive=True), rd.number("liquid.headroom", nonnegative=True),
-                    {k: rd.number(f"liquid.levels.{k}", low=0.0, high=1.0) for k in levels})
+                    {k: rd.number(f"liquid.levels.{k}", low=FILL_RANGE[0], high=FILL_RANGE[1]) for k in levels})
     for level in FILL_NAMES:
-        rd.number(f"liquid.levels.{level}", low=0.0, high=1.0)
+        rd.number(f"liquid.levels.{level}", low=FILL_RANGE[0], high=FILL_RANGE[1])
     fixtures = {n: _parse_fixture(rd, n) for n in rd.table("fixtures")}
     if not fixtures:
         raise InputError(f"{name}: [fixtures] defines no vessel")

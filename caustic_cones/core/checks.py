@@ -19,8 +19,8 @@ import numpy as np
 
 from .errors import InputError
 
-FILL_RANGE = (0.0, 1.0)            # fraction of the vessel's height filled with oil
-HEIGHT_RANGE_M = (0.0, 10.0)       # mounting height of a lamp above the floor, metres (the hall's roof is ~9 m)
+FILL_RANGE = (0.0, 1.0)            # the water level as a fraction of the vessel's usable depth
+HEIGHT_RANGE_M = (0.0, 10.0)       # mounting height of a lamp above the floor, metres (the hall's roof is 9-12 m)
 MAX_TILT_DEG = 89.0                # a floor tilted 90 degrees is a wall the map's frame cannot follow
 MAX_TILT = math.radians(MAX_TILT_DEG)
 # Refractive indices of real glass and oils lie in 1.3-2.0; above 4 (germanium in the infrared) a vessel

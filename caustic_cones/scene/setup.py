@@ -12,11 +12,12 @@ defaults, e.g. ``jar_fill=0,poly_fill=0``; ``jar=off`` / ``poly=off`` leave a ki
 from dataclasses import asdict, dataclass, fields
 
 from ..core import checks
+from ..core.checks import FILL_RANGE
 
 FIXTURES = ("round", "cone", "flat")
 # (low, high) of every number, as the placement functions check them
-LIMITS = {"jar_fill": (0.0, 1.0), "jar_lumens": (0.1, 1000.0), "jar_spacing": (0.5, 50.0), "jar_height": (2.0, 4.0),
-          "poly_fill": (0.0, 1.0), "poly_lumens": (0.1, 1000.0), "poly_height": (2.0, 6.0)}
+LIMITS = {"jar_fill": FILL_RANGE, "jar_lumens": (0.1, 1000.0), "jar_spacing": (0.5, 50.0), "jar_height": (2.0, 4.0),
+          "poly_fill": FILL_RANGE, "poly_lumens": (0.1, 1000.0), "poly_height": (2.0, 6.0)}
 
 
 @dataclass
