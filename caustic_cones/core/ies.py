@@ -67,10 +67,14 @@ import re
 
 import numpy as np
 
+from . import checks
 from .atomic import write_text
 from .errors import InputError
 from .profile import CausticConeProfile
 from .units import LUMENS_PER_WATT
+
+# An IES file is a few kB to a few hundred (thousands of candela values): 16 MB is past any photometric file
+MAX_IES_BYTES = 16 << 20
 
 HEADER = "IESNA:LM-63-2002"
 # Cycles turns candela into its light units with 4 pi / 177.83 (the luminous efficacy of D65,
@@ -140,8 +144,7 @@ def write_ies(profile, path, flame_power_w=1.0):
 def read_ies(path, flame_power_w=1.0):
     """Read an IES file into a profile; errors name the file."""
     try:
-        with open(path, encoding="latin-1", newline="") as stream:
-            text = stream.read()
+        text = checks.read_bounded(path, MAX_IES_BYTES, "IES file").decode("latin-1")
     except OSError as error:
         raise InputError(f"{path}: cannot read IES file ({error.strerror or error})") from None
     try:

@@ -10,11 +10,15 @@ import os
 
 import numpy as np
 
+from . import checks
 from .errors import InputError
 
 JPEG_SUFFIXES = (".jpg", ".jpeg")
 _JPEG_START, _JPEG_END = b"\xff\xd8", b"\xff\xd9"
 _TAIL_BYTES = 4096   # writers may pad after the end marker (some cameras add a few kB)
+# a photograph or frame as a file: the rig's 768 px JPEGs are ~100 kB, a camera's raw-size PNG ~100 MB;
+# 512 MB is past any 8-bit image OpenCV decodes and keeps a read of /dev/zero from filling the memory
+MAX_IMAGE_BYTES = 512 << 20
 
 
 def read_image(path, what="image"):
@@ -22,8 +26,7 @@ def read_image(path, what="image"):
     import cv2
 
     try:
-        with open(path, "rb") as stream:
-            data = stream.read()
+        data = checks.read_bounded(path, MAX_IMAGE_BYTES, what)
     except OSError as error:
         raise InputError(f"{path}: cannot read {what} ({error.strerror or error})") from None
     if not data:

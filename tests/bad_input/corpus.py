@@ -1300,6 +1300,27 @@ case(Cli("absurd-size", "floor-map --apparatus", "the apparatus is /dev/zero",
                                         "--apparatus", "/dev/zero", "--out", tmp / "m.exr"], "larger than")))
 
 
+def _reader_of_dev_zero(read):
+    def build(tmp):
+        if not os.path.exists("/dev/zero"):
+            import pytest
+
+            pytest.skip("no /dev/zero")
+        return (lambda: read("/dev/zero")), ["/dev/zero", "larger than"]
+    return build
+
+
+for _name, _read in (("read_ies", lambda path: importlib.import_module("caustic_cones.core.ies").read_ies(path)),
+                     ("core.images.read_image",
+                      lambda path: importlib.import_module("caustic_cones.core.images").read_image(path)),
+                     ("load_apparatus", lambda path: importlib.import_module("caustic_cones.core.apparatus")
+                      .load_apparatus(path)),
+                     ("CausticConeProfile.load_json", lambda path: importlib.import_module("caustic_cones.core.profile")
+                      .CausticConeProfile.load_json(path))):
+    case(Api("absurd-size", _name, "the file is /dev/zero (no size to stat: the read itself is bounded)",
+             _reader_of_dev_zero(_read)))
+
+
 # every bounded size and every number of the verbs' flags, at and past its bounds
 _FLAG_CASES = [
     ("floor-map", "--extent", ["1e300", "1001", "-1e300"]),
