@@ -398,7 +398,6 @@ def _render_all(app, todo, out, args, bar):
 
 def print_summary(out, ids):
     """Table of the finished configurations from their truth.toml files."""
-    import tomllib
     print("config\trender_s\tpasses\tpaths_per_half\tnoise\traw_noise\tsymmetry_chi2\tflux_on_map_w\tpeak_w_m2")
     total = 0.0
     for config_id in ids:
@@ -406,8 +405,7 @@ def print_summary(out, ids):
         if not os.path.isfile(path):
             print(f"{config_id}\tmissing")
             continue
-        with open(path, "rb") as handle:
-            truth = tomllib.load(handle)
+        truth = checks.load_toml(path, "truth.toml")
         r, f = truth["render"], truth["floor"]
         total += r["seconds"]
         print(f"{config_id}\t{r['seconds']:.1f}\t{r['passes']}\t{r['paths_per_half']}\t{r['noise_reached']:.4f}\t"

@@ -26,6 +26,7 @@ import sys
 
 import numpy as np
 
+from ..core import checks
 from ..core.atomic import redo_reason, replacing_folder
 from ..core.errors import InputError
 
@@ -100,16 +101,13 @@ def render_reference(app, fixture, fill, height, extent, out, seed, *, budget_s,
 
 def load_reference(folder):
     """(E map, settings dict) of one reference folder; InputError naming the missing file."""
-    import tomllib
-
     from ..core.exr import read_exr
 
     exr, toml_path = os.path.join(folder, "floor.exr"), os.path.join(folder, "reference.toml")
     for path in (exr, toml_path):
         if not os.path.isfile(path):
             raise InputError(f"reference {os.path.basename(folder)}: missing {os.path.basename(path)}")
-    with open(toml_path, "rb") as handle:
-        settings = tomllib.load(handle)
+    settings = checks.load_toml(toml_path, "reference settings")
     return np.asarray(read_exr(exr), dtype=np.float64), settings
 
 
