@@ -142,22 +142,25 @@ def spline(r, z, steps):
     p = np.c_[np.asarray(r, float), np.asarray(z, float)]
     first = np.array([-p[1, 0], p[1, 1]]) if p[0, 0] == 0.0 else 2 * p[0] - p[1]
     q = np.vstack([first, p, 2 * p[-1] - p[-2]])
-    out = [p[:1]]
-    for k in range(1, len(q) - 2):
-        p0, p1, p2, p3 = q[k - 1], q[k], q[k + 1], q[k + 2]
-        t1 = math.sqrt(np.linalg.norm(p1 - p0))
-        t2 = t1 + math.sqrt(np.linalg.norm(p2 - p1))
-        t3 = t2 + math.sqrt(np.linalg.norm(p3 - p2))
-        t = np.linspace(t1, t2, steps + 1)[1:, None]
-        a1 = (t1 - t) / t1 * p0 + t / t1 * p1
-        a2 = (t2 - t) / (t2 - t1) * p1 + (t - t1) / (t2 - t1) * p2
-        a3 = (t3 - t) / (t3 - t2) * p2 + (t - t2) / (t3 - t2) * p3
-        b1 = (t2 - t) / t2 * a1 + t / t2 * a2
-        b2 = (t3 - t) / (t3 - t1) * a2 + (t - t1) / (t3 - t1) * a3
-        c = (t2 - t) / (t2 - t1) * b1 + (t - t1) / (t2 - t1) * b2
-        c[-1] = p2
-        out.append(c)
-    curve = np.vstack(out)
+    # every span at once: (spans, 1, 2) end points, (spans, steps, 1) parameters (as np.linspace makes them)
+    p0, p1, p2, p3 = (q[k:len(q) - 3 + k, None, :] for k in range(4))
+
+    def knot(a, b):
+        return np.sqrt(np.sqrt(np.einsum("...i,...i->...", b - a, b - a)))[..., None]
+    t1 = knot(p0, p1)
+    t2 = t1 + knot(p1, p2)
+    t3 = t2 + knot(p2, p3)
+    t = np.arange(steps + 1)[None, :, None] * ((t2 - t1) / steps) + t1
+    t[:, -1] = t2[:, 0]
+    t = t[:, 1:]
+    a1 = (t1 - t) / t1 * p0 + t / t1 * p1
+    a2 = (t2 - t) / (t2 - t1) * p1 + (t - t1) / (t2 - t1) * p2
+    a3 = (t3 - t) / (t3 - t2) * p2 + (t - t2) / (t3 - t2) * p3
+    b1 = (t2 - t) / t2 * a1 + t / t2 * a2
+    b2 = (t3 - t) / (t3 - t1) * a2 + (t - t1) / (t3 - t1) * a3
+    c = (t2 - t) / (t2 - t1) * b1 + (t - t1) / (t2 - t1) * b2
+    c[:, -1] = p2[:, 0]
+    curve = np.vstack([p[:1], c.reshape(-1, 2)])
     return np.maximum(curve[:, 0], 0.0), np.maximum.accumulate(curve[:, 1])
 
 
@@ -204,6 +207,17 @@ class Smooth:
         return tuple(columns)
 
 
+def _piece_radii(piece, z):
+    """The piece's ``radius_at`` of every height of the array ``z``."""
+    if isinstance(piece, Smooth):
+        return np.interp(z, piece.z, piece.r)
+    if isinstance(piece, Arc):
+        return np.sqrt(np.maximum(piece.radius ** 2 - (z - piece.center_z) ** 2, 0.0))
+    if piece.horizontal:
+        return np.full(z.shape, max(piece.r0, piece.r1))
+    return piece.r0 + (piece.r1 - piece.r0) * (z - piece.z0) / (piece.z1 - piece.z0)
+
+
 class Profile:
     """The smooth pieces of one half-profile, bottom to top."""
 
@@ -222,6 +236,21 @@ class Profile:
     def top_radius(self):
         last = self.pieces[-1]
         return float(last.r[-1]) if isinstance(last, Smooth) else last.radius_at(last.z_range[1])
+
+    def radii_at(self, z):
+        """:meth:`radius_at` at every height of the array ``z`` at once."""
+        z = np.asarray(z, dtype=np.float64)
+        radii = np.full(z.shape, -np.inf)
+        for piece in self.pieces:
+            low, high = piece.z_range
+            inside = (z >= low - 1e-15) & (z <= high + 1e-15)
+            if not piece.horizontal and inside.any():
+                radii[inside] = np.maximum(radii[inside], _piece_radii(piece, z[inside]))
+        for piece in self.pieces:          # heights no sloping piece covers: the pieces that start there
+            starting = np.isneginf(radii) & (np.abs(piece.z_range[0] - z) < 1e-15)
+            if starting.any():
+                radii[starting] = np.maximum(radii[starting], _piece_radii(piece, z[starting]))
+        return np.where(np.isneginf(radii), 0.0, radii)
 
     def radius_at(self, z):
         """r of the profile at height z (the widest where a horizontal step sits at z; 0 outside its heights)."""
@@ -460,11 +489,11 @@ def check_vessel(outer, inner, where):
     if z_in[-1] > z_out[-1] + 1e-12:
         raise InputError(f"{where}: the inner wall rises above the outer rim (inner rim z = {z_in[-1]:g} m, "
                          f"outer rim z = {z_out[-1]:g} m)")
-    for r, z in zip(r_in, z_in):
-        outside = outer.radius_at(z)
-        if not r < outside:
-            raise InputError(f"{where}: the inner wall is outside the outer one at z = {z:.4g} m "
-                             f"(inner r {r:.4g} m >= outer r {outside:.4g} m)")
+    outside = outer.radii_at(z_in)
+    if not (r_in < outside).all():
+        k = int(np.argmax(~(r_in < outside)))
+        raise InputError(f"{where}: the inner wall is outside the outer one at z = {z_in[k]:.4g} m "
+                         f"(inner r {r_in[k]:.4g} m >= outer r {outside[k]:.4g} m)")
     crossing = first_crossing(np.c_[r_in, z_in], np.c_[r_out, z_out])
     if crossing is not None:
         raise InputError(f"{where}: the inner wall crosses the outer one near r = {crossing[0]:.4g} m, "
