@@ -13,6 +13,8 @@ from .lux import BAND_COLOURS, ISOLUX, THRESHOLDS, pixel_centres
 from .plan_figure import draw_plan
 
 FIGURE_DPI = 110
+COMPARISON_FIGURES = {"a_annotated": "a_annotated.png", "b_annotated": "b_annotated.png",
+                      "difference_annotated": "difference_annotated.png"}
 
 
 def _figure(extent):
@@ -100,8 +102,7 @@ def comparison_figures(folder, result_a, result_b, comparison, labels, table, pl
     floor = table[-1]
     bays = [row for row in table[:-1] if row.get("nave") is not None]
     height = result_a["plane_height"]
-    names = {"a_annotated": "a_annotated.png", "b_annotated": "b_annotated.png",
-             "difference_annotated": "difference_annotated.png"}
+    names = COMPARISON_FIGURES
     for key, result, prefix, label in (("a_annotated", result_a, "a", labels[0]),
                                        ("b_annotated", result_b, "b", labels[1])):
         lux_figure(os.path.join(folder, names[key]), result["smoothed"], result["extent"], plan,

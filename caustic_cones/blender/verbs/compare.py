@@ -120,6 +120,10 @@ def run(args):
 
     paths, table = write_comparison(args.out, result_a, result_b, comparison, setups, labels, settings,
                                     command=command, seconds=seconds, extra=figures)
+    if matplotlib is not None:
+        from ...scene.lux_figure import COMPARISON_FIGURES
+
+        paths.update({kind: os.path.join(args.out, name) for kind, name in COMPARISON_FIGURES.items()})
     floor = table[-1]
     print(f"whole floor: A {floor['a_mean_value']:.3f} lx, B {floor['b_mean_value']:.3f} lx, "
           f"B - A {floor['difference_mean_value']:+.3f} lx ({floor['difference_mean_low']:+.3f} to "

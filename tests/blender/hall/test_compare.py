@@ -71,6 +71,8 @@ def test_compare_verb_writes_maps_table_and_summary(tmp_path):
                             "bays.csv", "summary.json", "summary.md",
                             # the command line's figures: plan, axes, colour bar in lx, uncertainty in the title
                             "a_annotated.png", "b_annotated.png", "difference_annotated.png"])
+    written = json.loads(result.stdout.strip().splitlines()[-1])["paths"]
+    assert sorted(os.path.basename(path) for path in written.values()) == [n for n in names if n != MANIFEST]
     from caustic_cones.core.exr import read_exr
 
     a, b, difference = (read_exr(str(out / name)) for name in ("a_lux.exr", "b_lux.exr", "difference.exr"))
