@@ -37,9 +37,20 @@ def _row(name, m):
 
 
 def write_report(out, results, figures):
+    """README.md (the report, section by section) and results.json (with the summary) into ``out``."""
     os.makedirs(out, exist_ok=True)
+    summary = results["summary"] = _summary_values(results)
+    lines = (_summary_lines(results, summary) + _measurement_lines(results) + _captured_lines(results, summary)
+             + _ideal_lines(results, figures) + _loo_fill_lines(results, summary, figures) + _loo_height_lines(results)
+             + _known_limits_lines(results) + _figure_lines(figures))
+    write_text(os.path.join(out, "README.md"), "\n".join(lines) + "\n")
+    write_text(os.path.join(out, "results.json"), json.dumps(results, indent=1, default=float) + "\n")
+
+
+def _summary_values(results):
+    """The summary's medians and worst values of every table of ``results``."""
     captured = results["captured"]
-    from ...lamp_profiles.predict import DEFAULT_INTERPOLATION, PREDICT_RAYS as predict_rays
+    from ...lamp_profiles.predict import DEFAULT_INTERPOLATION
 
     loo_fill_disp = {n: r[DEFAULT_INTERPOLATION] for n, r in results["loo_fill"].items()}
     loo_fill_plain = {n: r["displacement"] for n, r in results["loo_fill"].items()}
@@ -69,18 +80,25 @@ def write_report(out, results, figures):
         summary["far_field_ring_radius_error"] = _summary([m["ring_radius_error"] for m in far.values()])
     loo_all = [m["rel_l2"] for m in list(loo_fill_disp.values()) + list(loo_height.values())]
     summary["loo_rel_l2"] = _summary(loo_all)
-    results["summary"] = summary
+    return summary
 
-    def worst(table, key="rel_l2"):
-        if not table:
-            return "n/a"
-        name = max(table, key=lambda n: abs(table[n][key]))
-        percent = key in ("rel_l2", "flux_error")
-        return f"{name} ({_fmt(table[name][key], percent=percent, mm=not percent)})"
 
-    def met(value, target):
-        return "met" if math.isfinite(value) and abs(value) <= target else "NOT met"
+def _worst(table, key="rel_l2"):
+    """The name of the worst entry of ``table`` and its value, formatted."""
+    if not table:
+        return "n/a"
+    name = max(table, key=lambda n: abs(table[n][key]))
+    percent = key in ("rel_l2", "flux_error")
+    return f"{name} ({_fmt(table[name][key], percent=percent, mm=not percent)})"
 
+
+def _met(value, target):
+    return "met" if math.isfinite(value) and abs(value) <= target else "NOT met"
+
+
+def _summary_lines(results, s):
+    """The title, the reading note and the summary table."""
+    captured, far = results["captured"], results.get("far_field") or {}
     lines = ["# Validation: fitted Caustic Cones against the ground truth", "",
              "Written by `python -m caustic_cones validate` (`make validate`) from the fits of "
              "`python -m caustic_cones fit` (`make fit`). Every prediction comes from the photographs and "
@@ -89,32 +107,36 @@ def write_report(out, results, figures):
              "1.2 m; metrics in `caustic_cones/evaluate/metrics.py` (ring = brightest annulus of 2πr E(r)).", "",
              "## Summary", "",
              "| quantity | median | worst | target | |", "|---|---|---|---|---|"]
-    s = summary
     lines.append(f"| rel. L2, captured configurations | {_fmt(s['captured_rel_l2']['median'], True)} | "
-                 f"{worst(captured)} | ≤ 10 % median | {met(s['captured_rel_l2']['median'], 0.10)} |")
+                 f"{_worst(captured)} | ≤ 10 % median | {_met(s['captured_rel_l2']['median'], 0.10)} |")
     lines.append(f"| rel. L2, leave-one-out (fill, {s['loo_fill_default_method']}; + height) | {_fmt(s['loo_rel_l2']['median'], True)} | "
-                 f"{_fmt(s['loo_rel_l2']['worst'], True)} | ≤ 20 % median | {met(s['loo_rel_l2']['median'], 0.20)} |")
+                 f"{_fmt(s['loo_rel_l2']['worst'], True)} | ≤ 20 % median | {_met(s['loo_rel_l2']['median'], 0.20)} |")
     lines.append(f"| ring radius error, captured | {_fmt(s['captured_ring_radius_error']['median'], mm=True)} | "
-                 f"{worst(captured, 'ring_radius_error')} | within 1 cm | "
-                 f"{met(s['captured_ring_radius_error']['worst'], 0.01)} (worst) |")
+                 f"{_worst(captured, 'ring_radius_error')} | within 1 cm | "
+                 f"{_met(s['captured_ring_radius_error']['worst'], 0.01)} (worst) |")
     lines.append(f"| ring radius error, leave-one-out | {_fmt(s['loo_ring_radius_error']['median'], mm=True)} | "
                  f"{_fmt(s['loo_ring_radius_error']['worst'], mm=True)} | within 1 cm | "
-                 f"{met(s['loo_ring_radius_error']['worst'], 0.01)} (worst) |")
+                 f"{_met(s['loo_ring_radius_error']['worst'], 0.01)} (worst) |")
     if far:
         lines.append(f"| rel. L2, far field 1 m / 3 m vs Mitsuba references | "
-                     f"{_fmt(s['far_field_rel_l2']['median'], True)} | {worst(far)} | | |")
+                     f"{_fmt(s['far_field_rel_l2']['median'], True)} | {_worst(far)} | | |")
         lines.append(f"| ring radius error, far field | {_fmt(s['far_field_ring_radius_error']['median'], mm=True)} | "
-                     f"{worst(far, 'ring_radius_error')} | | |")
+                     f"{_worst(far, 'ring_radius_error')} | | |")
     lines.append(f"| flux error, captured | {_fmt(s['captured_flux_error']['median'], True)} | "
-                 f"{worst(captured, 'flux_error')} | | |")
+                 f"{_worst(captured, 'flux_error')} | | |")
     lines.append(f"| SSIM, captured | {_fmt(s['captured_ssim']['median'])} | | | |")
     lines.append(f"| rel. L2 of the photo measurement itself | {_fmt(s['measurement_rel_l2']['median'], True)} | "
-                 f"{worst(results['measurement'])} | | |")
+                 f"{_worst(results['measurement'])} | | |")
     if results.get("departed_summary"):
         from .departed import summary_rows
 
         lines += summary_rows(results["departed_summary"])
-    lines += ["", "## 1. Measurement from the photographs", "",
+    return lines
+
+
+def _measurement_lines(results):
+    """Section 1: the photographs' measurement against the truth, the bare-flame check, the HDR merge."""
+    lines = ["", "## 1. Measurement from the photographs", "",
               "Photo → sRGB-linear HDR merge → lamp_off subtracted → ArUco homography → E = π·v/(gain·t·T), "
               "against `floor.exr` (no fitting involved):", "", TABLE_HEAD]
     lines += [_row(n, m) for n, m in sorted(results["measurement"].items())]
@@ -147,7 +169,13 @@ def write_report(out, results, figures):
             lines.append(f"| {name} | {_fmt(a['rel_l2'], True)} | {_fmt(a['rel_l2_best_scale'], True)} | "
                          f"{_fmt(a['scale_error'], True)} | {_fmt(b['rel_l2'], True)} | "
                          f"{_fmt(b['rel_l2_best_scale'], True)} | {a['marker_residual_px']:.2f} px |")
-    lines += ["", "## 2. Captured configurations", "",
+    return lines
+
+
+def _captured_lines(results, s):
+    """Section 2: the captured configurations, the other models, the fitted parameters."""
+    captured = results["captured"]
+    lines = ["", "## 2. Captured configurations", "",
               "One cone per fixture/fill, fitted jointly to its three heights, predicting each. Three models start "
               "from the description's 3-D ray optics of the finite flame (`fit.raytrace`: I(θ) and, per direction θ, "
               "32 equal-flux quantiles of where the rays' lines cross the flame's plane, i.e. the apex spread) or "
@@ -185,7 +213,12 @@ def write_report(out, results, figures):
                      f"{1000 * f['source_radius_m']:.1f} mm | {f['total_flux']:.3f} | {c_range} | "
                      + " / ".join(_fmt(held.get(m), True) for m in ("photo", "physical", "crossing"))
                      + f" | {residual} | {described or 'n/a'} |")
-    lines += ["", "## 3. Ideal cone vs near-field cones", "",
+    return lines
+
+
+def _ideal_lines(results, figures):
+    """Section 3: the ideal cone fitted at one height against the near-field cones."""
+    lines = ["", "## 3. Ideal cone vs near-field cones", "",
               "The paper's ideal cone (point apex at the flame, no blur) fitted to ONE height, predicting every "
               "height; against the single-apex near-field cone and the crossing cone, both fitted to all three "
               "heights of the fixture/fill. Relative L2 at ground / six_inch / fifteen_inch:", "",
@@ -197,9 +230,14 @@ def write_report(out, results, figures):
         lines.append(f"| {source} | " + " | ".join(cells) + " |")
     if "ideal_vs_near" in figures:
         lines += ["", f"![ideal vs near field]({figures['ideal_vs_near']})"]
+    return lines
+
+
+def _loo_fill_lines(results, summary, figures):
+    """Section 4: leave one fill out, every interpolation."""
     from ...lamp_profiles.predict import DEFAULT_INTERPOLATION
 
-    lines += ["", "## 4. Leave one fill out (medium from none + high)", "",
+    lines = ["", "## 4. Leave one fill out (medium from none + high)", "",
               "Physical = the 3-D ray optics of the apparatus at the target fill (it places the caustic: the water "
               "level is geometry) times the photographs' correction c(θ) of the two neighbouring fits blended "
               "linearly in fill, and their source radii likewise; guided = quantile displacement guided by the "
@@ -222,71 +260,87 @@ def write_report(out, results, figures):
               f"{_fmt(s_['loo_fill_linear_rel_l2']['median'], True)}."]
     if "loo_fill" in figures:
         lines += ["", f"![fill leave-one-out]({figures['loo_fill']})"]
-    lines += ["", "## 5. Leave one height out (fifteen_inch from ground + six_inch)", "", TABLE_HEAD]
-    lines += [_row(n, m) for n, m in sorted(loo_height.items())]
+    return lines
+
+
+def _loo_height_lines(results):
+    """Section 5 (leave one height out), 7 (the far field and its causes) and 8 (the departed lamps)."""
+    lines = ["", "## 5. Leave one height out (fifteen_inch from ground + six_inch)", "", TABLE_HEAD]
+    lines += [_row(n, m) for n, m in sorted(results["loo_height"].items())]
     lines += [""] + far_field_lines(results.get("far_field", {})) + far_field_cause_lines(
         results.get("far_field_cause", {}))
     if results.get("departed"):
         from .departed import departed_lines
 
         lines += departed_lines(results["departed"])
+    return lines
+
+
+def _known_limits_lines(results):
+    """What the numbers do not show, with the figures that bound it."""
+    from ...lamp_profiles.predict import PREDICT_RAYS as predict_rays
+
+    captured, far = results["captured"], results.get("far_field") or {}
     chosen = {k: (f.get("model_choice") or {}).get("chosen", "n/a") for k, f in results["fits"].items()}
     ground = {n: m for n, m in captured.items() if _height_name(n) == "ground"}
     raised = {n: m for n, m in captured.items() if _height_name(n) != "ground"}
-    lines += ["## Known limits (read before using the numbers)", "",
-              "- The brightest ground-mounted spots saturate even the shortest exposure (flat-high-ground: the "
-              f"photo measurement itself is {_fmt(results['measurement'].get('flat-high-ground', {}).get('rel_l2'), True)} "
-              "from the truth); saturated pixels are left out of the fit.",
-              "- The cones start from the apparatus description (`captures/apparatus.toml`, or `--apparatus`): its ray "
-              "optics give the shape, the photographs warp and re-weight it (photograph-led model) and the held-out "
-              "height decides between that, the description's own cone and the free one (kept here: "
-              + ", ".join(f"{k} {c}" for k, c in sorted(chosen.items())) + "). Past the photographed angles only the "
-              "description speaks; there the band adds the description's disagreement with the photographs.",
-              "- `floor.exr` and the far-field references are Mitsuba light tracings of the same apparatus description "
-              "that `fit.raytrace` traces (independently written: numpy, analytic surfaces of revolution, smooth "
-              "normals, Russian-roulette Fresnel), so sections 2, 4, 5 and 7 show that the photographs are "
-              "consistent with the description and that the two tracers agree; section 8 shows lamps that depart from "
-              "their description (traced from their own files, fitted with the nominal one).",
-              "- Ring radius errors above 1 cm (the ring = the brightest annulus of 2πr E(r)): captured "
-              + (", ".join(f"{n} {_fmt(m['ring_radius_error'], mm=True)}" for n, m in sorted(captured.items())
-                           if abs(m["ring_radius_error"]) > 0.01) or "none")
-              + "; far field " + (", ".join(f"{n} {_fmt(m['ring_radius_error'], mm=True)} (ring "
-                                          f"{_fmt(m['ring_radius_truth'], mm=True).lstrip('+')})"
-                                          for n, m in sorted(far.items()) if abs(m["ring_radius_error"]) > 0.01)
-                                 or "none")
-              + ". The no-water lamps' 2πr E(r) has no sharp ring at 15 in (the brightest annulus moves along a "
-              "plateau: the photo measurement itself is off by "
-              f"{_fmt(results['measurement'].get('round-none-fifteen_inch', {}).get('ring_radius_error'), mm=True)} "
-              "on round-none-fifteen_inch)"
-              + (f"; in the far field the worst ring is placed to "
-                 f"{_fmt(max(abs(m['ring_radius_error']) / m['ring_radius_truth'] for m in far.values()), True)} "
-                 "of its radius." if far else "."),
-              "- The crossing cone (each direction from a few apexes on the axis, plus a Gaussian blur of the floor) "
-              "approximates the rays of a finite flame; it is worst where the floor cuts the near field: ground-mounted "
-              f"lamps, median {_fmt(_summary([m['rel_l2'] for m in ground.values()])['median'], True)} "
-              f"(worst {worst(ground)}) against {_fmt(_summary([m['rel_l2'] for m in raised.values()])['median'], True)} "
-              "for the raised ones.",
-              "- Predictions at an uncaptured fill take the ray optics at that fill from the grid of fills traced at "
-              f"fit time ({predict_rays} rays per fill, `caustic_cones/data/ray_optics_fills.npz`, `make fill-grid`), "
-              "interpolated linearly between its two nearest fills (a description other than the shipped one is "
-              "traced when asked for); the interpolation against direct traces at mid-grid fills is in "
-              "[fill_grid.md](fill_grid.md). Monte Carlo noise of a traced I(θ) is about 1/sqrt(rays per 0.5° cell), "
-              "a few % at the caustic.",
-              "- `floor-map --engine model` evaluates the crossing cone on level floors (its radial model) and on "
-              "tilted ones (its rays splatted from their own apexes, `lamp_profiles.near_field`); the Blender light "
-              "(`--engine cycles|eevee`, the add-on) gets `fit.predict.light_profile`, the single-apex profile that "
-              "reproduces the crossing cone on a level floor at its mounting height.",
-              "- Heights beyond 15 in and tilted floors are extrapolations (`extrapolated: true`): no capture checks "
-              "them; section 7 checks 1 m and 3 m (level floors) against Mitsuba references (used only to score); "
-              "tilted floors, walls and a step near the lamp are checked against their own Mitsuba references in "
-              "[near_field.md](near_field.md) (`make near-field`).",
-              ""]
-    lines += ["## 6. Figures", "", f"![I(theta)]({figures['intensity']})", ""]
+    return ["## Known limits (read before using the numbers)", "",
+            "- The brightest ground-mounted spots saturate even the shortest exposure (flat-high-ground: the "
+            f"photo measurement itself is {_fmt(results['measurement'].get('flat-high-ground', {}).get('rel_l2'), True)} "
+            "from the truth); saturated pixels are left out of the fit.",
+            "- The cones start from the apparatus description (`captures/apparatus.toml`, or `--apparatus`): its ray "
+            "optics give the shape, the photographs warp and re-weight it (photograph-led model) and the held-out "
+            "height decides between that, the description's own cone and the free one (kept here: "
+            + ", ".join(f"{k} {c}" for k, c in sorted(chosen.items())) + "). Past the photographed angles only the "
+            "description speaks; there the band adds the description's disagreement with the photographs.",
+            "- `floor.exr` and the far-field references are Mitsuba light tracings of the same apparatus description "
+            "that `fit.raytrace` traces (independently written: numpy, analytic surfaces of revolution, smooth "
+            "normals, Russian-roulette Fresnel), so sections 2, 4, 5 and 7 show that the photographs are "
+            "consistent with the description and that the two tracers agree; section 8 shows lamps that depart from "
+            "their description (traced from their own files, fitted with the nominal one).",
+            "- Ring radius errors above 1 cm (the ring = the brightest annulus of 2πr E(r)): captured "
+            + (", ".join(f"{n} {_fmt(m['ring_radius_error'], mm=True)}" for n, m in sorted(captured.items())
+                         if abs(m["ring_radius_error"]) > 0.01) or "none")
+            + "; far field " + (", ".join(f"{n} {_fmt(m['ring_radius_error'], mm=True)} (ring "
+                                        f"{_fmt(m['ring_radius_truth'], mm=True).lstrip('+')})"
+                                        for n, m in sorted(far.items()) if abs(m["ring_radius_error"]) > 0.01)
+                               or "none")
+            + ". The no-water lamps' 2πr E(r) has no sharp ring at 15 in (the brightest annulus moves along a "
+            "plateau: the photo measurement itself is off by "
+            f"{_fmt(results['measurement'].get('round-none-fifteen_inch', {}).get('ring_radius_error'), mm=True)} "
+            "on round-none-fifteen_inch)"
+            + (f"; in the far field the worst ring is placed to "
+               f"{_fmt(max(abs(m['ring_radius_error']) / m['ring_radius_truth'] for m in far.values()), True)} "
+               "of its radius." if far else "."),
+            "- The crossing cone (each direction from a few apexes on the axis, plus a Gaussian blur of the floor) "
+            "approximates the rays of a finite flame; it is worst where the floor cuts the near field: ground-mounted "
+            f"lamps, median {_fmt(_summary([m['rel_l2'] for m in ground.values()])['median'], True)} "
+            f"(worst {_worst(ground)}) against {_fmt(_summary([m['rel_l2'] for m in raised.values()])['median'], True)} "
+            "for the raised ones.",
+            "- Predictions at an uncaptured fill take the ray optics at that fill from the grid of fills traced at "
+            f"fit time ({predict_rays} rays per fill, `caustic_cones/data/ray_optics_fills.npz`, `make fill-grid`), "
+            "interpolated linearly between its two nearest fills (a description other than the shipped one is "
+            "traced when asked for); the interpolation against direct traces at mid-grid fills is in "
+            "[fill_grid.md](fill_grid.md). Monte Carlo noise of a traced I(θ) is about 1/sqrt(rays per 0.5° cell), "
+            "a few % at the caustic.",
+            "- `floor-map --engine model` evaluates the crossing cone on level floors (its radial model) and on "
+            "tilted ones (its rays splatted from their own apexes, `lamp_profiles.near_field`); the Blender light "
+            "(`--engine cycles|eevee`, the add-on) gets `fit.predict.light_profile`, the single-apex profile that "
+            "reproduces the crossing cone on a level floor at its mounting height.",
+            "- Heights beyond 15 in and tilted floors are extrapolations (`extrapolated: true`): no capture checks "
+            "them; section 7 checks 1 m and 3 m (level floors) against Mitsuba references (used only to score); "
+            "tilted floors, walls and a step near the lamp are checked against their own Mitsuba references in "
+            "[near_field.md](near_field.md) (`make near-field`).",
+            ""]
+
+
+def _figure_lines(figures):
+    """Section 6: the figures."""
+    lines = ["## 6. Figures", "", f"![I(theta)]({figures['intensity']})", ""]
     for key, name in sorted(figures.items()):
         if key.startswith("side_by_side"):
             lines += [f"![{key}]({name})", ""]
-    write_text(os.path.join(out, "README.md"), "\n".join(lines) + "\n")
-    write_text(os.path.join(out, "results.json"), json.dumps(results, indent=1, default=float) + "\n")
+    return lines
 
 
 def far_field_lines(rows):
