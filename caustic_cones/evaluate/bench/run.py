@@ -68,6 +68,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import types
 
 import numpy as np
 
@@ -349,8 +350,8 @@ def run(args):
 
 
 def _run(args, work):
+    """The bench in its stages: inputs, the jobs' plan, the jobs, their rows, the summary, the outputs."""
     start_all = time.perf_counter()
-    from ...core.apparatus import load_apparatus
     from ...rig.captures import parse_config_id
     fixture, fill_name, height_name = parse_config_id(args.config)
     sweep = plan(args.quick)
@@ -362,6 +363,37 @@ def _run(args, work):
     families = set(args.only or ["mitsuba", "physical", "cone", "eevee", "model", "anyfill", "spot", "projector",
                                  "scaling"])
     machine = machine_info()
+    given = _inputs(args, work, fixture, fill_name, height_name, res)
+    mitsuba_jobs, blender_jobs, rows_meta, scaling_meta = _plan_jobs(given, sweep, families, repeats, res)
+    results, warmups = _run_all_jobs(mitsuba_jobs, blender_jobs, work)
+    rows = _method_rows(rows_meta, results, given.truth, res)
+    if "model" in families:
+        rows.append(model_row(given.profile_set, given.profile, (fixture, given.fill_value, given.height_value),
+                              given.apex_height, res, repeats, given.truth))
+    if "anyfill" in families:
+        from . import anyfill
+
+        rows += anyfill.rows(repeats, args.quick)
+    scaling_rows = _scaling_rows(scaling_meta, results, args)
+    if "scaling" in families:
+        scaling_rows += model_scaling(given.profile, given.apex_height, sweep, repeats, res)
+
+    fits, headline = summarize(rows)
+    machine["loadavg_end"] = list(os.getloadavg())
+    machine["warmup_seconds"] = warmups
+    machine["bench_seconds"] = time.perf_counter() - start_all
+    machine.update(config=args.config, truth=os.path.relpath(given.truth_path, ROOT), profile=given.profile_note,
+                   projector_photo=given.photo_note, spot_half_angle_deg=math.degrees(given.alpha),
+                   spot_power_w=given.spot_power, projector_strength=given.strength, res=res, repeats=repeats, quick=bool(args.quick),
+                   command="python -m caustic_cones bench" + (" --quick" if args.quick else ""))
+    _write_outputs(out or tempfile.mkdtemp(prefix="bench-quick-"), rows, scaling_rows, fits, headline, machine)
+    return 0
+
+
+def _inputs(args, work, fixture, fill_name, height_name, res):
+    """What every method is scored on and lit by: the truth, the profile (fitted, given or the oracle), the
+    baselines' spot and projected photograph; files the jobs read go into ``work``."""
+    from ...core.apparatus import load_apparatus
     app = load_apparatus()
     configuration = app.configuration(fixture, fill_name, height_name)
     flame_height = configuration.flame_center[2]
@@ -386,16 +418,28 @@ def _run(args, work):
     profile_path = os.path.join(work, "profile.json")
     profile.save_json(profile_path)
     apex_height = flame_height - profile.apex_offset
-    base = {"extent": EXTENT, "res": res}
-    cfg = {"config": [fixture, fill_name, height_name]}
-    cone = {**base, "profile": profile_path, "apex_height": apex_height}
     alpha, spot_power = spot_baseline(truth, EXTENT, flame_height)
     photo, photo_note = photo_map(args.captures, args.config, res, EXTENT, truth)
     photo_path = os.path.join(work, "photo.npy")
     np.save(photo_path, photo)
     strength = projector_baseline(truth, EXTENT, flame_height, photo)
-    spot = {**base, "apex_height": flame_height, "power": spot_power, "half_angle": alpha}
+    return types.SimpleNamespace(
+        fixture=fixture, fill_name=fill_name, height_name=height_name, flame_height=flame_height, truth=truth,
+        truth_path=truth_path, fill_value=fill_value, height_value=height_value, profile_set=profile_set,
+        profile=profile, profile_note=profile_note, profile_path=profile_path, apex_height=apex_height, alpha=alpha,
+        spot_power=spot_power, photo_note=photo_note, photo_path=photo_path, strength=strength)
 
+
+def _plan_jobs(given, sweep, families, repeats, res):
+    """(Mitsuba jobs, Blender jobs, method rows' fields by job id, scaling rows' fields by job id) of the
+    families asked for."""
+    fixture, fill_name, height_name = given.fixture, given.fill_name, given.height_name
+    flame_height, apex_height, profile_path = given.flame_height, given.apex_height, given.profile_path
+    base = {"extent": EXTENT, "res": res}
+    cfg = {"config": [fixture, fill_name, height_name]}
+    cone = {**base, "profile": profile_path, "apex_height": apex_height}
+    spot = {**base, "apex_height": flame_height, "power": given.spot_power, "half_angle": given.alpha}
+    photo_path, strength = given.photo_path, given.strength
     rows_meta = {}   # job id -> row fields
     mitsuba_jobs, blender_jobs = [], []
 
@@ -467,13 +511,22 @@ def _run(args, work):
         # EEVEE with many lamps last: the slowest jobs, and a crash there loses nothing else
         blender_jobs.sort(key=lambda j: j["id"].startswith("lamps-eevee-"))
 
+    return mitsuba_jobs, blender_jobs, rows_meta, scaling_meta
+
+
+def _run_all_jobs(mitsuba_jobs, blender_jobs, work):
+    """(results by job id, warm-up seconds by engine family): Mitsuba's child process, then Blender's."""
     results = {}
     warmups = {}
     for label, jobs in (("mitsuba", mitsuba_jobs), ("blender", blender_jobs)):
         got, warm = run_jobs(jobs, work, label)
         results.update(got)
         warmups[label] = warm
+    return results, warmups
 
+
+def _method_rows(rows_meta, results, truth, res):
+    """One row per method job: its times and its errors against the truth (median over the repeats)."""
     from .. import metrics   # noqa: F401 - fail early and clearly if the metrics module is missing
     rows = []
     for job_id, meta in rows_meta.items():
@@ -494,13 +547,11 @@ def _run(args, work):
             if not all(np.isfinite(im).all() for im in images):
                 row["note"] = "non-finite pixels"
         rows.append(row)
-    if "model" in families:
-        rows.append(model_row(profile_set, profile, (fixture, fill_value, height_value), apex_height, res, repeats,
-                              truth))
-    if "anyfill" in families:
-        from . import anyfill
+    return rows
 
-        rows += anyfill.rows(repeats, args.quick)
+
+def _scaling_rows(scaling_meta, results, args):
+    """One row per scaling job: its times and the flux on its map (and, per resolution, its error)."""
     scaling_rows = []
     for job_id, meta in scaling_meta.items():
         result = results[job_id]
@@ -520,19 +571,12 @@ def _run(args, work):
                 except InputError as error:
                     row["note"] = f"no truth at this resolution ({error})"
         scaling_rows.append(row)
-    if "scaling" in families:
-        scaling_rows += model_scaling(profile, apex_height, sweep, repeats, res)
+    return scaling_rows
 
-    fits, headline = summarize(rows)
-    machine["loadavg_end"] = list(os.getloadavg())
-    machine["warmup_seconds"] = warmups
-    machine["bench_seconds"] = time.perf_counter() - start_all
-    machine.update(config=args.config, truth=os.path.relpath(truth_path, ROOT), profile=profile_note,
-                   projector_photo=photo_note, spot_half_angle_deg=math.degrees(alpha), spot_power_w=spot_power,
-                   projector_strength=strength, res=res, repeats=repeats, quick=bool(args.quick),
-                   command="python -m caustic_cones bench" + (" --quick" if args.quick else ""))
+
+def _write_outputs(out, rows, scaling_rows, fits, headline, machine):
+    """The tables, machine.json, bench.md and the plots into ``out`` together."""
     from . import report
-    out = out or tempfile.mkdtemp(prefix="bench-quick-")
     # the tables, machine.json, bench.md and the plots replace the previous ones together; the folder's other
     # files (hard_cases.md) stay
     with staged_files(out) as (stage,):
@@ -548,7 +592,6 @@ def _run(args, work):
     print(json.dumps(_json_safe({"out": out, "rows": len(rows), "scaling_rows": len(scaling_rows),
                                  "seconds": round(machine["bench_seconds"], 1),
                                  **{k: v for k, v in headline.items() if not isinstance(v, dict)}})))
-    return 0
 
 
 def _json_safe(value):
