@@ -1,6 +1,7 @@
-"""Render jobs of the bench, run in a child process per engine family.
+"""Render jobs of the bench, run in a child process per engine family: Mitsuba's here, Blender's in
+:mod:`caustic_cones.blender.bench.render_jobs`.
 
-``python -m caustic_cones.blender.bench.jobs JOBS.json RESULTS.json`` runs every job of
+``python -m caustic_cones.evaluate.bench.jobs JOBS.json RESULTS.json`` runs every job of
 JOBS.json (a list of dicts, see :func:`run_job`) and writes, per job, the wall time of
 each repeat and the path of each repeat's floor map (``.npy``, W/m^2 per W, floor-map
 layout) or the one-line reason it could not run. Mitsuba and Blender (bpy) live in
@@ -49,105 +50,14 @@ def _mitsuba(params, seed):
     return image, time.perf_counter() - start
 
 
-def _cycles_physical(params, seed):
-    from ..headless import fresh_file
-    from . import physical_lamp as pl
-    variant = params["variant"]
-    scene = fresh_file()
-    mnee = variant == "mnee"
-    flame = "light" if variant in ("mnee", "pt_light") else "mesh"
-    pl.build_physical_lamp(scene, _configuration(params), flame=flame, caustics=mnee)
-    pl.add_floor_receiver(scene, params["extent"], params["res"], caustics_receiver=mnee)
-    pl.configure_cycles(scene, params["samples"], seed=seed, filter_glossy=1.0 if variant == "filter_glossy" else 0.0,
-                        caustics=variant != "no_caustics")
-    return pl.render_floor(scene)
-
-
-def _grid(count, spacing):
-    side = int(math.ceil(math.sqrt(count)))
-    offsets = (np.arange(side) - (side - 1) / 2) * spacing
-    points = [(x, y) for y in offsets for x in offsets][:count]
-    return points, side * spacing
-
-
-def _lamp_positions(params):
-    """``lamps`` positions on a square grid, or one lamp at ``offset``."""
-    count = int(params.get("lamps", 1))
-    x0, y0 = params.get("offset", (0.0, 0.0))
-    if count == 1:
-        return [(x0, y0)]
-    points, _ = _grid(count, params["spacing"])
-    return [(x0 + x, y0 + y) for x, y in points]
-
-
-def _cycles_spot(params, seed):
-    from ..headless import fresh_file
-    from . import baseline_lights as bl, physical_lamp as pl
-    scene = fresh_file()
-    for k, (x, y) in enumerate(_lamp_positions(params)):
-        bl.add_plain_spot(scene, (x, y, params["apex_height"]), params["power"], params["half_angle"], name=f"spot{k}")
-    _receiver(scene, params)
-    pl.configure_cycles(scene, params["samples"], seed=seed)
-    return pl.render_floor(scene)
-
-
-def _receiver(scene, params):
-    from . import physical_lamp as pl
-    floor, camera = pl.add_floor_receiver(scene, params["extent"], params["res"], params.get("tilt", 0.0))
-    x0, y0 = params.get("view_offset", (0.0, 0.0))
-    floor.location.x += x0
-    floor.location.y += y0
-    camera.location.x += x0
-    camera.location.y += y0
-
-
-def _cycles_projector(params, seed):
-    from ..headless import fresh_file
-    from . import baseline_lights as bl, physical_lamp as pl
-    scene = fresh_file()
-    image = np.load(params["image"])
-    bl.add_projector(scene, (0.0, 0.0, params["apex_height"]), image, params["image_extent"], params["image_depth"],
-                     params["power"], params["strength"])
-    _receiver(scene, params)
-    pl.configure_cycles(scene, params["samples"], seed=seed)
-    return pl.render_floor(scene)
-
-
-def _profile(params):
-    from ...core.profile import CausticConeProfile
-    return CausticConeProfile.load_json(params["profile"])
-
-
-def _cone(params, seed, engine):
-    """``lamps`` Caustic Cone lights (:func:`caustic_cones.blender.light.lights.add_caustic_cone`) over the floor."""
-    from ..headless import ensure_registered, fresh_file
-    from . import physical_lamp as pl
-    scene = fresh_file()
-    ensure_registered()
-    from ..lamps.cones import ConeFactory
-    profile = _profile(params)
-    # Lamps of one profile share one Light datablock (one node tree, one EEVEE bundle fit), as the
-    # mosque's lamp placement does; the first is made by lights.add_caustic_cone.
-    factory = ConeFactory(scene, scene.collection, None, "bench", eevee_tolerance=params.get("tolerance", 0.02),
-                           eevee_max_spots=params.get("max_spots", 12))
-    for k, (x, y) in enumerate(_lamp_positions(params)):
-        factory.make("profile", profile, params.get("power", 1.0), (x, y, params["apex_height"]), f"cone{k}")
-    _receiver(scene, params)
-    if engine == "cycles":
-        pl.configure_cycles(scene, params["samples"], seed=seed)
-    else:
-        pl.configure_eevee(scene, params["samples"])
-    return pl.render_floor(scene)
-
-
-KINDS = {
-    "mitsuba": _mitsuba,
-    "cycles_physical": _cycles_physical,
-    "cycles_spot": _cycles_spot,
-    "cycles_projector": _cycles_projector,
-    "cycles_cone": lambda p, s: _cone(p, s, "cycles"),
-    "eevee_cone": lambda p, s: _cone(p, s, "eevee"),
-}
+def _kinds(kinds):
+    """{kind: function} of the job kinds asked for: Mitsuba's here, Blender's from ``blender.bench.render_jobs``
+    (imported only when asked for, so that a Mitsuba child never loads Blender's libraries)."""
+    found = {"mitsuba": _mitsuba} if "mitsuba" in kinds else {}
+    if kinds - {"mitsuba"}:
+        from ...blender.bench import render_jobs
+        found.update(render_jobs.KINDS)
+    return found
 
 
 def _warm_up(kinds):
@@ -157,19 +67,9 @@ def _warm_up(kinds):
     if "mitsuba" in kinds:
         _mitsuba({"config": ("round", "none", "fifteen_inch"), "extent": 1.2, "res": 8, "spp": 1}, 0)
         seconds["mitsuba"] = time.perf_counter() - start
-    if kinds & {"cycles_physical", "cycles_spot", "cycles_projector", "cycles_cone"}:
-        start = time.perf_counter()
-        _cycles_spot({"apex_height": 0.5, "power": 1.0, "half_angle": 0.5, "extent": 1.2, "res": 8, "samples": 1}, 0)
-        seconds["cycles"] = time.perf_counter() - start
-    if "eevee_cone" in kinds:
-        from ..headless import fresh_file
-        from . import physical_lamp as pl
-        start = time.perf_counter()
-        scene = fresh_file()
-        _receiver(scene, {"extent": 1.2, "res": 8})
-        pl.configure_eevee(scene, 1)
-        pl.render_floor(scene)
-        seconds["eevee"] = time.perf_counter() - start
+    if kinds - {"mitsuba"}:
+        from ...blender.bench import render_jobs
+        seconds.update(render_jobs.warm_up(kinds))
     return seconds
 
 
@@ -177,7 +77,7 @@ def run_job(job, folder):
     """Run one job ``{"id", "kind", "params", "repeats", "seed"[, "single_run_above_s"]}``; maps go to ``folder``.
 
     A job whose first run takes longer than ``single_run_above_s`` is not repeated."""
-    function = KINDS[job["kind"]]
+    function = _kinds({job["kind"]})[job["kind"]]
     seconds, render_seconds, maps = [], [], []
     for repeat in range(int(job.get("repeats", 1))):
         seed = int(job.get("seed", 0)) + repeat

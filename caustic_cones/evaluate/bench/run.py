@@ -28,9 +28,9 @@ Every Blender method renders the same calibrated floor and camera
 (:func:`caustic_cones.blender.bench.physical_lamp.add_floor_receiver`). Wall time is the
 median of ``--repeats`` (3) runs of scene building + rendering + read-back (a point
 whose first run takes over 30 s is run once; its ``repeats`` column says so)
-(:mod:`caustic_cones.blender.bench.jobs`); the machine (``nproc``, CPU model,
-load averages before/after and per job) is recorded, because several engineers
-share it.
+(:mod:`caustic_cones.evaluate.bench.jobs`; the Blender render jobs: :mod:`caustic_cones.blender.bench.render_jobs`);
+the machine (``nproc``, CPU model, load averages before/after and per job) is recorded, because several
+engineers share it.
 
 Errors (:mod:`caustic_cones.evaluate.metrics`): relative L2 ||E - T|| / ||T||,
 flux error (sum E - sum T) / sum T, ring radius error |r_peak(E) - r_peak(T)|.
@@ -210,7 +210,7 @@ def run_jobs(jobs, folder, label):
     env = dict(os.environ)
     env["PYTHONPATH"] = ROOT + os.pathsep + env.get("PYTHONPATH", "")
     start = time.perf_counter()
-    process = subprocess.run([sys.executable, "-m", "caustic_cones.blender.bench.jobs", jobs_path, results_path],
+    process = subprocess.run([sys.executable, "-m", "caustic_cones.evaluate.bench.jobs", jobs_path, results_path],
                              cwd=ROOT, env=env, capture_output=True, text=True)
     print(f"bench: {label}: {len(jobs)} jobs in {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
     results = {}
