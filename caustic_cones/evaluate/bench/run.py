@@ -576,7 +576,7 @@ def _scaling_rows(scaling_meta, results, args):
 
 def _write_outputs(out, rows, scaling_rows, fits, headline, machine):
     """The tables, machine.json, bench.md and the plots into ``out`` together."""
-    from . import report
+    from . import figures, report
     # the tables, machine.json, bench.md and the plots replace the previous ones together; the folder's other
     # files (hard_cases.md) stay
     with staged_files(out) as (stage,):
@@ -587,8 +587,8 @@ def _write_outputs(out, rows, scaling_rows, fits, headline, machine):
             json.dump(_json_safe({**machine, "headline": headline}), stream, indent=1, default=str)
             stream.write("\n")
         report.write_markdown(os.path.join(stage, "bench.md"), rows, scaling_rows, fits, headline, machine)
-        report.plot_error_vs_time(os.path.join(stage, "error_vs_time.png"), rows, fits, headline)
-        report.plot_scaling(os.path.join(stage, "scaling.png"), scaling_rows)
+        figures.plot_error_vs_time(os.path.join(stage, "error_vs_time.png"), rows, fits, headline)
+        figures.plot_scaling(os.path.join(stage, "scaling.png"), scaling_rows)
     print(json.dumps(_json_safe({"out": out, "rows": len(rows), "scaling_rows": len(scaling_rows),
                                  "seconds": round(machine["bench_seconds"], 1),
                                  **{k: v for k, v in headline.items() if not isinstance(v, dict)}})))
