@@ -38,6 +38,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .apparatus import revolve
+from .planes import perpendicular_frame
 
 HOLDER_THICKNESS = 0.002       # m
 WICK_RADIUS = 0.001            # m
@@ -153,14 +154,6 @@ def flame_radiance(flux, part):
     return flux / (math.pi * surface_area(part.vertices, part.faces))
 
 
-def _frame(axis):
-    """Two unit vectors perpendicular to ``axis`` (unit) and to each other."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(axis, helper)
-    u /= np.linalg.norm(u)
-    return u, np.cross(axis, u)
-
-
 def _link(centre, axis, side, half_length, half_width, wire, path_points=8, tube_points=4):
     """One oval link (a tube along a stadium-like ellipse) in the plane of ``axis`` and ``side``."""
     a = 2 * np.pi * np.arange(path_points) / path_points
@@ -185,7 +178,7 @@ def _rod(start, end, radius, sides=6):
     axis = end - start
     length = np.linalg.norm(axis)
     axis = axis / length
-    u, w = _frame(axis)
+    u, w = perpendicular_frame(axis)
     a = 2 * np.pi * np.arange(sides) / sides
     ring = np.cos(a)[:, None] * u + np.sin(a)[:, None] * w
     verts = np.concatenate([start + radius * ring, end + radius * ring])
@@ -213,7 +206,7 @@ def chain_part(start, end, detail="near", name="chain", link_length=CHAIN_LINK, 
         v, f = _rod(start, end, ROD_RADIUS)
         return Part(name, "chain", v, f)
     axis = (end - start) / length
-    u, w = _frame(axis)
+    u, w = perpendicular_frame(axis)
     pitch = link_length - 2.0 * wire * 1.5           # each link reaches into the next by a wire's width
     count = max(1, int(math.ceil((length - link_length) / pitch)) + 1)
     step = (length - link_length) / max(count - 1, 1)

@@ -5,7 +5,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from caustic_cones.core.errors import InputError
-from caustic_cones.core.planes import Plane, floor_map, floor_points, irradiance_at, level_floor_irradiance
+from caustic_cones.core.planes import (Plane, floor_map, floor_points, irradiance_at, level_floor_irradiance,
+                                       perpendicular_frame)
 from caustic_cones.core.profile import CausticConeProfile
 
 ISOTROPIC = CausticConeProfile(theta=[0, math.pi], intensity=[1 / (4 * math.pi)] * 2)
@@ -64,3 +65,11 @@ def test_a_bad_plane_is_one_line_naming_it(call, fragment):
     with pytest.raises(InputError, match=fragment) as error:
         call()
     assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("axis", [(1, 0, 0), (0, 1, 0), (0, 0, -1), (0.95, 0.3, 0.1), (-0.2, 0.5, -0.84)])
+def test_the_perpendicular_frame_is_orthonormal_and_right_handed(axis):
+    axis = np.array(axis, dtype=float) / np.linalg.norm(axis)
+    u, v = perpendicular_frame(axis)
+    assert_allclose([u @ u, v @ v, u @ axis, v @ axis, u @ v], [1, 1, 0, 0, 0], atol=1e-12)
+    assert_allclose(np.cross(u, v), axis, atol=1e-12)

@@ -19,6 +19,8 @@ import math
 import bpy
 import numpy as np
 
+from ...core.planes import perpendicular_frame
+
 RING_SEGMENTS = 64
 CONE_LINES = 8
 COLOR = (1.0, 0.75, 0.25, 0.8)
@@ -44,10 +46,7 @@ def _axis_frame(matrix):
     m = np.array(matrix, dtype=np.float64)
     apex = m[:3, 3]
     axis = -m[:3, 2] / np.linalg.norm(m[:3, 2])
-    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(axis, helper)
-    u /= np.linalg.norm(u)
-    return apex, axis, u, np.cross(axis, u)
+    return (apex, axis) + perpendicular_frame(axis)
 
 
 def cone_geometry(matrix, theta_ring, height, segments=RING_SEGMENTS, lines=CONE_LINES):
