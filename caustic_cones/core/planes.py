@@ -184,7 +184,7 @@ def irradiance_at(profile, apex, points, normal, power=1.0):
     return np.where(distance > _MIN_DISTANCE, irradiance, 0.0)
 
 
-def floor_map(profile, apex_height, extent=1.2, res=256, tilt=0.0, power=1.0, supersample=1):
+def profile_floor_map(profile, apex_height, extent=1.2, res=256, tilt=0.0, power=1.0, supersample=1):
     """Irradiance map (res, res) of a profile whose apex is on the z axis at ``apex_height`` metres."""
     power, apex_height = _positive("power", power), _finite("apex height", apex_height)
     normal, _, _ = floor_frame(tilt)

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES
 from ..core.atomic import replacing_folder
-from .model_maps import floor_map
+from .model_maps import profile_set_floor_map
 from . import metrics
 
 READING_PLANE_M = 0.8          # a desk or a book held in the lap of a seated reader
@@ -89,7 +89,7 @@ def compute(profiles, lumens):
             for fill_name in FILL_NAMES:
                 fill = app.liquid.fill(fill_name)
                 profile, _ = profiles.profile(fixture, fill)
-                image, extrapolated, _ = floor_map(profiles, fixture, fill, above_plane, extent=extent, res=RESOLUTION)
+                image, extrapolated, _ = profile_set_floor_map(profiles, fixture, fill, above_plane, extent=extent, res=RESOLUTION)
                 maps[(label, fixture, fill_name)] = (lumens * image, extent)
                 rows.append({"height": label, "height_m": height, "plane": plane, "fixture": fixture,
                              "fill": fill_name, "fill_value": fill,

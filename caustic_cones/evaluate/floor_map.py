@@ -152,7 +152,7 @@ def render(args):
     extra = {"source": source, "validated_by_photographs": source == "photographs"}
     if source == "description":
         if args.engine == "model":
-            image, profile = description.floor_map(apparatus, args.fixture, args.fill, args.height, tilt,
+            image, profile = description.apparatus_floor_map(apparatus, args.fixture, args.fill, args.height, tilt,
                                                    args.extent, args.res)
             extra["uncertainty"] = profile.provenance["uncertainty"]
             return image, time.perf_counter() - start, True, extra
@@ -161,7 +161,7 @@ def render(args):
         image, seconds = _render_light(args, profile, configuration.flame_center[2], tilt)
         return image, seconds, True, extra
     if args.engine == "model":
-        image, extrapolated, _ = model_maps.floor_map(profiles, args.fixture, args.fill, args.height, tilt, args.extent,
+        image, extrapolated, _ = model_maps.profile_set_floor_map(profiles, args.fixture, args.fill, args.height, tilt, args.extent,
                                                     args.res, args.interpolation)
         return image, time.perf_counter() - start, extrapolated, extra
     fitted, fill_outside = profiles.profile(args.fixture, args.fill, args.interpolation)

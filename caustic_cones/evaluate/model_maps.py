@@ -55,9 +55,9 @@ def near_field_map(profile, apex_height, extent, res, tilt=0.0, supersample=2, f
         return _blurred_at_source_scale(profile, apex_height, extent, res, tilt, supersample)
     sigma_px = sigma / pixel
     if sigma_px < 0.3:
-        return planes.floor_map(profile, apex_height, extent, res, tilt, supersample=supersample)
+        return planes.profile_floor_map(profile, apex_height, extent, res, tilt, supersample=supersample)
     pad = int(math.ceil(3 * sigma_px)) + 1
-    padded = planes.floor_map(profile, apex_height, extent + 2 * pad * pixel, res + 2 * pad, tilt,
+    padded = planes.profile_floor_map(profile, apex_height, extent + 2 * pad * pixel, res + 2 * pad, tilt,
                               supersample=supersample)
     blurred = gaussian_filter(padded, sigma_px, mode="constant", cval=0.0)
     return blurred[pad:pad + res, pad:pad + res]
@@ -82,7 +82,7 @@ def _blurred_at_source_scale(profile, apex_height, extent, res, tilt, supersampl
     return map_coordinates(coarse, [rows, columns], order=1, mode="nearest")
 
 
-def floor_map(profile_set, fixture, fill, height, tilt=0.0, extent=1.2, res=256, interpolation=DEFAULT_INTERPOLATION,
+def profile_set_floor_map(profile_set, fixture, fill, height, tilt=0.0, extent=1.2, res=256, interpolation=DEFAULT_INTERPOLATION,
               supersample=2):
     """(irradiance (res, res), extrapolated, details) for one configuration; tilt in radians."""
     profile, fill_outside = profile_set.profile(fixture, fill, interpolation)

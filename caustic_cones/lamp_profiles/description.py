@@ -15,7 +15,7 @@ paper's cone: one profile per vessel, fill and height),
 
 and past THETA_FLOOR (far floor, walls, ceiling) the far-field intensity of the same rays,
 (flux into the cell) / (its solid angle). Its floor map is then E = I cos^3/h_f^2 at each pixel
-(:func:`caustic_cones.core.planes.floor_map`, any tilt) — the same light a Blender Caustic Cone
+(:func:`caustic_cones.core.planes.profile_floor_map`, any tilt) — the same light a Blender Caustic Cone
 made from this profile gives.
 
 Noise: Monte Carlo, of order 1/sqrt(rays per cell), reduced by emitting from a shifted low-discrepancy
@@ -125,11 +125,11 @@ def described_profile(apparatus, fixture, fill, height, rays=None, seed=SEED, wo
     return profile, configuration
 
 
-def floor_map(apparatus, fixture, fill, height, tilt=0.0, extent=1.2, res=256, rays=None, seed=SEED,
+def apparatus_floor_map(apparatus, fixture, fill, height, tilt=0.0, extent=1.2, res=256, rays=None, seed=SEED,
               supersample=2, workers=None):
     """(irradiance (res, res), profile) of a described vessel; tilt in radians."""
     from ..core import planes
 
     profile, configuration = described_profile(apparatus, fixture, fill, height, rays, seed, workers)
-    image = planes.floor_map(profile, configuration.flame_center[2], extent, res, tilt, supersample=supersample)
+    image = planes.profile_floor_map(profile, configuration.flame_center[2], extent, res, tilt, supersample=supersample)
     return image, profile

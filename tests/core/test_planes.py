@@ -5,7 +5,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from caustic_cones.core.errors import InputError
-from caustic_cones.core.planes import (Plane, floor_map, floor_points, irradiance_at, level_floor_irradiance,
+from caustic_cones.core.planes import (Plane, profile_floor_map, floor_points, irradiance_at, level_floor_irradiance,
                                        perpendicular_frame)
 from caustic_cones.core.profile import CausticConeProfile
 
@@ -24,7 +24,7 @@ def test_level_floor_is_cos_cubed_over_h_squared():
 def test_half_the_isotropic_flux_reaches_an_infinite_floor():
     # The floor subtends a hemisphere: flux = 1/2; a 200 m square at h = 0.5 m misses 1/2 * h/R ~ 0.25 %.
     extent, res = 200.0, 800
-    total = floor_map(ISOTROPIC, 0.5, extent=extent, res=res, supersample=3).sum() * (extent / res) ** 2
+    total = profile_floor_map(ISOTROPIC, 0.5, extent=extent, res=res, supersample=3).sum() * (extent / res) ** 2
     assert_allclose(total, 0.5 * (1 - 0.5 / (extent / 2 * math.sqrt(4 / math.pi))), rtol=3e-3)
 
 
@@ -39,7 +39,7 @@ def test_map_layout_row0_is_plus_y_column0_is_minus_x():
 
 def test_tilted_floor_matches_direct_geometry():
     tilt = math.radians(50)
-    image = floor_map(ISOTROPIC, 0.5, extent=1.0, res=5, tilt=tilt)
+    image = profile_floor_map(ISOTROPIC, 0.5, extent=1.0, res=5, tilt=tilt)
     # Pixel (2, 0): u = -0.4 on a floor with u axis (cos t, 0, -sin t) and normal (sin t, 0, cos t).
     point = -0.4 * np.array([math.cos(tilt), 0, -math.sin(tilt)])
     to_apex = np.array([0, 0, 0.5]) - point

@@ -24,7 +24,7 @@ def test_directional_flux_of_an_isotropic_lamp_is_the_solid_angle_times_its_inte
 
 def test_plane_numbers_of_an_isotropic_lamp_follow_the_inverse_square_cosine_law():
     lamp, height, extent, lumens = _isotropic(1 / (4 * math.pi)), 1.2, 4.8, 10.0
-    image = planes.floor_map(lamp, height, extent=extent, res=256)
+    image = planes.profile_floor_map(lamp, height, extent=extent, res=256)
     numbers = fixtures.plane_numbers(image, extent, lumens)
     # E(r) = I h / (h^2 + r^2)^1.5 per W; in lux for a flame of `lumens` lm: E * lumens
     law = lambda r: lumens * lamp.intensity[0] * height / (height ** 2 + r ** 2) ** 1.5

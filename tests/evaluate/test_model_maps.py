@@ -20,10 +20,10 @@ def _ring(peak_deg, fill, width_deg=2.0, flux=0.6):
 
 def test_a_map_is_extrapolated_off_the_captured_heights_or_on_a_tilted_floor():
     profiles = predict.ProfileSet([_ring(20.0, 0.0), _ring(30.0, 0.5), _ring(40.0, 0.9)])
-    image, extrapolated, _ = model_maps.floor_map(profiles, "round", 0.5, 0.381, res=16)   # captured: no interpolation
+    image, extrapolated, _ = model_maps.profile_set_floor_map(profiles, "round", 0.5, 0.381, res=16)   # captured: no interpolation
     assert not extrapolated and image.shape == (16, 16)
-    assert model_maps.floor_map(profiles, "round", 0.5, 2.0, res=16)[1]
-    assert model_maps.floor_map(profiles, "round", 0.5, 0.381, tilt=0.3, res=16)[1]
+    assert model_maps.profile_set_floor_map(profiles, "round", 0.5, 2.0, res=16)[1]
+    assert model_maps.profile_set_floor_map(profiles, "round", 0.5, 0.381, tilt=0.3, res=16)[1]
 
 
 def test_near_field_map_is_the_cone_formula_blurred_by_the_source():

@@ -66,7 +66,7 @@ def test_fit_writes_profiles_that_predict_the_floor(captures, tmp_path, monkeypa
         assert os.path.exists(os.path.join(out, "measured", f"round-none-{height}.exr"))
         assert os.path.exists(os.path.join(out, "ideal", f"round-none-{height}.json"))
     profiles = predict.ProfileSet.load(out)
-    image, extrapolated, _ = model_maps.floor_map(profiles, "round", 0.0, load_apparatus().height("six_inch"), res=128)
+    image, extrapolated, _ = model_maps.profile_set_floor_map(profiles, "round", 0.0, load_apparatus().height("six_inch"), res=128)
     truth = read_exr(os.path.join(captures, "round-none-six_inch", "floor.exr"))
     assert not extrapolated
     assert np.linalg.norm(image - truth) / np.linalg.norm(truth) < 0.06

@@ -94,12 +94,12 @@ def case_fold():
 
 
 def case_samples():
-    from caustic_cones.core.planes import floor_map
+    from caustic_cones.core.planes import profile_floor_map
     profile = ring_profile()
     one = cone_map(profile, res=4, samples=1)
     many = cone_map(profile, res=4, samples=10000)
     # render_floor_map samples pixel centres (a 0.01-pixel filter): compare with the point-sampled map
-    expected = floor_map(profile, 0.5, 1.2, 4, supersample=1)
+    expected = profile_floor_map(profile, 0.5, 1.2, 4, supersample=1)
     return {"one": stats(one), "many": stats(many),
             "many_rel_l2": float(np.linalg.norm(many - expected) / np.linalg.norm(expected)),
             "one_rel_l2": float(np.linalg.norm(one - expected) / np.linalg.norm(expected))}

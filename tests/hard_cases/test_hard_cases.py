@@ -185,7 +185,7 @@ def test_fold_caustic_profile_stays_finite_and_conserves_flux():
     # the fold's flux, integrated by hand: a triangle of height (1000 - 1)/(4 pi), half-width w at 20 deg
     w = math.radians(0.05)
     assert_allclose(peak_flux, 2 * math.pi * 999 / (4 * math.pi) * w * math.sin(math.radians(20)), rtol=1e-3)
-    image = planes.floor_map(profile, 0.5, 1.2, 64, supersample=4)
+    image = planes.profile_floor_map(profile, 0.5, 1.2, 64, supersample=4)
     assert np.isfinite(image).all() and (image >= 0).all()
     bundle = fit_spot_bundle(profile, tolerance=0.02, max_spots=8)
     assert math.isfinite(bundle.error) and all(math.isfinite(light.intensity) for light in bundle.lights)
@@ -236,9 +236,9 @@ def test_analytic_thousand_lamps_sum_is_finite_and_additive():
 def test_analytic_one_and_ten_thousand_samples_per_pixel():
     """supersample k gives k^2 samples per pixel: 1 and 10 000 (k = 100) both finite; 10 000 is converged."""
     profile = ring_profile()
-    one = planes.floor_map(profile, 0.5, 1.2, 4, supersample=1)
-    many = planes.floor_map(profile, 0.5, 1.2, 4, supersample=100)
-    finer = planes.floor_map(profile, 0.5, 1.2, 4, supersample=200)
+    one = planes.profile_floor_map(profile, 0.5, 1.2, 4, supersample=1)
+    many = planes.profile_floor_map(profile, 0.5, 1.2, 4, supersample=100)
+    finer = planes.profile_floor_map(profile, 0.5, 1.2, 4, supersample=200)
     assert np.isfinite(one).all() and np.isfinite(many).all()
     assert_allclose(many, finer, rtol=2e-3)
     # the flux of the pixel-averaged map equals the exact flux into the square

@@ -38,7 +38,7 @@ def test_a_transparent_vessel_lights_the_floor_as_the_bare_flame():
     assert_allclose(profile.evaluate(theta), 1 / (4 * math.pi), rtol=0.08)
     h = configuration.flame_center[2]
     radius = h * np.tan(theta)
-    image, _ = description.floor_map(app, "clear", 0.5, 1.0, extent=4 * radius[-1], res=64, rays=65536, workers=1)
+    image, _ = description.apparatus_floor_map(app, "clear", 0.5, 1.0, extent=4 * radius[-1], res=64, rays=65536, workers=1)
     pixel = 4 * radius[-1] / 64
     centres = (np.arange(64) + 0.5) * pixel - 2 * radius[-1]
     x, y = np.meshgrid(centres, -centres)

@@ -144,6 +144,6 @@ def test_at_a_mid_grid_fill_the_grid_gives_the_traced_floor_within_the_measured_
     traced = ProfileSet.load(apparatus=apparatus, fill_grid=False)
     traced.use_prior("cone", fill, raytrace.prior(apparatus.configuration("cone", fill, 0.0), PREDICT_RAYS))
     for height, extent in ((0.381, 1.2), (2.0, 5.5)):
-        a = model_maps.floor_map(from_grid, "cone", fill, height, 0.0, extent, 64)[0]
-        b = model_maps.floor_map(traced, "cone", fill, height, 0.0, extent, 64)[0]
+        a = model_maps.profile_set_floor_map(from_grid, "cone", fill, height, 0.0, extent, 64)[0]
+        b = model_maps.profile_set_floor_map(traced, "cone", fill, height, 0.0, extent, 64)[0]
         assert np.linalg.norm(a - b) / np.linalg.norm(b) < MEASURED_TOLERANCE

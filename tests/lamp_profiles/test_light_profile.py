@@ -26,11 +26,11 @@ def test_light_profile_reproduces_the_crossing_cone(profile_set, fixture, fill, 
     crossing = model_maps.crossing_map(fitted, flame_z, extent, 128)
     light = predict.light_profile(fitted, flame_z)
     assert light.apex_offset == 0.0 and light.source_radius == 0.0
-    as_light = planes.floor_map(light, flame_z, extent, 128, supersample=2)
+    as_light = planes.profile_floor_map(light, flame_z, extent, 128, supersample=2)
     error = np.linalg.norm(as_light - crossing) / np.linalg.norm(crossing)
     assert error < 0.01
     # the fitted profile from its single mean apex does not reproduce it (why the light profile exists)
-    as_fitted = planes.floor_map(fitted, single_apex, extent, 128, supersample=2)
+    as_fitted = planes.profile_floor_map(fitted, single_apex, extent, 128, supersample=2)
     assert np.linalg.norm(as_fitted - crossing) / np.linalg.norm(crossing) > 3 * error
 
 

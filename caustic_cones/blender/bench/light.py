@@ -40,7 +40,7 @@ import time
 import numpy as np
 
 from ...core.atomic import write_text
-from ...core.planes import floor_map
+from ...core.planes import profile_floor_map
 from ...lamp_profiles import analytic
 
 HEIGHT, EXTENT = 0.381, 1.2
@@ -119,7 +119,7 @@ def compare(engine, profile_name, res, samples, repeat, unlinked=None, near=None
                 pixels = image
             elif key == "near":
                 near_pixels = image
-    expected = floor_map(analytic.test_profile(profile_name), HEIGHT, extent=EXTENT, res=res)
+    expected = profile_floor_map(analytic.test_profile(profile_name), HEIGHT, extent=EXTENT, res=res)
     error = float(np.linalg.norm(math.pi * pixels - expected) / np.linalg.norm(expected))
     if rounds is not None:
         rounds.update(per_round)

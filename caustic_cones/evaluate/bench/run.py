@@ -16,7 +16,7 @@ bench resolution):
   sweep of samples per pixel, through the rig's tracer;
 * the Caustic Cone light (:func:`caustic_cones.blender.light.lights.add_caustic_cone`) in
   Cycles at samples 1 ... 1024, in EEVEE with spot bundles of 1 ... 12 lights, and
-  the analytic model (the profile's irradiance, :func:`caustic_cones.core.planes.floor_map`);
+  the analytic model (the profile's irradiance, :func:`caustic_cones.core.planes.profile_floor_map`);
 * any fill (:mod:`.anyfill`): `floor-map --engine model` as a process at fills no capture saw (wall and
   process time, target ≤ 1 s of process time), and a lamp predicted at a new fill against one at a captured
   fill in Blender;
@@ -247,12 +247,12 @@ def radial_flux_radius(truth, extent, fraction):
 
 def spot_baseline(truth, extent, apex_height):
     """Plain spot: half-angle holding 95 % of the true floor flux; power so its floor flux equals the truth's."""
-    from ...core.planes import floor_map
+    from ...core.planes import profile_floor_map
     from ...core.profile import CausticConeProfile
     alpha = math.atan2(radial_flux_radius(truth, extent, 0.95), apex_height)
     theta = np.array([0.0, alpha, min(alpha + 1e-4, math.pi - 1e-4), math.pi])
     unit = CausticConeProfile(theta=theta, intensity=[1 / (4 * math.pi)] * 2 + [0.0, 0.0])   # 1 W spot
-    flux_of_one_watt = floor_map(unit, apex_height, extent, truth.shape[0], supersample=4).sum()
+    flux_of_one_watt = profile_floor_map(unit, apex_height, extent, truth.shape[0], supersample=4).sum()
     return alpha, float(truth.sum() / flux_of_one_watt)
 
 
@@ -607,19 +607,19 @@ def _json_safe(value):
 
 def model_row(profile_set, profile, config, apex_height, res, repeats, truth):
     """The analytic model: the fit's near-field prediction (what `floor-map --engine model` runs), else the
-    ideal cone of the profile (core.planes.floor_map)."""
-    from ...core.planes import floor_map
+    ideal cone of the profile (core.planes.profile_floor_map)."""
+    from ...core.planes import profile_floor_map
     from .. import model_maps
     if profile_set is not None:
-        variant = "evaluate.model_maps.floor_map (near field)"
+        variant = "evaluate.model_maps.profile_set_floor_map (near field)"
 
         def predict():
-            return model_maps.floor_map(profile_set, *config, extent=EXTENT, res=res)[0]
+            return model_maps.profile_set_floor_map(profile_set, *config, extent=EXTENT, res=res)[0]
     else:
-        variant = "core.planes.floor_map 4x4 (ideal cone)"
+        variant = "core.planes.profile_floor_map 4x4 (ideal cone)"
 
         def predict():
-            return floor_map(profile, apex_height, EXTENT, res, supersample=4)
+            return profile_floor_map(profile, apex_height, EXTENT, res, supersample=4)
     seconds, image = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -653,12 +653,12 @@ def model_scaling(profile, apex_height, sweep, repeats, res):
         rows.append({"method": "Caustic Cone (analytic model)", "axis": "lamps", "lamps": n, "res": res,
                      "extent": extent, "flux_on_map_w": float(total.sum() * (extent / res) ** 2), "samples": 1, "repeats": repeats, "seconds_median": median(seconds),
                      "seconds_min": min(seconds), "seconds_max": max(seconds), "load1": os.getloadavg()[0]})
-    from ...core.planes import floor_map
+    from ...core.planes import profile_floor_map
     for r in sweep["resolutions"]:
         seconds = []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            floor_map(profile, apex_height, EXTENT, r, supersample=4)
+            profile_floor_map(profile, apex_height, EXTENT, r, supersample=4)
             seconds.append(time.perf_counter() - t0)
         rows.append({"method": "Caustic Cone (analytic model)", "axis": "res", "lamps": 1, "res": r, "extent": EXTENT,
                      "samples": 16,

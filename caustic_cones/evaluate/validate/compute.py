@@ -91,7 +91,7 @@ def hdr_comparison(captures, apparatus, truth, progress=print):
 
 
 def far_field_results(references, profile_set, progress=print):
-    """`floor-map --engine model` (``evaluate.model_maps.floor_map``) against every reference of ``references``.
+    """`floor-map --engine model` (``evaluate.model_maps.profile_set_floor_map``) against every reference of ``references``.
 
     {id: metrics + fixture, fill, height, extent, reference noise, flux on map}; empty if the folder is absent.
     """
@@ -106,7 +106,7 @@ def far_field_results(references, profile_set, progress=print):
         fixture, fill, height = settings["fixture"], settings["fill"], settings["height_m"]
         extent = settings["extent_m"]
         progress(f"far field {os.path.basename(folder)}")
-        image, extrapolated, _ = model_maps.floor_map(profile_set, fixture, fill, height, 0.0, extent, truth.shape[0])
+        image, extrapolated, _ = model_maps.profile_set_floor_map(profile_set, fixture, fill, height, 0.0, extent, truth.shape[0])
         row = metrics.compare(image, truth, extent)
         row.update({"fixture": fixture, "fill": fill, "height_m": height, "extent_m": extent,
                     "extrapolated": bool(extrapolated), "reference_noise": settings["render"]["noise_reached"],
@@ -142,15 +142,15 @@ def far_field_alternatives(references, captures, fits, progress=print, apparatus
         fixture, fill, height = settings["fixture"], settings["fill"], settings["height_m"]
         extent, res = settings["extent_m"], truth.shape[0]
         progress(f"far-field cause {ident}")
-        row = {"current": metrics.relative_l2(model_maps.floor_map(current, fixture, fill, height, 0.0, extent, res)[0], truth)}
+        row = {"current": metrics.relative_l2(model_maps.profile_set_floor_map(current, fixture, fill, height, 0.0, extent, res)[0], truth)}
         if free is not None and fixture in free.profiles:
-            row["free_crossing"] = metrics.relative_l2(model_maps.floor_map(free, fixture, fill, height, 0.0, extent, res)[0],
+            row["free_crossing"] = metrics.relative_l2(model_maps.profile_set_floor_map(free, fixture, fill, height, 0.0, extent, res)[0],
                                                        truth)
         ideal_path = os.path.join(fits, "ideal", f"{fixture}-high-fifteen_inch.json")
         if abs(fill - 0.9) < 1e-9 and os.path.exists(ideal_path):
             ideal = CausticConeProfile.load_json(ideal_path)
             flame_z = apparatus.configuration(fixture, fill, height).flame_center[2]
-            row["ideal_fifteen_inch"] = metrics.relative_l2(planes.floor_map(ideal, flame_z, extent, res, 0.0,
+            row["ideal_fifteen_inch"] = metrics.relative_l2(planes.profile_floor_map(ideal, flame_z, extent, res, 0.0,
                                                                              supersample=2), truth)
         out[ident] = row
     return out

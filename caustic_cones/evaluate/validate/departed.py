@@ -114,7 +114,7 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
             fit_map = predicted(fitted)
             row = {"height_m": float(height), "extent_m": float(extent), "captured": measured is not None,
                    "description": relative_l2(predicted(description), truth),
-                   "nominal_fit": relative_l2(model_maps.floor_map(nominal, fixture, fill, height, 0.0, extent, res)[0],
+                   "nominal_fit": relative_l2(model_maps.profile_set_floor_map(nominal, fixture, fill, height, 0.0, extent, res)[0],
                                               truth),
                    "fitted": relative_l2(fit_map, truth),
                    "coverage": coverage(truth, predicted(_band_profile(fitted, "low")),

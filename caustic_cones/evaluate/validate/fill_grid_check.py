@@ -1,7 +1,7 @@
 """`python -m caustic_cones.evaluate.validate.fill_grid_check`: is the shipped fill grid fine enough? -> reports/validation/fill_grid.md
 
 For every shipped fixture and every ``--every``-th mid-grid fill m (halfway between two nodes of the shipped grid,
-``data/ray_optics_fills.npz``, step h) the model engine's floor map (``evaluate.model_maps.floor_map``: the fitted
+``data/ray_optics_fills.npz``, step h) the model engine's floor map (``evaluate.model_maps.profile_set_floor_map``: the fitted
 profiles of captures/fits, the default "physical" fill prediction) with the ray optics interpolated in the grid
 (:mod:`caustic_cones.lamp_profiles.fill_grid`) is scored against the same map with the ray optics traced at m
 (``raytrace.prior``, the same rays and seed a prediction traced before the grid):
@@ -52,7 +52,7 @@ def heights(profiles, fixture):
 
 
 def maps(profiles, fixture, fill, rows):
-    return [model_maps.floor_map(profiles, fixture, fill, h, 0.0, extent, RES)[0] for h, extent, _ in rows]
+    return [model_maps.profile_set_floor_map(profiles, fixture, fill, h, 0.0, extent, RES)[0] for h, extent, _ in rows]
 
 
 def traced_set(fitted, apparatus, cache, priors):

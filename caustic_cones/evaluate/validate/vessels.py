@@ -7,7 +7,7 @@ a neck, a beaker, a lamp with a stem) at three fills and three mounting heights:
   Mitsuba 3 ``ptracer`` on the revolved meshes, two independent halves, 4x the map resolution,
   azimuthally averaged), cached in ``captures/vessels/<fixture>-<fill>-<height>/``;
 * prediction: ``floor-map --apparatus captures/vessels/vessels.toml --fixture NAME --fill W --height H``
-  (:func:`caustic_cones.lamp_profiles.description.floor_map`: the numpy ray optics of the same description,
+  (:func:`caustic_cones.lamp_profiles.description.apparatus_floor_map`: the numpy ray optics of the same description,
   no photograph);
 * score: relative L2 of the prediction against the truth on the same map grid
   (:func:`caustic_cones.evaluate.metrics.relative_l2`), with the truth's own noise beside it.
@@ -110,10 +110,10 @@ def tolerance_study(app):
 
     rows = []
     for fixture in SHAPES:
-        nominal, _ = description.floor_map(app, fixture, TOLERANCE_FILL, TOLERANCE_HEIGHT,
+        nominal, _ = description.apparatus_floor_map(app, fixture, TOLERANCE_FILL, TOLERANCE_HEIGHT,
                                            extent=TOLERANCE_EXTENT, res=RESOLUTION)
         for label, key, change in TOLERANCES:
-            moved, _ = description.floor_map(_departed(app, fixture, key, change), fixture, TOLERANCE_FILL,
+            moved, _ = description.apparatus_floor_map(_departed(app, fixture, key, change), fixture, TOLERANCE_FILL,
                                              TOLERANCE_HEIGHT, extent=TOLERANCE_EXTENT, res=RESOLUTION)
             rows.append((fixture, label, relative_l2(moved, nominal)))
     return rows
@@ -137,7 +137,7 @@ def timing(app, repeat=3):
         wall, cpu, maps = [], [], []
         for k in range(repeat):
             w0, c0 = time.perf_counter(), _cpu_seconds()
-            image, _ = description.floor_map(app, fixture, 0.5, 2.0, extent=1.2, res=256, seed=description.SEED + k)
+            image, _ = description.apparatus_floor_map(app, fixture, 0.5, 2.0, extent=1.2, res=256, seed=description.SEED + k)
             wall.append(time.perf_counter() - w0)
             cpu.append(_cpu_seconds() - c0)
             maps.append(image)
@@ -195,7 +195,7 @@ def evaluate(app, folder):
             rows.append({"id": ident, "fixture": fixture, "fill": fill, "height": height, "missing": True})
             continue
         truth, settings = load_reference(path)
-        image, _ = description.floor_map(app, fixture, fill, height, extent=extent, res=truth.shape[0])
+        image, _ = description.apparatus_floor_map(app, fixture, fill, height, extent=extent, res=truth.shape[0])
         rows.append({"id": ident, "fixture": fixture, "fill": fill, "height": height, "extent": extent,
                      "rel_l2": relative_l2(image, truth), "flux_error": flux_error(image, truth),
                      "truth_noise": float(settings["render"]["noise_reached"]),

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from caustic_cones.core.planes import floor_map
+from caustic_cones.core.planes import profile_floor_map
 from caustic_cones.lamp_profiles import analytic
 
 pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
@@ -48,7 +48,7 @@ def test_tilted_floor_layout_in_cycles():
     tilt = math.radians(30)
     rendered, _ = render_floor_map(profile, apex_height=HEIGHT, tilt_rad=tilt, extent=EXTENT, res=32,
                                    engine="cycles", samples=2)
-    expected = floor_map(profile, HEIGHT, extent=EXTENT, res=32, tilt=tilt)
+    expected = profile_floor_map(profile, HEIGHT, extent=EXTENT, res=32, tilt=tilt)
     assert relative_l2(rendered, expected) < 0.03
     assert rendered[:, :16].sum() > rendered[:, 16:].sum()     # column 0 = -u, nearer the lamp
 
@@ -74,7 +74,7 @@ def both_engines():
             configure_render(scene, res=RES, engine="eevee", samples=4)
             eevee_pixels, _ = render_to_array(scene)
             results[name] = (math.pi * cycles_pixels, math.pi * eevee_pixels,
-                             floor_map(profile, HEIGHT, extent=EXTENT, res=RES))
+                             profile_floor_map(profile, HEIGHT, extent=EXTENT, res=RES))
     finally:
         bpy.ops.wm.read_factory_settings(use_empty=True)
         caustic_cones.unregister()

@@ -43,7 +43,7 @@ def test_single_apex_on_a_tilted_plane_is_the_point_formula(apex_offset, toleran
     profile = _smooth(apex_offset=apex_offset)
     flame_z, tilt = 0.3, math.radians(tilt_deg)
     splatted = splat.plane_map(profile, flame_z, Plane.tilted(tilt), 0.8, 32, 4)
-    analytic = planes.floor_map(profile, flame_z - apex_offset, 0.8, 32, tilt, supersample=8)
+    analytic = planes.profile_floor_map(profile, flame_z - apex_offset, 0.8, 32, tilt, supersample=8)
     assert _rel(splatted, analytic) < tolerance
 
 
