@@ -3,7 +3,7 @@
 Blender's operator search looks through menus; an operator only on a panel button cannot be found
 by name. The menu names operators by their ``bl_idname`` alone, so it depends on no other module of
 the adapter and is registered last. Add ▸ Light holds the two Add operators and Object ▸ Convert the
-two conversions (``light.operators``, ``light.from_profile``, ``light.convert``); this menu repeats
+two conversions (``light.operators``, ``lamps.from_profile``, ``light.convert``); this menu repeats
 those too, so one place lists everything.
 """
 import bpy

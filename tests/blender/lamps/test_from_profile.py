@@ -51,7 +51,7 @@ def test_a_drawn_beaker_becomes_a_caustic_cone_with_its_vessel(addon):
 
 def test_a_drawn_vessel_starts_at_the_halls_flame(addon):
     bpy = addon
-    from caustic_cones.blender.lamps.place import DEFAULT_LUMENS
+    from caustic_cones.blender.light.lights import DEFAULT_LUMENS
     _curve(bpy, BEAKER)
     assert bpy.ops.object.caustic_cone_from_profile(rays=4000, add_model=False) == {"FINISHED"}
     settings = bpy.context.view_layer.objects.active.data.caustic_cone
