@@ -221,8 +221,8 @@ class Fixture:
     name: str
     description: str
     params: dict
-    outer: vessel.Profile = field(compare=False, repr=False, default=None)
-    inner: vessel.Profile = field(compare=False, repr=False, default=None)
+    outer: vessel.Meridian = field(compare=False, repr=False, default=None)
+    inner: vessel.Meridian = field(compare=False, repr=False, default=None)
     glass_ior: float = None
 
     @property

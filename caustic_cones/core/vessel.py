@@ -199,8 +199,9 @@ class Smooth:
         return tuple(columns)
 
 
-class Profile:
-    """The smooth pieces of one half-profile, bottom to top."""
+class Meridian:
+    """One glass surface's meridian (the outer or the inner half-profile, the curve its revolution sweeps):
+    its smooth pieces, bottom to top. (Not a light's profile I(theta): ``core.profile``.)"""
 
     def __init__(self, pieces):
         self.pieces = list(pieces)
@@ -285,7 +286,7 @@ def shorthand_profiles(shape, p):
     if shape == "sphere":
         outer = [Arc("outer_sphere", p["sphere_center_z"], p["outer_sphere_radius"], 0.0, rim)]
         inner = [Arc("inner_wall", p["sphere_center_z"], p["inner_sphere_radius"], z0, rim)]
-        return Profile(outer), Profile(inner)
+        return Meridian(outer), Meridian(inner)
     if shape == "cone":
         bottom, top = p["outer_bottom_radius"], p["outer_top_radius"]
 
@@ -300,7 +301,7 @@ def shorthand_profiles(shape, p):
              Line("outer_wall", outer_radius(0.0), 0.0, outer_radius(rim), rim)]
     inner = [Line("inner_bottom", 0.0, z0, inner_bottom, z0, DISK_POINTS),
              Line("inner_wall", inner_bottom, z0, inner_top, rim)]
-    return Profile(outer), Profile(inner)
+    return Meridian(outer), Meridian(inner)
 
 
 # ---------------------------------------------------------------- drawn profiles
@@ -401,7 +402,7 @@ def drawn_profile(points, prefix, corner_angle_deg=DEFAULT_CORNER_ANGLE_DEG):
             pieces.append(Line(name, run[0, 0], run[0, 1], run[-1, 0], run[-1, 1]))
         else:
             pieces.append(Smooth(name, run[:, 0], run[:, 1], SPLINE_STEPS))
-    return Profile(pieces)
+    return Meridian(pieces)
 
 
 def check_vessel(outer, inner, where):
