@@ -66,15 +66,6 @@ def tilted_frame(tilt):
     return np.array([s, 0.0, c]), np.array([c, 0.0, -s]), np.array([0.0, 1.0, 0.0])
 
 
-def perpendicular_frame(axis):
-    """(u, v): two unit vectors square to the unit ``axis`` and to each other, u = axis x h / |axis x h| and
-    v = axis x u, h the world x axis (the world y axis when ``axis`` is within 26 degrees of x)."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(axis, helper)
-    u /= np.linalg.norm(u)
-    return u, np.cross(axis, u)
-
-
 def _vector(name, value):
     try:
         array = np.asarray(value, dtype=np.float64).reshape(-1)
@@ -198,3 +189,12 @@ def level_floor_irradiance(profile, radius, depth, power=1.0):
     power, depth = _positive("power", power), _positive("level floor: depth", depth)
     theta = np.arctan2(np.asarray(radius, dtype=np.float64), depth)
     return power * profile.evaluate(theta) * np.cos(theta) ** 3 / depth ** 2
+
+
+def perpendicular_frame(axis):
+    """(u, v): two unit vectors square to the unit ``axis`` and to each other, u = axis x h / |axis x h| and
+    v = axis x u, h the world x axis (the world y axis when ``axis`` is within 26 degrees of x)."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    return u, np.cross(axis, u)
