@@ -64,6 +64,7 @@ class Answers:
     name: str
     build: Callable
     needs: str = ""
+    slow: bool = False       # it runs a verb for long (`make check` leaves it out)
 
 
 CASES = []
@@ -1261,7 +1262,7 @@ def _validate_past_the_limit(tmp):
 
 
 case(Answers("full-disk", "validate", "figures past `ulimit -f`: one line naming the figure, the report kept",
-             _file_size_limit(_validate_past_the_limit, limit=65536)))
+             _file_size_limit(_validate_past_the_limit, limit=65536), slow=True))
 case(Answers("full-disk", "mosque", "a .blend past `ulimit -f` (Blender says saved): refused, the previous kept",
              _file_size_limit(lambda tmp: (["mosque", "--section", "test", "--out", tmp / "hall.blend"],
                                            tmp / "hall.blend"), limit=32768, cause="Blender's save stopped")))

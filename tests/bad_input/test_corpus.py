@@ -21,7 +21,8 @@ def _id(row):
 
 def _param(row):
     known = getattr(row, "known_failure", "")
-    return pytest.param(row, id=_id(row), marks=[pytest.mark.xfail(strict=True, reason=known)] if known else [])
+    marks = [pytest.mark.xfail(strict=True, reason=known)] if known else []
+    return pytest.param(row, id=_id(row), marks=marks + ([pytest.mark.slow] if getattr(row, "slow", False) else []))
 
 
 def _unregister_the_extension():
