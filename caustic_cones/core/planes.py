@@ -133,7 +133,7 @@ def irradiance_at(profile, apex, points, normal, power=1.0):
     return np.where(distance > _MIN_DISTANCE, irradiance, 0.0)
 
 
-def floor_map(profile, apex_height, extent=1.2, res=256, tilt=0.0, power=1.0, supersample=1):
+def profile_floor_map(profile, apex_height, extent=1.2, res=256, tilt=0.0, power=1.0, supersample=1):
     """Irradiance map (res, res) of a profile whose apex is on the z axis at ``apex_height`` metres."""
     power, apex_height = checks.positive("power", power), checks.finite("apex height", apex_height)
     normal, _, _ = floor_frame(tilt)
@@ -147,3 +147,12 @@ def level_floor_irradiance(profile, radius, depth, power=1.0):
     power, depth = checks.positive("power", power), checks.positive("level floor: depth", depth)
     theta = np.arctan2(np.asarray(radius, dtype=np.float64), depth)
     return power * profile.evaluate(theta) * np.cos(theta) ** 3 / depth ** 2
+
+
+def perpendicular_frame(axis):
+    """(u, v): two unit vectors square to the unit ``axis`` and to each other, u = axis x h / |axis x h| and
+    v = axis x u, h the world x axis (the world y axis when ``axis`` is within 26 degrees of x)."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    return u, np.cross(axis, u)

@@ -64,6 +64,7 @@ class Answers:
     name: str
     build: Callable
     needs: str = ""
+    slow: bool = False       # it runs a verb for long (`make check` leaves it out)
 
 
 CASES = []
@@ -730,24 +731,24 @@ def _on_ring_profile(module, call, fragment):
 
 
 for _kind, _name, _call, _fragment in [
-        ("non-finite", "floor_map power=nan", lambda p, pr: p.floor_map(pr, 1.0, power=math.nan), "power"),
-        ("non-finite", "floor_map power=inf", lambda p, pr: p.floor_map(pr, 1.0, power=math.inf), "power"),
-        ("out-of-range", "floor_map power=-1", lambda p, pr: p.floor_map(pr, 1.0, power=-1.0), "power"),
-        ("out-of-range", "floor_map power=0", lambda p, pr: p.floor_map(pr, 1.0, power=0.0), "power"),
-        ("wrong-type", "floor_map power='1'", lambda p, pr: p.floor_map(pr, 1.0, power="one"), "power"),
-        ("non-finite", "floor_map apex_height=nan", lambda p, pr: p.floor_map(pr, math.nan), "apex height"),
-        ("non-finite", "floor_map apex_height=inf", lambda p, pr: p.floor_map(pr, math.inf), "apex height"),
-        ("out-of-range", "floor_map extent=0", lambda p, pr: p.floor_map(pr, 1.0, extent=0.0), "extent"),
-        ("non-finite", "floor_map extent=nan", lambda p, pr: p.floor_map(pr, 1.0, extent=math.nan), "extent"),
-        ("out-of-range", "floor_map res=0", lambda p, pr: p.floor_map(pr, 1.0, res=0), "res"),
-        ("wrong-type", "floor_map res=2.5", lambda p, pr: p.floor_map(pr, 1.0, res=2.5), "res"),
-        ("wrong-type", "floor_map res=True", lambda p, pr: p.floor_map(pr, 1.0, res=True), "res"),
-        ("absurd-size", "floor_map res=100000", lambda p, pr: p.floor_map(pr, 1.0, res=100000), "points at once"),
-        ("absurd-size", "floor_map supersample=1000", lambda p, pr: p.floor_map(pr, 1.0, res=64, supersample=1000),
+        ("non-finite", "profile_floor_map power=nan", lambda p, pr: p.profile_floor_map(pr, 1.0, power=math.nan), "power"),
+        ("non-finite", "profile_floor_map power=inf", lambda p, pr: p.profile_floor_map(pr, 1.0, power=math.inf), "power"),
+        ("out-of-range", "profile_floor_map power=-1", lambda p, pr: p.profile_floor_map(pr, 1.0, power=-1.0), "power"),
+        ("out-of-range", "profile_floor_map power=0", lambda p, pr: p.profile_floor_map(pr, 1.0, power=0.0), "power"),
+        ("wrong-type", "profile_floor_map power='1'", lambda p, pr: p.profile_floor_map(pr, 1.0, power="one"), "power"),
+        ("non-finite", "profile_floor_map apex_height=nan", lambda p, pr: p.profile_floor_map(pr, math.nan), "apex height"),
+        ("non-finite", "profile_floor_map apex_height=inf", lambda p, pr: p.profile_floor_map(pr, math.inf), "apex height"),
+        ("out-of-range", "profile_floor_map extent=0", lambda p, pr: p.profile_floor_map(pr, 1.0, extent=0.0), "extent"),
+        ("non-finite", "profile_floor_map extent=nan", lambda p, pr: p.profile_floor_map(pr, 1.0, extent=math.nan), "extent"),
+        ("out-of-range", "profile_floor_map res=0", lambda p, pr: p.profile_floor_map(pr, 1.0, res=0), "res"),
+        ("wrong-type", "profile_floor_map res=2.5", lambda p, pr: p.profile_floor_map(pr, 1.0, res=2.5), "res"),
+        ("wrong-type", "profile_floor_map res=True", lambda p, pr: p.profile_floor_map(pr, 1.0, res=True), "res"),
+        ("absurd-size", "profile_floor_map res=100000", lambda p, pr: p.profile_floor_map(pr, 1.0, res=100000), "points at once"),
+        ("absurd-size", "profile_floor_map supersample=1000", lambda p, pr: p.profile_floor_map(pr, 1.0, res=64, supersample=1000),
          "points at once"),
-        ("out-of-range", "floor_map supersample=0", lambda p, pr: p.floor_map(pr, 1.0, supersample=0), "supersample"),
-        ("non-finite", "floor_map tilt=nan", lambda p, pr: p.floor_map(pr, 1.0, tilt=math.nan), "tilt"),
-        ("out-of-range", "floor_map tilt=pi/2", lambda p, pr: p.floor_map(pr, 1.0, tilt=math.pi / 2), "tilt"),
+        ("out-of-range", "profile_floor_map supersample=0", lambda p, pr: p.profile_floor_map(pr, 1.0, supersample=0), "supersample"),
+        ("non-finite", "profile_floor_map tilt=nan", lambda p, pr: p.profile_floor_map(pr, 1.0, tilt=math.nan), "tilt"),
+        ("out-of-range", "profile_floor_map tilt=pi/2", lambda p, pr: p.profile_floor_map(pr, 1.0, tilt=math.pi / 2), "tilt"),
         ("non-finite", "irradiance_at power=nan", lambda p, pr: p.irradiance_at(pr, (0, 0, 1), np.zeros((2, 3)),
                                                                                 (0, 0, 1), math.nan), "power"),
         ("non-finite", "irradiance_at apex nan", lambda p, pr: p.irradiance_at(pr, (0, math.nan, 1), np.zeros((2, 3)),
@@ -1727,7 +1728,7 @@ def _validate_past_the_limit(tmp):
 
 
 case(Answers("full-disk", "validate", "figures past `ulimit -f`: one line naming the figure, the report kept",
-             _file_size_limit(_validate_past_the_limit, limit=65536)))
+             _file_size_limit(_validate_past_the_limit, limit=65536), slow=True))
 case(Answers("full-disk", "mosque", "a .blend past `ulimit -f` (Blender says saved): refused, the previous kept",
              _file_size_limit(lambda tmp: (["mosque", "--section", "test", "--out", tmp / "hall.blend"],
                                            tmp / "hall.blend"), limit=32768, cause="Blender's save stopped")))
