@@ -32,7 +32,8 @@ MAX_LENGTH_M = 1e3
 # Render samples per pixel (Cycles, EEVEE): past 65536 a map is converged many times over and takes hours
 MAX_RENDER_SAMPLES = 65536
 MAX_BOUNCES = 1024               # Cycles' own limit on every bounce count
-# Seeds: Mitsuba's and numpy's samplers take a 32-bit unsigned seed
+# Seeds: Mitsuba's sampler takes a 32-bit unsigned one; the flicker series keep to the same range (a seed names
+# a series: four billion names are plenty, and a seed of 1e23 is a typo)
 MAX_SEED = 2 ** 32 - 1
 # The biggest file the pipeline reads whole into memory (profiles, analyses, models, TOML): the largest
 # real one is a few MB; 256 MB keeps a read of /dev/zero or a stray video from filling the 24 GB machine.
