@@ -212,6 +212,12 @@ def write_json_atomic(path, data):
 def analyze_video(path, fps=None):
     """FlickerAnalysis of a flame video file or frame folder (InputError on bad input)."""
     rate, frames, _ = open_video(path, fps)
+    return analyze_frames(path, rate, frames)
+
+
+def analyze_frames(path, rate, frames):
+    """FlickerAnalysis of ``frames`` (uint8 BGR arrays, H x W x 3) at ``rate`` frames per second, read from ``path``
+    (by OpenCV, :func:`analyze_video`, or by Blender's own movie reader inside Blender)."""
     measured = [measure_frame(image) for image in frames]
     if len(measured) < MIN_FRAMES:
         raise InputError(f"{path}: {len(measured)} frames; need at least {MIN_FRAMES}")

@@ -71,8 +71,8 @@ def lamp_seed(seed, name):
 
 
 def load_flicker_model(filepath=""):
-    """FlickerModel from a model or analysis JSON, or a flame video / frame folder (needs
-    OpenCV); the empty path gives the built-in candle model.  Raises InputError."""
+    """FlickerModel from a model or analysis JSON, or a flame video (read by Blender's own movie support); the empty
+    path gives the built-in candle model.  Raises InputError."""
     from ...flicker.default_model import load_default_model
 
     if not filepath:
@@ -84,15 +84,12 @@ def load_flicker_model(filepath=""):
         return load_model(path)
     if not os.path.exists(path):
         raise InputError(f"{path}: no such flicker file (a .json model/analysis or a flame video)")
-    try:
-        import cv2  # noqa: F401  (OpenCV reads the video; Blender's own Python has none)
-    except ImportError:
-        raise InputError(f"{path}: reading a video needs OpenCV; run `python -m caustic_cones flicker analyze "
-                         f"VIDEO --out analysis.json` and give the JSON") from None
-    from ...flicker.analyze import analyze_video
+    from ...flicker.analyze import analyze_frames
     from ...flicker.model import FlickerModel
+    from .movie import movie_frames
 
-    return FlickerModel.from_analysis(analyze_video(path))
+    fps, frames, _ = movie_frames(path)       # Blender's own movie reader: the add-on needs no OpenCV
+    return FlickerModel.from_analysis(analyze_frames(path, fps, frames))
 
 
 # -- the flame's mesh and material -----------------------------------------------------
@@ -491,7 +488,7 @@ class OBJECT_OT_caustic_cone_flicker_build(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     filepath: StringProperty(name="Flicker Source", subtype="FILE_PATH", options={"PATH_SUPPORTS_BLEND_RELATIVE"},
-                             description="Flicker model or analysis JSON, or a flame video (needs OpenCV); "
+                             description="Flicker model or analysis JSON, or a flame video (read by Blender); "
                                          "empty: the built-in candle")
     scope: EnumProperty(name="Lights", items=SCOPE_ITEMS, default="SELECTED",
                         description="Which Caustic Cone lights: the selected ones or every one in the scene")
