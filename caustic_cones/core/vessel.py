@@ -36,6 +36,8 @@ import math
 
 import numpy as np
 
+from . import checks
+from .checks import MAX_LENGTH_M
 from .errors import InputError
 
 # Number of profile points used to sample a curved (spherical) wall.
@@ -47,6 +49,9 @@ DEFAULT_CORNER_ANGLE_DEG = 45.0
 SPLINE_STEPS = 6
 # a profile that turns by more than this between two points is a fold, not a wall
 MAX_TURN_DEG = 179.0
+# points of a drawn half-profile: a few hundred draw any real vessel; past 20 000 the ray optics' and the
+# meshes' per-step work (and a mesh of revolution of 20 000 x segments vertices) is no longer interactive
+MAX_POINTS = 20000
 
 
 def segment(r0, z0, r1, z1, points=2):
@@ -137,22 +142,25 @@ def spline(r, z, steps):
     p = np.c_[np.asarray(r, float), np.asarray(z, float)]
     first = np.array([-p[1, 0], p[1, 1]]) if p[0, 0] == 0.0 else 2 * p[0] - p[1]
     q = np.vstack([first, p, 2 * p[-1] - p[-2]])
-    out = [p[:1]]
-    for k in range(1, len(q) - 2):
-        p0, p1, p2, p3 = q[k - 1], q[k], q[k + 1], q[k + 2]
-        t1 = math.sqrt(np.linalg.norm(p1 - p0))
-        t2 = t1 + math.sqrt(np.linalg.norm(p2 - p1))
-        t3 = t2 + math.sqrt(np.linalg.norm(p3 - p2))
-        t = np.linspace(t1, t2, steps + 1)[1:, None]
-        a1 = (t1 - t) / t1 * p0 + t / t1 * p1
-        a2 = (t2 - t) / (t2 - t1) * p1 + (t - t1) / (t2 - t1) * p2
-        a3 = (t3 - t) / (t3 - t2) * p2 + (t - t2) / (t3 - t2) * p3
-        b1 = (t2 - t) / t2 * a1 + t / t2 * a2
-        b2 = (t3 - t) / (t3 - t1) * a2 + (t - t1) / (t3 - t1) * a3
-        c = (t2 - t) / (t2 - t1) * b1 + (t - t1) / (t2 - t1) * b2
-        c[-1] = p2
-        out.append(c)
-    curve = np.vstack(out)
+    # every span at once: (spans, 1, 2) end points, (spans, steps, 1) parameters (as np.linspace makes them)
+    p0, p1, p2, p3 = (q[k:len(q) - 3 + k, None, :] for k in range(4))
+
+    def knot(a, b):
+        return np.sqrt(np.sqrt(np.einsum("...i,...i->...", b - a, b - a)))[..., None]
+    t1 = knot(p0, p1)
+    t2 = t1 + knot(p1, p2)
+    t3 = t2 + knot(p2, p3)
+    t = np.arange(steps + 1)[None, :, None] * ((t2 - t1) / steps) + t1
+    t[:, -1] = t2[:, 0]
+    t = t[:, 1:]
+    a1 = (t1 - t) / t1 * p0 + t / t1 * p1
+    a2 = (t2 - t) / (t2 - t1) * p1 + (t - t1) / (t2 - t1) * p2
+    a3 = (t3 - t) / (t3 - t2) * p2 + (t - t2) / (t3 - t2) * p3
+    b1 = (t2 - t) / t2 * a1 + t / t2 * a2
+    b2 = (t3 - t) / (t3 - t1) * a2 + (t - t1) / (t3 - t1) * a3
+    c = (t2 - t) / (t2 - t1) * b1 + (t - t1) / (t2 - t1) * b2
+    c[:, -1] = p2[:, 0]
+    curve = np.vstack([p[:1], c.reshape(-1, 2)])
     return np.maximum(curve[:, 0], 0.0), np.maximum.accumulate(curve[:, 1])
 
 
@@ -199,8 +207,20 @@ class Smooth:
         return tuple(columns)
 
 
-class Profile:
-    """The smooth pieces of one half-profile, bottom to top."""
+def _piece_radii(piece, z):
+    """The piece's ``radius_at`` of every height of the array ``z``."""
+    if isinstance(piece, Smooth):
+        return np.interp(z, piece.z, piece.r)
+    if isinstance(piece, Arc):
+        return np.sqrt(np.maximum(piece.radius ** 2 - (z - piece.center_z) ** 2, 0.0))
+    if piece.horizontal:
+        return np.full(z.shape, max(piece.r0, piece.r1))
+    return piece.r0 + (piece.r1 - piece.r0) * (z - piece.z0) / (piece.z1 - piece.z0)
+
+
+class Meridian:
+    """One glass surface's meridian (the outer or the inner half-profile, the curve its revolution sweeps):
+    its smooth pieces, bottom to top. (Not a light's profile I(theta): ``core.profile``.)"""
 
     def __init__(self, pieces):
         self.pieces = list(pieces)
@@ -217,6 +237,21 @@ class Profile:
     def top_radius(self):
         last = self.pieces[-1]
         return float(last.r[-1]) if isinstance(last, Smooth) else last.radius_at(last.z_range[1])
+
+    def radii_at(self, z):
+        """:meth:`radius_at` at every height of the array ``z`` at once."""
+        z = np.asarray(z, dtype=np.float64)
+        radii = np.full(z.shape, -np.inf)
+        for piece in self.pieces:
+            low, high = piece.z_range
+            inside = (z >= low - 1e-15) & (z <= high + 1e-15)
+            if not piece.horizontal and inside.any():
+                radii[inside] = np.maximum(radii[inside], _piece_radii(piece, z[inside]))
+        for piece in self.pieces:          # heights no sloping piece covers: the pieces that start there
+            starting = np.isneginf(radii) & (np.abs(piece.z_range[0] - z) < 1e-15)
+            if starting.any():
+                radii[starting] = np.maximum(radii[starting], _piece_radii(piece, z[starting]))
+        return np.where(np.isneginf(radii), 0.0, radii)
 
     def radius_at(self, z):
         """r of the profile at height z (the widest where a horizontal step sits at z; 0 outside its heights)."""
@@ -285,7 +320,7 @@ def shorthand_profiles(shape, p):
     if shape == "sphere":
         outer = [Arc("outer_sphere", p["sphere_center_z"], p["outer_sphere_radius"], 0.0, rim)]
         inner = [Arc("inner_wall", p["sphere_center_z"], p["inner_sphere_radius"], z0, rim)]
-        return Profile(outer), Profile(inner)
+        return Meridian(outer), Meridian(inner)
     if shape == "cone":
         bottom, top = p["outer_bottom_radius"], p["outer_top_radius"]
 
@@ -300,55 +335,97 @@ def shorthand_profiles(shape, p):
              Line("outer_wall", outer_radius(0.0), 0.0, outer_radius(rim), rim)]
     inner = [Line("inner_bottom", 0.0, z0, inner_bottom, z0, DISK_POINTS),
              Line("inner_wall", inner_bottom, z0, inner_top, rim)]
-    return Profile(outer), Profile(inner)
+    return Meridian(outer), Meridian(inner)
 
 
 # ---------------------------------------------------------------- drawn profiles
 def read_points(value, where, key):
-    """A profile's points from TOML: a list of [r, z] pairs of finite numbers, metres."""
-    if not isinstance(value, list) or len(value) < 2:
-        raise InputError(f"{where}.{key} must be a list of at least two [r, z] points (metres)")
+    """A profile's points from TOML: a list of 2 to MAX_POINTS [r, z] pairs of finite numbers, metres, each
+    within MAX_LENGTH_M."""
+    if not isinstance(value, list) or not 2 <= len(value) <= MAX_POINTS:
+        raise InputError(f"{where}.{key} must be a list of 2 to {MAX_POINTS} [r, z] points (metres), got "
+                         f"{len(value) if isinstance(value, list) else type(value).__name__}")
     points = []
     for i, item in enumerate(value):
-        if (not isinstance(item, list) or len(item) != 2
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in item)):
-            raise InputError(f"{where}.{key}[{i}] must be an [r, z] pair of numbers (metres), got {item!r}")
-        points.append((float(item[0]), float(item[1])))
+        if not isinstance(item, list) or len(item) != 2:
+            checks.fail(f"{where}.{key}[{i}]", "an [r, z] pair of numbers (metres)", item)
+        points.append([checks.in_range(f"{where}.{key}[{i}] {axis}", v, -MAX_LENGTH_M, MAX_LENGTH_M, unit=" m")
+                       for axis, v in zip("rz", item)])
     return np.asarray(points)
 
 
-def _segments_cross(a0, a1, b0, b1):
-    """Do the closed segments a0-a1 and b0-b1 (2-D points) intersect?"""
-    def orient(p, q, s):
-        return (q[0] - p[0]) * (s[1] - p[1]) - (q[1] - p[1]) * (s[0] - p[0])
+def _overlap_counts(low, high):
+    """(order, counts): the intervals sorted by ``low``; how many of the following ones each overlaps (1e-15)."""
+    order = np.argsort(low, kind="stable")
+    ends = np.searchsorted(low[order], high[order] + 1e-15, side="right")
+    return order, np.maximum(ends - np.arange(len(low)) - 1, 0)
 
-    def on(p, q, s):
-        return min(p[0], q[0]) - 1e-15 <= s[0] <= max(p[0], q[0]) + 1e-15 and \
-            min(p[1], q[1]) - 1e-15 <= s[1] <= max(p[1], q[1]) + 1e-15
-    d1, d2, d3, d4 = orient(b0, b1, a0), orient(b0, b1, a1), orient(a0, a1, b0), orient(a0, a1, b1)
+
+def _overlapping_pairs(low, high, pairs_at_once=1 << 20):
+    """Blocks of (i, j) index arrays of the segments whose bounding boxes (rows (r, z) of ``low`` and ``high``)
+    overlap along one axis, that of r or z with the fewer such pairs. Sorted by an interval's low end, those a
+    segment overlaps further on are a run of the next ones (searchsorted): O(n log n + pairs), where a profile's
+    steps overlap in z only their neighbours but along flat runs, and in r only their neighbours along walls."""
+    order, counts = min((_overlap_counts(low[:, axis], high[:, axis]) for axis in (0, 1)),
+                        key=lambda pair: pair[1].sum())
+    block_starts, total = [0], 0
+    for k, c in enumerate(counts):
+        if total + c > pairs_at_once and k > block_starts[-1]:
+            block_starts.append(k)
+            total = 0
+        total += c
+    block_starts.append(len(order))
+    for start, stop in zip(block_starts[:-1], block_starts[1:]):
+        c = counts[start:stop]
+        if not c.sum():
+            continue
+        first = np.repeat(np.arange(start, stop), c)
+        offset = np.arange(c.sum()) - np.repeat(np.cumsum(c) - c, c)
+        yield order[first], order[first + 1 + offset]
+
+
+def _orient(p, q, s):
+    return (q[:, 0] - p[:, 0]) * (s[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (s[:, 0] - p[:, 0])
+
+
+def _on(p, q, s):
+    return ((np.minimum(p[:, 0], q[:, 0]) - 1e-15 <= s[:, 0]) & (s[:, 0] <= np.maximum(p[:, 0], q[:, 0]) + 1e-15)
+            & (np.minimum(p[:, 1], q[:, 1]) - 1e-15 <= s[:, 1]) & (s[:, 1] <= np.maximum(p[:, 1], q[:, 1]) + 1e-15))
+
+
+def _cross(a0, a1, b0, b1):
+    """Do the closed segments a0-a1 and b0-b1 (rows of 2-D points) intersect? A proper crossing (each segment's
+    ends on both sides of the other's line, past 1e-18) or an end on the other segment (collinear within 1e-18)."""
     scale = 1e-18
-    if ((d1 > scale and d2 < -scale) or (d1 < -scale and d2 > scale)) and \
-            ((d3 > scale and d4 < -scale) or (d3 < -scale and d4 > scale)):
-        return True
-    return any(abs(d) <= scale and on(p, q, s) for d, p, q, s in
-               ((d1, b0, b1, a0), (d2, b0, b1, a1), (d3, a0, a1, b0), (d4, a0, a1, b1)))
+    d1, d2, d3, d4 = _orient(b0, b1, a0), _orient(b0, b1, a1), _orient(a0, a1, b0), _orient(a0, a1, b1)
+    proper = ((((d1 > scale) & (d2 < -scale)) | ((d1 < -scale) & (d2 > scale)))
+              & (((d3 > scale) & (d4 < -scale)) | ((d3 < -scale) & (d4 > scale))))
+    touching = ((np.abs(d1) <= scale) & _on(b0, b1, a0)) | ((np.abs(d2) <= scale) & _on(b0, b1, a1)) \
+        | ((np.abs(d3) <= scale) & _on(a0, a1, b0)) | ((np.abs(d4) <= scale) & _on(a0, a1, b1))
+    return proper | touching
 
 
 def first_crossing(points, others=None):
-    """(r, z) where the polyline ``points`` crosses itself (non-neighbouring steps; or crosses the polyline
-    ``others``), or None. O(n m): profiles have tens to hundreds of points."""
-    a = np.asarray(points)
-    b = a if others is None else np.asarray(others)
-    for i in range(len(a) - 1):
-        lo_a, hi_a = np.minimum(a[i], a[i + 1]), np.maximum(a[i], a[i + 1])
-        start = i + 2 if others is None else 0
-        for j in range(start, len(b) - 1):
-            lo_b, hi_b = np.minimum(b[j], b[j + 1]), np.maximum(b[j], b[j + 1])
-            if (lo_a > hi_b + 1e-15).any() or (lo_b > hi_a + 1e-15).any():
-                continue
-            if _segments_cross(a[i], a[i + 1], b[j], b[j + 1]):
-                return tuple(0.5 * (a[i] + a[i + 1]))
-    return None
+    """(r, z), the middle of the first step of the polyline ``points`` that crosses another of its steps (not its
+    neighbour; or, given ``others``, a step of that polyline), or None. The candidate pairs are the steps whose
+    ranges overlap (:func:`_overlapping_pairs`), tested at once with numpy."""
+    a = np.asarray(points, dtype=np.float64)
+    b = a if others is None else np.asarray(others, dtype=np.float64)
+    starts = np.concatenate([a[:-1], b[:-1]]) if others is not None else a[:-1]
+    ends = np.concatenate([a[1:], b[1:]]) if others is not None else a[1:]
+    in_a = len(a) - 1
+    low, high = np.minimum(starts, ends), np.maximum(starts, ends)
+    first = None
+    for i, j in _overlapping_pairs(low, high):
+        i, j = np.minimum(i, j), np.maximum(i, j)
+        keep = (j - i >= 2) if others is None else ((i < in_a) & (j >= in_a))
+        i, j = i[keep], j[keep]
+        near = ~((low[i] > high[j] + 1e-15).any(axis=1) | (low[j] > high[i] + 1e-15).any(axis=1))
+        i, j = i[near], j[near]
+        hits = i[_cross(starts[i], ends[i], starts[j], ends[j])]
+        if hits.size and (first is None or hits.min() < first):
+            first = int(hits.min())
+    return None if first is None else tuple(0.5 * (a[first] + a[first + 1]))
 
 
 def check_points(points, where, key):
@@ -401,7 +478,7 @@ def drawn_profile(points, prefix, corner_angle_deg=DEFAULT_CORNER_ANGLE_DEG):
             pieces.append(Line(name, run[0, 0], run[0, 1], run[-1, 0], run[-1, 1]))
         else:
             pieces.append(Smooth(name, run[:, 0], run[:, 1], SPLINE_STEPS))
-    return Profile(pieces)
+    return Meridian(pieces)
 
 
 def check_vessel(outer, inner, where):
@@ -413,11 +490,11 @@ def check_vessel(outer, inner, where):
     if z_in[-1] > z_out[-1] + 1e-12:
         raise InputError(f"{where}: the inner wall rises above the outer rim (inner rim z = {z_in[-1]:g} m, "
                          f"outer rim z = {z_out[-1]:g} m)")
-    for r, z in zip(r_in, z_in):
-        outside = outer.radius_at(z)
-        if not r < outside:
-            raise InputError(f"{where}: the inner wall is outside the outer one at z = {z:.4g} m "
-                             f"(inner r {r:.4g} m >= outer r {outside:.4g} m)")
+    outside = outer.radii_at(z_in)
+    if not (r_in < outside).all():
+        k = int(np.argmax(~(r_in < outside)))
+        raise InputError(f"{where}: the inner wall is outside the outer one at z = {z_in[k]:.4g} m "
+                         f"(inner r {r_in[k]:.4g} m >= outer r {outside[k]:.4g} m)")
     crossing = first_crossing(np.c_[r_in, z_in], np.c_[r_out, z_out])
     if crossing is not None:
         raise InputError(f"{where}: the inner wall crosses the outer one near r = {crossing[0]:.4g} m, "
@@ -478,12 +555,20 @@ def _merged(points, edges, tolerance):
     return points[first], [(inverse[a], inverse[b]) for a, b in edges if inverse[a] != inverse[b]]
 
 
+def _drawn(points):
+    """The drawn points as (n, 2) floats: finite, within MAX_LENGTH_M (a NaN vertex was blamed on the walls)."""
+    points = checks.array("the drawn profile's points (r, z in metres)", points, high=MAX_LENGTH_M)
+    if points.ndim != 2 or points.shape[1] != 2 or len(points) > MAX_POINTS:
+        raise InputError(f"the drawn profile must be 2 to {MAX_POINTS} points (r, z), got shape {list(points.shape)}")
+    return points
+
+
 def ordered_chain(points, edges, tolerance=1e-6):
     """The vertices ``points`` (n, 2) joined by ``edges`` (pairs of indices) as one line, from its end on the axis
     (r within ``tolerance`` of 0; the lower one if both are) to the other: (m, 2), axis ends snapped to r = 0.
     Vertices closer than 1e-7 m are one. InputError unless the edges form one unbranched open line with an
     end on the axis."""
-    points, edges = _merged(np.asarray(points, float), edges, 1e-7)
+    points, edges = _merged(_drawn(points), edges, 1e-7)
     neighbours = {i: set() for i in range(len(points))}
     for a, b in edges:
         neighbours[int(a)].add(int(b))
@@ -528,7 +613,7 @@ def drawn_fixture_table(points, wall, bottom=None, glass_ior=None, description="
     """The ``[fixtures.NAME]`` table of a vessel drawn as one line (metres, :func:`ordered_chain` order): its whole
     half-section (:func:`split_section`), or its outer half-profile with an even glass ``wall`` and a ``bottom``
     thickness (:func:`inner_from_outer`)."""
-    outer, inner = split_section(points)
+    outer, inner = split_section(_drawn(points))
     if inner is None:
         inner = inner_from_outer(outer, wall, bottom)
     table = {"description": description, "outer": outer.tolist(), "inner": inner.tolist()}

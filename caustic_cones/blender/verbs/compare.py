@@ -17,8 +17,12 @@ import shlex
 import sys
 import time
 
+from ...core import checks
 from ...core.atomic import check_outputs, check_replaceable
 from ...core.errors import InputError
+from ...scene.lux import lux_grid
+from ...scene.uncertainty import MAX_DRAWS
+from .lux_map import add_render_arguments, check_render_arguments
 
 
 def add_arguments(parser):
@@ -34,11 +38,9 @@ def add_arguments(parser):
     parser.add_argument("--naves", default=None, help="A-B, 0-based inclusive (axial nave = 5)")
     parser.add_argument("--bays", type=int, default=None, help="number of bays to build")
     parser.add_argument("--first-bay", type=int, default=None, help="first bay, 0 = at the qibla wall")
-    parser.add_argument("--plane-height", type=float, default=0.8, help="m; 0.45 seated, 0.8 standing (default)")
-    parser.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel, split over two renders")
-    parser.add_argument("--pixel-size", type=float, default=0.25, help="m per pixel (default 0.25)")
-    parser.add_argument("--bounces", type=int, default=4, help="light bounces counted (0 = direct light only)")
-    parser.add_argument("--draws", type=int, default=400, help="Monte Carlo draws of the uncertainties")
+    add_render_arguments(parser, samples=16, pixel_size=0.25, min_samples=2)     # split over two renders
+    parser.add_argument("--draws", type=int, default=400,
+                        help=f"Monte Carlo draws of the uncertainties, 20..{MAX_DRAWS} (default 400)")
     parser.add_argument("--flame-range", default="5,13",
                         help="LOW,HIGH lm a 10 lm olive-oil wick flame may really give (default 5,13; sources in "
                              "caustic_cones.scene.uncertainty); scaled to each set-up's own lumens")
@@ -65,8 +67,8 @@ def run(args):
     except ValueError as error:
         raise InputError(str(error)) from None
     flame_range = _flame_range(args.flame_range)
-    if args.draws < 20:
-        raise InputError(f"--draws must be >= 20, got {args.draws}")
+    checks.count("--draws", args.draws, 20, MAX_DRAWS)
+    check_render_arguments(args, min_samples=2)
     if args.blend is not None and not (args.blend.endswith(".blend") and os.path.isfile(args.blend)):
         raise InputError(f"--blend: no such .blend file {args.blend!r}")
     if os.path.isfile(args.out):
@@ -81,11 +83,15 @@ def run(args):
         ensure_registered()
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
         scene = bpy.context.scene
+        from ..tags import stored_plan
+
+        lux_grid(stored_plan(scene), args.pixel_size, "--pixel-size")
     else:
         from ...scene.plan import plan_for_section
         from ..hall.build import build_mosque
 
         plan = plan_for_section(args.section, naves=args.naves, bays=args.bays, first_bay=args.first_bay)
+        lux_grid(plan, args.pixel_size, "--pixel-size")
         scene = fresh_file(register=True)
         build_mosque(scene, plan)
     from ..hall.compare import compare_scene
@@ -120,6 +126,10 @@ def run(args):
 
     paths, table = write_comparison(args.out, result_a, result_b, comparison, setups, labels, settings,
                                     command=command, seconds=seconds, extra=figures)
+    if matplotlib is not None:
+        from ...scene.lux_figure import COMPARISON_FIGURES
+
+        paths.update({kind: os.path.join(args.out, name) for kind, name in COMPARISON_FIGURES.items()})
     floor = table[-1]
     print(f"whole floor: A {floor['a_mean_value']:.3f} lx, B {floor['b_mean_value']:.3f} lx, "
           f"B - A {floor['difference_mean_value']:+.3f} lx ({floor['difference_mean_low']:+.3f} to "
