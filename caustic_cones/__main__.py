@@ -2,4 +2,6 @@ import sys
 
 from .cli import main
 
-sys.exit(main())
+# guarded: a process that multiprocessing spawns (a Dask LocalCluster's workers) imports this module again
+if __name__ == "__main__":
+    sys.exit(main())

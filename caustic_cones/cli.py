@@ -35,6 +35,7 @@ VERBS = {
     "mosque": ("caustic_cones.blender.verbs.mosque", "build the Mosque of Cordoba scene"),
     "lux-map": ("caustic_cones.blender.verbs.lux_map", "reading-light illuminance map of a scene"),
     "compare": ("caustic_cones.blender.verbs.compare", "two lamp set-ups of the hall compared, with uncertainty"),
+    "sweep": ("caustic_cones.blender.verbs.sweep", "a study: every set-up of its axes on Dask workers, resumable"),
     "bench": ("caustic_cones.evaluate.bench", "speed against error of every method"),
 }
 

@@ -149,9 +149,10 @@ def _render_groups(scene, names):
         seconds
 
 
-def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smooth_m=0.25):
+def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smooth_m=0.25, threads=0):
     """Render the lux map of the built section. Returns a dict with 'lux' (H, W), 'smoothed', 'extent', 'bays',
-    'halves' (groups, 2, H, W), 'groups', ... (``samples`` >= 2: half of them in each of two renders)."""
+    'halves' (groups, 2, H, W), 'groups', ... (``samples`` >= 2: half of them in each of two renders;
+    ``threads``: Cycles' render threads, 0 = one per core)."""
     import bpy
 
     from ..measure.floor_render import _diffuse_white, configure_render
@@ -212,6 +213,8 @@ def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smoo
         temp.camera = camera
         configure_render(temp, res=nx, engine="cycles", samples=int(samples))
         temp.render.resolution_x, temp.render.resolution_y = nx, ny
+        if threads:         # several renders share the machine (a sweep's workers): each keeps to its share
+            temp.render.threads_mode, temp.render.threads = "FIXED", int(threads)
         cycles = temp.cycles
         cycles.max_bounces = int(bounces)
         cycles.diffuse_bounces = int(bounces)
