@@ -17,6 +17,8 @@ also when some failed.
 """
 import contextlib
 import fcntl
+import logging
+from concurrent.futures import CancelledError
 import os
 import shlex
 import sys
@@ -69,12 +71,9 @@ def _lock(out):
 
 def _connect(args, pending, study_path):
     """(client, cluster or None, render threads); an unreachable scheduler is an InputError naming the study."""
-    import logging
-
     import dask
     from distributed import Client, LocalCluster
 
-    logging.getLogger("distributed").setLevel(logging.ERROR)
     if args.scheduler is not None:
         try:
             with dask.config.set({"distributed.comm.timeouts.connect": f"{CONNECT_SECONDS}s"}):
@@ -102,10 +101,6 @@ def _check(args):
         raise InputError(f"--out: {args.out!r} is a file; give a folder")
 
 
-def _scheduler_lost(client):
-    return client.status not in ("running", "connecting")
-
-
 def run(args):
     from ...scene.sweep import SETUPS, completed, load_study, profiles_hash, write_setup, write_summary
 
@@ -123,6 +118,13 @@ def run(args):
         if sys.argv[1:2] == ["sweep"] else None
     failures, lost = [], None
     client = cluster = None
+    # Dask logs a lost connection and a dying worker with tracebacks; the verb says what happened in one line
+    import distributed  # noqa: F401  (its loggers exist once it is imported)
+
+    quiet = {logger: logger.level for name, logger in logging.root.manager.loggerDict.items()
+             if name.split(".")[0] == "distributed" and isinstance(logger, logging.Logger)}
+    for logger in quiet:
+        logger.setLevel(logging.CRITICAL)
     try:
         with _lock(args.out):
             if pending:
@@ -145,9 +147,7 @@ def run(args):
                     except RuntimeError as error:          # the set-up's own process failed
                         failures.append(f"{os.path.basename(folders[index])}: {error}")
                         continue
-                    except Exception as error:             # the scheduler gone (cancelled, connection closed)
-                        if not _scheduler_lost(client):
-                            raise
+                    except (CancelledError, OSError) as error:    # the scheduler gone: cancelled, connection closed
                         lost = str(error).splitlines()[0] if str(error) else type(error).__name__
                         break
                     results[index] = write_setup(folders[index], point.key(study, profiles), point, answer,
@@ -164,6 +164,8 @@ def run(args):
         if cluster is not None:
             with contextlib.suppress(Exception):
                 cluster.close(timeout=10)
+        for logger, level in quiet.items():
+            logger.setLevel(level)
     done = sum(r is not None for r in results)
     seconds, cpu = time.perf_counter() - started, time.process_time() - cpu_started
     if lost is not None:
