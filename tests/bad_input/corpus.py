@@ -957,6 +957,59 @@ for _kind, _args, _fragment in [("missing", ["--plane-height", "0.8"], "no such"
         case(Cli(_kind, "lux-map", " ".join(_args), _lux_args(_args, _fragment), needs="bpy"))
 
 
+# --- sweep: the study file and the cluster (refused before anything is rendered or written) ----------------------
+
+SWEEP_STUDY = """[hall]
+section = "test"
+[render]
+samples = 4
+pixel_size = 0.5
+[axes]
+"""
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+for _kind, _name, _axes, _extra, _fragment in [
+        ("wrong-type", "an unknown axis", "moon = [1, 2]", [], "unknown axis 'moon'"),
+        ("empty", "an empty axis", "jar_fill = []", [], "axis 'jar_fill' is empty"),
+        ("out-of-range", "a fill the hall cannot hang", "jar_fill = [0.5, 1.5]", [], "jar_fill must be in [0.0, 1.0]"),
+        ("out-of-range", "a hanging height above the arches", "jar_height = [3.0, 9.0]", [],
+         "jar_height must be in [2.0, 4.0]"),
+        ("missing", "a scheduler that does not answer", "jar_fill = [0.5]", ["--scheduler"],
+         "does not answer in 10 s")]:
+    def _sweep(tmp, axes=_axes, extra=_extra, fragment=_fragment):
+        study = tmp / "study.toml"
+        study.write_text(SWEEP_STUDY + axes + "\n")
+        if extra:
+            extra = [*extra, f"tcp://127.0.0.1:{_free_port()}"]      # nothing listens there
+        return ["sweep", study, "--out", tmp / "out", *extra], [str(study), fragment]
+
+    case(Cli(_kind, "sweep", _name, _sweep))
+
+
+def _sweep_missing(tmp):
+    return ["sweep", tmp / "absent.toml", "--out", tmp / "out"], [str(tmp / "absent.toml"), "no such study file"]
+
+
+case(Cli("missing", "sweep", "no such study file", _sweep_missing))
+
+
+def _sweep_binary(tmp):
+    study = tmp / "study.toml"
+    study.write_bytes(binary_bytes())
+    return ["sweep", study, "--out", tmp / "out"], [str(study), "not a TOML study file"]
+
+
+case(Cli("binary", "sweep", "the study file is binary", _sweep_binary))
+
+
 # --- operators, properties and update callbacks (run by test_blender.py, in a factory-fresh file) ---------------
 
 @dataclass(frozen=True)

@@ -10,21 +10,10 @@ from caustic_cones.core.errors import InputError
 from caustic_cones.scene import sweep
 from caustic_cones.scene.plan import plan_for_section
 
-STUDY = """
-[hall]
-section = "test"
-[render]
-samples = 4
-pixel_size = 0.5
-bounces = 1
-draws = 50
-[setup]
-poly = false
-jar_lumens = 400.0
-[axes]
-jar_fill = [0.0, 0.5, 1.0]
-plane_height = ["seated", 0.8]
-"""
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+TEST_STUDY = os.path.join(ROOT, "scenes", "studies", "test.toml")
+with open(TEST_STUDY, encoding="utf-8") as _stream:     # the test study with other axes: 3 x 2 set-ups
+    STUDY = _stream.read().split("[axes]")[0] + '[axes]\njar_fill = [0.0, 0.5, 1.0]\nplane_height = ["seated", 0.8]\n'
 
 
 def _study(tmp_path, text=STUDY):
@@ -40,7 +29,14 @@ def test_the_study_is_the_product_of_its_axes_in_the_files_order(tmp_path):
     assert [p.plane_height for p in study.points[:2]] == [0.45, 0.8]
     assert all(p.setup.jar_lumens == 400.0 and not p.setup.poly for p in study.points)
     assert [p.setup.jar_fill for p in study.points[::2]] == [0.0, 0.5, 1.0]
+    assert sweep.load_study(TEST_STUDY).axes == {"jar_fill": [0.0, 0.5], "jar_height": [2.5, 3.5]}
     assert study.render == {"samples": 4, "pixel_size": 0.5, "bounces": 1, "draws": 50, "plane_height": 0.8}
+
+
+def test_the_issues_question_is_a_study_of_180_set_ups_of_the_full_hall():
+    study = sweep.load_study(os.path.join(ROOT, "scenes", "studies", "lateral_bays.toml"))
+    assert len(study.points) == 3 * 5 * 4 * 3 and study.hall == {"section": "full"}
+    assert {p.plane_height for p in study.points} == {0.8}
 
 
 def test_a_key_changes_with_every_input_of_the_result_and_with_nothing_else(tmp_path):

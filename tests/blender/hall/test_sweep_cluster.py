@@ -18,23 +18,7 @@ pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check`
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 DASK = os.path.join(os.path.dirname(sys.executable), "dask")
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [ROOT, os.environ.get("PYTHONPATH")]))}
-# the `test` section's two naves at the lowest settings that still cross 10 lx: 4 set-ups of about a second
-STUDY = """
-[hall]
-section = "test"
-[render]
-samples = 4
-pixel_size = 0.5
-bounces = 1
-draws = 50
-[setup]
-poly = false
-jar_spacing = 6.0
-jar_lumens = 400.0
-[axes]
-jar_fill = [0.0, 0.5]
-jar_height = [2.5, 3.5]
-"""
+STUDY = os.path.join(ROOT, "scenes", "studies", "test.toml")     # 4 set-ups of about a second
 
 
 def _start(*args):
@@ -128,10 +112,8 @@ class Cluster:
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    path = tmp_path_factory.mktemp("study") / "study.toml"
-    path.write_text(STUDY)
-    return path
+def study():
+    return STUDY
 
 
 @pytest.fixture(scope="module")
