@@ -36,6 +36,7 @@ VERBS = {
     "lux-map": ("caustic_cones.blender.verbs.lux_map", "reading-light illuminance map of a scene"),
     "compare": ("caustic_cones.blender.verbs.compare", "two lamp set-ups of the hall compared, with uncertainty"),
     "sweep": ("caustic_cones.blender.verbs.sweep", "a study: every set-up of its axes on Dask workers, resumable"),
+    "render": ("caustic_cones.blender.verbs.render", "frames of a baked .blend spread over Dask workers, resumable"),
     "bench": ("caustic_cones.evaluate.bench", "speed against error of every method"),
 }
 
