@@ -10,6 +10,7 @@ import contextlib
 import fcntl
 import logging
 import os
+import sys
 
 from ...core.errors import InputError
 
@@ -112,6 +113,19 @@ def locked(out, verb):
         with contextlib.suppress(FileNotFoundError):
             os.remove(path)
         handle.close()
+
+
+def refusal(named, args, lost, failures, done, total, what):
+    """Print the one line of a run that did not finish (the scheduler lost, tasks failed); its status, or None."""
+    if lost is not None:
+        print(f"error: {named}: the scheduler {args.scheduler or '(LocalCluster)'} was lost ({lost}); {done} of {total} "
+              f"{what} are complete in {args.out} (kept); run the same command again to resume", file=sys.stderr)
+        return 1
+    if failures:
+        print(f"error: {named}: {len(failures)} task(s) failed ({failures[0]}); {done} of {total} {what} are complete "
+              f"in {args.out}", file=sys.stderr)
+        return 1
+    return None
 
 
 def lost_line(error):

@@ -22,7 +22,7 @@ import time
 from concurrent.futures import CancelledError
 
 from ...core.errors import InputError
-from .cluster import add_cluster_arguments, check_cluster_arguments, cluster, locked, lost_line, quiet_dask
+from .cluster import add_cluster_arguments, check_cluster_arguments, cluster, locked, lost_line, quiet_dask, refusal
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 SCRIPT = os.path.join(ROOT, "scenes", "render.py")
@@ -146,15 +146,9 @@ def run(args):
                         written += 1
                         print(f"frame {name} ({len(frames) - len(missing) + written}/{len(frames)})", flush=True)
     there = len(frames) - len(missing) + written
-    if lost is not None:
-        print(f"error: {args.blend}: the scheduler {args.scheduler or '(LocalCluster)'} was lost ({lost}); {there} "
-              f"of {len(frames)} frames are in {args.out} (kept); run the same command again to resume",
-              file=sys.stderr)
-        return 1
-    if failures:
-        print(f"error: {args.blend}: {len(failures)} task(s) failed ({failures[0]}); {there} of {len(frames)} "
-              f"frames are in {args.out}", file=sys.stderr)
-        return 1
+    status = refusal(args.blend, args, lost, failures, there, len(frames), "frames")
+    if status is not None:
+        return status
     print(f"{there} of {len(frames)} frames in {args.out} ({written} rendered, {len(frames) - len(missing)} already "
           f"there) in {time.perf_counter() - started:.1f} s")
     return 0

@@ -21,7 +21,7 @@ import sys
 import time
 from concurrent.futures import CancelledError
 
-from .cluster import add_cluster_arguments, check_cluster_arguments, cluster, locked, lost_line, quiet_dask
+from .cluster import add_cluster_arguments, check_cluster_arguments, cluster, locked, lost_line, quiet_dask, refusal
 
 
 def add_arguments(parser):
@@ -80,15 +80,9 @@ def run(args):
         write_summary(args.out, study, results, command=command)
     done = sum(r is not None for r in results)
     seconds, cpu = time.perf_counter() - started, time.process_time() - cpu_started
-    if lost is not None:
-        print(f"error: {args.study}: the scheduler {args.scheduler or '(LocalCluster)'} was lost ({lost}); {done} of "
-              f"{len(results)} set-ups are complete in {args.out} (kept); run the same command again to resume",
-              file=sys.stderr)
-        return 1
-    if failures:
-        print(f"error: {args.study}: {len(failures)} set-up(s) failed ({failures[0]}); {done} of {len(results)} "
-              f"complete in {args.out}", file=sys.stderr)
-        return 1
+    status = refusal(args.study, args, lost, failures, done, len(results), "set-ups")
+    if status is not None:
+        return status
     print(f"{done} of {len(results)} set-ups complete ({len(pending)} run, {len(results) - len(pending)} already "
           f"there) in {seconds:.1f} s wall, {cpu:.1f} s CPU of this process; summary {os.path.join(args.out, 'summary.md')}")
     return 0
