@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 BLENDER_EXT = $(VENV)/lib/python3.11/site-packages/bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py
 
-.PHONY: venv test check demo package ies-check rig rig-quick references departed fit fill-grid fill-grid-check fit-departed validate validate-far-field fixtures bench vessels plane-references near-field pictures clean-venv
+.PHONY: venv test check demo package ies-check rig rig-quick references departed fit fill-grid fill-grid-check fit-departed validate validate-far-field fixtures bench bench-sweep vessels plane-references near-field pictures clean-venv
 
 venv: $(VENV)/.installed
 
@@ -113,6 +113,11 @@ bench: venv
 # Build Flicker scale benchmark (1000 lamps x 1000 frames; time, memory, .blend size).
 flicker-table: venv
 	$(PY) -m caustic_cones.flicker.truth_table
+
+# A study on Dask: 8 set-ups one by one against the sweep's workers; speed-up, overhead per set-up, memory
+# per worker, 180 set-ups on 1/10/50 workers on paper (reports/bench/sweep.md, ~15 min on 2 cores).
+bench-sweep: venv
+	nice -n 10 $(PY) -m caustic_cones.blender.bench.sweep --report reports/bench/sweep.md
 
 flicker-bench: venv
 	nice -n 10 $(PY) -m caustic_cones.blender.bench.flicker --lamps 1000 --frames 1000
