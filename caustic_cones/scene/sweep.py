@@ -99,6 +99,10 @@ def _text(value):
     return f"{value:g}" if isinstance(value, float) else str(value).lower() if isinstance(value, bool) else str(value)
 
 
+def _described(values):
+    return ", ".join(f"{k}={_text(v)}" for k, v in values.items())
+
+
 def load_study(path):
     """Read and check a study file; every bad entry is an InputError naming the file and the cause."""
     def fail(cause):
@@ -165,7 +169,7 @@ def load_study(path):
     points = []
     for combination in itertools.product(*axes.values()):
         values = dict(zip(axes, combination))
-        described = ", ".join(f"{k}={_text(v)}" for k, v in values.items())
+        described = _described(values)
         setup_data = dict(base)
         setup_data.update({k: v for k, v in values.items() if k in known})
         try:
@@ -176,6 +180,12 @@ def load_study(path):
         if "plane_height" in values:
             height = _plane_height(values["plane_height"], plan, f"set-up {described}: plane_height", fail)
         points.append(Point(setup, height, values))
+    seen = {}
+    for point in points:       # e.g. plane_height = ["standing", 0.8]: one set-up twice, under one key
+        same = json.dumps([point.setup.to_dict(), point.plane_height], sort_keys=True)
+        if same in seen:
+            fail(f"set-ups {_described(seen[same].values)} and {_described(point.values)} are the same set-up")
+        seen[same] = point
     return Study(path, hall, render, base, dict(axes), outputs, points)
 
 

@@ -79,6 +79,7 @@ def test_the_profiles_hash_is_the_data_files(tmp_path, monkeypatch):
     ("[axes]\njar_fill = [0.5, 0.5]", "repeats a value"),
     ("[axes]\njar_fixture = [\"square\"]", "jar_fixture must be one of"),
     ("[axes]", "names no axis"),
+    ("[axes]\nplane_height = [\"standing\", 0.8]", "plane_height=standing and plane_height=0.8 are the same set-up"),
     ("[render]\nsamples = 1\n[axes]\njar_fill = [0.5]", "[render] samples must be in [2,"),
     ("[render]\npixel_size = nan\n[axes]\njar_fill = [0.5]", "[render] pixel_size must be in"),
     ("[render]\nspeed = 2\n[axes]\njar_fill = [0.5]", "[render] unknown key 'speed'"),

@@ -124,7 +124,7 @@ def run(args):
     failures, lost, written = [], None, 0
     with quiet_dask(), locked(args.out, "render"):
         if chunks:
-            from distributed import as_completed
+            from distributed import KilledWorker, as_completed
 
             with cluster(args, len(chunks), args.blend) as (client, threads):
                 command = [*runner, *render_args, "--threads", str(threads)]
@@ -133,7 +133,7 @@ def run(args):
                 for future in as_completed(futures, loop=client.loop):
                     try:
                         files = future.result()
-                    except RuntimeError as error:
+                    except (RuntimeError, KilledWorker) as error:    # its Blender failed, or it killed every worker
                         failures.append(str(error))
                         continue
                     except (CancelledError, OSError) as error:

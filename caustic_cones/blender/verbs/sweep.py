@@ -49,7 +49,7 @@ def run(args):
     failures, lost = [], None
     with quiet_dask(), locked(args.out, "sweep"):
         if pending:
-            from distributed import as_completed
+            from distributed import KilledWorker, as_completed
 
             from ..hall.sweep import run_setup
 
@@ -65,7 +65,7 @@ def run(args):
                     point = study.points[index]
                     try:
                         answer = future.result()
-                    except RuntimeError as error:          # the set-up's own process failed
+                    except (RuntimeError, KilledWorker) as error:    # its Blender failed, or it killed every worker
                         failures.append(f"{os.path.basename(folders[index])}: {error}")
                         continue
                     except (CancelledError, OSError) as error:    # the scheduler gone: cancelled, connection closed
