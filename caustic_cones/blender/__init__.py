@@ -1,8 +1,8 @@
 """The Blender adapter: the only package that imports ``bpy``.
 
 ``modules`` lists the sub-modules that have ``register()``/``unregister()``, in
-registration order (unregistration runs in reverse). Other parts of the project
-append their module names here.
+registration order (unregistration runs in reverse; when one fails to register, those
+registered before it are unregistered again).
 """
 import importlib
 
@@ -11,7 +11,7 @@ modules = [
     "light.operators",
     "light.convert",
     "light.overlay",
-    "light.from_profile",
+    "lamps.from_profile",
     "light.panels",
     "light.handlers",
     "flicker.build",
@@ -19,11 +19,16 @@ modules = [
     "hall.operators",
     "hall.lux_view",
     "night_view",
+    "menus",
 ]
 
 
 def _loaded():
     return [importlib.import_module(f"{__name__}.{name}") for name in modules]
+
+
+# The modules registered now, in order: unregister() undoes exactly these, so a second call does nothing.
+_registered = []
 
 
 def register():
@@ -36,8 +41,10 @@ def register():
         for module in reversed(done):
             module.unregister()
         raise
+    _registered[:] = done
 
 
 def unregister():
-    for module in reversed(_loaded()):
+    done, _registered[:] = list(_registered), []
+    for module in reversed(done):
         module.unregister()

@@ -1,7 +1,7 @@
 """The apparatus's ray optics at any fill, from priors traced at fit time on a grid of fills (numpy only; it ships).
 
 A prediction at an uncaptured fill needs the 3-D ray optics of the apparatus at that fill
-(:func:`.raytrace.prior`, ``predict.PREDICT_RAYS`` rays: 2-12 CPU s per fill). For the fixtures
+(:func:`.raytrace.prior`, ``predict.PREDICT_RAYS`` rays: seconds of CPU a fill). For the fixtures
 of the shipped apparatus (``data/apparatus.toml``) those priors are traced once, at fit time,
 on the fills f_i = 0, 0.0125, .., 1 (``fit.fill_grid_export.grid_fills``; at step 0.025 a lamp on the
 ground was up to 10 % from a direct trace, reports/validation/fill_grid.md), and
@@ -14,7 +14,7 @@ A fill f between two nodes, w = (f - f_i) / (f_(i+1) - f_i), takes
 
 and the lost flux likewise. A linear blend of I cross-fades a caustic that moves between the nodes
 instead of moving it; the grid is fine enough that the two nodes' caustics overlap, and
-``python -m caustic_cones.evaluate.fill_grid_check`` measures what is left (reports/validation/fill_grid.md:
+``python -m caustic_cones.evaluate.validate.fill_grid_check`` measures what is left (reports/validation/fill_grid.md:
 interpolated against directly traced priors at mid-grid fills, rel. L2 of the floor maps, next to the traces'
 own Monte Carlo noise and the model's error). The alternative it is measured against ("displacement" of
 ``INTENSITY_INTERPOLATIONS``) moves the angular flux distribution instead: with C_i(theta) the cumulative

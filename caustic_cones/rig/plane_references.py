@@ -3,12 +3,12 @@
 No capture saw anything but a level floor; these references are ground truth made by the rig's
 Mitsuba light tracer (``scalar_rgb`` ``ptracer``, :func:`caustic_cones.rig.tracer.build_plane_scene`:
 the thin Lambertian sheet on the plane, seen from behind, E = pi L) for the lamp of the
-apparatus description, used only to score predictions (``caustic_cones.evaluate.near_field``), never
-to fit. Each surface is a square map of one plane (``near_field.Plane``; layout of APPARATUS.md:
+apparatus description, used only to score predictions (``caustic_cones.evaluate.validate.near_field``), never
+to fit. Each surface is a square map of one plane (``core.planes.Plane``; layout of APPARATUS.md:
 column 0 at -u, row 0 at +v, pixel centres):
 
-Round and cone (fill 0.9) get every surface below, flat only the 30-degree floors at 10-40 cm (about
-15 minutes of tracing in all at ``BUDGET_S`` a surface):
+Round and cone (fill 0.9) get every surface below, flat only the 30-degree floors at 10-40 cm (each
+traced for ``BUDGET_S`` seconds):
 
 * ``tilt``: the APPARATUS.md tilted floor through the origin (rotated about y), the lamp's lowest
   point ``height`` above the origin;
@@ -40,8 +40,8 @@ import time
 
 import numpy as np
 
-from ..core.atomic import replacing_folder
-from ..lamp_profiles.near_field import Plane
+from ..core.atomic import redo_reason, replacing_folder
+from ..core.planes import Plane
 
 FILL = 0.9
 FIXTURES = ("round", "cone", "flat")
@@ -170,8 +170,11 @@ def main(argv=None):
         if args.list:
             print(ident)
             continue
-        if os.path.isfile(os.path.join(args.out, ident, "reference.toml")):
+        reason = redo_reason(os.path.join(args.out, ident))
+        if reason is None:
             continue
+        if os.path.isdir(os.path.join(args.out, ident)):
+            print(f"{ident}: redone ({reason})", file=sys.stderr, flush=True)
         seed = args.seed * 1000 + index
         image, noise, passes, seconds = render_surface(app, fixture, fill, height, plane, extent, seed,
                                                        budget_s=args.budget)

@@ -9,9 +9,10 @@ import os
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
-from ...core.atomic import staged_files
+from ...core.atomic import check_file_target, staged_files
 from ...core.errors import InputError
 from ..light import bake as lamps_bake
+from ..light import lights
 from ..light import properties as light_properties
 from ..lamps import place as lamps_place
 from ..tags import JAR_ROLE, PLAN_KEY, POLY_ROLE
@@ -47,7 +48,7 @@ class _PlaceLamps:
                                         description="How full of water the lamps are (the oil floats on the water)")
     fill: bpy.props.FloatProperty(name="Fill Level", default=0.5, min=0.0, max=1.0, subtype="FACTOR",
                                   description="Water level as a fraction of the vessel's usable depth (Fill: Other)")
-    lumens: bpy.props.FloatProperty(name="Flame (lm)", default=lamps_place.DEFAULT_LUMENS, min=0.1, max=1000.0,
+    lumens: bpy.props.FloatProperty(name="Flame (lm)", default=lights.DEFAULT_LUMENS, min=0.1, max=1000.0,
                                     description="Light of one flame in lumens; a small oil flame gives about 5 to "
                                                 "13 lm")
     models: bpy.props.BoolProperty(name="Show Lamps", default=True,
@@ -103,10 +104,13 @@ class CAUSTIC_CONES_OT_place_jar_lamps(_PlaceLamps, bpy.types.Operator):
     bl_idname = "caustic_cones.place_jar_lamps"
     bl_label = "Place Jar Lamps"
 
-    spacing: bpy.props.FloatProperty(name="Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH",
-                                     description="Distance between neighbouring lamps of the grid in each bay")
-    height: bpy.props.FloatProperty(name="Hanging Height", default=3.0, min=2.0, max=4.0, unit="LENGTH",
-                                    description="Height of the lamp's lowest point above the floor")
+    # soft limits only: a value past them reaches the placement, which refuses it with an error, where a hard
+    # limit would have placed the lamps at the limit without a word
+    spacing: bpy.props.FloatProperty(name="Spacing", default=3.1, soft_min=0.5, soft_max=50.0, unit="LENGTH",
+                                     description="Distance between neighbouring lamps of the grid in each bay "
+                                                 "(0.5 to 50 m)")
+    height: bpy.props.FloatProperty(name="Hanging Height", default=3.0, soft_min=2.0, soft_max=4.0, unit="LENGTH",
+                                    description="Height of the lamp's lowest point above the floor (2 to 4 m)")
     fixture: bpy.props.EnumProperty(name="Fixture", items=FIXTURE_ITEMS, default="round",
                                     description="The glass vessel of the lamps")
 
@@ -127,9 +131,9 @@ class CAUSTIC_CONES_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
     bl_idname = "caustic_cones.place_polycandela"
     bl_label = "Place Polycandela"
 
-    height: bpy.props.FloatProperty(name="Tray Height", default=3.5, min=2.0, max=6.0, unit="LENGTH",
-                                    description="Height of the bronze tray above the floor (its cone-shaped "
-                                                "glass cups hang through it)")
+    height: bpy.props.FloatProperty(name="Tray Height", default=3.5, soft_min=2.0, soft_max=6.0, unit="LENGTH",
+                                    description="Height of the bronze tray above the floor, 2 to 6 m (its "
+                                                "cone-shaped glass cups hang through it)")
     large: bpy.props.IntProperty(name="Large Trays", default=4, min=0, max=100,
                                  description="How many trays nearest the maqsura are very large (al-Maqqari: four)")
 
@@ -161,7 +165,7 @@ class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
 
     bl_idname = "caustic_cones.lux_map"
     bl_label = "Reading Light (Lux Map)"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}
 
     plane_height: bpy.props.FloatProperty(name="Plane Height", default=0.8, min=0.01, max=8.0, unit="LENGTH",
                                           description="0.45 m seated reading, 0.8 m standing")
@@ -171,6 +175,7 @@ class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
     pixel_size: bpy.props.FloatProperty(name="Pixel Size", default=0.1, min=0.01, max=5.0, unit="LENGTH",
                                         description="Size of one map point on the floor plan")
     out: bpy.props.StringProperty(name="Output", default="//lux_map", subtype="FILE_PATH",
+                                  options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                                   description="path prefix: writes PREFIX.exr, PREFIX.png, PREFIX_bays.csv")
 
     @classmethod
@@ -179,12 +184,19 @@ class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
 
     def execute(self, context):
         from ...scene.compare import rows, single
-        from ...scene.lux import write_outputs
+        from ...scene.lux import output_paths, output_prefix, write_outputs
         from .lux_map import lux_map
-        from .lux_view import show_lux
-        prefix = bpy.path.abspath(self.out)
-        folder, name = os.path.split(os.path.abspath(prefix))
+        from .lux_view import chosen_path, show_lux
         try:
+            prefix = chosen_path(self.out, "output")
+        except InputError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        try:
+            folder, name = output_prefix(prefix, "lux_map")
+            folder = os.path.abspath(folder)
+            for path in output_paths(folder, name).values():
+                check_file_target(path, "Output")
             result = lux_map(context.scene, plane_height=self.plane_height, samples=self.samples,
                              pixel_size=self.pixel_size)
             figures = single(result)

@@ -10,6 +10,7 @@ import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
 from ...core.units import LUMENS_PER_WATT
+from ..tags import JAR_ROLE, POLY_ROLE, ROLE_KEY
 from . import cycles, lights, properties
 
 
@@ -80,8 +81,6 @@ def draw_settings(layout, light, context=None):
     layout.prop(settings, "flame_temperature")
     flux = settings.power * settings.profile_flux
     layout.label(text=iface_("Emits {:.4g} W ({:.4g} lm)").format(flux, flux * LUMENS_PER_WATT), translate=False)
-    layout.label(text=iface_("Light Power {:.4g} W: the node tree's scale, 4\u03c0 \u00d7 peak W/sr per W of flame "
-                             "(locked)").format(light.energy), translate=False)
     column = layout.column(heading="Lamp")
     if settings.source == "PREDICTED":
         column.prop(settings, "lamp_fixture")
@@ -96,6 +95,18 @@ def draw_settings(layout, light, context=None):
         scene = getattr(context, "scene", None) or bpy.context.scene
         column.label(text=iface_("Made for: {} fixture, fill {:.2f}, height {}").format(
             settings.fixture or "?", settings.fill, scene_length(scene, settings.height)), translate=False)
+    if settings.status:
+        layout.label(text=settings.status, icon="ERROR")
+    layout.operator("light.caustic_cone_sync", icon="FILE_REFRESH")
+    layout.operator("object.caustic_cone_to_ies_light", icon="LIGHT_POINT")
+
+
+def draw_details(layout, light):
+    """The Details sub-panel: how each engine draws the lamp (the renderers' settings, not the lamp's)."""
+    settings = light.caustic_cone
+    layout.use_property_split = True
+    layout.label(text=iface_("Light Power {:.4g} W: the node tree's scale, 4\u03c0 \u00d7 peak W/sr per W of flame "
+                             "(locked)").format(light.energy), translate=False)
     box = layout.box()
     box.label(text="EEVEE (drawn with spot lights)")
     box.prop(settings, "eevee_tolerance")
@@ -110,10 +121,6 @@ def draw_settings(layout, light, context=None):
     box.prop(settings, "near_surfaces")
     box.label(text=iface_("Pattern curve: {:d} points, {:.2f}\N{DEGREE SIGN} apart").format(
         cycles.TABLE_NODES, cycles.TABLE_STEP_DEG), translate=False)
-    if settings.status:
-        layout.label(text=settings.status, icon="ERROR")
-    layout.operator("light.caustic_cone_sync", icon="FILE_REFRESH")
-    layout.operator("object.caustic_cone_to_ies_light", icon="LIGHT_POINT")
 
 
 def _profile_note(settings):
@@ -139,8 +146,8 @@ class CAUSTIC_CONES_MT_builtin_profiles(bpy.types.Menu):
             self.layout.prop_enum(light.caustic_cone, "builtin", name)
 
 
-class DATA_PT_caustic_cone(bpy.types.Panel):
-    bl_label = "Caustic Cone"
+class CausticConeLightPanel:
+    """What the Light properties panels of a Caustic Cone share (as Blender's own DataButtonsPanel)."""
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
     bl_context = "data"
@@ -150,12 +157,83 @@ class DATA_PT_caustic_cone(bpy.types.Panel):
         light = getattr(context, "light", None)
         return light is not None and light.caustic_cone.is_caustic_cone
 
+
+class DATA_PT_caustic_cone(CausticConeLightPanel, bpy.types.Panel):
+    bl_label = "Caustic Cone"
+
     def draw(self, context):
         draw_settings(self.layout, context.light, context)
 
 
+class DATA_PT_caustic_cone_details(CausticConeLightPanel, bpy.types.Panel):
+    bl_label = "Details"
+    bl_parent_id = "DATA_PT_caustic_cone"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        draw_details(self.layout, context.light)
+
+
+# The lamp groups the sidebar list counts and filters by: the role a placement tags its cones with.
+LAMP_GROUPS = (("ALL", "All Lamps", "Every Caustic Cone light of the scene"),
+               (JAR_ROLE, "Jar Lamps", "The jar lamps Place Jar Lamps hung"),
+               (POLY_ROLE, "Polycandela Cups", "The cups of the polycandela Place Polycandela hung"),
+               ("OTHER", "Other", "Caustic Cones added by hand or from a script"))
+
+
+def lamp_group(obj):
+    """Which of LAMP_GROUPS (not ALL) the cone ``obj`` belongs to."""
+    role = obj.get(ROLE_KEY)
+    return role if role in (JAR_ROLE, POLY_ROLE) else "OTHER"
+
+
+def group_counts(cones):
+    """{group: number of cones} for the groups that have any, in LAMP_GROUPS' order."""
+    counts = {}
+    for obj in cones:
+        counts[lamp_group(obj)] = counts.get(lamp_group(obj), 0) + 1
+    return {key: counts[key] for key, _, _ in LAMP_GROUPS if key in counts}
+
+
+class CAUSTIC_CONES_UL_lamps(bpy.types.UIList):
+    """The scene's Caustic Cone lights, one row each, filtered by name and by lamp group"""
+
+    filter_group: bpy.props.EnumProperty(name="Group", items=LAMP_GROUPS, default="ALL",
+                                         description="Show only the lamps of this group")
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
+        settings = item.data.caustic_cone
+        row = layout.row(align=True)
+        row.label(text=item.name, icon="LIGHT_SPOT")
+        row.label(text=iface_("{}, fill {:.2f}, {:.3g} lm").format(settings.fixture or "?", settings.fill,
+                                                                  settings.lumens), translate=False)
+
+    def draw_filter(self, context, layout):
+        row = layout.row()
+        row.prop(self, "filter_name", text="")
+        row.prop(self, "filter_group", text="")
+
+    def filter_items(self, context, data, propname):
+        objects = getattr(data, propname)
+        helper = bpy.types.UI_UL_list           # Blender's own name filter (wildcards) and sort
+        by_name = helper.filter_items_by_name(self.filter_name, self.bitflag_filter_item, objects, "name") \
+            if self.filter_name else [self.bitflag_filter_item] * len(objects)
+        flags = [flag if flag and lights.is_caustic_cone(obj)
+                 and (self.filter_group == "ALL" or lamp_group(obj) == self.filter_group) else 0
+                 for flag, obj in zip(by_name, objects)]
+        return flags, helper.sort_items_by_name(objects, "name") if self.use_filter_sort_alpha else []
+
+
+def active_lamp(scene, window_manager, cones):
+    """The lamp picked in the list, else the first lamp (None when there is none)."""
+    index = window_manager.caustic_cones.lamp_index if window_manager is not None else -1
+    if 0 <= index < len(scene.objects) and lights.is_caustic_cone(scene.objects[index]):
+        return scene.objects[index]
+    return cones[0] if cones else None
+
+
 def draw_scene_list(layout, scene, window_manager=None):
-    """The sidebar list: every Caustic Cone light with its fixture, fill, height and power."""
+    """The sidebar list: the scene's Caustic Cones counted per group, a filterable list, and the picked lamp."""
     if window_manager is not None:
         layout.prop(window_manager.caustic_cones, "show_cones")
     cones = lights.caustic_cone_lights(scene)
@@ -163,14 +241,20 @@ def draw_scene_list(layout, scene, window_manager=None):
         layout.label(text="No Caustic Cone lights in this scene")
         layout.operator("object.caustic_cone_add", icon="ADD")
         return
-    for obj in cones:
-        settings = obj.data.caustic_cone
-        box = layout.box()
-        box.label(text=obj.name, icon="LIGHT_SPOT")
-        box.label(text=iface_("{}, fill {:.2f}, height {}").format(settings.fixture or "?", settings.fill,
-                                                                   scene_length(scene, settings.height)),
-                  translate=False)
-        draw_flame(box, settings, "lumens", "power")
+    names = {key: name for key, name, _ in LAMP_GROUPS}
+    layout.label(text=", ".join(iface_("{}: {:d}").format(names[key], count)
+                                for key, count in group_counts(cones).items()), translate=False)
+    if window_manager is not None:
+        layout.template_list("CAUSTIC_CONES_UL_lamps", "", scene, "objects", window_manager.caustic_cones,
+                             "lamp_index", rows=6)
+    obj = active_lamp(scene, window_manager, cones)
+    settings = obj.data.caustic_cone
+    box = layout.box()
+    box.label(text=obj.name, icon="LIGHT_SPOT")
+    box.label(text=iface_("{}, fill {:.2f}, height {}").format(settings.fixture or "?", settings.fill,
+                                                               scene_length(scene, settings.height)),
+              translate=False)
+    draw_flame(box, settings, "lumens", "power")
 
 
 class VIEW3D_PT_caustic_cones(bpy.types.Panel):
@@ -206,8 +290,10 @@ def validation_summary(project=PROJECT):
 def draw_help(layout):
     """What the lights are, where the numbers come from (the help panel; tests use a recording layout)."""
     column = layout.column(align=True)
-    column.label(text="Each lamp is a Caustic Cone: its light pattern was")
-    column.label(text="fitted to photographs of a real glass, water and oil lamp.")
+    column.label(text="Each lamp is a Caustic Cone: a light whose pattern is fitted to")
+    column.label(text="SIMULATED photographs (light-traced; the study's originals are lost)")
+    column.label(text="of three modern test vessels: round globe, cone, flat jar.")
+    column.label(text="A vessel you draw yourself: from its drawing only, no photograph.")
     column.label(text="Flames in lumens (683 lm = 1 W); fills empty / half / full.")
     column.label(text=iface_("Historical sources of the hall and lamps: {}").format(SOURCES_DOC), translate=False)
     column.label(text=iface_("How well the patterns match the photographs: {}").format(VALIDATION_DOC),
@@ -231,8 +317,8 @@ class VIEW3D_PT_caustic_cones_help(bpy.types.Panel):
         draw_help(self.layout)
 
 
-classes = (CAUSTIC_CONES_MT_builtin_profiles, DATA_PT_caustic_cone, VIEW3D_PT_caustic_cones,
-           VIEW3D_PT_caustic_cones_help)
+classes = (CAUSTIC_CONES_MT_builtin_profiles, CAUSTIC_CONES_UL_lamps, DATA_PT_caustic_cone, DATA_PT_caustic_cone_details,
+           VIEW3D_PT_caustic_cones, VIEW3D_PT_caustic_cones_help)
 
 
 # Registers in order, unregisters in reverse.

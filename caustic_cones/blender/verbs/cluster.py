@@ -1,4 +1,4 @@
-"""The Dask side the `sweep` and `render` verbs share: the cluster, its quiet logs, the output folder's lock.
+"""The Dask side the `sweep` and `render` verbs share: the cluster, its quiet logs, the one line of a stopped run.
 
 Tasks are independent and each runs one Blender in a process of its own, so every worker has
 one thread (``nthreads=1``: one Blender per worker at a time). Without ``--scheduler`` a
@@ -7,7 +7,6 @@ shared out among the workers' renders (``threads``); with ``--scheduler tcp://HO
 cluster's own workers run, each render on all its machine's cores unless told otherwise.
 """
 import contextlib
-import fcntl
 import logging
 import os
 import sys
@@ -27,7 +26,10 @@ def add_cluster_arguments(parser, what):
                              "workers; 0 = every core of the worker's machine, the default with --scheduler)")
 
 
-def check_cluster_arguments(args):
+def check_cluster_arguments(args, inputs):
+    """The cluster options and ``--out`` (a folder, none of ``inputs``: ``core.atomic.check_outputs``)."""
+    from ...core.atomic import check_outputs
+
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise InputError(f"--workers must be in [1, 1024], got {args.workers}")
     if args.render_threads is not None and not 0 <= args.render_threads <= 1024:
@@ -36,6 +38,7 @@ def check_cluster_arguments(args):
         raise InputError("--workers sizes the LocalCluster; with --scheduler the cluster's own workers run")
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise InputError(f"--out: {args.out!r} is a file; give a folder")
+    check_outputs({"--out": args.out}, inputs)
 
 
 @contextlib.contextmanager
@@ -85,34 +88,6 @@ def cluster(args, tasks, named):
         if local is not None:
             with contextlib.suppress(Exception):
                 local.close(timeout=10)
-
-
-@contextlib.contextmanager
-def locked(out, verb):
-    """An exclusive flock on ``.<name>.lock`` beside ``out`` for the block (the kernel drops it if we die):
-    a second run into the same folder refuses at once."""
-    parent, name = os.path.split(os.path.abspath(out))
-    os.makedirs(parent, exist_ok=True)
-    path = os.path.join(parent, f".{name}.lock")
-    handle = open(path, "a+", encoding="ascii")
-    try:
-        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        handle.seek(0)
-        holder = handle.read().strip() or "?"
-        handle.close()
-        raise InputError(f"{out} is being written by another {verb} (pid {holder}); wait for it or choose "
-                         f"another --out") from None
-    try:
-        handle.seek(0)
-        handle.truncate()
-        handle.write(f"{os.getpid()}\n")
-        handle.flush()
-        yield
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.remove(path)
-        handle.close()
 
 
 def refusal(named, args, lost, failures, done, total, what):

@@ -21,8 +21,9 @@ import tempfile
 import time
 from concurrent.futures import CancelledError
 
+from ...core.atomic import locked, replacing_file
 from ...core.errors import InputError
-from .cluster import add_cluster_arguments, check_cluster_arguments, cluster, locked, lost_line, quiet_dask, refusal
+from .cluster import add_cluster_arguments, check_cluster_arguments, cluster, lost_line, quiet_dask, refusal
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 SCRIPT = os.path.join(ROOT, "scenes", "render.py")
@@ -98,10 +99,8 @@ def render_chunk(command, frames, prefix, extension):
 
 
 def run(args):
-    from ...core.atomic import replacing_file
-
     started = time.perf_counter()
-    check_cluster_arguments(args)
+    check_cluster_arguments(args, {"blend": args.blend, "--script": args.script})
     if not 1 <= args.chunk <= 10000:
         raise InputError(f"--chunk must be in [1, 10000], got {args.chunk}")
     if not (args.blend.endswith(".blend") and os.path.isfile(args.blend)):
@@ -122,7 +121,7 @@ def run(args):
     runner = [args.blender, "-b", os.path.abspath(args.blend), "-P", args.script, "--"] if args.blender else \
         [sys.executable, args.script, os.path.abspath(args.blend)]
     failures, lost, written = [], None, 0
-    with quiet_dask(), locked(args.out, "render"):
+    with quiet_dask(), locked(args.out):
         if chunks:
             from distributed import KilledWorker, as_completed
 

@@ -21,7 +21,8 @@ import sys
 import time
 from concurrent.futures import CancelledError
 
-from .cluster import add_cluster_arguments, check_cluster_arguments, cluster, locked, lost_line, quiet_dask, refusal
+from ...core.atomic import locked
+from .cluster import add_cluster_arguments, check_cluster_arguments, cluster, lost_line, quiet_dask, refusal
 
 
 def add_arguments(parser):
@@ -35,7 +36,7 @@ def run(args):
     from ...scene.sweep import SETUPS, completed, load_study, profiles_hash, write_setup, write_summary
 
     started, cpu_started = time.perf_counter(), time.process_time()
-    check_cluster_arguments(args)
+    check_cluster_arguments(args, {"study": args.study})
     study = load_study(args.study)
     profiles = profiles_hash()
     folders, results = [], []
@@ -47,7 +48,7 @@ def run(args):
     command = "python -m caustic_cones sweep " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
         if sys.argv[1:2] == ["sweep"] else None
     failures, lost = [], None
-    with quiet_dask(), locked(args.out, "sweep"):
+    with quiet_dask(), locked(args.out):
         if pending:
             from distributed import KilledWorker, as_completed
 

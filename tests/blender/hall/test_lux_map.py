@@ -1,5 +1,6 @@
 """The reading-light map: calibrated lux against the analytic direct light of the lamps, and the verb."""
 import csv
+import json
 import math
 import os
 import subprocess
@@ -116,6 +117,36 @@ def test_lux_map_verb_writes_exr_png_and_table(hall_file, tmp_path):
         rows = list(csv.DictReader(handle))
     assert [(r["nave"], r["bay"]) for r in rows] == [("5", "0"), ("5", "1"), ("6", "0"), ("6", "1")]
     assert "mean lx" in result.stdout
+
+
+def test_lux_map_verb_into_a_folder_writes_its_files_there_and_says_so(hall_file, tmp_path):
+    """`--out sub/` once wrote sub.exr beside the folder while the JSON named sub/sub.exr."""
+    sub = tmp_path / "sub"
+    result = _cli(hall_file, "--plane-height", "0.45", "--samples", "2", "--pixel-size", "0.5", "--out", f"{sub}/")
+    assert result.returncode == 0, result.stderr
+    paths = json.loads(result.stdout.strip().splitlines()[-1])["paths"]
+    stem = os.path.basename(hall_file)[:-len(".blend")] + "_lux_0.45m"
+    assert paths == {kind: str(sub / (stem + suffix)) for kind, suffix in
+                     (("exr", ".exr"), ("png", ".png"), ("csv", "_bays.csv"), ("annotated", "_annotated.png"))}
+    assert sorted(os.listdir(sub)) == sorted(os.path.basename(path) for path in paths.values())
+    assert os.listdir(tmp_path) == ["sub"]
+
+
+def test_two_lux_map_runs_into_one_folder_never_leave_it_incomplete(hall_file, tmp_path):
+    """Each exits 0 with its four files in place, or 2 saying the folder is being written by the other."""
+    args = [sys.executable, "-m", "caustic_cones", "lux-map", hall_file, "--plane-height", "0.45", "--samples", "2",
+            "--pixel-size", "0.5", "--out", str(tmp_path / "lux" / "reading")]
+    runs = [subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            for _ in range(2)]
+    printed = [run.communicate(timeout=600) for run in runs]
+    results = [(run.returncode, stderr) for run, (_, stderr) in zip(runs, printed)]
+    for code, stderr in results:
+        assert code == 0 or (code == 2 and "is being written by another run" in stderr.strip().splitlines()[-1]), \
+            stderr[-800:]
+    assert 0 in [code for code, _ in results]
+    assert sorted(os.listdir(tmp_path / "lux")) == ["reading.exr", "reading.png", "reading_annotated.png",
+                                                    "reading_bays.csv"]
+    assert os.listdir(tmp_path) == ["lux"]
 
 
 @pytest.mark.parametrize("args, word", [(["--plane-height", "5"], "plane height"),

@@ -181,8 +181,8 @@ def test_a_second_sweep_into_the_folder_refuses_and_an_interrupted_one_resumes(s
     first = _start(study, "--out", out, "--workers", "1")
     _wait(lock.exists)
     status, stdout, stderr = _finish(_start(study, "--out", out, "--workers", "1"))
-    assert status == 2 and stderr.strip() == (f"error: {out} is being written by another sweep (pid {first.pid}); "
-                                              f"wait for it or choose another --out"), stderr
+    assert status == 2 and stderr.strip() == (f"error: {out} is being written by another run (pid {first.pid}); "
+                                              f"wait for it or choose another output"), stderr
     _wait(lambda: len(_done(out)) >= 1)
     first.send_signal(signal.SIGINT)
     status, stdout, stderr = _finish(first)
