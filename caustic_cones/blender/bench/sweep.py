@@ -10,12 +10,14 @@ and all its descendants, from ``getrusage(RUSAGE_CHILDREN)`` once it has been wa
 2. **sweep, 1 worker**: ``sweep --workers 1 --render-threads 0`` (every core per render, like 1);
 3. **sweep, W workers**: ``sweep --workers W`` (the cores shared among the workers' renders).
 
-Speed-up = wall(1) / wall(3). The cluster's overhead per set-up = (wall(2) - wall(1)) / N: the
+Speed-up = wall(1) / wall(3). The cluster's overhead per set-up = (wall(2) - wall(1)) / N (and the
+same in CPU seconds): the
 LocalCluster's start, a fresh Python and bpy import and hall build per set-up (``run_setup``), the
 answer's way back and its files. Memory per worker: the largest resident set of one worker process
 plus its set-up process, sampled every 0.2 s (psutil). The extrapolation to M set-ups on K workers,
 each a machine like this one: T(M, K) = start + ceil(M / K) * (c + o), with c the one-by-one cost
-of a set-up and o the overhead per set-up (start = the LocalCluster's start, measured apart).
+of a set-up and o the overhead per set-up (start = the LocalCluster's start, measured apart), in
+wall seconds as measured and, as a bound for idle workers of n cores, in CPU seconds / n.
 The study: ``jar_fill`` x ``jar_height`` over the chosen section at compare's defaults (16 samples,
 0.25 m pixels, 4 bounces, 400 draws), the first N combinations.
 """
@@ -120,41 +122,58 @@ def main(argv=None):
         load.append(os.getloadavg())
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-    n = args.setups
-    cost = serial[0] / n
-    overhead = (single[0] - serial[0]) / n
+    n, cores = args.setups, os.cpu_count()
+    cost, cpu_cost = serial[0] / n, serial[1] / n
+    overhead, cpu_overhead = (single[0] - serial[0]) / n, (single[1] - serial[1]) / n
+
+    def row(name, measured, rss, after):
+        wall, cpu = measured[0], measured[1]
+        return (f"| {name} | {wall:.1f} | {cpu:.1f} | {cpu / wall:.2f} | {wall / n:.1f} | {cpu / n:.1f} | {rss} | "
+                f"{' / '.join(f'{v:.1f}' for v in after)} |")
+
     lines = ["# Studies on Dask: the sweep's cost", "",
              "    make bench-sweep   # = python -m caustic_cones.blender.bench.sweep --report reports/bench/sweep.md",
              "", f"{n} set-ups of the `{args.section}` section (jar_fill × jar_height, compare's defaults: 16 samples, "
-             f"0.25 m pixels, 4 bounces, 400 draws) on this machine ({os.cpu_count()} cores, shared with other work: "
-             "load averages (1, 5, 15 min) before and after each step below). Wall seconds; CPU seconds of every "
-             "process of the step (its Blender threads and children included).", "",
-             "| step | wall s | CPU s | per set-up wall s | largest worker RSS MB | load after |", "|---|---|---|---|---|---|",
-             f"| one by one, one process, Cycles on every core | {serial[0]:.1f} | {serial[1]:.1f} | {cost:.1f} | "
-             f"{per_setup['peak_rss_mb']:.0f} (the process) | {' / '.join(f'{v:.1f}' for v in load[1])} |",
-             f"| sweep, 1 worker, Cycles on every core | {single[0]:.1f} | {single[1]:.1f} | {single[0] / n:.1f} | "
-             f"{single[3]:.0f} | {' / '.join(f'{v:.1f}' for v in load[2])} |",
-             f"| sweep, {args.workers} workers, {max(1, os.cpu_count() // args.workers)} Cycles thread(s) each | "
-             f"{many[0]:.1f} | {many[1]:.1f} | {many[0] / n:.1f} | {many[3]:.0f} | "
-             f"{' / '.join(f'{v:.1f}' for v in load[3])} |", "",
+             f"0.25 m pixels, 4 bounces, 400 draws) on this machine ({cores} cores, shared with other work: the load "
+             "averages (1, 5, 15 min) after each step are beside it). Wall seconds; CPU seconds of every process of the "
+             "step (its Blender threads and children included); cores used = CPU / wall (at most "
+             f"{cores}: below it, the step waited for the machine).", "",
+             "| step | wall s | CPU s | cores used | wall s per set-up | CPU s per set-up | largest worker RSS MB "
+             "| load after |", "|---|---|---|---|---|---|---|---|",
+             row("one by one, one process, Cycles on every core", serial, f"{per_setup['peak_rss_mb']:.0f} (the process)",
+                 load[1]),
+             row("sweep, 1 worker, Cycles on every core", single, f"{single[3]:.0f}", load[2]),
+             row(f"sweep, {args.workers} workers, {max(1, cores // args.workers)} Cycles thread(s) each", many,
+                 f"{many[3]:.0f}", load[3]), "",
              f"Load before the first step: {' / '.join(f'{v:.1f}' for v in load[0])}. Set-up compute times inside the "
-             f"one-by-one process: {min(per_setup['seconds']):.1f} to {max(per_setup['seconds']):.1f} s.", "",
+             f"one-by-one process: {min(per_setup['seconds']):.1f} to {max(per_setup['seconds']):.1f} s wall.", "",
              f"* **Speed-up of {args.workers} workers against one by one:** {serial[0] / many[0]:.2f}× "
-             f"({serial[0]:.1f} s → {many[0]:.1f} s wall; CPU {serial[1]:.1f} s → {many[1]:.1f} s).",
-             f"* **Overhead of the cluster per set-up:** {overhead:+.1f} s ((sweep with 1 worker − one by one) / {n}: "
-             f"the LocalCluster's start, {start:.1f} s measured apart, a fresh Python, bpy and hall per set-up, "
-             "the answer's way back, the files).",
+             f"({serial[0]:.1f} s → {many[0]:.1f} s wall; CPU {serial[1]:.1f} s → {many[1]:.1f} s). Both use every "
+             "core, so on an idle machine the speed-up is at most what the one-by-one process leaves idle (its "
+             "single-threaded placing and uncertainty draws) less the overhead below; on a loaded machine each "
+             "process gets a share of the cores whatever it asks for.",
+             f"* **Overhead of the cluster per set-up:** {overhead:+.1f} s wall, {cpu_overhead:+.1f} s CPU ((sweep "
+             f"with 1 worker − one by one) / {n}: the LocalCluster's start, {start:.1f} s measured apart, a fresh "
+             "Python, bpy and hall per set-up, the answer's way back, the files).",
              f"* **Memory per worker:** {max(single[3], many[3]):.0f} MB at most (the worker process and its "
              "set-up's Blender process).", "",
              "## 180 set-ups on 1, 10 and 50 workers (on paper)", "",
-             f"T = start + ⌈180 / K⌉ × (c + o), each worker a machine like this one, with c = {cost:.1f} s (one by one "
-             f"per set-up, above), o = {max(overhead, 0):.1f} s (overhead per set-up, a negative measurement taken as "
-             f"0) and start = {start:.1f} s; the scheduler's own round trip (milliseconds) and the answers' transfer "
-             "(two float32 maps per set-up: under 1 MB for the full hall at 0.25 m) are left out.", "",
-             "| workers K | set-ups per worker | T (min) |", "|---|---|---|"]
+             "Each worker a machine like this one; the scheduler's own round trip (milliseconds) and the answers' "
+             "transfer (two float32 maps per set-up: under 1 MB for the full hall at 0.25 m) are left out; "
+             f"start = {start:.1f} s (the LocalCluster's, measured apart).", "",
+             f"* **As measured here:** T = start + ⌈180 / K⌉ × (c + o), c = {cost:.1f} s wall per set-up one by one, "
+             f"o = {max(overhead, 0):.1f} s wall overhead per set-up (a negative measurement taken as 0): the machine "
+             "as loaded as it was.",
+             f"* **Idle workers (a bound):** T ≥ start + ⌈180 / K⌉ × (c' + o') / {cores}, c' = {cpu_cost:.1f} CPU s per "
+             f"set-up, o' = {max(cpu_overhead, 0):.1f} CPU s overhead: every CPU second spread over the worker's "
+             f"{cores} cores, which the single-threaded parts of a set-up do not reach.", "",
+             "| workers K | set-ups per worker | T as measured (min) | T on idle workers, at least (min) |",
+             "|---|---|---|---|"]
     for workers in (1, 10, 50):
         rounds = math.ceil(180 / workers)
-        lines.append(f"| {workers} | {rounds} | {(start + rounds * (cost + max(overhead, 0))) / 60:.1f} |")
+        measured = (start + rounds * (cost + max(overhead, 0))) / 60
+        idle = (start + rounds * (cpu_cost + max(cpu_overhead, 0)) / cores) / 60
+        lines.append(f"| {workers} | {rounds} | {measured:.1f} | {idle:.1f} |")
     lines.append("")
     from ...core.atomic import write_text
 
