@@ -18,7 +18,7 @@ pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check`
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 DASK = os.path.join(os.path.dirname(sys.executable), "dask")
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [ROOT, os.environ.get("PYTHONPATH")]))}
-STUDY = os.path.join(ROOT, "scenes", "studies", "test.toml")     # 4 set-ups of about a second
+STUDY = os.path.join(ROOT, "scenes", "studies", "test.toml")     # 4 small set-ups
 
 
 def _start(*args):
