@@ -38,12 +38,16 @@ import numpy as np
 import tomli_w
 from tqdm import tqdm
 
+from ..core import checks
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES, load_apparatus
 from ..core.errors import InputError
 from ..core.atomic import check_outputs, redo_reason, replacing_folder
 
 PASS_SPP = 2          # samples per pixel of one pass at the render resolution
 RENDER_FACTOR = 4     # render at 4x the map resolution: radial bins finer than a map pixel
+# Mitsuba's sampler seed is 32-bit unsigned and a pass's seed is (base * 100 + index) * 1000 + pass
+# (index < 100, pass < 1000): base seeds past this would wrap around (or raise inside Mitsuba)
+MAX_SEED = (checks.MAX_SEED // 1000 - 99) // 100
 REQUIRED = ("floor.exr", "floor_noise.exr", "meta.toml", "truth.toml", "flame.mp4")
 
 
@@ -78,7 +82,7 @@ def add_arguments(parser):
     parser.add_argument("--quick", action="store_true",
                         help="one configuration at low resolution (CI smoke run); writes to a temporary folder "
                              "unless --out is given")
-    parser.add_argument("--seed", type=int, default=2009, help="base seed (default 2009)")
+    parser.add_argument("--seed", type=int, default=2009, help=f"base seed, 0..{MAX_SEED} (default 2009)")
     parser.add_argument("--out", default=None, help="output folder (default: captures/ next to apparatus.toml)")
     parser.add_argument("--apparatus", default=None, help="apparatus TOML (default captures/apparatus.toml)")
     parser.add_argument("--target-noise", type=float, default=0.02,
@@ -337,11 +341,11 @@ def run(args):
     status: the configuration being rendered is not written (its temporary folder is removed,
     a previous folder in its place stays as it was); finished configurations are kept and the
     next run skips them. A light-tracing pass cut short by the interrupt is never used."""
+    checks.count("--seed", args.seed, low=0, high=MAX_SEED)
     app = load_apparatus(args.apparatus)
     if not 0 < args.target_noise < 1:
         raise InputError(f"--target-noise must be in (0, 1), got {args.target_noise}")
-    if not (math.isfinite(args.budget) and args.budget > 0):
-        raise InputError(f"--budget must be a finite number of seconds > 0, got {args.budget}")
+    checks.positive("--budget", args.budget, unit=" s")
     ids = args.config or all_config_ids()
     for config_id in ids:
         parse_config_id(config_id, tuple(app.fixtures))
@@ -394,7 +398,6 @@ def _render_all(app, todo, out, args, bar):
 
 def print_summary(out, ids):
     """Table of the finished configurations from their truth.toml files."""
-    import tomllib
     print("config\trender_s\tpasses\tpaths_per_half\tnoise\traw_noise\tsymmetry_chi2\tflux_on_map_w\tpeak_w_m2")
     total = 0.0
     for config_id in ids:
@@ -402,8 +405,7 @@ def print_summary(out, ids):
         if not os.path.isfile(path):
             print(f"{config_id}\tmissing")
             continue
-        with open(path, "rb") as handle:
-            truth = tomllib.load(handle)
+        truth = checks.load_toml(path, "truth.toml")
         r, f = truth["render"], truth["floor"]
         total += r["seconds"]
         print(f"{config_id}\t{r['seconds']:.1f}\t{r['passes']}\t{r['paths_per_half']}\t{r['noise_reached']:.4f}\t"

@@ -40,10 +40,10 @@ import json
 import math
 import os
 import re
-import tomllib
 from dataclasses import dataclass, field
 
 from ..core.atomic import staged_files, write_text
+from ..core.checks import load_toml
 from ..core.errors import InputError
 from .compare import FLOOR, csv_text
 from .setup import LampSetup
@@ -108,17 +108,7 @@ def load_study(path):
     def fail(cause):
         raise InputError(f"{path}: {cause}")
 
-    try:
-        with open(path, "rb") as stream:
-            data = tomllib.load(stream)
-    except FileNotFoundError:
-        fail("no such study file")
-    except IsADirectoryError:
-        fail("is a folder, not a study file")
-    except tomllib.TOMLDecodeError as error:
-        fail(f"not a TOML study file ({error})")
-    except UnicodeDecodeError:
-        fail("not a TOML study file (not UTF-8 text)")
+    data = load_toml(path, "study file")
     unknown = sorted(set(data) - set(TABLES))
     if unknown:
         fail(f"unknown table {unknown[0]!r} (known: {', '.join(TABLES)})")

@@ -71,8 +71,8 @@ def test_the_profiles_hash_is_the_data_files(tmp_path, monkeypatch):
 @pytest.mark.parametrize("change, fragment", [
     ("[axes]\nmoon = [1]", "unknown axis 'moon'"),
     ("[axes]\njar_fill = []", "axis 'jar_fill' is empty"),
-    ("[axes]\njar_fill = [0.5, 1.5]", "set-up jar_fill=1.5: lamp set-up: jar_fill must be in [0.0, 1.0]"),
-    ("[axes]\njar_height = [9.0]", "jar_height must be in [2.0, 4.0]"),
+    ("[axes]\njar_fill = [0.5, 1.5]", "set-up jar_fill=1.5: lamp set-up: jar_fill must be a finite number in [0, 1]"),
+    ("[axes]\njar_height = [9.0]", "jar_height must be a finite number in [2, 4]"),
     ("[axes]\nplane_height = [5.0]", "plane_height must be in (0, 4.2) m"),
     ("[axes]\nplane_height = [\"kneeling\"]", "seated, standing"),
     ("[axes]\njar_fill = 0.5", "must be a list"),
@@ -88,7 +88,7 @@ def test_the_profiles_hash_is_the_data_files(tmp_path, monkeypatch):
     ("[outputs]\nlux_map = 1\n[axes]\njar_fill = [0.5]", "[outputs] lux_map must be true or false"),
     ("[grid]\n[axes]\njar_fill = [0.5]", "unknown table 'grid'"),
     ("axes = 3", "[axes] must be a table"),
-    ("[axes\njar_fill = [0.5]", "not a TOML study file"),
+    ("[axes\njar_fill = [0.5]", "not valid TOML"),
 ])
 def test_a_bad_study_is_one_line_naming_the_file_and_the_cause(tmp_path, change, fragment):
     path = tmp_path / "study.toml"

@@ -60,12 +60,12 @@ Metres, radians, W/sr and W/m^2 per W of flame flux; the receiving planes are ``
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
 
+from ...core import checks
 from ...core.errors import InputError
-from ...core.planes import Plane, _vector
+from ...core.planes import Plane
 from ..predict import profile_depth
 
 MAX_CELLS = 1 << 22           # fine-grid cells of one plane map (directions sampled)
@@ -77,14 +77,6 @@ DISPLACED_FLUX = 0.99         # ... of all but this share of the downward flux
 POINT_PATCH = 0.01
 DITHER = 4                    # apexes shared out over each 2 x 2 block of direction cells
 SOURCE_SCALE_CELLS = 512        # pixels a side of the margin of a map at source scale (x 2 supersamples)
-
-
-def _finite(name, value):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise InputError(f"{name} {value!r} must be a finite number")
-    return float(value)
-
-
 
 
 def _apexes(profile):
@@ -142,17 +134,12 @@ def _blur(image, sigma_cells):
 
 
 def _check_map(extent, res, supersample):
-    extent = _finite("map: extent", extent)
-    if not extent > 0:
-        raise InputError(f"map: extent {extent:g} must be > 0")
-    for name, value in (("res", res), ("supersample", supersample)):
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-            raise InputError(f"map: {name} {value!r} must be an integer >= 1")
-    return extent, int(res), int(supersample)
+    return (checks.positive("map: extent", extent), checks.count("map: res", res),
+            checks.count("map: supersample", supersample))
 
 
 def _check_flame(flame_z):
-    return _finite("flame_z", flame_z)
+    return checks.finite("flame_z", flame_z)
 
 
 def plane_map(profile, flame_z, plane, extent=1.2, res=256, supersample=2, kept=DISPLACED_FLUX):
@@ -503,10 +490,9 @@ def _spline_weights(offset):
 
 
 def _tangent_plane(point, normal):
-    normal = _vector("normal", normal)
-    length = np.linalg.norm(normal)
-    if not abs(length - 1.0) < 1e-6:
-        raise InputError(f"normal {normal.tolist()} must be a unit vector")
+    normal = checks.vector("normal", normal)
+    if not abs(np.linalg.norm(normal) - 1.0) < 1e-6:
+        checks.fail("normal", "a unit vector", normal.tolist())
     helper = np.array([0.0, 1.0, 0.0]) if abs(normal[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
     u = np.cross(helper, normal)
     u /= np.linalg.norm(u)
@@ -518,8 +504,6 @@ def irradiance_at(profile, flame_z, points, normals, patch=POINT_PATCH, supersam
     the mean over a square patch of side ``patch`` m of each point's tangent plane (module docstring)."""
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     normals = np.broadcast_to(np.asarray(normals, dtype=np.float64), points.shape)
-    patch = _finite("patch", patch)
-    if not patch > 0:
-        raise InputError(f"patch {patch:g} must be > 0")
+    patch = checks.positive("patch", patch)
     return np.array([plane_map(profile, flame_z, _tangent_plane(p, n), patch, 1, supersample)[0, 0]
                      for p, n in zip(points, normals)])
