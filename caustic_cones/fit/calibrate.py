@@ -17,6 +17,23 @@ The chain (every factor is something the photographer wrote down):
 4. Rectification (:mod:`.markers`): the photo is resampled on the floor grid
    (pixel average). Marker pixels (opaque) and pixels outside the photo are NaN.
 
+A camera of unknown gain (no ``gain`` in meta.toml: a user's camera) takes instead
+(:func:`measure_recovered`): the response and the frames' true times from the bracket
+(:func:`.hdr.recover_response`), hot pixels (a pixel of the longest lamp-off frame ``HOT_CODES``
+or more above its 5 x 5 median) replaced by the median of the merged maps, the vignetting V from the flat field or else the lamp-off frame (the room light
+is uniform on the sheet, so its photograph is V times a constant): ln V an even
+polynomial of degree ``VIGNETTING_DEGREE`` in rho^2 = r^2 / (W/2)^2, fitted with 3-sigma
+rejection; the radial distortion k1 with the homography from the marker corners
+(:func:`.markers.distorted_homography`); per channel L_c = on_c / V - smooth(off_c / V),
+the channels put on one scale by the lamp's colour (ratios on the well-exposed
+pixels) and averaged with inverse-variance weights; and the absolute scale from the
+lux-meter reading at ``point_m``, averaged over the meter's disc:
+
+    E = L (lux_on - lux_off) / (flame_lumens * mean over the disc of L)     [W/m^2 per W]
+
+(lux per lumen is irradiance per watt for light of the flame's spectrum: glass and
+water are grey in this apparatus, so the floor's light has the flame's colour).
+
 Uncertainty: per pixel, the merge's noise variance (propagated through steps 2-4;
 a grid pixel averages ``n`` photo pixels, ``n`` from the homography's Jacobian)
 plus the relative uncertainty of the notes (``gain`` and ``T``: taken as exact
@@ -33,6 +50,9 @@ from . import hdr, markers
 
 ROOM_SMOOTH_PX = 4.0
 HDR_METHODS = ("srgb", "debevec")
+HOT_CODES = 40
+VIGNETTING_DEGREE = 5
+LUX_DISC_SAMPLES = 64
 
 
 @dataclass
@@ -67,12 +87,21 @@ def _pixels_per_cell(h, extent, res):
     return np.abs(dx[:, 0] * dy[:, 1] - dx[:, 1] * dy[:, 0]).reshape(res, res)
 
 
+def _detections(capture, photo_rig):
+    """The markers found in every lamp-on and lamp-off photograph (one {id: quad} per photograph)."""
+    found = [markers.detect(_grey(image), photo_rig["marker_dictionary"])
+             for frame in ("lamp_on", "lamp_off") for image in capture.frames[frame]]
+    return [f for f in found if f]
+
+
 def measure_floor(capture, photo_rig, extent=1.2, res=256, hdr_method="srgb", oversample=4):
     """The calibrated, rectified floor irradiance of one :class:`~.photos.Capture`."""
     import cv2
 
     if hdr_method not in HDR_METHODS:
         raise InputError(f"unknown HDR method {hdr_method!r}; choose from {', '.join(HDR_METHODS)}")
+    if not capture.known_gain:
+        return measure_recovered(capture, photo_rig, extent, res, oversample)
     meta = capture.meta
     gain = float(meta["gain"])
     transmittance = float(meta["sheet_transmittance"])
@@ -92,12 +121,7 @@ def measure_floor(capture, photo_rig, extent=1.2, res=256, hdr_method="srgb", ov
     on, var_on, sat_on = merged["lamp_on"]
     off, var_off, _ = merged["lamp_off"]
 
-    detections = []
-    for frame in ("lamp_on", "lamp_off"):
-        for image in capture.frames[frame]:
-            found = markers.detect(_grey(image), photo_rig["marker_dictionary"])
-            if found:
-                detections.append(found)
+    detections = _detections(capture, photo_rig)
     try:
         h, residual = markers.homography(detections, list(photo_rig["marker_ids"]), photo_rig["marker_centers"],
                                          photo_rig["marker_side"])
@@ -155,3 +179,135 @@ def bare_flame_ratio(measurement, flame_height, theta_band=(0.35, 0.9)):
     median = float(np.median(ratio))
     spread = float(1.4826 * np.median(np.abs(ratio - median)))
     return median, spread
+
+
+def fit_vignetting(grey, usable, degree=VIGNETTING_DEGREE):
+    """(V (H, W) with V = 1 at the image centre, coefficients of ln V in rho^2) of a photograph of a uniform
+    radiance (``grey``, any scale), fitted on the ``usable`` pixels with two 3-sigma rejections."""
+    height, width = grey.shape
+    v, u = np.mgrid[0:height, 0:width].astype(np.float64)
+    rho2 = ((u - (width - 1) / 2) ** 2 + (v - (height - 1) / 2) ** 2) / (width / 2) ** 2
+    basis = np.stack([rho2 ** k for k in range(degree + 1)], axis=-1)
+    keep = usable & (grey > 0)
+    if np.count_nonzero(keep) < 100:
+        raise InputError("no evenly lit sheet in the flat-field or lamp-off frames to measure the vignetting from")
+    logs = np.log(np.where(keep, grey, 1.0))
+    for _ in range(3):
+        coefficients = np.linalg.lstsq(basis[keep], logs[keep], rcond=None)[0]
+        residual = logs - basis @ coefficients
+        sigma = 1.4826 * np.median(np.abs(residual[keep]))
+        keep &= np.abs(residual) <= 3 * max(sigma, 1e-6)
+    return np.exp(basis[..., 1:] @ coefficients[1:]), coefficients[1:].tolist()
+
+
+def _hot_pixels(frame):
+    """Pixels of the longest lamp-off frame (uint8 (H, W, 3)) ``HOT_CODES`` or more above their 5 x 5 median in
+    some channel: the room light is smooth, a hot pixel's dark current is not."""
+    import cv2
+
+    codes = np.asarray(frame)
+    median = cv2.medianBlur(np.ascontiguousarray(codes), 5)
+    return np.any(codes.astype(np.int16) - median.astype(np.int16) >= HOT_CODES, axis=-1)
+
+
+def _replace(image, mask):
+    from scipy.ndimage import median_filter
+
+    return np.where(mask[..., None], median_filter(image, size=(5, 5, 1)), image)
+
+
+def lux_scale(reading, lamp, h, k1, extent, centres, side, name):
+    """W/m^2 per W of flame flux per unit of ``lamp`` (relative radiance, photo pixels) from a lux reading."""
+    import cv2
+
+    x, y = reading["point_m"]
+    radius = reading["sensor_radius_m"]
+    where = f"{name}: lux_meter.point_m = [{x:g}, {y:g}]"
+    if abs(x) + radius > extent / 2 or abs(y) + radius > extent / 2:
+        raise InputError(f"{where} is outside the sheet (|x|, |y| <= {extent / 2 - radius:g} m for the meter's "
+                         f"{radius * 100:g} cm sensor)")
+    for cx, cy in centres:
+        if abs(x - cx) <= side / 2 + radius and abs(y - cy) <= side / 2 + radius:
+            raise InputError(f"{where} is on the marker at [{cx:g}, {cy:g}]")
+    rho = radius * np.sqrt((np.arange(LUX_DISC_SAMPLES) + 0.5) / LUX_DISC_SAMPLES)
+    phi = np.arange(LUX_DISC_SAMPLES) * 2.399963229728653
+    points = np.c_[x + rho * np.cos(phi), y + rho * np.sin(phi)]
+    pixels = markers.distort(markers._apply(h, points), k1, (lamp.shape[1], lamp.shape[0])).astype(np.float32)
+    sampled = cv2.remap(lamp.astype(np.float32), pixels[:, :1], pixels[:, 1:], cv2.INTER_LINEAR,
+                        borderMode=cv2.BORDER_CONSTANT, borderValue=float("nan"))
+    value = float(np.mean(sampled))
+    if not math.isfinite(value) or value <= 0:
+        raise InputError(f"{where}: the photographs show no lamp light there (outside the photographed sheet?)")
+    return (reading["lamp_on_lux"] - reading["lamp_off_lux"]) / reading["flame_lumens"] / value
+
+
+def measure_recovered(capture, photo_rig, extent, res, oversample):
+    """The floor irradiance of a capture from a camera of unknown response, gain and lens (module docstring)."""
+    import cv2
+
+    photos_folder = f"{capture.folder}/photos"
+    inverse, times = hdr.recover_response([capture.frames["lamp_on"], capture.frames["lamp_off"]],
+                                          capture.exposures, photos_folder)
+    on, var_on, sat_on = hdr.merge_recovered(capture.frames["lamp_on"], times, inverse)
+    off, _, _ = hdr.merge_recovered(capture.frames["lamp_off"], times, inverse)
+    hot = _hot_pixels(capture.frames["lamp_off"][-1])
+    on, off = _replace(on, hot), _replace(off, hot)
+    if capture.flat_exposures:
+        flat_inverse, flat_times = hdr.recover_response([capture.frames["flat"]], capture.flat_exposures,
+                                                        photos_folder + " (flat)")
+        uniform = _replace(hdr.merge_recovered(capture.frames["flat"], flat_times, flat_inverse)[0], hot)
+    else:
+        uniform = off
+    grey_uniform = uniform.mean(axis=-1)
+    bright = grey_uniform > 0.25 * np.percentile(grey_uniform, 90)
+    try:
+        vignetting, vignetting_coefficients = fit_vignetting(grey_uniform, bright & ~hot)
+    except InputError as error:
+        raise InputError(f"{photos_folder}: {error}") from None
+
+    detections = _detections(capture, photo_rig)
+    size = (on.shape[1], on.shape[0])
+    ids, centres, side = list(photo_rig["marker_ids"]), photo_rig["marker_centers"], photo_rig["marker_side"]
+    try:
+        h, k1, residual = markers.distorted_homography(detections, ids, centres, side, size)
+    except InputError as error:
+        raise InputError(f"{photos_folder}: {error}") from None
+
+    on_v, off_v = on / vignetting[..., None], off / vignetting[..., None]
+    room = np.stack([cv2.GaussianBlur(off_v[..., c], (0, 0), ROOM_SMOOTH_PX) for c in range(3)], axis=-1)
+    lamp_c = on_v - room
+    var_c = var_on / vignetting[..., None] ** 2
+    grey = lamp_c.mean(axis=-1)
+    good = ~sat_on.any(axis=-1) & (grey > 0.2 * np.percentile(grey, 99))
+    if np.count_nonzero(good) < 100:
+        raise InputError(f"{photos_folder}: the lamp adds no light to the sheet (lamp_on equals lamp_off)")
+    colour = np.array([np.sum(lamp_c[..., c][good]) for c in range(3)]) / np.sum(grey[good])
+    weights = np.where(sat_on, 0.0, colour ** 2 / np.maximum(var_c, 1e-300))
+    total = weights.sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        lamp = np.where(total > 0, np.sum(weights * lamp_c / colour, axis=-1) / total, grey)
+        variance = np.where(total > 0, 1.0 / total, np.inf)
+    saturated = sat_on.all(axis=-1)
+    scale = lux_scale(capture.meta["lux_meter"], lamp, h, k1, extent, centres, side, f"{capture.folder}/meta.toml")
+
+    sheet = markers.rectify(np.ones_like(lamp), h, extent, res, oversample=1, k1=k1) > 0
+    lamp_floor = markers.rectify(lamp, h, extent, res, oversample, k1=k1)
+    cells = np.maximum(_pixels_per_cell(h, extent, res), 1.0)
+    var_floor = markers.rectify(np.where(np.isfinite(variance), variance, 0.0), h, extent, res, oversample,
+                                k1=k1) / cells
+    sat_floor = markers.rectify(saturated.astype(np.float64), h, extent, res, oversample, k1=k1) > 0
+    mask = markers.marker_mask(extent, res, centres, side)
+    usable = sheet & ~mask & np.isfinite(lamp_floor)
+    irradiance = np.where(usable, lamp_floor * scale, np.nan)
+    variance_floor = np.where(usable, var_floor * scale ** 2, np.nan)
+    chain = {"formula": "E = L (lux_on - lux_off) / (flame_lumens * L at the lux point), "
+                        "L = on/V - smooth(off/V) through the recovered response",
+             "camera": "recovered", "exposures_s": list(capture.exposures), "refined_exposures_s": list(times),
+             "inverse_response": inverse.tolist(), "vignetting_ln_coefficients_rho2": vignetting_coefficients,
+             "vignetting_from": "flat field" if capture.flat_exposures else "lamp_off frames",
+             "distortion_k1": k1, "hot_pixels": int(np.count_nonzero(hot)), "lamp_colour": colour.tolist(),
+             "lux_meter": capture.meta["lux_meter"], "scale": scale,
+             "saturated_fraction": float(np.mean(sat_floor[usable])),
+             "photo_pixels_per_cell": float(np.median(cells))}
+    return FloorMeasurement(capture.name, irradiance, variance_floor, sat_floor & usable, extent, h, residual,
+                            "recovered", chain)

@@ -64,6 +64,54 @@ def _apply(h, points):
     return homogeneous[:, :2] / homogeneous[:, 2:3]
 
 
+def distort(points, k1, size):
+    """Pixels through the radial distortion p_d = c + (p - c)(1 + k1 rho^2), rho = |p - c| / (W / 2), c the
+    image centre: the one-term model the 16 marker corners can fix (they all sit near one radius, so a
+    second term would trade against the homography's scale)."""
+    width, height = size
+    centre = np.array([(width - 1) / 2, (height - 1) / 2])
+    offset = np.asarray(points, dtype=np.float64) - centre
+    rho2 = np.sum(offset ** 2, axis=-1, keepdims=True) / (width / 2) ** 2
+    return centre + offset * (1 + k1 * rho2)
+
+
+def distorted_homography(detections, ids, centres, side, size):
+    """(H, k1, rms residual px): the floor -> undistorted-pixel homography and the radial term k1 of
+    :func:`distort` fitted together to every detected corner (least squares, from k1 = 0 and the plain
+    homography)."""
+    from scipy.optimize import least_squares
+
+    h0, _ = homography(detections, ids, centres, side)
+    world, image = matched_corners(detections, ids, centres, side, h0)
+
+    def residual(params):
+        h = np.append(params[:8], 1.0).reshape(3, 3)
+        return (distort(_apply(h, world), params[8], size) - image).ravel()
+
+    start = np.append((h0 / h0[2, 2]).ravel()[:8], 0.0)
+    fit = least_squares(residual, start, x_scale="jac")
+    h = np.append(fit.x[:8], 1.0).reshape(3, 3)
+    rms = float(np.sqrt(np.mean(fit.fun.reshape(-1, 2) ** 2 * 2)))
+    return h, float(fit.x[8]), rms
+
+
+def matched_corners(detections, ids, centres, side, coarse):
+    """(world (N, 2), image (N, 2)) corners of every detection matched through the homography ``coarse``."""
+    half = side / 2
+    offsets = np.array([[-half, half], [half, half], [half, -half], [-half, -half]])
+    inverse = np.linalg.inv(coarse)
+    world_points, image_points = [], []
+    for i in ids:
+        world_corners = np.asarray(centres[ids.index(i)], dtype=np.float64) + offsets
+        for quad in (d[i] for d in detections if i in d):
+            on_floor = _apply(inverse, quad)
+            for k in range(4):
+                nearest = int(np.argmin(np.linalg.norm(world_corners - on_floor[k], axis=1)))
+                world_points.append(world_corners[nearest])
+                image_points.append(quad[k])
+    return np.array(world_points), np.array(image_points)
+
+
 def homography(detections, ids, centres, side):
     """Floor->photo homography (3x3) from detected marker corners; (H, rms residual px).
 
@@ -116,13 +164,16 @@ def grid_points(extent, res):
     return x, y
 
 
-def rectify(image, h, extent, res, oversample=4):
-    """Resample a float photo (H, W) onto the floor grid (res, res) through floor->photo ``h``."""
+def rectify(image, h, extent, res, oversample=4, k1=0.0):
+    """Resample a float photo (H, W) onto the floor grid (res, res) through floor->photo ``h`` (and the radial
+    distortion ``k1`` of :func:`distort`)."""
     import cv2
 
     fine = res * oversample
     x, y = grid_points(extent, fine)
     mapped = _apply(h, np.c_[x.ravel(), y.ravel()])
+    if k1:
+        mapped = distort(mapped, k1, (image.shape[1], image.shape[0]))
     map_x = mapped[:, 0].reshape(fine, fine).astype(np.float32)
     map_y = mapped[:, 1].reshape(fine, fine).astype(np.float32)
     sampled = cv2.remap(np.asarray(image, dtype=np.float32), map_x, map_y, cv2.INTER_LINEAR,

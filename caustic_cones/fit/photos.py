@@ -1,9 +1,15 @@
 """Read one capture folder: the photographer's notes and the bracketed photographs.
 
 A capture folder ``captures/<fixture>-<fill>-<height>/`` holds ``meta.toml``
-(fixture, fill, height, exposures, focal length, sheet transmittance, gain) and
-``photos/lamp_on_<exposure>.jpg`` / ``photos/lamp_off_<exposure>.jpg``. The true
+(fixture, fill, height; for a camera of known gain: exposures, sheet transmittance,
+gain; else a ``[lux_meter]`` reading) and ``photos/lamp_on_*.jpg`` /
+``photos/lamp_off_*.jpg`` (optionally ``photos/flat_*.jpg``, a flat field). The true
 pose (``truth.toml``) is never read here.
+
+Exposure time of each photograph, first found of: its EXIF ExposureTime
+(:mod:`.exif`); ``photos/exposures.toml`` (``"lamp_on_a.jpg" = 0.125`` or ``"1/8"``);
+the time in its name ``<frame>_<t>s.jpg`` when meta.toml's ``exposures_s`` lists it.
+EXIF and a listed time more than ``EXIF_TOLERANCE`` apart contradict each other: refused.
 
 Every problem is an :class:`InputError` whose message starts with the capture's
 name and says what is wrong (missing file, unreadable JPEG, missing key,
@@ -20,8 +26,11 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..core.images import read_image
+from . import exif
 
 FRAMES = ("lamp_on", "lamp_off")
+FLAT = "flat"
+EXIF_TOLERANCE = 0.10        # a camera's 1/60 is 1/64 to another's; a third of a stop is not the same setting
 SATURATED_FRACTION = 0.995   # a frame this much clipped holds no information
 BLACK_CODE_P99 = 3           # ... nor one whose 99th percentile code is this dark
 
@@ -32,8 +41,15 @@ class Capture:
     folder: str
     meta: dict
     exposures: list
-    frames: dict = field(default_factory=dict)   # "lamp_on"/"lamp_off" -> list of uint8 (H, W, 3), by exposure
+    frames: dict = field(default_factory=dict)   # "lamp_on"/"lamp_off"(/"flat") -> list of uint8 (H, W, 3), by exposure
     files: list = field(default_factory=list)
+    flat_exposures: list = field(default_factory=list)
+
+    @property
+    def known_gain(self):
+        """True when meta.toml gives the camera's gain (the ideal camera of [photo_rig]); else the camera's
+        response, vignetting and distortion are recovered from the photographs and the scale from a lux reading."""
+        return self.meta.get("gain") is not None
 
     @property
     def fixture(self):
@@ -72,10 +88,17 @@ def read_meta(folder):
         "fixture": _meta_value(raw, "fixture", ("fixture",), path),
         "fill": _meta_value(raw, "fill", ("fill", "fill_level"), path),
         "height": _meta_value(raw, "height", ("height", "height_name", "mount_height"), path),
-        "exposures_s": _meta_value(raw, "exposures", ("exposures_s", "exposures"), path),
-        "sheet_transmittance": _meta_value(raw, "transmittance", ("sheet_transmittance", "transmittance"), path),
-        "gain": _meta_value(raw, "gain", ("gain",), path),
     }
+    known_gain = "gain" in raw or "lux_meter" not in raw
+    if known_gain:
+        meta["exposures_s"] = _meta_value(raw, "exposures", ("exposures_s", "exposures"), path)
+        meta["sheet_transmittance"] = _meta_value(raw, "transmittance", ("sheet_transmittance", "transmittance"),
+                                                  path)
+        meta["gain"] = _meta_value(raw, "gain", ("gain",), path)
+    else:
+        meta["lux_meter"] = read_lux_meter(raw["lux_meter"], path)
+        if "exposures_s" in raw:
+            meta["exposures_s"] = raw["exposures_s"]
     for optional, keys in (("focal_px", ("focal_px", "focal")), ("shot", ("noise_shot", "shot")),
                            ("read", ("noise_read", "read")), ("fill_value", ("fill_value",)),
                            ("height_m", ("height_m",)), ("provenance", ("provenance",))):
@@ -87,14 +110,43 @@ def read_meta(folder):
     meta.setdefault("shot", noise.get("shot"))
     meta.setdefault("read", noise.get("read"))
     for key in ("sheet_transmittance", "gain"):
-        value = meta[key]
+        value = meta.get(key, 1.0)
         if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
             raise InputError(f"{path}: {key} = {value!r} must be a positive number")
-    exposures = meta["exposures_s"]
+    exposures = meta.get("exposures_s", [1.0, 2.0])
     if not isinstance(exposures, list) or len(exposures) < 2 or not all(
             isinstance(t, (int, float)) and t > 0 for t in exposures):
         raise InputError(f"{path}: exposures must list at least two positive exposure times")
     return name, meta
+
+
+def _positive(table, key, path):
+    value = table.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise InputError(f"{path}: lux_meter.{key} = {value!r} must be a number >= 0")
+    return float(value)
+
+
+def read_lux_meter(table, path):
+    """The ``[lux_meter]`` table: a reading at ``point_m`` (x, y on the sheet, m) with the lamp on and off
+    (lux) and the flame's luminous flux (lm); ``sensor_radius_m`` the meter's sensor (default 1 cm)."""
+    if not isinstance(table, dict):
+        raise InputError(f"{path}: lux_meter must be a table")
+    point = table.get("point_m")
+    if (not isinstance(point, list) or len(point) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in point)):
+        raise InputError(f"{path}: lux_meter.point_m must be [x, y] in metres on the sheet")
+    reading = {"point_m": [float(v) for v in point], "lamp_on_lux": _positive(table, "lamp_on_lux", path),
+               "lamp_off_lux": _positive(table, "lamp_off_lux", path),
+               "flame_lumens": _positive(table, "flame_lumens", path),
+               "sensor_radius_m": _positive({"sensor_radius_m": table.get("sensor_radius_m", 0.01)},
+                                            "sensor_radius_m", path)}
+    if reading["flame_lumens"] <= 0:
+        raise InputError(f"{path}: lux_meter.flame_lumens must be > 0 (the flame's luminous flux)")
+    if reading["lamp_on_lux"] <= reading["lamp_off_lux"]:
+        raise InputError(f"{path}: lux_meter.lamp_on_lux {reading['lamp_on_lux']:g} is not above lamp_off_lux "
+                         f"{reading['lamp_off_lux']:g} (the lamp adds no light at the meter)")
+    return reading
 
 
 def _exposure_of(path, frame):
@@ -102,33 +154,101 @@ def _exposure_of(path, frame):
     return float(match.group(1)) if match else None
 
 
+def listed_exposures(folder):
+    """{file name: seconds} of ``photos/exposures.toml`` (empty when there is none)."""
+    path = os.path.join(folder, "photos", "exposures.toml")
+    if not os.path.isfile(path):
+        return {}
+    try:
+        with open(path, "rb") as handle:
+            raw = tomllib.load(handle)
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+        raise InputError(f"{path}: not valid TOML ({error})") from None
+    listed = {}
+    for name, value in raw.items():
+        if isinstance(value, str) and re.fullmatch(r"\s*\d+\s*/\s*\d+\s*", value):
+            numerator, denominator = (float(v) for v in value.split("/"))
+            value = numerator / denominator if denominator else float("nan")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+            raise InputError(f"{path}: {name} = {value!r} is not a positive exposure time (seconds or \"1/N\")")
+        listed[name] = float(value)
+    return listed
+
+
+def exposure_of(path, listed, meta_exposures, frame):
+    """The exposure time of one photograph (see the module docstring); InputError naming the file."""
+    name = os.path.basename(path)
+    from_exif = exif.exposure_time(path)
+    source, from_list = "photos/exposures.toml", listed.get(name)
+    if from_list is None:
+        in_name = _exposure_of(path, frame)
+        if in_name is not None and any(math.isclose(in_name, t, rel_tol=1e-3) for t in meta_exposures):
+            source, from_list = "time in its name (meta.toml exposures_s)", in_name
+    if from_exif is not None and from_list is not None and abs(from_exif / from_list - 1) > EXIF_TOLERANCE:
+        raise InputError(f"{path}: EXIF ExposureTime {from_exif:g} s contradicts the {source}: {from_list:g} s")
+    if from_exif is not None:
+        return from_exif
+    if from_list is not None:
+        return from_list
+    raise InputError(f"{path}: no exposure time (no EXIF ExposureTime, not in photos/exposures.toml, "
+                     "no <frame>_<t>s.jpg name listed in meta.toml exposures_s)")
+
+
 def load_capture(folder):
     """Read and check one capture folder; returns a :class:`Capture`."""
     name, meta = read_meta(folder)
-    exposures = sorted(float(t) for t in meta["exposures_s"])
-    capture = Capture(name, os.path.abspath(folder), meta, exposures)
+    listed = listed_exposures(folder)
+    meta_exposures = [float(t) for t in meta.get("exposures_s", [])]
+    photos_folder = os.path.join(folder, "photos")
+    capture = Capture(name, os.path.abspath(folder), meta, sorted(meta_exposures))
     shape = None
-    for frame in FRAMES:
+    times = {}
+    for frame in FRAMES + (FLAT,):
         by_exposure = {}
-        for path in glob.glob(os.path.join(folder, "photos", f"{frame}_*.jpg")):
-            t = _exposure_of(path, frame)
-            if t is not None:
-                by_exposure[t] = path
+        for path in sorted(glob.glob(os.path.join(photos_folder, f"{frame}_*.jpg"))):
+            in_name = _exposure_of(path, frame)
+            if capture.known_gain:
+                # the ideal camera's bracket: the times meta.toml lists, found by name (other files ignored)
+                if in_name is None or not any(math.isclose(in_name, m, rel_tol=1e-3) for m in meta_exposures):
+                    continue
+                exposure_of(path, listed, meta_exposures, frame)     # an EXIF that contradicts it is refused
+                t = in_name
+            else:
+                t = exposure_of(path, listed, meta_exposures, frame)
+            if any(math.isclose(t, other, rel_tol=1e-3) for other in by_exposure):
+                raise InputError(f"{path}: a second {frame} photograph at {t:g} s")
+            by_exposure[t] = path
+        if frame == FLAT and not by_exposure:
+            continue
+        if capture.known_gain:
+            for t in meta_exposures:
+                if not any(math.isclose(tt, t, rel_tol=1e-3) for tt in by_exposure):
+                    raise InputError(f"{photos_folder}: photo {frame} at exposure {t:g} s is missing")
+        elif len(by_exposure) < 2:
+            raise InputError(f"{photos_folder}: the {frame} bracket has {len(by_exposure)} exposure(s): the camera's "
+                             "response cannot be recovered from fewer than two")
         images = []
-        for t in exposures:
-            match = [p for tt, p in by_exposure.items() if math.isclose(tt, t, rel_tol=1e-3)]
-            if not match:
-                raise InputError(f"{os.path.join(folder, 'photos')}: photo {frame} at exposure {t:g} s is missing")
-            image = read_image(match[0], "photograph")
+        for t in sorted(by_exposure):
+            path = by_exposure[t]
+            image = read_image(path, "photograph")
             if shape is None:
                 shape = image.shape
             elif image.shape != shape:
-                raise InputError(f"{match[0]}: photo is {image.shape[1]}x{image.shape[0]}, "
+                raise InputError(f"{path}: photo is {image.shape[1]}x{image.shape[0]}, "
                                  f"the others {shape[1]}x{shape[0]}")
             images.append(image)
-            capture.files.append(os.path.relpath(match[0], folder))
-        check_bracket(os.path.join(folder, "photos"), frame, images, exposures)
+            capture.files.append(os.path.relpath(path, folder))
+        times[frame] = sorted(by_exposure)
+        check_bracket(photos_folder, frame, images, times[frame])
         capture.frames[frame] = images
+    if not capture.known_gain:
+        capture.exposures = times["lamp_on"]
+        off = times["lamp_off"]
+        if len(off) != len(capture.exposures) or not all(
+                math.isclose(a, b, rel_tol=1e-3) for a, b in zip(off, capture.exposures)):
+            raise InputError(f"{photos_folder}: the lamp_off bracket ({', '.join(f'{t:g}' for t in off)} s) is not "
+                             f"taken at the lamp_on times ({', '.join(f'{t:g}' for t in capture.exposures)} s)")
+        capture.flat_exposures = times.get(FLAT, [])
     return capture
 
 

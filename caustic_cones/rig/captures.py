@@ -41,6 +41,8 @@ from ..core.atomic import replacing_folder
 
 PASS_SPP = 2          # samples per pixel of one pass at the render resolution
 RENDER_FACTOR = 4     # render at 4x the map resolution: radial bins finer than a map pixel
+CAMERAS = ("nominal", "real")
+LUX_RADII_M = (0.1, 0.2, 0.3)  # where the simulated photographer may hold the lux meter (on +x)
 REQUIRED = ("floor.exr", "floor_noise.exr", "meta.toml", "truth.toml", "flame.mp4")
 
 
@@ -84,6 +86,13 @@ def add_arguments(parser):
                         help="print a table (time, noise, flux) of the finished configurations and exit")
     parser.add_argument("--budget", type=float, default=120.0,
                         help="max light-tracing seconds per configuration (default 120)")
+    parser.add_argument("--camera", choices=CAMERAS, default="nominal",
+                        help="nominal: the ideal camera of [photo_rig] (known gain, sRGB, grey); real: a real "
+                             "camera's flaws (rig.photos.RealCamera: tone curve, vignetting, distortion, exposure "
+                             "errors, colour, hot pixels, no known gain; a lux-meter reading for the scale)")
+    parser.add_argument("--retake", metavar="FOLDER", default=None,
+                        help="no light tracing: photograph again the floor.exr of each configuration's finished "
+                             "capture in FOLDER through --camera, writing the capture into --out")
 
 
 # ---------------------------------------------------------------- TOML writing
@@ -222,6 +231,66 @@ def make_photos(folder, hires, extent, rig, rng_pose, rng_noise):
             **jitter}, names
 
 
+def lux_point(truth, extent):
+    """The simulated photographer's lux-meter point: of ``LUX_RADII_M`` on the +x axis, where the floor varies
+    least within 2 cm (as a user holds the meter where the light is even, away from a caustic's edge)."""
+    from .photos import _bilinear
+    best = None
+    for r in LUX_RADII_M:
+        x = r + np.linspace(-0.02, 0.02, 9)
+        values = _bilinear(truth, extent, x, np.zeros_like(x))
+        variation = float(np.ptp(values) / max(np.mean(values), 1e-12))
+        if best is None or variation < best[0]:
+            best = (variation, [r, 0.0])
+    return best[1]
+
+
+def make_real_photos(folder, truth, extent, rig, rng_pose, rng_noise, camera):
+    """Write lamp_on/lamp_off photos through a :class:`~.photos.RealCamera`; return (true camera, names, lux)."""
+    from . import photos
+    size = tuple(rig["image_size"])
+    K = photos.intrinsics(rig["focal_px"], size)
+    R, t, centre, jitter = photos.camera_pose(rng_pose, rig["camera_distance"], rig["yaw_deg"], rig["tilt_deg"])
+    patterns = photos.marker_patterns(rig["marker_dictionary"], rig["marker_ids"])
+    lamp, room = photos.lens_view(truth, extent, K, R, t, size, camera, transmittance=rig["sheet_transmittance"],
+                                  room_irradiance=rig["room_irradiance"], marker_centers=rig["marker_centers"],
+                                  marker_side=rig["marker_side"], patterns=patterns)
+    dark = photos.hot_pixels(lamp.shape, camera, rng_noise)
+    os.makedirs(os.path.join(folder, "photos"), exist_ok=True)
+    names, true_times = [], {}
+    for exposure in rig["exposures_s"]:
+        for frame in ("lamp_on", "lamp_off"):
+            codes, true_t = photos.expose_real(lamp if frame == "lamp_on" else 0.0 * lamp, room, exposure, camera,
+                                               dark, rig["shot"], rig["read"], rng_noise)
+            name = f"photos/{frame}_{_exposure_label(exposure)}.jpg"
+            with open(os.path.join(folder, name), "wb") as handle:
+                handle.write(photos.encode_jpeg_rgb(codes, exposure))
+            names.append(name)
+            true_times[name] = true_t
+    point = lux_point(truth, extent)
+    on_lux, off_lux = photos.lux_reading(truth, extent, point, camera, rig["room_irradiance"], rng_noise)
+    H = photos.homography(K, R, t)
+    true_camera = {"K": K.tolist(), "R_world_to_camera": R.tolist(), "t_world_to_camera": t.tolist(),
+                   "camera_center_world": centre.tolist(), "homography_sheet_to_pixel": (H / H[2, 2]).tolist(),
+                   **jitter, "flaws": camera.to_dict(), "true_exposures_s": true_times,
+                   "hot_pixels": int(np.count_nonzero(dark))}
+    lux = {"point_m": point, "lamp_on_lux": on_lux, "lamp_off_lux": off_lux, "flame_lumens": camera.flame_lumens,
+           "sensor_radius_m": camera.lux_meter_radius_m}
+    return true_camera, names, lux
+
+
+def real_meta_dict(app, fixture, fill, height, photo_names, lux):
+    """What a user with a real camera writes down: no gain, no exposure list (the JPEGs carry EXIF), a lux
+    reading at a named point of the sheet and the flame's lumens."""
+    meta = meta_dict(app, fixture, fill, height, photo_names)
+    for key in ("exposures_s", "gain", "encoding", "focal_px", "principal_point_px", "sheet_transmittance"):
+        meta.pop(key)
+    meta["provenance"] = "simulated, real camera (rig.photos.RealCamera)"
+    meta["camera"] = "exposure times in each JPEG's EXIF; response, vignetting and distortion unknown"
+    meta["lux_meter"] = lux
+    return meta
+
+
 def meta_dict(app, fixture, fill, height, photo_names):
     from .photos import marker_corners_world
     rig = app.photo_rig
@@ -245,8 +314,52 @@ def meta_dict(app, fixture, fill, height, photo_names):
     }
 
 
+def photograph(app, folder, fixture, fill, height, hires, extent, rng_pose, rng_noise, camera_name):
+    """Photographs and meta.toml of one configuration through the named camera; returns the true camera."""
+    if camera_name == "real":
+        from .photos import RealCamera
+        camera, photo_names, lux = make_real_photos(folder, hires, extent, app.photo_rig, rng_pose, rng_noise,
+                                                    RealCamera())
+        meta = real_meta_dict(app, fixture, fill, height, photo_names, lux)
+    else:
+        camera, photo_names = make_photos(folder, hires, extent, app.photo_rig, rng_pose, rng_noise)
+        meta = meta_dict(app, fixture, fill, height, photo_names)
+    _write_text(os.path.join(folder, "meta.toml"), toml_dumps(meta))
+    return camera
+
+
+def retake_config(app, config_id, source, out, base_seed, camera_name):
+    """Photograph the finished capture ``source/<config_id>`` again through ``camera_name`` (its floor.exr
+    as the sheet's irradiance; no light tracing) into ``out/<config_id>``, atomically."""
+    import shutil
+    import tomllib
+
+    from ..core.exr import read_exr
+    fixture, fill, height = parse_config_id(config_id, tuple(app.fixtures))
+    index = config_index(config_id, tuple(app.fixtures))
+    origin = os.path.join(source, config_id)
+    if not is_complete(origin):
+        raise InputError(f"--retake {source}: {config_id} is not a finished capture there")
+    with open(os.path.join(origin, "truth.toml"), "rb") as handle:
+        truth_doc = tomllib.load(handle)
+    truth = read_exr(os.path.join(origin, "floor.exr"))
+    extent = float(truth_doc["render"]["extent_m"])
+    with replacing_folder(os.path.join(out, config_id)) as temporary:
+        for name in ("floor.exr", "floor_noise.exr", "flame.mp4"):
+            shutil.copy(os.path.join(origin, name), temporary)
+        rng_pose = np.random.default_rng([base_seed, index, 1])
+        rng_noise = np.random.default_rng([base_seed, index, 2, CAMERAS.index(camera_name)])
+        truth_doc["camera"] = photograph(app, temporary, fixture, fill, height, truth, extent, rng_pose, rng_noise,
+                                         camera_name)
+        truth_doc["render"]["photo_method"] = (f"retaken from {os.path.abspath(origin)}/floor.exr through the "
+                                               f"{camera_name} camera, 3x3 sub-samples")
+        _write_text(os.path.join(temporary, "truth.toml"), toml_dumps(truth_doc))
+    return {"config": config_id, "seconds": 0.0, "noise": truth_doc["render"]["noise_reached"],
+            "flux": truth_doc["floor"]["flux_on_map_w"], "passes": 0}
+
+
 def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0.02, budget_s=120.0,
-                  progress=None):
+                  progress=None, camera_name="nominal"):
     """Render one configuration into ``out/<config_id>`` atomically; return a summary dict."""
     from ..core.exr import write_exr
     from .flame_video import write_flame_video
@@ -267,7 +380,8 @@ def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0
         write_exr(os.path.join(temporary, "floor_noise.exr"), truth["noise"], half=True)
         rng_pose = np.random.default_rng([base_seed, index, 1])
         rng_noise = np.random.default_rng([base_seed, index, 2])
-        camera, photo_names = make_photos(temporary, truth["hires"], extent, app.photo_rig, rng_pose, rng_noise)
+        camera = photograph(app, temporary, fixture, fill, height, truth["hires"], extent, rng_pose, rng_noise,
+                            camera_name)
         video = app.flame_video
         video_seed = config_seed
         flame_truth = write_flame_video(os.path.join(temporary, "flame.mp4"), fps=video["fps"],
@@ -306,7 +420,6 @@ def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0
             },
             "flame_video": {"file": "flame.mp4", "seed": video_seed, **flame_truth},
         }
-        _write_text(os.path.join(temporary, "meta.toml"), toml_dumps(meta_dict(app, fixture, fill, height, photo_names)))
         _write_text(os.path.join(temporary, "truth.toml"), toml_dumps(truth_doc))
     return {"config": config_id, "seconds": truth["seconds"], "noise": truth["noise_reached"],
             "flux": truth_doc["floor"]["flux_on_map_w"], "passes": truth["passes"]}
@@ -338,6 +451,18 @@ def run(args):
         out = args.out or os.path.dirname(app.source)
     if args.summary:
         return print_summary(out, ids)
+    if args.retake is not None:
+        if args.out is None or os.path.abspath(args.out) == os.path.abspath(args.retake):
+            raise InputError(f"--retake {args.retake}: give an --out folder other than the one retaken")
+        for config_id in ids:
+            if not is_complete(os.path.join(args.retake, config_id)):
+                raise InputError(f"--retake {args.retake}: {config_id} is not a finished capture there")
+        os.makedirs(out, exist_ok=True)
+        summaries = [retake_config(app, c, args.retake, out, args.seed, args.camera) for c in ids]
+        print(f"out = {os.path.abspath(out)}")
+        for s in summaries:
+            print(f"{s['config']}\tretaken through the {args.camera} camera")
+        return 0
     os.makedirs(out, exist_ok=True)
     todo = [c for c in ids if args.quick or not is_complete(os.path.join(out, c))]
     skipped = [c for c in ids if c not in todo]
@@ -361,7 +486,7 @@ def _render_all(app, todo, out, args, bar):
             bar.show(k + 0.9 * fraction, f"{k + 1}/{len(todo)} {config_id} {label}")
         progress(0.0, "start")
         summary = render_config(app, config_id, out, args.seed, quick=args.quick, target_noise=args.target_noise,
-                                budget_s=args.budget, progress=progress)
+                                budget_s=args.budget, progress=progress, camera_name=args.camera)
         summaries.append(summary)
         bar.show(k + 1, f"{k + 1}/{len(todo)} {config_id} done")
         sys.stderr.write(f"\n{config_id}: {summary['seconds']:.0f} s, {summary['passes']} passes, "

@@ -36,6 +36,7 @@ bottom-right, bottom-left in the marker's own frame) is, in world coordinates,
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -108,6 +109,19 @@ def _bilinear(image, extent, x, y):
     return top * (1 - fr) + bottom * fr
 
 
+def marker_opacity(x, y, patterns, marker_centers, marker_side):
+    """True where a marker's black cell covers the sheet point (x, y) (printed readable from below)."""
+    opaque = np.zeros(np.shape(x), dtype=bool)
+    for marker_id, (mx, my) in zip(patterns, marker_centers):
+        pattern = patterns[marker_id]
+        cells = pattern.shape[0]
+        col = np.floor((mx + marker_side / 2 - x) / marker_side * cells).astype(int)
+        row = np.floor((my + marker_side / 2 - y) / marker_side * cells).astype(int)
+        inside = (col >= 0) & (col < cells) & (row >= 0) & (row < cells)
+        opaque[inside] |= pattern[row[inside], col[inside]]
+    return opaque
+
+
 def sheet_radiance_view(irradiance, extent, K, R, t, size, *, transmittance, room_irradiance,
                         marker_centers, marker_side, patterns, lamp_on=True):
     """Mean sheet radiance over each photo pixel (H, W), W/(m^2 sr), per W of flame flux."""
@@ -129,14 +143,7 @@ def sheet_radiance_view(irradiance, extent, K, R, t, size, *, transmittance, roo
             e = np.full_like(x, room_irradiance)
             if lamp_on:
                 e = e + _bilinear(irradiance, extent, x, y)
-            opaque = np.zeros_like(on_sheet)
-            for marker_id, (mx, my) in zip(patterns, marker_centers):
-                pattern = patterns[marker_id]
-                cells = pattern.shape[0]
-                col = np.floor((mx + marker_side / 2 - x) / marker_side * cells).astype(int)
-                row = np.floor((my + marker_side / 2 - y) / marker_side * cells).astype(int)
-                inside = (col >= 0) & (col < cells) & (row >= 0) & (row < cells)
-                opaque[inside] |= pattern[row[inside], col[inside]]
+            opaque = marker_opacity(x, y, patterns, marker_centers, marker_side)
             total += np.where(on_sheet & ~opaque, transmittance * e / math.pi, 0.0)
     return total / SUBSAMPLES ** 2
 
@@ -156,3 +163,171 @@ def encode_jpeg(linear, quality=95):
     if not ok:
         raise OSError("JPEG encoding failed")
     return data.tobytes()
+
+
+# ---------------------------------------------------------------- a real camera
+@dataclass(frozen=True)
+class RealCamera:
+    """The flaws of a real camera, on for the ``rig --camera real`` captures (seeded; values typical of a
+    consumer camera with a standard zoom at its wide end).
+
+    Lens (OpenCV model, normalized coordinates x = X_c / Z_c, r^2 = x^2 + y^2):
+
+        x_d = x (1 + k1 r^2 + k2 r^4)                       radial distortion
+        V   = cos^4(atan r) (1 + falloff r^2)               natural cos^4 vignetting times the lens' own falloff
+
+    Sensor, per channel c (linear raw value in [0, 1], exposure t_true = t (1 + delta), delta uniform in
+    +-``exposure_error``, a different delta for every frame):
+
+        raw_c  = clip(G V t_true (flame_c L_lamp + room_c L_room) + dark_i t_true + n, 0, 1)
+        out_c  = clip(wb_c raw_c, 0, 1)
+        code_c = round(255 tone(out_c)),  tone(v) = ((1 + s) v / (v + s))^(1 / gamma)
+
+    with G the camera's gain (unknown to the fit: meta.toml gets none), ``flame_rgb`` / ``room_rgb`` the
+    sources' colours as the raw channels see them, ``white_balance`` the per-channel gains (all >= 1, so a
+    clipped channel shows as code 255), ``dark_i`` the dark current of the hot pixels (a fraction
+    ``hot_fraction`` of the sensor, rates log-uniform in ``hot_rate_per_s``; zero elsewhere) and n the
+    sensor noise of [photo_rig]. The JPEG is RGB, quality 95, 4:4:4, with an EXIF ExposureTime holding the
+    *nominal* time t (what the camera believes)."""
+    gain: float = 2.6
+    k1: float = -0.06
+    k2: float = 0.012
+    falloff: float = -0.15
+    tone_shoulder: float = 1.5
+    tone_gamma: float = 2.2
+    exposure_error: float = 0.04
+    flame_rgb: tuple = (1.0, 0.62, 0.30)
+    room_rgb: tuple = (0.85, 1.0, 1.15)
+    white_balance: tuple = (1.6, 1.0, 1.8)
+    hot_fraction: float = 2e-4
+    hot_rate_per_s: tuple = (0.02, 0.5)
+    lux_meter_noise: float = 0.01        # relative, one sigma
+    lux_meter_radius_m: float = 0.01     # the meter's sensor disc, averaged over
+    flame_lumens: float = 10.0           # the flame's luminous flux (lm) a user states with the lux reading
+
+    def tone(self, value):
+        v = np.clip(np.asarray(value, dtype=np.float64), 0.0, 1.0)
+        s = self.tone_shoulder
+        return ((1 + s) * v / (v + s)) ** (1 / self.tone_gamma)
+
+    def to_dict(self):
+        return {key: (list(value) if isinstance(value, tuple) else value) for key, value in self.__dict__.items()}
+
+
+def undistort_normalized(xd, yd, k1, k2, iterations=20):
+    """Undistorted normalized coordinates of distorted ones (fixed-point inverse of the radial model)."""
+    xu, yu = xd.copy(), yd.copy()
+    for _ in range(iterations):
+        r2 = xu * xu + yu * yu
+        scale = 1 + k1 * r2 + k2 * r2 * r2
+        xu, yu = xd / scale, yd / scale
+    return xu, yu
+
+
+def lens_view(irradiance, extent, K, R, t, size, camera, *, transmittance, room_irradiance, marker_centers,
+              marker_side, patterns):
+    """(lamp, room) radiance (H, W) each pixel sees through the real lens, times its vignetting V.
+
+    As :func:`sheet_radiance_view` but every pixel's ray is undistorted first (``camera.k1``, ``k2``) and
+    the result is multiplied by V of that ray; ``lamp`` has no room light, ``room`` is the room light alone.
+    """
+    width, height = size
+    camera_to_world = R.T
+    centre = -R.T @ t
+    offsets = (np.arange(SUBSAMPLES) + 0.5) / SUBSAMPLES - 0.5
+    lamp = np.zeros((height, width))
+    room = np.zeros((height, width))
+    v_pix, u_pix = np.mgrid[0:height, 0:width].astype(float)
+    for dv in offsets:
+        for du in offsets:
+            xu, yu = undistort_normalized((u_pix + du - K[0, 2]) / K[0, 0], (v_pix + dv - K[1, 2]) / K[1, 1],
+                                          camera.k1, camera.k2)
+            r2 = xu * xu + yu * yu
+            vignetting = (1 + camera.falloff * r2) / (1 + r2) ** 2      # cos^4(atan r) = 1 / (1 + r^2)^2
+            dirs = np.stack([xu, yu, np.ones_like(xu)], axis=-1) @ camera_to_world.T
+            lam = -centre[2] / dirs[..., 2]
+            x = centre[0] + lam * dirs[..., 0]
+            y = centre[1] + lam * dirs[..., 1]
+            on_sheet = (lam > 0) & (np.abs(x) <= extent / 2) & (np.abs(y) <= extent / 2)
+            opaque = marker_opacity(x, y, patterns, marker_centers, marker_side)
+            seen = np.where(on_sheet & ~opaque, transmittance * vignetting / math.pi, 0.0)
+            lamp += seen * _bilinear(irradiance, extent, x, y)
+            room += seen * room_irradiance
+    return lamp / SUBSAMPLES ** 2, room / SUBSAMPLES ** 2
+
+
+def hot_pixels(shape, camera, rng):
+    """Dark current (H, W) in raw value per second: zero except on the hot pixels."""
+    dark = np.zeros(shape)
+    count = max(1, int(round(camera.hot_fraction * dark.size)))
+    where = rng.choice(dark.size, size=count, replace=False)
+    low, high = camera.hot_rate_per_s
+    dark.flat[where] = np.exp(rng.uniform(math.log(low), math.log(high), size=count))
+    return dark
+
+
+def expose_real(lamp, room, exposure_s, camera, dark, shot, read, rng):
+    """8-bit RGB codes (H, W, 3) of one real-camera frame and its true exposure time."""
+    true_t = exposure_s * (1 + rng.uniform(-camera.exposure_error, camera.exposure_error))
+    codes = []
+    for c in range(3):
+        value = camera.gain * true_t * (camera.flame_rgb[c] * lamp + camera.room_rgb[c] * room) + dark * true_t
+        sigma = np.sqrt(shot * value + read ** 2)
+        raw = np.clip(value + sigma * rng.standard_normal(value.shape), 0.0, 1.0)
+        out = np.clip(camera.white_balance[c] * raw, 0.0, 1.0)
+        codes.append(np.round(255.0 * camera.tone(out)))
+    return np.stack(codes, axis=-1).astype(np.uint8), true_t
+
+
+def _rational(seconds):
+    """(numerator, denominator) of an exposure time as cameras write it: 1/N below a second, else N/1 or N/10."""
+    if seconds < 1.0:
+        return 1, int(round(1.0 / seconds))
+    if abs(seconds - round(seconds)) < 1e-9:
+        return int(round(seconds)), 1
+    return int(round(seconds * 10)), 10
+
+
+def exif_segment(exposure_s):
+    """A JPEG APP1 Exif segment holding one tag, ExposureTime (0x829A, RATIONAL) in the Exif sub-IFD.
+
+    Layout (TIFF, big-endian "MM"): header, IFD0 with the ExifIFD pointer (0x8769), the Exif IFD with
+    ExposureTime, then its rational value."""
+    import struct
+
+    numerator, denominator = _rational(exposure_s)
+    ifd0 = 8
+    exif_ifd = ifd0 + 2 + 12 + 4
+    value = exif_ifd + 2 + 12 + 4
+    tiff = (b"MM" + struct.pack(">HI", 42, ifd0)
+            + struct.pack(">H", 1) + struct.pack(">HHII", 0x8769, 4, 1, exif_ifd) + struct.pack(">I", 0)
+            + struct.pack(">H", 1) + struct.pack(">HHII", 0x829A, 5, 1, value) + struct.pack(">I", 0)
+            + struct.pack(">II", numerator, denominator))
+    payload = b"Exif\x00\x00" + tiff
+    return b"\xff\xe1" + struct.pack(">H", len(payload) + 2) + payload
+
+
+def encode_jpeg_rgb(codes, exposure_s, quality=95):
+    """RGB JPEG bytes (4:4:4) of uint8 codes (H, W, 3, RGB order) with an EXIF ExposureTime."""
+    import cv2
+
+    ok, data = cv2.imencode(".jpg", np.ascontiguousarray(codes[..., ::-1]),
+                            [cv2.IMWRITE_JPEG_QUALITY, int(quality),
+                             cv2.IMWRITE_JPEG_SAMPLING_FACTOR, cv2.IMWRITE_JPEG_SAMPLING_FACTOR_444])
+    if not ok:
+        raise OSError("JPEG encoding failed")
+    data = data.tobytes()
+    return data[:2] + exif_segment(exposure_s) + data[2:]
+
+
+def lux_reading(irradiance, extent, point, camera, room_irradiance, rng):
+    """(lamp_on, lamp_off) lux at ``point`` (x, y) m: the flame's lumens times the floor irradiance per W
+    averaged over the meter's sensor disc, plus the room light, each with the meter's noise, to 0.01 lux."""
+    rho = camera.lux_meter_radius_m * np.sqrt((np.arange(64) + 0.5) / 64)
+    phi = np.arange(64) * 2.399963229728653       # golden-angle spiral: even samples of the disc
+    x, y = point[0] + rho * np.cos(phi), point[1] + rho * np.sin(phi)
+    lamp = float(np.mean(_bilinear(irradiance, extent, x, y)))
+    readings = []
+    for e in (lamp + room_irradiance, room_irradiance):
+        readings.append(round(camera.flame_lumens * e * (1 + camera.lux_meter_noise * rng.standard_normal()), 2))
+    return readings
