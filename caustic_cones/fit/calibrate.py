@@ -23,8 +23,9 @@ A camera of unknown gain (no ``gain`` in meta.toml: a user's camera) takes inste
 or more above its 5 x 5 median) replaced by the median of the merged maps, the vignetting V from the flat field or else the lamp-off frame (the room light
 is uniform on the sheet, so its photograph is V times a constant): ln V an even
 polynomial of degree ``VIGNETTING_DEGREE`` in rho^2 = r^2 / (W/2)^2, fitted with 3-sigma
-rejection; the radial distortion k1 with the homography from the marker corners
-(:func:`.markers.distorted_homography`); per channel L_c = on_c / V - smooth(off_c / V),
+rejection; the radial distortion k1 with the homography from the marker corners and
+the straightness of the sheet's edges (:func:`.markers.distorted_homography`; the
+sheet is the floor map's square, ``extent``); per channel L_c = on_c / V - smooth(off_c / V),
 the channels put on one scale by the lamp's colour (ratios on the well-exposed
 pixels) and averaged with inverse-variance weights; and the absolute scale from the
 lux-meter reading at ``point_m``, averaged over the meter's disc:
@@ -269,7 +270,12 @@ def measure_recovered(capture, photo_rig, extent, res, oversample):
     size = (on.shape[1], on.shape[0])
     ids, centres, side = list(photo_rig["marker_ids"]), photo_rig["marker_centers"], photo_rig["marker_side"]
     try:
-        h, k1, residual = markers.distorted_homography(detections, ids, centres, side, size)
+        h_plain, _ = markers.homography(detections, ids, centres, side)
+        # one frame, linearised, for the edges: the merge's frame-to-frame switching roughens a step's profile
+        longest = (capture.frames["flat"] if capture.flat_exposures else capture.frames["lamp_off"])[-1]
+        linear = inverse[longest.astype(np.intp), np.arange(3)].mean(axis=-1)
+        edges = markers.sheet_edge_points(linear, h_plain, extent / 2, size)
+        h, k1, residual = markers.distorted_homography(detections, ids, centres, side, size, edges)
     except InputError as error:
         raise InputError(f"{photos_folder}: {error}") from None
 

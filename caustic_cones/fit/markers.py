@@ -20,6 +20,9 @@ import numpy as np
 from ..core.errors import InputError
 
 MAX_CORNER_SNAP = 0.25   # a detected corner must land within side/4 of its world corner
+EDGE_SPAN = 0.75         # the part of each sheet edge searched, clear of the markers near the corners
+EDGE_POINTS = 48
+EDGE_SEARCH_PX = 12.0
 
 
 def _dictionary(name):
@@ -75,23 +78,93 @@ def distort(points, k1, size):
     return centre + offset * (1 + k1 * rho2)
 
 
-def distorted_homography(detections, ids, centres, side, size):
+def undistort(points, k1, size, iterations=8):
+    """Inverse of :func:`distort` (fixed point; |k1| rho^2 is a few per cent)."""
+    width, height = size
+    centre = np.array([(width - 1) / 2, (height - 1) / 2])
+    offset = np.asarray(points, dtype=np.float64) - centre
+    undistorted = offset.copy()
+    for _ in range(iterations):
+        rho2 = np.sum(undistorted ** 2, axis=-1, keepdims=True) / (width / 2) ** 2
+        undistorted = offset / (1 + k1 * rho2)
+    return centre + undistorted
+
+
+def sheet_edge_points(grey, h, half_width, size, along=EDGE_SPAN, count=EDGE_POINTS, search_px=EDGE_SEARCH_PX):
+    """Sub-pixel points of the sheet's four straight edges in a photograph of the evenly lit sheet (``grey``).
+
+    Each edge x = +-half_width, y = +-half_width is predicted through ``h`` at ``count`` points of
+    |s| <= along * half_width (clear of the markers at the corners); along the normal at each, the edge is
+    where the smoothed profile crosses half-way between the sheet's level and the surround's. Returns a list
+    of four (n, 2) pixel arrays (points with no clear edge left out)."""
+    import cv2
+
+    smooth = cv2.GaussianBlur(np.asarray(grey, dtype=np.float32), (0, 0), 1.0)
+    s = np.linspace(-along * half_width, along * half_width, count)
+    edges = []
+    for axis, sign in ((0, 1), (0, -1), (1, 1), (1, -1)):
+        world = np.zeros((count, 2))
+        world[:, axis] = sign * half_width
+        world[:, 1 - axis] = s
+        inward = world.copy()
+        inward[:, axis] -= sign * 0.02
+        p = _apply(h, world)
+        normal = p - _apply(h, inward)
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)       # pointing out of the sheet
+        steps = np.arange(-search_px, search_px + 0.25, 0.25)
+        samples = p[:, None, :] + steps[None, :, None] * normal[:, None, :]
+        profile = cv2.remap(smooth, samples[..., 0].astype(np.float32), samples[..., 1].astype(np.float32),
+                            cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=float("nan"))
+        found = []
+        for k in range(count):
+            line = profile[k]
+            if not np.all(np.isfinite(line)):
+                continue
+            inside, outside = np.median(line[:len(line) // 4]), np.median(line[-len(line) // 4:])
+            if inside < 4 * max(outside, 1e-12) or inside <= 0:
+                continue
+            level = 0.5 * (inside + outside)
+            below = np.flatnonzero((line[:-1] >= level) & (line[1:] < level))
+            if below.size != 1:
+                continue
+            i = below[0]
+            fraction = (line[i] - level) / (line[i] - line[i + 1])
+            found.append(samples[k, i] + fraction * (samples[k, i + 1] - samples[k, i]))
+        edges.append(np.array(found).reshape(-1, 2))
+    return edges
+
+
+def distorted_homography(detections, ids, centres, side, size, edges=()):
     """(H, k1, rms residual px): the floor -> undistorted-pixel homography and the radial term k1 of
-    :func:`distort` fitted together to every detected corner (least squares, from k1 = 0 and the plain
-    homography)."""
+    :func:`distort` fitted together (least squares from k1 = 0 and the plain homography) to every detected
+    marker corner and, when given, to the sheet's straight edges (``edges``: pixel points of each edge, from
+    :func:`sheet_edge_points`; residual: their undistorted distance to their own best line).
+
+    The corners alone hardly fix k1: all sixteen lie within 15 % of one radius, where distortion looks like
+    the homography's scale (on a rig photograph of k1 = 0 they gave k1 = -0.013, 2 points of floor error);
+    the edges run from 0.65 to 0.9 of the corners' radius and bend with k1."""
     from scipy.optimize import least_squares
 
     h0, _ = homography(detections, ids, centres, side)
     world, image = matched_corners(detections, ids, centres, side, h0)
+    edges = [e for e in edges if len(e) >= 5]
 
     def residual(params):
         h = np.append(params[:8], 1.0).reshape(3, 3)
-        return (distort(_apply(h, world), params[8], size) - image).ravel()
+        k1 = params[8]
+        parts = [(distort(_apply(h, world), k1, size) - image).ravel()]
+        for points in edges:
+            straight = undistort(points, k1, size)
+            centred = straight - straight.mean(axis=0)
+            direction = np.linalg.svd(centred, full_matrices=False)[2][0]
+            parts.append(centred @ np.array([-direction[1], direction[0]]))
+        return np.concatenate(parts)
 
     start = np.append((h0 / h0[2, 2]).ravel()[:8], 0.0)
     fit = least_squares(residual, start, x_scale="jac")
     h = np.append(fit.x[:8], 1.0).reshape(3, 3)
-    rms = float(np.sqrt(np.mean(fit.fun.reshape(-1, 2) ** 2 * 2)))
+    corner_residual = fit.fun[:world.size].reshape(-1, 2)
+    rms = float(np.sqrt(np.mean(np.sum(corner_residual ** 2, axis=1))))
     return h, float(fit.x[8]), rms
 
 

@@ -193,6 +193,7 @@ class RealCamera:
     k1: float = -0.06
     k2: float = 0.012
     falloff: float = -0.15
+    natural_vignetting: bool = True      # the cos^4 factor (off only to study the fit without it)
     tone_shoulder: float = 1.5
     tone_gamma: float = 2.2
     exposure_error: float = 0.04
@@ -243,7 +244,8 @@ def lens_view(irradiance, extent, K, R, t, size, camera, *, transmittance, room_
             xu, yu = undistort_normalized((u_pix + du - K[0, 2]) / K[0, 0], (v_pix + dv - K[1, 2]) / K[1, 1],
                                           camera.k1, camera.k2)
             r2 = xu * xu + yu * yu
-            vignetting = (1 + camera.falloff * r2) / (1 + r2) ** 2      # cos^4(atan r) = 1 / (1 + r^2)^2
+            vignetting = (1 + camera.falloff * r2) / ((1 + r2) ** 2 if camera.natural_vignetting else 1.0)
+            # cos^4(atan r) = 1 / (1 + r^2)^2
             dirs = np.stack([xu, yu, np.ones_like(xu)], axis=-1) @ camera_to_world.T
             lam = -centre[2] / dirs[..., 2]
             x = centre[0] + lam * dirs[..., 0]
