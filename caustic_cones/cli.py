@@ -36,6 +36,7 @@ VERBS = {
     "lux-map": ("caustic_cones.blender.verbs.lux_map", "reading-light illuminance map of a scene"),
     "compare": ("caustic_cones.blender.verbs.compare", "two lamp set-ups of the hall compared, with uncertainty"),
     "bench": ("caustic_cones.evaluate.bench", "speed against error of every method"),
+    "markers": ("caustic_cones.fit.marker_sheet", "the capture's marker sheet as a PDF printable at true scale"),
 }
 
 
