@@ -20,9 +20,12 @@ For each configuration ``<fixture>-<fill>-<height>`` (TOML key names) the folder
 Sampling is progressive: passes of ``PASS_SPP`` samples alternate between halves
 A and B (seeds derived from ``--seed`` and the configuration's index) until the
 relative RMS noise of the mean on pixels >= 5 % of the peak is <= ``--target-noise``
-or the per-configuration time budget is spent. Everything is written into
-``<out>/.tmp-<id>/`` and renamed into place at the end, so an interrupted run
-leaves no partial folder and a finished folder is skipped on the next run.
+or the per-configuration time budget is spent. Everything is written into a private
+staging folder beside ``<out>/<id>/`` and renamed into place at the end with its manifest
+(size and SHA-256 of every file, :mod:`caustic_cones.core.atomic`), so an interrupted run
+leaves no partial folder; the next run skips a folder only if its manifest checks, and redoes
+any other (a file replaced, truncated or deleted) saying why. Two runs into one ``--out``
+cannot interleave: the second refuses a configuration the first is writing.
 """
 from __future__ import annotations
 
@@ -37,7 +40,7 @@ from tqdm import tqdm
 
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES, load_apparatus
 from ..core.errors import InputError
-from ..core.atomic import replacing_folder
+from ..core.atomic import check_outputs, redo_reason, replacing_folder
 
 PASS_SPP = 2          # samples per pixel of one pass at the render resolution
 RENDER_FACTOR = 4     # render at 4x the map resolution: radial bins finer than a map pixel
@@ -338,8 +341,6 @@ def retake_config(app, config_id, source, out, base_seed, camera_name):
     fixture, fill, height = parse_config_id(config_id, tuple(app.fixtures))
     index = config_index(config_id, tuple(app.fixtures))
     origin = os.path.join(source, config_id)
-    if not is_complete(origin):
-        raise InputError(f"--retake {source}: {config_id} is not a finished capture there")
     with open(os.path.join(origin, "truth.toml"), "rb") as handle:
         truth_doc = tomllib.load(handle)
     truth = read_exr(os.path.join(origin, "floor.exr"))
@@ -354,8 +355,6 @@ def retake_config(app, config_id, source, out, base_seed, camera_name):
         truth_doc["render"]["photo_method"] = (f"retaken from {os.path.abspath(origin)}/floor.exr through the "
                                                f"{camera_name} camera, 3x3 sub-samples")
         _write_text(os.path.join(temporary, "truth.toml"), toml_dumps(truth_doc))
-    return {"config": config_id, "seconds": 0.0, "noise": truth_doc["render"]["noise_reached"],
-            "flux": truth_doc["floor"]["flux_on_map_w"], "passes": 0}
 
 
 def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0.02, budget_s=120.0,
@@ -426,8 +425,20 @@ def render_config(app, config_id, out, base_seed, *, quick=False, target_noise=0
 
 
 def is_complete(folder):
-    return all(os.path.isfile(os.path.join(folder, name)) for name in REQUIRED) and os.path.isdir(
-        os.path.join(folder, "photos"))
+    """A finished capture: its manifest checks and it holds every file a capture has."""
+    return why_incomplete(folder) is None
+
+
+def why_incomplete(folder):
+    """Why ``folder`` is not a finished capture to trust (one phrase), or None; refuses (InputError) a folder
+    that a run may not replace."""
+    problem = redo_reason(folder)
+    if problem is not None:
+        return problem
+    missing = [name for name in REQUIRED if not os.path.isfile(os.path.join(folder, name))]
+    if missing or not os.path.isdir(os.path.join(folder, "photos")):
+        return f"{(missing or ['photos/'])[0]} is missing"
+    return None
 
 
 def run(args):
@@ -452,19 +463,17 @@ def run(args):
     if args.summary:
         return print_summary(out, ids)
     if args.retake is not None:
-        if args.out is None or os.path.abspath(args.out) == os.path.abspath(args.retake):
-            raise InputError(f"--retake {args.retake}: give an --out folder other than the one retaken")
-        for config_id in ids:
-            if not is_complete(os.path.join(args.retake, config_id)):
-                raise InputError(f"--retake {args.retake}: {config_id} is not a finished capture there")
-        os.makedirs(out, exist_ok=True)
-        summaries = [retake_config(app, c, args.retake, out, args.seed, args.camera) for c in ids]
-        print(f"out = {os.path.abspath(out)}")
-        for s in summaries:
-            print(f"{s['config']}\tretaken through the {args.camera} camera")
-        return 0
-    os.makedirs(out, exist_ok=True)
-    todo = [c for c in ids if args.quick or not is_complete(os.path.join(out, c))]
+        return _retake_all(app, ids, args)
+    check_outputs([(f"--out {c}", os.path.join(out, c)) for c in ids], {"--apparatus": app.source})
+    todo = []
+    for config_id in ids:
+        folder = os.path.join(out, config_id)
+        reason = why_incomplete(folder)
+        if reason is None and not args.quick:
+            continue
+        if reason is not None and os.path.isdir(folder):
+            print(f"{config_id}: redone ({reason})", file=sys.stderr)
+        todo.append(config_id)
     skipped = [c for c in ids if c not in todo]
     if skipped:
         print(f"skipping {len(skipped)} finished configuration(s)", file=sys.stderr)
@@ -476,6 +485,28 @@ def run(args):
     print(f"out = {os.path.abspath(out)}")
     for s in summaries:
         print(f"{s['config']}\tseconds={s['seconds']:.1f}\tnoise={s['noise']:.4f}\tflux={s['flux']:.4f}")
+    return 0
+
+
+def _has_capture_files(folder):
+    return all(os.path.isfile(os.path.join(folder, name)) for name in REQUIRED)
+
+
+def _retake_all(app, ids, args):
+    """``rig --retake FOLDER``: every configuration's capture in FOLDER photographed again into --out."""
+    if args.out is None:
+        raise InputError(f"--retake {args.retake}: give the --out folder the retaken captures go to")
+    check_outputs([(f"--out {c}", os.path.join(args.out, c)) for c in ids],
+                  [("--apparatus", app.source)] + [(f"--retake {c}", os.path.join(args.retake, c)) for c in ids])
+    for config_id in ids:
+        if not _has_capture_files(os.path.join(args.retake, config_id)):
+            raise InputError(f"--retake {args.retake}: {config_id} is not a finished capture there")
+    os.makedirs(args.out, exist_ok=True)
+    for config_id in ids:
+        retake_config(app, config_id, args.retake, args.out, args.seed, args.camera)
+    print(f"out = {os.path.abspath(args.out)}")
+    for config_id in ids:
+        print(f"{config_id}\tretaken through the {args.camera} camera")
     return 0
 
 

@@ -1,11 +1,11 @@
-"""`python -m caustic_cones.blender.bench.predicted_lamp`: the cost of a lamp predicted at a fill (issue 17, item 3).
+"""`python -m caustic_cones.blender.bench.predicted_lamp`: the cost of a lamp predicted at a fill.
 
 In a fresh process (nothing predicted or loaded before) with a factory-fresh file and the add-on registered,
 one Caustic Cone is made the way the Light panel's *Light Pattern From › Lamp* and the placement operators
 make it: ``lights.load_profile("PREDICTED", lamp=(fixture, fill, height))`` (the fitted profiles and, at a fill
 no capture saw, the shipped fill grid's ray optics, ``lamp_profiles.fill_grid``) and
 ``lights.add_caustic_cone`` (its Cycles curve and EEVEE bundle). Prints one JSON line: wall and process time
-of the prediction and of the whole lamp. ``caustic_cones.evaluate.bench_anyfill`` runs it per fill.
+of the prediction and of the whole lamp. ``caustic_cones.evaluate.bench.anyfill`` runs it per fill.
 """
 import argparse
 import json

@@ -9,9 +9,10 @@ import os
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
-from ...core.atomic import staged_files
+from ...core.atomic import check_file_target, staged_files
 from ...core.errors import InputError
 from ..light import bake as lamps_bake
+from ..light import lights
 from ..light import properties as light_properties
 from ..lamps import place as lamps_place
 from ..tags import JAR_ROLE, PLAN_KEY, POLY_ROLE
@@ -47,7 +48,7 @@ class _PlaceLamps:
                                         description="How full of water the lamps are (the oil floats on the water)")
     fill: bpy.props.FloatProperty(name="Fill Level", default=0.5, min=0.0, max=1.0, subtype="FACTOR",
                                   description="Water level as a fraction of the vessel's usable depth (Fill: Other)")
-    lumens: bpy.props.FloatProperty(name="Flame (lm)", default=lamps_place.DEFAULT_LUMENS, min=0.1, max=1000.0,
+    lumens: bpy.props.FloatProperty(name="Flame (lm)", default=lights.DEFAULT_LUMENS, min=0.1, max=1000.0,
                                     description="Light of one flame in lumens; a small oil flame gives about 5 to "
                                                 "13 lm")
     models: bpy.props.BoolProperty(name="Show Lamps", default=True,
@@ -183,7 +184,7 @@ class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
 
     def execute(self, context):
         from ...scene.compare import rows, single
-        from ...scene.lux import write_outputs
+        from ...scene.lux import output_paths, output_prefix, write_outputs
         from .lux_map import lux_map
         from .lux_view import chosen_path, show_lux
         try:
@@ -191,8 +192,11 @@ class CAUSTIC_CONES_OT_lux_map(bpy.types.Operator):
         except InputError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        folder, name = os.path.split(os.path.abspath(prefix))
         try:
+            folder, name = output_prefix(prefix, "lux_map")
+            folder = os.path.abspath(folder)
+            for path in output_paths(folder, name).values():
+                check_file_target(path, "Output")
             result = lux_map(context.scene, plane_height=self.plane_height, samples=self.samples,
                              pixel_size=self.pixel_size)
             figures = single(result)
