@@ -27,7 +27,7 @@ rejection; the radial distortion k1 with the homography from the marker corners 
 the straightness of the sheet's edges (:func:`.markers.distorted_homography`; the
 sheet is the floor map's square, ``extent``); per channel L_c = on_c / V - smooth(off_c / V),
 the channels put on one scale by the lamp's colour (ratios on the well-exposed
-pixels) and averaged with inverse-variance weights; and the absolute scale from the
+pixels) and averaged over the unclipped ones, weighted by that colour; and the absolute scale from the
 lux-meter reading at ``point_m``, averaged over the meter's disc:
 
     E = L (lux_on - lux_off) / (flame_lumens * mean over the disc of L)     [W/m^2 per W]
@@ -288,11 +288,14 @@ def measure_recovered(capture, photo_rig, extent, res, oversample):
     if np.count_nonzero(good) < 100:
         raise InputError(f"{photos_folder}: the lamp adds no light to the sheet (lamp_on equals lamp_off)")
     colour = np.array([np.sum(lamp_c[..., c][good]) for c in range(3)]) / np.sum(grey[good])
-    weights = np.where(sat_on, 0.0, colour ** 2 / np.maximum(var_c, 1e-300))
+    # each unclipped channel weighted by its share of the lamp's light: E = sum L_c / sum colour_c. (Weights
+    # 1/var_c from the code noise made it 4.5 % instead of 3.4 % on a rig capture: JPEG's chroma error is
+    # not in that variance.)
+    weights = np.where(sat_on, 0.0, colour)
     total = weights.sum(axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):
         lamp = np.where(total > 0, np.sum(weights * lamp_c / colour, axis=-1) / total, grey)
-        variance = np.where(total > 0, 1.0 / total, np.inf)
+        variance = np.where(total > 0, np.sum(weights ** 2 * var_c / colour ** 2, axis=-1) / total ** 2, np.inf)
     saturated = sat_on.all(axis=-1)
     scale = lux_scale(capture.meta["lux_meter"], lamp, h, k1, extent, centres, side, f"{capture.folder}/meta.toml")
 
