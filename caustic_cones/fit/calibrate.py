@@ -127,7 +127,7 @@ def measure_floor(capture, photo_rig, extent=1.2, res=256, hdr_method="srgb", ov
         h, residual = markers.homography(detections, list(photo_rig["marker_ids"]), photo_rig["marker_centers"],
                                          photo_rig["marker_side"])
     except InputError as error:
-        raise InputError(f"{capture.name}: {error}") from None
+        raise InputError(f"{capture.folder}/photos: {error}") from None
 
     sheet = markers.rectify(np.ones_like(on), h, extent, res, oversample=1) > 0
     on_floor = markers.rectify(on, h, extent, res, oversample)

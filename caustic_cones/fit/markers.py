@@ -185,6 +185,24 @@ def matched_corners(detections, ids, centres, side, coarse):
     return np.array(world_points), np.array(image_points)
 
 
+def _turns(points):
+    """Signs of the turns at each vertex of the polygon ``points`` (cross products of consecutive edges)."""
+    edges = np.roll(points, -1, axis=0) - points
+    following = np.roll(edges, -1, axis=0)
+    return np.sign(edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0])
+
+
+def check_layout(ids, world, image):
+    """Refuse markers found in a layout no camera can see: a perspective view (or its mirror) keeps the
+    markers' polygon convex and every turn of the same sense as the sheet's (or every one reversed)."""
+    if len(ids) < 4:
+        return
+    expected, seen = _turns(world), _turns(image)
+    if not (np.all(seen == expected) or np.all(seen == -expected)):
+        raise InputError(f"markers {ids} are found in an impossible layout (their polygon in the photograph is not "
+                         "the sheet's seen from any side: markers swapped or misplaced)")
+
+
 def homography(detections, ids, centres, side):
     """Floor->photo homography (3x3) from detected marker corners; (H, rms residual px).
 
@@ -203,6 +221,7 @@ def homography(detections, ids, centres, side):
         raise InputError(f"marker(s) {missing} not found in any photograph")
     world_centres = np.array([centres[ids.index(i)] for i in ids], dtype=np.float64)
     image_centres = np.array([np.mean([_diagonal_centre(q) for q in quads[i]], axis=0) for i in ids])
+    check_layout(ids, world_centres, image_centres)
     coarse, _ = cv2.findHomography(world_centres, image_centres, 0)
     if coarse is None:
         raise InputError("markers are degenerate (no homography from their centres)")

@@ -506,6 +506,121 @@ for _name, (_kind, _damage, _fragment) in PHOTO_DAMAGE.items():
     case(Cli(_kind, "fit (photographs)", f"photograph: {_name}", _fit_case(_damage, [_fragment]), needs=inputs.CAPTURE))
 
 
+# --- fit: what a user's camera brings (docs/capture.md) ---------------------------------------------------------
+
+def _user_camera(lux_point=(0.3, 0.0), listed=True):
+    """The capture's notes as a user of an unknown camera writes them: no gain, no exposure list, a lux reading;
+    the times (the rig's JPEGs carry no EXIF) in photos/exposures.toml when ``listed``."""
+    def damage(folder):
+        import re
+
+        meta = folder / "meta.toml"
+        text = re.sub(r"^(gain|exposures_s|sheet_transmittance) = .*$\n", "", meta.read_text(), flags=re.M)
+        meta.write_text(text + f"\n[lux_meter]\npoint_m = [{lux_point[0]}, {lux_point[1]}]\nlamp_on_lux = 3.0\n"
+                               "lamp_off_lux = 0.2\nflame_lumens = 10.0\n")
+        if listed:
+            lines = [f'"{p.name}" = {_exposure_in_name(p)}' for p in sorted((folder / "photos").glob("*.jpg"))]
+            (folder / "photos" / "exposures.toml").write_text("\n".join(lines) + "\n")
+    return damage
+
+
+def _exposure_in_name(path):
+    return float(path.stem.rsplit("_", 1)[1].rstrip("s"))
+
+
+def _then(*damages):
+    def damage(folder):
+        extra = []
+        for step in damages:
+            extra += step(folder) or []
+        return extra
+    return damage
+
+
+def _with_exif(exposure):
+    def damage(folder):
+        import importlib
+
+        rig_photos = importlib.import_module("caustic_cones.rig.photos")
+        path = _photo(folder)
+        data = path.read_bytes()
+        path.write_bytes(data[:2] + rig_photos.exif_segment(exposure) + data[2:])
+        return [str(path)]
+    return damage
+
+
+def _keep_one_exposure(folder):
+    for path in (folder / "photos").glob("*.jpg"):
+        if not path.name.endswith("_1s.jpg"):
+            path.unlink()
+    listed = folder / "photos" / "exposures.toml"
+    listed.write_text("".join(line + "\n" for line in listed.read_text().splitlines() if "_1s.jpg" in line))
+
+
+def _all_white(folder):
+    import cv2
+
+    for path in (folder / "photos").glob("*.jpg"):
+        image = cv2.imread(str(path))
+        cv2.imwrite(str(path), np.full_like(image, 255))
+
+
+def _no_markers(folder):
+    import cv2
+
+    for path in (folder / "photos").glob("*.jpg"):
+        cv2.imwrite(str(path), cv2.GaussianBlur(cv2.imread(str(path)), (0, 0), 6.0))
+
+
+def _swap_markers(folder):
+    """Markers 0 and 1 exchanged in every photograph (same pose in all: the boxes of the first one)."""
+    import cv2
+
+    photos = sorted((folder / "photos").glob("lamp_off_8s.jpg")) + sorted((folder / "photos").glob("*.jpg"))
+    detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50))
+    image = cv2.imread(str(photos[0]))
+    found = {}
+    for mirrored in (False, True):
+        corners, ids, _ = detector.detectMarkers(image[:, ::-1] if mirrored else image)
+        for marker_id, quad in zip([] if ids is None else ids.ravel(), corners):
+            quad = quad.reshape(4, 2)
+            if mirrored:
+                quad[:, 0] = image.shape[1] - 1 - quad[:, 0]
+            found.setdefault(int(marker_id), quad)
+    assert 0 in found and 1 in found, "the capture's markers 0 and 1 are not detected"
+    half = int(max(np.ptp(found[i], axis=0).max() for i in (0, 1)) * 0.7)
+    boxes = [tuple(np.round(found[i].mean(axis=0)).astype(int)) for i in (0, 1)]
+    for path in photos[1:]:
+        image = cv2.imread(str(path))
+        (x0, y0), (x1, y1) = boxes
+        a = image[y0 - half:y0 + half, x0 - half:x0 + half].copy()
+        image[y0 - half:y0 + half, x0 - half:x0 + half] = image[y1 - half:y1 + half, x1 - half:x1 + half]
+        image[y1 - half:y1 + half, x1 - half:x1 + half] = a
+        cv2.imwrite(str(path), image, [cv2.IMWRITE_JPEG_QUALITY, 95])
+
+
+def _photos_folder(folder):
+    return str(folder / "photos")
+
+
+CAMERA_DAMAGE = {
+    "no exposure time anywhere (no EXIF, no list)": (
+        "missing", _user_camera(listed=False), [_photos_folder, "no exposure time"]),
+    "EXIF contradicting the listed time": (
+        "corrupt", _with_exif(0.125), ["EXIF ExposureTime 0.125 s contradicts", "1 s"]),
+    "a bracket of one exposure": (
+        "absurd-size", _then(_user_camera(), _keep_one_exposure), [_photos_folder, "response cannot be recovered"]),
+    "every frame clipped": ("out-of-range", _then(_user_camera(), _all_white), [_photos_folder, "saturated"]),
+    "markers not found": ("missing", _no_markers, [_photos_folder, "not found in any photograph"]),
+    "markers in an impossible layout": ("corrupt", _swap_markers, [_photos_folder, "impossible layout"]),
+    "a lux reading off the sheet": (
+        "out-of-range", _user_camera(lux_point=(0.9, 0.0)), [meta_path, "lux_meter.point_m", "outside the sheet"]),
+}
+for _name, (_kind, _damage, _fragments) in CAMERA_DAMAGE.items():
+    case(Cli(_kind, "fit (a user's camera)", f"photographs: {_name}", _fit_case(_damage, _fragments),
+             needs=inputs.CAPTURE))
+
+
 # --- validate: its other inputs --------------------------------------------------------------------------------
 
 def _validate_case(damage, fragments, extra_args=()):
