@@ -254,9 +254,10 @@ def measure_recovered(capture, photo_rig, extent, res, oversample):
     hot = _hot_pixels(capture.frames["lamp_off"][-1])
     on, off = _replace(on, hot), _replace(off, hot)
     if capture.flat_exposures:
-        flat_inverse, flat_times = hdr.recover_response([capture.frames["flat"]], capture.flat_exposures,
-                                                        photos_folder + " (flat)")
-        uniform = _replace(hdr.merge_recovered(capture.frames["flat"], flat_times, flat_inverse)[0], hot)
+        # the camera's response is the lamp brackets' (a flat bracket alone spans too few codes); its times refined
+        flat_times = hdr.refine_exposures(np.stack([f.astype(np.intp) for f in capture.frames["flat"]]), inverse,
+                                          list(capture.flat_exposures))
+        uniform = _replace(hdr.merge_recovered(capture.frames["flat"], flat_times, inverse)[0], hot)
     else:
         uniform = off
     grey_uniform = uniform.mean(axis=-1)
