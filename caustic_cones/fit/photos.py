@@ -19,11 +19,11 @@ import glob
 import math
 import os
 import re
-import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core import checks
 from ..core.errors import InputError
 from ..core.images import read_image
 from . import exif
@@ -75,15 +75,7 @@ def read_meta(folder):
     path = os.path.join(folder, "meta.toml")
     if not os.path.isfile(path):
         raise InputError(f"{path}: meta.toml is missing")
-    try:
-        with open(path, "rb") as handle:
-            raw = tomllib.load(handle)
-    except UnicodeDecodeError as error:
-        raise InputError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{path}: not valid TOML ({error})") from None
-    except OSError as error:
-        raise InputError(f"{path}: cannot read meta.toml ({error.strerror or error})") from None
+    raw = checks.load_toml(path, "meta.toml")
     meta = {
         "fixture": _meta_value(raw, "fixture", ("fixture",), path),
         "fill": _meta_value(raw, "fill", ("fill", "fill_level"), path),
@@ -110,12 +102,11 @@ def read_meta(folder):
     meta.setdefault("shot", noise.get("shot"))
     meta.setdefault("read", noise.get("read"))
     for key in ("sheet_transmittance", "gain"):
-        value = meta.get(key, 1.0)
-        if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-            raise InputError(f"{path}: {key} = {value!r} must be a positive number")
-    exposures = meta.get("exposures_s", [1.0, 2.0])
-    if not isinstance(exposures, list) or len(exposures) < 2 or not all(
-            isinstance(t, (int, float)) and t > 0 for t in exposures):
+        if key in meta:
+            checks.positive(key, meta[key], path)
+    exposures = meta.get("exposures_s")
+    if exposures is not None and (not isinstance(exposures, list) or len(exposures) < 2 or not all(
+            isinstance(t, (int, float)) and t > 0 for t in exposures)):
         raise InputError(f"{path}: exposures must list at least two positive exposure times")
     return name, meta
 
@@ -159,11 +150,7 @@ def listed_exposures(folder):
     path = os.path.join(folder, "photos", "exposures.toml")
     if not os.path.isfile(path):
         return {}
-    try:
-        with open(path, "rb") as handle:
-            raw = tomllib.load(handle)
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
-        raise InputError(f"{path}: not valid TOML ({error})") from None
+    raw = checks.load_toml(path, "exposures.toml")
     listed = {}
     for name, value in raw.items():
         if isinstance(value, str) and re.fullmatch(r"\s*\d+\s*/\s*\d+\s*", value):

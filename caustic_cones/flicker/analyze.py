@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core import checks
 from ..core.atomic import write_text
 from ..core.errors import InputError
 from . import spectrum
@@ -35,6 +36,7 @@ from .video import open_video
 CHANNELS = ("brightness", "height_px", "width_px", "lean_px")
 MAX_MISSING_FRACTION = 0.02
 MIN_FRAMES = 64
+MAX_FRAMES = 10 ** 9        # frames of one video: a day at 10 000 fps
 
 
 def measure_frame(image):
@@ -176,15 +178,13 @@ class FlickerAnalysis:
             if name not in data["series"]:
                 raise InputError(f"flicker analysis: missing key 'series.{name}'")
             values = data["series"][name]
-            if not (isinstance(values, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                     for v in values)):
+            if not isinstance(values, list):
                 raise InputError(f"flicker analysis: key 'series.{name}' must be a list of numbers")
-            if not np.isfinite(values).all():
-                raise InputError(f"flicker analysis: key 'series.{name}' holds NaN or infinite values")
-        if not isinstance(data["fps"], (int, float)) or isinstance(data["fps"], bool):
-            raise InputError(f"flicker analysis: key 'fps' must be a number, got {data['fps']!r}")
-        return cls(fps=float(data["fps"]), source=str(data.get("source", "")),
-                   frames_without_flame=int(data.get("frames_without_flame", 0)),
+            # pixels and relative brightness: a million is past any frame
+            checks.array(f"flicker analysis: series.{name}", values, high=1e6)
+        return cls(fps=checks.number("flicker analysis: fps", data["fps"]), source=str(data.get("source", "")),
+                   frames_without_flame=checks.count("flicker analysis: frames_without_flame",
+                                                     data.get("frames_without_flame", 0), 0, MAX_FRAMES),
                    spectra=dict(data["spectra"]), **{name: data["series"][name] for name in CHANNELS})
 
     def save_json(self, path):
@@ -196,13 +196,7 @@ class FlickerAnalysis:
 
 
 def read_json(path):
-    try:
-        with open(path, encoding="utf-8") as handle:
-            return json.load(handle)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise InputError(f"{path}: not JSON ({error})") from None
+    return checks.load_json(path, "JSON file")
 
 
 def write_json_atomic(path, data):
@@ -212,6 +206,12 @@ def write_json_atomic(path, data):
 def analyze_video(path, fps=None):
     """FlickerAnalysis of a flame video file or frame folder (InputError on bad input)."""
     rate, frames, _ = open_video(path, fps)
+    return analyze_frames(path, rate, frames)
+
+
+def analyze_frames(path, rate, frames):
+    """FlickerAnalysis of ``frames`` (uint8 BGR arrays, H x W x 3) at ``rate`` frames per second, read from ``path``
+    (by OpenCV, :func:`analyze_video`, or by Blender's own movie reader inside Blender)."""
     measured = [measure_frame(image) for image in frames]
     if len(measured) < MIN_FRAMES:
         raise InputError(f"{path}: {len(measured)} frames; need at least {MIN_FRAMES}")

@@ -30,17 +30,16 @@ Metres, radians, W/sr and W/m^2 per W of flame flux.
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
-from ...core import planes
+from ...core import checks, planes
 from ...core.errors import InputError
 from ...core.planes import Plane
 from ...core.profile import CausticConeProfile
 from ..predict import profile_depth
-from .splat import _apexes, _blur, _check_flame, _check_map, _finite, plane_map
+from .splat import _apexes, _blur, _check_flame, _check_map, plane_map
 
 TRAINING_KEPT = 0.9           # the training maps' margin holds this share of the displaced flux (splat's
                               # DISPLACED_FLUX: 0.99): a narrower margin; their grazing 10 % lands far
@@ -238,15 +237,10 @@ def coaxial_lights(profile, flame_z=None, tolerance=0.05, max_lights=6, surfaces
     height above the floor when known (the mounting height), else None."""
     if not isinstance(profile, CausticConeProfile):
         raise InputError(f"coaxial lights: expected a CausticConeProfile, got {type(profile).__name__}")
-    tolerance = _finite("coaxial lights: tolerance", tolerance)
-    if not tolerance > 0:
-        raise InputError(f"coaxial lights: tolerance {tolerance:g} must be > 0")
-    if isinstance(max_lights, bool) or not isinstance(max_lights, numbers.Integral) or max_lights < 1:
-        raise InputError(f"coaxial lights: max_lights {max_lights!r} must be an integer >= 1")
-    if flame_z is not None:
-        flame_z = _finite("coaxial lights: flame_z", flame_z)
-        if not flame_z > 0:
-            raise InputError(f"coaxial lights: flame_z {flame_z:g} m must be > 0 (the flame above the floor)")
+    tolerance = checks.positive("coaxial lights: tolerance", tolerance)
+    checks.count("coaxial lights: max_lights", max_lights)
+    if flame_z is not None:        # the flame above the floor
+        flame_z = checks.positive("coaxial lights: flame_z", flame_z)
     if profile_depth(profile) is None:
         single = CausticConeProfile.from_dict({**profile.to_dict(), "apex_offset": 0.0})
         return [CoaxialLight(float(profile.apex_offset), single)]
