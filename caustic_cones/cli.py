@@ -38,6 +38,7 @@ VERBS = {
     "sweep": ("caustic_cones.blender.verbs.sweep", "a study: every set-up of its axes on Dask workers, resumable"),
     "render": ("caustic_cones.blender.verbs.render", "frames of a baked .blend spread over Dask workers, resumable"),
     "bench": ("caustic_cones.evaluate.bench.run", "speed against error of every method"),
+    "markers": ("caustic_cones.fit.marker_sheet", "the capture's marker sheet as a PDF printable at true scale"),
 }
 
 
