@@ -3,6 +3,8 @@
 - ``bpy`` (and Blender's other modules) is imported only under ``caustic_cones/blender/``;
 - the modules import each other without a circle;
 - no upward import: a layer imports only layers below it (or itself);
+- the fit never imports the rig: nothing that turns photographs into a cone may know how the test lamps
+  were made (their departures, their ranges, the rig's camera);
 - the extension zip is closed: what it ships imports only what it ships, the standard library,
   and what Blender bundles (numpy, OpenImageIO); anything else only where an ImportError is caught.
 """
@@ -149,6 +151,15 @@ def test_no_module_imports_a_layer_above_its_own():
     upward = [f"{name}:{line} imports {target}" for name, found in edges.items() for line, target, _ in found
               if target in known and layer(target) > layer(name)]
     assert upward == []
+
+
+def test_the_fit_never_imports_the_rig():
+    _, edges = graph()
+    found = [f"{name}:{line} imports {target}" for name, targets in edges.items() for line, target, _ in targets
+             if name.startswith("caustic_cones.fit") and target.startswith("caustic_cones.rig")]
+    assert found == []
+    # the scan sees the fit's own imports: a module of the fit's and its import of the layer below
+    assert any(t.startswith("caustic_cones.lamp_profiles") for _, t, _ in edges["caustic_cones.fit.transport"])
 
 
 def _shipped(known):

@@ -10,8 +10,9 @@ photograph-led crossing cone (:mod:`.photo_fit`: the description's 3-D ray optic
 description's own crossing cone (``cone.fit_physical``: the ray optics with a source blur and a
 smooth factor on 10 degree knots pulled to 1) and the free crossing cone (``cone.fit_cone``: apex
 depth a(theta) on knots, I extended past the measured angles by the apparatus' geometry) and, where the
-description is clearly wrong for the photographs (``candidate_models``), the photograph-led cone on the
-description re-traced with the departures the photographs choose (:mod:`.retrace`). The one
+description is clearly wrong for the photographs (``candidate_models``), the two cones taken from the
+photographed floors themselves (:mod:`.transport`: the description's crossing cone moved per direction, and
+the matched flux quantiles of the three heights), which need no list of the ways a lamp departs. The one
 kept is the one that best predicts a height it was not fitted to: each is refitted to the two
 lower heights and scored on the highest (``held_out``; the direction the far field extrapolates
 in). Per capture the fit reports how far photographs and description disagree
@@ -48,7 +49,7 @@ from ..core.ies import write_ies
 from ..data import PROFILES
 from ..lamp_profiles import raytrace
 from ..lamp_profiles.cone_model import Observation, predict_radial
-from . import calibrate, cone, photo_fit, photos, radial, retrace
+from . import calibrate, cone, photo_fit, photos, radial, transport
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CAPTURES = os.path.join(ROOT, "captures")
@@ -61,11 +62,13 @@ CALIBRATION_UNCERTAINTY = 0.02   # relative, 1 sigma: residual scale error measu
 DISAGREEMENT_WARNING = 0.10      # warn when the description is this far (rel L2) from a height's photographs ...
 DISAGREEMENT_FACTOR = 2.0        # ... and this many times farther than the kept fit
 CONTRADICTION = 0.6              # no model explains a height's photographs better than this: not one lamp
-RETRACE_DISAGREEMENT = 0.12      # re-trace the description (model "traced") when it is this far (median over heights)
-                                 # from the photographs: the 27 nominal captures, traced from the description itself,
-                                 # are 3.0-10.4 % from it (cone-none: the ground near field); the departed lamps 14-52 %
+FREE_DISAGREEMENT = 0.12         # also fit the cones free of the description's shape (models "transport", "quantile")
+                                 # when it is this far (median over heights) from the photographs: the 27 nominal
+                                 # captures, traced from the description itself, are 3.0-10.4 % from it (cone-none:
+                                 # the ground near field); the departed lamps 14-52 %
 POOR_FIT = 0.25                  # ... better than this only: said, not refused (a departed flat jar on the ground: 0.42)
-MODELS = ("photo", "physical", "crossing", "traced")
+MODELS = ("photo", "physical", "crossing", "transport", "quantile")
+FREE_MODELS = ("transport", "quantile")
 HEIGHT_ORDER = ("ground", "six_inch", "fifteen_inch")
 FILL_ORDER = ("none", "medium", "high")
 
@@ -170,20 +173,20 @@ def sector_sigma(group, fit, prior):
     sector_sets = [[observation(m, m["sectors"][k]) for m in group] for k in range(SECTORS)]
     if fit.model == "photo":
         return photo_fit.sector_uncertainty(fit, prior, sector_sets)
-    if fit.model == "traced":
-        return photo_fit.sector_uncertainty(fit, fit.prior, sector_sets)
+    if fit.model == "transport":
+        return transport.transport_sector_uncertainty(fit, sector_sets)
     if fit.model == "physical":
         return cone.physical_sector_uncertainty(fit, prior, sector_sets)
     return cone.sector_uncertainty(fit, sector_sets)
 
 
-def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None, sectors=True, prior_cache=None):
+def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None, sectors=True):
     """Fitted ConeFit, full profile and the sector standard error of I (None unless ``sectors``) for one
     fixture/fill's captures.
 
-    ``model`` "photo" and "physical" need the ray-optics ``prior`` (``raytrace.prior`` of the group's
-    configuration); "traced" re-traces the description with the departures the photographs choose
-    (:mod:`.retrace`; its final trace is kept in ``prior_cache``). The profile's band is the sector one; :func:`uncertainty_band` replaces it once the
+    ``model`` "photo", "physical" and "transport" need the ray-optics ``prior`` (``raytrace.prior`` of the
+    group's configuration); "quantile" (:func:`transport.fit_quantile`) reads it for nothing but the shape of its
+    arrays. The profile's band is the sector one; :func:`uncertainty_band` replaces it once the
     held-out error is known."""
     observations = [observation(m) for m in group]
     name = f"{group[0]['fixture']}-{group[0]['fill_name']}"
@@ -192,8 +195,10 @@ def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None, se
             fit = photo_fit.fit_photo(observations, prior)
         elif model == "physical":
             fit = cone.fit_physical(observations, prior)
-        elif model == "traced":
-            fit = retrace.fit_traced(observations, apparatus, group[0]["fixture"], group[0]["fill"], cache=prior_cache)
+        elif model == "transport":
+            fit = transport.fit_transport(observations, prior)
+        elif model == "quantile":
+            fit = transport.fit_quantile(observations, prior)
         else:
             fit = cone.fit_cone(observations, model, start_fit=start_fit)
     except cone.ConvergenceError as error:
@@ -215,9 +220,7 @@ def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None, se
                         f"{SECTORS} azimuthal sector refits and the calibration scale") if sectors else
                        "intensity_low/high = I -/+ 2 * 0.02 I: the calibration scale alone",
     }
-    if model == "traced":
-        prior = fit.prior
-    if model in ("physical", "photo", "traced"):
+    if model in ("physical", "photo", "transport"):
         provenance["ray_optics"] = {
             "rays": prior.rays, "seed": raytrace.SEED, "lost_flux": prior.lost,
             "apex_quantiles": int(prior.offsets.shape[1]), "correction": fit.correction,
@@ -225,20 +228,24 @@ def fit_group(group, apparatus, model="crossing", start_fit=None, prior=None, se
                        "finite flame through the apparatus (caustic_cones.lamp_profiles.raytrace); s and c from the photographs"}
         provenance["extension"] = {"measured_theta_max_deg": math.degrees(fit.theta_max),
                                    "rule": "beyond the measured angles: the ray optics (c tapers to 1)"}
-    if model in ("photo", "traced"):
+    if model in ("photo", "transport"):
         provenance["ray_optics"]["warp"] = fit.warp.to_dict()
         provenance["ray_optics"]["meaning"] = (
             "photograph-led crossing cone (caustic_cones.fit.photo_fit): the ray optics of the description with "
             "its apex offsets moved by shift_m tan(theta), their spread (and skew) scaled by spread, I = I_ray c "
             "(c on 2 degree knots, smoothness chosen on held-out height), source blur from the photographs")
-    if model == "traced":
-        provenance["ray_optics"]["departures"] = dict(fit.departures)
-        provenance["ray_optics"]["candidates_traced"] = fit.candidates_traced
+    if model == "transport":
+        provenance["ray_optics"]["transport"] = fit.transport
         provenance["ray_optics"]["meaning"] = (
-            "the description re-traced with the departures the photographs choose (caustic_cones.fit.retrace: "
-            "glass index + glass_ior, wall + wall_m, vessel x size_scale, flame radius x flame_radius_scale, flame "
-            "centre + flame_height_m, water column x (1 + water_level)), in the described flame's frame, under the "
-            "photograph-led crossing cone (warp, c on 2 degree knots, source blur)")
+            "the description's crossing cone moved per direction by the photographs (caustic_cones.fit.transport: "
+            "every line of direction theta raised by apex_rise_m(theta) tan(theta), the apex spread scaled by "
+            "spread(theta), I = I_ray c (c on 2 degree knots, smoothness chosen on held-out height), one source "
+            "blur); past the photographed angles the description's")
+    if model == "quantile":
+        provenance["quantile_lines"] = (
+            "matched flux quantiles of the heights (caustic_cones.fit.transport.fit_quantile): the radii holding "
+            "the same flux on each floor joined by a line per flux level, its direction and flame-plane offset the "
+            "cone's, I = dPhi/dOmega")
     profile = cone.extend_profile(fit, first["configuration"], apparatus.materials.glass_ior,
                                   fixture=first["fixture"], fill=first["fill"], provenance=provenance, band=band)
     return fit, profile, sigma
@@ -252,7 +259,7 @@ def held_out_rel_l2(fit, measured):
     return math.sqrt(float(np.sum((w * (model - np.nan_to_num(obs.mean))) ** 2)))
 
 
-def fit_best(group, apparatus, prior, start_fit=None, progress=print, models=MODELS, prior_cache=None):
+def fit_best(group, apparatus, prior, start_fit=None, progress=print, models=MODELS):
     """The model (of ``models``) that best predicts the highest height from the lower ones, fitted to all.
 
     Every model is fitted to all heights and, separately, to all but the highest; the one whose fit to the
@@ -264,15 +271,13 @@ def fit_best(group, apparatus, prior, start_fit=None, progress=print, models=MOD
     lower, held = group[:-1], group[-1]
     for model in models:
         try:
-            full[model] = fit_group(group, apparatus, model, start_fit=start_fit, prior=prior, sectors=False,
-                                    prior_cache=prior_cache)
+            full[model] = fit_group(group, apparatus, model, start_fit=start_fit, prior=prior, sectors=False)
         except InputError as error:
             progress(f"{name}: model {model} failed ({error})")
             continue
         if len(group) >= 2:
             try:
-                lower_fit, lower_profile, _ = fit_group(lower, apparatus, model, prior=prior, sectors=False,
-                                                        prior_cache=prior_cache)
+                lower_fit, lower_profile, _ = fit_group(lower, apparatus, model, prior=prior, sectors=False)
             except InputError:
                 continue
             lower_fits[model] = lower_profile
@@ -301,21 +306,16 @@ def description_disagreement(group, prior):
     return photo_fit.description_residuals([observation(m) for m in group], prior)
 
 
-def candidate_models(group, apparatus, described, progress=print):
-    """``MODELS`` without "traced" unless the description is clearly wrong for these photographs (the median
-    over heights of ``described``, :func:`description_disagreement`, above ``RETRACE_DISAGREEMENT``) and its
-    vessel can be re-traced with departures (``retrace.describable``): a lamp as described keeps its
-    description's trace."""
+def candidate_models(group, described, progress=print):
+    """``MODELS`` without ``FREE_MODELS`` unless the description is clearly wrong for these photographs (the
+    median over heights of ``described``, :func:`description_disagreement`, above ``FREE_DISAGREEMENT``): a lamp
+    as described keeps its description's fits."""
     median = float(np.median(list(described.values())))
     name = f"{group[0]['fixture']}-{group[0]['fill_name']}"
-    if median <= RETRACE_DISAGREEMENT:
-        return tuple(m for m in MODELS if m != "traced")
-    if not retrace.describable(apparatus, group[0]["fixture"]):
-        progress(f"{name}: the description is {100 * median:.0f} % from the photographs, but its vessel is drawn: "
-                 "not re-traced with departures")
-        return tuple(m for m in MODELS if m != "traced")
-    progress(f"{name}: the description is {100 * median:.0f} % from the photographs: re-tracing it with the "
-             "departures they choose")
+    if median <= FREE_DISAGREEMENT:
+        return tuple(m for m in MODELS if m not in FREE_MODELS)
+    progress(f"{name}: the description is {100 * median:.0f} % from the photographs: fitting the cone the floors "
+             "themselves give too")
     return MODELS
 
 
@@ -421,9 +421,9 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
         first = group[0]
         prior = raytrace.prior(apparatus.configuration(first["fixture"], first["fill"], 0.0), cache=prior_cache)
         described = description_disagreement(group, prior)
-        models = candidate_models(group, apparatus, described, progress)
+        models = candidate_models(group, described, progress)
         fit, profile, sigma, choice, full, lower = fit_best(group, apparatus, prior, start_fit=near_fit,
-                                                             progress=progress, models=models, prior_cache=prior_cache)
+                                                             progress=progress, models=models)
         worst = max(fit.residuals, key=fit.residuals.get)
         if fit.residuals[worst] > CONTRADICTION:
             raise InputError(f"{key}: the photographs of {', '.join(m['name'] for m in group)} cannot be one lamp: "
@@ -448,9 +448,6 @@ def run_fit(captures, out, configs=None, hdr_method="srgb", export_builtins=Fals
                                              "median_description_rel_l2": d_median}
         progress(f"{key}: model {choice['chosen']} (held-out {choice.get('held_out_capture')}: "
                  + ", ".join(f"{m} {100 * v:.1f} %" for m, v in choice["held_out_rel_l2"].items()) + ")")
-        if fit.model == "traced":
-            progress(f"{key}: the photographs say the lamp departs from its description by "
-                     + ", ".join(f"{k} {v:+.4g}" for k, v in fit.departures.items()))
         for name, row in disagreement.items():
             progress(f"{name}: description {100 * row['description_rel_l2']:.1f} % from the photographs, "
                      f"fit {100 * row['fit_rel_l2']:.1f} %, photo noise {100 * row['noise_rel_l2']:.1f} %")

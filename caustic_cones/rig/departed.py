@@ -186,27 +186,32 @@ def main(argv=None):
     table = write_descriptions(args.out, nominal, args.only)
     if args.write_only:
         return 0
-    python = sys.executable
-    for index, (name, fixture, fill, _departures, description) in enumerate(table):
+    for index, (name, fixture, fill, _departures, _description) in enumerate(table):
         if args.only and args.only != name:
             continue
         folder = os.path.join(args.out, name)
-        description_file = os.path.join(folder, "apparatus.toml")
-        rig = [python, "-m", "caustic_cones", "rig", "--apparatus", description_file,
-               "--out", os.path.join(folder, "captures"), "--seed", str(RIG_SEED_BASE + index),
-               "--budget", str(args.budget)]
-        for config_id in capture_ids(fixture, fill):
-            rig += ["--config", config_id]
-        print(" ".join(rig), flush=True)
-        subprocess.run(rig, check=True)
-        fill_value = nominal["liquid"]["levels"][fill]
-        references = [python, "-m", "caustic_cones.rig.references", "--apparatus", description_file,
-                      "--out", os.path.join(folder, "references"), "--fixtures", fixture,
-                      "--fills", f"{fill_value:g}", "--heights", ",".join(f"{h:g}:{e:g}" for h, e in REFERENCE_HEIGHTS),
-                      "--seed", str(REFERENCE_SEED_BASE + index), "--budget", str(args.reference_budget)]
-        print(" ".join(references), flush=True)
-        subprocess.run(references, check=True)
+        photograph_lamp(folder, fixture, fill, nominal["liquid"]["levels"][fill], RIG_SEED_BASE + index,
+                        REFERENCE_SEED_BASE + index, args.budget, args.reference_budget)
     return 0
+
+
+def photograph_lamp(folder, fixture, fill, fill_value, rig_seed, reference_seed, budget, reference_budget):
+    """Photograph ``folder``/apparatus.toml at the three capture heights (``rig``) and trace its far-field
+    references (``rig.references``) into ``folder``/captures and ``folder``/references."""
+    python = sys.executable
+    description_file = os.path.join(folder, "apparatus.toml")
+    rig = [python, "-m", "caustic_cones", "rig", "--apparatus", description_file,
+           "--out", os.path.join(folder, "captures"), "--seed", str(rig_seed), "--budget", str(budget)]
+    for config_id in capture_ids(fixture, fill):
+        rig += ["--config", config_id]
+    print(" ".join(rig), flush=True)
+    subprocess.run(rig, check=True)
+    references = [python, "-m", "caustic_cones.rig.references", "--apparatus", description_file,
+                  "--out", os.path.join(folder, "references"), "--fixtures", fixture,
+                  "--fills", f"{fill_value:g}", "--heights", ",".join(f"{h:g}:{e:g}" for h, e in REFERENCE_HEIGHTS),
+                  "--seed", str(reference_seed), "--budget", str(reference_budget)]
+    print(" ".join(references), flush=True)
+    subprocess.run(references, check=True)
 
 
 if __name__ == "__main__":

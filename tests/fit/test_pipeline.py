@@ -13,7 +13,7 @@ from caustic_cones import cli
 from caustic_cones.core.apparatus import load_apparatus
 from caustic_cones.core.exr import read_exr
 from caustic_cones.core.profile import CausticConeProfile
-from caustic_cones.fit import cone, floor_maps, pipeline, retrace
+from caustic_cones.fit import cone, floor_maps, pipeline, transport
 from caustic_cones.lamp_profiles import predict, raytrace
 
 pytestmark = pytest.mark.slow    # (renders, light tracing or fits: `make check` leaves it out)
@@ -35,15 +35,12 @@ def captures(tmp_path_factory):
 def test_fit_writes_profiles_that_predict_the_floor(captures, tmp_path, monkeypatch):
     monkeypatch.setattr(cone, "CROSSING_ITERATIONS", 60)   # test budget; the synthetic apex is constant anyway
     monkeypatch.setattr(raytrace, "FIT_RAYS", 20000)
-    # the synthetic ring is far from the description: the re-traced model runs too, on a small budget
-    monkeypatch.setattr(retrace, "SEARCH_RAYS", 10000)
-    monkeypatch.setattr(retrace, "FINAL_RAYS", 40000)
-    monkeypatch.setattr(retrace, "GLOBAL_LOG2", 3)
-    monkeypatch.setattr(retrace, "ITERATIONS", 2)
+    # the synthetic ring is far from the description: the cones free of its shape run too, on a small budget
+    monkeypatch.setattr(transport, "ITERATIONS", 2)
     out = str(tmp_path / "fits")
     log = []
     results = pipeline.run_fit(captures, out, progress=log.append)
-    assert any("re-tracing it with the departures they choose" in line for line in log), log
+    assert any("fitting the cone the floors themselves give too" in line for line in log), log
     # no ground capture: fitted with the two heights there are, and said so
     assert any("fitting 2 of 3 heights (no capture folder for ground)" in line for line in log), log
     # every model is scored on the height it was not fitted to; the best one is kept
