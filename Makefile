@@ -77,15 +77,19 @@ fill-grid-check: venv
 
 fit-departed: venv
 	for lamp in $(DEPARTED_LAMPS); do \
+	  described=$$(sed -n 's/^described_by = "\(.*\)"$$/\1/p' captures/departed/$$lamp/departures.toml); \
 	  nice -n 10 $(PY) -m caustic_cones fit --captures captures/departed/$$lamp/captures \
-	    --apparatus captures/apparatus.toml --out captures/departed/$$lamp/fits --prior-cache $(PRIOR_CACHE) || exit 1; \
+	    --apparatus $${described:-captures/apparatus.toml} --out captures/departed/$$lamp/fits \
+	    --prior-cache $(PRIOR_CACHE) || exit 1; \
 	done
 
 # Six departed lamps (caustic_cones/rig/departed.py: the nominal description with several numbers
-# changed at once, fixed seed), each at one fill, photographed at the three heights, with references
-# at 1 m and 2.5 m -> captures/departed/ (finished parts are skipped).
+# changed at once, fixed seed) and five outside the description's family (caustic_cones/rig/drawn_departures.py:
+# vessels redrawn as no setting of its numbers draws them), each at one fill, photographed at the three heights,
+# with references at 1 m and 2.5 m -> captures/departed/ (finished parts are skipped).
 departed: venv
 	nice -n 10 $(PY) -m caustic_cones.rig.departed
+	nice -n 10 $(PY) -m caustic_cones.rig.drawn_departures
 
 validate: venv
 	nice -n 10 $(PY) -m caustic_cones validate

@@ -1,5 +1,7 @@
-"""Departed lamps (:mod:`caustic_cones.rig.departed`): how well a lamp that departs from its description is
-predicted from its photographs, with the nominal description given to the fit.
+"""Departed lamps (:mod:`caustic_cones.rig.departed`, and outside the description's family
+:mod:`caustic_cones.rig.drawn_departures`): how well a lamp that departs from its description is predicted from
+its photographs, with the nominal description given to the fit (``departures.toml``'s ``described_by``, else
+``captures/apparatus.toml``).
 
 Per lamp (``captures/departed/<lamp>/``: its captures, its references at 1 m and 2.5 m, and its fits made with
 ``fit --captures <lamp>/captures --apparatus captures/apparatus.toml --out <lamp>/fits``) and per target (each
@@ -13,7 +15,8 @@ captured height's ``floor.exr`` and each reference), the relative L2 of four pre
 Targets: at every captured height the fitted cone within max(4 %, 1.5 x the measurement's error); far field
 median <= 6 %, worst <= 10 %. Band coverage: the fit's uncertainty band (``intensity_low/high``, a 2 sigma band)
 predicts a floor band [E_low, E_high]; coverage = the flux-weighted fraction (weights 2 pi r E_truth dr) of the
-truth's one-pixel radial bins inside it, which the band claims to be ~95 %.
+truth's one-pixel radial bins inside it, which the band claims to be ~95 %. The lamps are made by the
+project's own rig, the same light-tracing family as the description's ray optics.
 """
 import glob
 import json
@@ -24,6 +27,7 @@ import tomllib
 
 import numpy as np
 
+from ..core.apparatus import load_apparatus
 from ..core.errors import InputError
 
 SECTION_TITLE = "## 8. Departed lamps: lamps that differ from their description"
@@ -33,6 +37,7 @@ FAR_MEDIAN_TARGET = 0.06
 FAR_WORST_TARGET = 0.10
 CLAIMED_COVERAGE = 0.95
 HEIGHTS = ("ground", "six_inch", "fifteen_inch")
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def lamp_folders(root):
@@ -78,25 +83,23 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
             doc = tomllib.load(handle)
         fixture, fill_name = doc["fixture"], doc["fill"]
         key = f"{fixture}-{fill_name}"
+        described = (load_apparatus(os.path.join(ROOT, doc["described_by"]))
+                     if "described_by" in doc else apparatus)
         fits = os.path.join(folder, "fits")
         if not os.path.isfile(os.path.join(fits, key + ".json")):
             progress(f"departed {lamp}: no fit in {fits} (run `make fit`)")
             continue
-        if fixture not in nominal.profiles:
-            # the nominal fit column needs the nominal fixture's fit; a fits folder of other fixtures has none
-            progress(f"departed {lamp}: skipped, {nominal_fits} has no fit of fixture {fixture!r}")
-            continue
-        own = predict.ProfileSet.load(fits, apparatus)
-        fitted = own.profiles[fixture][apparatus.liquid.fill(fill_name)]
+        own = predict.ProfileSet.load(fits, described)
+        fitted = own.profiles[fixture][described.liquid.fill(fill_name)]
         description = CausticConeProfile.load_json(os.path.join(fits, "description", key + ".json"))
-        fill = apparatus.liquid.fill(fill_name)
+        fill = described.liquid.fill(fill_name)
         targets = []
         for height_name in HEIGHTS:
             config = f"{fixture}-{fill_name}-{height_name}"
             truth_path = os.path.join(folder, "captures", config, "floor.exr")
             if os.path.isfile(truth_path):
                 measured = read_exr(os.path.join(fits, "measured", config + ".exr")).astype(np.float64)
-                targets.append((height_name, read_exr(truth_path).astype(np.float64), apparatus.height(height_name),
+                targets.append((height_name, read_exr(truth_path).astype(np.float64), described.height(height_name),
                                 1.2, np.where(measured < 0, np.nan, measured)))
         for ref in sorted(glob.glob(os.path.join(folder, "references", "*", "reference.toml"))):
             truth, settings = load_reference(os.path.dirname(ref))
@@ -105,7 +108,7 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
         for label, truth, height, extent, measured in targets:
             progress(f"departed {lamp} {label}")
             res = truth.shape[0]
-            flame_z = apparatus.configuration(fixture, fill, height).flame_center[2]
+            flame_z = described.configuration(fixture, fill, height).flame_center[2]
 
             def predicted(profile):
                 return floor_maps.near_field_map(profile, max(flame_z - profile.apex_offset, predict.MIN_APEX_HEIGHT),
@@ -114,8 +117,9 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
             fit_map = predicted(fitted)
             row = {"height_m": float(height), "extent_m": float(extent), "captured": measured is not None,
                    "description": relative_l2(predicted(description), truth),
-                   "nominal_fit": relative_l2(floor_maps.floor_map(nominal, fixture, fill, height, 0.0, extent, res)[0],
-                                              truth),
+                   # the nominal fit of a drawn vessel: none (the project fits only the study's captures)
+                   "nominal_fit": (relative_l2(floor_maps.floor_map(nominal, fixture, fill, height, 0.0, extent, res)[0],
+                                               truth) if fixture in nominal.profiles else None),
                    "fitted": relative_l2(fit_map, truth),
                    "coverage": coverage(truth, predicted(_band_profile(fitted, "low")),
                                         predicted(_band_profile(fitted, "high")), extent)}
@@ -125,28 +129,44 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
                 row["met"] = bool(row["fitted"] <= row["target"])
             rows[label] = row
         prov = fitted.provenance
-        out[lamp] = {"fixture": fixture, "fill": fill_name, "departures": doc["departures"],
+        out[lamp] = {"fixture": fixture, "fill": fill_name, "departures": doc.get("departures"),
+                     "family": doc.get("family", "inside"), "departs": doc.get("departs"),
                      "model": (prov.get("model_choice") or {}).get("chosen", prov.get("model")),
                      "held_out": (prov.get("model_choice") or {}).get("held_out_rel_l2"),
                      "warp": (prov.get("ray_optics") or {}).get("warp"),
-                     "fitted_departures": (prov.get("ray_optics") or {}).get("departures"),
+                     "transport": (prov.get("ray_optics") or {}).get("transport"),
                      "disagreement": (prov.get("description") or {}).get("disagreement"),
                      "uncertainty_parts": prov.get("uncertainty_parts"), "targets": rows}
     return out
 
 
 def summary(results):
-    captured = [r for lamp in results.values() for r in lamp["targets"].values() if r["captured"]]
-    far = [r for lamp in results.values() for r in lamp["targets"].values() if not r["captured"]]
-    out = {"captured_met": sum(r["met"] for r in captured), "captured_n": len(captured)}
-    for name, rows in (("captured", captured), ("far", far)):
-        for kind in ("description", "nominal_fit", "fitted"):
-            values = [r[kind] for r in rows]
-            out[f"{name}_{kind}_median"] = statistics.median(values) if values else math.nan
-            out[f"{name}_{kind}_worst"] = max(values) if values else math.nan
-        out[f"{name}_coverage_median"] = statistics.median([r["coverage"] for r in rows]) if rows else math.nan
-    everything = captured + far
-    out["coverage_mean"] = float(np.mean([r["coverage"] for r in everything])) if everything else math.nan
+    """Medians and worsts of every lamp's targets, all lamps and per family ("inside": some setting of the
+    description's numbers; "outside": no setting draws the lamp), and each model's median held-out error."""
+    out = {}
+    for family in (None, "inside", "outside"):
+        lamps = [lamp for lamp in results.values() if family is None or lamp.get("family", "inside") == family]
+        prefix = "" if family is None else family + "_"
+        captured = [r for lamp in lamps for r in lamp["targets"].values() if r["captured"]]
+        far = [r for lamp in lamps for r in lamp["targets"].values() if not r["captured"]]
+        out[prefix + "lamps"] = len(lamps)
+        out[prefix + "captured_met"] = sum(r["met"] for r in captured)
+        out[prefix + "captured_n"] = len(captured)
+        for name, rows in (("captured", captured), ("far", far)):
+            for kind in ("description", "nominal_fit", "fitted"):
+                values = [r[kind] for r in rows if r[kind] is not None]
+                out[f"{prefix}{name}_{kind}_median"] = statistics.median(values) if values else math.nan
+                out[f"{prefix}{name}_{kind}_worst"] = max(values) if values else math.nan
+            out[f"{prefix}{name}_coverage_median"] = (statistics.median([r["coverage"] for r in rows]) if rows
+                                                      else math.nan)
+        everything = captured + far
+        out[prefix + "coverage_mean"] = float(np.mean([r["coverage"] for r in everything])) if everything else math.nan
+    held = {}
+    for lamp in results.values():
+        for model, value in (lamp.get("held_out") or {}).items():
+            held.setdefault(model, []).append(value)
+    out["held_out_median"] = {model: statistics.median(values) for model, values in held.items()}
+    out["held_out_lamps"] = {model: len(values) for model, values in held.items()}
     return out
 
 
@@ -154,90 +174,103 @@ def _pct(value):
     return "n/a" if value is None or not math.isfinite(value) else f"{100 * value:.1f} %"
 
 
+def _stats_line(s, prefix, label):
+    far_met = s[prefix + "far_fitted_median"] <= FAR_MEDIAN_TARGET and s[prefix + "far_fitted_worst"] <= FAR_WORST_TARGET
+    return (f"- {label} ({s[prefix + 'lamps']} lamps): captured heights within target {s[prefix + 'captured_met']} of "
+            f"{s[prefix + 'captured_n']}, fitted median {_pct(s[prefix + 'captured_fitted_median'])}, worst "
+            f"{_pct(s[prefix + 'captured_fitted_worst'])} (description {_pct(s[prefix + 'captured_description_median'])}); "
+            f"far field median {_pct(s[prefix + 'far_fitted_median'])}, worst {_pct(s[prefix + 'far_fitted_worst'])} "
+            f"(≤ 6 % / ≤ 10 %: {'met' if far_met else 'NOT met'}; description median "
+            f"{_pct(s[prefix + 'far_description_median'])}); band coverage mean {_pct(s[prefix + 'coverage_mean'])} "
+            f"(claimed ~{100 * CLAIMED_COVERAGE:.0f} %).")
+
+
 def departed_lines(results):
     """Markdown lines of the departed-lamp section."""
     if not results:
         return []
     s = summary(results)
-    far_met = s["far_fitted_median"] <= FAR_MEDIAN_TARGET and s["far_fitted_worst"] <= FAR_WORST_TARGET
     lines = [SECTION_TITLE, "",
-             "Six lamps that depart from `captures/apparatus.toml` in several ways at once (glass index, wall, vessel "
-             "size, flame radius and height, water level: `caustic_cones/rig/departed.py`, fixed seed, each lamp's "
-             "`departures.toml`), photographed by the rig at the three heights (`make departed`), fitted with the "
-             "NOMINAL description (`make fit`: `fit --captures captures/departed/<lamp>/captures --apparatus "
-             "captures/apparatus.toml --out captures/departed/<lamp>/fits`). Rel. L2 against each lamp's own "
-             "`floor.exr` (captured heights) and its Mitsuba references at 1 m and 2.5 m (traced from the lamp's own "
-             "description; used only to score). Description = the nominal description's ray optics alone; nominal "
-             "fit = the project's fit of the nominal captures; fitted = this lamp's fit from its photographs; "
-             f"coverage = flux-weighted fraction of the truth's radial bins inside the fit's band (claims "
-             f"~{100 * CLAIMED_COVERAGE:.0f} %). Target at a captured height: max(4 %, 1.5 x measurement).", "",
-             f"- Captured heights within target: {s['captured_met']} of {s['captured_n']}; fitted median "
-             f"{_pct(s['captured_fitted_median'])}, worst {_pct(s['captured_fitted_worst'])} (description "
-             f"{_pct(s['captured_description_median'])}, nominal fit {_pct(s['captured_nominal_fit_median'])}).",
-             f"- Far field: fitted median {_pct(s['far_fitted_median'])}, worst {_pct(s['far_fitted_worst'])} "
-             f"(target ≤ 6 % / ≤ 10 %: {'met' if far_met else 'NOT met'}); description median "
-             f"{_pct(s['far_description_median'])}, nominal fit median {_pct(s['far_nominal_fit_median'])}.",
-             f"- Band coverage: mean {_pct(s['coverage_mean'])} over all targets (claimed ~{100 * CLAIMED_COVERAGE:.0f} %; "
-             f"median captured {_pct(s['captured_coverage_median'])}, far field {_pct(s['far_coverage_median'])}).",
-             "", "| lamp | target | description | nominal fit | fitted | measurement | target met | band coverage |",
-             "|---|---|---|---|---|---|---|---|"]
+             "Lamps that depart from their description, photographed by the rig at the three heights and fitted "
+             "with the NOMINAL description (`fit --captures captures/departed/<lamp>/captures --apparatus <the "
+             "description> --out captures/departed/<lamp>/fits`). Inside the description's family "
+             "(`caustic_cones/rig/departed.py`, `make departed`): the nominal description with its own numbers "
+             "changed at once (glass index, wall, vessel size, flame radius and height, water level; fixed seed). "
+             "Outside it (`caustic_cones/rig/drawn_departures.py`): vessels redrawn in the any-vessel format "
+             "(`outer`/`inner` point lists) that no setting of the description's numbers draws: a globe flattened "
+             "or stretched, a wall whose thickness changes with height, rippled glass, a drawn vessel of "
+             "`captures/vessels/vessels.toml` departing from its drawing. Every test lamp is made by the project's "
+             "own rig, the same light-tracing family as the description's ray optics: a fit tuned to its "
+             "generator's family learns the generator, and none of these lamps is a real lamp. No lamp here breaks "
+             "the radial symmetry (a vessel hanging off vertical, a flame off the axis): what the symmetric cone "
+             "costs there is not measured yet.", "",
+             "Rel. L2 against each lamp's own `floor.exr` (captured heights) and its Mitsuba references at 1 m and "
+             "2.5 m (traced from the lamp's own drawing; used only to score). Description = the nominal "
+             "description's ray optics alone; nominal fit = the project's fit of the nominal captures (none for a "
+             "drawn vessel); fitted = this lamp's fit from its photographs; coverage = flux-weighted fraction of "
+             f"the truth's radial bins inside the fit's band (claims ~{100 * CLAIMED_COVERAGE:.0f} %). Target at a "
+             "captured height: max(4 %, 1.5 x measurement).", "",
+             _stats_line(s, "", "All")]
+    for family, label in (("inside", "Inside the family"), ("outside", "Outside the family")):
+        if s[family + "_lamps"]:
+            lines.append(_stats_line(s, family + "_", label))
+    held = s["held_out_median"]
+    if held:
+        lines.append("- Each model fitted to ground + 6 in and scored on 15 in, median over the lamps where it "
+                     "ran: " + ", ".join(f"{model} {_pct(value)} ({s['held_out_lamps'][model]} lamps)"
+                                         for model, value in sorted(held.items(), key=lambda kv: kv[1])) + ".")
+    lines += ["", "| lamp | target | description | nominal fit | fitted | measurement | target met | band coverage |",
+              "|---|---|---|---|---|---|---|---|"]
     for lamp, entry in sorted(results.items()):
         for label, r in entry["targets"].items():
             met = ("yes" if r["met"] else f"no (≤ {_pct(r['target'])})") if r["captured"] else ""
             lines.append(f"| {lamp} | {label} | {_pct(r['description'])} | {_pct(r['nominal_fit'])} | "
                          f"{_pct(r['fitted'])} | {_pct(r.get('measurement'))} | {met} | {_pct(r['coverage'])} |")
     lines += ["", "What each lamp departs by, what the fit chose (held-out error at 15 in of each model fitted to "
-              "ground + 6 in) and how far the photographs say the description is off (the description's ray optics "
-              "against each height's photographs; the departures the re-traced model found; the fit's warp):", "",
-              "| lamp | departures | model (held-out 15 in) | description vs photos (ground / 6 in / 15 in) | "
-              "departures found (traced) | warp |",
+              "ground + 6 in), how far the photographs say the description is off (its ray optics against each "
+              "height's photographs) and what the kept fit moved (transport: the largest apex rise |d(θ)| and the "
+              "range of the spread α(θ); warp: the one shift and spread it starts from):", "",
+              "| lamp | departs by | model (held-out 15 in) | description vs photos (ground / 6 in / 15 in) | "
+              "transport | warp |",
               "|---|---|---|---|---|---|"]
 
-    def departures_text(d):
+    def departures_text(e):
+        if e.get("departs"):
+            return e["departs"]
+        d = e["departures"]
         return (f"n {d['glass_ior']:+.3f}, wall {1000 * d['wall_m']:+.1f} mm, size x{d['size_scale']:.3f}, "
                 f"flame r x{d['flame_radius_scale']:.2f}, flame {1000 * d['flame_height_m']:+.1f} mm, "
                 f"water {100 * d['water_level']:+.0f} %")
 
     for lamp, e in sorted(results.items()):
-        dep = departures_text(e["departures"])
-        found = departures_text(e["fitted_departures"]) if e.get("fitted_departures") else "n/a"
-        held = ", ".join(f"{m} {_pct(v)}" for m, v in (e["held_out"] or {}).items())
+        held_text = ", ".join(f"{m} {_pct(v)}" for m, v in (e["held_out"] or {}).items())
         dis = " / ".join(_pct(row["description_rel_l2"]) + (" ⚠" if row["warning"] else "")
                          for _, row in sorted((e["disagreement"] or {}).items(),
                                               key=lambda kv: HEIGHTS.index(kv[0].split("-")[-1])))
+        t = e.get("transport")
+        moved = (f"rise ≤ {1000 * max(abs(v) for v in t['apex_rise_m']):.1f} mm, spread x{min(t['spread']):.2f}"
+                 f"-{max(t['spread']):.2f}" if t else "n/a")
         w = e["warp"]
         warp = (f"shift {1000 * w['shift_m']:+.1f} mm, spread x{w['spread']:.2f}, blur {1000 * w['source_radius_m']:.1f} mm"
                 if w else "n/a")
-        lines.append(f"| {lamp} | {dep} | {e['model']} ({held}) | {dis} | {found} | {warp} |")
+        lines.append(f"| {lamp} | {departures_text(e)} | {e['model']} ({held_text}) | {dis} | {moved} | {warp} |")
     lines += ["", "⚠ = the fit warned that the description is clearly wrong for that capture.", "",
-              "Why this model. A lamp that departs from its description moves its caustics in two ways. A flame "
-              "higher or lower, or larger, moves and widens them along the same lines: the photograph-led warp (one "
-              "shift of every apex line, one scale of the apex spread, a source blur, a free factor c(θ) on 2° "
-              "knots) follows that. A lens that differs (glass index, wall, vessel size, water level) bends the "
-              "light into other directions, and neither a shift of the lines nor a re-weighting c(θ) can move a "
-              "caustic to another angle: on d6-flat-medium the description's ring at 15 in and in the far field "
-              "lies inside the lamp's, the photograph-led fit could not follow it (21 % from its own photographs, "
-              "55 % held out) and the description's own fit was kept (33-43 % from the truth). So where the "
-              "photographs say the description is clearly wrong (the median over heights of the description's "
-              "distance to them above 12 %; the 27 nominal captures, traced from the description itself, reach at "
-              "most 10.4 %, so they keep their fits exactly), the fit also re-traces the description with the six "
-              "numbers a lamp departs by (`fit.retrace`: 32 quasi-random candidates within the ranges above, then "
-              "Levenberg-Marquardt up to 1.5 x them, 20 000 rays each with one seed), and fits the "
-              "photograph-led cone on the best trace (100 000 rays): a fit guided by the description's physics, "
-              "which extrapolates physically beyond the photographed heights and angles. The departures it finds "
-              "(table above) say what to re-measure, as a hint rather than a measurement: a flame lower and a "
-              "water level lower move the same caustic, and the flame radius trades against the blur. The model "
-              "is still chosen on held-out height (each fitted to ground + 6 in and scored on 15 in, the "
-              "re-trace's search redone on the two lower heights), and c's smoothness by leaving each height out "
-              "in turn. What is left is mostly the crossing cone itself: fitted with the lamp's own (true) "
-              "description (`fit --captures captures/departed/d6-flat-medium/captures --apparatus "
-              "captures/departed/d6-flat-medium/apparatus.toml`) it is still 5.9 / 4.2 / 5.1 % from that lamp's "
-              "photographs (ground / 6 in / 15 in), so a 4 % target at the captured heights is below what "
-              "equal-flux apex quantiles of a trace reach even with a perfect description (on the ground the floor "
-              "cuts the near field); the rest is a search that ends in another valley of the six numbers (the numbers "
-              "found above are not the lamps' own), and one held-out height that cannot always tell two models "
-              "apart (d4-cone-high: photograph-led 15.9 % against re-traced 16.1 % held out; the photograph-led "
-              "cone kept, and with it 13-17 % in the far field).", ""]
+              "Why this model. Where the photographs say the description is clearly wrong (the median over heights "
+              "of the description's distance to them above 12 %; the 27 nominal captures, traced from the "
+              "description itself, reach at most 10.4 %, so they keep their fits exactly), the fit also takes the "
+              "cone from the photographed floors themselves, with no list of the ways a lamp may depart "
+              "(`caustic_cones/fit/transport.py`; `fit` imports nothing of the rig, a test says so). Two inverses of "
+              "the radially symmetric transport were tried. Matched flux quantiles (model `quantile`): the radii "
+              "holding the same flux on the three floors lie on one line per flux level, its direction and "
+              "flame-plane offset the cone's; a fold of the caustics (rays of two directions crossing before a "
+              "floor) breaks the matched order, and the held-out numbers above show what that costs. The transport "
+              "cone (model `transport`): the description's crossing cone moved per direction (an apex rise d(θ) "
+              "on 3° knots, a spread α(θ) on 20° knots, one blur, c(θ) solved inside) by Levenberg-Marquardt on "
+              "all heights at once, the description entering only as the start and through weak smoothness and "
+              "pull priors, and past the photographed angles. The earlier re-trace of the description's own six "
+              "numbers (`fit.retrace`, searched within the very ranges the rig departed its lamps in) is gone: it "
+              "had learned the generator. The model kept is still the one that best predicts the held-out height.",
+              ""]
     return lines
 
 

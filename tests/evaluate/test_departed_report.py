@@ -7,6 +7,7 @@ import glob
 import json
 import math
 import os
+import tomllib
 
 import numpy as np
 import pytest
@@ -76,35 +77,48 @@ def test_the_photographs_overrule_the_nominal_description_of_a_departed_lamp():
 
 @needs_fits
 def test_the_committed_bands_cover_the_far_field_truth_as_claimed():
-    apparatus = load_apparatus()
+    from caustic_cones.rig.references import load_reference
+
     rates = []
-    for folder in report.lamp_folders(departed.DEFAULT_FOLDER):
-        profiles = [p for p in glob.glob(os.path.join(folder, "fits", "*.json"))]
-        assert len(profiles) == 1, folder
+    fitted = [folder for folder in report.lamp_folders(departed.DEFAULT_FOLDER)
+              if glob.glob(os.path.join(folder, "fits", "*.json"))]
+    for folder in fitted:
+        with open(os.path.join(folder, "departures.toml"), "rb") as handle:
+            described_by = tomllib.load(handle).get("described_by")
+        apparatus = load_apparatus(os.path.join(report.ROOT, described_by) if described_by else None)
         own = predict.ProfileSet.load(os.path.join(folder, "fits"), apparatus)
         (fixture, by_fill), = own.profiles.items()
         (fill, profile), = by_fill.items()
         for ref in sorted(glob.glob(os.path.join(folder, "references", "*", "reference.toml"))):
-            from caustic_cones.rig.references import load_reference
-
             truth, settings = load_reference(os.path.dirname(ref))
             flame_z = apparatus.configuration(fixture, fill, settings["height_m"]).flame_center[2]
             maps = [floor_maps.near_field_map(report._band_profile(profile, which), flame_z, settings["extent_m"],
                                            truth.shape[0], 0.0, flame_z=flame_z) for which in ("low", "high")]
             rates.append(report.coverage(truth, *maps, settings["extent_m"]))
-    assert len(rates) == 12
-    # a 2 sigma band: it claims ~95 %; the set is small (12 maps of correlated bins), so allow 10 points
+    assert len(fitted) >= 6 and len(rates) == 2 * len(fitted)
+    # a 2 sigma band: it claims ~95 %; the set is small (maps of correlated bins), so allow 10 points
     assert np.mean(rates) >= report.CLAIMED_COVERAGE - 0.10, rates
 
 
-def test_the_departed_table_shows_the_departures_the_retrace_found():
+def test_the_departed_table_says_what_each_lamp_departs_by_and_what_the_fit_moved():
     departures = {"glass_ior": 0.02, "wall_m": -0.0005, "size_scale": 0.97, "flame_radius_scale": 0.6,
                   "flame_height_m": -0.004, "water_level": -0.1}
-    found = dict(departures, glass_ior=0.011, water_level=-0.07)
-    row = {"captured": False, "description": 0.3, "nominal_fit": 0.3, "fitted": 0.1, "coverage": 0.9}
-    results = {"d9-flat-medium": {"fixture": "flat", "fill": "medium", "departures": departures, "model": "traced",
-                                  "held_out": {"traced": 0.18, "physical": 0.34}, "warp": None,
-                                  "fitted_departures": found, "disagreement": {}, "targets": {"1 m": row}}}
-    line = next(line for line in report.departed_lines(results) if line.startswith("| d9-flat-medium | n "))
-    assert "traced (traced 18.0 %, physical 34.0 %)" in line
-    assert "| n +0.011, wall -0.5 mm, size x0.970, flame r x0.60, flame -4.0 mm, water -7 % |" in line
+    row = {"captured": False, "description": 0.3, "nominal_fit": None, "fitted": 0.1, "coverage": 0.9}
+    moved = {"apex_rise_m": [0.001, -0.0123, 0.004], "spread": [0.8, 1.3]}
+    results = {"d9-flat-medium": {"fixture": "flat", "fill": "medium", "departures": departures, "model": "transport",
+                                  "held_out": {"transport": 0.18, "physical": 0.34}, "warp": None,
+                                  "transport": moved, "disagreement": {}, "targets": {"1 m": row}},
+               "o9-flat-rippled": {"fixture": "flat", "fill": "high", "departures": None, "family": "outside",
+                                   "departs": "a ripple", "model": "photo", "held_out": {"physical": 0.30},
+                                   "warp": None, "transport": None, "disagreement": {}, "targets": {"1 m": row}}}
+    lines = report.departed_lines(results)
+    line = next(line for line in lines if line.startswith("| d9-flat-medium | n "))
+    assert "| n +0.020, wall -0.5 mm, size x0.970, flame r x0.60, flame -4.0 mm, water -10 % |" in line
+    assert "transport (transport 18.0 %, physical 34.0 %)" in line
+    assert "| rise ≤ 12.3 mm, spread x0.80-1.30 |" in line
+    assert any(line.startswith("| o9-flat-rippled | a ripple | photo (physical 30.0 %)") for line in lines)
+    # each model's median held-out error over the lamps it ran on: the numbers the choice is argued with
+    assert any("physical 32.0 % (2 lamps)" in line and "transport 18.0 % (1 lamps)" in line for line in lines)
+    # a drawn vessel has no nominal fit: said, not counted
+    assert "| o9-flat-rippled | 1 m | 30.0 % | n/a | 10.0 % |" in "\n".join(lines)
+    assert any(line.startswith("- Outside the family (1 lamps)") for line in lines)
