@@ -13,6 +13,8 @@ import pytest
 
 from interrupting import ROOT, STATUS, error_lines, interrupt, start, tree, wait_for
 
+pytestmark = pytest.mark.slow    # (runs mosque and lux-map in subprocesses: `make check` leaves it out)
+
 pytest.importorskip("bpy")
 
 
@@ -79,6 +81,6 @@ def test_lux_map_interrupted_keeps_the_previous_maps(hall_file, tmp_path, moment
     before = tree(folder)
     process = start("lux-map", hall_file, "--plane-height", "0.45", "--samples", "16", "--pixel-size", "0.2",
                     "--out", folder / "reading")
-    seen = wait_for(process, pattern, path=staging and str(tmp_path / ".tmp-lux"), timeout=300)
+    seen = wait_for(process, pattern, path=staging and _temporary_in(str(tmp_path)), timeout=300)
     code, output = interrupt(process, signum, seen)
     _check(code, output, signum, str(folder), before)
