@@ -219,6 +219,13 @@ def departed_lines(results):
         lines.append("- Each model fitted to ground + 6 in and scored on 15 in, median over the lamps where it "
                      "ran: " + ", ".join(f"{model} {_pct(value)} ({s['held_out_lamps'][model]} lamps)"
                                          for model, value in sorted(held.items(), key=lambda kv: kv[1])) + ".")
+    from ...fit.pipeline import MODELS
+
+    stale = sorted(lamp for lamp, e in results.items() if e["model"] not in MODELS)
+    if stale:
+        lines.append(f"- Fitted by an earlier fit whose model is gone ({', '.join(stale)}: "
+                     f"{', '.join(sorted({results[lamp]['model'] for lamp in stale}))}); their rows are that fit's "
+                     "until `make fit-departed` refits them.")
     lines += ["", "| lamp | target | description | nominal fit | fitted | measurement | target met | band coverage |",
               "|---|---|---|---|---|---|---|---|"]
     for lamp, entry in sorted(results.items()):

@@ -123,3 +123,8 @@ def test_the_departed_table_says_what_each_lamp_departs_by_and_what_the_fit_move
     # a drawn vessel has no nominal fit: said, not counted
     assert "| o9-flat-rippled | 1 m | 30.0 % | n/a | 10.0 % |" in "\n".join(lines)
     assert any(line.startswith("- Outside the family (1 lamps)") for line in lines)
+    assert not any("earlier fit" in line for line in lines)
+    # a lamp fitted by a model the fit no longer has is named as such
+    results["d9-flat-medium"]["model"] = "traced"
+    assert any(line.startswith("- Fitted by an earlier fit whose model is gone (d9-flat-medium: traced)")
+               for line in report.departed_lines(results))
