@@ -276,7 +276,11 @@ def departed_lines(results):
               "all heights at once, the description entering only as the start and through weak smoothness and "
               "pull priors, and past the photographed angles. The earlier re-trace of the description's own six "
               "numbers (`fit/retrace.py`, searched within the very ranges the rig departed its lamps in) is gone: it "
-              "had learned the generator. The model kept is still the one that best predicts the held-out height.",
+              "had learned the generator. Neither new model is preferred by hand: all five are fitted to ground + 6 "
+              "in and the one that best predicts 15 in is kept, per lamp; the medians above are the evidence, and "
+              "where the new models lose (a lamp whose caustics move by more than a per-direction apex rise and a "
+              "re-weighting follow from the description's start) the free crossing cone or the photograph-led "
+              "warp is kept, and the lamp misses its targets.",
               ""]
     return lines
 
