@@ -46,7 +46,8 @@ def test_fit_writes_profiles_that_predict_the_floor(captures, tmp_path, monkeypa
     assert any("fitting 2 of 3 heights (no capture folder for ground)" in line for line in log), log
     # every model is scored on the height it was not fitted to; the best one is kept
     choice = results["round-none"]["profile"].provenance["model_choice"]
-    assert set(choice["held_out_rel_l2"]) == set(pipeline.MODELS)
+    # (matched flux quantiles need two heights: the fit to the one lower height here has none to score)
+    assert set(choice["held_out_rel_l2"]) == set(pipeline.MODELS) - {"quantile"}
     assert choice["chosen"] == min(choice["held_out_rel_l2"], key=choice["held_out_rel_l2"].get)
     assert choice["held_out_capture"] == "round-none-fifteen_inch"
     # the synthetic ring is not what the description's round lamp without water sends: the fit says so
