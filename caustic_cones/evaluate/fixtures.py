@@ -33,8 +33,8 @@ import time
 import numpy as np
 
 from ..core.apparatus import FILL_NAMES, FIXTURE_NAMES, HEIGHT_NAMES
-from ..core.atomic import replacing_folder
-from .model_maps import floor_map
+from ..core.atomic import check_outputs, check_replaceable, replacing_folder
+from .model_maps import profile_set_floor_map
 from . import metrics
 
 READING_PLANE_M = 0.8          # a desk or a book held in the lap of a seated reader
@@ -89,7 +89,7 @@ def compute(profiles, lumens):
             for fill_name in FILL_NAMES:
                 fill = app.liquid.fill(fill_name)
                 profile, _ = profiles.profile(fixture, fill)
-                image, extrapolated, _ = floor_map(profiles, fixture, fill, above_plane, extent=extent, res=RESOLUTION)
+                image, extrapolated, _ = profile_set_floor_map(profiles, fixture, fill, above_plane, extent=extent, res=RESOLUTION)
                 maps[(label, fixture, fill_name)] = (lumens * image, extent)
                 rows.append({"height": label, "height_m": height, "plane": plane, "fixture": fixture,
                              "fill": fill_name, "fill_value": fill,
@@ -226,6 +226,7 @@ def write_report(folder, rows, lumens, seconds):
 
 
 def main(argv=None):
+    from ..core import checks
     from ..core.errors import InputError
     from ..lamp_profiles.predict import ProfileSet
 
@@ -235,8 +236,9 @@ def main(argv=None):
     parser.add_argument("--fits", default=None, help="fitted profiles folder (default captures/fits)")
     args = parser.parse_args(argv)
     try:
-        if not (math.isfinite(args.lumens) and args.lumens > 0):
-            raise InputError(f"--lumens must be a finite number > 0, got {args.lumens}")
+        checks.positive("--lumens", args.lumens)
+        check_outputs({"--out": args.out}, {"--fits": args.fits})
+        check_replaceable(args.out)     # refused now, not after the maps
         start = time.perf_counter()
         rows, maps = compute(ProfileSet.load(args.fits), args.lumens)
         seconds = time.perf_counter() - start

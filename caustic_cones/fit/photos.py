@@ -13,11 +13,11 @@ import glob
 import math
 import os
 import re
-import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core import checks
 from ..core.errors import InputError
 from ..core.images import read_image
 
@@ -59,15 +59,7 @@ def read_meta(folder):
     path = os.path.join(folder, "meta.toml")
     if not os.path.isfile(path):
         raise InputError(f"{path}: meta.toml is missing")
-    try:
-        with open(path, "rb") as handle:
-            raw = tomllib.load(handle)
-    except UnicodeDecodeError as error:
-        raise InputError(f"{path}: not a UTF-8 text file (byte {error.start}: {error.reason})") from None
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{path}: not valid TOML ({error})") from None
-    except OSError as error:
-        raise InputError(f"{path}: cannot read meta.toml ({error.strerror or error})") from None
+    raw = checks.load_toml(path, "meta.toml")
     meta = {
         "fixture": _meta_value(raw, "fixture", ("fixture",), path),
         "fill": _meta_value(raw, "fill", ("fill", "fill_level"), path),
@@ -87,9 +79,7 @@ def read_meta(folder):
     meta.setdefault("shot", noise.get("shot"))
     meta.setdefault("read", noise.get("read"))
     for key in ("sheet_transmittance", "gain"):
-        value = meta[key]
-        if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-            raise InputError(f"{path}: {key} = {value!r} must be a positive number")
+        checks.positive(key, meta[key], path)
     exposures = meta["exposures_s"]
     if not isinstance(exposures, list) or len(exposures) < 2 or not all(
             isinstance(t, (int, float)) and t > 0 for t in exposures):

@@ -9,22 +9,39 @@ prints the per-bay table and one JSON line. Method and calibration:
 :mod:`caustic_cones.blender.hall.lux_map`; uncertainty: :mod:`caustic_cones.scene.uncertainty`.
 """
 import json
-import math
 import os
 import sys
 
+from ...core import checks
 from ...core.atomic import check_file_target, check_outputs, staged_files
+from ...core.checks import HEIGHT_RANGE_M, MAX_BOUNCES, MAX_RENDER_SAMPLES
 from ...core.errors import InputError
 from ...core.stdio import captured
-from ...scene.lux import BAND_COLOURS, ISOLUX, THRESHOLDS, pixel_centres
+from ...scene.lux import MAX_LUX_PIXELS, MAX_PIXEL_M, MIN_PIXEL_M, lux_grid
+
+
+def add_render_arguments(parser, samples, pixel_size, min_samples=1):
+    """--plane-height, --samples, --pixel-size, --bounces of a lux map render (lux-map, compare), with their
+    bounds (checked by :func:`check_render_arguments`)."""
+    parser.add_argument("--plane-height", type=float, default=0.8, help="m; 0.45 seated, 0.8 standing (default)")
+    parser.add_argument("--samples", type=int, default=samples,
+                        help=f"Cycles samples per pixel, {min_samples}..{MAX_RENDER_SAMPLES} (default {samples})")
+    parser.add_argument("--pixel-size", type=float, default=pixel_size,
+                        help=f"m per pixel, {MIN_PIXEL_M:g}..{MAX_PIXEL_M:g}, at most {MAX_LUX_PIXELS} pixels in all "
+                        f"(default {pixel_size:g})")
+    parser.add_argument("--bounces", type=int, default=4,
+                        help=f"light bounces counted, 0..{MAX_BOUNCES} (0 = direct light only)")
+
+
+def check_render_arguments(args, min_samples=1):
+    checks.in_range("--pixel-size", args.pixel_size, MIN_PIXEL_M, MAX_PIXEL_M, unit=" m")
+    checks.count("--samples", args.samples, min_samples, MAX_RENDER_SAMPLES)
+    checks.count("--bounces", args.bounces, 0, MAX_BOUNCES)
 
 
 def add_arguments(parser):
     parser.add_argument("blend", help="a scene built by `mosque` (with lamps)")
-    parser.add_argument("--plane-height", type=float, default=0.8, help="m; 0.45 seated, 0.8 standing (default)")
-    parser.add_argument("--samples", type=int, default=64, help="Cycles samples per pixel (default 64)")
-    parser.add_argument("--pixel-size", type=float, default=0.1, help="m per pixel (default 0.1)")
-    parser.add_argument("--bounces", type=int, default=4, help="light bounces counted (0 = direct light only)")
+    add_render_arguments(parser, samples=64, pixel_size=0.1)
     parser.add_argument("--out", default=None, help="output prefix FOLDER/NAME: writes NAME.exr, NAME.png, NAME_bays.csv, "
                         "NAME_annotated.png in FOLDER; a folder (ending in / or existing) gets "
                         "<BLEND name>_lux_<height>m.* (default: BLEND without .blend + _lux_<height>m)")
@@ -70,14 +87,8 @@ def check_blend(path):
 
 def run(args):
     check_blend(args.blend)
-    if not (math.isfinite(args.plane_height) and args.plane_height > 0):
-        raise InputError(f"--plane-height {args.plane_height}: the plane height must be a positive number of metres")
-    if not (math.isfinite(args.pixel_size) and args.pixel_size > 0):
-        raise InputError(f"--pixel-size {args.pixel_size}: the pixel size must be a positive number of metres")
-    if args.samples < 1:
-        raise InputError(f"--samples {args.samples} must be >= 1")
-    if args.bounces < 0:
-        raise InputError(f"--bounces {args.bounces} must be >= 0")
+    checks.positive("--plane-height", args.plane_height, high=HEIGHT_RANGE_M[1], unit=" m")
+    check_render_arguments(args)
     from ...scene.lux import output_paths, output_prefix, write_outputs
 
     default = args.blend[:-len(".blend")] + f"_lux_{args.plane_height:.2f}m"
@@ -90,6 +101,7 @@ def run(args):
 
     from ..hall.lux_map import lux_map
     from ..headless import ensure_registered
+    from ..tags import stored_plan
 
     ensure_registered()          # an unbaked file needs the add-on's drivers; a baked one does not care
     # Blender prints its own "Read blend" and "Error: Loading ... failed" lines: fold them into ours
@@ -103,6 +115,7 @@ def run(args):
         raise InputError(f"{args.blend}: Blender cannot open it ({opened})")
     if printed[0]:
         print(printed[0], file=sys.stderr)
+    lux_grid(stored_plan(bpy.context.scene), args.pixel_size, "--pixel-size")
     print(f"lux-map: rendering the plane at {args.plane_height:g} m", file=sys.stderr, flush=True)
     result = lux_map(bpy.context.scene, plane_height=args.plane_height, samples=args.samples,
                      pixel_size=args.pixel_size, bounces=args.bounces)
@@ -110,6 +123,7 @@ def run(args):
 
     figures = single(result)
     table = rows(figures["figures"], figures["regions"], labels=("a",))
+    floor = table[-1]
     try:
         import matplotlib
     except ImportError:
@@ -118,46 +132,19 @@ def run(args):
     with staged_files(folder) as (stage,):
         paths = write_outputs(result, os.path.join(stage, name), table[:-1])
         if matplotlib is not None:
+            from ...scene.lux_figure import floor_words, lux_figure
+
             matplotlib.use("Agg")
             paths["annotated"] = os.path.join(stage, name + "_annotated.png")
-            annotated_figure(result, paths["annotated"])
+            lux_figure(paths["annotated"], result["smoothed"], result["extent"], stored_plan(bpy.context.scene),
+                       f"Horizontal illuminance at {result['plane_height']:.2f} m ({result['samples']} spp, "
+                       f"{result['bounces']} bounces), whole floor {floor_words(floor, 'a')}")
     paths = {kind: planned[kind] for kind in paths}
     print(format_table(result["bays"], table[:-1]))
     lux = result["lux"]
-    floor = table[-1]
     print(json.dumps({"paths": paths, "plane_height": args.plane_height, "mean_lx": float(lux.mean()),
                       "floor_mean_lx": [floor["a_mean_value"], floor["a_mean_low"], floor["a_mean_high"]],
                       "floor_readable": [floor["a_share10_value"], floor["a_share10_low"], floor["a_share10_high"]],
                       "max_lx": float(result["smoothed"].max()), "seconds": round(result["seconds"], 2),
                       "shape": list(lux.shape)}))
     return 0
-
-
-def annotated_figure(result, path):
-    """The map with labelled isolux lines, bay grid and the reading thresholds (matplotlib, CLI only)."""
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import BoundaryNorm, ListedColormap
-
-    x0, x1, y0, y1 = result["extent"]
-    smooth = result["smoothed"]
-    levels = (0.0,) + ISOLUX + (max(float(smooth.max()), 101.0) * 1.01,)
-    cmap = ListedColormap(BAND_COLOURS / 255.0)
-    norm = BoundaryNorm(levels, cmap.N)
-    aspect = (y1 - y0) / (x1 - x0)
-    fig, ax = plt.subplots(figsize=(7.5, max(3.0, 6.0 * aspect) + 0.8), dpi=110)
-    im = ax.imshow(smooth, extent=(x0, x1, y0, y1), cmap=cmap, norm=norm, origin="upper", interpolation="nearest")
-    xs, ys = pixel_centres(smooth.shape, result["extent"])
-    contours = ax.contour(xs, ys, smooth, levels=ISOLUX, colors="k", linewidths=0.6)
-    ax.clabel(contours, fmt="%g lx", fontsize=6)
-    ax.set_xlabel("x across the naves (m)")
-    ax.set_ylabel("y from the qibla wall (m)")
-    ax.set_title(f"Horizontal illuminance at {result['plane_height']:.2f} m "
-                 f"({result['samples']} spp, {result['bounces']} bounces)", fontsize=9)
-    bar = fig.colorbar(im, ax=ax, ticks=ISOLUX, fraction=0.04)
-    bar.ax.set_title("lx", fontsize=8)
-    bar.ax.axhspan(*THRESHOLDS["reading_min_lx"], facecolor="none", hatch="///", edgecolor="k")
-    bar.ax.text(1.8, 15.0, "reading\nmin 10-20", transform=bar.ax.get_yaxis_transform(), fontsize=6, va="center")
-    bar.ax.text(1.8, 75.0, "comfortable\n50-100", transform=bar.ax.get_yaxis_transform(), fontsize=6, va="center")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)

@@ -118,8 +118,9 @@ def departed_results(root, nominal_fits, apparatus, progress=print):
             row = {"height_m": float(height), "extent_m": float(extent), "captured": measured is not None,
                    "description": relative_l2(predicted(description), truth),
                    # the nominal fit of a drawn vessel: none (the project fits only the study's captures)
-                   "nominal_fit": (relative_l2(model_maps.floor_map(nominal, fixture, fill, height, 0.0, extent, res)[0],
-                                               truth) if fixture in nominal.profiles else None),
+                   "nominal_fit": (relative_l2(model_maps.profile_set_floor_map(nominal, fixture, fill, height, 0.0,
+                                                                                extent, res)[0], truth)
+                                   if fixture in nominal.profiles else None),
                    "fitted": relative_l2(fit_map, truth),
                    "coverage": coverage(truth, predicted(_band_profile(fitted, "low")),
                                         predicted(_band_profile(fitted, "high")), extent)}
