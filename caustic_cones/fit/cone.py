@@ -84,7 +84,7 @@ class ConeFit:
         """a(theta) as a function, or None for a single apex."""
         if self.depth_knots is None:
             return None
-        if self.model in ("physical", "photo", "traced", "transport"):
+        if self.model in ("physical", "photo", "transport"):
             from ..lamp_profiles.raytrace import offset_depth_function
 
             return offset_depth_function(self.depth_theta, self.depth_knots, self.skew)
@@ -417,7 +417,7 @@ def extend_profile(fit, configuration, glass_ior, *, fixture, fill, height=None,
         low = np.r_[band[0], values]
         high = np.r_[band[1], values]
     provenance = dict(provenance or {})
-    if fit.depth_knots is not None and fit.model in ("physical", "photo", "traced", "transport"):
+    if fit.depth_knots is not None and fit.model in ("physical", "photo", "transport"):
         from ..lamp_profiles.raytrace import offset_depth_function
 
         provenance["apex_depth"] = {
