@@ -9,8 +9,9 @@ malformed arguments, and :class:`caustic_cones.core.errors.InputError` (or a
 ``ValueError``/``OSError`` raised while reading user data) does it for the rest.
 
 An interrupt (SIGINT, as Ctrl-C sends, or SIGTERM) ends every verb the same way: it is
-raised as :class:`caustic_cones.core.interrupts.Interrupted` wherever the verb is (except inside an import or while finished
-outputs are moved into place: :mod:`caustic_cones.core.interrupts`), so each output written through
+raised as :class:`caustic_cones.core.interrupts.Interrupted` wherever the verb is (except inside an import, while finished
+outputs are moved into place, or during a Blender render, which ends the process at once:
+:mod:`caustic_cones.core.interrupts`), so each output written through
 :mod:`caustic_cones.core.atomic` is left as it was before, and the command prints one
 line and exits with the shell's status for that signal (130, 143). SIGINT is handled even
 when the process was started with it ignored (a background job of a non-interactive
@@ -72,8 +73,7 @@ def main(argv=None):
     except BaseException as error:
         signum = _signal_behind(error)
         if signum is not None:
-            print(f"error: interrupted ({signal.Signals(signum).name}); the output in progress was not written, "
-                  f"outputs finished before it are kept", file=sys.stderr)
+            print(interrupts.message(signum), file=sys.stderr)
             return 128 + signum
         if isinstance(error, (InputError, ValueError, OSError)):
             print(f"error: {error}", file=sys.stderr)

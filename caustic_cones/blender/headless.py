@@ -1,5 +1,11 @@
-"""How a script, a verb, a bench or a test starts: a factory-fresh empty file, the add-on registered in it."""
+"""How a script, a verb, a bench or a test starts: a factory-fresh empty file, the add-on registered in it;
+and how it renders and saves so that a signal stops it."""
 import bpy
+
+from ..core import interrupts
+
+# Blender swallows an exception raised in Python it runs inside an operator: a signal waits until the call returns
+interrupts.defer_inside(type(bpy.ops.wm.read_factory_settings).__call__.__code__)
 
 
 def ensure_registered():
@@ -20,3 +26,19 @@ def fresh_file(register=False):
     if register:
         ensure_registered()
     return bpy.context.scene
+
+
+def render_still(scene, temporary_folder):
+    """Render ``scene`` to its ``render.filepath`` inside ``temporary_folder``. Blender swallows an interrupt
+    raised inside the render and runs no Python until it has ended, so a signal ends the process at once
+    (:func:`caustic_cones.core.interrupts.exits_at_once`), removing the folder and Blender's session
+    temporary folder, which its own exit would have removed."""
+    with interrupts.exits_at_once(temporary_folder, bpy.app.tempdir):
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+
+
+def save_file(path, **options):
+    """Save the open file as ``path``, a temporary name (``core.atomic.replacing_file``'s); a signal ends the
+    process at once as in :func:`render_still`, removing ``path`` and the ``PATH@`` Blender writes first."""
+    with interrupts.exits_at_once(path, path + "@", bpy.app.tempdir):
+        bpy.ops.wm.save_as_mainfile(filepath=path, **options)

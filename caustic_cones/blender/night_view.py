@@ -26,6 +26,7 @@ from bpy.props import BoolProperty, FloatProperty, PointerProperty, StringProper
 from ..core import mesopic, night_view
 from ..core.errors import InputError
 from ..core.exr import read_exr
+from .headless import render_still
 
 # The adaptation render: a log-average of noisy pixels is biased low, E[ln X] ~ ln mu - var/(2 mu^2),
 # and many lights make each Cycles pixel noisy: at 96 px and 4 spp the full hall's L_wa came out
@@ -65,7 +66,7 @@ def measure_adaptation(scene):
         scene.cycles.use_denoising = False
         view.view_transform, view.look, view.exposure, view.gamma = "Standard", "None", 0.0, 1.0
         render.filepath = path
-        bpy.ops.render.render(write_still=True, scene=scene.name)
+        render_still(scene, folder)
         pixels = read_exr(path)
     finally:
         render.engine, render.resolution_x, render.resolution_y = saved["engine"], saved["x"], saved["y"]

@@ -7,14 +7,25 @@ main thread at the next Python instruction, so every output written through
 * the initialisation of a binary extension (an import): nanobind, under Mitsuba and Dr.Jit, cannot
   pass a Python exception out of a module's initialisation and aborts the process (SIGABRT, no
   message). Inside an import the signal is delivered again 50 ms later, until the import is done.
+* Python that C code runs and whose exceptions it swallows: Blender prints an exception raised in a
+  Python callback inside an operator (a factory reset runs the add-ons' ``register``, startup code
+  and update handlers) and goes on, so the verb would finish and exit 0. Below a frame of a
+  function given to :func:`defer_inside` (``blender.headless`` gives ``bpy.ops``' call) the signal
+  is delivered again 50 ms later, as inside an import.
 * a block in :func:`held` (moving a finished set of outputs into place): the signal is raised when
   the block has ended, so an interrupt leaves the previous outputs or the complete new ones.
+* a block in :func:`exits_at_once` (a Blender render): Blender runs no Python in the main thread
+  until the render has ended (minutes), and prints and swallows an exception raised in a Python
+  callback inside it. The signal's byte on Python's wakeup file descriptor wakes a watcher thread
+  instead (Blender's render runs with the GIL released), which removes the block's temporary files,
+  prints the interrupt line and ends the process with the signal's status at once.
 
 Signal masks cannot do this: Python runs a handler in the main thread whichever thread the kernel
 delivers the signal to, and libraries start threads (OpenBLAS, Mitsuba) whose masks are their own.
 """
 import contextlib
 import os
+import shutil
 import signal
 import threading
 
@@ -24,6 +35,8 @@ REDELIVERY_SECONDS = 0.05
 received = []      # every signal that arrived, in order (the CLI reads the last)
 _held = []
 _hold_depth = 0
+_deferring = set()
+STOP_WATCHING = b"\0"     # no signal has number 0: the watcher's cue that the block has ended
 
 
 class Interrupted(KeyboardInterrupt):
@@ -42,17 +55,38 @@ def _in_import(frame):
     return False
 
 
+def defer_inside(code):
+    """Deliver a signal again later while Python code runs below a frame of ``code`` (a code object: a function
+    that calls C code which runs Python callbacks and swallows their exceptions)."""
+    _deferring.add(code)
+
+
+def _below_deferring_call(frame):
+    frame = frame.f_back if frame is not None else None
+    while frame is not None:
+        if frame.f_code in _deferring:
+            return True
+        frame = frame.f_back
+    return False
+
+
 def handler(signum, frame):
     received.append(signum)
     if _hold_depth:
         _held.append(signum)
         return
-    if _in_import(frame):
+    if _in_import(frame) or _below_deferring_call(frame):
         timer = threading.Timer(REDELIVERY_SECONDS, os.kill, (os.getpid(), signum))
         timer.daemon = True
         timer.start()
         return
     raise Interrupted(signum)
+
+
+def message(signum):
+    """The one line an interrupted command prints."""
+    return (f"error: interrupted ({signal.Signals(signum).name}); the output in progress was not written, "
+            f"outputs finished before it are kept")
 
 
 def install():
@@ -81,3 +115,56 @@ def held():
         signum = _held[-1]
         _held.clear()
         raise Interrupted(signum)
+
+
+def _remove(paths):
+    for path in paths:
+        for _ in range(3):      # the abandoned render may still be creating a file in the folder
+            if os.path.isdir(path):
+                shutil.rmtree(path, ignore_errors=True)
+            elif os.path.lexists(path):
+                with contextlib.suppress(FileNotFoundError):
+                    os.remove(path)
+
+
+def _watch(wakeup, watching, temporaries):
+    while True:
+        for signum in os.read(wakeup, 64):
+            if signum == STOP_WATCHING[0]:
+                return
+            if signum in SIGNALS:
+                with watching["lock"]:
+                    if not watching["active"]:
+                        return        # the block has ended: the main thread raises the held signal
+                    _remove(temporaries)
+                    os.write(2, (message(signum) + "\n").encode())
+                    os._exit(128 + signum)
+
+
+@contextlib.contextmanager
+def exits_at_once(*temporaries):
+    """Run a block that Python cannot interrupt (a Blender render); a signal during it removes
+    ``temporaries`` (files or folders the block writes into), prints :func:`message` on descriptor 2
+    and ends the process with status 128 + signum within milliseconds. Nothing outside
+    ``temporaries`` may be half-written while the block runs. Without the CLI's handlers (Blender's
+    own interface, a library caller) the block just runs."""
+    if signal.getsignal(signal.SIGINT) is not handler or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    wakeup, wake = os.pipe()
+    os.set_blocking(wake, False)
+    watching = {"lock": threading.Lock(), "active": True}
+    watcher = threading.Thread(target=_watch, args=(wakeup, watching, temporaries), daemon=True)
+    previous = signal.set_wakeup_fd(wake, warn_on_full_buffer=False)
+    watcher.start()
+    try:
+        with held():        # the handler must not raise inside one of Blender's Python callbacks
+            yield
+    finally:
+        with watching["lock"]:
+            watching["active"] = False
+        signal.set_wakeup_fd(previous)
+        os.write(wake, STOP_WATCHING)
+        watcher.join()
+        os.close(wakeup)
+        os.close(wake)

@@ -1,4 +1,5 @@
-"""core.interrupts and core.atomic.staged_files: a signal never lands where it would half-write or crash.
+"""core.interrupts and core.atomic.staged_files: a signal never lands where it would half-write or crash, and
+ends a block Python cannot interrupt (a render) at once.
 
 Each test installs the CLI's handlers in this process and sends itself the signal, so the moment
 is exact (the kill tests of the verbs, in tests/bad_input/test_kills.py, cannot choose it so finely).
@@ -111,3 +112,45 @@ def test_a_signal_while_the_files_are_moved_leaves_the_complete_new_set(handlers
     assert len(moved) == 3
     assert _files(final)["round-none.json"] == _files(final)["measured/a.exr"] == "new"
     assert sorted(os.listdir(tmp_path)) == ["fits"]
+
+
+AT_ONCE = """
+import os, sys, time
+from caustic_cones.core import interrupts
+interrupts.install()
+folder, stray = sys.argv[1], sys.argv[2]
+os.makedirs(os.path.join(folder, "deep"))
+open(os.path.join(folder, "deep", "half.exr"), "w").close()
+open(stray, "w").close()
+with interrupts.exits_at_once(folder, stray):
+    print("blocked", flush=True)
+    time.sleep(30)       # stands for a render: the main thread in C code, the GIL released
+print("the block ran to its end", flush=True)
+"""
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_during_an_exits_at_once_block_ends_the_process_at_once_without_its_temporaries(tmp_path, signum):
+    import subprocess
+
+    folder, stray = tmp_path / "render", tmp_path / "file.blend@"
+    process = subprocess.Popen([sys.executable, "-c", AT_ONCE, str(folder), str(stray)], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    assert process.stdout.readline() == "blocked\n"
+    sent = time.monotonic()
+    process.send_signal(signum)
+    out, err = process.communicate(timeout=20)
+    assert time.monotonic() - sent < 2.0
+    assert process.returncode == 128 + signum, err
+    assert err == interrupts.message(signum) + "\n" and out == ""
+    assert sorted(os.listdir(tmp_path)) == []
+
+
+def test_an_exits_at_once_block_without_a_signal_runs_and_leaves_the_wakeup_descriptor_as_it_was(handlers, tmp_path):
+    before = signal.set_wakeup_fd(-1)
+    signal.set_wakeup_fd(before)
+    with interrupts.exits_at_once(str(tmp_path)):
+        (tmp_path / "kept").write_text("written inside the block")
+    assert (tmp_path / "kept").read_text() == "written inside the block"
+    assert signal.set_wakeup_fd(before) == before
+

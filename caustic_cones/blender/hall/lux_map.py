@@ -38,7 +38,6 @@ import time
 
 import numpy as np
 
-from ...core import interrupts
 from ...core.colour import luminance
 from ...core.errors import InputError
 from ...core.units import LUMENS_PER_WATT
@@ -106,23 +105,20 @@ def _render_groups(scene, names):
 
     Y = 0.2126 R + 0.7152 G + 0.0722 B of the group's pass (``core.colour.luminance``), so a lamp's
     colour (luminance 1) leaves its direct light's lux as a white lamp's."""
-    import bpy
+    from ..headless import render_still
 
     oiio = _oiio()
     folder = tempfile.mkdtemp(prefix="caustic-cones-lux-")
     path = os.path.join(folder, "lux.exr")
     scene.render.filepath = path
     started = time.perf_counter()
-    # Blender prints and swallows an interrupt raised inside the render engine and returns a finished
-    # render: hold the signal until the render returns and raise it here (as measure.floor_render does)
-    with interrupts.held():
-        bpy.ops.render.render(write_still=True, scene=scene.name)
-    seconds = time.perf_counter() - started
     layer = scene.view_layers[0].name
     wanted = {f"{layer}.Combined_{name}.{channel}": (name, index)
               for name in names for index, channel in enumerate("RGB")}
     found = {}
     try:
+        render_still(scene, folder)
+        seconds = time.perf_counter() - started
         image = oiio.ImageInput.open(path)
         if image is None:
             raise OSError(f"lux map: cannot read the render ({oiio.geterror().strip()})")

@@ -24,7 +24,6 @@ import time
 
 import numpy as np
 
-from ...core import interrupts
 from ...core.colour import luminance
 from ...core.exr import read_exr
 
@@ -127,17 +126,14 @@ def render_to_array(scene):
 
 def render_rgb(scene):
     """Render ``scene`` to a temporary EXR; (its linear R, G, B as float64 (H, W, 3), seconds)."""
-    import bpy
+    from ..headless import render_still
+
     folder = tempfile.mkdtemp(prefix="caustic-cones-floor-")
     path = os.path.join(folder, "floor.exr")
     try:
         scene.render.filepath = path
         start = time.perf_counter()
-        # An interrupt raised inside the render engine's Python callback is printed and swallowed by
-        # Blender, which then returns a finished render (lux-map wrote its maps and exited 0): the
-        # signal is held until the render returns and raised here instead.
-        with interrupts.held():
-            bpy.ops.render.render(write_still=True, scene=scene.name)
+        render_still(scene, folder)
         seconds = time.perf_counter() - start
         image = read_exr(path)
     finally:

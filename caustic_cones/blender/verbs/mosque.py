@@ -57,10 +57,10 @@ def run(args):
     plan = plan_for_section(args.section, naves=args.naves, bays=args.bays, first_bay=args.first_bay,
                             total_bays=args.total_bays, roof_height=args.roof_height,
                             qibla_azimuth_deg=args.qibla_azimuth)
-    import bpy
+    import bpy  # noqa: F401  (loads bmesh and mathutils, which hall.build imports)
 
     from ..hall.build import build_mosque
-    from ..headless import fresh_file
+    from ..headless import fresh_file, save_file
 
     scene = fresh_file(register=True)
     step("building the hall")
@@ -85,6 +85,6 @@ def run(args):
     step(f"saving {args.out}")
     # Blender prints "Info: Saved as ..." on stdout, where the one JSON line goes
     with replacing_file(args.out) as temporary, stdout_to_stderr():
-        bpy.ops.wm.save_as_mainfile(filepath=temporary, compress=True)
+        save_file(temporary, compress=True)
     print(json.dumps(report))
     return 0
