@@ -19,10 +19,22 @@ choice into the render's metadata (Blender's stamp Note field, PNG/EXR metadata,
 burnt into the image) and one line ``night view ...`` to stdout.
 ``--display-white`` is the display's white in cd/m^2 (default 100).
 
-``--frames`` takes a farm chunk: "5", "1-10", "1-10,20,30-32". One progress line per
-frame goes to stdout, ``frame F (i/n) S s -> PATH``, flushed at once so a farm
-manager (Flamenco, Deadline) can follow it. Bad arguments print one line and exit
-with status 2; a frame that fails to render exits with status 1.
+``--frames`` takes a farm chunk: "5", "1-10", "1-10,20,30-32" (at most MAX_FRAMES frames, numbers
+in Blender's FRAME_RANGE). One progress line per frame goes to stdout, ``frame F (i/n) S s -> PATH``,
+flushed at once so a farm manager (Flamenco, Deadline) can follow it.
+
+A chunk lands all at once: its frames are rendered into a private folder inside ``--out``
+(``tempfile.mkdtemp``), each read back and checked complete (a full disk or a file size limit
+leaves a truncated image while Blender reports the render finished), and moved over the
+previous ones (``os.replace``) only when every frame of the chunk is there, so ``--out`` holds
+the previous frames or all of this run's, never a truncated frame or a mix. SIGINT and SIGTERM
+end the run within milliseconds whatever Blender is doing (a thread woken by the signal's byte
+on Python's wakeup descriptor removes the private folder and ends the process: Blender runs no
+Python while it renders and swallows an exception raised in its callbacks), with the shell's
+status, 130 or 143; while the finished frames are moved in, the signal waits for the move.
+
+Bad arguments and unreadable files print one line and exit with status 2; a frame that fails
+to render or to be written exits with status 1.
 
 The script needs nothing but Blender: the scenes this project saves carry their
 Caustic Cone lights baked into plain Blender data (node trees, spot lights), so the
@@ -32,8 +44,14 @@ import argparse
 import math
 import os
 import re
+import shutil
+import signal
+import struct
 import sys
+import tempfile
+import threading
 import time
+import zlib
 
 LUMENS_PER_WATT = 683.0
 NIGHT_MEASURE_WIDTH, NIGHT_MEASURE_SAMPLES = 48, 256     # as caustic_cones.blender.night_view (why: there)
@@ -46,10 +64,27 @@ MES2_A, MES2_B = 0.7670, 0.3334
 ROD_TINT_PUBLISHED = (1.05, 0.97, 1.27)
 ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE", "workbench": "BLENDER_WORKBENCH"}
 FORMATS = {"png": "PNG", "exr": "OPEN_EXR", "jpeg": "JPEG"}
+EXTENSIONS = {"png": ".png", "exr": ".exr", "jpeg": ".jpg"}
+SAMPLES_RANGE = (1, 1 << 20)
+THREADS_RANGE = (0, 1024)           # Blender's BLENDER_MAX_THREADS
+FRAME_RANGE = (-1048574, 1048574)   # Blender's MINAFRAME, MAXFRAME
+MAX_FRAMES = 10000                  # per run: a farm chunk, not a film
+MAX_PREFIX_BYTES = 200              # with _FRAME.ext inside a file name's 255 bytes
+# A .blend starts with "BLENDER" (uncompressed), or is a zstd (Blender 3.0+) or gzip (older) stream.
+BLEND_MAGIC = (b"BLENDER", b"\x28\xb5\x2f\xfd", b"\x1f\x8b")
+STAGE_PREFIX = ".tmp-render-"
+UNCHANGED = "no frame of this run was written, --out holds what it held before"
 
 
 class ArgumentError(Exception):
     pass
+
+
+def integer(text):
+    """argparse's int, with a short message for a number of any length."""
+    if not re.fullmatch(r"\s*[-+]?\d{1,20}\s*", text):
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text[:40]!r}{'...' if len(text) > 40 else ''}")
+    return int(text)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -58,25 +93,63 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_frames(text):
-    """'1-3,7' -> [1, 2, 3, 7] (sorted, unique); ArgumentError on anything else."""
-    frames = set()
+    """'1-3,7' -> [1, 2, 3, 7] (sorted, unique); ArgumentError on anything else, and on frames outside
+    FRAME_RANGE or more than MAX_FRAMES of them (checked before the list is made)."""
+    ranges = []
     for part in str(text).split(","):
-        match = re.fullmatch(r"\s*(-?\d+)\s*(?:-\s*(-?\d+)\s*)?", part)
+        match = re.fullmatch(r"\s*(-?\d{1,20})\s*(?:-\s*(-?\d{1,20})\s*)?", part)
         if match is None:
-            raise ArgumentError(f"--frames: expected N, A-B or a comma list of them, got {text!r}")
+            raise ArgumentError(f"--frames: expected N, A-B or a comma list of them, got {text[:80]!r}")
         first = int(match.group(1))
         last = int(match.group(2)) if match.group(2) is not None else first
         if last < first:
             raise ArgumentError(f"--frames: range {part.strip()!r} ends before it starts")
-        frames.update(range(first, last + 1))
-    return sorted(frames)
+        for frame in (first, last):
+            if not FRAME_RANGE[0] <= frame <= FRAME_RANGE[1]:
+                raise ArgumentError(f"--frames: frame {frame} is outside Blender's range {FRAME_RANGE[0]}..{FRAME_RANGE[1]}")
+        ranges.append((first, last))
+    count = sum(last - first + 1 for first, last in ranges)
+    if count > MAX_FRAMES:
+        raise ArgumentError(f"--frames: {count} frames asked for, at most {MAX_FRAMES} in one run (split the chunk)")
+    return sorted({frame for first, last in ranges for frame in range(first, last + 1)})
+
+
+def check_prefix(prefix):
+    """A file name prefix, not a path: nothing may be written outside --out."""
+    separators = {"/", "\\", os.sep, os.altsep} - {None}
+    if (not prefix or prefix in (".", "..") or "\0" in prefix or any(c in prefix for c in separators)
+            or os.path.isabs(prefix)):
+        raise ArgumentError(f"--prefix: {prefix[:80]!r} is not a plain file name (no folder, no path separator)")
+    if len(prefix.encode("utf-8", "surrogateescape")) > MAX_PREFIX_BYTES:
+        raise ArgumentError(f"--prefix: longer than {MAX_PREFIX_BYTES} bytes")
+    return prefix
+
+
+def check_blend(path):
+    """Refuse, naming the file, what Blender would fail to open (with a traceback) or open wrongly."""
+    if not path.endswith(".blend"):
+        raise ArgumentError(f"blend: {path!r} is not a .blend file name")
+    try:
+        with open(path, "rb") as stream:
+            head = stream.read(8)
+    except FileNotFoundError:
+        raise ArgumentError(f"blend: no such .blend file {path!r}") from None
+    except IsADirectoryError:
+        raise ArgumentError(f"blend: {path!r} is a folder, not a .blend file") from None
+    except OSError as error:
+        raise ArgumentError(f"blend: cannot read {path!r} ({error.strerror or error})") from None
+    if not head:
+        raise ArgumentError(f"blend: {path!r} is empty")
+    if not head.startswith(BLEND_MAGIC):
+        raise ArgumentError(f"blend: {path!r} is not a Blender file (it does not start with BLENDER or a "
+                            f"compressed stream)")
 
 
 def parse_resolution(text):
     try:
-        width, height = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise ArgumentError(f"--resolution: expected WxH, got {text!r}") from None
+        width, height = (int(v) for v in re.fullmatch(r"\s*(\d{1,9})\s*[xX]\s*(\d{1,9})\s*", text).groups())
+    except AttributeError:
+        raise ArgumentError(f"--resolution: expected WxH, got {text[:40]!r}") from None
     if width < 1 or height < 1 or width > 16384 or height > 16384:
         raise ArgumentError(f"--resolution: {text!r} out of 1..16384")
     return width, height
@@ -87,15 +160,21 @@ def build_parser(need_blend):
     if need_blend:
         parser.add_argument("blend", help="the .blend file to render")
     parser.add_argument("--engine", default="cycles", help="cycles | eevee | workbench (default cycles)")
-    parser.add_argument("--samples", type=int, default=None, help="samples per pixel (default: the file's)")
-    parser.add_argument("--frames", default=None, help="frames to render: N, A-B, comma list (default: the current frame)")
-    parser.add_argument("--out", default="renders/", help="output folder (default renders/)")
+    parser.add_argument("--samples", type=integer, default=None,
+                        help=f"samples per pixel, {SAMPLES_RANGE[0]}..{SAMPLES_RANGE[1]} (default: the file's)")
+    parser.add_argument("--frames", default=None,
+                        help=f"frames to render: N, A-B, comma list; at most {MAX_FRAMES}, numbers in "
+                             f"{FRAME_RANGE[0]}..{FRAME_RANGE[1]} (default: the current frame)")
+    parser.add_argument("--out", default="renders/",
+                        help="output folder (default renders/); a run's frames land in it together")
     parser.add_argument("--resolution", default=None, help="WxH (default: the file's)")
-    parser.add_argument("--percent", type=int, default=None, help="resolution percentage 1..100")
+    parser.add_argument("--percent", type=integer, default=None, help="resolution percentage 1..100")
     parser.add_argument("--camera", default=None, help="camera object name (default: the scene's)")
     parser.add_argument("--format", default="png", help="png | exr | jpeg (default png)")
-    parser.add_argument("--threads", type=int, default=0, help="render threads, 0 = all cores")
-    parser.add_argument("--prefix", default=None, help="file name prefix (default: the .blend's name)")
+    parser.add_argument("--threads", type=integer, default=0,
+                        help=f"render threads, {THREADS_RANGE[0]}..{THREADS_RANGE[1]}, 0 = all cores")
+    parser.add_argument("--prefix", default=None,
+                        help="file name prefix, a plain name without folders (default: the .blend's name)")
     parser.add_argument("--night-view", action="store_true",
                         help="exposure for a night-adapted eye from the view's measured luminance (Ward 1994)")
     parser.add_argument("--no-rods", action="store_true",
@@ -111,19 +190,34 @@ def parse(argv, need_blend):
         raise ArgumentError(f"--engine: expected one of {', '.join(ENGINES)}, got {args.engine!r}")
     if args.format not in FORMATS:
         raise ArgumentError(f"--format: expected one of {', '.join(FORMATS)}, got {args.format!r}")
-    if args.samples is not None and not 1 <= args.samples <= 1 << 20:
-        raise ArgumentError(f"--samples: must be >= 1, got {args.samples}")
+    if args.samples is not None and not SAMPLES_RANGE[0] <= args.samples <= SAMPLES_RANGE[1]:
+        raise ArgumentError(f"--samples: {args.samples} is outside the allowed range {SAMPLES_RANGE[0]}..{SAMPLES_RANGE[1]}")
     if args.percent is not None and not 1 <= args.percent <= 100:
         raise ArgumentError(f"--percent: must be in 1..100, got {args.percent}")
     if not (args.display_white == args.display_white and 1.0 <= args.display_white <= 10000.0):
         raise ArgumentError(f"--display-white: must be in 1..10000 cd/m^2, got {args.display_white}")
-    if args.threads < 0:
-        raise ArgumentError(f"--threads: must be >= 0, got {args.threads}")
+    if not THREADS_RANGE[0] <= args.threads <= THREADS_RANGE[1]:
+        raise ArgumentError(f"--threads: {args.threads} is outside the allowed range "
+                            f"{THREADS_RANGE[0]}..{THREADS_RANGE[1]} (0 = all cores)")
     args.frames = parse_frames(args.frames) if args.frames is not None else None
     args.resolution = parse_resolution(args.resolution) if args.resolution else None
-    if need_blend and not (args.blend.endswith(".blend") and os.path.isfile(args.blend)):
-        raise ArgumentError(f"blend: no such .blend file {args.blend!r}")
+    if args.prefix is not None:
+        check_prefix(args.prefix)
+    if need_blend:
+        check_blend(args.blend)
     return args
+
+
+def check_out(out):
+    """The absolute path of the output folder, made if missing; ArgumentError naming it and the cause."""
+    path = os.path.abspath(out)
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ArgumentError(f"--out: {out!r} exists and is not a folder")
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as error:
+        raise ArgumentError(f"--out: cannot make the folder {out!r} ({error.strerror or error})") from None
+    return path
 
 
 def configure(scene, args):
@@ -235,10 +329,9 @@ def night_note(photopic, scotopic, display_white, rods=True):
             f"display white {display_white:g} cd/m2, exposure {ev:+.2f} EV")
 
 
-def measure_adaptation(scene):
-    """Log-average photopic and scotopic luminance (cd/m^2) of a small linear Cycles render of the camera's view."""
-    import tempfile
-
+def measure_adaptation(scene, folder):
+    """Log-average photopic and scotopic luminance (cd/m^2) of a small linear Cycles render of the camera's view,
+    rendered into ``folder`` (the run's private folder)."""
     import bpy
     import numpy as np
 
@@ -247,8 +340,7 @@ def measure_adaptation(scene):
              render.image_settings.file_format, render.image_settings.color_depth, scene.cycles.samples,
              scene.cycles.use_denoising, view.view_transform, view.look, view.exposure, view.gamma,
              render.use_compositing, render.use_file_extension)
-    folder = tempfile.mkdtemp(prefix="render-adaptation-")
-    path = os.path.join(folder, "view.exr")
+    path = os.path.join(folder, "night-view-measure.exr")
     try:
         aspect = render.resolution_y / max(render.resolution_x, 1)
         render.engine = "CYCLES"
@@ -261,6 +353,7 @@ def measure_adaptation(scene):
         render.use_compositing, render.use_file_extension = False, False
         render.filepath = path
         bpy.ops.render.render(write_still=True)
+        check_written(path, "exr", "the night view's measuring render")
         image = bpy.data.images.load(path)
         pixels = np.array(image.pixels[:], dtype=np.float64).reshape(-1, image.channels)
         bpy.data.images.remove(image)
@@ -271,7 +364,6 @@ def measure_adaptation(scene):
          render.use_compositing, render.use_file_extension) = saved
         if os.path.exists(path):
             os.remove(path)
-        os.rmdir(folder)
     luminance = LUMENS_PER_WATT * (0.2126 * pixels[:, 0] + 0.7152 * pixels[:, 1] + 0.0722 * pixels[:, 2])
     luminance = np.where(np.isfinite(luminance), np.maximum(luminance, 0.0), 0.0)
     rgb = np.maximum(np.where(np.isfinite(pixels[:, :3]), pixels[:, :3], 0.0), 0.0)
@@ -281,11 +373,12 @@ def measure_adaptation(scene):
     return float(np.exp(np.mean(np.log(1e-4 + luminance)))), float(np.exp(np.mean(np.log(1e-4 + scotopic))))
 
 
-def apply_night_view(scene, display_white, rods=True):
-    """Measure, set exposure, the mesopic compositing (``rods``) and metadata; returns the metadata line."""
+def apply_night_view(scene, display_white, folder, rods=True):
+    """Measure (in ``folder``), set exposure, the mesopic compositing (``rods``) and metadata; returns the
+    metadata line."""
     import bpy
 
-    photopic, scotopic = measure_adaptation(scene)
+    photopic, scotopic = measure_adaptation(scene, folder)
     scene.view_settings.view_transform, scene.view_settings.look = "Standard", "None"
     scene.view_settings.exposure = ward_exposure_ev(photopic, display_white)
     if rods:
@@ -308,24 +401,244 @@ def _has_gpu():
         return False
 
 
-def render_frames(scene, args, prefix):
+class RenderError(Exception):
+    """A frame that did not render or was not written whole (exit status 1)."""
+
+
+# --- is a written image whole? (Blender reports a render finished when the disk was full) -----------------------
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+EXR_MAGIC = b"\x76\x2f\x31\x01"
+EXR_TILED_DEEP_OR_MULTIPART = 0x200 | 0x800 | 0x1000      # bits of the version word
+EXR_LINES_PER_BLOCK = {0: 1, 1: 1, 2: 1, 3: 16, 4: 32, 5: 16, 6: 32, 7: 32, 8: 32, 9: 256}   # by compression
+EXR_HEADER_LIMIT = 1 << 20
+
+
+def png_problem(data):
+    """Why ``data`` is not a whole PNG (every chunk's CRC, the IEND chunk at the end), or None."""
+    if not data.startswith(PNG_SIGNATURE):
+        return "no PNG signature"
+    at = len(PNG_SIGNATURE)
+    while at + 12 <= len(data):
+        length, kind = struct.unpack(">I4s", data[at:at + 8])
+        end = at + 12 + length
+        if end > len(data):
+            return f"cut inside its {kind.decode('latin-1')} chunk"
+        if zlib.crc32(data[at + 4:end - 4]) != struct.unpack(">I", data[end - 4:end])[0]:
+            return f"its {kind.decode('latin-1')} chunk fails its CRC"
+        if kind == b"IEND":
+            return None if end == len(data) else "bytes after its IEND chunk"
+        at = end
+    return "cut before its IEND chunk"
+
+
+def jpeg_problem(data):
+    if not data.startswith(b"\xff\xd8"):
+        return "no JPEG start-of-image marker"
+    return None if data.endswith(b"\xff\xd9") else "cut before its end-of-image marker"
+
+
+def exr_problem(stream, size):
+    """Why the single-part scanline OpenEXR in ``stream`` (``size`` bytes) is not whole (its header, its offset
+    table, its last block), or None; a layout Blender's single-layer EXR does not have is not checked."""
+    head = stream.read(min(size, EXR_HEADER_LIMIT))
+    if not head.startswith(EXR_MAGIC):
+        return "no OpenEXR magic number"
+    if len(head) < 8:
+        return "cut inside its header"
+    if int.from_bytes(head[4:8], "little") & EXR_TILED_DEEP_OR_MULTIPART:
+        return None
+    at, attributes = 8, {}
+    while True:
+        name_end = head.find(b"\0", at)
+        if name_end < 0:
+            return "cut inside its header"
+        if name_end == at:
+            break
+        type_end = head.find(b"\0", name_end + 1)
+        if type_end < 0 or type_end + 5 > len(head):
+            return "cut inside its header"
+        length = int.from_bytes(head[type_end + 1:type_end + 5], "little")
+        value_end = type_end + 5 + length
+        if value_end > len(head):
+            return "cut inside its header"
+        attributes[head[at:name_end]] = head[type_end + 5:value_end]
+        at = value_end
+    compression, window = attributes.get(b"compression", b""), attributes.get(b"dataWindow", b"")
+    if len(compression) != 1 or len(window) != 16:
+        return "no compression or data window in its header"
+    lines = EXR_LINES_PER_BLOCK.get(compression[0])
+    if lines is None:
+        return None
+    _, y_min, _, y_max = struct.unpack("<4i", window)
+    blocks = -(-(y_max - y_min + 1) // lines)
+    stream.seek(at + 1)
+    table = stream.read(8 * blocks)
+    if len(table) < 8 * blocks:
+        return "cut inside its offset table"
+    offsets = struct.unpack(f"<{blocks}Q", table)
+    last = max(offsets)
+    if min(offsets) < at + 1 + 8 * blocks or last + 8 > size:
+        return "its offset table points past its end (cut, or never filled in)"
+    stream.seek(last + 4)
+    length = int.from_bytes(stream.read(4), "little")
+    return None if last + 8 + length <= size else "cut inside its last block"
+
+
+def image_problem(path, file_format):
+    """Why the image at ``path`` is not whole, or None."""
+    size = os.path.getsize(path)
+    if size == 0:
+        return "empty"
+    with open(path, "rb") as stream:
+        if file_format == "exr":
+            return exr_problem(stream, size)
+        data = stream.read()
+    return png_problem(data) if file_format == "png" else jpeg_problem(data)
+
+
+def check_written(path, file_format, what):
+    """RenderError naming ``what`` unless ``path`` holds a whole image."""
+    if not os.path.isfile(path):
+        raise RenderError(f"{what} was not written; {UNCHANGED}")
+    try:
+        problem = image_problem(path, file_format)
+    except OSError as error:
+        raise RenderError(f"{what}: cannot read it back ({error.strerror or error})") from None
+    if problem is not None:
+        raise RenderError(f"{what} was written incomplete ({problem}), a full disk or a file size limit?; {UNCHANGED}")
+
+
+# --- signals: the run ends at once, with nothing of its own left behind ------------------------------------------
+
+class Stop:
+    """SIGINT and SIGTERM end the run from a thread, within milliseconds whatever the main thread is in (a
+    render holds no Python lock but runs no Python either; an exception raised in one of Blender's Python
+    callbacks would be printed and swallowed): Python writes the signal's number on the wakeup socket, the
+    thread removes the run's private folder and Blender's session folder (its normal exit removes that) and
+    ends the process with status 128 + signum. The main thread holds ``lock`` while it makes the private
+    folder and while it moves the finished frames into place, so a signal then waits for it."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.stage = None
+        self.blender_temp = None
+        self.published = False
+
+    def start(self):
+        import socket
+
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, lambda signum, frame: None)    # a Python handler, so Python wakes the thread
+        if hasattr(signal, "SIGXFSZ"):
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)        # past a file size limit the write fails, not the run
+        self.stderr = os.dup(2)         # the run's stderr, whatever a render has made of descriptor 2
+        self.wakeup, wake = socket.socketpair()                  # (a socket: what Windows takes too)
+        wake.setblocking(False)
+        self._wake = wake
+        signal.set_wakeup_fd(wake.fileno(), warn_on_full_buffer=False)
+        threading.Thread(target=self._watch, daemon=True).start()
+
+    def _watch(self):
+        while True:
+            for signum in self.wakeup.recv(64):
+                if signum in (signal.SIGINT, signal.SIGTERM):
+                    self._end(signum)
+
+    def _end(self, signum):
+        with self.lock:
+            for folder in (self.stage, self.blender_temp):
+                if folder:
+                    shutil.rmtree(folder, ignore_errors=True)
+            outcome = "after this run's frames were moved into --out" if self.published else UNCHANGED
+            os.write(self.stderr, f"error: interrupted ({signal.Signals(signum).name}); {outcome}\n".encode())
+            os._exit(128 + signum)
+
+
+def render_frames(scene, args, prefix, stage):
+    """Render every frame into ``stage``, each checked whole; returns their file names."""
     import bpy
 
     frames = args.frames if args.frames is not None else [scene.frame_current]
-    os.makedirs(args.out, exist_ok=True)
-    extension = {"png": ".png", "exr": ".exr", "jpeg": ".jpg"}[args.format]
+    out = os.path.abspath(args.out)
+    names = []
     for index, frame in enumerate(frames, 1):
         started = time.perf_counter()
         scene.frame_set(frame)
-        path = os.path.join(os.path.abspath(args.out), f"{prefix}_{frame:04d}{extension}")
+        name = f"{prefix}_{frame:04d}{EXTENSIONS[args.format]}"
+        path = os.path.join(stage, name)
         scene.render.filepath = path
         scene.render.use_file_extension = False
-        result = bpy.ops.render.render(write_still=True)
-        if "FINISHED" not in result or not os.path.isfile(path):
-            print(f"error: frame {frame} did not render ({result})", file=sys.stderr, flush=True)
-            return 1
-        print(f"frame {frame} ({index}/{len(frames)}) {time.perf_counter() - started:.2f} s -> {path}", flush=True)
-    return 0
+        with kept_apart(2) as printed:
+            try:
+                result = bpy.ops.render.render(write_still=True)
+            except RuntimeError as error:      # (a JPEG that cannot be written whole: Blender raises)
+                result = blender_reason(error)
+        if "FINISHED" not in result:
+            raise RenderError(f"frame {frame} did not render or was not written ({result}); {UNCHANGED}")
+        printed.release()
+        check_written(path, args.format, f"frame {frame}")
+        names.append(name)
+        print(f"frame {frame} ({index}/{len(frames)}) {time.perf_counter() - started:.2f} s -> "
+              f"{os.path.join(out, name)}", flush=True)
+    return names
+
+
+def publish(stop, names, stage, out):
+    """Move the finished frames from ``stage`` into ``out`` together (a signal waits until they all are)."""
+    folders = [name for name in names if os.path.isdir(os.path.join(out, name))]
+    if folders:
+        raise RenderError(f"--out: {os.path.join(out, folders[0])} is a folder; {UNCHANGED}")
+    with stop.lock:
+        for name in names:
+            os.replace(os.path.join(stage, name), os.path.join(out, name))
+        stop.published = True
+
+
+class kept_apart:
+    """Collect what C code writes on descriptors ``fds`` inside the block (Blender's own lines about an error,
+    which would stand beside the run's one ``error:`` line); ``release()`` writes it out where it was going."""
+
+    def __init__(self, *fds):
+        self.fds = fds
+
+    def __enter__(self):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        self.sinks = [tempfile.TemporaryFile() for _ in self.fds]
+        self.saved = [os.dup(fd) for fd in self.fds]
+        for fd, sink in zip(self.fds, self.sinks):
+            os.dup2(sink.fileno(), fd)
+        return self
+
+    def __exit__(self, *exc):
+        for fd, copy in zip(self.fds, self.saved):
+            os.dup2(copy, fd)
+            os.close(copy)
+
+    def release(self):
+        for fd, sink in zip(self.fds, self.sinks):
+            sink.seek(0)
+            os.write(fd, sink.read())
+            sink.close()
+
+
+def blender_reason(error):
+    """The reason in a RuntimeError of ``bpy.ops`` ("Error: ..." lines), on one line."""
+    return " ".join(str(error).replace("Error: ", "").split())
+
+
+def open_blend(bpy, path):
+    """Open ``path``; ArgumentError with Blender's reason (its own lines about it kept out of the one error line)."""
+    with kept_apart(1, 2) as printed:
+        try:
+            bpy.ops.wm.open_mainfile(filepath=os.path.abspath(path))
+            failure = None
+        except RuntimeError as error:
+            failure = blender_reason(error)
+    if failure is not None:
+        raise ArgumentError(f"blend: Blender cannot open {path!r} ({failure})")
+    printed.release()
 
 
 def script_arguments(argv):
@@ -343,35 +656,54 @@ def script_arguments(argv):
     return list(argv[dash + 1:]), True
 
 
+def fail(error):
+    print(f"error: {error}", file=sys.stderr, flush=True)
+    return 2 if isinstance(error, ArgumentError) else 1
+
+
 def main(argv=None):
     argv = sys.argv if argv is None else argv
+    stop = Stop()
+    stop.start()
     script_args, inside_blender = script_arguments(argv)
     try:
         args = parse(script_args, need_blend=not inside_blender)
+        out = check_out(args.out)
+        with stop.lock:
+            try:
+                stop.stage = tempfile.mkdtemp(prefix=STAGE_PREFIX, dir=out)
+            except OSError as error:
+                raise ArgumentError(f"--out: cannot write in {args.out!r} ({error.strerror or error})") from None
     except ArgumentError as error:
-        print(f"error: {error}", file=sys.stderr, flush=True)
-        return 2
+        return fail(error)
+    try:
+        return render(stop, args, out, inside_blender)
+    except (ArgumentError, RenderError) as error:
+        return fail(error)
+    except OSError as error:
+        return fail(RenderError(f"--out: {error}"))
+    finally:
+        with stop.lock:
+            shutil.rmtree(stop.stage, ignore_errors=True)
+            stop.stage = None
+
+
+def render(stop, args, out, inside_blender):
+    """Open (or take) the file, set it up, render the frames into the run's private folder, publish them."""
     import bpy
 
     if not inside_blender:
-        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+        open_blend(bpy, args.blend)
     elif not bpy.data.filepath:
-        print("error: no .blend loaded; run blender -b FILE.blend -P render.py -- ...", file=sys.stderr, flush=True)
-        return 2
+        raise ArgumentError("no .blend loaded; run blender -b FILE.blend -P render.py -- ...")
+    stop.blender_temp = bpy.app.tempdir
     scene = bpy.context.scene
-    try:
-        configure(scene, args)
-    except ArgumentError as error:
-        print(f"error: {error}", file=sys.stderr, flush=True)
-        return 2
+    configure(scene, args)
+    prefix = args.prefix or os.path.splitext(os.path.basename(bpy.data.filepath))[0] or "render"
     if args.night_view:
-        try:
-            print(apply_night_view(scene, args.display_white, rods=not args.no_rods), flush=True)
-        except ArgumentError as error:
-            print(f"error: {error}", file=sys.stderr, flush=True)
-            return 2
-    prefix = args.prefix or os.path.splitext(os.path.basename(bpy.data.filepath))[0]
-    return render_frames(scene, args, prefix)
+        print(apply_night_view(scene, args.display_white, stop.stage, rods=not args.no_rods), flush=True)
+    publish(stop, render_frames(scene, args, prefix, stop.stage), stop.stage, out)
+    return 0
 
 
 if __name__ == "__main__":
