@@ -167,7 +167,7 @@ def build_parser(need_blend):
                              f"{FRAME_RANGE[0]}..{FRAME_RANGE[1]} (default: the current frame)")
     parser.add_argument("--out", default="renders/",
                         help="output folder (default renders/); a run's frames land in it together")
-    parser.add_argument("--resolution", default=None, help="WxH (default: the file's)")
+    parser.add_argument("--resolution", default=None, help="WxH, each 1..16384 (default: the file's)")
     parser.add_argument("--percent", type=integer, default=None, help="resolution percentage 1..100")
     parser.add_argument("--camera", default=None, help="camera object name (default: the scene's)")
     parser.add_argument("--format", default="png", help="png | exr | jpeg (default png)")
@@ -209,15 +209,29 @@ def parse(argv, need_blend):
 
 
 def check_out(out):
-    """The absolute path of the output folder, made if missing; ArgumentError naming it and the cause."""
+    """(the absolute path of the output folder, the folders made for it, deepest first); ArgumentError naming
+    it and the cause."""
     path = os.path.abspath(out)
     if os.path.exists(path) and not os.path.isdir(path):
         raise ArgumentError(f"--out: {out!r} exists and is not a folder")
+    made, missing = [], path
+    while not os.path.exists(missing):
+        made.append(missing)
+        missing = os.path.dirname(missing)
     try:
         os.makedirs(path, exist_ok=True)
     except OSError as error:
         raise ArgumentError(f"--out: cannot make the folder {out!r} ({error.strerror or error})") from None
-    return path
+    return path, made
+
+
+def remove_empty(folders):
+    """Remove the folders a failed run made, deepest first, where they are still empty."""
+    for folder in folders:
+        try:
+            os.rmdir(folder)
+        except OSError:
+            return
 
 
 def configure(scene, args):
@@ -523,6 +537,7 @@ class Stop:
         self.lock = threading.Lock()
         self.stage = None
         self.blender_temp = None
+        self.made = []                  # the folders made for --out, removed if the run ends before its frames land
         self.published = False
 
     def start(self):
@@ -550,6 +565,8 @@ class Stop:
             for folder in (self.stage, self.blender_temp):
                 if folder:
                     shutil.rmtree(folder, ignore_errors=True)
+            if not self.published:
+                remove_empty(self.made)
             outcome = "after this run's frames were moved into --out" if self.published else UNCHANGED
             os.write(self.stderr, f"error: interrupted ({signal.Signals(signum).name}); {outcome}\n".encode())
             os._exit(128 + signum)
@@ -668,24 +685,30 @@ def main(argv=None):
     script_args, inside_blender = script_arguments(argv)
     try:
         args = parse(script_args, need_blend=not inside_blender)
-        out = check_out(args.out)
+        out, made = check_out(args.out)
+        stop.made = made
+    except ArgumentError as error:
+        return fail(error)
+    status = 1
+    try:
         with stop.lock:
             try:
                 stop.stage = tempfile.mkdtemp(prefix=STAGE_PREFIX, dir=out)
             except OSError as error:
                 raise ArgumentError(f"--out: cannot write in {args.out!r} ({error.strerror or error})") from None
-    except ArgumentError as error:
-        return fail(error)
-    try:
-        return render(stop, args, out, inside_blender)
+        status = render(stop, args, out, inside_blender)
     except (ArgumentError, RenderError) as error:
-        return fail(error)
+        status = fail(error)
     except OSError as error:
-        return fail(RenderError(f"--out: {error}"))
+        status = fail(RenderError(f"--out: {error}"))
     finally:
         with stop.lock:
-            shutil.rmtree(stop.stage, ignore_errors=True)
+            if stop.stage:
+                shutil.rmtree(stop.stage, ignore_errors=True)
             stop.stage = None
+            if status:
+                remove_empty(made)
+    return status
 
 
 def render(stop, args, out, inside_blender):

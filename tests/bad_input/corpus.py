@@ -58,6 +58,19 @@ class Api:
 
 
 @dataclass(frozen=True)
+class Script:
+    """``python scenes/render.py ARGV``: ``build(tmp)`` returns (argv, fragments), run in ``tmp``; it must exit
+    ``status`` with one ``error:`` line holding every fragment, no traceback, ``tmp`` as it was (a process per
+    row: the script sets its own signal handlers; run by tests/scenes/test_render_door.py)."""
+    kind: str
+    target: str
+    name: str
+    build: Callable
+    status: int = 2
+    needs: str = ""          # "bpy": the row's .blend is built with bpy, or the script gets as far as opening it
+
+
+@dataclass(frozen=True)
 class Answers:
     kind: str
     target: str
@@ -957,6 +970,110 @@ for _kind, _args, _fragment in [("missing", ["--plane-height", "0.8"], "no such"
         case(Cli(_kind, "lux-map", " ".join(_args), _lux_args(_args, _fragment), needs="bpy"))
 
 
+# --- scenes/render.py, the farm script ---------------------------------------------------------------------------
+
+SCRIPT_CASES = []
+
+
+def small_scene(path):
+    """A .blend with the factory cube, camera and light, 32 x 24 px, 1 Cycles sample, frames 1-3 (needs bpy)."""
+    import bpy
+
+    bpy.ops.wm.read_factory_settings(use_empty=False)
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = 32, 24
+    scene.cycles.samples, scene.frame_end = 1, 3
+    bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    return path
+
+
+def _script_args(args, fragment, blend="placeholder"):
+    """A row whose arguments are refused before the .blend is opened (a placeholder that only looks like one), or
+    (``blend="scene"``) once a real small scene is open."""
+    def build(tmp):
+        path = tmp / "scene.blend"
+        if blend == "scene":
+            small_scene(path)
+        else:
+            path.write_bytes(b"BLENDER-v500" + bytes(64))
+        argv = [str(tmp / a[1:]) if a.startswith("@") else a for a in args]
+        out = [] if "--out" in argv else ["--out", str(tmp / "frames")]
+        return [str(path), *out, *argv], [fragment.replace("@", str(tmp) + "/")]
+    return build
+
+
+for _kind, _args, _fragment in [
+        ("out-of-range", ["--samples", "2097153"], "--samples: 2097153 is outside the allowed range 1..1048576"),
+        ("out-of-range", ["--samples", "0"], "allowed range 1..1048576"),
+        ("absurd-size", ["--samples", "9" * 5000], "--samples"),
+        ("wrong-type", ["--samples", "1.5"], "--samples"),
+        ("out-of-range", ["--threads", "99999999999"], "--threads: 99999999999 is outside the allowed range 0..1024"),
+        ("out-of-range", ["--threads", "-1"], "--threads"),
+        ("absurd-size", ["--frames", "1-999999999999"], "outside Blender's range -1048574..1048574"),
+        ("absurd-size", ["--frames", "1-20000"], "at most 10000"),
+        ("absurd-size", ["--frames", ",".join(["1-9000"] * 3)], "at most 10000"),
+        ("absurd-size", ["--frames", "9" * 5000], "--frames"),
+        ("wrong-type", ["--frames", "9-2"], "ends before it starts"),
+        ("wrong-type", ["--frames", "a"], "--frames"),
+        ("wrong-type", ["--frames", "1,,2"], "--frames"),
+        ("out-of-range", ["--percent", "0"], "--percent"),
+        ("out-of-range", ["--percent", "101"], "--percent"),
+        ("out-of-range", ["--resolution", "0x10"], "--resolution"),
+        ("out-of-range", ["--resolution", "20000x10"], "--resolution"),
+        ("absurd-size", ["--resolution", "9" * 5000 + "x2"], "--resolution"),
+        ("wrong-type", ["--resolution", "12"], "--resolution"),
+        ("out-of-range", ["--display-white", "0"], "--display-white"),
+        ("non-finite", ["--display-white", "nan"], "--display-white"),
+        ("non-finite", ["--display-white", "inf"], "--display-white"),
+        ("wrong-type", ["--engine", "foo"], "--engine"),
+        ("wrong-type", ["--format", "tiff"], "--format"),
+        ("corrupt", ["--prefix", "../../escaped"], "--prefix: '../../escaped' is not a plain file name"),
+        ("corrupt", ["--prefix", "/tmp/absolute"], "--prefix"),
+        ("corrupt", ["--prefix", "sub/name"], "--prefix"),
+        ("corrupt", ["--prefix", "back\\slash"], "--prefix"),
+        ("corrupt", ["--prefix", ".."], "--prefix"),
+        ("empty", ["--prefix", ""], "--prefix"),
+        ("absurd-size", ["--prefix", "p" * 300], "--prefix: longer than 200 bytes"),
+        ("wrong-type", ["--out", "@scene.blend"], "--out: '@scene.blend' exists and is not a folder"),
+        ("out-of-range", ["--out", "/proc/caustic-cones-render"], "--out: cannot make the folder"),
+        ("wrong-type", ["--out", "/dev/null/frames"], "--out: cannot make the folder"),
+        ("out-of-range", ["--out", "/proc/self"], "--out: cannot write in '/proc/self'")]:
+    SCRIPT_CASES.append(Script(_kind, "scenes/render.py", " ".join(a[:24] for a in _args), _script_args(_args, _fragment)))
+
+for _kind, _args, _fragment in [("missing", ["--camera", "nobody"], "--camera: no camera object named 'nobody'"),
+                                ("wrong-type", ["--camera", "Cube"], "--camera: no camera object named 'Cube'")]:
+    SCRIPT_CASES.append(Script(_kind, "scenes/render.py", " ".join(_args), _script_args(_args, _fragment, "scene"),
+                               needs="bpy"))
+
+
+def _script_blend(kind):
+    def build(tmp):
+        path = tmp / "scene.blend"
+        if kind == "missing":
+            return [str(path), "--out", str(tmp / "frames")], [f"no such .blend file '{path}'"]
+        if kind == "a folder":
+            path.mkdir()
+            return [str(path), "--out", str(tmp / "frames")], ["is a folder"]
+        if kind == "not a .blend name":
+            path = tmp / "scene.txt"
+            path.write_bytes(b"BLENDER-v500")
+            return [str(path), "--out", str(tmp / "frames")], ["not a .blend file name"]
+        if kind == "truncated":
+            data = small_scene(path).read_bytes()
+            path.write_bytes(data[:len(data) // 3])
+            return [str(path), "--out", str(tmp / "frames")], ["Blender cannot open", str(path)]
+        path.write_bytes({"empty": b"", "binary": binary_bytes(), "a text file": b"frames, please\n"}[kind])
+        return [str(path), "--out", str(tmp / "frames")], [str(path)]
+    return build
+
+
+for _kind, _name in [("empty", "empty"), ("binary", "binary"), ("corrupt", "a text file"), ("missing", "missing"),
+                     ("wrong-type", "a folder"), ("wrong-type", "not a .blend name"), ("truncated", "truncated")]:
+    SCRIPT_CASES.append(Script(_kind, "scenes/render.py", f"the .blend is {_name}", _script_blend(_name),
+                               needs="bpy" if _name == "truncated" else ""))
+
+
 # --- operators, properties and update callbacks (run by test_blender.py, in a factory-fresh file) ---------------
 
 @dataclass(frozen=True)
@@ -1151,7 +1268,7 @@ def markdown():
     """The corpus by kind and by target (what reports/bench/hard_cases.md lists), as Markdown."""
     from collections import Counter
 
-    rows = CASES + BLENDER_CASES
+    rows = CASES + BLENDER_CASES + SCRIPT_CASES
     by_kind = Counter(c.kind for c in rows)
     by_target = Counter(c.target for c in rows)
     by_class = Counter(type(c).__name__ for c in rows)
@@ -1159,8 +1276,9 @@ def markdown():
              f"{by_class['Cli']} through the command line (exit 2, one `error:` line naming the file and the cause, "
              f"nothing written), {by_class['Api']} through the Python API (InputError or the interface's ValueError, "
              f"one line), {by_class['InBlender']} through operators, properties and update callbacks (ERROR + "
-             f"CANCELLED or the light's status, the file's datablocks unchanged), {by_class['Answers']} odd but "
-             "valid inputs that must give the right answer.", "",
+             f"CANCELLED or the light's status, the file's datablocks unchanged), {by_class['Script']} through "
+             f"`scenes/render.py` (the farm script: exit 2, one `error:` line, nothing written), "
+             f"{by_class['Answers']} odd but valid inputs that must give the right answer.", "",
              "| kind | cases |", "|---|---|"]
     lines += [f"| {kind} | {by_kind[kind]} |" for kind in KINDS if by_kind[kind]]
     lines += ["", "| target | cases |", "|---|---|"]
@@ -1181,7 +1299,7 @@ def kill_moments():
     import importlib
 
     tests = os.path.dirname(HERE)
-    for folder in (tests, os.path.join(tests, "rig")):
+    for folder in (tests, os.path.join(tests, "rig"), os.path.join(tests, "scenes")):
         if folder not in sys.path:
             sys.path.insert(0, folder)
     kills = importlib.import_module("test_kills")
@@ -1195,8 +1313,11 @@ def kill_moments():
         blender = importlib.import_module("test_kills_blender")
     except BaseException:          # pytest's skip (no bpy) is not an Exception
         return out
+    door = importlib.import_module("test_render_door")
     return out + [("mosque --out", list(blender.MOSQUE_MOMENTS), "tests/bad_input/test_kills_blender.py"),
-                  ("lux-map", list(blender.LUX_MOMENTS), "tests/bad_input/test_kills_blender.py")]
+                  ("lux-map", list(blender.LUX_MOMENTS), "tests/bad_input/test_kills_blender.py"),
+                  ("floor-map --engine cycles", list(blender.FLOOR_MOMENTS), "tests/bad_input/test_kills_blender.py"),
+                  ("scenes/render.py", list(door.MOMENTS), "tests/scenes/test_render_door.py")]
 
 
 BEGIN = "<!-- corpus: generated by `python tests/bad_input/corpus.py --write`; do not edit by hand -->"
