@@ -23,10 +23,9 @@ import bpy
 from bpy.app.translations import pgettext_iface as iface_
 from bpy.props import BoolProperty, FloatProperty, PointerProperty, StringProperty
 
-from ..core import mesopic, night_view
+from ..core import interrupts, mesopic, night_view
 from ..core.errors import InputError
 from ..core.exr import read_exr
-from .headless import render_still
 
 # The adaptation render: a log-average of noisy pixels is biased low, E[ln X] ~ ln mu - var/(2 mu^2),
 # and many lights make each Cycles pixel noisy: at 96 px and 4 spp the full hall's L_wa came out
@@ -66,7 +65,9 @@ def measure_adaptation(scene):
         scene.cycles.use_denoising = False
         view.view_transform, view.look, view.exposure, view.gamma = "Standard", "None", 0.0, 1.0
         render.filepath = path
-        render_still(scene, folder)
+        # a signal ends the process at once (core.interrupts): as headless.render_still, which is in this layer
+        with interrupts.exits_at_once(folder, bpy.app.tempdir):
+            bpy.ops.render.render(write_still=True, scene=scene.name)
         pixels = read_exr(path)
     finally:
         render.engine, render.resolution_x, render.resolution_y = saved["engine"], saved["x"], saved["y"]
@@ -289,7 +290,8 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(clas
 
 def register():
     _register_classes()
-    bpy.types.Scene.caustic_cones = PointerProperty(type=CausticConesSceneSettings)
+    bpy.types.Scene.caustic_cones = PointerProperty(
+        type=CausticConesSceneSettings, description="Caustic Cones: the scene's Night View settings")
 
 
 def unregister():

@@ -33,6 +33,22 @@ FIXTURE_ITEMS = [("round", "Round", "round globe"), ("cone", "Cone", "truncated 
                  ("flat", "Flat", "flat-bottomed jar")]
 
 
+def chosen_path(path, what):
+    """``path`` (an operator's or a setting's; ``//`` = beside the saved .blend) as an absolute path, or
+    InputError if it names no folder the user chose: empty, or relative (Blender resolves a relative path, and
+    ``//`` in an unsaved file, against the process's working folder, which the user never picked)."""
+    if not path.strip():
+        raise InputError(f"{what}: no path given; choose where to write")
+    if path.startswith("//") and not bpy.data.filepath:
+        raise InputError(f"{what} {path!r} is beside the .blend file, which is not saved yet: "
+                         "save the file first or choose an absolute path")
+    resolved = bpy.path.abspath(path)
+    if not os.path.isabs(resolved):
+        raise InputError(f"{what} {path!r} is a relative path: choose an absolute path "
+                         "(or // for beside the saved .blend file)")
+    return resolved
+
+
 def image_from_rgb(name, rgb):
     """A Blender image holding ``rgb`` (H, W, 3) uint8, row 0 at the top (replaced if it exists)."""
     height, width = rgb.shape[:2]
@@ -159,30 +175,58 @@ def show_lux(context, results, table, compared, difference=None):
 class CordobaBayFigures(bpy.types.PropertyGroup):
     """One bay's (or the whole floor's) figures of the last lux map or comparison."""
 
-    a_mean: FloatProperty(name="A Mean (lx)")
-    a_u: FloatProperty(name="A u (lx)")
-    a_readable: FloatProperty(name="A >= 10 lx (%)")
-    b_mean: FloatProperty(name="B Mean (lx)")
-    b_u: FloatProperty(name="B u (lx)")
-    b_readable: FloatProperty(name="B >= 10 lx (%)")
-    difference: FloatProperty(name="B - A (lx)")
-    difference_low: FloatProperty(name="B - A low (lx)")
-    difference_high: FloatProperty(name="B - A high (lx)")
+    a_mean: FloatProperty(name="A Mean (lx)", description="Set-up A's mean illuminance over this bay's plane, in lux")
+    a_u: FloatProperty(name="A u (lx)", description="Standard uncertainty of A's mean (flame flux, fitted light "
+                                                    "pattern, render noise), in lux")
+    a_readable: FloatProperty(name="A >= 10 lx (%)", description="Share of this bay's plane at 10 lx or more under "
+                                                                "set-up A (the project's reading threshold)")
+    b_mean: FloatProperty(name="B Mean (lx)", description="Set-up B's mean illuminance over this bay's plane, in lux")
+    b_u: FloatProperty(name="B u (lx)", description="Standard uncertainty of B's mean (flame flux, fitted light "
+                                                    "pattern, render noise), in lux")
+    b_readable: FloatProperty(name="B >= 10 lx (%)", description="Share of this bay's plane at 10 lx or more under "
+                                                                "set-up B (the project's reading threshold)")
+    difference: FloatProperty(name="B - A (lx)", description="B's mean illuminance minus A's over this bay, in lux")
+    difference_low: FloatProperty(name="B - A low (lx)", description="Lower end of the 95 % interval of B - A, in lux")
+    difference_high: FloatProperty(name="B - A high (lx)", description="Upper end of the 95 % interval of B - A, in lux")
+
+
+def _lamp_group_properties(prefix, group, side, label, fixture, fill, lamps):
+    """The fields one kind of lamp (``group``: jar or poly) has in set-up ``side``."""
+    return {
+        f"{prefix}_{group}_fixture": EnumProperty(name=f"{label} Fixture", items=FIXTURE_ITEMS, default=fixture,
+                                                  description=f"The study's vessel whose light pattern set-up "
+                                                              f"{side}'s {lamps} use"),
+        f"{prefix}_{group}_fill": FloatProperty(name=f"{label} Fill", default=fill, min=0.0, max=1.0,
+                                                subtype="FACTOR",
+                                                description=f"Water fill of the {lamps}: 0 empty, 0.5 half, 0.9 "
+                                                            "full (the photographed levels); others are "
+                                                            "interpolated"),
+        f"{prefix}_{group}_lumens": FloatProperty(name=f"{label} Flame (lm)", default=10.0, min=0.1, max=1000.0,
+                                                  description=f"Luminous flux of each flame of the {lamps}, 0.1 "
+                                                              "to 1000 lm (a small oil flame: about 5 to 13 lm)"),
+    }
 
 
 def _setup_properties(prefix, fill):
+    # spacing and heights have soft limits only: the set-up refuses a value past them with an error (a hard limit
+    # would clamp it without a word)
+    side = prefix.upper()
     return {
-        f"{prefix}_jar": BoolProperty(name="Jar Lamps", default=True),
-        f"{prefix}_jar_fixture": EnumProperty(name="Jar Fixture", items=FIXTURE_ITEMS, default="round"),
-        f"{prefix}_jar_fill": FloatProperty(name="Jar Fill", default=fill, min=0.0, max=1.0, subtype="FACTOR"),
-        f"{prefix}_jar_lumens": FloatProperty(name="Jar Flame (lm)", default=10.0, min=0.1, max=1000.0),
-        f"{prefix}_jar_spacing": FloatProperty(name="Jar Spacing", default=3.1, min=0.5, max=50.0, unit="LENGTH"),
-        f"{prefix}_jar_height": FloatProperty(name="Jar Height", default=3.0, min=2.0, max=4.0, unit="LENGTH"),
-        f"{prefix}_poly": BoolProperty(name="Polycandela", default=True),
-        f"{prefix}_poly_fixture": EnumProperty(name="Cup Fixture", items=FIXTURE_ITEMS, default="cone"),
-        f"{prefix}_poly_fill": FloatProperty(name="Cup Fill", default=fill, min=0.0, max=1.0, subtype="FACTOR"),
-        f"{prefix}_poly_lumens": FloatProperty(name="Cup Flame (lm)", default=10.0, min=0.1, max=1000.0),
-        f"{prefix}_poly_height": FloatProperty(name="Tray Height", default=3.5, min=2.0, max=6.0, unit="LENGTH"),
+        f"{prefix}_jar": BoolProperty(name="Jar Lamps", default=True,
+                                      description=f"Set-up {side} hangs jar lamps in the lateral bays"),
+        **_lamp_group_properties(prefix, "jar", side, "Jar", "round", fill, "jar lamps"),
+        f"{prefix}_jar_spacing": FloatProperty(name="Jar Spacing", default=3.1, soft_min=0.5, soft_max=50.0,
+                                               unit="LENGTH",
+                                               description="Distance between neighbouring jar lamps of the grid "
+                                                           "(0.5 to 50 m)"),
+        f"{prefix}_jar_height": FloatProperty(name="Jar Height", default=3.0, soft_min=2.0, soft_max=4.0, unit="LENGTH",
+                                              description="Height of the jar lamps above the floor (2 to 4 m)"),
+        f"{prefix}_poly": BoolProperty(name="Polycandela", default=True,
+                                       description=f"Set-up {side} hangs polycandela along the axial nave"),
+        **_lamp_group_properties(prefix, "poly", side, "Cup", "cone", fill, "polycandelon cups"),
+        f"{prefix}_poly_height": FloatProperty(name="Tray Height", default=3.5, soft_min=2.0, soft_max=6.0, unit="LENGTH",
+                                               description="Height of the polycandela trays above the floor "
+                                                           "(2 to 6 m)"),
     }
 
 
@@ -195,22 +239,28 @@ class CordobaLuxSettings(bpy.types.PropertyGroup):
 
     __annotations__ = {
         **_setup_properties("a", 0.5), **_setup_properties("b", 0.0),
-        "label_a": StringProperty(name="Label A", default="water (fill 0.5)"),
-        "label_b": StringProperty(name="Label B", default="no water"),
+        "label_a": StringProperty(name="Label A", default="water (fill 0.5)",
+                                  description="Set-up A's name in the figures and tables"),
+        "label_b": StringProperty(name="Label B", default="no water",
+                                  description="Set-up B's name in the figures and tables"),
         "plane_height": FloatProperty(name="Plane Height", default=0.8, min=0.01, max=4.0, unit="LENGTH",
                                       description="0.45 m seated reading, 0.8 m standing"),
         "samples": IntProperty(name="Samples", default=16, min=2, max=100000,
                                description="Cycles samples per pixel, split over two renders (their difference "
                                            "estimates the noise)"),
-        "pixel_size": FloatProperty(name="Pixel Size", default=0.25, min=0.01, max=5.0, unit="LENGTH"),
+        "pixel_size": FloatProperty(name="Pixel Size", default=0.25, min=0.01, max=5.0, unit="LENGTH",
+                                    description="Side of one lux-map pixel on the plane (0.01 to 5 m; smaller is finer and slower)"),
         "out": StringProperty(name="Output Folder", default="//compare", subtype="DIR_PATH",
+                              options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                               description="the comparison's EXR, PNG, CSV and Markdown files (replaced at once)"),
         "show_overlay": BoolProperty(name="Show Lux Overlay", default=True, update=_overlay_switched,
                                      description="the false-colour map on the floor in the viewport (never "
                                                  "rendered)"),
-        "compared": BoolProperty(name="Compared", default=False, options={"HIDDEN"}),
-        "bays": CollectionProperty(type=CordobaBayFigures),
-        "bay_index": IntProperty(name="Bay", default=0),
+        "compared": BoolProperty(name="Compared", default=False, options={"HIDDEN"},
+                                 description="The figures below come from a comparison of two set-ups"),
+        "bays": CollectionProperty(type=CordobaBayFigures, description="Per-bay figures of the last lux map or "
+                                                                        "comparison"),
+        "bay_index": IntProperty(name="Bay", default=0, description="The bay selected in the list"),
     }
 
     def setup(self, prefix):
@@ -228,7 +278,7 @@ class CAUSTIC_CONES_OT_compare_setups(bpy.types.Operator):
 
     bl_idname = "caustic_cones.compare_setups"
     bl_label = "Compare Set-ups"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def poll(cls, context):
@@ -248,8 +298,12 @@ class CAUSTIC_CONES_OT_compare_setups(bpy.types.Operator):
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        folder = bpy.path.abspath(settings.out)
-        if not folder or os.path.isfile(folder.rstrip(os.sep)):
+        try:
+            folder = chosen_path(settings.out, "output folder")
+        except InputError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        if os.path.isfile(folder.rstrip(os.sep)):
             self.report({"ERROR"}, f"output folder {settings.out!r} is not a folder")
             return {"CANCELLED"}
         wm = context.window_manager
@@ -334,7 +388,8 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(clas
 
 def register():
     _register_classes()
-    bpy.types.Scene.caustic_cones_lux = PointerProperty(type=CordobaLuxSettings)
+    bpy.types.Scene.caustic_cones_lux = PointerProperty(
+        type=CordobaLuxSettings, description="Caustic Cones: the lux map and the comparison of two lamp set-ups")
 
 
 def unregister():
