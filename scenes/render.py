@@ -562,14 +562,16 @@ class Stop:
 
     def _end(self, signum):
         with self.lock:
-            for folder in (self.stage, self.blender_temp):
-                if folder:
-                    shutil.rmtree(folder, ignore_errors=True)
-            if not self.published:
-                remove_empty(self.made)
-            outcome = "after this run's frames were moved into --out" if self.published else UNCHANGED
-            os.write(self.stderr, f"error: interrupted ({signal.Signals(signum).name}); {outcome}\n".encode())
-            os._exit(128 + signum)
+            try:
+                for folder in (self.stage, self.blender_temp):
+                    if folder:
+                        shutil.rmtree(folder, ignore_errors=True)
+                if not self.published:
+                    remove_empty(self.made)
+                outcome = "after this run's frames were moved into --out" if self.published else UNCHANGED
+                os.write(self.stderr, f"error: interrupted ({signal.Signals(signum).name}); {outcome}\n".encode())
+            finally:            # (a closed stderr, as when the caller has gone, must not keep the run going)
+                os._exit(128 + signum)
 
 
 def render_frames(scene, args, prefix, stage):

@@ -136,9 +136,11 @@ def _watch(wakeup, watching, temporaries):
                 with watching["lock"]:
                     if not watching["active"]:
                         return        # the block has ended: the main thread raises the held signal
-                    _remove(temporaries)
-                    os.write(2, (message(signum) + "\n").encode())
-                    os._exit(128 + signum)
+                    try:
+                        _remove(temporaries)
+                        os.write(2, (message(signum) + "\n").encode())
+                    finally:          # (a closed stderr, as when the caller has gone, must not keep the run going)
+                        os._exit(128 + signum)
 
 
 @contextlib.contextmanager

@@ -154,3 +154,22 @@ def test_an_exits_at_once_block_without_a_signal_runs_and_leaves_the_wakeup_desc
     assert (tmp_path / "kept").read_text() == "written inside the block"
     assert signal.set_wakeup_fd(before) == before
 
+
+
+def test_the_process_ends_even_when_its_stderr_has_gone(tmp_path):
+    """A caller that has gone (its end of the stderr pipe closed) must not keep a render going: the line cannot be
+    written, the process still ends."""
+    import subprocess
+
+    folder, stray = tmp_path / "render", tmp_path / "file.blend@"
+    process = subprocess.Popen([sys.executable, "-c", AT_ONCE, str(folder), str(stray)], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    assert process.stdout.readline() == "blocked\n"
+    process.stderr.close()
+    process.send_signal(signal.SIGTERM)
+    try:
+        status = process.wait(timeout=5)
+    finally:
+        process.kill()
+    assert status == 128 + signal.SIGTERM
+    assert sorted(os.listdir(tmp_path)) == []

@@ -235,3 +235,26 @@ def test_a_signal_stops_the_run_at_once_and_keeps_the_previous_frames(scene_file
         assert word not in output, output[-2000:]
     assert tree(out) == before and sorted(os.listdir(out)) == sorted(before)
     assert os.listdir(temporary) == [], "Blender's session folder or another temporary was left"
+
+
+@pytest.mark.slow
+def test_a_signal_ends_the_run_even_when_its_caller_has_gone(scene_file, tmp_path):
+    """A farm manager that has died (the run's stdout and stderr pipes closed) and then the signal: the line
+    cannot be written, the run still ends and leaves nothing."""
+    out, temporary = tmp_path / "frames", tmp_path / "tmpdir"
+    temporary.mkdir()
+    before = _previous_frames(out, ".png")
+    process = subprocess.Popen(_command([str(scene_file), "--frames", "1-3", "--samples", "4000", "--resolution",
+                                         "160x120", "--out", str(out)], False),
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env(temporary))
+    wait_for(process, rb"frame 1 \(1/3\)", timeout=300)
+    process.stdout.close()
+    process.stderr.close()
+    process.send_signal(signal.SIGTERM)
+    try:
+        status = process.wait(timeout=STOP_BOUND_S)
+    finally:
+        process.kill()
+    assert status == STATUS[signal.SIGTERM]
+    assert tree(out) == before and sorted(os.listdir(out)) == sorted(before)
+    assert os.listdir(temporary) == []
