@@ -17,7 +17,6 @@ night view without the add-on; ``scenes/render.py --night-view`` measures and se
 (with a copy of the node tree: ``tests/scenes`` keeps the two equal).
 """
 import os
-import tempfile
 
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
@@ -50,7 +49,16 @@ def measure_adaptation(scene):
              "denoise": scene.cycles.use_denoising, "transform": view.view_transform, "look": view.look,
              "exposure": view.exposure, "gamma": view.gamma, "compositing": render.use_compositing,
              "stamp": render.use_stamp}
-    folder = tempfile.mkdtemp(prefix="caustic-cones-adaptation-")
+    with interrupts.temporary_folder("caustic-cones-adaptation-") as folder:
+        pixels = _render_view(scene, saved, folder)
+    if pixels.ndim != 3 or pixels.shape[-1] < 3:
+        raise InputError("night view: the adaptation render has no colour channels")
+    return mesopic.NightMapping.of_view(pixels[..., :3], scene.caustic_cones.display_white)
+
+
+def _render_view(scene, saved, folder):
+    """The measuring render in ``folder`` (linear RGB pixels); the render settings ``saved`` restored after it."""
+    render, view = scene.render, scene.view_settings
     path = os.path.join(folder, "view.exr")
     try:
         aspect = render.resolution_y / max(render.resolution_x, 1)
@@ -77,12 +85,7 @@ def measure_adaptation(scene):
         view.view_transform, view.look = saved["transform"], saved["look"]
         view.exposure, view.gamma = saved["exposure"], saved["gamma"]
         render.use_compositing, render.use_stamp = saved["compositing"], saved["stamp"]
-        if os.path.exists(path):
-            os.remove(path)
-        os.rmdir(folder)
-    if pixels.ndim != 3 or pixels.shape[-1] < 3:
-        raise InputError("night view: the adaptation render has no colour channels")
-    return mesopic.NightMapping.of_view(pixels[..., :3], scene.caustic_cones.display_white)
+    return pixels
 
 
 def build_mesopic_nodes(tree, cone_weight):

@@ -27,6 +27,7 @@ import contextlib
 import os
 import shutil
 import signal
+import tempfile
 import threading
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -115,6 +116,21 @@ def held():
         signum = _held[-1]
         _held.clear()
         raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def temporary_folder(prefix):
+    """A private folder (``tempfile.mkdtemp``) removed when the block ends, however it ends: a signal waits while
+    the folder is made and while it is removed, so an interrupt never leaves it behind."""
+    folder = None
+    try:
+        with held():
+            folder = tempfile.mkdtemp(prefix=prefix)
+        yield folder
+    finally:
+        if folder is not None:
+            with held():
+                shutil.rmtree(folder, ignore_errors=True)
 
 
 def _remove(paths):

@@ -173,3 +173,20 @@ def test_the_process_ends_even_when_its_stderr_has_gone(tmp_path):
         process.kill()
     assert status == 128 + signal.SIGTERM
     assert sorted(os.listdir(tmp_path)) == []
+
+
+def test_a_signal_while_a_temporary_folder_is_made_does_not_leave_it(handlers, tmp_path, monkeypatch):
+    made = []
+    mkdtemp = interrupts.tempfile.mkdtemp
+
+    def mkdtemp_then_signal(prefix):
+        made.append(mkdtemp(prefix=prefix, dir=tmp_path))
+        os.kill(os.getpid(), signal.SIGINT)      # after the folder exists, before the caller knows its name
+        time.sleep(0.01)
+        return made[-1]
+
+    monkeypatch.setattr(interrupts.tempfile, "mkdtemp", mkdtemp_then_signal)
+    with pytest.raises(interrupts.Interrupted):
+        with interrupts.temporary_folder("render-"):
+            pytest.fail("the block ran after the signal")
+    assert made and os.listdir(tmp_path) == []

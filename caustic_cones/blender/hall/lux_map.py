@@ -33,11 +33,11 @@ groups are restored afterwards.
 """
 import math
 import os
-import tempfile
 import time
 
 import numpy as np
 
+from ...core import interrupts
 from ...core.colour import luminance
 from ...core.errors import InputError
 from ...core.units import LUMENS_PER_WATT
@@ -108,15 +108,14 @@ def _render_groups(scene, names):
     from ..headless import render_still
 
     oiio = _oiio()
-    folder = tempfile.mkdtemp(prefix="caustic-cones-lux-")
-    path = os.path.join(folder, "lux.exr")
-    scene.render.filepath = path
-    started = time.perf_counter()
     layer = scene.view_layers[0].name
     wanted = {f"{layer}.Combined_{name}.{channel}": (name, index)
               for name in names for index, channel in enumerate("RGB")}
     found = {}
-    try:
+    with interrupts.temporary_folder("caustic-cones-lux-") as folder:
+        path = os.path.join(folder, "lux.exr")
+        scene.render.filepath = path
+        started = time.perf_counter()
         render_still(scene, folder)
         seconds = time.perf_counter() - started
         image = oiio.ImageInput.open(path)
@@ -134,10 +133,6 @@ def _render_groups(scene, names):
                     found[wanted[channel]] = pixels[:, :, index].astype(np.float64)
             subimage += 1
         image.close()
-    finally:
-        if os.path.exists(path):
-            os.remove(path)
-        os.rmdir(folder)
     missing = sorted({name for name, _ in set(wanted.values()) - set(found)})
     if missing:
         raise OSError(f"lux map: the render has no light group pass (R, G and B) for {missing}")

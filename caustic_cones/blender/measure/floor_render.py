@@ -19,11 +19,11 @@ exact to float precision; tests/blender/light/test_render_correctness.py).
 """
 import math
 import os
-import tempfile
 import time
 
 import numpy as np
 
+from ...core import interrupts
 from ...core.colour import luminance
 from ...core.exr import read_exr
 
@@ -128,18 +128,13 @@ def render_rgb(scene):
     """Render ``scene`` to a temporary EXR; (its linear R, G, B as float64 (H, W, 3), seconds)."""
     from ..headless import render_still
 
-    folder = tempfile.mkdtemp(prefix="caustic-cones-floor-")
-    path = os.path.join(folder, "floor.exr")
-    try:
+    with interrupts.temporary_folder("caustic-cones-floor-") as folder:
+        path = os.path.join(folder, "floor.exr")
         scene.render.filepath = path
         start = time.perf_counter()
         render_still(scene, folder)
         seconds = time.perf_counter() - start
         image = read_exr(path)
-    finally:
-        if os.path.exists(path):
-            os.remove(path)
-        os.rmdir(folder)
     if image.ndim != 3 or image.shape[-1] < 3:
         raise OSError(f"floor render: expected an RGB render, got an image of shape {image.shape}")
     return image[..., :3].astype(np.float64), seconds
