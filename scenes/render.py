@@ -553,6 +553,8 @@ class Stop:
         self._wake = wake
         signal.set_wakeup_fd(wake.fileno(), warn_on_full_buffer=False)
         threading.Thread(target=self._watch, daemon=True).start()
+        with self.lock:
+            tempfile.gettempdir()       # its first call writes a probe file there, which an exit would leave
 
     def _watch(self):
         while True:
@@ -574,8 +576,8 @@ class Stop:
                 os._exit(128 + signum)
 
 
-def render_frames(scene, args, prefix, stage):
-    """Render every frame into ``stage``, each checked whole; returns their file names."""
+def render_frames(stop, scene, args, prefix):
+    """Render every frame into the run's private folder, each checked whole; returns their file names."""
     import bpy
 
     frames = args.frames if args.frames is not None else [scene.frame_current]
@@ -585,10 +587,10 @@ def render_frames(scene, args, prefix, stage):
         started = time.perf_counter()
         scene.frame_set(frame)
         name = f"{prefix}_{frame:04d}{EXTENSIONS[args.format]}"
-        path = os.path.join(stage, name)
+        path = os.path.join(stop.stage, name)
         scene.render.filepath = path
         scene.render.use_file_extension = False
-        with kept_apart(2) as printed:
+        with kept_apart(stop.lock, 2) as printed:
             try:
                 result = bpy.ops.render.render(write_still=True)
             except RuntimeError as error:      # (a JPEG that cannot be written whole: Blender raises)
@@ -603,28 +605,31 @@ def render_frames(scene, args, prefix, stage):
     return names
 
 
-def publish(stop, names, stage, out):
-    """Move the finished frames from ``stage`` into ``out`` together (a signal waits until they all are)."""
+def publish(stop, names, out):
+    """Move the finished frames from the run's private folder into ``out`` together (a signal waits until they
+    all are)."""
     folders = [name for name in names if os.path.isdir(os.path.join(out, name))]
     if folders:
         raise RenderError(f"--out: {os.path.join(out, folders[0])} is a folder; {UNCHANGED}")
     with stop.lock:
         for name in names:
-            os.replace(os.path.join(stage, name), os.path.join(out, name))
+            os.replace(os.path.join(stop.stage, name), os.path.join(out, name))
         stop.published = True
 
 
 class kept_apart:
     """Collect what C code writes on descriptors ``fds`` inside the block (Blender's own lines about an error,
-    which would stand beside the run's one ``error:`` line); ``release()`` writes it out where it was going."""
+    which would stand beside the run's one ``error:`` line); ``release()`` writes it out where it was going.
+    The unnamed temporary files are made under ``lock`` (Stop's), so an exit never leaves one with a name."""
 
-    def __init__(self, *fds):
-        self.fds = fds
+    def __init__(self, lock, *fds):
+        self.lock, self.fds = lock, fds
 
     def __enter__(self):
         sys.stdout.flush()
         sys.stderr.flush()
-        self.sinks = [tempfile.TemporaryFile() for _ in self.fds]
+        with self.lock:
+            self.sinks = [tempfile.TemporaryFile() for _ in self.fds]
         self.saved = [os.dup(fd) for fd in self.fds]
         for fd, sink in zip(self.fds, self.sinks):
             os.dup2(sink.fileno(), fd)
@@ -647,9 +652,9 @@ def blender_reason(error):
     return " ".join(str(error).replace("Error: ", "").split())
 
 
-def open_blend(bpy, path):
+def open_blend(stop, bpy, path):
     """Open ``path``; ArgumentError with Blender's reason (its own lines about it kept out of the one error line)."""
-    with kept_apart(1, 2) as printed:
+    with kept_apart(stop.lock, 1, 2) as printed:
         try:
             bpy.ops.wm.open_mainfile(filepath=os.path.abspath(path))
             failure = None
@@ -715,19 +720,20 @@ def main(argv=None):
 
 def render(stop, args, out, inside_blender):
     """Open (or take) the file, set it up, render the frames into the run's private folder, publish them."""
-    import bpy
+    with stop.lock:     # a signal waits until Blender's session folder, made as bpy loads, is known
+        import bpy
 
+        stop.blender_temp = bpy.app.tempdir
     if not inside_blender:
-        open_blend(bpy, args.blend)
+        open_blend(stop, bpy, args.blend)
     elif not bpy.data.filepath:
         raise ArgumentError("no .blend loaded; run blender -b FILE.blend -P render.py -- ...")
-    stop.blender_temp = bpy.app.tempdir
     scene = bpy.context.scene
     configure(scene, args)
     prefix = args.prefix or os.path.splitext(os.path.basename(bpy.data.filepath))[0] or "render"
     if args.night_view:
         print(apply_night_view(scene, args.display_white, stop.stage, rods=not args.no_rods), flush=True)
-    publish(stop, render_frames(scene, args, prefix, stop.stage), stop.stage, out)
+    publish(stop, render_frames(stop, scene, args, prefix), out)
     return 0
 
 
