@@ -37,6 +37,8 @@ received = []      # every signal that arrived, in order (the CLI reads the last
 _held = []
 _hold_depth = 0
 _deferring = set()
+_stderr = []        # a copy of descriptor 2 as install() found it
+_temporaries = []   # what the enclosing blocks will remove when they end (temporary())
 STOP_WATCHING = b"\0"     # no signal has number 0: the watcher's cue that the block has ended
 
 
@@ -92,15 +94,19 @@ def message(signum):
 
 def install():
     """Handle SIGINT and SIGTERM (also when SIGINT was inherited ignored, as a background job's is);
-    returns the handlers they had, for :func:`restore`."""
+    returns the handlers they had, for :func:`restore`. The command's stderr is kept for the line of
+    :func:`exits_at_once`, whatever a block has made of descriptor 2 (``core.stdio.captured``)."""
     received.clear()
     _held.clear()
+    _stderr.append(os.dup(2))
     return {signum: signal.signal(signum, handler) for signum in SIGNALS}
 
 
 def restore(previous):
     for signum, old in previous.items():
         signal.signal(signum, old)
+    if _stderr:
+        os.close(_stderr.pop())
 
 
 @contextlib.contextmanager
@@ -133,6 +139,18 @@ def temporary_folder(prefix):
                 shutil.rmtree(folder, ignore_errors=True)
 
 
+@contextlib.contextmanager
+def temporary(*paths):
+    """``paths`` (files or folders) are the block's own, removed when it ends: should :func:`exits_at_once` end
+    the process inside the block, it removes them too (``core.atomic``'s locks and staging)."""
+    _temporaries.extend(paths)
+    try:
+        yield
+    finally:
+        for path in paths:
+            _temporaries.remove(path)
+
+
 def _remove(paths):
     for path in paths:
         for _ in range(3):      # the abandoned render may still be creating a file in the folder
@@ -153,8 +171,8 @@ def _watch(wakeup, watching, temporaries):
                     if not watching["active"]:
                         return        # the block has ended: the main thread raises the held signal
                     try:
-                        _remove(temporaries)
-                        os.write(2, (message(signum) + "\n").encode())
+                        _remove((*temporaries, *reversed(_temporaries)))
+                        os.write(_stderr[-1] if _stderr else 2, (message(signum) + "\n").encode())
                     finally:          # (a closed stderr, as when the caller has gone, must not keep the run going)
                         os._exit(128 + signum)
 
@@ -162,10 +180,10 @@ def _watch(wakeup, watching, temporaries):
 @contextlib.contextmanager
 def exits_at_once(*temporaries):
     """Run a block that Python cannot interrupt (a Blender render); a signal during it removes
-    ``temporaries`` (files or folders the block writes into), prints :func:`message` on descriptor 2
-    and ends the process with status 128 + signum within milliseconds. Nothing outside
-    ``temporaries`` may be half-written while the block runs. Without the CLI's handlers (Blender's
-    own interface, a library caller) the block just runs."""
+    ``temporaries`` (files or folders the block writes into) and those of the enclosing blocks
+    (:func:`temporary`), prints :func:`message` on the command's stderr and ends the process with status
+    128 + signum within milliseconds. Nothing else may be half-written while the block runs. Without the
+    CLI's handlers (Blender's own interface, a library caller) the block just runs."""
     if signal.getsignal(signal.SIGINT) is not handler or threading.current_thread() is not threading.main_thread():
         yield
         return

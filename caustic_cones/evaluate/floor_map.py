@@ -32,6 +32,7 @@ import os
 import sys
 import time
 
+from ..core.atomic import check_file_target, check_outputs
 from ..core.errors import InputError
 from ..core.stdio import stdout_to_stderr
 from ..data import PROFILES
@@ -88,6 +89,8 @@ def check_arguments(args):
         raise InputError(f"--samples {args.samples} must be >= 1")
     if not args.out.lower().endswith(".exr"):
         raise InputError(f"--out {args.out} must name an .exr file")
+    check_file_target(args.out)
+    check_outputs({"--out": args.out}, {"--apparatus": args.apparatus, "--profiles": args.profiles})
 
 
 def _apparatus(args):
@@ -152,7 +155,7 @@ def render(args):
     extra = {"source": source, "validated_by_photographs": source == "photographs"}
     if source == "description":
         if args.engine == "model":
-            image, profile = description.floor_map(apparatus, args.fixture, args.fill, args.height, tilt,
+            image, profile = description.apparatus_floor_map(apparatus, args.fixture, args.fill, args.height, tilt,
                                                    args.extent, args.res)
             extra["uncertainty"] = profile.provenance["uncertainty"]
             return image, time.perf_counter() - start, True, extra
@@ -161,7 +164,7 @@ def render(args):
         image, seconds = _render_light(args, profile, configuration.flame_center[2], tilt)
         return image, seconds, True, extra
     if args.engine == "model":
-        image, extrapolated, _ = model_maps.floor_map(profiles, args.fixture, args.fill, args.height, tilt, args.extent,
+        image, extrapolated, _ = model_maps.profile_set_floor_map(profiles, args.fixture, args.fill, args.height, tilt, args.extent,
                                                     args.res, args.interpolation)
         return image, time.perf_counter() - start, extrapolated, extra
     fitted, fill_outside = profiles.profile(args.fixture, args.fill, args.interpolation)

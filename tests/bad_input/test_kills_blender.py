@@ -119,7 +119,7 @@ def test_lux_map_interrupted_keeps_the_previous_maps(hall_file, tmp_path, moment
     samples, pixel = ("20000", "0.1") if rendering else ("16", "0.2")
     process = start("lux-map", hall_file, "--plane-height", "0.45", "--samples", samples, "--pixel-size", pixel,
                     "--out", folder / "reading", env={"TMPDIR": str(temporary)})
-    watched = (_appears(str(temporary / path)) if rendering else path and str(tmp_path / ".tmp-lux"))
+    watched = (_appears(str(temporary / path)) if rendering else path and _temporary_in(str(tmp_path)))
     seen = wait_for(process, pattern, path=watched, timeout=300)
     code, output = (_timed_interrupt if rendering else interrupt)(process, signum, seen)
     _check(code, output, signum, str(folder), before, temporary)

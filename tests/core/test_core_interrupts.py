@@ -190,3 +190,52 @@ def test_a_signal_while_a_temporary_folder_is_made_does_not_leave_it(handlers, t
         with interrupts.temporary_folder("render-"):
             pytest.fail("the block ran after the signal")
     assert made and os.listdir(tmp_path) == []
+
+
+def test_the_line_reaches_the_command_s_stderr_while_a_block_has_captured_descriptor_2(tmp_path):
+    import subprocess
+
+    captured_mid_block = AT_ONCE.replace("with interrupts.exits_at_once(folder, stray):",
+                                         "from caustic_cones.core.stdio import captured\n"
+                                         "with captured(2), interrupts.exits_at_once(folder, stray):")
+    process = subprocess.Popen([sys.executable, "-c", captured_mid_block, str(tmp_path / "render"),
+                                str(tmp_path / "stray")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert process.stdout.readline() == "blocked\n"
+    process.send_signal(signal.SIGINT)
+    try:
+        out, err = process.communicate(timeout=5)
+    finally:
+        process.kill()
+    assert process.returncode == 128 + signal.SIGINT
+    assert err == interrupts.message(signal.SIGINT) + "\n"
+
+
+INSIDE_AN_OUTPUT = """
+import os, sys, time
+from caustic_cones.core import atomic, interrupts
+interrupts.install()
+out = sys.argv[1]
+with atomic.replacing_file(out) as temporary:
+    open(temporary + "@", "w").close()          # as Blender's save begins
+    with interrupts.exits_at_once(temporary, temporary + "@"):
+        print("blocked", flush=True)
+        time.sleep(30)
+"""
+
+
+def test_an_exit_at_once_inside_an_output_removes_its_lock_and_staging_and_keeps_the_previous_file(tmp_path):
+    import subprocess
+
+    out = tmp_path / "hall.blend"
+    out.write_text("the previous hall")
+    process = subprocess.Popen([sys.executable, "-c", INSIDE_AN_OUTPUT, str(out)], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    assert process.stdout.readline() == "blocked\n"
+    assert len(os.listdir(tmp_path)) == 3            # the file, its lock, the staged save
+    process.send_signal(signal.SIGTERM)
+    try:
+        process.communicate(timeout=5)
+    finally:
+        process.kill()
+    assert process.returncode == 128 + signal.SIGTERM
+    assert os.listdir(tmp_path) == ["hall.blend"] and out.read_text() == "the previous hall"

@@ -24,7 +24,7 @@ def test_directional_flux_of_an_isotropic_lamp_is_the_solid_angle_times_its_inte
 
 def test_plane_numbers_of_an_isotropic_lamp_follow_the_inverse_square_cosine_law():
     lamp, height, extent, lumens = _isotropic(1 / (4 * math.pi)), 1.2, 4.8, 10.0
-    image = planes.floor_map(lamp, height, extent=extent, res=256)
+    image = planes.profile_floor_map(lamp, height, extent=extent, res=256)
     numbers = fixtures.plane_numbers(image, extent, lumens)
     # E(r) = I h / (h^2 + r^2)^1.5 per W; in lux for a flame of `lumens` lm: E * lumens
     law = lambda r: lumens * lamp.intensity[0] * height / (height ** 2 + r ** 2) ** 1.5
@@ -83,3 +83,12 @@ def test_the_report_is_written_from_the_shipped_fits(tmp_path):
         rows = handle.read().strip().splitlines()
     assert len(rows) == 1 + 3 * 3 * 6
     assert {fixtures.figure_name("ground"), "README.md"} <= set(os.listdir(out))
+
+
+def test_a_folder_of_the_users_is_refused_before_the_maps(tmp_path, capsys):
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "notes.md").write_text("mine")
+    assert fixtures.main(["--out", str(out)]) == 2
+    assert "notes.md, which this tool did not write" in capsys.readouterr().err
+    assert os.listdir(out) == ["notes.md"]
