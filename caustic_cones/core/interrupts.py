@@ -187,20 +187,23 @@ def exits_at_once(*temporaries):
     if signal.getsignal(signal.SIGINT) is not handler or threading.current_thread() is not threading.main_thread():
         yield
         return
-    wakeup, wake = os.pipe()
-    os.set_blocking(wake, False)
-    watching = {"lock": threading.Lock(), "active": True}
-    watcher = threading.Thread(target=_watch, args=(wakeup, watching, temporaries), daemon=True)
-    previous = signal.set_wakeup_fd(wake, warn_on_full_buffer=False)
-    watcher.start()
-    try:
-        with held():        # the handler must not raise inside one of Blender's Python callbacks
+    # Held throughout: the handler must not raise inside one of Blender's Python callbacks, nor while the
+    # watcher is armed (the watcher and the command would both end the run); a signal that arrives as the
+    # block ends, once the watcher is disarmed, is raised after it.
+    with held():
+        wakeup, wake = os.pipe()
+        os.set_blocking(wake, False)
+        watching = {"lock": threading.Lock(), "active": True}
+        watcher = threading.Thread(target=_watch, args=(wakeup, watching, temporaries), daemon=True)
+        previous = signal.set_wakeup_fd(wake, warn_on_full_buffer=False)
+        watcher.start()
+        try:
             yield
-    finally:
-        with watching["lock"]:
-            watching["active"] = False
-        signal.set_wakeup_fd(previous)
-        os.write(wake, STOP_WATCHING)
-        watcher.join()
-        os.close(wakeup)
-        os.close(wake)
+        finally:
+            with watching["lock"]:
+                watching["active"] = False
+            signal.set_wakeup_fd(previous)
+            os.write(wake, STOP_WATCHING)
+            watcher.join()
+            os.close(wakeup)
+            os.close(wake)

@@ -239,3 +239,34 @@ def test_an_exit_at_once_inside_an_output_removes_its_lock_and_staging_and_keeps
         process.kill()
     assert process.returncode == 128 + signal.SIGTERM
     assert os.listdir(tmp_path) == ["hall.blend"] and out.read_text() == "the previous hall"
+
+
+ARMING = """
+import os, signal, sys, threading, time
+from caustic_cones.core import interrupts
+interrupts.install()
+start = threading.Thread.start
+
+def start_then_a_signal(thread):       # the signal lands as the watcher has just started
+    start(thread)
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(0.05)
+
+threading.Thread.start = start_then_a_signal
+try:
+    with interrupts.exits_at_once():
+        time.sleep(30)
+except interrupts.Interrupted as error:      # as the CLI does
+    print("the command's own line", flush=True)
+    print(interrupts.message(error.signum), file=sys.stderr, flush=True)
+    sys.exit(128 + error.signum)
+"""
+
+
+def test_a_signal_while_the_watcher_is_armed_ends_the_run_once():
+    """The watcher ends it, alone: the command does not also take the signal (two lines, two endings)."""
+    import subprocess
+
+    result = subprocess.run([sys.executable, "-c", ARMING], capture_output=True, text=True, timeout=20)
+    assert result.returncode == 128 + signal.SIGTERM
+    assert result.stderr == interrupts.message(signal.SIGTERM) + "\n" and result.stdout == ""
