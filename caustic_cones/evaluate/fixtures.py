@@ -226,6 +226,7 @@ def write_report(folder, rows, lumens, seconds):
 
 
 def main(argv=None):
+    from ..core import checks
     from ..core.errors import InputError
     from ..lamp_profiles.predict import ProfileSet
 
@@ -235,8 +236,7 @@ def main(argv=None):
     parser.add_argument("--fits", default=None, help="fitted profiles folder (default captures/fits)")
     args = parser.parse_args(argv)
     try:
-        if not (math.isfinite(args.lumens) and args.lumens > 0):
-            raise InputError(f"--lumens must be a finite number > 0, got {args.lumens}")
+        checks.positive("--lumens", args.lumens)
         check_outputs({"--out": args.out}, {"--fits": args.fits})
         check_replaceable(args.out)     # refused now, not after the maps
         start = time.perf_counter()

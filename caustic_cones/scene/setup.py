@@ -9,13 +9,15 @@ Text form (the `compare` verb, ``--a``/``--b``): comma-separated ``key=value`` o
 defaults, e.g. ``jar_fill=0,poly_fill=0``; ``jar=off`` / ``poly=off`` leave a kind of lamp out.
 ``to_dict``/``from_dict`` round-trip; an unknown key or a bad value is a ValueError naming it.
 """
-import math
 from dataclasses import asdict, dataclass, fields
+
+from ..core import checks
+from ..core.checks import FILL_RANGE
 
 FIXTURES = ("round", "cone", "flat")
 # (low, high) of every number, as the placement functions check them
-LIMITS = {"jar_fill": (0.0, 1.0), "jar_lumens": (0.1, 1000.0), "jar_spacing": (0.5, 50.0), "jar_height": (2.0, 4.0),
-          "poly_fill": (0.0, 1.0), "poly_lumens": (0.1, 1000.0), "poly_height": (2.0, 6.0)}
+LIMITS = {"jar_fill": FILL_RANGE, "jar_lumens": (0.1, 1000.0), "jar_spacing": (0.5, 50.0), "jar_height": (2.0, 4.0),
+          "poly_fill": FILL_RANGE, "poly_lumens": (0.1, 1000.0), "poly_height": (2.0, 6.0)}
 
 
 @dataclass
@@ -42,11 +44,7 @@ class LampSetup:
             if getattr(self, name) not in FIXTURES:
                 raise ValueError(f"lamp set-up: {name} must be one of {', '.join(FIXTURES)}, got {getattr(self, name)!r}")
         for name, (low, high) in LIMITS.items():
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-                    and low <= value <= high):
-                raise ValueError(f"lamp set-up: {name} must be in [{low}, {high}], got {value!r}")
-            setattr(self, name, float(value))
+            setattr(self, name, checks.in_range(f"lamp set-up: {name}", getattr(self, name), low, high))
         if self.jar_count is not None and not (isinstance(self.jar_count, int) and self.jar_count >= 1):
             raise ValueError(f"lamp set-up: jar_count must be a whole number >= 1, got {self.jar_count!r}")
         if not (isinstance(self.poly_large, int) and self.poly_large >= 0):
