@@ -138,7 +138,7 @@ def test_floor_map_with_cycles_interrupted_keeps_the_previous_map(tmp_path, mome
     pattern, delay, signum = FLOOR_MOMENTS[moment]
     before = tree(folder)
     process = start("floor-map", "--fixture", "round", "--fill", "0.5", "--height", "0.6", "--engine", "cycles",
-                    "--samples", "200000", "--res", "96", "--out", folder / "round.exr", env={"TMPDIR": str(temporary)})
+                    "--samples", "65536", "--res", "192", "--out", folder / "round.exr", env={"TMPDIR": str(temporary)})
     seen = wait_for(process, path=_appears(str(temporary / pattern)), timeout=300)
     time.sleep(delay)
     code, output = _timed_interrupt(process, signum, seen)
