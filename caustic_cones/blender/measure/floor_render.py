@@ -19,7 +19,6 @@ exact to float precision; tests/blender/light/test_render_correctness.py).
 """
 import math
 import os
-import tempfile
 import time
 
 import numpy as np
@@ -129,23 +128,15 @@ def render_to_array(scene):
 
 def render_rgb(scene):
     """Render ``scene`` to a temporary EXR; (its linear R, G, B as float64 (H, W, 3), seconds)."""
-    import bpy
-    folder = tempfile.mkdtemp(prefix="caustic-cones-floor-")
-    path = os.path.join(folder, "floor.exr")
-    try:
+    from ..headless import render_still
+
+    with interrupts.temporary_folder("caustic-cones-floor-") as folder:
+        path = os.path.join(folder, "floor.exr")
         scene.render.filepath = path
         start = time.perf_counter()
-        # An interrupt raised inside the render engine's Python callback is printed and swallowed by
-        # Blender, which then returns a finished render (lux-map wrote its maps and exited 0): the
-        # signal is held until the render returns and raised here instead.
-        with interrupts.held():
-            bpy.ops.render.render(write_still=True, scene=scene.name)
+        render_still(scene, folder)
         seconds = time.perf_counter() - start
         image = read_exr(path)
-    finally:
-        if os.path.exists(path):
-            os.remove(path)
-        os.rmdir(folder)
     if image.ndim != 3 or image.shape[-1] < 3:
         raise OSError(f"floor render: expected an RGB render, got an image of shape {image.shape}")
     return image[..., :3].astype(np.float64), seconds

@@ -80,10 +80,10 @@ def run(args):
     plan = plan_for_section(args.section, naves=args.naves, bays=args.bays, first_bay=args.first_bay,
                             total_bays=args.total_bays, roof_height=args.roof_height,
                             qibla_azimuth_deg=args.qibla_azimuth)
-    import bpy
+    import bpy  # noqa: F401  (loads bmesh and mathutils, which hall.build imports)
 
     from ..hall.build import build_mosque
-    from ..headless import fresh_file
+    from ..headless import fresh_file, save_file
 
     scene = fresh_file(register=True)
     step("building the hall")
@@ -110,7 +110,7 @@ def run(args):
     # when the save is whole (a save cut short is one error line, not that one and the error)
     with replacing_file(args.out) as temporary:
         with captured() as printed:
-            bpy.ops.wm.save_as_mainfile(filepath=temporary, compress=True)
+            save_file(temporary, compress=True)
         check_saved_blend(temporary, args.out)
         if printed[0]:
             print(printed[0], file=sys.stderr)
