@@ -24,7 +24,7 @@ Phi on an emitting surface of area A has radiance
     L = Phi / (pi * A)          [W m^-2 sr^-1]    (Lambertian; the apparatus sphere is A = 4 pi r^2)
 
 Suspension (period practice: Córdoba's glass jar lamps hung from three chains joined at
-a ring, polycandelon trays from chains joined above the tray): chains are rows of
+a ring, a necked jar lamp's chains from three glass handles on its shoulder (``handle_parts``), polycandelon trays from chains joined above the tray): chains are rows of
 interlocking oval links, alternate links turned 90 degrees about the chain's axis;
 ``detail="far"`` replaces each chain by a thin rod and uses fewer segments
 (level of detail). Every function returns ``Part`` tuples (name, material key,
@@ -47,7 +47,11 @@ CHAIN_LINK = 0.035             # m, outer length of one chain link
 CHAIN_WIRE = 0.0025            # m, wire radius of a link
 ROD_RADIUS = 0.003             # m, the far-detail stand-in for a chain
 RING_RADIUS = 0.03             # m, the ring the three jar-lamp chains meet at
-JAR_CHAIN_RISE = 0.35          # m, from the jar's handles up to the ring
+JAR_CHAIN_RISE = 0.35          # m, from the jar's rim up to the ring
+HANDLE_RADIUS = 0.012          # m, outer radius of a glass handle loop (estimate, period jar lamps)
+HANDLE_WIRE = 0.003            # m, radius of the glass rod a handle is drawn from (estimate)
+NECK_NARROWING = 0.8           # a waist narrower than this fraction of the widest body is a neck
+SHOULDER = 0.9                 # the handles sit where the body above its widest point has narrowed to this
 LINK_ASPECT = 3.5              # a link's outer length over its half-width
 DETAILS = ("near", "far")
 SEGMENTS = {"near": 24, "far": 8}
@@ -242,17 +246,64 @@ def ring_part(centre, radius, wire=CHAIN_WIRE, detail="near", name="ring"):
     return Part(name, "chain", v, f)
 
 
-def jar_suspension(config, drop, detail="near"):
-    """Three chains from the jar's shoulder (the rim, 120 degrees apart) to a ring ``JAR_CHAIN_RISE``
-    above it, and one chain from the ring up ``drop`` m (to the ceiling), fixture-local."""
+def shoulder(fixture):
+    """(r, z) fixture-local where the handles of a necked vessel sit, or None for a vessel without a neck.
+
+    A neck: above the outer profile's widest point the profile narrows below ``NECK_NARROWING`` of that
+    width and opens again before the rim (a round body with a funnel neck). The shoulder is the first
+    point above the widest one where the body has narrowed to ``SHOULDER`` of its width."""
+    r, z = fixture.outer.polyline()
+    widest = int(np.argmax(r))
+    waist = widest + int(np.argmin(r[widest:]))
+    if not (waist < len(r) - 1 and r[waist] < NECK_NARROWING * r[widest] and r[-1] > r[waist]):
+        return None
+    target = SHOULDER * r[widest]
+    k = widest + int(np.argmax(r[widest:waist + 1] <= target))
+    w = (r[k - 1] - target) / max(r[k - 1] - r[k], 1e-300)
+    return float(target), float(z[k - 1] + w * (z[k] - z[k - 1]))
+
+
+def handle_parts(config, detail="near"):
+    """Three glass loops on the shoulder of a necked vessel, 120 degrees apart, in its radial planes (``shoulder``;
+    none for a vessel without a neck), fixture-local; material key "handle"."""
     _check_detail(detail)
-    rim_z = config.fixture.rim_z + config.height
-    rim_r = config.fixture.outer_radius(config.fixture.rim_z)
-    ring_z = rim_z + JAR_CHAIN_RISE
-    parts = [ring_part((0.0, 0.0, ring_z), RING_RADIUS, detail=detail)]
+    place = shoulder(config.fixture)
+    if place is None:
+        return []
+    r, z = place
+    pieces = []
     for k in range(3):
         a = 2 * math.pi * k / 3
-        anchor = (rim_r * math.cos(a), rim_r * math.sin(a), rim_z)
+        radial = np.array([math.cos(a), math.sin(a), 0.0])
+        centre = radial * (r + HANDLE_RADIUS - HANDLE_WIRE) + np.array([0.0, 0.0, z + config.height])
+        pieces.append(_link(centre, np.array([0.0, 0.0, 1.0]), radial, HANDLE_RADIUS, HANDLE_RADIUS, HANDLE_WIRE,
+                            path_points=16 if detail == "near" else 8, tube_points=6 if detail == "near" else 4))
+    v, f = _merge(pieces)
+    return [Part("handles", "handle", v, f)]
+
+
+def chain_anchors(config):
+    """The three points (fixture-local) the jar's chains hang from: the tops of its handles (``handle_parts``),
+    or, for a vessel without a neck, its rim."""
+    place = shoulder(config.fixture)
+    if place is None:
+        r, z = config.fixture.outer_radius(config.fixture.rim_z), config.fixture.rim_z
+    else:
+        r, z = place[0] + HANDLE_RADIUS - HANDLE_WIRE, place[1] + HANDLE_RADIUS - HANDLE_WIRE
+    return [(r * math.cos(2 * math.pi * k / 3), r * math.sin(2 * math.pi * k / 3), z + config.height)
+            for k in range(3)]
+
+
+def jar_suspension(config, drop, detail="near"):
+    """Three chains from the jar's handles (``chain_anchors``: the rim of a vessel without a neck, 120 degrees
+    apart) to a ring ``JAR_CHAIN_RISE`` above the rim, the handles themselves, and one chain from the ring up
+    ``drop`` m (to the ceiling), fixture-local."""
+    _check_detail(detail)
+    rim_z = config.fixture.rim_z + config.height
+    ring_z = rim_z + JAR_CHAIN_RISE
+    parts = [ring_part((0.0, 0.0, ring_z), RING_RADIUS, detail=detail)] + handle_parts(config, detail)
+    for k, anchor in enumerate(chain_anchors(config)):
+        a = 2 * math.pi * k / 3
         top = (RING_RADIUS * math.cos(a), RING_RADIUS * math.sin(a), ring_z)
         parts.append(chain_part(anchor, top, detail, name=f"chain {k + 1}"))
     if drop > JAR_CHAIN_RISE:

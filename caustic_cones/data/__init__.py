@@ -2,6 +2,8 @@
 
 - ``apparatus.toml``: the apparatus description the lamp models and the profile prediction use; a copy of
   the project's ``captures/apparatus.toml`` (the rig's and the fit's copy; a test keeps the two identical).
+- ``period_lamps.toml``: the period's jar lamp and polycandelon cup of the Córdoba hall, drawn (estimates,
+  their basis in the file) for the any-vessel path; the rest of the file is ``apparatus.toml``'s.
 - ``profiles/*.json``: the built-in profiles: the fitted cone of every fixture and captured fill
   (``python -m caustic_cones fit --export-builtins`` writes them from ``captures/fits``), which lamp
   placement predicts any fill and height from, and the analytic test profiles (``test_*.json``).
@@ -14,6 +16,7 @@ import os
 
 FOLDER = os.path.dirname(os.path.abspath(__file__))
 APPARATUS = os.path.join(FOLDER, "apparatus.toml")
+PERIOD_LAMPS = os.path.join(FOLDER, "period_lamps.toml")
 PROFILES = os.path.join(FOLDER, "profiles")
 FILL_GRID = os.path.join(FOLDER, "ray_optics_fills.npz")
 FLICKER_MODEL = os.path.join(FOLDER, "flicker", "candle.json")

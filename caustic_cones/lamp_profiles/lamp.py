@@ -8,7 +8,14 @@ The fitted profiles' uncertainty band (``intensity_low/high``) is carried over t
 predicted light profile as a relative band: at each angle the relative half-width of the
 fitted neighbours' bands, blended in fill like the prediction (held at the nearer one past
 the captured fills), so a better band from the fit flows into every lamp and lux figure.
+
+A fixture of another apparatus file (the period's lamps, ``data/period_lamps.toml``, or the user's
+own) has no fits: its profile comes from its drawing alone (:func:`described_lamp_profile`, the
+ray optics of :mod:`.description`), one trace per description, fill and height, kept for the session
+(all lamps of a kind share it).
 """
+import json
+
 import numpy as np
 
 from ..core.errors import InputError
@@ -71,6 +78,24 @@ def predicted_profile(fixture, fill, height):
     profile.provenance = dict(profile.provenance,
                               stand_in=f"built-in {STAND_IN_PROFILE}: no fitted {fixture} profile in the project")
     return profile
+
+
+_DESCRIBED = {}
+
+
+def described_lamp_profile(apparatus, fixture, fill, height, rays=None):
+    """The Caustic Cone of ``fixture`` of ``apparatus`` (a :class:`~caustic_cones.core.apparatus.Apparatus`) at
+    ``fill`` hung ``height`` m up, from its description alone (:func:`.description.described_profile`, traced in
+    this process); the same description, fill, height and rays are traced once (a copy is returned)."""
+    from . import description
+
+    described = apparatus.to_dict()
+    described["fixtures"] = {fixture: described["fixtures"][apparatus.fixture(fixture).name]}
+    described.pop("source")
+    key = json.dumps([described, float(fill), float(height), rays], sort_keys=True)
+    if key not in _DESCRIBED:
+        _DESCRIBED[key] = description.described_profile(apparatus, fixture, fill, height, rays, workers=1)[0]
+    return CausticConeProfile.from_dict(_DESCRIBED[key].to_dict())
 
 
 def relative_band(profiles, fixture, fill, theta):

@@ -6,15 +6,52 @@ profiles (``scene.tray_occlusion``).
 """
 import math
 
+from ..core.errors import InputError
 from .tray_occlusion import blocked_fraction, occluded_profile, ring_layout
 
 CUP_IN_TRAY = 0.08     # the cup's local z at the tray plane: half of the 0.16 m cone cup hangs below (estimate)
+RIM_ABOVE_TRAY = 0.02  # a shorter drawn cup hangs with its rim this far above the tray plane (estimate)
+FIT_TOLERANCE = 1e-4   # m: vessels that just touch their neighbours still hang (the study's round globes)
 CUP_SPACING = 0.16     # centre-to-centre spacing of cups on a ring (m; the cone cup's rim is 0.14 m wide)
 TRAY_TYPES = {
     # ring radii (m) of the cups; al-Maqqari's "very large" chandeliers of the central nave vs the others
     "large": (0.25, 0.45, 0.65),
     "standard": (0.2, 0.35),
 }
+
+
+def cup_in_tray(fixture):
+    """The cup-local z of the tray plane: ``CUP_IN_TRAY`` (the study's cone cup hangs half below), or
+    ``RIM_ABOVE_TRAY`` under the rim of a cup too short for that."""
+    return min(CUP_IN_TRAY, fixture.rim_z - RIM_ABOVE_TRAY)
+
+
+def check_cup_fits(fixture, where):
+    """(tray plane, hole radius): InputError unless ``fixture`` can hang through a tray's hole: it reaches through
+    the tray plane, and neither its holes (its outer radius at the tray plane) nor its widest part overlap the
+    neighbouring cups' (``CUP_SPACING`` apart on a ring; the study's round globe just touches)."""
+    plane = cup_in_tray(fixture)
+    if not plane > 0:
+        raise InputError(f"{where}: the cup (rim at z = {fixture.rim_z:.3g} m) is too short to hang through the "
+                         f"tray (its rim must rise {RIM_ABOVE_TRAY} m above the tray plane)")
+    hole = fixture.outer_radius(plane)
+    if 2 * hole > CUP_SPACING + FIT_TOLERANCE:
+        raise InputError(f"{where}: too wide for the tray's holes: the cup is {2 * hole * 100:.1f} cm across at the "
+                         f"tray plane, the holes are {CUP_SPACING * 100:.0f} cm apart")
+    if 2 * fixture.max_radius > CUP_SPACING + FIT_TOLERANCE:
+        raise InputError(f"{where}: too wide for the tray: the cup is {2 * fixture.max_radius * 100:.1f} cm across, "
+                         f"its neighbours hang {CUP_SPACING * 100:.0f} cm apart")
+    return plane, hole
+
+
+def check_jar_fits(fixture, plan, spacing, where):
+    """InputError unless a jar lamp of ``fixture`` fits its grid cell: narrower than the spacing of the lamps and
+    than a bay."""
+    width = 2 * fixture.max_radius
+    room = min(spacing, plan.bay_depth, plan.nave_width)
+    if not width < room:
+        raise InputError(f"{where}: too wide for a bay: the lamp is {width:.3g} m across, its place in the grid "
+                         f"{room:.3g} m (spacing, bay depth and nave width: the least)")
 
 
 def jar_lamp_positions(plan, spacing, naves=None):

@@ -11,6 +11,7 @@ from bpy.app.translations import pgettext_iface as iface_
 
 from ...core.atomic import check_file_target, staged_files
 from ...core.errors import InputError
+from ...data import PERIOD_LAMPS
 from ..light import bake as lamps_bake
 from ..light import lights
 from ..light import properties as light_properties
@@ -18,6 +19,15 @@ from ..lamps import place as lamps_place
 from ..tags import JAR_ROLE, PLAN_KEY, POLY_ROLE
 
 FIXTURE_ITEMS = light_properties.FIXTURE_ITEMS
+VESSEL_ITEMS = (
+    ("STUDY", "Study's Vessels", "The study's photographed vessels (round, cone, flat): cones fitted to simulated "
+                                 "photographs of them"),
+    ("PERIOD", "Period Lamps (drawn)", "The period's jar lamp and polycandelon cup after the paper's description, "
+                                       "drawn with estimated sizes (data/period_lamps.toml): cones from the drawing "
+                                       "alone, not validated by photographs"),
+    ("FILE", "Apparatus File", "A fixture of your own apparatus file (drawn outer and inner profiles): cones from "
+                               "the drawing alone"),
+)
 
 
 def _has_hall(cls, context):
@@ -43,7 +53,16 @@ class _PlaceLamps:
     """Settings and execute() shared by the two placement operators; ``_place`` does the role's placement."""
 
     bl_options = {"REGISTER", "UNDO"}
+    period_fixture = ""          # the period file's fixture of this role
 
+    vessels: bpy.props.EnumProperty(name="Vessels", items=VESSEL_ITEMS, default="STUDY",
+                                    description="Which glass the lamps are and where their light comes from")
+    apparatus_path: bpy.props.StringProperty(name="Apparatus File", default="", subtype="FILE_PATH",
+                                             description="An apparatus TOML file with drawn fixtures "
+                                                         "(Vessels: Apparatus File)")
+    drawn_fixture: bpy.props.StringProperty(name="Drawn Fixture", default="",
+                                            description="The fixture of the apparatus file to hang (Period Lamps: "
+                                                        "empty takes the period lamp of this kind)")
     fill_preset: bpy.props.EnumProperty(name="Fill", items=light_properties.FILL_ITEMS, default="HALF",
                                         description="How full of water the lamps are (the oil floats on the water)")
     fill: bpy.props.FloatProperty(name="Fill Level", default=0.5, min=0.0, max=1.0, subtype="FACTOR",
@@ -70,6 +89,14 @@ class _PlaceLamps:
         from ..light.panels import draw_flame
         layout = self.layout
         layout.use_property_split = True
+        layout.prop(self, "vessels")
+        if self.vessels == "STUDY":
+            layout.prop(self, "fixture")
+        else:
+            if self.vessels == "FILE":
+                layout.prop(self, "apparatus_path")
+            layout.prop(self, "drawn_fixture")
+            layout.label(text=iface_("Cones from the drawing alone (no photograph)"), icon="INFO")
         self._draw_role(layout)
         layout.prop(self, "fill_preset")
         if self.fill_preset == "CUSTOM":
@@ -84,11 +111,25 @@ class _PlaceLamps:
     def poll(cls, context):
         return _has_hall(cls, context)
 
+    def vessel(self):
+        """(fixture, apparatus file or None) the settings ask for; InputError for a missing file or name."""
+        if self.vessels == "STUDY":
+            return self.fixture, None
+        if self.vessels == "PERIOD":
+            return self.drawn_fixture or self.period_fixture, PERIOD_LAMPS
+        path = bpy.path.abspath(self.apparatus_path) if self.apparatus_path else ""
+        if not path:
+            raise InputError("Apparatus File: choose an apparatus file with drawn fixtures")
+        if not self.drawn_fixture:
+            raise InputError("Drawn Fixture: name the fixture of the apparatus file to hang")
+        return self.drawn_fixture, path
+
     def execute(self, context):
         common = dict(fill=light_properties.fill_preset_value(self.fill_preset, self.fill), lumens=self.lumens, models=self.models, share=self.share,
                       eevee_threshold_lux=self.eevee_threshold if self.eevee_threshold > 0 else None,
                       eevee_shadows=self.eevee_shadows)
         try:
+            common["fixture"], common["apparatus"] = self.vessel()
             with _Progress(context) as progress:
                 message = self._place(context.scene, progress, common)
         except InputError as error:
@@ -103,6 +144,7 @@ class CAUSTIC_CONES_OT_place_jar_lamps(_PlaceLamps, bpy.types.Operator):
 
     bl_idname = "caustic_cones.place_jar_lamps"
     bl_label = "Place Jar Lamps"
+    period_fixture = "jar_lamp"
 
     # soft limits only: a value past them reaches the placement, which refuses it with an error, where a hard
     # limit would have placed the lamps at the limit without a word
@@ -112,17 +154,16 @@ class CAUSTIC_CONES_OT_place_jar_lamps(_PlaceLamps, bpy.types.Operator):
     height: bpy.props.FloatProperty(name="Hanging Height", default=3.0, soft_min=2.0, soft_max=4.0, unit="LENGTH",
                                     description="Height of the lamp's lowest point above the floor (2 to 4 m)")
     fixture: bpy.props.EnumProperty(name="Fixture", items=FIXTURE_ITEMS, default="round",
-                                    description="The glass vessel of the lamps")
+                                    description="The study's glass vessel of the lamps (Vessels: Study's Vessels)")
 
     def _draw_role(self, layout):
-        layout.prop(self, "fixture")
         layout.prop(self, "spacing")
         layout.prop(self, "height")
 
     def _place(self, scene, progress, common):
-        stats = lamps_place.place_jar_lamps(scene, spacing=self.spacing, height=self.height, fixture=self.fixture,
-                                            progress=progress, **common)
-        return f"{stats['lamps']} jar lamps in {stats['seconds']:.1f} s"
+        stats = lamps_place.place_jar_lamps(scene, spacing=self.spacing, height=self.height, progress=progress,
+                                            **common)
+        return f"{stats['lamps']} jar lamps ({stats['fixture']}) in {stats['seconds']:.1f} s"
 
 
 class CAUSTIC_CONES_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
@@ -130,10 +171,13 @@ class CAUSTIC_CONES_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
 
     bl_idname = "caustic_cones.place_polycandela"
     bl_label = "Place Polycandela"
+    period_fixture = "polycandelon_cup"
 
     height: bpy.props.FloatProperty(name="Tray Height", default=3.5, soft_min=2.0, soft_max=6.0, unit="LENGTH",
                                     description="Height of the bronze tray above the floor, 2 to 6 m (its "
                                                 "cone-shaped glass cups hang through it)")
+    fixture: bpy.props.EnumProperty(name="Fixture", items=FIXTURE_ITEMS, default="cone",
+                                    description="The study's glass vessel of the cups (Vessels: Study's Vessels)")
     large: bpy.props.IntProperty(name="Large Trays", default=4, min=0, max=100,
                                  description="How many trays nearest the maqsura are very large (al-Maqqari: four)")
 
@@ -144,7 +188,7 @@ class CAUSTIC_CONES_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
     def _place(self, scene, progress, common):
         stats = lamps_place.place_polycandela(scene, height=self.height, large=self.large, progress=progress,
                                               **common)
-        return f"{stats['trays']} polycandela, {stats['cones']} cups in {stats['seconds']:.1f} s"
+        return f"{stats['trays']} polycandela, {stats['cones']} cups ({stats['fixture']}) in {stats['seconds']:.1f} s"
 
 
 class CAUSTIC_CONES_OT_bake_lights(bpy.types.Operator):
@@ -233,6 +277,10 @@ class VIEW3D_PT_caustic_cones_cordoba(bpy.types.Panel):
                       for role in (JAR_ROLE, POLY_ROLE)}
             layout.label(text=iface_("{:d} jar lamps, {:d} cups").format(counts[JAR_ROLE], counts[POLY_ROLE]),
                          translate=False)
+            for role, what in ((JAR_ROLE, "Jar lamps"), (POLY_ROLE, "Cups")):
+                collection = bpy.data.collections.get(lamps_place.COLLECTIONS[role])
+                if counts[role] and collection is not None and collection.get(lamps_place.FIXTURE_KEY):
+                    layout.label(text=f"{iface_(what)}: {collection[lamps_place.FIXTURE_KEY]}", translate=False)
 
 
 classes = (CAUSTIC_CONES_OT_place_jar_lamps, CAUSTIC_CONES_OT_place_polycandela, CAUSTIC_CONES_OT_bake_lights,

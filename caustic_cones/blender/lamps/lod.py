@@ -77,12 +77,12 @@ def far_models_distance(scene, camera=None, tolerance_px=0.5):
         raise InputError("the far-model distance needs a perspective camera")
     if not tolerance_px > 0:
         raise InputError(f"tolerance_px must be > 0, got {tolerance_px}")
-    vessels = set()
+    vessels = {}
     for obj in scene.objects:
         recipe = models.recipe_of(obj)
         if recipe is not None and recipe["kind"] == "vessel":
-            vessels.add((recipe["fixture"], recipe["fill"]))
-    radius = max((models.vessel_radius(fixture, fill) for fixture, fill in vessels), default=0.0)
+            vessels[(recipe["fixture"], recipe["fill"], recipe.get("apparatus"))] = recipe
+    radius = max((models.vessel_radius(recipe) for recipe in vessels.values()), default=0.0)
     render = scene.render
     pixels = max(render.resolution_x, render.resolution_y) * render.resolution_percentage / 100
     focal_px = camera.data.lens / camera.data.sensor_width * pixels

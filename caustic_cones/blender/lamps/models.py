@@ -54,23 +54,31 @@ def _solid(name, colour, metallic, roughness):
     return mat
 
 
-def _config(fixture, fill):
-    return load_apparatus(APPARATUS).configuration(fixture, fill, 0.0)
+_APPARATUS = {}
 
 
-def vessel_radius(fixture, fill):
-    """The widest outer radius (m) of the vessel of ``fixture`` at ``fill``."""
-    return _config(fixture, fill).fixture.max_radius
+def _config(recipe):
+    """The fixture-local configuration of a recipe's vessel: its ``fixture`` at its ``fill``, of its ``apparatus``
+    file (a drawn vessel) or of the shipped apparatus."""
+    path = recipe.get("apparatus") or APPARATUS
+    if path not in _APPARATUS:
+        _APPARATUS[path] = load_apparatus(path)
+    return _APPARATUS[path].configuration(recipe["fixture"], recipe["fill"], 0.0)
+
+
+def vessel_radius(recipe):
+    """The widest outer radius (m) of the vessel of a vessel ``recipe``."""
+    return _config(recipe).fixture.max_radius
 
 
 def _parts(recipe, detail):
     kind = recipe["kind"]
     if kind == "vessel":
-        return lamp_model.lamp_parts(_config(recipe["fixture"], recipe["fill"]), detail)
+        return lamp_model.lamp_parts(_config(recipe), detail)
     if kind == "flame":
-        return [lamp_model.flame_part(_config(recipe["fixture"], recipe["fill"]), detail, from_base=True)]
+        return [lamp_model.flame_part(_config(recipe), detail, from_base=True)]
     if kind == "jar_suspension":
-        return lamp_model.jar_suspension(_config(recipe["fixture"], recipe["fill"]), recipe["drop"], detail)
+        return lamp_model.jar_suspension(_config(recipe), recipe["drop"], detail)
     if kind == "tray_suspension":
         return lamp_model.tray_suspension(recipe["tray_radius"], recipe["drop"], detail=detail)
     raise ValueError(f"unknown lamp model kind {kind!r}")
@@ -80,7 +88,7 @@ def _material(key, recipe, iors, detail):
     if key == "flame":
         # one material per light for both details: its radiance is the near flame's (building the far mesh
         # must not re-drive it with the coarser mesh's area, which changed every near flame too)
-        flame = lamp_model.flame_part(_config(recipe["fixture"], recipe["fill"]), "near", from_base=True)
+        flame = lamp_model.flame_part(_config(recipe), "near", from_base=True)
         return flame_material(bpy.data.lights[recipe["light"]], lamp_model.surface_area(flame.vertices, flame.faces))
     if key == "holder":
         return _solid("Cordoba wick holder", (0.55, 0.42, 0.25), 1.0, 0.4)
@@ -88,6 +96,10 @@ def _material(key, recipe, iors, detail):
         return _solid("Cordoba wick", (0.03, 0.025, 0.02), 0.0, 0.9)
     if key == "chain":
         return _solid("Cordoba bronze", (0.45, 0.28, 0.12), 1.0, 0.45)
+    if key == "handle":
+        # the handles are the vessel's glass seen from the air: its outer wall's material
+        outer = next(i for i in _config(recipe).interfaces if (i.inside, i.outside) == ("glass", "air"))
+        return _glass(lamp_model.interface_material(outer), lamp_model.relative_ior(outer), detail)
     return _glass(key, iors[key], detail)
 
 
@@ -111,7 +123,7 @@ def model_mesh(recipe, detail="near"):
     iors = {}
     if recipe["kind"] == "vessel":
         iors = {lamp_model.interface_material(i): lamp_model.relative_ior(i)
-                for i in _config(recipe["fixture"], recipe["fill"]).interfaces}
+                for i in _config(recipe).interfaces}
     keys = list(dict.fromkeys(p.material for p in parts))
     verts, faces, slots = [], [], []
     for part in parts:
@@ -162,8 +174,9 @@ def add_model(coll, root, role, name, recipe, location, detail="near"):
     (``name`` + " flame", same role) with its origin at the flame's base."""
     obj = _model_object(coll, root, role, name, recipe, location, detail)
     if recipe["kind"] == "vessel" and recipe.get("light"):
-        flame = {"kind": "flame", "fixture": recipe["fixture"], "fill": recipe["fill"], "light": recipe["light"]}
-        base = lamp_model.flame_base_z(_config(recipe["fixture"], recipe["fill"]))
+        flame = {key: value for key, value in recipe.items() if key != "kind"}
+        flame["kind"] = "flame"
+        base = lamp_model.flame_base_z(_config(recipe))
         _model_object(coll, obj, role, f"{name} flame", flame, (0.0, 0.0, base), detail)
     return obj
 

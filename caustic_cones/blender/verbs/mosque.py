@@ -30,9 +30,14 @@ def add_arguments(parser):
     parser.add_argument("--jar-lamps", action="store_true", help="hang jar lamps in the lateral bays (operator defaults)")
     parser.add_argument("--polycandela", action="store_true", help="hang polycandela along the axial nave (operator defaults)")
     parser.add_argument("--lamp-spacing", type=float, default=None, help="jar lamp grid spacing, m")
+    parser.add_argument("--apparatus", default=None,
+                        help="an apparatus file whose drawn fixtures --jar-fixture/--poly-fixture name (e.g. the "
+                             "period's lamps, caustic_cones/data/period_lamps.toml): their cones come from the "
+                             "drawing; default: the study's photographed vessels round, cone, flat")
     for kind, what in (("jar", "jar lamps"), ("poly", "polycandelon cups")):
-        parser.add_argument(f"--{kind}-fixture", choices=("round", "cone", "flat"), default=None,
-                            help=f"glass of the {what} (default {'round' if kind == 'jar' else 'cone'})")
+        parser.add_argument(f"--{kind}-fixture", default=None,
+                            help=f"glass of the {what}: round, cone or flat, or a fixture of --apparatus "
+                                 f"(default {'round' if kind == 'jar' else 'cone'})")
         parser.add_argument(f"--{kind}-fill", type=float, default=None,
                             help=f"water fill of the {what}, 0 (none) to 1 (default 0.5)")
         parser.add_argument(f"--{kind}-lumens", type=float, default=None,
@@ -44,10 +49,32 @@ def add_arguments(parser):
 
 
 def _given(args, kind, **extra):
-    """The placement settings given on the command line for ``kind`` (the function's defaults for the rest)."""
+    """The placement settings given on the command line for ``kind`` (the function's defaults for the rest);
+    --apparatus goes with a fixture named for ``kind``."""
     given = {name: getattr(args, f"{kind}_{name}") for name in ("fixture", "fill", "lumens", "height")}
     given.update(extra)
+    if given["fixture"] is not None and args.apparatus is not None:
+        given["apparatus"] = args.apparatus
     return {name: value for name, value in given.items() if value is not None}
+
+
+def check_fixtures(args):
+    """Refuse, before the hall is built, an --apparatus file that does not load or lacks a named fixture, and a
+    fixture name that is not one of the study's without --apparatus."""
+    from ...core.apparatus import load_apparatus
+
+    apparatus = load_apparatus(args.apparatus) if args.apparatus is not None else None
+    for kind in ("jar", "poly"):
+        name = getattr(args, f"{kind}_fixture")
+        if name is None:
+            continue
+        if apparatus is None:
+            if name not in ("round", "cone", "flat"):
+                raise InputError(f"--{kind}-fixture: {name!r} is not one of the study's vessels round, cone, flat "
+                                 "(a drawn fixture needs --apparatus FILE)")
+        elif name not in apparatus.fixtures:
+            raise InputError(f"--{kind}-fixture: {apparatus.label} has no fixture {name!r}; it has "
+                             f"{', '.join(apparatus.fixtures)}")
 
 
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
@@ -74,6 +101,7 @@ def run(args):
         raise InputError(f"--out: expected a .blend path, got {args.out!r}")
     from ...scene.plan import plan_for_section
 
+    check_fixtures(args)
     plan = plan_for_section(args.section, naves=args.naves, bays=args.bays, first_bay=args.first_bay,
                             total_bays=args.total_bays, roof_height=args.roof_height,
                             qibla_azimuth_deg=args.qibla_azimuth)
@@ -93,10 +121,14 @@ def run(args):
         if args.jar_lamps:
             step("placing jar lamps")
             kwargs = _given(args, "jar", spacing=args.lamp_spacing)
-            report["jar_lamps"] = lamps_place.place_jar_lamps(scene, **kwargs)["lamps"]
+            placed = lamps_place.place_jar_lamps(scene, **kwargs)
+            report["jar_lamps"], report["jar_fixture"] = placed["lamps"], placed["fixture"]
+            report["jar_profile"] = placed["profile"]
         if args.polycandela:
             step("placing polycandela")
-            report["polycandela_cones"] = lamps_place.place_polycandela(scene, **_given(args, "poly"))["cones"]
+            placed = lamps_place.place_polycandela(scene, **_given(args, "poly"))
+            report["polycandela_cones"], report["poly_fixture"] = placed["cones"], placed["fixture"]
+            report["poly_profile"] = placed["profile"]
     if args.bake:
         from ..light import bake as lamps_bake
 
