@@ -930,6 +930,32 @@ for _kind, _args, _fragment in [
     case(Cli(_kind, "mosque", " ".join(_args), _mosque, needs="bpy"))
 
 
+def _wide_vessel_file(tmp, radius):
+    """The period lamps' file with one more drawn vessel, a straight jar ``radius`` m wide."""
+    text = Path(inputs.ROOT, "caustic_cones", "data", "period_lamps.toml").read_text(encoding="utf-8")
+    text += (f"\n[fixtures.vat]\nouter = [[0.0, 0.0], [{radius}, 0.0], [{radius}, 0.2]]\n"
+             f"inner = [[0.0, 0.004], [{radius - 0.003}, 0.004], [{radius - 0.003}, 0.2]]\n")
+    path = tmp / "wide.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+for _kind, _name, _args, _radius, _fragment in [
+        ("wrong-type", "--jar-fixture amphora (not a study vessel, no --apparatus)",
+         ["--jar-lamps", "--jar-fixture", "amphora"], None, "--apparatus"),
+        ("missing", "--apparatus PERIOD --jar-fixture amphora (not in the file)",
+         ["--jar-lamps", "--jar-fixture", "amphora"], 0.05, "no fixture 'amphora'"),
+        ("absurd-size", "--apparatus with a 60 cm jar, --lamp-spacing 0.5 (too wide for a bay)",
+         ["--jar-lamps", "--jar-fixture", "vat", "--lamp-spacing", "0.5"], 0.3, "too wide for a bay"),
+        ("absurd-size", "--apparatus with an 18 cm cup (too wide for the tray's holes)",
+         ["--polycandela", "--poly-fixture", "vat"], 0.09, "too wide for the tray's holes")]:
+    def _drawn_fixture(tmp, args=_args, radius=_radius, fragment=_fragment):
+        given = [] if radius is None else ["--apparatus", _wide_vessel_file(tmp, radius)]
+        return ["mosque", "--out", tmp / "hall.blend", "--section", "test", *given, *args], [fragment]
+
+    case(Cli(_kind, "mosque", _name, _drawn_fixture, needs="bpy"))
+
+
 def _blend_bytes(kind):
     def build(tmp):
         path = tmp / "scene.blend"

@@ -58,23 +58,45 @@ def _given(args, kind, **extra):
     return {name: value for name, value in given.items() if value is not None}
 
 
-def check_fixtures(args):
-    """Refuse, before the hall is built, an --apparatus file that does not load or lacks a named fixture, and a
-    fixture name that is not one of the study's without --apparatus."""
+def check_fixtures(args, plan):
+    """Refuse, before the hall is built, an --apparatus file that does not load or lacks a named fixture, a fixture
+    name that is not one of the study's without --apparatus, and a drawn fixture the hall cannot hang at the
+    settings given (no flame at the fill, too wide for a bay or for the tray's holes)."""
+    import inspect
+
     from ...core.apparatus import load_apparatus
+    from ...scene.layout import check_cup_fits, check_jar_fits
+    from ..lamps import place as lamps_place
 
     apparatus = load_apparatus(args.apparatus) if args.apparatus is not None else None
-    for kind in ("jar", "poly"):
+    for kind, placed, function in (("jar", args.jar_lamps, lamps_place.place_jar_lamps),
+                                   ("poly", args.polycandela, lamps_place.place_polycandela)):
         name = getattr(args, f"{kind}_fixture")
         if name is None:
             continue
         if apparatus is None:
-            if name not in ("round", "cone", "flat"):
-                raise InputError(f"--{kind}-fixture: {name!r} is not one of the study's vessels round, cone, flat "
-                                 "(a drawn fixture needs --apparatus FILE)")
-        elif name not in apparatus.fixtures:
+            if name not in lamps_place.FIXTURES:
+                raise InputError(f"--{kind}-fixture: {name!r} is not one of the study's vessels "
+                                 f"{', '.join(lamps_place.FIXTURES)} (a drawn fixture needs --apparatus FILE)")
+            continue
+        if name not in apparatus.fixtures:
             raise InputError(f"--{kind}-fixture: {apparatus.label} has no fixture {name!r}; it has "
                              f"{', '.join(apparatus.fixtures)}")
+        if not placed:
+            continue
+        defaults = {key: p.default for key, p in inspect.signature(function).parameters.items()}
+        fill = getattr(args, f"{kind}_fill")
+        where = f"--{kind}-fixture {name} ({apparatus.label})"
+        try:
+            fixture = apparatus.configuration(name, defaults["fill"] if fill is None else fill, 0.0).fixture
+        except InputError as error:
+            raise InputError(f"{where}: {error}") from None
+        if kind == "jar":
+            spacing = defaults["spacing"] if args.lamp_spacing is None else args.lamp_spacing
+            if spacing > 0:          # (a spacing out of range is the placement's to refuse)
+                check_jar_fits(fixture, plan, spacing, where)
+        else:
+            check_cup_fits(fixture, where)
 
 
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
@@ -101,10 +123,10 @@ def run(args):
         raise InputError(f"--out: expected a .blend path, got {args.out!r}")
     from ...scene.plan import plan_for_section
 
-    check_fixtures(args)
     plan = plan_for_section(args.section, naves=args.naves, bays=args.bays, first_bay=args.first_bay,
                             total_bays=args.total_bays, roof_height=args.roof_height,
                             qibla_azimuth_deg=args.qibla_azimuth)
+    check_fixtures(args, plan)
     import bpy
 
     from ..hall.build import build_mosque
