@@ -5,6 +5,7 @@
     python -m caustic_cones.blender.bench.hall lod [--engine cycles|eevee]
     python -m caustic_cones.blender.bench.hall cutoff [--lamps 100] [--thresholds none,0.003,0.01,0.03]
     python -m caustic_cones.blender.bench.hall shadows [--lamps 100]
+    python -m caustic_cones.blender.bench.hall period [--res 160x90] [--repeats 4]
     python -m caustic_cones.blender.bench.hall models [--res 320x180] [--engines cycles,eevee] [--repeats 8] [--far M]
                                                       [--eevee-lod] [--tolerance-px 0.5]
 
@@ -414,6 +415,62 @@ def bench_models(args):
         print(f"eevee: with lamp models, the scene's shadows off against on: rel. L2 of the image {shadow_change:.5f}")
 
 
+def bench_period(args):
+    """Render cost of the period's lamps (``data/period_lamps.toml``: jar lamp and polycandelon cup, cones from
+    their drawings, models from the same drawing) against today's hall (the study's round jars and cone cups), the
+    full hall with every jar lamp and polycandelon, Cycles CPU: the two set-ups placed in turn in one scene, ABBA
+    over the repeats, each period render paired with the study render of its repeat (ratio of CPU seconds)."""
+    from ...data import PERIOD_LAMPS
+    from ..lamps import place as lamps_place
+
+    scene, _ = _fresh_hall("full")
+    res = tuple(int(v) for v in args.res.split("x"))
+    setups = {"study's vessels (round jars, cone cups)": {},
+              "period lamps (jar_lamp, polycandelon_cup, drawn)": {
+                  "jar": {"fixture": "jar_lamp", "apparatus": PERIOD_LAMPS},
+                  "poly": {"fixture": "polycandelon_cup", "apparatus": PERIOD_LAMPS}}}
+    placed = [None]
+
+    def place(label):
+        if placed[0] == label:
+            return
+        started = time.perf_counter()
+        kwargs = setups[label]
+        jars = lamps_place.place_jar_lamps(scene, **kwargs.get("jar", {}))["lamps"]
+        cups = lamps_place.place_polycandela(scene, **kwargs.get("poly", {}))["cones"]
+        placed[0] = label
+        print(f"placed {label}: {jars} jar lamps + {cups} cups in {time.perf_counter() - started:.1f} s", flush=True)
+
+    labels = list(setups)
+    print(f"# full hall, {res[0]}x{res[1]} px, Cycles CPU {args.cycles_samples} spp (the hall's bounces, no denoising),"
+          f" {args.repeats} interleaved repeats (ABBA); load average at start {os.getloadavg()[0]:.1f}"
+          f" on {os.cpu_count()} cores", flush=True)
+    place(labels[0])
+    _settings(scene, "cycles", args.cycles_samples, res=(32, 18))
+    _render(scene)              # warm-up
+    _settings(scene, "cycles", args.cycles_samples, res=res)
+    results = {}
+    for repeat in range(args.repeats):
+        for label in (labels if repeat % 2 == 0 else labels[::-1]):
+            place(label)
+            _, seconds = _render(scene)
+            results.setdefault(label, []).append((seconds, _LAST_CPU[0]))
+            print(f"repeat {repeat + 1}: {label}: {seconds:.2f} s wall, {_LAST_CPU[0]:.2f} s CPU"
+                  f" (load {os.getloadavg()[0]:.1f})", flush=True)
+    print(f"load average at end {os.getloadavg()[0]:.1f}")
+    print("| lamps | CPU s median (min-max) | CPU ratio to the study's, median of pairs | 95 % interval |")
+    print("|---|---:|---:|---:|")
+    base = results[labels[0]]
+    for label in labels:
+        cpus = np.array([c for _, c in results[label]])
+        row = f"| {label} | {np.median(cpus):.2f} ({cpus.min():.2f}-{cpus.max():.2f}) |"
+        if label == labels[0]:
+            print(row + " 1 | |")
+            continue
+        median, low, high = _paired_ratio([c / b for (_, c), (_, b) in zip(results[label], base)])
+        print(row + f" {median:.3f} | {low:.3f}-{high:.3f} |")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m caustic_cones.blender.bench.hall", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -455,12 +512,15 @@ def main(argv=None):
                         help="EEVEE: scene shadows off when no EEVEE-shaded light casts one, and a far-detail variant")
     models.add_argument("--tolerance-px", type=float, default=0.5,
                         help="px: the far detail's largest departure from the near one on screen (--eevee-lod)")
-    for p in (lamps, lod, cutoff, shadows, models):
+    period = sub.add_parser("period")
+    period.add_argument("--res", default="160x90")
+    period.add_argument("--repeats", type=int, default=4, help="interleaved repeats of both set-ups")
+    for p in (lamps, lod, cutoff, shadows, models, period):
         p.add_argument("--cycles-samples", type=int, default=8)
         p.add_argument("--eevee-samples", type=int, default=4)
     args = parser.parse_args(argv)
     {"build": bench_build, "lamps": bench_lamps, "lod": bench_lod, "cutoff": bench_cutoff,
-     "shadows": bench_shadows, "models": bench_models}[args.what](args)
+     "shadows": bench_shadows, "models": bench_models, "period": bench_period}[args.what](args)
     return 0
 
 
