@@ -32,6 +32,8 @@ import os
 import sys
 import time
 
+from ..core import checks
+from ..core.checks import MAX_LENGTH_M as MAX_EXTENT_M, MAX_RENDER_SAMPLES as MAX_SAMPLES, MAX_TILT_DEG
 from ..core.atomic import check_file_target, check_outputs
 from ..core.errors import InputError
 from ..core.stdio import stdout_to_stderr
@@ -42,9 +44,22 @@ FITTED_FOLDERS = (os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(o
                                "captures", "fits"), PROFILES)
 
 ENGINES = ("model", "cycles", "eevee")
+# A rendered map is a point sample at each pixel centre (the renders' filter is 0.01 px), the model's a pixel
+# average. The caustic ring is a few centimetres wide for a lamp near the floor and widens with the height:
+# Cycles' flux agrees with the model's within ~1 % with pixels up to 0.05 m at height 0.3 m and up to a sixth of
+# the height above (0.17 m at 1 m, 0.5 m at 3 m), where at 0.1 m and height 0.3 m it was 10 % off and at
+# 0.6 m (extent 40 m, res 64) 80 % (flat at height 0 differs by 5-11 % at any pixel up to 0.05 m).
+MIN_RENDERED_PIXEL_BOUND_M = 0.05
+RENDERED_PIXEL_PER_HEIGHT = 1 / 6
+
+
+def max_rendered_pixel(height):
+    """The coarsest pixel (m) a rendered floor map may have at a mounting height (m)."""
+    return max(MIN_RENDERED_PIXEL_BOUND_M, RENDERED_PIXEL_PER_HEIGHT * height)
 SOURCES = ("auto", "photographs", "description")
+# 4096^2 float64 pixels are 128 MB a map; the model's few working copies of it stay within a few GB of the
+# machine's 24 GB, where 8192 (four times that) would not beside a Blender render of the same size.
 MAX_RES = 4096
-MAX_TILT_DEG = 89.0
 
 
 def add_arguments(parser):
@@ -57,11 +72,14 @@ def add_arguments(parser):
                         "auto (default): photographs when the fixture has fits of this description")
     parser.add_argument("--fill", required=True, type=float, help="fill in [0, 1] (none 0, medium 0.5, high 0.9)")
     parser.add_argument("--height", required=True, type=float, help="mounting height in metres, 0..10")
-    parser.add_argument("--tilt", type=float, default=0.0, help="floor tilt about world y in degrees (default 0)")
-    parser.add_argument("--extent", type=float, default=1.2, help="side of the square map in metres (default 1.2)")
-    parser.add_argument("--res", type=int, default=256, help="pixels per side (default 256)")
-    parser.add_argument("--engine", choices=ENGINES, default="model")
-    parser.add_argument("--samples", type=int, default=None, help="render samples (cycles/eevee)")
+    parser.add_argument("--tilt", type=float, default=0.0,
+                        help=f"floor tilt about world y in degrees, within +-{MAX_TILT_DEG:g} (default 0)")
+    parser.add_argument("--extent", type=float, default=1.2, help=f"side of the square map in metres, at most {MAX_EXTENT_M:g} (default 1.2)")
+    parser.add_argument("--res", type=int, default=256, help=f"pixels per side, 1..{MAX_RES} (default 256)")
+    parser.add_argument("--engine", choices=ENGINES, default="model",
+                        help=f"model (default), or a render: cycles or eevee, with pixels (extent / res) of at most "
+                        f"{MIN_RENDERED_PIXEL_BOUND_M:g} m or a sixth of the height")
+    parser.add_argument("--samples", type=int, default=None, help=f"render samples (cycles/eevee), 1..{MAX_SAMPLES}")
     parser.add_argument("--profiles", default=None, help="folder of fitted profile JSON files "
                         "(default captures/fits, else the add-on's built-ins)")
     parser.add_argument("--interpolation", choices=("physical", "guided", "displacement", "linear"),
@@ -75,18 +93,19 @@ def add_arguments(parser):
 
 def check_arguments(args):
     """Raise InputError naming the first bad argument."""
-    if not (math.isfinite(args.fill) and 0.0 <= args.fill <= 1.0):
-        raise InputError(f"--fill {args.fill} must be a number in [0, 1]")
-    if not (math.isfinite(args.height) and 0.0 <= args.height <= 10.0):
-        raise InputError(f"--height {args.height} must be a number of metres in [0, 10]")
-    if not (math.isfinite(args.tilt) and abs(args.tilt) <= MAX_TILT_DEG):
-        raise InputError(f"--tilt {args.tilt} must be a number of degrees in [-{MAX_TILT_DEG:g}, {MAX_TILT_DEG:g}]")
-    if not (math.isfinite(args.extent) and args.extent > 0):
-        raise InputError(f"--extent {args.extent} must be a positive number of metres")
-    if not 1 <= args.res <= MAX_RES:
-        raise InputError(f"--res {args.res} must be an integer in [1, {MAX_RES}]")
-    if args.samples is not None and args.samples < 1:
-        raise InputError(f"--samples {args.samples} must be >= 1")
+    checks.fill("--fill", args.fill)
+    checks.height("--height", args.height)
+    checks.in_range("--tilt", args.tilt, -MAX_TILT_DEG, MAX_TILT_DEG, unit=" degrees")
+    checks.positive("--extent", args.extent, high=MAX_EXTENT_M, unit=" m")
+    checks.count("--res", args.res, high=MAX_RES)
+    if args.samples is not None:
+        checks.count("--samples", args.samples, high=MAX_SAMPLES)
+    pixel, coarsest = args.extent / args.res, max_rendered_pixel(args.height)
+    if args.engine != "model" and pixel > coarsest:
+        raise InputError(f"--extent {args.extent:g} m over --res {args.res} is a {pixel:.3g} m pixel: --engine "
+                         f"{args.engine} samples each pixel at its centre and past {coarsest:.3g} m at height "
+                         f"{args.height:g} m steps over the caustic ring (use --res "
+                         f"{math.ceil(args.extent / coarsest)} or more)")
     if not args.out.lower().endswith(".exr"):
         raise InputError(f"--out {args.out} must name an .exr file")
     check_file_target(args.out)
@@ -98,20 +117,15 @@ def _apparatus(args):
     from ..core.apparatus import load_apparatus
 
     if args.apparatus is not None:
-        if not os.path.isfile(args.apparatus):
+        if not os.path.exists(args.apparatus):
             raise InputError(f"--apparatus {args.apparatus}: no such file")
         return load_apparatus(args.apparatus)
-    if args.profiles:
-        own = os.path.join(os.path.dirname(os.path.abspath(args.profiles)), "apparatus.toml")
-        if os.path.isfile(own):
-            return load_apparatus(own)
-    return load_apparatus()
+    return _fitted_from(args)
 
 
 def choose_source(args, apparatus):
     """(source, ProfileSet or None): ``photographs`` when the fixture has fitted profiles made from this
     description (or ``--source photographs``), else ``description``."""
-    from ..core.apparatus import load_apparatus
     from ..lamp_profiles import predict
 
     apparatus.fixture(args.fixture)
@@ -129,9 +143,21 @@ def choose_source(args, apparatus):
             raise InputError(f"--source photographs: no fitted profile for fixture {args.fixture!r} "
                              f"(have {', '.join(sorted(profiles.profiles))})")
         return "photographs", profiles
-    same = args.profiles is not None or args.apparatus is None or _same_description(apparatus, load_apparatus(),
-                                                                                      args.fixture)
+    # the fits answer for the fixture as they saw it: a --apparatus that draws it otherwise (its own outer and
+    # inner, another glass) is answered by that description
+    same = args.apparatus is None or _same_description(apparatus, _fitted_from(args), args.fixture)
     return ("photographs", profiles) if fitted and same else ("description", None)
+
+
+def _fitted_from(args):
+    """The description the fits were made from: the --profiles folder's captures' own file, else the project's."""
+    from ..core.apparatus import load_apparatus
+
+    if args.profiles:
+        own = os.path.join(os.path.dirname(os.path.abspath(args.profiles)), "apparatus.toml")
+        if os.path.isfile(own):
+            return load_apparatus(own)
+    return load_apparatus()
 
 
 def _same_description(apparatus, fitted_from, fixture):

@@ -17,11 +17,12 @@ spot lights (:mod:`.eevee`), which Cycles ignores.
 Bad input raises :class:`caustic_cones.core.errors.InputError` before anything is
 created; if building fails halfway, everything created is removed again.
 """
-import math
 import os
 
 from ...lamp_profiles import builtins as profiles
-from ...core.colour import planckian_xy
+from ...core import checks
+from ...core.checks import MAX_LENGTH_M
+from ...core.colour import KANG_RANGE_K, planckian_xy
 from ...core.errors import InputError
 from ...core.ies import read_ies
 from ...core.profile import CausticConeProfile
@@ -101,16 +102,6 @@ def resolve_profile(profile, source=None):
     return "BUILTIN", profile, "", load_profile("BUILTIN", builtin=profile)
 
 
-def _check_positive(name, value):
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {value!r}") from None
-    if not (math.isfinite(number) and number > 0):
-        raise InputError(f"{name} must be a finite number > 0, got {value!r}")
-    return number
-
-
 # The flame of a new lamp in lumens (a small oil flame gives about 5 to 13 lm): the default of every Add and
 # Place operator.
 DEFAULT_LUMENS = 10.0
@@ -123,7 +114,7 @@ MAX_POWER = 1e6
 
 def check_power(value):
     """The flame power as a float, or InputError: it must be a finite number in (0, MAX_POWER] W."""
-    power = _check_positive("flame power", value)
+    power = checks.positive("flame power", value)
     if power > MAX_POWER:
         raise InputError(f"flame power must be at most {MAX_POWER:g} W, got {value!r}")
     return power
@@ -296,14 +287,13 @@ def add_caustic_cone(scene, profile, power=1.0, location=(0.0, 0.0, 0.0), *, sou
     source, builtin, filepath, resolved = resolve_profile(profile, source)
     power = check_power(power)
     if height is not None:
-        height = _check_positive("height", height)
-    if fill is not None and not (0.0 <= float(fill) <= 1.0):
-        raise InputError(f"fill must be in [0, 1], got {fill!r}")
-    _check_positive("EEVEE tolerance", eevee_tolerance)
+        height = checks.positive("height", height)
+    if fill is not None:
+        checks.fill("fill", fill)
+    checks.positive("EEVEE tolerance", eevee_tolerance)
     if int(eevee_max_spots) < 1:
         raise InputError(f"EEVEE max spots must be >= 1, got {eevee_max_spots!r}")
-    if len(location) != 3 or not all(math.isfinite(float(v)) for v in location):
-        raise InputError(f"location must be three finite numbers, got {location!r}")
+    checks.vector("location", location)
     if flame_temperature is not None:
         try:
             planckian_xy(flame_temperature)
@@ -356,6 +346,34 @@ def _lamp_of(settings):
     return settings.lamp_fixture, settings.fill, settings.height
 
 
+# the settings an update callback checks (Blender's min/max let a NaN or an inf typed in through): a bad
+# value is set back (fill and height to the stored profile's, the others to the property's default) and
+# ``status`` says why
+_CHECKED = {"fill": lambda value: checks.fill("fill", value),
+            "height": lambda value: checks.height("hanging height", value),
+            "flame_temperature": lambda value: checks.in_range("flame colour temperature", value, *KANG_RANGE_K,
+                                                               unit=" K"),
+            "eevee_cutoff_distance": lambda value: checks.positive("EEVEE light reach", value, high=MAX_LENGTH_M,
+                                                                   unit=" m")}
+
+
+def _refused_setting(settings, names):
+    """True (and ``status`` saying why, the value back at its default) when one of ``names`` is not usable."""
+    for name in names:
+        try:
+            _CHECKED[name](getattr(settings, name))
+        except InputError as error:
+            back = settings.bl_rna.properties[name].default
+            if name in ("fill", "height") and settings.profile_json:
+                stored = getattr(get_profile(settings.id_data), name)
+                back = back if stored is None else stored
+            with _Quiet():
+                setattr(settings, name, back)
+                settings.status = f"{error}; set back to {back:g}"
+            return True
+    return False
+
+
 def reload(light):
     """Re-read the light's profile from its source (file, built-in, lamp prediction) and rebuild; raises InputError."""
     check_editable(light, _objects_of(light))
@@ -373,6 +391,8 @@ def on_source_changed(light):
     if _updating["depth"] or not light.caustic_cone.is_caustic_cone:
         return
     settings = light.caustic_cone
+    if _refused_setting(settings, ("fill", "height")):
+        return
     if settings.source == "EMBEDDED":
         return on_representation_changed(light)
     try:
@@ -412,6 +432,8 @@ def on_colour_changed(light):
     and the visible flame of a lamp model (plain values: no driver, so bake has nothing to do)."""
     if _updating["depth"] or not light.caustic_cone.is_caustic_cone:
         return
+    if _refused_setting(light.caustic_cone, ("flame_temperature",)):
+        return
     from . import flame
     colour = cycles.flame_rgb(light)
     light.color = colour
@@ -424,6 +446,8 @@ def on_colour_changed(light):
 def on_representation_changed(light):
     """Update callback of the accuracy settings: rebuild both representations."""
     if _updating["depth"] or not light.caustic_cone.is_caustic_cone:
+        return
+    if _refused_setting(light.caustic_cone, ("eevee_cutoff_distance",)):
         return
     try:
         sync(light)
