@@ -419,7 +419,8 @@ def bench_period(args):
     """Render cost of the period's lamps (``data/period_lamps.toml``: jar lamp and polycandelon cup, cones from
     their drawings, models from the same drawing) against today's hall (the study's round jars and cone cups), the
     full hall with every jar lamp and polycandelon, Cycles CPU: the two set-ups placed in turn in one scene, ABBA
-    over the repeats, each period render paired with the study render of its repeat (ratio of CPU seconds)."""
+    over the repeats, each period render paired with the study render of its repeat (ratio of CPU seconds); after
+    each placement one warm-up render is left out."""
     from ...data import PERIOD_LAMPS
     from ..lamps import place as lamps_place
 
@@ -440,14 +441,15 @@ def bench_period(args):
         cups = lamps_place.place_polycandela(scene, **kwargs.get("poly", {}))["cones"]
         placed[0] = label
         print(f"placed {label}: {jars} jar lamps + {cups} cups in {time.perf_counter() - started:.1f} s", flush=True)
+        # the first render after a placement also compiles the new lights' and materials' shaders (about twice
+        # a render's CPU on this machine): a warm-up render, left out of the table
+        _, seconds = _render(scene)
+        print(f"warm-up after placing: {seconds:.2f} s wall, {_LAST_CPU[0]:.2f} s CPU", flush=True)
 
     labels = list(setups)
     print(f"# full hall, {res[0]}x{res[1]} px, Cycles CPU {args.cycles_samples} spp (the hall's bounces, no denoising),"
           f" {args.repeats} interleaved repeats (ABBA); load average at start {os.getloadavg()[0]:.1f}"
           f" on {os.cpu_count()} cores", flush=True)
-    place(labels[0])
-    _settings(scene, "cycles", args.cycles_samples, res=(32, 18))
-    _render(scene)              # warm-up
     _settings(scene, "cycles", args.cycles_samples, res=res)
     results = {}
     for repeat in range(args.repeats):
