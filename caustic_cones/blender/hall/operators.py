@@ -175,7 +175,7 @@ class CAUSTIC_CONES_OT_place_polycandela(_PlaceLamps, bpy.types.Operator):
 
     height: bpy.props.FloatProperty(name="Tray Height", default=3.5, soft_min=2.0, soft_max=6.0, unit="LENGTH",
                                     description="Height of the bronze tray above the floor, 2 to 6 m (its "
-                                                "cone-shaped glass cups hang through it)")
+                                                "glass cups hang through its holes)")
     fixture: bpy.props.EnumProperty(name="Fixture", items=FIXTURE_ITEMS, default="cone",
                                     description="The study's glass vessel of the cups (Vessels: Study's Vessels)")
     large: bpy.props.IntProperty(name="Large Trays", default=4, min=0, max=100,
