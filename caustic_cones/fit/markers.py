@@ -20,6 +20,9 @@ import numpy as np
 from ..core.errors import InputError
 
 MAX_CORNER_SNAP = 0.25   # a detected corner must land within side/4 of its world corner
+EDGE_SPAN = 0.75         # the part of each sheet edge searched, clear of the markers near the corners
+EDGE_POINTS = 48
+EDGE_SEARCH_PX = 12.0
 
 
 def _dictionary(name):
@@ -64,6 +67,142 @@ def _apply(h, points):
     return homogeneous[:, :2] / homogeneous[:, 2:3]
 
 
+def distort(points, k1, size):
+    """Pixels through the radial distortion p_d = c + (p - c)(1 + k1 rho^2), rho = |p - c| / (W / 2), c the
+    image centre: the one-term model the 16 marker corners can fix (they all sit near one radius, so a
+    second term would trade against the homography's scale)."""
+    width, height = size
+    centre = np.array([(width - 1) / 2, (height - 1) / 2])
+    offset = np.asarray(points, dtype=np.float64) - centre
+    rho2 = np.sum(offset ** 2, axis=-1, keepdims=True) / (width / 2) ** 2
+    return centre + offset * (1 + k1 * rho2)
+
+
+def undistort(points, k1, size, iterations=8):
+    """Inverse of :func:`distort` (fixed point; |k1| rho^2 is a few per cent)."""
+    width, height = size
+    centre = np.array([(width - 1) / 2, (height - 1) / 2])
+    offset = np.asarray(points, dtype=np.float64) - centre
+    undistorted = offset.copy()
+    for _ in range(iterations):
+        rho2 = np.sum(undistorted ** 2, axis=-1, keepdims=True) / (width / 2) ** 2
+        undistorted = offset / (1 + k1 * rho2)
+    return centre + undistorted
+
+
+def sheet_edge_points(grey, h, half_width, size, along=EDGE_SPAN, count=EDGE_POINTS, search_px=EDGE_SEARCH_PX):
+    """Sub-pixel points of the sheet's four straight edges in a photograph of the evenly lit sheet (``grey``).
+
+    Each edge x = +-half_width, y = +-half_width is predicted through ``h`` at ``count`` points of
+    |s| <= along * half_width (clear of the markers at the corners); along the normal at each, the edge is
+    where the smoothed profile crosses half-way between the sheet's level and the surround's. Returns a list
+    of four (n, 2) pixel arrays (points with no clear edge left out)."""
+    import cv2
+
+    smooth = cv2.GaussianBlur(np.asarray(grey, dtype=np.float32), (0, 0), 1.0)
+    s = np.linspace(-along * half_width, along * half_width, count)
+    edges = []
+    for axis, sign in ((0, 1), (0, -1), (1, 1), (1, -1)):
+        world = np.zeros((count, 2))
+        world[:, axis] = sign * half_width
+        world[:, 1 - axis] = s
+        inward = world.copy()
+        inward[:, axis] -= sign * 0.02
+        p = _apply(h, world)
+        normal = p - _apply(h, inward)
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)       # pointing out of the sheet
+        steps = np.arange(-search_px, search_px + 0.25, 0.25)
+        samples = p[:, None, :] + steps[None, :, None] * normal[:, None, :]
+        profile = cv2.remap(smooth, samples[..., 0].astype(np.float32), samples[..., 1].astype(np.float32),
+                            cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=float("nan"))
+        found = []
+        for k in range(count):
+            line = profile[k]
+            if not np.all(np.isfinite(line)):
+                continue
+            inside, outside = np.median(line[:len(line) // 4]), np.median(line[-len(line) // 4:])
+            if inside < 4 * max(outside, 1e-12) or inside <= 0:
+                continue
+            level = 0.5 * (inside + outside)
+            below = np.flatnonzero((line[:-1] >= level) & (line[1:] < level))
+            if below.size != 1:
+                continue
+            i = below[0]
+            fraction = (line[i] - level) / (line[i] - line[i + 1])
+            found.append(samples[k, i] + fraction * (samples[k, i + 1] - samples[k, i]))
+        edges.append(np.array(found).reshape(-1, 2))
+    return edges
+
+
+def distorted_homography(detections, ids, centres, side, size, edges=()):
+    """(H, k1, rms residual px): the floor -> undistorted-pixel homography and the radial term k1 of
+    :func:`distort` fitted together (least squares from k1 = 0 and the plain homography) to every detected
+    marker corner and, when given, to the sheet's straight edges (``edges``: pixel points of each edge, from
+    :func:`sheet_edge_points`; residual: their undistorted distance to their own best line).
+
+    The corners alone hardly fix k1: all sixteen lie within 15 % of one radius, where distortion looks like
+    the homography's scale (on a rig photograph of k1 = 0 they gave k1 = -0.013, 2 points of floor error);
+    the edges run from 0.65 to 0.9 of the corners' radius and bend with k1."""
+    from scipy.optimize import least_squares
+
+    h0, _ = homography(detections, ids, centres, side)
+    world, image = matched_corners(detections, ids, centres, side, h0)
+    edges = [e for e in edges if len(e) >= 5]
+
+    def residual(params):
+        h = np.append(params[:8], 1.0).reshape(3, 3)
+        k1 = params[8]
+        parts = [(distort(_apply(h, world), k1, size) - image).ravel()]
+        for points in edges:
+            straight = undistort(points, k1, size)
+            centred = straight - straight.mean(axis=0)
+            direction = np.linalg.svd(centred, full_matrices=False)[2][0]
+            parts.append(centred @ np.array([-direction[1], direction[0]]))
+        return np.concatenate(parts)
+
+    start = np.append((h0 / h0[2, 2]).ravel()[:8], 0.0)
+    fit = least_squares(residual, start, x_scale="jac")
+    h = np.append(fit.x[:8], 1.0).reshape(3, 3)
+    corner_residual = fit.fun[:world.size].reshape(-1, 2)
+    rms = float(np.sqrt(np.mean(np.sum(corner_residual ** 2, axis=1))))
+    return h, float(fit.x[8]), rms
+
+
+def matched_corners(detections, ids, centres, side, coarse):
+    """(world (N, 2), image (N, 2)) corners of every detection matched through the homography ``coarse``."""
+    half = side / 2
+    offsets = np.array([[-half, half], [half, half], [half, -half], [-half, -half]])
+    inverse = np.linalg.inv(coarse)
+    world_points, image_points = [], []
+    for i in ids:
+        world_corners = np.asarray(centres[ids.index(i)], dtype=np.float64) + offsets
+        for quad in (d[i] for d in detections if i in d):
+            on_floor = _apply(inverse, quad)
+            for k in range(4):
+                nearest = int(np.argmin(np.linalg.norm(world_corners - on_floor[k], axis=1)))
+                world_points.append(world_corners[nearest])
+                image_points.append(quad[k])
+    return np.array(world_points), np.array(image_points)
+
+
+def _turns(points):
+    """Signs of the turns at each vertex of the polygon ``points`` (cross products of consecutive edges)."""
+    edges = np.roll(points, -1, axis=0) - points
+    following = np.roll(edges, -1, axis=0)
+    return np.sign(edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0])
+
+
+def check_layout(ids, world, image):
+    """Refuse markers found in a layout no camera can see: a perspective view (or its mirror) keeps the
+    markers' polygon convex and every turn of the same sense as the sheet's (or every one reversed)."""
+    if len(ids) < 4:
+        return
+    expected, seen = _turns(world), _turns(image)
+    if not (np.all(seen == expected) or np.all(seen == -expected)):
+        raise InputError(f"markers {ids} are found in an impossible layout (their polygon in the photograph is not "
+                         "the sheet's seen from any side: markers swapped or misplaced)")
+
+
 def homography(detections, ids, centres, side):
     """Floor->photo homography (3x3) from detected marker corners; (H, rms residual px).
 
@@ -82,6 +221,7 @@ def homography(detections, ids, centres, side):
         raise InputError(f"marker(s) {missing} not found in any photograph")
     world_centres = np.array([centres[ids.index(i)] for i in ids], dtype=np.float64)
     image_centres = np.array([np.mean([_diagonal_centre(q) for q in quads[i]], axis=0) for i in ids])
+    check_layout(ids, world_centres, image_centres)
     coarse, _ = cv2.findHomography(world_centres, image_centres, 0)
     if coarse is None:
         raise InputError("markers are degenerate (no homography from their centres)")
@@ -116,13 +256,16 @@ def grid_points(extent, res):
     return x, y
 
 
-def rectify(image, h, extent, res, oversample=4):
-    """Resample a float photo (H, W) onto the floor grid (res, res) through floor->photo ``h``."""
+def rectify(image, h, extent, res, oversample=4, k1=0.0):
+    """Resample a float photo (H, W) onto the floor grid (res, res) through floor->photo ``h`` (and the radial
+    distortion ``k1`` of :func:`distort`)."""
     import cv2
 
     fine = res * oversample
     x, y = grid_points(extent, fine)
     mapped = _apply(h, np.c_[x.ravel(), y.ravel()])
+    if k1:
+        mapped = distort(mapped, k1, (image.shape[1], image.shape[0]))
     map_x = mapped[:, 0].reshape(fine, fine).astype(np.float32)
     map_y = mapped[:, 1].reshape(fine, fine).astype(np.float32)
     sampled = cv2.remap(np.asarray(image, dtype=np.float32), map_x, map_y, cv2.INTER_LINEAR,
