@@ -150,7 +150,7 @@ def test_two_lux_map_runs_into_one_folder_never_leave_it_incomplete(hall_file, t
 
 
 @pytest.mark.parametrize("args, word", [(["--plane-height", "5"], "plane height"),
-                                        (["--pixel-size", "0"], "pixel size")])
+                                        (["--pixel-size", "0"], "--pixel-size must be a finite number")])
 def test_lux_map_verb_exits_2_on_bad_arguments(hall_file, tmp_path, args, word):
     result = _cli(hall_file, *args, "--out", str(tmp_path / "x"))
     assert result.returncode == 2
