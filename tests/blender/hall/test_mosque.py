@@ -276,7 +276,7 @@ def test_a_lamp_setting_past_its_limits_is_refused_not_clamped(addon, operator, 
     bpy = addon
     bpy.ops.caustic_cones.build_mosque(section="test")
     before = datablock_counts(bpy)
-    with pytest.raises(RuntimeError, match=r"must be in \[") as error:
+    with pytest.raises(RuntimeError, match=r"must be a finite number in \[") as error:
         getattr(bpy.ops.caustic_cones, operator)(**settings)
     assert "\n" not in str(error.value).strip().split("Error: ", 1)[-1]
     assert datablock_counts(bpy) == before
@@ -289,6 +289,6 @@ def test_a_compared_setup_past_its_limits_is_refused(addon):
     settings.a_jar_height = 1.0
     assert settings.a_jar_height == pytest.approx(1.0)          # kept as typed, not clamped to 2 m
     before = datablock_counts(bpy)
-    with pytest.raises(RuntimeError, match=r"jar_height must be in \[2.0, 4.0\], got 1.0"):
+    with pytest.raises(RuntimeError, match=r"jar_height must be a finite number in \[2, 4\], got 1.0"):
         bpy.ops.caustic_cones.compare_setups()
     assert datablock_counts(bpy) == before
