@@ -183,7 +183,8 @@ def locked(target):
         handle.truncate()
         handle.write(f"{os.getpid()}\n")
         handle.flush()
-        yield
+        with interrupts.temporary(lock):
+            yield
     finally:
         if handle is not None:
             with contextlib.suppress(FileNotFoundError):
@@ -289,7 +290,7 @@ def replacing_file(path):
         # the name is reserved; the writer makes the file (Blender, for one, backs up a file it overwrites)
         os.remove(temporary)
         try:
-            with _naming(path, [(temporary, path)]):
+            with interrupts.temporary(temporary), _naming(path, [(temporary, path)]):
                 yield temporary
                 if not os.path.isfile(temporary):
                     raise InputError(f"cannot write {path}: the writer made no file")
@@ -415,7 +416,7 @@ def replacing_folder(final):
         temporary = _private(tempfile.mkdtemp, parent, name)
         aside = None
         try:
-            with _naming(final, [(temporary, final)]):
+            with interrupts.temporary(temporary), _naming(final, [(temporary, final)]):
                 yield temporary
                 write_manifest(temporary)
             os.chmod(temporary, 0o777 & ~_umask())
@@ -478,7 +479,7 @@ def staged_files(*finals):
                 if final not in finals[:len(stages)]:
                     stack.enter_context(_folder_locked(final))
                 stages.append(_stage_for(final))
-            with _naming(finals[0] if finals else "", list(zip(stages, finals))):
+            with interrupts.temporary(*stages), _naming(finals[0] if finals else "", list(zip(stages, finals))):
                 yield stages
                 moves = _planned_moves(stages, finals)
                 with interrupts.held(), contextlib.ExitStack() as locks:

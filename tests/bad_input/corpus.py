@@ -58,6 +58,19 @@ class Api:
 
 
 @dataclass(frozen=True)
+class Script:
+    """``python scenes/render.py ARGV``: ``build(tmp)`` returns (argv, fragments), run in ``tmp``; it must exit
+    ``status`` with one ``error:`` line holding every fragment, no traceback, ``tmp`` as it was (a process per
+    row: the script sets its own signal handlers; run by tests/scenes/test_render_door.py)."""
+    kind: str
+    target: str
+    name: str
+    build: Callable
+    status: int = 2
+    needs: str = ""          # "bpy": the row's .blend is built with bpy, or the script gets as far as opening it
+
+
+@dataclass(frozen=True)
 class Answers:
     kind: str
     target: str
@@ -512,6 +525,121 @@ PHOTO_DAMAGE = {
 }
 for _name, (_kind, _damage, _fragment) in PHOTO_DAMAGE.items():
     case(Cli(_kind, "fit (photographs)", f"photograph: {_name}", _fit_case(_damage, [_fragment]), needs=inputs.CAPTURE))
+
+
+# --- fit: what a user's camera brings (docs/capture.md) ---------------------------------------------------------
+
+def _user_camera(lux_point=(0.3, 0.0), listed=True):
+    """The capture's notes as a user of an unknown camera writes them: no gain, no exposure list, a lux reading;
+    the times (the rig's JPEGs carry no EXIF) in photos/exposures.toml when ``listed``."""
+    def damage(folder):
+        import re
+
+        meta = folder / "meta.toml"
+        text = re.sub(r"^(gain|exposures_s|sheet_transmittance) = .*$\n", "", meta.read_text(), flags=re.M)
+        meta.write_text(text + f"\n[lux_meter]\npoint_m = [{lux_point[0]}, {lux_point[1]}]\nlamp_on_lux = 3.0\n"
+                               "lamp_off_lux = 0.2\nflame_lumens = 10.0\n")
+        if listed:
+            lines = [f'"{p.name}" = {_exposure_in_name(p)}' for p in sorted((folder / "photos").glob("*.jpg"))]
+            (folder / "photos" / "exposures.toml").write_text("\n".join(lines) + "\n")
+    return damage
+
+
+def _exposure_in_name(path):
+    return float(path.stem.rsplit("_", 1)[1].rstrip("s"))
+
+
+def _then(*damages):
+    def damage(folder):
+        extra = []
+        for step in damages:
+            extra += step(folder) or []
+        return extra
+    return damage
+
+
+def _with_exif(exposure):
+    def damage(folder):
+        import importlib
+
+        rig_photos = importlib.import_module("caustic_cones.rig.photos")
+        path = _photo(folder)
+        data = path.read_bytes()
+        path.write_bytes(data[:2] + rig_photos.exif_segment(exposure) + data[2:])
+        return [str(path)]
+    return damage
+
+
+def _keep_one_exposure(folder):
+    for path in (folder / "photos").glob("*.jpg"):
+        if not path.name.endswith("_1s.jpg"):
+            path.unlink()
+    listed = folder / "photos" / "exposures.toml"
+    listed.write_text("".join(line + "\n" for line in listed.read_text().splitlines() if "_1s.jpg" in line))
+
+
+def _all_white(folder):
+    import cv2
+
+    for path in (folder / "photos").glob("*.jpg"):
+        image = cv2.imread(str(path))
+        cv2.imwrite(str(path), np.full_like(image, 255))
+
+
+def _no_markers(folder):
+    import cv2
+
+    for path in (folder / "photos").glob("*.jpg"):
+        cv2.imwrite(str(path), cv2.GaussianBlur(cv2.imread(str(path)), (0, 0), 6.0))
+
+
+def _swap_markers(folder):
+    """Markers 0 and 1 exchanged in every photograph (same pose in all: the boxes of the first one)."""
+    import cv2
+
+    photos = sorted((folder / "photos").glob("lamp_off_8s.jpg")) + sorted((folder / "photos").glob("*.jpg"))
+    detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50))
+    image = cv2.imread(str(photos[0]))
+    found = {}
+    for mirrored in (False, True):
+        corners, ids, _ = detector.detectMarkers(image[:, ::-1] if mirrored else image)
+        for marker_id, quad in zip([] if ids is None else ids.ravel(), corners):
+            quad = quad.reshape(4, 2)
+            if mirrored:
+                quad[:, 0] = image.shape[1] - 1 - quad[:, 0]
+            found.setdefault(int(marker_id), quad)
+    assert 0 in found and 1 in found, "the capture's markers 0 and 1 are not detected"
+    half = int(max(np.ptp(found[i], axis=0).max() for i in (0, 1)) * 0.7)
+    boxes = [tuple(np.round(found[i].mean(axis=0)).astype(int)) for i in (0, 1)]
+    for path in photos[1:]:
+        image = cv2.imread(str(path))
+        (x0, y0), (x1, y1) = boxes
+        a = image[y0 - half:y0 + half, x0 - half:x0 + half].copy()
+        image[y0 - half:y0 + half, x0 - half:x0 + half] = image[y1 - half:y1 + half, x1 - half:x1 + half]
+        image[y1 - half:y1 + half, x1 - half:x1 + half] = a
+        cv2.imwrite(str(path), image, [cv2.IMWRITE_JPEG_QUALITY, 95])
+
+
+def _photos_folder(folder):
+    return str(folder / "photos")
+
+
+CAMERA_DAMAGE = {
+    "no exposure time anywhere (no EXIF, no list)": (
+        "missing", _user_camera(listed=False), [_photos_folder, "no exposure time"]),
+    "EXIF contradicting the listed time": (
+        "corrupt", _with_exif(0.125), ["EXIF ExposureTime 0.125 s contradicts", "1 s"]),
+    "a bracket of one exposure": (
+        "absurd-size", _then(_user_camera(), _keep_one_exposure), [_photos_folder, "response cannot be recovered"]),
+    "every frame clipped": ("out-of-range", _then(_user_camera(), _all_white), [_photos_folder, "saturated"]),
+    "markers not found": ("missing", _no_markers, [_photos_folder, "not found in any photograph"]),
+    "markers in an impossible layout": ("corrupt", _swap_markers, [_photos_folder, "impossible layout"]),
+    "a lux reading off the sheet": (
+        "out-of-range", _user_camera(lux_point=(0.9, 0.0)), [meta_path, "lux_meter.point_m", "outside the sheet"]),
+}
+for _name, (_kind, _damage, _fragments) in CAMERA_DAMAGE.items():
+    case(Cli(_kind, "fit (a user's camera)", f"photographs: {_name}", _fit_case(_damage, _fragments),
+             needs=inputs.CAPTURE))
 
 
 # --- validate: its other inputs --------------------------------------------------------------------------------
@@ -1379,6 +1507,32 @@ for _kind, _args, _fragment in [
     case(Cli(_kind, "mosque", " ".join(_args), _mosque, needs="bpy"))
 
 
+def _wide_vessel_file(tmp, radius):
+    """The period lamps' file with one more drawn vessel, a straight jar ``radius`` m wide."""
+    text = Path(inputs.ROOT, "caustic_cones", "data", "period_lamps.toml").read_text(encoding="utf-8")
+    text += (f"\n[fixtures.vat]\nouter = [[0.0, 0.0], [{radius}, 0.0], [{radius}, 0.2]]\n"
+             f"inner = [[0.0, 0.004], [{radius - 0.003}, 0.004], [{radius - 0.003}, 0.2]]\n")
+    path = tmp / "wide.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+for _kind, _name, _args, _radius, _fragment in [
+        ("wrong-type", "--jar-fixture amphora (not a study vessel, no --apparatus)",
+         ["--jar-lamps", "--jar-fixture", "amphora"], None, "--apparatus"),
+        ("missing", "--apparatus PERIOD --jar-fixture amphora (not in the file)",
+         ["--jar-lamps", "--jar-fixture", "amphora"], 0.05, "no fixture 'amphora'"),
+        ("absurd-size", "--apparatus with a 60 cm jar, --lamp-spacing 0.5 (too wide for a bay)",
+         ["--jar-lamps", "--jar-fixture", "vat", "--lamp-spacing", "0.5"], 0.3, "too wide for a bay"),
+        ("absurd-size", "--apparatus with an 18 cm cup (too wide for the tray's holes)",
+         ["--polycandela", "--poly-fixture", "vat"], 0.09, "too wide for the tray's holes")]:
+    def _drawn_fixture(tmp, args=_args, radius=_radius, fragment=_fragment):
+        given = [] if radius is None else ["--apparatus", _wide_vessel_file(tmp, radius)]
+        return ["mosque", "--out", tmp / "hall.blend", "--section", "test", *given, *args], [fragment]
+
+    case(Cli(_kind, "mosque", _name, _drawn_fixture, needs="bpy"))
+
+
 def _blend_bytes(kind):
     def build(tmp):
         path = tmp / "scene.blend"
@@ -1418,6 +1572,68 @@ for _kind, _args, _fragment in [("missing", ["--plane-height", "0.8"], "no such"
         case(Cli(_kind, "lux-map", " ".join(_args), _lux_args(_args, _fragment), needs="bpy"))
 
 
+# --- sweep: the study file and the cluster (refused before anything is rendered or written) ----------------------
+
+SWEEP_STUDY = """[hall]
+section = "test"
+[render]
+samples = 4
+pixel_size = 0.5
+[axes]
+"""
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+for _kind, _name, _axes, _extra, _fragment in [
+        ("wrong-type", "an unknown axis", "moon = [1, 2]", [], "unknown axis 'moon'"),
+        ("empty", "an empty axis", "jar_fill = []", [], "axis 'jar_fill' is empty"),
+        ("out-of-range", "a fill the hall cannot hang", "jar_fill = [0.5, 1.5]", [], "jar_fill must be a finite number in [0, 1]"),
+        ("out-of-range", "a hanging height above the arches", "jar_height = [3.0, 9.0]", [],
+         "jar_height must be a finite number in [2, 4]"),
+        ("missing", "a scheduler that does not answer", "jar_fill = [0.5]", ["--scheduler"],
+         "does not answer in 10 s")]:
+    def _sweep(tmp, axes=_axes, extra=_extra, fragment=_fragment):
+        study = tmp / "study.toml"
+        study.write_text(SWEEP_STUDY + axes + "\n")
+        if extra:
+            extra = [*extra, f"tcp://127.0.0.1:{_free_port()}"]      # nothing listens there
+        return ["sweep", study, "--out", tmp / "out", *extra], [str(study), fragment]
+
+    case(Cli(_kind, "sweep", _name, _sweep))
+
+
+def _sweep_missing(tmp):
+    return ["sweep", tmp / "absent.toml", "--out", tmp / "out"], [str(tmp / "absent.toml"), "no such file"]
+
+
+case(Cli("missing", "sweep", "no such study file", _sweep_missing))
+
+
+def _sweep_into_its_study(tmp):
+    study = tmp / "study.toml"
+    study.write_text(SWEEP_STUDY + "jar_fill = [0.5]\n")
+    return ["sweep", study, "--out", tmp], [str(tmp), "holds the input study"]
+
+
+case(Cli("wrong-type", "sweep", "--out holds the study file", _sweep_into_its_study))
+
+
+def _sweep_binary(tmp):
+    study = tmp / "study.toml"
+    study.write_bytes(binary_bytes())
+    return ["sweep", study, "--out", tmp / "out"], [str(study), "not a UTF-8 text file"]
+
+
+case(Cli("binary", "sweep", "the study file is binary", _sweep_binary))
+
+
 def _compare_args(args, fragment):
     def build(tmp):
         return ["compare", "--section", "test", "--out", tmp / "compare", *args], [fragment]
@@ -1434,6 +1650,110 @@ for _kind, _args, _fragment in [("absurd-size", ["--draws", "100000000"], "--dra
                                 ("absurd-size", ["--section", "full", "--pixel-size", "0.005"], "more than 16777216 pixels"),
                                 ("wrong-type", ["--flame-range", "13,5"], "--flame-range")]:
     case(Cli(_kind, "compare", " ".join(_args), _compare_args(_args, _fragment), needs="bpy"))
+
+
+# --- scenes/render.py, the farm script ---------------------------------------------------------------------------
+
+SCRIPT_CASES = []
+
+
+def small_scene(path):
+    """A .blend with the factory cube, camera and light, 32 x 24 px, 1 Cycles sample, frames 1-3 (needs bpy)."""
+    import bpy
+
+    bpy.ops.wm.read_factory_settings(use_empty=False)
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = 32, 24
+    scene.cycles.samples, scene.frame_end = 1, 3
+    bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    return path
+
+
+def _script_args(args, fragment, blend="placeholder"):
+    """A row whose arguments are refused before the .blend is opened (a placeholder that only looks like one), or
+    (``blend="scene"``) once a real small scene is open."""
+    def build(tmp):
+        path = tmp / "scene.blend"
+        if blend == "scene":
+            small_scene(path)
+        else:
+            path.write_bytes(b"BLENDER-v500" + bytes(64))
+        argv = [str(tmp / a[1:]) if a.startswith("@") else a for a in args]
+        out = [] if "--out" in argv else ["--out", str(tmp / "frames")]
+        return [str(path), *out, *argv], [fragment.replace("@", str(tmp) + "/")]
+    return build
+
+
+for _kind, _args, _fragment in [
+        ("out-of-range", ["--samples", "2097153"], "--samples: 2097153 is outside the allowed range 1..1048576"),
+        ("out-of-range", ["--samples", "0"], "allowed range 1..1048576"),
+        ("absurd-size", ["--samples", "9" * 5000], "--samples"),
+        ("wrong-type", ["--samples", "1.5"], "--samples"),
+        ("out-of-range", ["--threads", "99999999999"], "--threads: 99999999999 is outside the allowed range 0..1024"),
+        ("out-of-range", ["--threads", "-1"], "--threads"),
+        ("absurd-size", ["--frames", "1-999999999999"], "outside Blender's range -1048574..1048574"),
+        ("absurd-size", ["--frames", "1-20000"], "at most 10000"),
+        ("absurd-size", ["--frames", ",".join(["1-9000"] * 3)], "at most 10000"),
+        ("absurd-size", ["--frames", "9" * 5000], "--frames"),
+        ("wrong-type", ["--frames", "9-2"], "ends before it starts"),
+        ("wrong-type", ["--frames", "a"], "--frames"),
+        ("wrong-type", ["--frames", "1,,2"], "--frames"),
+        ("out-of-range", ["--percent", "0"], "--percent"),
+        ("out-of-range", ["--percent", "101"], "--percent"),
+        ("out-of-range", ["--resolution", "0x10"], "--resolution"),
+        ("out-of-range", ["--resolution", "20000x10"], "--resolution"),
+        ("absurd-size", ["--resolution", "9" * 5000 + "x2"], "--resolution"),
+        ("wrong-type", ["--resolution", "12"], "--resolution"),
+        ("out-of-range", ["--display-white", "0"], "--display-white"),
+        ("non-finite", ["--display-white", "nan"], "--display-white"),
+        ("non-finite", ["--display-white", "inf"], "--display-white"),
+        ("wrong-type", ["--engine", "foo"], "--engine"),
+        ("wrong-type", ["--format", "tiff"], "--format"),
+        ("corrupt", ["--prefix", "../../escaped"], "--prefix: '../../escaped' is not a plain file name"),
+        ("corrupt", ["--prefix", "/tmp/absolute"], "--prefix"),
+        ("corrupt", ["--prefix", "sub/name"], "--prefix"),
+        ("corrupt", ["--prefix", "back\\slash"], "--prefix"),
+        ("corrupt", ["--prefix", ".."], "--prefix"),
+        ("empty", ["--prefix", ""], "--prefix"),
+        ("absurd-size", ["--prefix", "p" * 300], "--prefix: longer than 200 bytes"),
+        ("wrong-type", ["--out", "@scene.blend"], "--out: '@scene.blend' exists and is not a folder"),
+        ("out-of-range", ["--out", "/proc/caustic-cones-render"], "--out: cannot make the folder"),
+        ("wrong-type", ["--out", "/dev/null/frames"], "--out: cannot make the folder"),
+        ("out-of-range", ["--out", "/proc/self"], "--out: cannot write in '/proc/self'")]:
+    SCRIPT_CASES.append(Script(_kind, "scenes/render.py", " ".join(a[:24] for a in _args), _script_args(_args, _fragment)))
+
+for _kind, _args, _fragment in [("missing", ["--camera", "nobody"], "--camera: no camera object named 'nobody'"),
+                                ("wrong-type", ["--camera", "Cube"], "--camera: no camera object named 'Cube'")]:
+    SCRIPT_CASES.append(Script(_kind, "scenes/render.py", " ".join(_args), _script_args(_args, _fragment, "scene"),
+                               needs="bpy"))
+
+
+def _script_blend(kind):
+    def build(tmp):
+        path = tmp / "scene.blend"
+        if kind == "missing":
+            return [str(path), "--out", str(tmp / "frames")], [f"no such .blend file '{path}'"]
+        if kind == "a folder":
+            path.mkdir()
+            return [str(path), "--out", str(tmp / "frames")], ["is a folder"]
+        if kind == "not a .blend name":
+            path = tmp / "scene.txt"
+            path.write_bytes(b"BLENDER-v500")
+            return [str(path), "--out", str(tmp / "frames")], ["not a .blend file name"]
+        if kind == "truncated":
+            data = small_scene(path).read_bytes()
+            path.write_bytes(data[:len(data) // 3])
+            return [str(path), "--out", str(tmp / "frames")], ["Blender cannot open", str(path)]
+        path.write_bytes({"empty": b"", "binary": binary_bytes(), "a text file": b"frames, please\n"}[kind])
+        return [str(path), "--out", str(tmp / "frames")], [str(path)]
+    return build
+
+
+for _kind, _name in [("empty", "empty"), ("binary", "binary"), ("corrupt", "a text file"), ("missing", "missing"),
+                     ("wrong-type", "a folder"), ("wrong-type", "not a .blend name"), ("truncated", "truncated")]:
+    SCRIPT_CASES.append(Script(_kind, "scenes/render.py", f"the .blend is {_name}", _script_blend(_name),
+                               needs="bpy" if _name == "truncated" else ""))
 
 
 # --- outputs: never an input, never a file the run did not write, never two runs at once -----------------------
@@ -1959,7 +2279,7 @@ def markdown():
     """The corpus by kind and by target (what reports/bench/hard_cases.md lists), as Markdown."""
     from collections import Counter
 
-    rows = CASES + BLENDER_CASES
+    rows = CASES + BLENDER_CASES + SCRIPT_CASES
     by_kind = Counter(c.kind for c in rows)
     by_target = Counter(c.target for c in rows)
     by_class = Counter(type(c).__name__ for c in rows)
@@ -1967,8 +2287,9 @@ def markdown():
              f"{by_class['Cli']} through the command line (exit 2, one `error:` line naming the file and the cause, "
              f"nothing written), {by_class['Api']} through the Python API (InputError or the interface's ValueError, "
              f"one line), {by_class['InBlender']} through operators, properties and update callbacks (ERROR + "
-             f"CANCELLED or the light's status, the file's datablocks unchanged), {by_class['Answers']} odd but "
-             "valid inputs that must give the right answer.", "",
+             f"CANCELLED or the light's status, the file's datablocks unchanged), {by_class['Script']} through "
+             f"`scenes/render.py` (the farm script: exit 2, one `error:` line, nothing written), "
+             f"{by_class['Answers']} odd but valid inputs that must give the right answer.", "",
              "| kind | cases |", "|---|---|"]
     lines += [f"| {kind} | {by_kind[kind]} |" for kind in KINDS if by_kind[kind]]
     lines += ["", "| target | cases |", "|---|---|"]
@@ -1989,7 +2310,7 @@ def kill_moments():
     import importlib
 
     tests = os.path.dirname(HERE)
-    for folder in (tests, os.path.join(tests, "rig")):
+    for folder in (tests, os.path.join(tests, "rig"), os.path.join(tests, "scenes")):
         if folder not in sys.path:
             sys.path.insert(0, folder)
     kills = importlib.import_module("test_kills")
@@ -2003,8 +2324,11 @@ def kill_moments():
         blender = importlib.import_module("test_kills_blender")
     except BaseException:          # pytest's skip (no bpy) is not an Exception
         return out
+    door = importlib.import_module("test_render_door")
     return out + [("mosque --out", list(blender.MOSQUE_MOMENTS), "tests/bad_input/test_kills_blender.py"),
-                  ("lux-map", list(blender.LUX_MOMENTS), "tests/bad_input/test_kills_blender.py")]
+                  ("lux-map", list(blender.LUX_MOMENTS), "tests/bad_input/test_kills_blender.py"),
+                  ("floor-map --engine cycles", list(blender.FLOOR_MOMENTS), "tests/bad_input/test_kills_blender.py"),
+                  ("scenes/render.py", list(door.MOMENTS), "tests/scenes/test_render_door.py")]
 
 
 BEGIN = "<!-- corpus: generated by `python tests/bad_input/corpus.py --write`; do not edit by hand -->"

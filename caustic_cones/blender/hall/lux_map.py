@@ -33,7 +33,6 @@ groups are restored afterwards.
 """
 import math
 import os
-import tempfile
 import time
 
 import numpy as np
@@ -107,23 +106,19 @@ def _render_groups(scene, names):
 
     Y = 0.2126 R + 0.7152 G + 0.0722 B of the group's pass (``core.colour.luminance``), so a lamp's
     colour (luminance 1) leaves its direct light's lux as a white lamp's."""
-    import bpy
+    from ..headless import render_still
 
     oiio = _oiio()
-    folder = tempfile.mkdtemp(prefix="caustic-cones-lux-")
-    path = os.path.join(folder, "lux.exr")
-    scene.render.filepath = path
-    started = time.perf_counter()
-    # Blender prints and swallows an interrupt raised inside the render engine and returns a finished
-    # render: hold the signal until the render returns and raise it here (as measure.floor_render does)
-    with interrupts.held():
-        bpy.ops.render.render(write_still=True, scene=scene.name)
-    seconds = time.perf_counter() - started
     layer = scene.view_layers[0].name
     wanted = {f"{layer}.Combined_{name}.{channel}": (name, index)
               for name in names for index, channel in enumerate("RGB")}
     found = {}
-    try:
+    with interrupts.temporary_folder("caustic-cones-lux-") as folder:
+        path = os.path.join(folder, "lux.exr")
+        scene.render.filepath = path
+        started = time.perf_counter()
+        render_still(scene, folder)
+        seconds = time.perf_counter() - started
         image = oiio.ImageInput.open(path)
         if image is None:
             raise OSError(f"lux map: cannot read the render ({oiio.geterror().strip()})")
@@ -144,10 +139,6 @@ def _render_groups(scene, names):
                     found[wanted[channel]] = pixels[:, :, index].astype(np.float64)
             subimage += 1
         image.close()
-    finally:
-        if os.path.exists(path):
-            os.remove(path)
-        os.rmdir(folder)
     missing = sorted({name for name, _ in set(wanted.values()) - set(found)})
     if missing:
         raise OSError(f"lux map: the render has no light group pass (R, G and B) for {missing}")
@@ -155,9 +146,10 @@ def _render_groups(scene, names):
         seconds
 
 
-def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smooth_m=0.25):
+def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smooth_m=0.25, threads=0):
     """Render the lux map of the built section. Returns a dict with 'lux' (H, W), 'smoothed', 'extent', 'bays',
-    'halves' (groups, 2, H, W), 'groups', ... (``samples`` >= 2: half of them in each of two renders)."""
+    'halves' (groups, 2, H, W), 'groups', ... (``samples`` >= 2: half of them in each of two renders;
+    ``threads``: Cycles' render threads, 0 = one per core)."""
     import bpy
 
     from ..measure.floor_render import _diffuse_white, configure_render
@@ -216,6 +208,8 @@ def lux_map(scene, plane_height=0.8, samples=64, pixel_size=0.1, bounces=4, smoo
         temp.camera = camera
         configure_render(temp, res=nx, engine="cycles", samples=int(samples))
         temp.render.resolution_x, temp.render.resolution_y = nx, ny
+        if threads:         # several renders share the machine (a sweep's workers): each keeps to its share
+            temp.render.threads_mode, temp.render.threads = "FIXED", int(threads)
         cycles = temp.cycles
         cycles.max_bounces = int(bounces)
         cycles.diffuse_bounces = int(bounces)
