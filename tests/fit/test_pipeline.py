@@ -140,7 +140,7 @@ def test_missing_meta_toml_exits_2_naming_the_file(captures, tmp_path, capsys):
 @pytest.mark.parametrize("edit, message", [
     (None, "no such file"),
     (lambda text: text.replace("radius = 0.005\n", ""), "missing key flame.radius"),
-    (lambda text: text.replace("glass_ior = 1.52", "glass_ior = 0.7"), "materials.glass_ior must be >= 1"),
+    (lambda text: text.replace("glass_ior = 1.52", "glass_ior = 0.7"), "materials.glass_ior must be a finite number in [1, 4]"),
 ])
 def test_bad_apparatus_exits_2_naming_the_file_and_writes_nothing(edit, message, captures, tmp_path, capsys):
     path = tmp_path / "lamp.toml"

@@ -215,7 +215,7 @@ def _cli(*args, cwd=ROOT):
 
 
 @pytest.mark.parametrize("edit, key", [
-    (('outer_sphere_radius = 0.080', 'outer_sphere_radius = -0.080'), "fixtures.round.outer_sphere_radius must be > 0"),
+    (('outer_sphere_radius = 0.080', 'outer_sphere_radius = -0.080'), "fixtures.round.outer_sphere_radius must be a finite number in (0, 1000]"),
     (('levels = { none = 0.0, medium = 0.5, high = 0.9 }', 'levels = { none = 0.0, medium = 0.5, high = 1.9 }'),
      "liquid.levels.high"),
     (('wall = 0.003', ''), "missing key fixtures.cone.wall"),
