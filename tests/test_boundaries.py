@@ -38,12 +38,12 @@ LAYERS = {
 
 # Layers inside blender/, bottom up: a module imports only its own folder and the folders of lower layers
 # (not a sibling of its own layer), so the folders import each other without a circle. The shared helpers
-# (tags, materials, headless, the Night View switch); the light; what is made of lights: the lamps, and the
+# (tags, materials, headless, registration, the Night View switch); the light; what is made of lights: the lamps, and the
 # floor renders (measure, below the hall, whose lux map renders its plane through them); what is made of
 # lamps: Build Flicker and the hall; what gathers or drives all of it: the add-on's one menu of every
 # operator, the CLI verbs and the benchmarks.
 BLENDER_LAYERS = {
-    "tags": 0, "materials": 0, "headless": 0, "night_view": 0,
+    "tags": 0, "materials": 0, "headless": 0, "night_view": 0, "registration": 0,
     "light": 1,
     "lamps": 2, "measure": 2,
     "flicker": 3, "hall": 3,

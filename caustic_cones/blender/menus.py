@@ -8,6 +8,8 @@ those too, so one place lists everything.
 """
 import bpy
 
+from .registration import classes_and_menu
+
 # (operator, icon) in the order a user meets them: the hall, its lamps, the lights, measuring, finishing.
 SECTIONS = (
     (("caustic_cones.build_mosque", "HOME"), ("caustic_cones.place_jar_lamps", "LIGHT_POINT"),
@@ -40,11 +42,4 @@ def menu_func(self, context):
     self.layout.menu(VIEW3D_MT_caustic_cones.bl_idname)
 
 
-def register():
-    bpy.utils.register_class(VIEW3D_MT_caustic_cones)
-    bpy.types.VIEW3D_MT_object.append(menu_func)
-
-
-def unregister():
-    bpy.types.VIEW3D_MT_object.remove(menu_func)
-    bpy.utils.unregister_class(VIEW3D_MT_caustic_cones)
+register, unregister = classes_and_menu((VIEW3D_MT_caustic_cones,), "VIEW3D_MT_object", menu_func)

@@ -21,6 +21,7 @@ from ...data import APPARATUS
 from ...lamp_profiles import description
 from ..light import lights
 from ..light.operators import flame_watts
+from ..registration import classes_and_menu
 from .vessel_model import add_vessel_model
 
 FIXTURE_NAME = "drawn"
@@ -137,14 +138,4 @@ def menu_func(self, context):
 
 classes = (OBJECT_OT_caustic_cone_from_profile,)
 
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
-
-
-def register():
-    _register_classes()
-    bpy.types.VIEW3D_MT_light_add.append(menu_func)
-
-
-def unregister():
-    bpy.types.VIEW3D_MT_light_add.remove(menu_func)
-    _unregister_classes()
+register, unregister = classes_and_menu(classes, "VIEW3D_MT_light_add", menu_func)

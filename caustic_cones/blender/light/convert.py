@@ -31,6 +31,7 @@ import bpy
 
 from ...core.errors import InputError
 from ...core.ies import CYCLES_IES_WATTS_PER_FLAME_WATT, ies_text, parse_ies, read_ies
+from ..registration import classes_and_menu
 from . import eevee, lights
 
 
@@ -223,14 +224,4 @@ def menu_func(self, context):
 
 classes = (OBJECT_OT_caustic_cone_to_ies_light, OBJECT_OT_ies_light_to_caustic_cone)
 
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
-
-
-def register():
-    _register_classes()
-    bpy.types.VIEW3D_MT_object_convert.append(menu_func)
-
-
-def unregister():
-    bpy.types.VIEW3D_MT_object_convert.remove(menu_func)
-    _unregister_classes()
+register, unregister = classes_and_menu(classes, "VIEW3D_MT_object_convert", menu_func)

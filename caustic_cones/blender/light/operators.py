@@ -4,6 +4,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProp
 
 from ...core.errors import InputError
 from ...core.units import lumens_to_watts
+from ..registration import classes_and_menu
 from . import lights, properties
 
 
@@ -151,14 +152,4 @@ def menu_func(self, context):
 
 classes = (OBJECT_OT_caustic_cone_add, LIGHT_OT_caustic_cone_sync)
 
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
-
-
-def register():
-    _register_classes()
-    bpy.types.VIEW3D_MT_light_add.append(menu_func)
-
-
-def unregister():
-    bpy.types.VIEW3D_MT_light_add.remove(menu_func)
-    _unregister_classes()
+register, unregister = classes_and_menu(classes, "VIEW3D_MT_light_add", menu_func)
