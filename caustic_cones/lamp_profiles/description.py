@@ -24,9 +24,9 @@ project machine's 2 cores. ``make vessels`` measures the time and the map noise 
 between two seeds / sqrt 2) and writes them to reports/validation/vessels.md.
 
 Uncertainty (``DESCRIPTION_UNCERTAINTY``): how far a description alone is from a real lamp, as
-the departed-lamp study measured it (reports/validation/README.md, section 8: six lamps that
-depart from their description in glass index, wall, size, flame and water level at once, each
-predicted from the nominal description and scored against its own light-traced floor): the
+the departed-lamp study measured it (reports/validation/README.md, section 8: eleven lamps that
+depart from their description, six in its own numbers at once and five redrawn in ways no setting of
+them draws, each predicted from the nominal description and scored against its own light-traced floor): the
 median relative L2 in the far field (1 m and 2.5 m), where hanging lamps are. Beside it, the
 median change when the description is off only by a museum drawing's tolerances
 (``caustic_cones.evaluate.validate.vessels``, reports/validation/vessels.md): a lamp built to its drawing.
@@ -50,13 +50,13 @@ SEED = 2009
 # Filled in from reports/validation/results.json (departed_summary, ``make validate``) and
 # reports/validation/vessels.json (``make vessels``); tests/lamp_profiles/test_description.py checks them.
 DESCRIPTION_UNCERTAINTY = {
-    "relative_l2": 0.378,
-    "captured_heights_relative_l2": 0.335,
+    "relative_l2": 0.333,
+    "captured_heights_relative_l2": 0.293,
     "drawing_tolerance_relative_l2": 0.0664,
     "meaning": "median relative L2 between the cone of a description alone and the light-traced floor of a "
-               "real lamp that departs from it (6 departed lamps, 1 m and 2.5 m; 0.335 at the capture "
-               "heights; reports/validation/README.md section 8); a lamp built within a drawing's tolerances: "
-               "0.066 (reports/validation/vessels.md)",
+               "lamp that departs from it (11 departed lamps, 5 of them outside the description's family, "
+               "1 m and 2.5 m; 0.293 at the capture heights; reports/validation/README.md section 8); a lamp "
+               "built within a drawing's tolerances: 0.066 (reports/validation/vessels.md)",
 }
 
 

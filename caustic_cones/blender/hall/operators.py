@@ -280,7 +280,8 @@ class VIEW3D_PT_caustic_cones_cordoba(bpy.types.Panel):
             for role, what in ((JAR_ROLE, "Jar lamps"), (POLY_ROLE, "Cups")):
                 collection = bpy.data.collections.get(lamps_place.COLLECTIONS[role])
                 if counts[role] and collection is not None and collection.get(lamps_place.FIXTURE_KEY):
-                    layout.label(text=f"{iface_(what)}: {collection[lamps_place.FIXTURE_KEY]}", translate=False)
+                    layout.label(text=iface_("{}: {}").format(iface_(what), collection[lamps_place.FIXTURE_KEY]),
+                                 translate=False)
 
 
 classes = (CAUSTIC_CONES_OT_place_jar_lamps, CAUSTIC_CONES_OT_place_polycandela, CAUSTIC_CONES_OT_bake_lights,

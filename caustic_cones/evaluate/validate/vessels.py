@@ -31,6 +31,7 @@ import time
 
 import numpy as np
 
+from ...lamp_profiles.description import DESCRIPTION_UNCERTAINTY
 from .. import ROOT
 
 VESSELS_FILE = os.path.join(ROOT, "captures", "vessels", "vessels.toml")
@@ -272,7 +273,9 @@ def write_report(rows, tolerances, times, out, process_times=()):
     lines += ["", "## Uncertainty", "",
               "How far a description alone is from a real lamp is what the departed-lamp study measures "
               "([README.md](README.md) section 8: the description's cone against lamps that depart from it, "
-              "median relative L2 37.8 % in the far field, 33.5 % at the captured heights); a description-only "
+              f"median relative L2 {100 * DESCRIPTION_UNCERTAINTY['relative_l2']:.1f} % in the far field, "
+              f"{100 * DESCRIPTION_UNCERTAINTY['captured_heights_relative_l2']:.1f} % at the captured heights); a "
+              "description-only "
               "cone carries it (`floor-map`'s JSON line, the profile's provenance, the panel). A lamp built within "
               "a museum drawing's tolerances is nearer: the median relative L2 change of the predicted map (fill "
               "0.5, 0.381 m) when the description is off by those tolerances is "
