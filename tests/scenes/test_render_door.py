@@ -195,7 +195,7 @@ MOMENTS = {
     "while the second frame renders, SIGTERM": (rb"frame 1 \(1/3\)", 0.3, signal.SIGTERM, False, ()),
     "while the second frame renders in Blender's form, SIGTERM": (rb"frame 1 \(1/3\)", 0.3, signal.SIGTERM, True,
                                                                    ()),
-    "while the first frame renders in Blender's form, SIGINT": (None, 2.0, signal.SIGINT, True, ()),
+    "while the first frame renders in Blender's form, SIGINT": (None, 0.2, signal.SIGINT, True, ()),
     "while the night view is measured, SIGINT": (None, 1.5, signal.SIGINT, False, ("--night-view",)),
     "while bpy loads and the .blend is opened, SIGTERM": (None, 0.0, signal.SIGTERM, False, ()),
 }
