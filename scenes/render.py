@@ -566,8 +566,12 @@ class Stop:
         with self.lock:
             try:
                 for folder in (self.stage, self.blender_temp):
-                    if folder:
+                    # the abandoned render may still be writing a frame into it: again, a little later, until gone
+                    for _ in range(20 if folder else 0):
                         shutil.rmtree(folder, ignore_errors=True)
+                        if not os.path.lexists(folder):
+                            break
+                        time.sleep(0.025)
                 if not self.published:
                     remove_empty(self.made)
                 outcome = "after this run's frames were moved into --out" if self.published else UNCHANGED

@@ -29,9 +29,11 @@ import shutil
 import signal
 import tempfile
 import threading
+import time
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 REDELIVERY_SECONDS = 0.05
+REMOVE_TRIES, REMOVE_PAUSE_SECONDS = 20, 0.025
 
 received = []      # every signal that arrived, in order (the CLI reads the last)
 _held = []
@@ -153,12 +155,17 @@ def temporary(*paths):
 
 def _remove(paths):
     for path in paths:
-        for _ in range(3):      # the abandoned render may still be creating a file in the folder
+        # the abandoned render may still be writing a file into the folder: try again, a little later, until it
+        # is gone (at most REMOVE_TRIES x REMOVE_PAUSE_SECONDS, well inside the 2 s a signal may take)
+        for _ in range(REMOVE_TRIES):
             if os.path.isdir(path):
                 shutil.rmtree(path, ignore_errors=True)
             elif os.path.lexists(path):
                 with contextlib.suppress(FileNotFoundError):
                     os.remove(path)
+            if not os.path.lexists(path):
+                break
+            time.sleep(REMOVE_PAUSE_SECONDS)
 
 
 def _watch(wakeup, watching, temporaries):
