@@ -38,7 +38,7 @@ import bpy
 from bpy_extras.object_utils import world_to_camera_view
 
 from ...core.errors import InputError
-from ..light import eevee, lights
+from ..light import drivers, eevee, lights
 from . import models
 from .cones import ConeFactory
 from ..tags import JAR_ROLE, POLY_ROLE, ROLE_KEY, hall_root
@@ -51,8 +51,19 @@ SHADOWS_KEY = "cc_lod_shadows"
 EEVEE_FACTORS = ("diffuse_factor", "specular_factor", "volume_factor", "transmission_factor")
 
 
+def _visibility_driver(obj):
+    animation = obj.animation_data
+    return animation.drivers.find("hide_render") if animation is not None else None
+
+
 def _hide(obj):
-    if not obj.hide_render:
+    """Leave ``obj`` out of renders until :func:`clear_lod`. A bundle light's ``hide_render`` is a driver (the
+    lamp's own, or the engine not EEVEE: ``drivers.hide_outside_eevee``), which would show it again at the next
+    evaluation: its driver is muted while the LOD hides it."""
+    driver = _visibility_driver(obj)
+    if not obj.hide_render or (driver is not None and not driver.mute):
+        if driver is not None:
+            driver.mute = True
         obj.hide_render = True
         obj[HIDDEN_KEY] = True
 
@@ -109,6 +120,9 @@ def clear_lod(scene):
     for obj in bpy.data.objects:
         if obj.get(HIDDEN_KEY):
             obj.hide_render = False
+            driver = _visibility_driver(obj)
+            if driver is not None:
+                driver.mute = False
             del obj[HIDDEN_KEY]
         near = obj.get(NEAR_MESH_KEY)
         if near is not None:
@@ -199,6 +213,7 @@ def apply_lod(scene, camera=None, merge_beyond=None, coarse_beyond=None, coarse_
                 twin.parent = obj
                 twin.matrix_parent_inverse.identity()
                 twin.rotation_euler = child.rotation_euler
+                drivers.hide_outside_eevee(twin, obj)     # as every bundle light: EEVEE's only
             stats["coarse"] += 1
     if cull_glass or glass_beyond is not None:
         for obj in scene.objects:

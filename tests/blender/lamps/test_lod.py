@@ -22,6 +22,9 @@ def test_merging_far_bays_keeps_the_total_power(lit_hall):
     before = _visible_lights(bpy)
     power = sum(o.data.caustic_cone.power for o in _rendered_cones(bpy))
     stats = apply_lod(scene, merge_beyond=0.0)
+    kept = _visible_lights(bpy)
+    lamps = [o for o in scene.objects if o.type == "LIGHT"]
+    assert sorted(o.name for o in _shown_in_eevee(bpy, lamps)) == kept     # the merged lamps' bundles stay out
     cones = _rendered_cones(bpy)
     # jar lamps: 2 per bay in 2 bays; cups: 2 rings per tray in 2 bays -> one cone per (bay, profile)
     assert stats["merged_into"] == 2 + 2 * 2 == len(cones)
@@ -29,6 +32,14 @@ def test_merging_far_bays_keeps_the_total_power(lit_hall):
     clear_lod(scene)
     assert _visible_lights(bpy) == before
     assert not [o for o in bpy.data.objects if o.get("cc_role") == "lod"]
+
+
+def _shown_in_eevee(bpy, objects):
+    """The objects an EEVEE render includes: the evaluated ``hide_render`` (a bundle light's is a driver)."""
+    bpy.context.scene.render.engine = "BLENDER_EEVEE"
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    depsgraph.update()
+    return [o for o in objects if not o.evaluated_get(depsgraph).hide_render]
 
 
 def test_coarse_bundles_have_fewer_spots_and_only_far_away(lit_hall):
@@ -43,8 +54,11 @@ def test_coarse_bundles_have_fewer_spots_and_only_far_away(lit_hall):
     assert stats["coarse"] == stats["cones"]
     shown = [c for c in cone.children if not c.hide_render]
     assert full > 2 and 1 <= len(shown) <= 2
+    # what EEVEE renders too: the full bundle's visibility drivers must not show it again beside the coarse one
+    assert len(_shown_in_eevee(bpy, cone.children)) == len(shown)
     clear_lod(scene)
     assert len([c for c in cone.children if not c.hide_render]) == full
+    assert len(_shown_in_eevee(bpy, cone.children)) == full
     apply_lod(scene, coarse_beyond=1e6)
     assert len([c for c in cone.children if not c.hide_render]) == full
 
