@@ -124,10 +124,7 @@ class OBJECT_OT_caustic_cone_from_profile(bpy.types.Operator):
         except (InputError, ValueError) as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
-        for other in context.view_layer.objects:
-            other.select_set(False)
-        obj.select_set(True)
-        context.view_layer.objects.active = obj
+        lights.select_only(context.view_layer, obj)
         return {"FINISHED"}
 
 

@@ -148,6 +148,14 @@ def check_editable(light, objects):
                              f"make it local (Object > Relations > Make Local) or rebuild it in that file")
 
 
+def select_only(view_layer, obj):
+    """Make ``obj`` the only selected object of ``view_layer`` and its active one (as clicking it in the Outliner)."""
+    for other in view_layer.objects.selected:
+        other.select_set(False)
+    obj.select_set(True)
+    view_layer.objects.active = obj
+
+
 def caustic_cone_lights(scene):
     """Every Caustic Cone light object in ``scene``, sorted by name."""
     return sorted((obj for obj in scene.objects if is_caustic_cone(obj)), key=lambda obj: obj.name)

@@ -20,6 +20,7 @@ import bpy
 import numpy as np
 
 from ...core.planes import perpendicular_frame
+from . import lights
 
 RING_SEGMENTS = 64
 CONE_LINES = 8
@@ -140,10 +141,7 @@ def _lamp_picked(settings, context):
     view_layer = context.view_layer
     if obj.name not in view_layer.objects:      # hidden from this view layer (excluded collection)
         return
-    for other in view_layer.objects.selected:
-        other.select_set(False)
-    obj.select_set(True)
-    view_layer.objects.active = obj
+    lights.select_only(view_layer, obj)
 
 
 class CausticConesViewSettings(bpy.types.PropertyGroup):
