@@ -32,12 +32,10 @@ the user's render settings are untouched; the objects' camera visibility and lig
 groups are restored afterwards.
 """
 import math
-import os
-import time
 
 import numpy as np
 
-from ...core import checks, interrupts
+from ...core import checks
 from ...core.checks import MAX_BOUNCES, MAX_RENDER_SAMPLES
 from ...core.colour import luminance
 from ...core.errors import InputError
@@ -106,19 +104,14 @@ def _render_groups(scene, names):
 
     Y = 0.2126 R + 0.7152 G + 0.0722 B of the group's pass (``core.colour.luminance``), so a lamp's
     colour (luminance 1) leaves its direct light's lux as a white lamp's."""
-    from ..headless import render_still
+    from ..headless import rendered_still
 
     oiio = _oiio()
     layer = scene.view_layers[0].name
     wanted = {f"{layer}.Combined_{name}.{channel}": (name, index)
               for name in names for index, channel in enumerate("RGB")}
     found = {}
-    with interrupts.temporary_folder("caustic-cones-lux-") as folder:
-        path = os.path.join(folder, "lux.exr")
-        scene.render.filepath = path
-        started = time.perf_counter()
-        render_still(scene, folder)
-        seconds = time.perf_counter() - started
+    with rendered_still(scene, "caustic-cones-lux-", "lux.exr") as (path, seconds):
         image = oiio.ImageInput.open(path)
         if image is None:
             raise OSError(f"lux map: cannot read the render ({oiio.geterror().strip()})")

@@ -18,12 +18,9 @@ checked against the analytic point light P / (4 pi) cos^3(theta) / h^2 (Cycles:
 exact to float precision; tests/blender/light/test_render_correctness.py).
 """
 import math
-import os
-import time
 
 import numpy as np
 
-from ...core import interrupts
 from ...core.colour import luminance
 from ...core.exr import read_exr
 
@@ -128,14 +125,9 @@ def render_to_array(scene):
 
 def render_rgb(scene):
     """Render ``scene`` to a temporary EXR; (its linear R, G, B as float64 (H, W, 3), seconds)."""
-    from ..headless import render_still
+    from ..headless import rendered_still
 
-    with interrupts.temporary_folder("caustic-cones-floor-") as folder:
-        path = os.path.join(folder, "floor.exr")
-        scene.render.filepath = path
-        start = time.perf_counter()
-        render_still(scene, folder)
-        seconds = time.perf_counter() - start
+    with rendered_still(scene, "caustic-cones-floor-", "floor.exr") as (path, seconds):
         image = read_exr(path)
     if image.ndim != 3 or image.shape[-1] < 3:
         raise OSError(f"floor render: expected an RGB render, got an image of shape {image.shape}")
