@@ -166,14 +166,19 @@ def capture_ids(fixture, fill):
     return [f"{fixture}-{fill}-{height}" for height in HEIGHT_NAMES]
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def lamp_set_arguments(description, example, argv):
+    """The flags of a departed-lamp set's command (this one's, ``rig.drawn_departures``'), parsed from ``argv``."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--out", default=DEFAULT_FOLDER)
-    parser.add_argument("--only", default=None, help="only this lamp (e.g. d1-round-high)")
+    parser.add_argument("--only", default=None, help=f"only this lamp (e.g. {example})")
     parser.add_argument("--write-only", action="store_true", help="write the description files, render nothing")
     parser.add_argument("--budget", type=float, default=120.0, help="light-tracing seconds per capture (default 120)")
     parser.add_argument("--reference-budget", type=float, default=40.0, help="seconds per reference (default 40)")
-    args = parser.parse_args(argv)
+    return parser.parse_args(argv)
+
+
+def main(argv=None):
+    args = lamp_set_arguments(__doc__.splitlines()[0], "d1-round-high", argv)
     with open(DEFAULT_PATH, "rb") as handle:
         nominal = tomllib.load(handle)
     names = [lamp[0] for lamp in LAMPS]

@@ -23,7 +23,6 @@ generator's family learns the generator, and these lamps only test the departure
 """
 from __future__ import annotations
 
-import argparse
 import copy
 import math
 import os
@@ -33,7 +32,7 @@ import tomllib
 import numpy as np
 
 from ..core.apparatus import DEFAULT_PATH, parse_apparatus
-from .departed import DEFAULT_FOLDER, photograph_lamp
+from .departed import lamp_set_arguments, photograph_lamp
 
 VESSELS_PATH = os.path.join(os.path.dirname(DEFAULT_PATH), "vessels", "vessels.toml")
 MERIDIAN_POINTS = 25
@@ -156,13 +155,7 @@ def write_descriptions(out, only=None):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=DEFAULT_FOLDER)
-    parser.add_argument("--only", default=None, help="only this lamp (e.g. o1-round-flattened)")
-    parser.add_argument("--write-only", action="store_true", help="write the description files, render nothing")
-    parser.add_argument("--budget", type=float, default=120.0, help="light-tracing seconds per capture (default 120)")
-    parser.add_argument("--reference-budget", type=float, default=40.0, help="seconds per reference (default 40)")
-    args = parser.parse_args(argv)
+    args = lamp_set_arguments(__doc__.splitlines()[0], "o1-round-flattened", argv)
     names = [lamp[0] for lamp in LAMPS]
     if args.only and args.only not in names:
         print(f"error: --only {args.only!r}: no such lamp; choose from {', '.join(names)}", file=sys.stderr)
