@@ -147,8 +147,8 @@ def as_lux_map(fixture="round", fill=0.5, height=3.0, plane_height=0.0, lumens=F
     x0, x1, y0, y1 = cells[tuple(bay)]
     offsets = (np.arange(supersample) + 0.5) / supersample - 0.5
     xs, ys = np.arange(x0 + pixel / 2, x1, pixel), np.arange(y0 + pixel / 2, y1, pixel)
-    px = (xs[None, :, None, None] + pixel * offsets[None, None, None, :]) + 0 * ys[:, None, None, None]
-    py = (ys[:, None, None, None] + pixel * offsets[None, None, :, None]) + 0 * xs[None, :, None, None]
+    px = xs[None, :, None, None] + pixel * offsets[None, None, None, :]     # (1, cols, 1, sub)
+    py = ys[:, None, None, None] + pixel * offsets[None, None, :, None]     # (rows, 1, sub, 1)
     points = np.stack(np.broadcast_arrays(px, py), axis=-1).reshape(-1, 2)
     every = np.array([(x, y) for _, _, x, y in jar_lamp_positions(plan, 3.1)])
     lux = direct_lux(points, every, fixture, fill, height, plane_height, lumens)
