@@ -138,7 +138,7 @@ def temporary_folder(prefix):
     finally:
         if folder is not None:
             with held():
-                shutil.rmtree(folder, ignore_errors=True)
+                _remove((folder,))      # as an at-once exit does: again until gone (rmtree ignores what it missed)
 
 
 @contextlib.contextmanager
